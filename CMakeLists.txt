@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.25)
+project(rigcal VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(RIGCAL_WERROR "Treat compiler warnings as errors" OFF)
+option(RIGCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RIGCAL_BUILD_TESTS "Build the test suite" ON)
+option(RIGCAL_BUILD_BENCH "Build the benchmarks" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(RigcalWarnings)
+include(RigcalDependencies)
+
+# The dependency graph, bottom up: util <- capture; util <- calib/* <- tools.
+# capture/ never links calib/; tools/ is where they meet.
+add_subdirectory(util)
+add_subdirectory(calib)
+add_subdirectory(capture)
+add_subdirectory(tools)
+
+if(RIGCAL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(RIGCAL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

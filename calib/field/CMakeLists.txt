@@ -1,0 +1,4 @@
+rigcal_library(rigcal_field
+  SOURCES field.cpp
+  PUBLIC_LINKS rigcal_util Eigen3::Eigen
+  PRIVATE_LINKS fmt::fmt)

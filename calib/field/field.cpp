@@ -1,0 +1,382 @@
+#include "calib/field/field.h"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <map>
+
+#include "util/atomic_file.h"
+
+namespace rigcal {
+namespace {
+
+// Tolerances for the geometric rules on normals and u axes: surveyed vectors
+// are written with a few decimals, so "unit" and "perpendicular" are checked
+// to 1e-3.
+constexpr double kUnitTolerance = 1e-3;
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+// Splits one CSV record. Fields may be double-quoted ("" inside is a quote).
+// Returns false on an unterminated quote.
+bool SplitCsv(std::string_view line, std::vector<std::string>* fields) {
+  fields->clear();
+  std::string current;
+  bool quoted = false;
+  bool was_quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"') {
+        if (i + 1 < line.size() && line[i + 1] == '"') {
+          current.push_back('"');
+          ++i;
+        } else {
+          quoted = false;
+        }
+      } else {
+        current.push_back(c);
+      }
+    } else if (c == '"') {
+      quoted = true;
+      was_quoted = true;
+    } else if (c == ',') {
+      fields->push_back(was_quoted ? current : std::string(Trim(current)));
+      current.clear();
+      was_quoted = false;
+    } else {
+      current.push_back(c);
+    }
+  }
+  if (quoted) return false;
+  fields->push_back(was_quoted ? current : std::string(Trim(current)));
+  return true;
+}
+
+std::optional<double> ParseDouble(std::string_view text) {
+  text = Trim(text);
+  if (text.empty()) return std::nullopt;
+  if (text.front() == '+') text.remove_prefix(1);
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(value)) {
+    return std::nullopt;
+  }
+  return value;
+}
+
+std::optional<int> ParseInt(std::string_view text) {
+  text = Trim(text);
+  int value = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size()) return std::nullopt;
+  return value;
+}
+
+const std::array<std::string_view, 13> kColumns = {"code", "kind", "internal", "x_mm", "y_mm",
+                                                   "z_mm", "sigma_mm", "nx", "ny", "nz",
+                                                   "ux", "uy", "uz"};
+
+class FieldParser {
+ public:
+  explicit FieldParser(const std::string& source) : source_(source) {}
+
+  Expected<Field> Parse(std::string_view text) {
+    if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 BOM
+    int line_number = 0;
+    bool have_header = false;
+    size_t start = 0;
+    while (start <= text.size()) {
+      size_t end = text.find('\n', start);
+      if (end == std::string_view::npos) end = text.size();
+      const std::string_view line = Trim(text.substr(start, end - start));
+      ++line_number;
+      start = end + 1;
+      if (line.empty()) {
+        if (end == text.size()) break;
+        continue;
+      }
+      if (line.front() == '#') {
+        if (auto st = ParseComment(line, line_number); !st.ok()) return MakeError(st.error());
+      } else if (!have_header) {
+        if (auto st = ParseHeader(line, line_number); !st.ok()) return MakeError(st.error());
+        have_header = true;
+      } else {
+        if (auto st = ParseRecord(line, line_number); !st.ok()) return MakeError(st.error());
+      }
+      if (end == text.size()) break;
+    }
+    if (!have_header) return MakeError(source_ + ": no header line (expected columns code,kind,...)");
+    if (field_.markers.empty()) return MakeError(source_ + ": no markers after the header");
+    field_.Reindex();
+    return std::move(field_);
+  }
+
+ private:
+  Error Fail(int line, const std::string& what) const {
+    return MakeError(fmt::format("{}:{}: {}", source_, line, what));
+  }
+
+  Status ParseComment(std::string_view line, int line_number) {
+    std::string_view body = Trim(line.substr(1));
+    const size_t eq = body.find('=');
+    if (eq == std::string_view::npos) return OkStatus();  // a plain comment
+    const std::string_view key = Trim(body.substr(0, eq));
+    const std::string_view value = Trim(body.substr(eq + 1));
+    std::optional<double>* target = nullptr;
+    if (key == "pitch_mm") target = &field_.pitch_mm;
+    if (key == "coded_radius_mm") target = &field_.coded_radius_mm;
+    if (key == "common_side_mm") target = &field_.common_side_mm;
+    if (target == nullptr) return OkStatus();  // other keys are free to add
+    const auto parsed = ParseDouble(value);
+    if (!parsed || *parsed <= 0) {
+      return Fail(line_number, fmt::format("{} '{}' is not a positive number", key, value));
+    }
+    *target = *parsed;
+    return OkStatus();
+  }
+
+  Status ParseHeader(std::string_view line, int line_number) {
+    std::vector<std::string> names;
+    if (!SplitCsv(line, &names)) return Fail(line_number, "header has an unterminated quote");
+    column_count_ = names.size();
+    for (size_t i = 0; i < names.size(); ++i) {
+      for (const std::string_view known : kColumns) {
+        if (names[i] != known) continue;
+        if (index_.count(names[i])) {
+          return Fail(line_number, fmt::format("header names column '{}' twice", names[i]));
+        }
+        index_[names[i]] = i;
+      }
+    }
+    for (const char* required : {"code", "kind"}) {
+      if (!index_.count(required)) {
+        return Fail(line_number, fmt::format("header lacks required column '{}'", required));
+      }
+    }
+    return OkStatus();
+  }
+
+  // The trimmed value of a column, empty when the column is absent.
+  std::string_view Value(const std::vector<std::string>& fields, std::string_view column) const {
+    const auto it = index_.find(std::string(column));
+    return it == index_.end() ? std::string_view() : std::string_view(fields[it->second]);
+  }
+
+  // A triple of optional numeric columns: all three empty -> nullopt, all
+  // three numbers -> the vector, anything else is an error.
+  Status ParseTriple(const std::vector<std::string>& fields, int line_number,
+                     const std::array<std::string_view, 3>& columns, const std::string& code,
+                     std::optional<Eigen::Vector3d>* out) {
+    int given = 0;
+    Eigen::Vector3d v;
+    for (int k = 0; k < 3; ++k) {
+      const std::string_view text = Value(fields, columns[static_cast<size_t>(k)]);
+      if (text.empty()) continue;
+      const auto parsed = ParseDouble(text);
+      if (!parsed) {
+        return Fail(line_number, fmt::format("marker {}: {} '{}' is not a number", code,
+                                             columns[static_cast<size_t>(k)], text));
+      }
+      v[k] = *parsed;
+      ++given;
+    }
+    if (given == 0) return OkStatus();
+    if (given != 3) {
+      return Fail(line_number, fmt::format("marker {}: {}, {}, {} must be given together", code,
+                                           columns[0], columns[1], columns[2]));
+    }
+    *out = v;
+    return OkStatus();
+  }
+
+  Status ParseRecord(std::string_view line, int line_number) {
+    std::vector<std::string> fields;
+    if (!SplitCsv(line, &fields)) return Fail(line_number, "unterminated quote");
+    if (fields.size() != column_count_) {
+      return Fail(line_number, fmt::format("{} fields, but the header has {}", fields.size(),
+                                           column_count_));
+    }
+    FieldMarker marker;
+    const std::string_view code_text = Value(fields, "code");
+    const auto code = ParseExternalCode(code_text);
+    if (!code) {
+      return Fail(line_number,
+                  fmt::format("code '{}' is not four hex digits CCRR (column, row)", code_text));
+    }
+    marker.code = *code;
+    const std::string code_name = FormatExternalCode(*code);
+
+    const std::string_view kind = Value(fields, "kind");
+    if (kind == "common") {
+      marker.kind = MarkerKind::kCommon;
+    } else if (kind == "coded") {
+      marker.kind = MarkerKind::kCoded;
+    } else {
+      return Fail(line_number, fmt::format("marker {}: kind '{}' is neither 'common' nor 'coded'",
+                                           code_name, kind));
+    }
+
+    if (marker.kind == MarkerKind::kCoded) {
+      const std::string_view internal = Value(fields, "internal");
+      if (internal.empty()) {
+        return Fail(line_number, fmt::format("coded marker {} has no internal code", code_name));
+      }
+      const auto value = ParseInt(internal);
+      if (!value || *value < 0 || *value > 63) {
+        return Fail(line_number, fmt::format("coded marker {}: internal code '{}' is not an "
+                                             "integer in 0-63",
+                                             code_name, internal));
+      }
+      marker.internal = *value;
+    }
+
+    if (auto st = ParseTriple(fields, line_number, {"x_mm", "y_mm", "z_mm"}, code_name,
+                              &marker.position);
+        !st.ok()) {
+      return st;
+    }
+    if (marker.kind == MarkerKind::kCommon && !marker.position) {
+      return Fail(line_number,
+                  fmt::format("common marker {} has no x_mm, y_mm, z_mm", code_name));
+    }
+
+    if (const std::string_view sigma = Value(fields, "sigma_mm"); !sigma.empty()) {
+      const auto value = ParseDouble(sigma);
+      if (!value || *value <= 0) {
+        return Fail(line_number, fmt::format("marker {}: sigma_mm '{}' is not a positive number",
+                                             code_name, sigma));
+      }
+      marker.sigma_mm = *value;
+    }
+
+    if (auto st = ParseTriple(fields, line_number, {"nx", "ny", "nz"}, code_name, &marker.normal);
+        !st.ok()) {
+      return st;
+    }
+    if (auto st = ParseTriple(fields, line_number, {"ux", "uy", "uz"}, code_name, &marker.u_axis);
+        !st.ok()) {
+      return st;
+    }
+    for (const auto& [vec, name] : {std::pair{&marker.normal, "normal (nx, ny, nz)"},
+                                    std::pair{&marker.u_axis, "u axis (ux, uy, uz)"}}) {
+      if (*vec && std::abs((*vec)->norm() - 1.0) > kUnitTolerance) {
+        return Fail(line_number, fmt::format("marker {}: {} has length {:.6g}, not 1", code_name,
+                                             name, (*vec)->norm()));
+      }
+    }
+    if (marker.normal && marker.u_axis &&
+        std::abs(marker.normal->dot(*marker.u_axis)) > kUnitTolerance) {
+      return Fail(line_number,
+                  fmt::format("marker {}: u axis is not perpendicular to the normal", code_name));
+    }
+
+    if (const auto it = line_of_code_.find(marker.code); it != line_of_code_.end()) {
+      return Fail(line_number,
+                  fmt::format("code {} repeats the marker of line {}", code_name, it->second));
+    }
+    if (marker.internal >= 0) {
+      if (const auto it = line_of_internal_.find(marker.internal); it != line_of_internal_.end()) {
+        return Fail(line_number, fmt::format("internal code {} repeats the coded marker of line {}",
+                                             marker.internal, it->second));
+      }
+      line_of_internal_[marker.internal] = line_number;
+    }
+    line_of_code_[marker.code] = line_number;
+    field_.markers.push_back(std::move(marker));
+    return OkStatus();
+  }
+
+  std::string source_;
+  Field field_;
+  size_t column_count_ = 0;
+  std::map<std::string, size_t> index_;
+  std::map<uint16_t, int> line_of_code_;
+  std::map<int, int> line_of_internal_;
+};
+
+}  // namespace
+
+std::string_view MarkerKindName(MarkerKind kind) {
+  return kind == MarkerKind::kCoded ? "coded" : "common";
+}
+
+std::string FormatExternalCode(uint16_t code) { return fmt::format("{:04X}", code); }
+
+std::optional<uint16_t> ParseExternalCode(std::string_view text) {
+  if (text.size() != 4) return std::nullopt;
+  unsigned value = 0;
+  for (const char c : text) {
+    unsigned digit;
+    if (c >= '0' && c <= '9') {
+      digit = static_cast<unsigned>(c - '0');
+    } else if (c >= 'A' && c <= 'F') {
+      digit = static_cast<unsigned>(c - 'A' + 10);
+    } else if (c >= 'a' && c <= 'f') {
+      digit = static_cast<unsigned>(c - 'a' + 10);
+    } else {
+      return std::nullopt;
+    }
+    value = value * 16 + digit;
+  }
+  return static_cast<uint16_t>(value);
+}
+
+const FieldMarker* Field::FindByCode(uint16_t code) const {
+  const auto it = by_code_.find(code);
+  return it == by_code_.end() ? nullptr : &markers[it->second];
+}
+
+const FieldMarker* Field::FindByInternal(int internal) const {
+  const auto it = by_internal_.find(internal);
+  return it == by_internal_.end() ? nullptr : &markers[it->second];
+}
+
+void Field::Reindex() {
+  by_code_.clear();
+  by_internal_.clear();
+  for (size_t i = 0; i < markers.size(); ++i) {
+    by_code_[markers[i].code] = i;
+    if (markers[i].kind == MarkerKind::kCoded) by_internal_[markers[i].internal] = i;
+  }
+}
+
+Expected<Field> ParseField(std::string_view text, const std::string& source) {
+  return FieldParser(source).Parse(text);
+}
+
+Expected<Field> ReadFieldFile(const std::filesystem::path& path) {
+  auto text = ReadFile(path);
+  if (!text.ok()) return MakeError(text.error());
+  return ParseField(*text, path.string());
+}
+
+std::string FormatField(const Field& field) {
+  std::string out = "# rigcal field file (rigcal.field/1)\n";
+  if (field.pitch_mm) out += fmt::format("# pitch_mm={}\n", *field.pitch_mm);
+  if (field.coded_radius_mm) out += fmt::format("# coded_radius_mm={}\n", *field.coded_radius_mm);
+  if (field.common_side_mm) out += fmt::format("# common_side_mm={}\n", *field.common_side_mm);
+  out += "code,kind,internal,x_mm,y_mm,z_mm,sigma_mm,nx,ny,nz,ux,uy,uz\n";
+  auto triple = [](const std::optional<Eigen::Vector3d>& v) {
+    return v ? fmt::format("{},{},{}", v->x(), v->y(), v->z()) : std::string(",,");
+  };
+  for (const FieldMarker& m : field.markers) {
+    out += fmt::format("{},{},{},{},{},{},{}\n", FormatExternalCode(m.code), MarkerKindName(m.kind),
+                       m.kind == MarkerKind::kCoded ? std::to_string(m.internal) : std::string(),
+                       triple(m.position), m.sigma_mm ? fmt::format("{}", *m.sigma_mm) : "",
+                       triple(m.normal), triple(m.u_axis));
+  }
+  return out;
+}
+
+Status WriteFieldFile(const std::filesystem::path& path, const Field& field) {
+  return WriteFileAtomically(path, FormatField(field));
+}
+
+}  // namespace rigcal

@@ -1,0 +1,26 @@
+# Every dependency comes from a Debian 12 package (scripts/install-deps.sh).
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(libjpeg-turbo REQUIRED)   # libjpeg-turbo::turbojpeg
+
+if(RIGCAL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(RIGCAL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Optional: each switches its feature on when found.
+pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
+pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
+find_package(OpenCV QUIET COMPONENTS aruco)
+set(RIGCAL_HAVE_ARUCO ${opencv_aruco_FOUND})
+
+message(STATUS "rigcal: libsystemd ${SYSTEMD_FOUND}, libcamera ${LIBCAMERA_FOUND}, OpenCV aruco ${RIGCAL_HAVE_ARUCO}")

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs the dependencies, builds rigcal with warnings as errors and runs the
+# whole test suite through ctest; then the same suite under ASan + UBSan.
+# RIGCAL_TEST_SANITIZERS=0 skips the sanitizer pass.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+./scripts/install-deps.sh
+jobs=$(nproc)
+
+cmake --preset ci
+cmake --build --preset ci -j "$jobs"
+ctest --preset ci -j "$jobs"
+
+if [ "${RIGCAL_TEST_SANITIZERS:-1}" != "0" ]; then
+  cmake --preset asan
+  cmake --build --preset asan -j "$jobs"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ctest --preset asan -j "$jobs"
+fi

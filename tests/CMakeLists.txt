@@ -1,0 +1,4 @@
+# Tests mirror the source tree.
+add_subdirectory(util)
+add_subdirectory(calib)
+add_subdirectory(tools)

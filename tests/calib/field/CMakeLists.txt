@@ -1,0 +1,1 @@
+rigcal_test(calib_field_test SOURCES field_test.cpp LINKS rigcal_field)

@@ -1,0 +1,3 @@
+rigcal_test(calib_model_test
+  SOURCES camera_model_test.cpp rotation_test.cpp rig_test.cpp autodiff_test.cpp
+  LINKS rigcal_model)

@@ -1,0 +1,9 @@
+rigcal_library(rigcal_cli
+  SOURCES command.cpp field_command.cpp
+  PUBLIC_LINKS rigcal_field
+  PRIVATE_LINKS CLI11::CLI11)
+target_compile_definitions(rigcal_cli PRIVATE RIGCAL_VERSION="${PROJECT_VERSION}")
+
+add_executable(rigcal main.cpp)
+target_link_libraries(rigcal PRIVATE rigcal_cli)
+rigcal_target_defaults(rigcal)

@@ -1,0 +1,70 @@
+#include "tools/rigcal/command.h"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <array>
+#include <ostream>
+
+namespace rigcal::cli {
+namespace {
+
+constexpr std::array kCommands = {
+    Command{"field", "check a field file and summarise it", &RunFieldCommand},
+};
+
+void PrintUsage(std::ostream& out) {
+  out << "rigcal " << RIGCAL_VERSION
+      << " - calibration of multi-camera rigs\n\n"
+         "usage: rigcal [--version] [--help] COMMAND [ARGS...]\n\ncommands:\n";
+  for (const Command& c : kCommands) {
+    out << "  " << c.name << std::string(12 - std::min<size_t>(c.name.size(), 11), ' ')
+        << c.summary << '\n';
+  }
+  out << "\n'rigcal COMMAND --help' describes a command.\n";
+}
+
+}  // namespace
+
+std::span<const Command> Commands() { return kCommands; }
+
+bool ParseCommandLine(CLI::App& app, const std::vector<std::string>& args, Io io, int* exit_code) {
+  // CLI11 consumes a vector from its back.
+  std::vector<std::string> reversed(args.rbegin(), args.rend());
+  try {
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    io.out << app.help();
+    *exit_code = kExitOk;
+    return false;
+  } catch (const CLI::CallForAllHelp&) {
+    io.out << app.help("", CLI::AppFormatMode::All);
+    *exit_code = kExitOk;
+    return false;
+  } catch (const CLI::ParseError& e) {
+    io.err << "rigcal " << app.get_name() << ": " << e.what() << '\n';
+    *exit_code = kExitUsage;
+    return false;
+  }
+  return true;
+}
+
+int RunRigcal(const std::vector<std::string>& args, Io io) {
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    PrintUsage(io.out);
+    return args.empty() ? kExitUsage : kExitOk;
+  }
+  if (args[0] == "--version") {
+    io.out << "rigcal " << RIGCAL_VERSION << '\n';
+    return kExitOk;
+  }
+  for (const Command& c : kCommands) {
+    if (args[0] == c.name) {
+      return c.run(std::vector<std::string>(args.begin() + 1, args.end()), io);
+    }
+  }
+  io.err << "rigcal: unknown command '" << args[0] << "' (see 'rigcal --help')\n";
+  return kExitUsage;
+}
+
+}  // namespace rigcal::cli

@@ -1,0 +1,51 @@
+#pragma once
+// The rigcal command line: every subcommand is a plain function registered in
+// one table (commands.cpp), so tests call them directly with an argument list
+// and capture what they print.
+//
+// Exit status: 0 success, 1 failed (bad input, a device or solver error: one
+// line on `err` says what and where), 2 usage error.
+
+#include <iosfwd>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace CLI {
+class App;
+}
+
+namespace rigcal::cli {
+
+struct Io {
+  std::ostream& out;
+  std::ostream& err;
+};
+
+using CommandFn = int (*)(const std::vector<std::string>& args, Io io);
+
+struct Command {
+  std::string_view name;
+  std::string_view summary;
+  CommandFn run;
+};
+
+std::span<const Command> Commands();
+
+// Runs `rigcal ARGS...` (ARGS without the program name).
+int RunRigcal(const std::vector<std::string>& args, Io io);
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailed = 1;
+inline constexpr int kExitUsage = 2;
+
+// Parses `args` into `app`. Returns true when the command should run; false
+// when it is done, with *exit_code set: 0 after --help, 2 after a usage error
+// (one line on io.err).
+bool ParseCommandLine(CLI::App& app, const std::vector<std::string>& args, Io io, int* exit_code);
+
+// The subcommands (one file each).
+int RunFieldCommand(const std::vector<std::string>& args, Io io);
+
+}  // namespace rigcal::cli
