@@ -1,1 +1,220 @@
+#include "calib/field/field.h"
 
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace rigcal {
+namespace {
+
+constexpr const char* kHeader = "code,kind,internal,x_mm,y_mm,z_mm,sigma_mm,nx,ny,nz,ux,uy,uz\n";
+
+TEST(ExternalCode, FormatAndParse) {
+  EXPECT_EQ(FormatExternalCode(MakeExternalCode(10, 3)), "0A03");
+  EXPECT_EQ(FormatExternalCode(0xFFFF), "FFFF");
+  EXPECT_EQ(ExternalCodeColumn(0x0A03), 10);
+  EXPECT_EQ(ExternalCodeRow(0x0A03), 3);
+  EXPECT_EQ(ParseExternalCode("0A03"), 0x0A03);
+  EXPECT_EQ(ParseExternalCode("0a03"), 0x0A03);
+  EXPECT_FALSE(ParseExternalCode("A03"));
+  EXPECT_FALSE(ParseExternalCode("0A03F"));
+  EXPECT_FALSE(ParseExternalCode("0G03"));
+  EXPECT_FALSE(ParseExternalCode(""));
+}
+
+TEST(FieldFile, ParsesAGoodFile) {
+  const std::string text = std::string(
+                               "# a small field\n"
+                               "# pitch_mm=100\n"
+                               "# coded_radius_mm=25\n"
+                               "# common_side_mm=40\n"
+                               "# surveyed_by=someone\n") +
+                           kHeader +
+                           "0101,coded,17,,,,,0,0,1,1,0,0\n"
+                           "0102,common,,0,100,0,0.05,0,0,1,1,0,0\n"
+                           "\n"
+                           "0A03,common,,1000.5,300,-2.25,,,,,,,\n"
+                           "0204,coded,63,200,400,0,,,,,,,\n";
+  const auto field = ParseField(text, "field.csv");
+  ASSERT_TRUE(field.ok()) << field.error();
+  ASSERT_EQ(field->markers.size(), 4u);
+  EXPECT_EQ(field->pitch_mm, 100.0);
+  EXPECT_EQ(field->coded_radius_mm, 25.0);
+  EXPECT_EQ(field->common_side_mm, 40.0);
+  const FieldMarker* coded = field->FindByInternal(17);
+  ASSERT_NE(coded, nullptr);
+  EXPECT_EQ(coded->code, 0x0101);
+  EXPECT_EQ(coded->kind, MarkerKind::kCoded);
+  EXPECT_FALSE(coded->position);
+  ASSERT_TRUE(coded->normal);
+  EXPECT_EQ(*coded->normal, Eigen::Vector3d(0, 0, 1));
+  const FieldMarker* common = field->FindByCode(0x0A03);
+  ASSERT_NE(common, nullptr);
+  EXPECT_EQ(*common->position, Eigen::Vector3d(1000.5, 300, -2.25));
+  EXPECT_FALSE(common->sigma_mm);
+  EXPECT_EQ(field->FindByCode(0x0102)->sigma_mm, 0.05);
+  EXPECT_TRUE(field->FindByInternal(63)->position);
+  EXPECT_EQ(field->FindByCode(0x7777), nullptr);
+}
+
+TEST(FieldFile, ColumnsInAnyOrderUnknownOnesIgnoredCrlfAndBom) {
+  const std::string text =
+      "\xEF\xBB\xBF"
+      "z_mm,note,kind,y_mm,code,x_mm,internal\r\n"
+      "3,\"hello, world\",common,2,0101,1,\r\n"
+      ",x,coded,,0202,,5\r\n";
+  const auto field = ParseField(text, "f.csv");
+  ASSERT_TRUE(field.ok()) << field.error();
+  EXPECT_EQ(*field->FindByCode(0x0101)->position, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(field->FindByCode(0x0202)->internal, 5);
+}
+
+TEST(FieldFile, WriteThenReadRoundTrips) {
+  Field field;
+  field.pitch_mm = 120.0;
+  field.coded_radius_mm = 30.0;
+  field.common_side_mm = 48.0;
+  FieldMarker a;
+  a.code = MakeExternalCode(3, 4);
+  a.position = Eigen::Vector3d(0.1 + 0.2, -1.0 / 3.0, 1e-7);
+  a.sigma_mm = 0.3;
+  a.normal = Eigen::Vector3d(0, 1, 0);
+  a.u_axis = Eigen::Vector3d(1, 0, 0);
+  FieldMarker b;
+  b.code = MakeExternalCode(4, 4);
+  b.kind = MarkerKind::kCoded;
+  b.internal = 42;
+  field.markers = {a, b};
+  field.Reindex();
+
+  const auto dir = std::filesystem::temp_directory_path() / "rigcal_field_roundtrip";
+  std::filesystem::create_directories(dir);
+  ASSERT_TRUE(WriteFieldFile(dir / "field.csv", field).ok());
+  const auto back = ReadFieldFile(dir / "field.csv");
+  ASSERT_TRUE(back.ok()) << back.error();
+  ASSERT_EQ(back->markers.size(), 2u);
+  EXPECT_EQ(back->pitch_mm, 120.0);
+  EXPECT_EQ(*back->markers[0].position, *a.position);  // exact: shortest round-trip digits
+  EXPECT_EQ(back->markers[0].sigma_mm, 0.3);
+  EXPECT_EQ(*back->markers[0].u_axis, *a.u_axis);
+  EXPECT_EQ(back->FindByInternal(42)->code, b.code);
+  EXPECT_FALSE(back->FindByInternal(42)->position);
+  std::filesystem::remove_all(dir);
+}
+
+// Every rule of formats.md: the file is rejected with one line that names
+// the file, the line and the problem.
+struct BadFile {
+  const char* name;
+  std::string text;
+  std::string expected_location;  // "bad.csv:<line>:" or "bad.csv:"
+  std::string expected_problem;
+};
+
+class FieldFileRule : public ::testing::TestWithParam<BadFile> {};
+
+TEST_P(FieldFileRule, RejectedWithOneLineNamingFileLineAndProblem) {
+  const BadFile& bad = GetParam();
+  const auto field = ParseField(bad.text, "bad.csv");
+  ASSERT_FALSE(field.ok()) << bad.name;
+  const std::string& message = field.error();
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  EXPECT_EQ(message.rfind(bad.expected_location, 0), 0u) << message;
+  EXPECT_NE(message.find(bad.expected_problem), std::string::npos) << message;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Rules, FieldFileRule,
+    ::testing::Values(
+        BadFile{"Empty", "", "bad.csv:", "no header"},
+        BadFile{"OnlyComments", "# pitch_mm=100\n# nothing else\n", "bad.csv:", "no header"},
+        BadFile{"NoMarkers", kHeader, "bad.csv:", "no markers"},
+        BadFile{"MissingCodeColumn", "kind,x_mm,y_mm,z_mm\ncommon,0,0,0\n", "bad.csv:1:",
+                "required column 'code'"},
+        BadFile{"MissingKindColumn", "code,x_mm,y_mm,z_mm\n0101,0,0,0\n", "bad.csv:1:",
+                "required column 'kind'"},
+        BadFile{"DuplicateColumn", "code,kind,x_mm,x_mm,y_mm,z_mm\n", "bad.csv:1:",
+                "'x_mm' twice"},
+        BadFile{"WrongFieldCount", std::string(kHeader) + "0101,common,,1,2,3\n", "bad.csv:2:",
+                "6 fields, but the header has 13"},
+        BadFile{"UnterminatedQuote", "code,kind,x_mm,y_mm,z_mm\n\"0101,common,1,2,3\n",
+                "bad.csv:2:", "unterminated quote"},
+        BadFile{"CodeNotHex", "code,kind,x_mm,y_mm,z_mm\n01G1,common,1,2,3\n", "bad.csv:2:",
+                "code '01G1' is not four hex digits"},
+        BadFile{"CodeTooShort", "code,kind,x_mm,y_mm,z_mm\n101,common,1,2,3\n", "bad.csv:2:",
+                "code '101'"},
+        BadFile{"UnknownKind", "code,kind,x_mm,y_mm,z_mm\n0101,special,1,2,3\n", "bad.csv:2:",
+                "kind 'special' is neither"},
+        BadFile{"CodedWithoutInternal", "code,kind,internal\n0101,coded,\n", "bad.csv:2:",
+                "coded marker 0101 has no internal code"},
+        BadFile{"CodedWithoutInternalColumn", "code,kind\n0101,coded\n", "bad.csv:2:",
+                "no internal code"},
+        BadFile{"InternalOutOfRange", "code,kind,internal\n0101,coded,64\n", "bad.csv:2:",
+                "internal code '64' is not an integer in 0-63"},
+        BadFile{"InternalNegative", "code,kind,internal\n0101,coded,-1\n", "bad.csv:2:",
+                "internal code '-1'"},
+        BadFile{"InternalNotAnInteger", "code,kind,internal\n0101,coded,2.5\n", "bad.csv:2:",
+                "internal code '2.5'"},
+        BadFile{"CommonWithoutCoordinates", "code,kind,x_mm,y_mm,z_mm\n0101,common,,,\n",
+                "bad.csv:2:", "common marker 0101 has no x_mm, y_mm, z_mm"},
+        BadFile{"CommonWithoutCoordinateColumns", "code,kind\n0101,common\n", "bad.csv:2:",
+                "has no x_mm"},
+        BadFile{"PartialCoordinates", "code,kind,x_mm,y_mm,z_mm\n0101,common,1,,3\n",
+                "bad.csv:2:", "x_mm, y_mm, z_mm must be given together"},
+        BadFile{"CoordinateNotANumber", "code,kind,x_mm,y_mm,z_mm\n0101,common,1,abc,3\n",
+                "bad.csv:2:", "y_mm 'abc' is not a number"},
+        BadFile{"CoordinateTrailingGarbage", "code,kind,x_mm,y_mm,z_mm\n0101,common,1,2mm,3\n",
+                "bad.csv:2:", "y_mm '2mm'"},
+        BadFile{"CoordinateNotFinite", "code,kind,x_mm,y_mm,z_mm\n0101,common,1,2,inf\n",
+                "bad.csv:2:", "z_mm 'inf'"},
+        BadFile{"SigmaNotPositive", "code,kind,x_mm,y_mm,z_mm,sigma_mm\n0101,common,1,2,3,0\n",
+                "bad.csv:2:", "sigma_mm '0' is not a positive number"},
+        BadFile{"SigmaNotANumber", "code,kind,x_mm,y_mm,z_mm,sigma_mm\n0101,common,1,2,3,x\n",
+                "bad.csv:2:", "sigma_mm 'x'"},
+        BadFile{"NormalNotUnit", "code,kind,x_mm,y_mm,z_mm,nx,ny,nz\n0101,common,1,2,3,0,0,2\n",
+                "bad.csv:2:", "normal (nx, ny, nz) has length 2"},
+        BadFile{"NormalPartial", "code,kind,x_mm,y_mm,z_mm,nx,ny,nz\n0101,common,1,2,3,0,,1\n",
+                "bad.csv:2:", "nx, ny, nz must be given together"},
+        BadFile{"UAxisNotUnit", "code,kind,x_mm,y_mm,z_mm,ux,uy,uz\n0101,common,1,2,3,0.5,0,0\n",
+                "bad.csv:2:", "u axis (ux, uy, uz) has length 0.5"},
+        BadFile{"UAxisNotPerpendicular",
+                "code,kind,x_mm,y_mm,z_mm,nx,ny,nz,ux,uy,uz\n0101,common,1,2,3,0,0,1,0,0.6,0.8\n",
+                "bad.csv:2:", "not perpendicular to the normal"},
+        BadFile{"DuplicateCode",
+                "code,kind,x_mm,y_mm,z_mm\n0101,common,1,2,3\n0102,common,1,2,3\n0101,common,4,5,6\n",
+                "bad.csv:4:", "code 0101 repeats the marker of line 2"},
+        BadFile{"DuplicateCodeDifferentCase",
+                "code,kind,x_mm,y_mm,z_mm\n0A01,common,1,2,3\n0a01,common,4,5,6\n", "bad.csv:3:",
+                "code 0A01 repeats"},
+        BadFile{"DuplicateInternal", "code,kind,internal\n0101,coded,7\n0102,coded,7\n",
+                "bad.csv:3:", "internal code 7 repeats the coded marker of line 2"},
+        BadFile{"PitchNotANumber", std::string("# pitch_mm=ten\n") + kHeader, "bad.csv:1:",
+                "pitch_mm 'ten' is not a positive number"},
+        BadFile{"RadiusNotPositive", std::string("# x\n# coded_radius_mm=-3\n") + kHeader,
+                "bad.csv:2:", "coded_radius_mm '-3'"},
+        BadFile{"SideEmpty", std::string("# common_side_mm=\n") + kHeader, "bad.csv:1:",
+                "common_side_mm ''"}),
+    [](const ::testing::TestParamInfo<BadFile>& param_info) {
+      return std::string(param_info.param.name);
+    });
+
+TEST(FieldFile, UnreadableFileIsNamed) {
+  const auto field = ReadFieldFile("/nonexistent/dir/field.csv");
+  ASSERT_FALSE(field.ok());
+  EXPECT_EQ(field.error().rfind("/nonexistent/dir/field.csv: cannot open", 0), 0u)
+      << field.error();
+}
+
+TEST(FieldFile, ReadErrorsNameThePathGiven) {
+  const auto dir = std::filesystem::temp_directory_path() / "rigcal_field_bad";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "broken.csv") << "code,kind,x_mm,y_mm,z_mm\n# comment\n0101,common,1,2\n";
+  const auto field = ReadFieldFile(dir / "broken.csv");
+  ASSERT_FALSE(field.ok());
+  EXPECT_EQ(field.error().rfind((dir / "broken.csv").string() + ":3:", 0), 0u) << field.error();
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rigcal
