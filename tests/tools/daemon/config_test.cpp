@@ -1,0 +1,108 @@
+#include "tools/daemon/config.h"
+
+#include <gtest/gtest.h>
+
+namespace rigcal::daemon {
+namespace {
+
+constexpr const char* kGood = R"(# rig in the lab
+[daemon]
+field = /etc/rigcal/field.csv
+output = /srv/sessions      # where epochs go
+trigger = interval
+interval_s = 2.5
+calibrate_after = 40
+pixel_size_mm = 0.0025
+
+[camera 1]
+id = pci-0000:00:14.0-usb-0:1.2:1.0
+format = YUYV
+width = 1280
+height = 720
+fps = 15
+
+[camera 0]
+id = pci-0000:00:14.0-usb-0:1.1:1.0
+exposure_us = 8000
+power_line_hz = 50
+)";
+
+TEST(DaemonConfig, ParsesAGoodFile) {
+  const auto config = ParseDaemonConfig(kGood, "rigcald.conf");
+  ASSERT_TRUE(config.ok()) << config.error();
+  EXPECT_EQ(config->field, "/etc/rigcal/field.csv");
+  EXPECT_EQ(config->output, "/srv/sessions");
+  EXPECT_EQ(config->trigger, TriggerMode::kInterval);
+  EXPECT_DOUBLE_EQ(config->interval_s, 2.5);
+  EXPECT_EQ(config->calibrate_after, 40);
+  ASSERT_EQ(config->cameras.size(), 2u);
+  EXPECT_EQ(config->cameras[0].index, 0);
+  EXPECT_EQ(config->cameras[0].pixel_format, "MJPG");
+  EXPECT_EQ(config->cameras[0].exposure_us, 8000);
+  EXPECT_EQ(config->cameras[0].power_line_hz, 50);
+  EXPECT_EQ(config->cameras[1].pixel_format, "YUYV");
+  EXPECT_EQ(config->cameras[1].width, 1280);
+  EXPECT_DOUBLE_EQ(config->cameras[1].fps, 15.0);
+  EXPECT_FALSE(config->cameras[1].exposure_us);
+}
+
+struct BadConfig {
+  const char* name;
+  std::string text;
+  std::string expected;
+};
+
+class DaemonConfigRule : public ::testing::TestWithParam<BadConfig> {};
+
+TEST_P(DaemonConfigRule, RejectedWithOneLineNamingWhereAndWhat) {
+  const auto config = ParseDaemonConfig(GetParam().text, "rigcald.conf");
+  ASSERT_FALSE(config.ok());
+  EXPECT_EQ(config.error().find('\n'), std::string::npos);
+  EXPECT_EQ(config.error().rfind(GetParam().expected, 0), 0u) << config.error();
+}
+
+const std::string kDaemon = "[daemon]\nfield = f.csv\n";
+const std::string kCam0 = "[camera 0]\nid = a\n";
+
+INSTANTIATE_TEST_SUITE_P(
+    Rules, DaemonConfigRule,
+    ::testing::Values(
+        BadConfig{"Empty", "", "rigcald.conf: no [daemon] section"},
+        BadConfig{"NoField", "[daemon]\n" + kCam0, "rigcald.conf: [daemon] lacks 'field'"},
+        BadConfig{"NoCamera", kDaemon, "rigcald.conf: no [camera N] section"},
+        BadConfig{"UnknownKey", kDaemon + "fsp = 3\n" + kCam0,
+                  "rigcald.conf:3: unknown key 'fsp' in [daemon]"},
+        BadConfig{"UnknownCameraKey", kDaemon + kCam0 + "fsp = 3\n",
+                  "rigcald.conf:5: unknown key 'fsp' in [camera 0]"},
+        BadConfig{"BadTrigger", kDaemon + "trigger = sometimes\n" + kCam0,
+                  "rigcald.conf:3: trigger 'sometimes' is not manual, interval or still"},
+        BadConfig{"BadNumber", kDaemon + kCam0 + "fps = fast\n",
+                  "rigcald.conf:5: fps 'fast' is not a number"},
+        BadConfig{"OutOfRange", kDaemon + kCam0 + "width = 3\n",
+                  "rigcald.conf:5: width 3 is outside 16-16384"},
+        BadConfig{"BadFormat", kDaemon + kCam0 + "format = H264\n",
+                  "rigcald.conf:5: format 'H264' is not MJPG, YUYV or GREY"},
+        BadConfig{"BadPowerLine", kDaemon + kCam0 + "power_line_hz = 55\n",
+                  "rigcald.conf:5: power_line_hz 55 is not 0, 50 or 60"},
+        BadConfig{"TwiceKey", kDaemon + "field = g.csv\n" + kCam0,
+                  "rigcald.conf:3: 'field' given twice"},
+        BadConfig{"TwiceCamera", kDaemon + kCam0 + kCam0,
+                  "rigcald.conf:5: [camera 0] repeats the section of line 3"},
+        BadConfig{"UnknownSection", kDaemon + "[cameras]\n",
+                  "rigcald.conf:3: unknown section [cameras]"},
+        BadConfig{"NotKeyValue", kDaemon + "just words\n", "rigcald.conf:3: 'just words' is not"},
+        BadConfig{"KeyOutsideSection", "field = x\n", "rigcald.conf:1: key before any [section]"},
+        BadConfig{"GapInIndices", kDaemon + kCam0 + "[camera 2]\nid = b\n",
+                  "rigcald.conf: cameras must be numbered 0..1 without gaps; [camera 1] is missing"},
+        BadConfig{"CameraWithoutId", kDaemon + "[camera 0]\nfps = 5\n",
+                  "rigcald.conf: [camera 0] lacks 'id'"},
+        BadConfig{"SameIdTwice", kDaemon + kCam0 + "[camera 1]\nid = a\n",
+                  "rigcald.conf: [camera 1] has the id 'a' of another camera"},
+        BadConfig{"MasterOutOfRange", kDaemon + "master = 3\n" + kCam0,
+                  "rigcald.conf: master 3 is not one of the 1 cameras"}),
+    [](const ::testing::TestParamInfo<BadConfig>& param_info) {
+      return std::string(param_info.param.name);
+    });
+
+}  // namespace
+}  // namespace rigcal::daemon

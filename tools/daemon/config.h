@@ -1,0 +1,76 @@
+#pragma once
+// rigcald's configuration file.
+//
+// An INI file: `key = value` lines under `[daemon]` and one `[camera N]`
+// section per camera (N = the camera's index in the rig, 0-based). `#` and
+// `;` start comments. Example:
+//
+//   [daemon]
+//   field = /etc/rigcal/field.csv
+//   output = /var/lib/rigcal/sessions
+//   calibration = /var/lib/rigcal/calibration
+//   socket = /run/rigcal/control.sock
+//   trigger = still            # manual | interval | still
+//   interval_s = 5             # trigger = interval
+//   still_s = 1.5              # trigger = still: how long every camera must see a still scene
+//   calibrate_after = 40       # epochs; 0 = only on request
+//   pixel_size_mm = 0.0025
+//
+//   [camera 0]
+//   id = pci-0000:00:14.0-usb-0:1.1:1.0   # /dev/v4l/by-path name, or a device path
+//   format = MJPG                         # MJPG | YUYV | GREY
+//   width = 1920
+//   height = 1080
+//   fps = 30
+//   exposure_us = 8000                    # manual exposure; absent = the camera's auto
+//
+// Errors read "<file>:<line>: <what>", or "<file>: <what>" for what is missing.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "util/expected.h"
+
+namespace rigcal::daemon {
+
+enum class TriggerMode { kManual, kInterval, kStill };
+
+struct CameraConfig {
+  int index = 0;
+  std::string id;                   // stable id (by-path name) or a device path
+  std::string pixel_format = "MJPG";
+  int width = 1920;
+  int height = 1080;
+  double fps = 30.0;
+  std::optional<int> exposure_us;   // manual exposure time
+  std::optional<int> gain;
+  std::optional<int> focus;         // manual focus (absolute), autofocus off
+  std::optional<int> white_balance_k;
+  std::optional<int> power_line_hz; // 0 (off), 50 or 60
+  std::optional<double> pixel_size_mm;  // overrides [daemon] pixel_size_mm
+};
+
+struct DaemonConfig {
+  std::filesystem::path field;
+  std::filesystem::path output = "/var/lib/rigcal/sessions";
+  std::filesystem::path calibration = "/var/lib/rigcal/calibration";
+  std::filesystem::path socket = "/run/rigcal/control.sock";
+  TriggerMode trigger = TriggerMode::kManual;
+  double interval_s = 5.0;
+  double still_s = 1.5;
+  int calibrate_after = 0;
+  int workers = 0;          // decoding threads; 0 = one per core
+  int master = 0;
+  double pixel_size_mm = 0.0;  // 0 = unknown (image-plane units are pixels)
+  double sync_tolerance_ms = 0.0;  // 0 = half a frame period
+  std::vector<CameraConfig> cameras;  // sorted by index, indices 0..m-1
+};
+
+Expected<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::string& source);
+Expected<DaemonConfig> ReadDaemonConfig(const std::filesystem::path& path);
+
+std::string_view TriggerModeName(TriggerMode mode);
+
+}  // namespace rigcal::daemon
