@@ -11,6 +11,8 @@ namespace {
 
 constexpr std::array kCommands = {
     Command{"field", "check a field file and summarise it", &RunFieldCommand},
+    Command{"status", "show the state of a running rigcald", &RunStatusCommand},
+    Command{"trigger", "ask a running rigcald to capture an epoch now", &RunTriggerCommand},
 };
 
 void PrintUsage(std::ostream& out) {

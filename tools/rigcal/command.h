@@ -47,5 +47,7 @@ bool ParseCommandLine(CLI::App& app, const std::vector<std::string>& args, Io io
 
 // The subcommands (one file each).
 int RunFieldCommand(const std::vector<std::string>& args, Io io);
+int RunStatusCommand(const std::vector<std::string>& args, Io io);
+int RunTriggerCommand(const std::vector<std::string>& args, Io io);
 
 }  // namespace rigcal::cli

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <unistd.h>
+
 namespace rigcal::cli {
 namespace {
 
@@ -72,6 +74,44 @@ TEST(FieldCommand, SummarisesAGoodFileAndRejectsABadOne) {
   EXPECT_EQ(r.status, kExitFailed);
   EXPECT_NE(r.err.find("bad.csv:2:"), std::string::npos) << r.err;
   std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rigcal::cli
+
+#include "tools/daemon/control_socket.h"
+
+namespace rigcal::cli {
+namespace {
+
+TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("rigcal_cli_status_" + std::to_string(::getpid()) + ".sock");
+  auto server = daemon::ControlServer::Listen(path, [](const std::string& command) {
+    if (command == "trigger") return std::string(R"({"ok":true,"epoch":"e0003","cameras":8})");
+    return std::string(
+        R"({"ok":true,"state":"capturing","trigger":"still","session":"s1","epochs":3,)"
+        R"("target_epochs":40,"cameras":[{"index":0,"state":"streaming","fps":29.97,)"
+        R"("drops":1,"errors":0,"markers":93,"coded":5,"id":"usb-0:1.1"},)"
+        R"({"index":1,"state":"lost","fps":0,"drops":0,"errors":2,"markers":0,"coded":0,"id":"usb-0:1.2"}]})");
+  });
+  ASSERT_TRUE(server.ok()) << server.error();
+  CliRun r = Rigcal({"status", "--socket", path.string()});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("epochs 3 stored of 40"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("streaming"), std::string::npos);
+  EXPECT_NE(r.out.find("lost"), std::string::npos);
+  EXPECT_NE(r.out.find("30.0"), std::string::npos);
+  r = Rigcal({"trigger", "--socket", path.string()});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("epoch e0003 captured with 8 cameras"), std::string::npos) << r.out;
+}
+
+TEST(DaemonCommands, NoDaemonIsOneClearLine) {
+  const CliRun r = Rigcal({"status", "--socket", "/nonexistent/rigcal.sock"});
+  EXPECT_EQ(r.status, kExitFailed);
+  EXPECT_NE(r.err.find("rigcald is not running"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
 }
 
 }  // namespace

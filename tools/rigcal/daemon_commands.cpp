@@ -1,0 +1,95 @@
+// `rigcal status` and `rigcal trigger`: talk to a running rigcald over its
+// control socket.
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <ostream>
+
+#include "tools/daemon/control_socket.h"
+#include "tools/rigcal/command.h"
+
+namespace rigcal::cli {
+namespace {
+
+constexpr const char* kDefaultSocket = "/run/rigcal/control.sock";
+
+// Sends `command`; on success returns the parsed reply, else prints one line.
+bool Ask(const std::string& socket, const std::string& command, Io io, nlohmann::json* reply) {
+  const auto line = daemon::SendControlCommand(socket, command);
+  if (!line.ok()) {
+    io.err << "rigcal: " << line.error() << '\n';
+    return false;
+  }
+  *reply = nlohmann::json::parse(*line, nullptr, /*allow_exceptions=*/false);
+  if (reply->is_discarded() || !reply->is_object()) {
+    io.err << "rigcal: " << socket << ": the daemon's reply is not JSON: " << *line << '\n';
+    return false;
+  }
+  if (!reply->value("ok", false)) {
+    io.err << "rigcal: rigcald: " << reply->value("error", std::string("command failed")) << '\n';
+    return false;
+  }
+  return true;
+}
+
+void PrintStatus(const nlohmann::json& s, std::ostream& out) {
+  out << fmt::format("rigcald {}  trigger {}  session {}\n", s.value("state", "?"),
+                     s.value("trigger", "?"), s.value("session", "-"));
+  out << fmt::format("epochs {} stored", s.value("epochs", 0));
+  if (s.value("target_epochs", 0) > 0) out << fmt::format(" of {}", s.value("target_epochs", 0));
+  out << '\n';
+  if (s.contains("calibration") && s["calibration"].is_object()) {
+    const auto& c = s["calibration"];
+    out << fmt::format("calibration {}", c.value("state", "?"));
+    if (c.contains("sigma0_px")) out << fmt::format("  sigma0 {:.3f} px", c.value("sigma0_px", 0.0));
+    if (c.contains("result")) out << "  " << c.value("result", "");
+    if (c.contains("message")) out << "  " << c.value("message", "");
+    out << '\n';
+  }
+  out << fmt::format("{:>3}  {:<10} {:>6} {:>6} {:>6} {:>8} {:>6}  {}\n", "cam", "state", "fps",
+                     "drops", "errors", "markers", "coded", "id");
+  for (const auto& cam : s.value("cameras", nlohmann::json::array())) {
+    out << fmt::format("{:>3}  {:<10} {:>6.1f} {:>6} {:>6} {:>8} {:>6}  {}\n",
+                       cam.value("index", -1), cam.value("state", "?"), cam.value("fps", 0.0),
+                       cam.value("drops", 0), cam.value("errors", 0), cam.value("markers", 0),
+                       cam.value("coded", 0), cam.value("id", ""));
+  }
+}
+
+}  // namespace
+
+int RunStatusCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app("Shows the state of a running rigcald: per camera state, fps, drops, markers.",
+               "status");
+  std::string socket = kDefaultSocket;
+  bool json = false;
+  app.add_option("--socket", socket, "rigcald's control socket")->capture_default_str();
+  app.add_flag("--json", json, "print the daemon's JSON reply as it is");
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  nlohmann::json reply;
+  if (!Ask(socket, "status", io, &reply)) return kExitFailed;
+  if (json) {
+    io.out << reply.dump(2) << '\n';
+  } else {
+    PrintStatus(reply, io.out);
+  }
+  return kExitOk;
+}
+
+int RunTriggerCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app("Asks a running rigcald to capture one epoch now.", "trigger");
+  std::string socket = kDefaultSocket;
+  app.add_option("--socket", socket, "rigcald's control socket")->capture_default_str();
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  nlohmann::json reply;
+  if (!Ask(socket, "trigger", io, &reply)) return kExitFailed;
+  io.out << "epoch " << reply.value("epoch", std::string("?")) << " captured with "
+         << reply.value("cameras", 0) << " cameras\n";
+  return kExitOk;
+}
+
+}  // namespace rigcal::cli
