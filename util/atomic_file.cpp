@@ -1,6 +1,8 @@
 #include "util/atomic_file.h"
 
 #include <fcntl.h>
+#include <stdio.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -44,7 +46,7 @@ Status WriteFileAtomically(const std::filesystem::path& path, std::span<const st
   auto fail = [&](const std::string& what, int err) -> Status {
     ::close(fd);
     ::unlink(tmp.c_str());
-    return MakeError(path.string() + ": " + what + ": " + ErrnoText(err));
+    return MakeError(path.string() + ": " + what + ": " + ErrnoText(err), err);
   };
 
   const std::byte* data = bytes.data();
@@ -75,6 +77,81 @@ Status WriteFileAtomically(const std::filesystem::path& path, std::span<const st
 Status WriteFileAtomically(const std::filesystem::path& path, std::string_view text) {
   return WriteFileAtomically(
       path, std::span<const std::byte>(reinterpret_cast<const std::byte*>(text.data()), text.size()));
+}
+
+Status WriteDirectoryAtomically(const std::filesystem::path& parent, const std::string& name,
+                                const std::vector<NamedBytes>& files) {
+  namespace fs = std::filesystem;
+  const fs::path final_dir = parent / name;
+  std::error_code ec;
+  if (fs::exists(final_dir, ec)) {
+    return MakeError(final_dir.string() + ": exists already; not overwriting it");
+  }
+  const fs::path tmp = TemporaryBeside(final_dir);
+  if (::mkdir(tmp.c_str(), 0755) != 0) {
+    const int err = errno;
+    return MakeError(tmp.string() + ": cannot create: " + ErrnoText(err), err);
+  }
+  auto fail = [&](const std::string& what, int err = 0) -> Status {
+    std::error_code ignored;
+    fs::remove_all(tmp, ignored);
+    return MakeError(what, err);
+  };
+  for (const NamedBytes& file : files) {
+    if (file.name.empty() || file.name.find('/') != std::string::npos) {
+      return fail(final_dir.string() + ": bad file name '" + file.name + "'");
+    }
+    const fs::path path = tmp / file.name;
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0) {
+      const int err = errno;
+      return fail(final_dir.string() + "/" + file.name + ": " + ErrnoText(err), err);
+    }
+    const std::byte* data = file.bytes.data();
+    size_t left = file.bytes.size();
+    int err = 0;
+    while (left > 0 && err == 0) {
+      const ssize_t n = ::write(fd, data, left);
+      if (n < 0) {
+        if (errno != EINTR) err = errno;
+        continue;
+      }
+      data += n;
+      left -= static_cast<size_t>(n);
+    }
+    if (err == 0 && ::fsync(fd) != 0) err = errno;
+    if (::close(fd) != 0 && err == 0) err = errno;
+    if (err != 0) return fail(final_dir.string() + "/" + file.name + ": " + ErrnoText(err), err);
+  }
+  if (auto st = FsyncPath(tmp); !st.ok()) return fail(st.error());
+  // rename() of a directory onto an existing one succeeds when the target is
+  // empty; RENAME_NOREPLACE keeps a concurrent writer's epoch intact.
+  if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, final_dir.c_str(), RENAME_NOREPLACE) != 0) {
+    const int err = errno;
+    return fail(final_dir.string() + ": " +
+                    (err == EEXIST ? std::string("exists already; not overwriting it")
+                                   : ErrnoText(err)),
+                err);
+  }
+  return FsyncPath(parent);
+}
+
+bool IsAtomicTemporaryName(const std::string& name) {
+  return !name.empty() && name[0] == '.' && name.find(".tmp.") != std::string::npos;
+}
+
+int RemoveStaleTemporaries(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  int removed = 0;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (IsAtomicTemporaryName(entry.path().filename().string())) {
+      std::error_code rm;
+      fs::remove_all(entry.path(), rm);
+      if (!rm) ++removed;
+    }
+  }
+  return removed;
 }
 
 Expected<std::string> ReadFile(const std::filesystem::path& path) {

@@ -12,9 +12,12 @@ namespace rigcal {
 
 struct Error {
   std::string message;
+  int code = 0;  // errno where a system call failed, else 0
 };
 
-inline Error MakeError(std::string message) { return Error{std::move(message)}; }
+inline Error MakeError(std::string message, int code = 0) {
+  return Error{std::move(message), code};
+}
 
 template <typename T>
 class [[nodiscard]] Expected {
@@ -45,6 +48,11 @@ class [[nodiscard]] Expected {
   const std::string& error() const {
     assert(!ok());
     return std::get<1>(storage_).message;
+  }
+  // The errno behind the error, 0 when none.
+  int error_code() const {
+    assert(!ok());
+    return std::get<1>(storage_).code;
   }
 
  private:

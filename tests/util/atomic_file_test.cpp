@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 namespace rigcal {
 namespace {
@@ -52,6 +53,56 @@ TEST_F(AtomicFileTest, ReadingAMissingFileNamesIt) {
   ASSERT_FALSE(text.ok());
   EXPECT_NE(text.error().find("missing.csv"), std::string::npos);
   EXPECT_NE(text.error().find("No such file"), std::string::npos) << text.error();
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+std::span<const std::byte> Bytes(const std::string& s) {
+  return {reinterpret_cast<const std::byte*>(s.data()), s.size()};
+}
+
+TEST_F(AtomicFileTest, PublishesADirectoryWhole) {
+  const std::string a = "jpeg bytes", b = "{\"format\":\"rigcal.epoch/1\"}";
+  ASSERT_TRUE(WriteDirectoryAtomically(dir_, "e0001", {{"cam0.jpg", Bytes(a)}, {"epoch.json", Bytes(b)}}).ok());
+  EXPECT_EQ(*ReadFile(dir_ / "e0001" / "cam0.jpg"), a);
+  EXPECT_EQ(*ReadFile(dir_ / "e0001" / "epoch.json"), b);
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++entries;
+  EXPECT_EQ(entries, 1);
+}
+
+TEST_F(AtomicFileTest, NeverOverwritesAPublishedDirectory) {
+  const std::string first = "first", second = "second";
+  ASSERT_TRUE(WriteDirectoryAtomically(dir_, "e0001", {{"cam0.jpg", Bytes(first)}}).ok());
+  const Status st = WriteDirectoryAtomically(dir_, "e0001", {{"cam0.jpg", Bytes(second)}});
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().find("not overwriting"), std::string::npos) << st.error();
+  EXPECT_EQ(*ReadFile(dir_ / "e0001" / "cam0.jpg"), first);
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++entries;
+  EXPECT_EQ(entries, 1);
+}
+
+TEST_F(AtomicFileTest, BadFileNameLeavesNothing) {
+  const std::string a = "x";
+  ASSERT_FALSE(WriteDirectoryAtomically(dir_, "e0002", {{"ok.jpg", Bytes(a)}, {"../evil", Bytes(a)}}).ok());
+  EXPECT_TRUE(fs::is_empty(dir_));
+}
+
+TEST_F(AtomicFileTest, StaleTemporariesAreRecognisedAndRemoved) {
+  fs::create_directories(dir_ / ".e0003.tmp.12ab");
+  std::ofstream(dir_ / ".field.csv.tmp.99") << "half";
+  fs::create_directories(dir_ / "e0001");
+  EXPECT_TRUE(IsAtomicTemporaryName(".e0003.tmp.12ab"));
+  EXPECT_FALSE(IsAtomicTemporaryName("e0001"));
+  EXPECT_FALSE(IsAtomicTemporaryName(".hidden"));
+  EXPECT_EQ(RemoveStaleTemporaries(dir_), 2);
+  EXPECT_TRUE(fs::exists(dir_ / "e0001"));
+  EXPECT_FALSE(fs::exists(dir_ / ".e0003.tmp.12ab"));
 }
 
 }  // namespace
