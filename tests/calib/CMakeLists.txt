@@ -1,2 +1,3 @@
 add_subdirectory(model)
 add_subdirectory(field)
+add_subdirectory(sim)
