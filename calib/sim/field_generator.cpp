@@ -237,9 +237,9 @@ Expected<SimField> MakeField(const FieldOptions& options, uint64_t seed) {
 
   sim.surveyed = sim.truth;
   for (FieldMarker& m : sim.surveyed.markers) {
-    *m.position += Eigen::Vector3d(random.Normal(o.survey_sigma_mm),
-                                   random.Normal(o.survey_sigma_mm),
-                                   random.Normal(o.survey_sigma_mm));
+    *m.position +=
+        Eigen::Vector3d(random.Normal(o.survey_sigma_mm), random.Normal(o.survey_sigma_mm),
+                        random.Normal(o.survey_sigma_mm));
     if (o.survey_sigma_mm > 0.0) m.sigma_mm = o.survey_sigma_mm;
   }
   sim.surveyed.Reindex();

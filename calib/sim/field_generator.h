@@ -42,9 +42,9 @@ struct FieldOptions {
   // Walls left to right as seen from inside the room.
   std::vector<WallSpec> walls = {{12, 90.0}, {16, 90.0}, {12, 90.0}};
   int wall_rows = 9;
-  double grid_bottom_mm = 300.0;  // height of the lowest wall row's lower cell edge
+  double grid_bottom_mm = 300.0;      // height of the lowest wall row's lower cell edge
   double wall_above_grid_mm = 300.0;  // wall surface above the top row's upper cell edge
-  int reference_wall = 1;         // index into `walls`
+  int reference_wall = 1;             // index into `walls`
   double reference_distance_mm = 2600.0;
 
   // Floor rows in front of the reference wall; their row numbers continue
@@ -66,7 +66,7 @@ struct FieldOptions {
 
 // A finite plane of the field with its grid.
 struct FieldPlane {
-  std::string name;     // "wall0", ..., "floor"
+  std::string name;        // "wall0", ..., "floor"
   Eigen::Vector3d origin;  // top-left corner of the grid area (mm)
   Eigen::Vector3d u, v, n;
   double width_mm = 0.0;   // extent along u
@@ -92,8 +92,8 @@ struct FieldPlane {
 struct SimField {
   FieldOptions options;
   std::vector<FieldPlane> planes;
-  Field truth;     // exact positions, normals and u axes
-  Field surveyed;  // truth plus survey noise: what field.csv holds
+  Field truth;                       // exact positions, normals and u axes
+  Field surveyed;                    // truth plus survey noise: what field.csv holds
   std::vector<int> plane_of_marker;  // per marker of truth/surveyed (same order)
 };
 

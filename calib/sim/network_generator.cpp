@@ -36,9 +36,8 @@ Expected<std::vector<SimBatch>> MakeNetwork(const NetworkOptions& options, const
     SimBatch batch;
     batch.name = fmt::format("s{}", b + 1);
     const int stations =
-        options.min_stations +
-        static_cast<int>(random.Below(static_cast<uint64_t>(options.max_stations -
-                                                            options.min_stations + 1)));
+        options.min_stations + static_cast<int>(random.Below(static_cast<uint64_t>(
+                                   options.max_stations - options.min_stations + 1)));
     for (int s = 0; s < stations; ++s) {
       // Uniform in the disk: radius from the square root of a uniform.
       const double r = options.station_radius_mm * std::sqrt(random.Uniform());

@@ -19,7 +19,8 @@ constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -28,7 +29,8 @@ std::vector<std::string_view> SplitCommas(std::string_view line) {
   size_t start = 0;
   while (true) {
     const size_t comma = line.find(',', start);
-    out.push_back(Trim(line.substr(start, comma == std::string_view::npos ? comma : comma - start)));
+    out.push_back(
+        Trim(line.substr(start, comma == std::string_view::npos ? comma : comma - start)));
     if (comma == std::string_view::npos) return out;
     start = comma + 1;
   }
@@ -57,7 +59,8 @@ Status RigOptions::Validate() const {
   auto fail = [](const std::string& what) { return MakeError("rig options: " + what); };
   const int m = layout.empty() ? num_cameras : static_cast<int>(layout.size());
   if (m < 1) return fail("a rig needs at least one camera");
-  if (master < 0 || master >= m) return fail(fmt::format("master {} is not a camera index", master));
+  if (master < 0 || master >= m)
+    return fail(fmt::format("master {} is not a camera index", master));
   if (geometry.width < 2 || geometry.height < 2 || !(geometry.pixel_size_mm > 0.0)) {
     return fail("image geometry needs width, height >= 2 and pixel_size_mm > 0");
   }
@@ -117,8 +120,8 @@ Expected<std::vector<CameraMount>> ParseLayout(std::string_view text, const std:
       for (size_t i = 0; i < cells.size(); ++i) column[std::string(cells[i])] = i;
       for (const char* required : {"x_mm", "y_mm", "z_mm", "heading_deg", "tilt_deg"}) {
         if (!column.count(required)) {
-          return MakeError(fmt::format("{}:{}: header lacks the column '{}'", source, line_number,
-                                       required));
+          return MakeError(
+              fmt::format("{}:{}: header lacks the column '{}'", source, line_number, required));
         }
       }
       continue;
@@ -131,8 +134,8 @@ Expected<std::vector<CameraMount>> ParseLayout(std::string_view text, const std:
       }
       const auto v = ParseNumber(cells[it->second]);
       if (!v) {
-        return MakeError(fmt::format("{}:{}: '{}' is not a number: '{}'", source, line_number,
-                                     name, cells[it->second]));
+        return MakeError(fmt::format("{}:{}: '{}' is not a number: '{}'", source, line_number, name,
+                                     cells[it->second]));
       }
       return *v;
     };

@@ -31,8 +31,8 @@ struct CameraMount {
 };
 
 struct InteriorPrior {
-  double hfov_deg = 60.0;              // sets the mean principal distance
-  double f_sigma_rel = 0.01;           // relative spread of f
+  double hfov_deg = 60.0;     // sets the mean principal distance
+  double f_sigma_rel = 0.01;  // relative spread of f
   double principal_point_sigma_px = 8.0;
   double k1_mm2 = -4e-3, k1_sigma = 8e-4;  // barrel, about 3 % at the corner
   double k2_mm4 = 1.5e-4, k2_sigma = 4e-5;

@@ -71,8 +71,8 @@ Status VisibilityOptions::Validate() const {
 }
 
 Status SceneOptions::Validate() const {
-  for (const Status& s : {field.Validate(), rig.Validate(), network.Validate(),
-                          visibility.Validate()}) {
+  for (const Status& s :
+       {field.Validate(), rig.Validate(), network.Validate(), visibility.Validate()}) {
     if (!s.ok()) return s;
   }
   return OkStatus();
@@ -115,8 +115,8 @@ CameraPoints VisibleImagePoints(const SimField& field, const SimCamera& camera,
     bool ok = true;
     double size = INFINITY;
     for (size_t k = 0; k < outline.points.size() && ok; ++k) {
-      const Eigen::Vector3d xo = x + outline.points[k].x() * *m.u_axis +
-                                 outline.points[k].y() * v_axis;
+      const Eigen::Vector3d xo =
+          x + outline.points[k].x() * *m.u_axis + outline.points[k].y() * v_axis;
       Eigen::Vector2d po;
       ok = ProjectToPixel(camera.interior, g, world_from_cam, xo, &po) && inside(po);
       if (ok && outline.inscribed[k]) size = std::min(size, (po - pixel).norm());

@@ -43,8 +43,8 @@ struct VisibilityOptions {
 struct ImagePoint {
   uint16_t code = 0;  // external code
   MarkerKind kind = MarkerKind::kCommon;
-  int internal = -1;  // coded markers: 0-63
-  int marker = -1;    // index into the field's markers
+  int internal = -1;                                // coded markers: 0-63
+  int marker = -1;                                  // index into the field's markers
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // (col, row), measured (distorted)
 };
 

@@ -78,11 +78,10 @@ TEST(FieldGenerator, ColumnsRunOnAcrossFoldsAndRowsOntoTheFloor) {
   for (size_t i = 0; i < field->truth.markers.size(); ++i) {
     const FieldMarker& m = field->truth.markers[i];
     const FieldPlane& p = planes[static_cast<size_t>(field->plane_of_marker[i])];
-    EXPECT_EQ(p.MarkerAt(ExternalCodeColumn(m.code), ExternalCodeRow(m.code)),
-              static_cast<int>(i));
-    EXPECT_NEAR((*m.position - p.GridPoint(ExternalCodeColumn(m.code), ExternalCodeRow(m.code)))
-                    .norm(),
-                0.0, 1e-9);
+    EXPECT_EQ(p.MarkerAt(ExternalCodeColumn(m.code), ExternalCodeRow(m.code)), static_cast<int>(i));
+    EXPECT_NEAR(
+        (*m.position - p.GridPoint(ExternalCodeColumn(m.code), ExternalCodeRow(m.code))).norm(),
+        0.0, 1e-9);
   }
 }
 
@@ -254,7 +253,8 @@ TEST(SyntheticScene, ObservationsAreTheProjectionsOfVisibleMarkers) {
           // Back through the model: the pixel's ray passes through the marker.
           double x, y;
           ImagePlaneFromPixel(cam.geometry, p.pixel.x(), p.pixel.y(), &x, &y);
-          const Eigen::Vector3d ray = world_from_cam.rotation * RayFromMeasured(cam.interior.data(), x, y);
+          const Eigen::Vector3d ray =
+              world_from_cam.rotation * RayFromMeasured(cam.interior.data(), x, y);
           const Eigen::Vector3d to_marker = (*m.position - world_from_cam.translation).normalized();
           EXPECT_NEAR((ray - to_marker).norm(), 0.0, 1e-8);
           EXPECT_GT(m.normal->dot(world_from_cam.translation - *m.position), 0.0);
