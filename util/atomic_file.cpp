@@ -76,7 +76,8 @@ Status WriteFileAtomically(const std::filesystem::path& path, std::span<const st
 
 Status WriteFileAtomically(const std::filesystem::path& path, std::string_view text) {
   return WriteFileAtomically(
-      path, std::span<const std::byte>(reinterpret_cast<const std::byte*>(text.data()), text.size()));
+      path,
+      std::span<const std::byte>(reinterpret_cast<const std::byte*>(text.data()), text.size()));
 }
 
 Status WriteDirectoryAtomically(const std::filesystem::path& parent, const std::string& name,
@@ -128,10 +129,10 @@ Status WriteDirectoryAtomically(const std::filesystem::path& parent, const std::
   // empty; RENAME_NOREPLACE keeps a concurrent writer's epoch intact.
   if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, final_dir.c_str(), RENAME_NOREPLACE) != 0) {
     const int err = errno;
-    return fail(final_dir.string() + ": " +
-                    (err == EEXIST ? std::string("exists already; not overwriting it")
-                                   : ErrnoText(err)),
-                err);
+    return fail(
+        final_dir.string() + ": " +
+            (err == EEXIST ? std::string("exists already; not overwriting it") : ErrnoText(err)),
+        err);
   }
   return FsyncPath(parent);
 }

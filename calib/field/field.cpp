@@ -19,7 +19,8 @@ constexpr double kUnitTolerance = 1e-3;
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -79,9 +80,9 @@ std::optional<int> ParseInt(std::string_view text) {
   return value;
 }
 
-const std::array<std::string_view, 13> kColumns = {"code", "kind", "internal", "x_mm", "y_mm",
-                                                   "z_mm", "sigma_mm", "nx", "ny", "nz",
-                                                   "ux", "uy", "uz"};
+const std::array<std::string_view, 13> kColumns = {"code", "kind",     "internal", "x_mm", "y_mm",
+                                                   "z_mm", "sigma_mm", "nx",       "ny",   "nz",
+                                                   "ux",   "uy",       "uz"};
 
 class FieldParser {
  public:
@@ -112,7 +113,8 @@ class FieldParser {
       }
       if (end == text.size()) break;
     }
-    if (!have_header) return MakeError(source_ + ": no header line (expected columns code,kind,...)");
+    if (!have_header)
+      return MakeError(source_ + ": no header line (expected columns code,kind,...)");
     if (field_.markers.empty()) return MakeError(source_ + ": no markers after the header");
     field_.Reindex();
     return std::move(field_);
@@ -200,8 +202,8 @@ class FieldParser {
     std::vector<std::string> fields;
     if (!SplitCsv(line, &fields)) return Fail(line_number, "unterminated quote");
     if (fields.size() != column_count_) {
-      return Fail(line_number, fmt::format("{} fields, but the header has {}", fields.size(),
-                                           column_count_));
+      return Fail(line_number,
+                  fmt::format("{} fields, but the header has {}", fields.size(), column_count_));
     }
     FieldMarker marker;
     const std::string_view code_text = Value(fields, "code");
@@ -237,14 +239,13 @@ class FieldParser {
       marker.internal = *value;
     }
 
-    if (auto st = ParseTriple(fields, line_number, {"x_mm", "y_mm", "z_mm"}, code_name,
-                              &marker.position);
+    if (auto st =
+            ParseTriple(fields, line_number, {"x_mm", "y_mm", "z_mm"}, code_name, &marker.position);
         !st.ok()) {
       return st;
     }
     if (marker.kind == MarkerKind::kCommon && !marker.position) {
-      return Fail(line_number,
-                  fmt::format("common marker {} has no x_mm, y_mm, z_mm", code_name));
+      return Fail(line_number, fmt::format("common marker {} has no x_mm, y_mm, z_mm", code_name));
     }
 
     if (const std::string_view sigma = Value(fields, "sigma_mm"); !sigma.empty()) {

@@ -67,7 +67,9 @@ std::span<const std::byte> Bytes(const std::string& s) {
 
 TEST_F(AtomicFileTest, PublishesADirectoryWhole) {
   const std::string a = "jpeg bytes", b = "{\"format\":\"rigcal.epoch/1\"}";
-  ASSERT_TRUE(WriteDirectoryAtomically(dir_, "e0001", {{"cam0.jpg", Bytes(a)}, {"epoch.json", Bytes(b)}}).ok());
+  ASSERT_TRUE(
+      WriteDirectoryAtomically(dir_, "e0001", {{"cam0.jpg", Bytes(a)}, {"epoch.json", Bytes(b)}})
+          .ok());
   EXPECT_EQ(*ReadFile(dir_ / "e0001" / "cam0.jpg"), a);
   EXPECT_EQ(*ReadFile(dir_ / "e0001" / "epoch.json"), b);
   int entries = 0;
@@ -89,7 +91,8 @@ TEST_F(AtomicFileTest, NeverOverwritesAPublishedDirectory) {
 
 TEST_F(AtomicFileTest, BadFileNameLeavesNothing) {
   const std::string a = "x";
-  ASSERT_FALSE(WriteDirectoryAtomically(dir_, "e0002", {{"ok.jpg", Bytes(a)}, {"../evil", Bytes(a)}}).ok());
+  ASSERT_FALSE(
+      WriteDirectoryAtomically(dir_, "e0002", {{"ok.jpg", Bytes(a)}, {"../evil", Bytes(a)}}).ok());
   EXPECT_TRUE(fs::is_empty(dir_));
 }
 

@@ -60,8 +60,8 @@ class ConfigParser {
           if (ec != std::errc() || p != n.data() + n.size()) index = -1;
         }
         if (index < 0 || index > 255) {
-          return Fail(line, fmt::format("unknown section [{}] (expected [daemon] or [camera N])",
-                                        name));
+          return Fail(line,
+                      fmt::format("unknown section [{}] (expected [daemon] or [camera N])", name));
         }
         if (camera_line.count(index)) {
           return Fail(line, fmt::format("[camera {}] repeats the section of line {}", index,
@@ -100,7 +100,8 @@ class ConfigParser {
         !std::isfinite(v)) {
       return Fail(line, fmt::format("{} '{}' is not a number", key, value));
     }
-    if (v < lo || v > hi) return Fail(line, fmt::format("{} {} is outside {}-{}", key, value, lo, hi));
+    if (v < lo || v > hi)
+      return Fail(line, fmt::format("{} {} is outside {}-{}", key, value, lo, hi));
     return v;
   }
 
@@ -111,7 +112,8 @@ class ConfigParser {
     if (value.empty() || ec != std::errc() || p != value.data() + value.size()) {
       return Fail(line, fmt::format("{} '{}' is not an integer", key, value));
     }
-    if (v < lo || v > hi) return Fail(line, fmt::format("{} {} is outside {}-{}", key, value, lo, hi));
+    if (v < lo || v > hi)
+      return Fail(line, fmt::format("{} {} is outside {}-{}", key, value, lo, hi));
     return v;
   }
 
@@ -129,15 +131,20 @@ class ConfigParser {
     if (key == "calibration") return Path(line, key, value, &c.calibration);
     if (key == "socket") return Path(line, key, value, &c.socket);
     if (key == "trigger") {
-      if (value == "manual") c.trigger = TriggerMode::kManual;
-      else if (value == "interval") c.trigger = TriggerMode::kInterval;
-      else if (value == "still") c.trigger = TriggerMode::kStill;
-      else return Fail(line, fmt::format("trigger '{}' is not manual, interval or still", value));
+      if (value == "manual")
+        c.trigger = TriggerMode::kManual;
+      else if (value == "interval")
+        c.trigger = TriggerMode::kInterval;
+      else if (value == "still")
+        c.trigger = TriggerMode::kStill;
+      else
+        return Fail(line, fmt::format("trigger '{}' is not manual, interval or still", value));
       return OkStatus();
     }
     if (key == "interval_s") return Assign(Number(line, key, value, 0.01, 86400), &c.interval_s);
     if (key == "still_s") return Assign(Number(line, key, value, 0.0, 3600), &c.still_s);
-    if (key == "calibrate_after") return Assign(Integer(line, key, value, 0, 100000), &c.calibrate_after);
+    if (key == "calibrate_after")
+      return Assign(Integer(line, key, value, 0, 100000), &c.calibrate_after);
     if (key == "workers") return Assign(Integer(line, key, value, 0, 256), &c.workers);
     if (key == "master") return Assign(Integer(line, key, value, 0, 255), &c.master);
     if (key == "pixel_size_mm") return Assign(Number(line, key, value, 0.0, 1.0), &c.pixel_size_mm);
@@ -163,7 +170,8 @@ class ConfigParser {
     if (key == "width") return Assign(Integer(line, key, value, 16, 16384), &cam->width);
     if (key == "height") return Assign(Integer(line, key, value, 16, 16384), &cam->height);
     if (key == "fps") return Assign(Number(line, key, value, 0.1, 1000), &cam->fps);
-    if (key == "exposure_us") return Assign(Integer(line, key, value, 1, 10000000), &cam->exposure_us);
+    if (key == "exposure_us")
+      return Assign(Integer(line, key, value, 1, 10000000), &cam->exposure_us);
     if (key == "gain") return Assign(Integer(line, key, value, 0, 100000), &cam->gain);
     if (key == "focus") return Assign(Integer(line, key, value, 0, 100000), &cam->focus);
     if (key == "white_balance_k") {
@@ -199,14 +207,15 @@ class ConfigParser {
     for (size_t i = 0; i < config_.cameras.size(); ++i) {
       const CameraConfig& cam = config_.cameras[i];
       if (cam.index != static_cast<int>(i)) {
-        return MakeError(fmt::format("{}: cameras must be numbered 0..{} without gaps; [camera {}] "
-                                     "is missing",
-                                     source_, config_.cameras.size() - 1, i));
+        return MakeError(
+            fmt::format("{}: cameras must be numbered 0..{} without gaps; [camera {}] "
+                        "is missing",
+                        source_, config_.cameras.size() - 1, i));
       }
       if (cam.id.empty()) return MakeError(fmt::format("{}: [camera {}] lacks 'id'", source_, i));
       if (!ids.insert(cam.id).second) {
-        return MakeError(fmt::format("{}: [camera {}] has the id '{}' of another camera", source_,
-                                     i, cam.id));
+        return MakeError(
+            fmt::format("{}: [camera {}] has the id '{}' of another camera", source_, i, cam.id));
       }
     }
     if (config_.master >= static_cast<int>(config_.cameras.size())) {
@@ -235,9 +244,12 @@ Expected<DaemonConfig> ReadDaemonConfig(const std::filesystem::path& path) {
 
 std::string_view TriggerModeName(TriggerMode mode) {
   switch (mode) {
-    case TriggerMode::kManual: return "manual";
-    case TriggerMode::kInterval: return "interval";
-    case TriggerMode::kStill: return "still";
+    case TriggerMode::kManual:
+      return "manual";
+    case TriggerMode::kInterval:
+      return "interval";
+    case TriggerMode::kStill:
+      return "still";
   }
   return "?";
 }

@@ -39,16 +39,16 @@ enum class TriggerMode { kManual, kInterval, kStill };
 
 struct CameraConfig {
   int index = 0;
-  std::string id;                   // stable id (by-path name) or a device path
+  std::string id;  // stable id (by-path name) or a device path
   std::string pixel_format = "MJPG";
   int width = 1920;
   int height = 1080;
   double fps = 30.0;
-  std::optional<int> exposure_us;   // manual exposure time
+  std::optional<int> exposure_us;  // manual exposure time
   std::optional<int> gain;
-  std::optional<int> focus;         // manual focus (absolute), autofocus off
+  std::optional<int> focus;  // manual focus (absolute), autofocus off
   std::optional<int> white_balance_k;
-  std::optional<int> power_line_hz; // 0 (off), 50 or 60
+  std::optional<int> power_line_hz;     // 0 (off), 50 or 60
   std::optional<double> pixel_size_mm;  // overrides [daemon] pixel_size_mm
 };
 
@@ -61,10 +61,10 @@ struct DaemonConfig {
   double interval_s = 5.0;
   double still_s = 1.5;
   int calibrate_after = 0;
-  int workers = 0;          // decoding threads; 0 = one per core
+  int workers = 0;  // decoding threads; 0 = one per core
   int master = 0;
-  double pixel_size_mm = 0.0;  // 0 = unknown (image-plane units are pixels)
-  double sync_tolerance_ms = 0.0;  // 0 = half a frame period
+  double pixel_size_mm = 0.0;         // 0 = unknown (image-plane units are pixels)
+  double sync_tolerance_ms = 0.0;     // 0 = half a frame period
   std::vector<CameraConfig> cameras;  // sorted by index, indices 0..m-1
 };
 

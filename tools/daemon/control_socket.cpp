@@ -122,7 +122,10 @@ Expected<std::unique_ptr<ControlServer>> ControlServer::Listen(const std::filesy
 
 ControlServer::ControlServer(std::filesystem::path path, int listen_fd, int wake_fd,
                              Handler handler)
-    : path_(std::move(path)), listen_fd_(listen_fd), wake_fd_(wake_fd), handler_(std::move(handler)) {
+    : path_(std::move(path)),
+      listen_fd_(listen_fd),
+      wake_fd_(wake_fd),
+      handler_(std::move(handler)) {
   thread_ = std::thread([this] { Serve(); });
 }
 

@@ -22,17 +22,17 @@ namespace rigcal::daemon {
 
 class EpochStore {
  public:
-  using DirectoryWriter = std::function<Status(
-      const std::filesystem::path& parent, const std::string& name, const std::vector<NamedBytes>&)>;
+  using DirectoryWriter =
+      std::function<Status(const std::filesystem::path& parent, const std::string& name,
+                           const std::vector<NamedBytes>&)>;
   // Free bytes on the file system holding a path.
   using FreeSpace = std::function<uint64_t(const std::filesystem::path&)>;
 
   // Creates `root/session_name` (or `session_name-2`, `-3`, ... when taken)
   // and removes temporaries that an interrupted run left in `root`.
-  static Expected<std::unique_ptr<EpochStore>> Create(const std::filesystem::path& root,
-                                                      const std::string& session_name,
-                                                      DirectoryWriter writer = WriteDirectoryAtomically,
-                                                      FreeSpace free_space = nullptr);
+  static Expected<std::unique_ptr<EpochStore>> Create(
+      const std::filesystem::path& root, const std::string& session_name,
+      DirectoryWriter writer = WriteDirectoryAtomically, FreeSpace free_space = nullptr);
 
   // The id the next stored epoch gets ("e0000", "e0001", ...).
   std::string NextEpochId() const;

@@ -20,8 +20,8 @@ void PrintUsage(std::ostream& out) {
       << " - calibration of multi-camera rigs\n\n"
          "usage: rigcal [--version] [--help] COMMAND [ARGS...]\n\ncommands:\n";
   for (const Command& c : kCommands) {
-    out << "  " << c.name << std::string(12 - std::min<size_t>(c.name.size(), 11), ' ')
-        << c.summary << '\n';
+    out << "  " << c.name << std::string(12 - std::min<size_t>(c.name.size(), 11), ' ') << c.summary
+        << '\n';
   }
   out << "\n'rigcal COMMAND --help' describes a command.\n";
 }

@@ -1,8 +1,8 @@
 // `rigcal status` and `rigcal trigger`: talk to a running rigcald over its
 // control socket.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <ostream>
@@ -43,7 +43,8 @@ void PrintStatus(const nlohmann::json& s, std::ostream& out) {
   if (s.contains("calibration") && s["calibration"].is_object()) {
     const auto& c = s["calibration"];
     out << fmt::format("calibration {}", c.value("state", "?"));
-    if (c.contains("sigma0_px")) out << fmt::format("  sigma0 {:.3f} px", c.value("sigma0_px", 0.0));
+    if (c.contains("sigma0_px"))
+      out << fmt::format("  sigma0 {:.3f} px", c.value("sigma0_px", 0.0));
     if (c.contains("result")) out << "  " << c.value("result", "");
     if (c.contains("message")) out << "  " << c.value("message", "");
     out << '\n';

@@ -32,8 +32,8 @@ struct ProjectionFunctor {
 struct RigProjectionFunctor {
   Eigen::Vector3d point;
   template <typename T>
-  bool operator()(const T* interior, const T* master_aa, const T* master_centre,
-                  const T* slave_aa, const T* slave_t, T* residual) const {
+  bool operator()(const T* interior, const T* master_aa, const T* master_centre, const T* slave_aa,
+                  const T* slave_t, T* residual) const {
     const Rigid3T<T> world_from_master{RotationFromAngleAxis(master_aa),
                                        Eigen::Map<const Eigen::Matrix<T, 3, 1>>(master_centre)};
     const Rigid3T<T> master_from_slave{RotationFromAngleAxis(slave_aa),
@@ -95,10 +95,9 @@ TEST(Autodiff, RigChainJacobiansMatchNumericOnes) {
   ceres::AutoDiffCostFunction<RigProjectionFunctor, 2, 9, 3, 3, 3, 3> autodiff(functor);
   ceres::NumericDiffCostFunction<RigProjectionFunctor, ceres::CENTRAL, 2, 9, 3, 3, 3, 3> numeric(
       new RigProjectionFunctor{{700.0, 200.0, 100.0}});
-  ExpectJacobiansAgree(autodiff, numeric,
-                       {c.data(), master_aa.data(), master_centre.data(), slave_aa.data(),
-                        slave_t.data()},
-                       1e-6);
+  ExpectJacobiansAgree(
+      autodiff, numeric,
+      {c.data(), master_aa.data(), master_centre.data(), slave_aa.data(), slave_t.data()}, 1e-6);
 }
 
 }  // namespace

@@ -16,8 +16,8 @@ TEST(Rig, SlaveOrientationIsEquationThree) {
   const Rigid3d master_from_slave = Pose(0.785, 0.02, -0.01, {-60.0, 3.0, -25.0});
   const Rigid3d world_from_slave = WorldFromSlave(world_from_master, master_from_slave);
   // Xs_ik = R_0k T_i + Xs_0k, R_ik = R_0k R_i.
-  const Eigen::Vector3d xs = world_from_master.rotation * master_from_slave.translation +
-                             world_from_master.translation;
+  const Eigen::Vector3d xs =
+      world_from_master.rotation * master_from_slave.translation + world_from_master.translation;
   EXPECT_TRUE(world_from_slave.translation.isApprox(xs, 1e-14));
   EXPECT_TRUE(world_from_slave.rotation.isApprox(
       world_from_master.rotation * master_from_slave.rotation, 1e-14));

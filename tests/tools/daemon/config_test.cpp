@@ -92,8 +92,9 @@ INSTANTIATE_TEST_SUITE_P(
                   "rigcald.conf:3: unknown section [cameras]"},
         BadConfig{"NotKeyValue", kDaemon + "just words\n", "rigcald.conf:3: 'just words' is not"},
         BadConfig{"KeyOutsideSection", "field = x\n", "rigcald.conf:1: key before any [section]"},
-        BadConfig{"GapInIndices", kDaemon + kCam0 + "[camera 2]\nid = b\n",
-                  "rigcald.conf: cameras must be numbered 0..1 without gaps; [camera 1] is missing"},
+        BadConfig{
+            "GapInIndices", kDaemon + kCam0 + "[camera 2]\nid = b\n",
+            "rigcald.conf: cameras must be numbered 0..1 without gaps; [camera 1] is missing"},
         BadConfig{"CameraWithoutId", kDaemon + "[camera 0]\nfps = 5\n",
                   "rigcald.conf: [camera 0] lacks 'id'"},
         BadConfig{"SameIdTwice", kDaemon + kCam0 + "[camera 1]\nid = a\n",

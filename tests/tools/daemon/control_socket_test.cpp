@@ -1,8 +1,8 @@
 #include "tools/daemon/control_socket.h"
 
 #include <gtest/gtest.h>
-#include <sys/stat.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -17,7 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path SocketPath(const std::string& name) {
-  return fs::temp_directory_path() / ("rigcal_" + name + "_" + std::to_string(::getpid()) + ".sock");
+  return fs::temp_directory_path() /
+         ("rigcal_" + name + "_" + std::to_string(::getpid()) + ".sock");
 }
 
 TEST(ControlSocket, AnswersCommandsAndIsGroupOnly) {

@@ -36,7 +36,8 @@ std::string ImageOf(int epoch, int cam) {
       files.push_back({"cam" + std::to_string(c) + ".jpg",
                        {reinterpret_cast<const std::byte*>(images[c].data()), images[c].size()}});
     }
-    const std::string json = R"({"format":"rigcal.epoch/1","id":")" + (*store)->NextEpochId() + "\"}";
+    const std::string json =
+        R"({"format":"rigcal.epoch/1","id":")" + (*store)->NextEpochId() + "\"}";
     files.push_back({"epoch.json", {reinterpret_cast<const std::byte*>(json.data()), json.size()}});
     if (!(*store)->Store(files).ok()) _exit(4);
   }

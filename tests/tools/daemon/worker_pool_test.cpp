@@ -5,8 +5,8 @@
 #include <atomic>
 #include <mutex>
 #include <set>
-#include <thread>
 #include <stdexcept>
+#include <thread>
 
 namespace rigcal::daemon {
 namespace {
