@@ -1,1 +1,7 @@
-# V4L2 capture (issue "Capture"): knows cameras, never markers.
+# V4L2 capture: knows cameras, never markers (no calib/ dependency).
+rigcal_library(rigcal_capture
+  SOURCES v4l2_io.cpp v4l2_device.cpp luma.cpp frame_generator.cpp
+  PUBLIC_LINKS rigcal_util
+  PRIVATE_LINKS libjpeg-turbo::turbojpeg)
+
+add_subdirectory(mock)

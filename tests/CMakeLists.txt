@@ -1,4 +1,5 @@
 # Tests mirror the source tree.
 add_subdirectory(util)
 add_subdirectory(calib)
+add_subdirectory(capture)
 add_subdirectory(tools)
