@@ -1,4 +1,5 @@
 add_subdirectory(model)
 add_subdirectory(field)
+add_subdirectory(epoch)
 add_subdirectory(target)
 add_subdirectory(sim)

@@ -1,0 +1,5 @@
+# The epoch directory of formats.md: sessions of epochs of camera images.
+rigcal_library(rigcal_epoch
+  SOURCES epoch.cpp
+  PUBLIC_LINKS rigcal_util opencv_core
+  PRIVATE_LINKS nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)

@@ -1,0 +1,1 @@
+rigcal_test(calib_epoch_test SOURCES epoch_test.cpp LINKS rigcal_epoch opencv_imgcodecs)
