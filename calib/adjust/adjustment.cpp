@@ -1,0 +1,595 @@
+#include "calib/adjust/adjustment.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "calib/adjust/cost.h"
+#include "calib/adjust/rotation_average.h"
+#include "calib/model/rotation.h"
+
+namespace rigcal {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// One image point taking part in the adjustment.
+struct Observation {
+  int epoch = 0;
+  int camera = 0;
+  uint16_t code = 0;
+  Eigen::Vector2d pixel;
+  Eigen::Vector2d mm;
+  double robust_weight = 1.0;  // 0 = rejected
+  Eigen::Vector2d residual_px = Eigen::Vector2d::Zero();
+};
+
+// The unknowns, in the blocks cost.h describes.
+struct Unknowns {
+  std::vector<CameraInterior> interiors;
+  std::vector<std::vector<std::array<double, kPoseSize>>> shot_poses;  // [epoch][camera], method A
+  std::vector<std::array<double, kPoseSize>> master_poses;             // [epoch], method B
+  std::vector<std::array<double, kPoseSize>> relative;                 // [camera], method B
+  std::map<uint16_t, Eigen::Vector3d> points;
+};
+
+Eigen::Vector3d PhiOmegaKappaDegFromAngleAxis(const Eigen::Vector3d& aa) {
+  return PhiOmegaKappaDegFromRotation(RotationFromAngleAxis(aa.data()));
+}
+
+// d(φ, ω, κ in deg)/d(angle-axis), central differences; the angles are a
+// report format, the solver's rotation is the angle-axis.
+Eigen::Matrix3d AnglesJacobian(const Eigen::Vector3d& aa) {
+  Eigen::Matrix3d j;
+  const double h = 1e-7;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d a = aa, b = aa;
+    a(k) += h;
+    b(k) -= h;
+    Eigen::Vector3d d = PhiOmegaKappaDegFromAngleAxis(a) - PhiOmegaKappaDegFromAngleAxis(b);
+    for (int c = 0; c < 3; ++c) d(c) = std::remainder(d(c), 360.0);
+    j.col(k) = d / (2.0 * h);
+  }
+  return j;
+}
+
+class Adjuster {
+ public:
+  Adjuster(const CalibrationData& data, const InitialState& start, const AdjustmentOptions& options)
+      : data_(data), start_(start), options_(options), m_(data.num_cameras()) {}
+
+  Expected<AdjustmentResult> Run();
+
+ private:
+  bool rig() const { return options_.method == Method::kRig; }
+  Status Setup();
+  double* PoseOf(const Observation& o);
+  std::unique_ptr<ceres::Problem> Build(bool robust_loss);
+  void ComputeResiduals();
+  bool Reweight(const std::vector<double>& sigma_before);
+  void Collect(ceres::Problem* problem, AdjustmentResult* result);
+
+  const CalibrationData& data_;
+  const InitialState& start_;
+  const AdjustmentOptions& options_;
+  const int m_;
+  std::vector<Observation> obs_;
+  Unknowns x_;
+  std::vector<double> sigma_;  // per camera, px
+  double sigma_ref_ = 1.0;
+  int redundancy_ = 0;  // T
+  int equations_ = 0;   // n
+  int unknowns_ = 0;    // h
+  std::vector<bool> epoch_used_;
+  std::vector<std::vector<bool>> shot_used_;
+  std::vector<int> images_;
+};
+
+Status Adjuster::Setup() {
+  const size_t ne = data_.epochs.size();
+  x_.interiors = start_.interiors;
+  x_.shot_poses.assign(ne, std::vector<std::array<double, kPoseSize>>(static_cast<size_t>(m_)));
+  x_.master_poses.assign(ne, {});
+  x_.relative.assign(static_cast<size_t>(m_), {});
+  epoch_used_.assign(ne, false);
+  shot_used_.assign(ne, std::vector<bool>(static_cast<size_t>(m_), false));
+  images_.assign(static_cast<size_t>(m_), 0);
+
+  for (size_t e = 0; e < ne; ++e) {
+    const Epoch& epoch = data_.epochs[e];
+    for (const Shot& shot : epoch.shots) {
+      const auto cam = static_cast<size_t>(shot.camera);
+      const auto& pose = start_.world_from_cam.at(e).at(cam);
+      if (!pose) continue;  // left out by the initialisation (warned there)
+      if (rig() && !start_.world_from_master[e]) continue;
+      shot_used_[e][cam] = true;
+      epoch_used_[e] = true;
+      ++images_[cam];
+      PoseFromRigid(*pose, x_.shot_poses[e][cam].data());
+      const ImageGeometry& g = data_.cameras[cam];
+      for (const ImagePoint& p : shot.points) {
+        const ControlPoint* cp = data_.FindControl(p.code);
+        if (!cp) continue;
+        Observation o;
+        o.epoch = static_cast<int>(e);
+        o.camera = shot.camera;
+        o.code = p.code;
+        o.pixel = p.pixel;
+        ImagePlaneFromPixel(g, p.pixel.x(), p.pixel.y(), &o.mm.x(), &o.mm.y());
+        obs_.push_back(o);
+        x_.points.emplace(p.code, cp->position);
+      }
+    }
+    if (rig() && epoch_used_[e]) PoseFromRigid(*start_.world_from_master[e], x_.master_poses[e].data());
+  }
+  for (int i = 0; i < m_; ++i) {
+    if (images_[static_cast<size_t>(i)] == 0) {
+      return MakeError("camera " + std::to_string(i) + " has no usable image in the adjustment");
+    }
+    if (rig()) {
+      const auto& rel = start_.master_from_cam[static_cast<size_t>(i)];
+      if (!rel) {
+        return MakeError("camera " + std::to_string(i) +
+                         " never sees the field in an epoch together with the rest of the rig; "
+                         "method B cannot relate it to the master");
+      }
+      PoseFromRigid(*rel, x_.relative[static_cast<size_t>(i)].data());
+    }
+  }
+  sigma_.assign(static_cast<size_t>(m_), 1.0);
+  return OkStatus();
+}
+
+double* Adjuster::PoseOf(const Observation& o) {
+  if (rig()) return x_.master_poses[static_cast<size_t>(o.epoch)].data();
+  return x_.shot_poses[static_cast<size_t>(o.epoch)][static_cast<size_t>(o.camera)].data();
+}
+
+std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
+  auto problem = std::make_unique<ceres::Problem>();
+  std::map<uint16_t, bool> point_added;
+  int weighted_points = 0;
+  equations_ = 0;
+  for (const Observation& o : obs_) {
+    if (o.robust_weight <= 0.0) continue;
+    const auto cam = static_cast<size_t>(o.camera);
+    const double p = (sigma_ref_ / sigma_[cam]) * (sigma_ref_ / sigma_[cam]) * o.robust_weight;
+    const double scale = std::sqrt(p) / data_.cameras[cam].pixel_size_mm;
+    double* point = x_.points.at(o.code).data();
+    ceres::LossFunction* loss = robust_loss ? new ceres::HuberLoss(2.0) : nullptr;
+    if (rig() && o.camera != options_.master) {
+      problem->AddResidualBlock(SlaveCost::Create(o.mm, scale), loss, x_.interiors[cam].data(),
+                                PoseOf(o), x_.relative[cam].data(), point);
+    } else {
+      problem->AddResidualBlock(ShotCost::Create(o.mm, scale), loss, x_.interiors[cam].data(),
+                                PoseOf(o), point);
+    }
+    equations_ += 2;
+    if (!point_added[o.code]) {
+      point_added[o.code] = true;
+      const ControlPoint* cp = data_.FindControl(o.code);
+      if (cp->sigma_mm && *cp->sigma_mm > 0.0) {
+        problem->AddResidualBlock(ControlPointPrior::Create(cp->position, *cp->sigma_mm / sigma_ref_),
+                                  nullptr, point);
+        equations_ += 3;
+        ++weighted_points;
+      } else {
+        problem->SetParameterBlockConstant(point);
+      }
+    }
+  }
+  int free_interior = 0;
+  for (int i = 0; i < m_; ++i) {
+    double* block = x_.interiors[static_cast<size_t>(i)].data();
+    if (!problem->HasParameterBlock(block)) continue;
+    std::vector<int> fixed;
+    for (int k = 0; k < kNumInteriorParams; ++k) {
+      if (options_.IsFixed(i, k)) fixed.push_back(k);
+    }
+    free_interior += kNumInteriorParams - static_cast<int>(fixed.size());
+    if (static_cast<int>(fixed.size()) == kNumInteriorParams) {
+      problem->SetParameterBlockConstant(block);
+    } else if (!fixed.empty()) {
+      problem->SetManifold(block, new ceres::SubsetManifold(kNumInteriorParams, fixed));
+    }
+  }
+  int poses = 0;
+  for (size_t e = 0; e < data_.epochs.size(); ++e) {
+    if (rig()) {
+      poses += problem->HasParameterBlock(x_.master_poses[e].data());
+    } else {
+      for (int i = 0; i < m_; ++i) {
+        poses += problem->HasParameterBlock(x_.shot_poses[e][static_cast<size_t>(i)].data());
+      }
+    }
+  }
+  unknowns_ = free_interior + kPoseSize * poses + 3 * weighted_points;
+  if (rig()) unknowns_ += kPoseSize * (m_ - 1);
+  redundancy_ = equations_ - unknowns_;
+  return problem;
+}
+
+void Adjuster::ComputeResiduals() {
+  for (Observation& o : obs_) {
+    const auto cam = static_cast<size_t>(o.camera);
+    const CollinearityResidual res{o.mm, 1.0 / data_.cameras[cam].pixel_size_mm};
+    Rigid3d world_from_cam = RigidFromPose(PoseOf(o));
+    if (rig() && o.camera != options_.master) {
+      world_from_cam = world_from_cam * RigidFromPose(x_.relative[cam].data());
+    }
+    double r[2];
+    if (res(x_.interiors[cam].data(), world_from_cam, x_.points.at(o.code), r)) {
+      o.residual_px = {r[0], r[1]};
+    } else {
+      o.residual_px = {1e6, 1e6};
+    }
+  }
+}
+
+// New variance components and robust weights from the current residuals.
+// Each camera's redundancy is taken as its share of the total, r_i = n_i T / n
+// (the exact redundancy numbers need the full Q_vv). Returns true when the
+// weights have settled.
+bool Adjuster::Reweight(const std::vector<double>& sigma_before) {
+  const double share = equations_ > 0 ? std::max(redundancy_, 1) / static_cast<double>(equations_) : 1.0;
+  std::vector<double> sum(static_cast<size_t>(m_), 0.0), count(static_cast<size_t>(m_), 0.0);
+  for (const Observation& o : obs_) {
+    if (o.robust_weight <= 0.0) continue;
+    const auto cam = static_cast<size_t>(o.camera);
+    sum[cam] += o.robust_weight * o.residual_px.squaredNorm();
+    count[cam] += 2.0;
+  }
+  double pooled_sum = 0.0, pooled_count = 0.0;
+  for (int i = 0; i < m_; ++i) {
+    pooled_sum += sum[static_cast<size_t>(i)];
+    pooled_count += count[static_cast<size_t>(i)];
+  }
+  const double pooled = std::sqrt(pooled_sum / std::max(pooled_count * share, 1.0));
+  for (int i = 0; i < m_; ++i) {
+    const auto cam = static_cast<size_t>(i);
+    const double s = count[cam] > 0 ? std::sqrt(sum[cam] / (count[cam] * share)) : pooled;
+    sigma_[cam] = std::max(options_.variance_components ? s : pooled, 1e-6);
+  }
+  sigma_ref_ = std::max(pooled, 1e-6);
+
+  bool changed = false;
+  if (options_.robust) {
+    for (Observation& o : obs_) {
+      const double sigma = sigma_[static_cast<size_t>(o.camera)];
+      const double t = o.residual_px.norm() / (sigma * std::sqrt(2.0 * share));
+      double w = 1.0;
+      if (t > options_.reject_above) {
+        w = 0.0;
+      } else if (t > options_.downweight_above) {
+        w = options_.downweight_above / t;
+      }
+      if ((w == 0.0) != (o.robust_weight == 0.0) || std::abs(w - o.robust_weight) > 0.05) changed = true;
+      o.robust_weight = w;
+    }
+  }
+  for (int i = 0; i < m_; ++i) {
+    const auto cam = static_cast<size_t>(i);
+    if (std::abs(sigma_[cam] / sigma_before[cam] - 1.0) > 0.01) changed = true;
+  }
+  return !changed;
+}
+
+void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
+  result->method = options_.method;
+  result->master = options_.master;
+  result->observations = equations_;
+  result->unknowns = unknowns_;
+  result->dof = redundancy_;
+  const size_t ne = data_.epochs.size();
+  result->world_from_cam.assign(ne, std::vector<std::optional<Rigid3d>>(static_cast<size_t>(m_)));
+  result->world_from_master.assign(ne, std::nullopt);
+  for (size_t e = 0; e < ne; ++e) {
+    if (rig() && epoch_used_[e]) result->world_from_master[e] = RigidFromPose(x_.master_poses[e].data());
+    for (int i = 0; i < m_; ++i) {
+      const auto cam = static_cast<size_t>(i);
+      if (!shot_used_[e][cam]) continue;
+      if (rig()) {
+        result->world_from_cam[e][cam] =
+            *result->world_from_master[e] * RigidFromPose(x_.relative[cam].data());
+      } else {
+        result->world_from_cam[e][cam] = RigidFromPose(x_.shot_poses[e][cam].data());
+      }
+    }
+  }
+
+  // σ0 from VᵀPV over the final weights, priors included.
+  double vtpv = 0.0;
+  for (const Observation& o : obs_) {
+    if (o.robust_weight <= 0.0) continue;
+    const double s = sigma_ref_ / sigma_[static_cast<size_t>(o.camera)];
+    vtpv += s * s * o.robust_weight * o.residual_px.squaredNorm();
+  }
+  for (const auto& [code, point] : x_.points) {
+    const ControlPoint* cp = data_.FindControl(code);
+    if (cp->sigma_mm && *cp->sigma_mm > 0.0) {
+      vtpv += ((point - cp->position) * sigma_ref_ / *cp->sigma_mm).squaredNorm();
+    }
+  }
+  result->sigma0_px = redundancy_ > 0 ? std::sqrt(vtpv / redundancy_) : kNaN;
+
+  result->cameras.resize(static_cast<size_t>(m_));
+  for (int i = 0; i < m_; ++i) {
+    CameraAdjustment& c = result->cameras[static_cast<size_t>(i)];
+    c.index = i;
+    c.interior = x_.interiors[static_cast<size_t>(i)];
+    c.sigma_px = sigma_[static_cast<size_t>(i)];
+    c.images = images_[static_cast<size_t>(i)];
+    c.interior_sigma.fill(kNaN);
+    c.relative_sigma.fill(kNaN);
+    if (rig()) {
+      c.master_from_cam = RigidFromPose(x_.relative[static_cast<size_t>(i)].data());
+      if (i == options_.master) {
+        c.master_from_cam = Rigid3d();
+        c.relative_sigma.setZero();
+      }
+    } else if (i == options_.master) {
+      c.master_from_cam = Rigid3d();
+    } else if (auto mean = MeanRelativeOrientation(result->world_from_cam, i, options_.master)) {
+      c.master_from_cam = mean->first;
+      c.spread = mean->second;
+    }
+  }
+
+  // Back-projection RMS in measured pixel coordinates, and the tallies.
+  std::vector<Eigen::Vector2d> sum(static_cast<size_t>(m_), Eigen::Vector2d::Zero());
+  for (const Observation& o : obs_) {
+    CameraAdjustment& c = result->cameras[static_cast<size_t>(o.camera)];
+    if (o.robust_weight <= 0.0) {
+      ++c.rejected;
+      result->rejected.push_back({o.epoch, o.camera, o.code, o.residual_px});
+      continue;
+    }
+    if (o.robust_weight < 1.0) ++c.downweighted;
+    ++c.observations;
+    Eigen::Vector2d pixel;
+    const auto& wfc = result->world_from_cam[static_cast<size_t>(o.epoch)][static_cast<size_t>(o.camera)];
+    if (ProjectToPixel(c.interior, data_.cameras[static_cast<size_t>(o.camera)], *wfc,
+                       x_.points.at(o.code), &pixel)) {
+      sum[static_cast<size_t>(o.camera)] += (pixel - o.pixel).cwiseAbs2();
+    } else {
+      sum[static_cast<size_t>(o.camera)] += o.residual_px.cwiseAbs2();
+    }
+  }
+  for (CameraAdjustment& c : result->cameras) {
+    if (c.observations == 0) continue;
+    const Eigen::Vector2d ms = sum[static_cast<size_t>(c.index)] / c.observations;
+    c.rms_x_px = std::sqrt(ms.x());
+    c.rms_y_px = std::sqrt(ms.y());
+    c.rms_xy_px = std::sqrt(ms.x() + ms.y());
+  }
+
+  if (!options_.compute_covariance || redundancy_ <= 0) return;
+  ceres::Covariance::Options cov_options;
+  cov_options.num_threads = options_.num_threads;
+  cov_options.algorithm_type = ceres::SPARSE_QR;
+  ceres::Covariance covariance(cov_options);
+  std::vector<std::pair<const double*, const double*>> blocks;
+  for (int i = 0; i < m_; ++i) {
+    const double* interior = x_.interiors[static_cast<size_t>(i)].data();
+    if (!problem->IsParameterBlockConstant(interior)) blocks.emplace_back(interior, interior);
+    if (rig() && i != options_.master) {
+      const double* rel = x_.relative[static_cast<size_t>(i)].data();
+      blocks.emplace_back(rel, rel);
+    }
+  }
+  if (!covariance.Compute(blocks, problem)) {
+    result->warnings.push_back(
+        "the normal matrix is rank deficient (degenerate geometry): no standard deviations");
+    return;
+  }
+  result->covariance_ok = true;
+  const double s0sq = result->sigma0_px * result->sigma0_px;
+  for (int i = 0; i < m_; ++i) {
+    CameraAdjustment& c = result->cameras[static_cast<size_t>(i)];
+    const double* interior = x_.interiors[static_cast<size_t>(i)].data();
+    if (problem->IsParameterBlockConstant(interior)) {
+      c.interior_sigma.fill(0.0);
+    } else {
+      Eigen::Matrix<double, 9, 9, Eigen::RowMajor> q;
+      covariance.GetCovarianceBlock(interior, interior, q.data());
+      for (int k = 0; k < kNumInteriorParams; ++k) {
+        c.interior_sigma[static_cast<size_t>(k)] = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
+      }
+      for (int a = 0; a < 9; ++a) {
+        for (int b = 0; b < 9; ++b) {
+          const double d = std::sqrt(q(a, a) * q(b, b));
+          c.interior_correlation(a, b) = a == b ? 1.0 : (d > 0.0 ? q(a, b) / d : 0.0);
+        }
+      }
+    }
+    if (rig() && i != options_.master) {
+      const double* rel = x_.relative[static_cast<size_t>(i)].data();
+      Eigen::Matrix<double, 6, 6, Eigen::RowMajor> q;
+      covariance.GetCovarianceBlock(rel, rel, q.data());
+      const Eigen::Matrix3d j = AnglesJacobian(Eigen::Vector3d(rel[0], rel[1], rel[2]));
+      const Eigen::Matrix3d angles = j * q.topLeftCorner<3, 3>() * j.transpose();
+      for (int k = 0; k < 3; ++k) {
+        c.relative_sigma(k) = std::sqrt(std::max(q(3 + k, 3 + k), 0.0) * s0sq);
+        c.relative_sigma(3 + k) = std::sqrt(std::max(angles(k, k), 0.0) * s0sq);
+      }
+    }
+  }
+}
+
+Expected<AdjustmentResult> Adjuster::Run() {
+  if (const Status s = options_.Validate(m_); !s.ok()) return MakeError(s.error());
+  if (static_cast<int>(start_.interiors.size()) != m_) {
+    return MakeError("the starting values do not match the cameras");
+  }
+  if (const Status s = Setup(); !s.ok()) return MakeError(s.error());
+
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::SPARSE_SCHUR;
+  solver.num_threads = options_.num_threads;
+  solver.max_num_iterations = options_.max_solver_iterations;
+  solver.function_tolerance = 1e-10;
+  solver.parameter_tolerance = 1e-10;
+  solver.gradient_tolerance = 1e-12;
+
+  AdjustmentResult result;
+  std::unique_ptr<ceres::Problem> problem;
+  const int outer = std::max(options_.max_reweighting, 2);
+  for (int it = 0; it < outer; ++it) {
+    // The first solve starts from the closed forms and may meet gross
+    // errors: a Huber loss keeps them from pulling it; later solves are
+    // plain least squares with the estimated weights.
+    problem = Build(/*robust_loss=*/it == 0);
+    if (redundancy_ <= 0) {
+      return MakeError("too few image points: " + std::to_string(equations_) +
+                       " observation equations for " + std::to_string(unknowns_) + " unknowns");
+    }
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    bool weighted_points = false;
+    for (const auto& [code, point] : x_.points) {
+      if (problem->HasParameterBlock(point.data()) && !problem->IsParameterBlockConstant(point.data())) {
+        weighted_points = true;
+      }
+    }
+    if (!weighted_points) {
+      // Exterior orientations form an independent set: Schur-eliminate them.
+      for (size_t e = 0; e < data_.epochs.size(); ++e) {
+        if (rig()) {
+          if (problem->HasParameterBlock(x_.master_poses[e].data())) {
+            ordering->AddElementToGroup(x_.master_poses[e].data(), 0);
+          }
+        } else {
+          for (int i = 0; i < m_; ++i) {
+            double* pose = x_.shot_poses[e][static_cast<size_t>(i)].data();
+            if (problem->HasParameterBlock(pose)) ordering->AddElementToGroup(pose, 0);
+          }
+        }
+      }
+      for (int i = 0; i < m_; ++i) {
+        double* interior = x_.interiors[static_cast<size_t>(i)].data();
+        if (problem->HasParameterBlock(interior)) ordering->AddElementToGroup(interior, 1);
+        if (rig() && i != options_.master) ordering->AddElementToGroup(x_.relative[static_cast<size_t>(i)].data(), 1);
+      }
+      solver.linear_solver_ordering = ordering;
+    } else {
+      solver.linear_solver_ordering = nullptr;
+    }
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, problem.get(), &summary);
+    result.iterations += static_cast<int>(summary.iterations.size());
+    result.reweightings = it + 1;
+    if (!summary.IsSolutionUsable() || summary.termination_type == ceres::FAILURE) {
+      return MakeError("the adjustment did not converge: " + summary.message);
+    }
+    ComputeResiduals();
+    const std::vector<double> before = sigma_;
+    const bool settled = Reweight(before);
+    if (it > 0 && settled) break;
+    if (it + 1 == outer) {
+      // The weights moved after the last solve: one more with them.
+      problem = Build(false);
+      ceres::Solve(solver, problem.get(), &summary);
+      result.iterations += static_cast<int>(summary.iterations.size());
+      ComputeResiduals();
+    }
+  }
+  Collect(problem.get(), &result);
+  return result;
+}
+
+}  // namespace
+
+std::string_view MethodName(Method method) { return method == Method::kRig ? "rig" : "single"; }
+
+bool AdjustmentOptions::IsFixed(int camera, int param) const {
+  if (fixed_for_all[static_cast<size_t>(param)]) return true;
+  if (camera >= 0 && static_cast<size_t>(camera) < fixed_per_camera.size()) {
+    return fixed_per_camera[static_cast<size_t>(camera)][static_cast<size_t>(param)];
+  }
+  return false;
+}
+
+Status AdjustmentOptions::Validate(int num_cameras) const {
+  if (master < 0 || master >= num_cameras) {
+    return MakeError("master camera " + std::to_string(master) + " is not one of the " +
+                     std::to_string(num_cameras) + " cameras");
+  }
+  if (static_cast<int>(fixed_per_camera.size()) > num_cameras) {
+    return MakeError("interior parameters held fixed for more cameras than there are");
+  }
+  if (!(downweight_above > 0.0) || !(reject_above > downweight_above)) {
+    return MakeError("robust thresholds must satisfy 0 < downweight_above < reject_above");
+  }
+  if (max_reweighting < 1 || max_solver_iterations < 1 || num_threads < 1) {
+    return MakeError("iteration counts and thread count must be positive");
+  }
+  return OkStatus();
+}
+
+AdjustmentResult::Correlation AdjustmentResult::LargestInteriorCorrelation() const {
+  Correlation best;
+  for (const CameraAdjustment& c : cameras) {
+    for (int a = 0; a < 9; ++a) {
+      for (int b = a + 1; b < 9; ++b) {
+        const double v = c.interior_correlation(a, b);
+        if (std::abs(v) > std::abs(best.value)) best = {c.index, a, b, v};
+      }
+    }
+  }
+  return best;
+}
+
+std::string AdjustmentResult::Summary() const {
+  std::ostringstream s;
+  s << "method " << MethodName(method) << ": n=" << observations << " h=" << unknowns
+    << " T=" << dof << " sigma0=" << sigma0_px << " px, " << reweightings << " reweightings, "
+    << iterations << " iterations, " << rejected.size() << " rejected";
+  return s.str();
+}
+
+Expected<AdjustmentResult> Adjust(const CalibrationData& data, const InitialState& start,
+                                  const AdjustmentOptions& options) {
+  return Adjuster(data, start, options).Run();
+}
+
+std::optional<std::pair<Rigid3d, RelativeSpread>> MeanRelativeOrientation(
+    const std::vector<std::vector<std::optional<Rigid3d>>>& world_from_cam, int cam, int master) {
+  std::vector<Rigid3d> rel;
+  for (const auto& epoch : world_from_cam) {
+    const auto& wc = epoch.at(static_cast<size_t>(cam));
+    const auto& wm = epoch.at(static_cast<size_t>(master));
+    if (wc && wm) rel.push_back(RelativeOrientation(*wc, *wm));
+  }
+  if (rel.empty()) return std::nullopt;
+  Rigid3d mean;
+  std::vector<Eigen::Matrix3d> rotations;
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  for (const Rigid3d& r : rel) {
+    rotations.push_back(r.rotation);
+    t += r.translation;
+  }
+  mean.rotation = AverageRotations(rotations);
+  mean.translation = t / static_cast<double>(rel.size());
+  RelativeSpread spread;
+  spread.epochs = static_cast<int>(rel.size());
+  if (rel.size() > 1) {
+    const Eigen::Vector3d mean_angles = PhiOmegaKappaDegFromRotation(mean.rotation);
+    Eigen::Vector3d st = Eigen::Vector3d::Zero(), sa = Eigen::Vector3d::Zero();
+    for (const Rigid3d& r : rel) {
+      st += (r.translation - mean.translation).cwiseAbs2();
+      Eigen::Vector3d d = PhiOmegaKappaDegFromRotation(r.rotation) - mean_angles;
+      for (int k = 0; k < 3; ++k) d(k) = std::remainder(d(k), 360.0);
+      sa += d.cwiseAbs2();
+    }
+    const double n1 = static_cast<double>(rel.size() - 1);
+    spread.t_mm = (st / n1).cwiseSqrt();
+    spread.phi_omega_kappa_deg = (sa / n1).cwiseSqrt();
+  }
+  return std::make_pair(mean, spread);
+}
+
+}  // namespace rigcal

@@ -1,0 +1,121 @@
+#pragma once
+// Method A (single-camera multi-image resection) and method B (the rig with
+// implicit constraints, paper eqs. 3-5) as Ceres problems, with per-camera
+// a-posteriori variance components, robust down-weighting and rejection of
+// gross errors, and the precision of every interior and relative parameter.
+//
+// Units: image residuals and σ in pixels; T in mm; angles φ, ω, κ in degrees
+// in every reported figure (camera-model.md). Relative orientations are
+// master_from_cam (R_i, T_i): identity for the master.
+
+#include <Eigen/Core>
+#include <array>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "calib/adjust/initialise.h"
+#include "calib/adjust/observations.h"
+#include "calib/model/rigid3.h"
+#include "util/expected.h"
+
+namespace rigcal {
+
+enum class Method { kRig, kSingle };  // method B, method A
+std::string_view MethodName(Method method);  // "rig", "single"
+
+using InteriorMask = std::array<bool, kNumInteriorParams>;  // true = held fixed
+
+struct AdjustmentOptions {
+  Method method = Method::kRig;
+  int master = 0;
+  // Interior parameters held at their starting values: for every camera, and
+  // per camera (index = camera; may be shorter than the number of cameras).
+  InteriorMask fixed_for_all{};
+  std::vector<InteriorMask> fixed_per_camera;
+  bool variance_components = true;  // one a-posteriori variance per camera
+  bool robust = true;               // down-weighting and rejection
+  double downweight_above = 2.5;    // standardised residual where Huber weights start
+  double reject_above = 4.0;        // standardised residual rejected as a gross error
+  int max_reweighting = 8;          // outer iterations (Ceres solves)
+  int max_solver_iterations = 100;  // per solve
+  int num_threads = 2;
+  bool compute_covariance = true;
+
+  bool IsFixed(int camera, int param) const;
+  Status Validate(int num_cameras) const;
+};
+
+// The spread of method A's per-epoch relative orientations (standard
+// deviations over epochs).
+struct RelativeSpread {
+  int epochs = 0;
+  Eigen::Vector3d t_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d phi_omega_kappa_deg = Eigen::Vector3d::Zero();
+};
+
+struct CameraAdjustment {
+  int index = 0;
+  CameraInterior interior;
+  // σ of each interior parameter (0 when held fixed, NaN when unavailable).
+  std::array<double, kNumInteriorParams> interior_sigma{};
+  Eigen::Matrix<double, 9, 9> interior_correlation = Eigen::Matrix<double, 9, 9>::Identity();
+  std::optional<Rigid3d> master_from_cam;  // none when never seen with the master
+  // σ of T_x, T_y, T_z (mm) and φ, ω, κ (deg) of the relative orientation
+  // (method B; NaN for method A, which reports a spread instead).
+  Eigen::Matrix<double, 6, 1> relative_sigma = Eigen::Matrix<double, 6, 1>::Zero();
+  std::optional<RelativeSpread> spread;  // method A
+  double rms_x_px = 0.0, rms_y_px = 0.0, rms_xy_px = 0.0;  // back-projection
+  int observations = 0;    // image points used
+  int images = 0;          // images used
+  int downweighted = 0;    // image points with weight < 1
+  int rejected = 0;        // image points rejected as gross errors
+  double sigma_px = 1.0;   // a-posteriori σ of an image coordinate (variance component)
+};
+
+struct RejectedPoint {
+  int epoch = 0;
+  int camera = 0;
+  uint16_t code = 0;
+  Eigen::Vector2d residual_px = Eigen::Vector2d::Zero();
+};
+
+struct AdjustmentResult {
+  Method method = Method::kRig;
+  int master = 0;
+  std::vector<CameraAdjustment> cameras;
+  std::vector<std::vector<std::optional<Rigid3d>>> world_from_cam;  // [epoch][camera]
+  std::vector<std::optional<Rigid3d>> world_from_master;             // [epoch], method B
+  int observations = 0;  // n: observation equations
+  int unknowns = 0;      // h
+  int dof = 0;           // T = n - h
+  double sigma0_px = 0.0;
+  int iterations = 0;    // Ceres iterations over all solves
+  int reweightings = 0;  // outer iterations
+  bool covariance_ok = false;
+  std::vector<RejectedPoint> rejected;
+  std::vector<std::string> warnings;
+
+  // Largest |correlation| between two interior parameters of a camera.
+  struct Correlation {
+    int camera = 0;
+    int a = 0, b = 0;
+    double value = 0.0;
+  };
+  Correlation LargestInteriorCorrelation() const;
+  std::string Summary() const;
+};
+
+// Runs the adjustment from `start` (initialise.h). Fails, naming the camera,
+// on data it cannot adjust (a camera with no image, a slave never seen with
+// the rest of the rig in method B, a solve that does not converge).
+Expected<AdjustmentResult> Adjust(const CalibrationData& data, const InitialState& start,
+                                  const AdjustmentOptions& options);
+
+// Method A's relative orientation of camera `cam` to the master: mean over
+// the epochs where both were resected, with the spread.
+std::optional<std::pair<Rigid3d, RelativeSpread>> MeanRelativeOrientation(
+    const std::vector<std::vector<std::optional<Rigid3d>>>& world_from_cam, int cam, int master);
+
+}  // namespace rigcal

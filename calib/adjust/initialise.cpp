@@ -1,0 +1,297 @@
+#include "calib/adjust/initialise.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <opencv2/calib3d.hpp>
+#include <queue>
+
+#include "calib/adjust/cost.h"
+#include "calib/adjust/dlt.h"
+#include "calib/adjust/rotation_average.h"
+#include "calib/model/rotation.h"
+
+namespace rigcal {
+namespace {
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// A shot's points lie on one plane when their scatter is flat; then the DLT
+// has no solution and the plane's homography is used instead.
+constexpr double kCoplanarBelow = 0.02;
+
+// Object points of a planar shot in a frame of their own plane: (u, v) on it.
+struct PlaneFrame {
+  Eigen::Vector3d origin;
+  Eigen::Matrix3d axes;  // columns: u, v, normal
+};
+
+PlaneFrame FitPlane(const std::vector<Eigen::Vector3d>& world) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : world) c += p;
+  c /= static_cast<double>(world.size());
+  Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
+  for (const auto& p : world) s += (p - c) * (p - c).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(s);
+  Eigen::Matrix3d axes;
+  axes.col(0) = eig.eigenvectors().col(2);
+  axes.col(1) = eig.eigenvectors().col(1);
+  axes.col(2) = axes.col(0).cross(axes.col(1));
+  return {c, axes};
+}
+
+}  // namespace
+
+ShotCorrespondences Correspondences(const CalibrationData& data, const Shot& shot) {
+  ShotCorrespondences c;
+  const ImageGeometry& g = data.cameras.at(static_cast<size_t>(shot.camera));
+  for (const ImagePoint& p : shot.points) {
+    const ControlPoint* cp = data.FindControl(p.code);
+    if (!cp) continue;
+    Eigen::Vector2d mm;
+    ImagePlaneFromPixel(g, p.pixel.x(), p.pixel.y(), &mm.x(), &mm.y());
+    c.codes.push_back(p.code);
+    c.world.push_back(cp->position);
+    c.image_mm.push_back(mm);
+  }
+  return c;
+}
+
+Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
+                                          const ShotCorrespondences& c) {
+  if (c.world.size() < 4) return MakeError("too few points for a resection");
+  // OpenCV's camera looks along +z with y down: p_cv = diag(1,-1,-1) p_cam,
+  // and its normalised coordinates are (x_c / f, -y_c / f).
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> normalised;
+  for (size_t k = 0; k < c.world.size(); ++k) {
+    double xc, yc;
+    CorrectedFromMeasured(interior.data(), c.image_mm[k].x(), c.image_mm[k].y(), &xc, &yc);
+    object.emplace_back(c.world[k].x(), c.world[k].y(), c.world[k].z());
+    normalised.emplace_back(xc / interior[kF], -yc / interior[kF]);
+  }
+  cv::Mat rvec, tvec;
+  bool ok = false;
+  try {
+    ok = cv::solvePnP(object, normalised, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec,
+                      false, cv::SOLVEPNP_SQPNP);
+  } catch (const cv::Exception& e) {
+    return MakeError(std::string("resection failed: ") + e.what());
+  }
+  if (!ok) return MakeError("resection found no pose");
+  cv::Mat r_cv;
+  cv::Rodrigues(rvec, r_cv);
+  Eigen::Matrix3d cam_cv_from_world;
+  Eigen::Vector3d t;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) cam_cv_from_world(i, j) = r_cv.at<double>(i, j);
+    t(i) = tvec.at<double>(i);
+  }
+  const Eigen::Matrix3d flip = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  Rigid3d world_from_cam;
+  world_from_cam.rotation = cam_cv_from_world.transpose() * flip;
+  world_from_cam.translation = -cam_cv_from_world.transpose() * t;
+  return world_from_cam;
+}
+
+Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry& geometry,
+                             const ShotCorrespondences& c, const Rigid3d& start, double* rms_px) {
+  double pose[kPoseSize];
+  PoseFromRigid(start, pose);
+  CameraInterior fixed = interior;
+  std::vector<Eigen::Vector3d> points = c.world;
+  ceres::Problem problem;
+  for (size_t k = 0; k < c.world.size(); ++k) {
+    problem.AddResidualBlock(ShotCost::Create(c.image_mm[k], 1.0 / geometry.pixel_size_mm),
+                             new ceres::HuberLoss(2.0), fixed.data(), pose, points[k].data());
+    problem.SetParameterBlockConstant(points[k].data());
+  }
+  problem.SetParameterBlockConstant(fixed.data());
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = 50;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable()) {
+    return MakeError("resection did not converge: " + summary.message);
+  }
+  const Rigid3d result = RigidFromPose(pose);
+  double sum = 0.0;
+  for (size_t k = 0; k < c.world.size(); ++k) {
+    const ShotCost cost{{c.image_mm[k], 1.0 / geometry.pixel_size_mm}};
+    double r[2];
+    if (!cost(fixed.data(), pose, points[k].data(), r)) {
+      return MakeError("resection puts a point behind the camera");
+    }
+    sum += r[0] * r[0] + r[1] * r[1];
+  }
+  if (rms_px) *rms_px = std::sqrt(sum / static_cast<double>(c.world.size()));
+  return result;
+}
+
+Expected<InitialState> Initialise(const CalibrationData& data, int master) {
+  const int m = data.num_cameras();
+  if (m < 1) return MakeError("no camera to calibrate");
+  if (master < 0 || master >= m) {
+    return MakeError("master camera " + std::to_string(master) + " is not one of the " +
+                     std::to_string(m) + " cameras");
+  }
+  const size_t ne = data.epochs.size();
+  InitialState state;
+  state.interiors.resize(static_cast<size_t>(m));
+  state.world_from_cam.assign(ne, std::vector<std::optional<Rigid3d>>(static_cast<size_t>(m)));
+  state.master_from_cam.resize(static_cast<size_t>(m));
+  state.world_from_master.resize(ne);
+
+  // 1-2: per image DLT or homography, then each camera's interior.
+  std::vector<std::vector<ShotCorrespondences>> corr(ne);
+  std::vector<std::vector<double>> f_dlt(static_cast<size_t>(m)), x0_dlt(static_cast<size_t>(m)),
+      y0_dlt(static_cast<size_t>(m));
+  std::vector<std::vector<Eigen::Matrix3d>> homographies(static_cast<size_t>(m));
+  std::vector<int> usable(static_cast<size_t>(m), 0);
+  std::vector<std::string> few_points(static_cast<size_t>(m));
+  for (size_t e = 0; e < ne; ++e) {
+    const Epoch& epoch = data.epochs[e];
+    corr[e].resize(epoch.shots.size());
+    for (size_t s = 0; s < epoch.shots.size(); ++s) {
+      const Shot& shot = epoch.shots[s];
+      if (shot.camera < 0 || shot.camera >= m) {
+        return MakeError(ShotName(data, epoch, shot) + ": camera " + std::to_string(shot.camera) +
+                         " is not one of the " + std::to_string(m) + " cameras");
+      }
+      ShotCorrespondences c = Correspondences(data, shot);
+      const auto cam = static_cast<size_t>(shot.camera);
+      if (static_cast<int>(c.world.size()) < kMinPointsPerShot) {
+        state.warnings.push_back(ShotName(data, epoch, shot) + ": " +
+                                 std::to_string(c.world.size()) +
+                                 " labelled control points, fewer than " +
+                                 std::to_string(kMinPointsPerShot) + "; image not used");
+        if (!few_points[cam].empty()) few_points[cam] += ", ";
+        few_points[cam] += epoch.id + ": " + std::to_string(c.world.size());
+        continue;
+      }
+      ++usable[cam];
+      if (NonCoplanarity(c.world) >= kCoplanarBelow) {
+        const auto dlt = SolveDlt(c.world, c.image_mm);
+        if (dlt.ok()) {
+          f_dlt[cam].push_back(dlt->f);
+          x0_dlt[cam].push_back(dlt->x0);
+          y0_dlt[cam].push_back(dlt->y0);
+        }
+      } else {
+        const PlaneFrame plane = FitPlane(c.world);
+        std::vector<Eigen::Vector2d> uv;
+        for (const auto& p : c.world) uv.push_back((plane.axes.transpose() * (p - plane.origin)).head<2>());
+        const auto h = SolveHomography(uv, c.image_mm);
+        if (h.ok()) homographies[cam].push_back(*h);
+      }
+      corr[e][s] = std::move(c);
+    }
+  }
+  for (int i = 0; i < m; ++i) {
+    const auto cam = static_cast<size_t>(i);
+    if (usable[cam] == 0) {
+      return MakeError("camera " + std::to_string(i) + " never sees the field: no image with at least " +
+                       std::to_string(kMinPointsPerShot) + " labelled control points" +
+                       (few_points[cam].empty() ? std::string(" (no image at all)")
+                                                : " (epoch: points " + few_points[cam] + ")"));
+    }
+    CameraInterior& interior = state.interiors[cam];
+    if (!f_dlt[cam].empty()) {
+      interior[kF] = Median(f_dlt[cam]);
+      // A single DLT's principal point is poor; many agree on the median.
+      if (f_dlt[cam].size() >= 3) {
+        interior[kX0] = Median(x0_dlt[cam]);
+        interior[kY0] = Median(y0_dlt[cam]);
+      }
+    } else {
+      const auto zhang = InteriorFromHomographies(homographies[cam]);
+      if (!zhang.ok()) {
+        return MakeError("camera " + std::to_string(i) + ": degenerate geometry: " + zhang.error());
+      }
+      interior = *zhang;
+    }
+    const ImageGeometry& g = data.cameras[cam];
+    const double half_diag = 0.5 * std::hypot(g.width, g.height) * g.pixel_size_mm;
+    if (!(interior[kF] > 0.05 * half_diag && interior[kF] < 50.0 * half_diag)) {
+      return MakeError("camera " + std::to_string(i) + ": degenerate geometry: the start of its principal distance (" +
+                       std::to_string(interior[kF] / g.pixel_size_mm) + " px) is implausible");
+    }
+    if (std::abs(interior[kX0]) > half_diag || std::abs(interior[kY0]) > half_diag) {
+      interior[kX0] = interior[kY0] = 0.0;
+    }
+  }
+
+  // 3: resection of every usable image.
+  for (size_t e = 0; e < ne; ++e) {
+    const Epoch& epoch = data.epochs[e];
+    for (size_t s = 0; s < epoch.shots.size(); ++s) {
+      const ShotCorrespondences& c = corr[e][s];
+      if (c.world.empty()) continue;
+      const Shot& shot = epoch.shots[s];
+      const auto cam = static_cast<size_t>(shot.camera);
+      auto start = PoseFromCorrespondences(state.interiors[cam], c);
+      if (!start.ok()) {
+        return MakeError(ShotName(data, epoch, shot) + ": " + start.error());
+      }
+      double rms = 0.0;
+      auto pose = ResectShot(state.interiors[cam], data.cameras[cam], c, *start, &rms);
+      if (!pose.ok()) return MakeError(ShotName(data, epoch, shot) + ": " + pose.error());
+      state.world_from_cam[e][cam] = *pose;
+    }
+  }
+
+  // 4: relative orientations between every pair of cameras seen together,
+  // then a spanning tree from the master through the best-linked pairs.
+  std::map<std::pair<int, int>, std::vector<Rigid3d>> pair_relatives;  // (u, v): v_from_u
+  for (size_t e = 0; e < ne; ++e) {
+    for (int u = 0; u < m; ++u) {
+      const auto& wu = state.world_from_cam[e][static_cast<size_t>(u)];
+      if (!wu) continue;
+      for (int v = 0; v < m; ++v) {
+        const auto& wv = state.world_from_cam[e][static_cast<size_t>(v)];
+        if (u == v || !wv) continue;
+        pair_relatives[{u, v}].push_back(RelativeOrientation(*wu, *wv));
+      }
+    }
+  }
+  std::vector<bool> placed(static_cast<size_t>(m), false);
+  placed[static_cast<size_t>(master)] = true;
+  state.master_from_cam[static_cast<size_t>(master)] = Rigid3d();
+  for (int round = 1; round < m; ++round) {
+    // The unplaced camera with the most epochs shared with a placed one.
+    int best_u = -1, best_v = -1;
+    size_t best_count = 0;
+    for (const auto& [key, rel] : pair_relatives) {
+      const auto [u, v] = key;
+      if (!placed[static_cast<size_t>(u)] && placed[static_cast<size_t>(v)] && rel.size() > best_count) {
+        best_u = u;
+        best_v = v;
+        best_count = rel.size();
+      }
+    }
+    if (best_u < 0) break;
+    // master_from_u = master_from_v * v_from_u.
+    state.master_from_cam[static_cast<size_t>(best_u)] =
+        *state.master_from_cam[static_cast<size_t>(best_v)] * AverageRigid(pair_relatives[{best_u, best_v}]);
+    placed[static_cast<size_t>(best_u)] = true;
+  }
+  for (size_t e = 0; e < ne; ++e) {
+    std::vector<Rigid3d> candidates;
+    for (int i = 0; i < m; ++i) {
+      const auto& w = state.world_from_cam[e][static_cast<size_t>(i)];
+      const auto& rel = state.master_from_cam[static_cast<size_t>(i)];
+      if (w && rel) candidates.push_back(*w * rel->Inverse());
+    }
+    if (!candidates.empty()) state.world_from_master[e] = AverageRigid(candidates);
+  }
+  return state;
+}
+
+}  // namespace rigcal

@@ -1,0 +1,56 @@
+#pragma once
+// Starting values for the adjustment from nothing but the pixel pitch:
+//  1. every image on the non-coplanar field: DLT (dlt.h); images that see one
+//     plane only, or a planar board: plane-to-image homographies;
+//  2. each camera's interior from its DLTs (median f, x0, y0), or, for a
+//     camera with planar views only, Zhang's closed form; distortion zero;
+//  3. every image resected (SQPnP start, then a robust least-squares
+//     resection with that interior);
+//  4. the rig: master_from_slave of each slave by rotation averaging of the
+//     per-epoch relative orientations (eq. 4), and each epoch's master
+//     orientation from whichever cameras saw the field in it.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calib/adjust/observations.h"
+#include "calib/model/rigid3.h"
+#include "util/expected.h"
+
+namespace rigcal {
+
+inline constexpr int kMinPointsPerShot = 6;
+
+struct InitialState {
+  std::vector<CameraInterior> interiors;                           // per camera
+  std::vector<std::vector<std::optional<Rigid3d>>> world_from_cam;  // [epoch][camera]
+  std::vector<std::optional<Rigid3d>> master_from_cam;              // per camera; none when it
+                                                                    // never shares an epoch
+  std::vector<std::optional<Rigid3d>> world_from_master;            // per epoch
+  std::vector<std::string> warnings;  // shots left out, one line each
+};
+
+// Control points and measured image-plane points (mm) of one shot.
+struct ShotCorrespondences {
+  std::vector<uint16_t> codes;
+  std::vector<Eigen::Vector3d> world;
+  std::vector<Eigen::Vector2d> image_mm;
+};
+ShotCorrespondences Correspondences(const CalibrationData& data, const Shot& shot);
+
+// Exterior orientation of one image with the interior held, from a start;
+// least squares with a Huber loss of 2 px. *rms_px gets the RMS residual.
+Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry& geometry,
+                             const ShotCorrespondences& c, const Rigid3d& start, double* rms_px);
+
+// A start for the exterior orientation of an image by SQPnP on the
+// distortion-corrected points.
+Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
+                                          const ShotCorrespondences& c);
+
+// Fails with a message naming the camera (and epoch) when a camera never sees
+// enough of the field, or its images cannot start an interior orientation.
+Expected<InitialState> Initialise(const CalibrationData& data, int master);
+
+}  // namespace rigcal

@@ -1,0 +1,71 @@
+#pragma once
+// What the adjustment consumes: labelled image points of every camera in every
+// epoch, the control points they refer to, and each camera's image geometry.
+//
+// Units and frames (camera-model.md): image points are pixel (col, row);
+// control points are object-space mm. For a planar board the object space is
+// the board frame of each epoch; nothing else changes.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "calib/field/field.h"
+#include "calib/model/camera_model.h"
+
+namespace rigcal {
+
+// One measured image point, labelled with the external code of its marker.
+struct ImagePoint {
+  uint16_t code = 0;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+};
+
+// The image of one camera in one epoch.
+struct Shot {
+  int camera = 0;
+  std::string image;  // where it came from, for messages ("s1/e0007/cam3.png")
+  std::vector<ImagePoint> points;
+};
+
+struct Epoch {
+  std::string id;
+  int batch = 0;  // index into CalibrationData::batch_names
+  std::vector<Shot> shots;
+
+  const Shot* FindShot(int camera) const;
+};
+
+struct ControlPoint {
+  uint16_t code = 0;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // mm
+  std::optional<double> sigma_mm;  // a-priori standard deviation; none = fixed
+};
+
+struct CalibrationData {
+  std::vector<ImageGeometry> cameras;    // index = camera number
+  std::vector<std::string> batch_names;  // one per --epochs session
+  std::vector<Epoch> epochs;             // in capture order
+  std::unordered_map<uint16_t, ControlPoint> control;
+  bool planar_target = false;  // a board: object space = board frame per epoch
+
+  int num_cameras() const { return static_cast<int>(cameras.size()); }
+  const ControlPoint* FindControl(uint16_t code) const;
+};
+
+// The common markers of a field with surveyed coordinates, as control points.
+std::unordered_map<uint16_t, ControlPoint> ControlPointsFromField(const Field& field);
+
+// "batch/epoch/cam3", naming a shot in messages.
+std::string ShotName(const CalibrationData& data, const Epoch& epoch, const Shot& shot);
+
+// The same data without the observations of the given markers (check points).
+CalibrationData WithoutMarkers(const CalibrationData& data, const std::vector<uint16_t>& codes);
+
+// The same data restricted to the epochs of one batch (batch index 0 then).
+CalibrationData OnlyBatch(const CalibrationData& data, int batch);
+
+}  // namespace rigcal

@@ -1,0 +1,3 @@
+rigcal_test(calib_adjust_test
+  SOURCES dlt_test.cpp adjustment_tiny_test.cpp
+  LINKS rigcal_adjust)

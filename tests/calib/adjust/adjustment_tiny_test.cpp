@@ -1,0 +1,149 @@
+// Methods A and B on the hand-made box fixture: noise-free data must be
+// reproduced exactly, gross errors rejected, fixed parameters kept.
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "calib/adjust/adjustment.h"
+#include "tests/calib/adjust/fixture.h"
+
+namespace rigcal {
+namespace {
+
+CameraInterior Webcam(double f) {
+  CameraInterior c;
+  c[kX0] = 0.02;
+  c[kY0] = -0.015;
+  c[kF] = f;
+  c[kK1] = -0.012;
+  c[kK2] = 4e-4;
+  c[kP1] = 1e-4;
+  c[kP2] = -8e-5;
+  c[kB1] = 2e-4;
+  c[kB2] = -1e-4;
+  return c;
+}
+
+struct TinyRig {
+  CalibrationData data;
+  std::vector<CameraInterior> interiors;
+  std::vector<Rigid3d> master_from_cam;
+};
+
+TinyRig MakeTinyRig(double noise_px, unsigned seed) {
+  TinyRig rig;
+  const ImageGeometry g{1920, 1080, 0.0025};
+  rig.data.cameras = {g, g};
+  rig.interiors = {Webcam(4.1), Webcam(4.25)};
+  rig.interiors[1][kX0] = -0.01;
+  Rigid3d rel;
+  rel.rotation = RotationFromPhiOmegaKappa(0.35, 0.02, -0.01);
+  rel.translation = {150.0, 5.0, -20.0};
+  rig.master_from_cam = {Rigid3d(), rel};
+  rig.data.batch_names = {"tiny"};
+  const auto points = testing::BoxPoints();
+  for (size_t k = 0; k < points.size(); ++k) {
+    rig.data.control[static_cast<uint16_t>(k)] = ControlPoint{static_cast<uint16_t>(k), points[k], {}};
+  }
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, noise_px);
+  int epoch_no = 0;
+  for (const Eigen::Vector3d& centre :
+       {Eigen::Vector3d(400.0, 450.0, 2200.0), Eigen::Vector3d(800.0, 350.0, 2500.0),
+        Eigen::Vector3d(600.0, 600.0, 1900.0), Eigen::Vector3d(300.0, 300.0, 2700.0),
+        Eigen::Vector3d(900.0, 500.0, 2100.0), Eigen::Vector3d(600.0, 200.0, 2400.0)}) {
+    for (double yaw : {-0.25, 0.05}) {
+      Epoch epoch;
+      epoch.id = "e" + std::to_string(epoch_no++);
+      Rigid3d world_from_master = testing::LookAt(centre, {600.0, 400.0, 300.0});
+      Rigid3d turn;
+      turn.rotation = RotationFromPhiOmegaKappa(yaw, 0.0, 0.1 * yaw);
+      world_from_master = world_from_master * turn;
+      for (int cam = 0; cam < 2; ++cam) {
+        const Rigid3d world_from_cam = world_from_master * rig.master_from_cam[static_cast<size_t>(cam)];
+        Shot shot;
+        shot.camera = cam;
+        for (const auto& [code, cp] : rig.data.control) {
+          Eigen::Vector2d px;
+          if (!ProjectToPixel(rig.interiors[static_cast<size_t>(cam)], g, world_from_cam, cp.position, &px)) continue;
+          if (px.x() < 0 || px.y() < 0 || px.x() > 1919 || px.y() > 1079) continue;
+          shot.points.push_back({code, px + Eigen::Vector2d(noise(rng), noise(rng))});
+        }
+        epoch.shots.push_back(shot);
+      }
+      rig.data.epochs.push_back(epoch);
+    }
+  }
+  return rig;
+}
+
+TEST(AdjustTiny, MethodBReproducesNoiseFreeData) {
+  const TinyRig rig = MakeTinyRig(0.0, 1);
+  const auto start = Initialise(rig.data, 0);
+  ASSERT_TRUE(start.ok()) << start.error();
+  AdjustmentOptions options;
+  const auto result = Adjust(rig.data, *start, options);
+  ASSERT_TRUE(result.ok()) << result.error();
+  for (int cam = 0; cam < 2; ++cam) {
+    const CameraAdjustment& c = result->cameras[static_cast<size_t>(cam)];
+    for (int k = 0; k < kNumInteriorParams; ++k) {
+      EXPECT_NEAR(c.interior[k], rig.interiors[static_cast<size_t>(cam)][k],
+                  1e-6 * std::max(1.0, std::abs(rig.interiors[static_cast<size_t>(cam)][k])))
+          << "camera " << cam << " " << kInteriorParamNames[static_cast<size_t>(k)];
+    }
+    EXPECT_LT((c.master_from_cam->translation - rig.master_from_cam[static_cast<size_t>(cam)].translation).norm(), 1e-4);
+    EXPECT_LT(c.rms_xy_px, 1e-5);
+  }
+  EXPECT_EQ(result->unknowns, 9 * 2 + 6 * 12 + 6);
+  EXPECT_EQ(result->dof, result->observations - result->unknowns);
+}
+
+TEST(AdjustTiny, BothMethodsGiveSigmasAndRejectGrossErrors) {
+  TinyRig rig = MakeTinyRig(0.1, 2);
+  // Three gross errors of 5 px in one camera.
+  rig.data.epochs[1].shots[1].points[3].pixel.x() += 5.0;
+  rig.data.epochs[4].shots[1].points[7].pixel.y() -= 6.0;
+  rig.data.epochs[7].shots[1].points[2].pixel += Eigen::Vector2d(4.0, 4.0);
+  const auto start = Initialise(rig.data, 0);
+  ASSERT_TRUE(start.ok()) << start.error();
+  for (Method method : {Method::kRig, Method::kSingle}) {
+    AdjustmentOptions options;
+    options.method = method;
+    const auto result = Adjust(rig.data, *start, options);
+    ASSERT_TRUE(result.ok()) << result.error();
+    EXPECT_TRUE(result->covariance_ok);
+    EXPECT_NEAR(result->sigma0_px, 0.1, 0.02) << MethodName(method);
+    EXPECT_GE(result->rejected.size(), 3u) << MethodName(method);
+    EXPECT_LE(result->rejected.size(), 6u) << MethodName(method);
+    for (const CameraAdjustment& c : result->cameras) {
+      EXPECT_NEAR(c.sigma_px, 0.1, 0.02);
+      EXPECT_GT(c.interior_sigma[kF], 0.0);
+      EXPECT_LT(std::abs(c.interior[kF] - rig.interiors[static_cast<size_t>(c.index)][kF]),
+                5.0 * c.interior_sigma[kF] + 1e-9);
+    }
+    const int h_expected = method == Method::kRig ? 9 * 2 + 6 * 12 + 6 : 9 * 2 + 6 * 24;
+    EXPECT_EQ(result->unknowns, h_expected);
+  }
+}
+
+TEST(AdjustTiny, HeldParametersStayAtTheirStart) {
+  const TinyRig rig = MakeTinyRig(0.1, 3);
+  const auto start = Initialise(rig.data, 0);
+  ASSERT_TRUE(start.ok()) << start.error();
+  AdjustmentOptions options;
+  options.fixed_for_all[kB1] = options.fixed_for_all[kB2] = true;
+  options.fixed_per_camera = {InteriorMask{}, InteriorMask{}};
+  options.fixed_per_camera[1][kK2] = true;
+  const auto result = Adjust(rig.data, *start, options);
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_EQ(result->cameras[0].interior[kB1], 0.0);
+  EXPECT_EQ(result->cameras[1].interior[kB2], 0.0);
+  EXPECT_EQ(result->cameras[1].interior[kK2], 0.0);
+  EXPECT_NE(result->cameras[0].interior[kK2], 0.0);
+  EXPECT_EQ(result->cameras[1].interior_sigma[kK2], 0.0);
+  EXPECT_EQ(result->unknowns, 9 * 2 - 5 + 6 * 12 + 6);
+}
+
+}  // namespace
+}  // namespace rigcal
