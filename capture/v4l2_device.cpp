@@ -226,7 +226,9 @@ int V4l2Device::SetControl(uint32_t id, int32_t* value) {
   c.id = id;
   c.value = *value;
   if (const int r = Xioctl(VIDIOC_S_CTRL, &c); r < 0) return r;
-  return GetControl(id, value);
+  const int r = GetControl(id, value);
+  // Buttons and other write-only controls cannot be read back.
+  return r == -EACCES ? 0 : r;
 }
 
 int V4l2Device::StartStreaming(uint32_t buffer_count) {

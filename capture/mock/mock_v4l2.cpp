@@ -359,7 +359,7 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
       CopyName(cap->card, spec.card);
       CopyName(cap->bus_info, spec.bus_info);
       cap->version = 0x060100;
-      cap->device_caps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
+      cap->device_caps = spec.device_caps;
       cap->capabilities = cap->device_caps | V4L2_CAP_DEVICE_CAPS;
       return 0;
     }

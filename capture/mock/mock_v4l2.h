@@ -35,6 +35,8 @@ struct MockCameraSpec {
   int64_t phase_ns = 0;
   // The camera's actual frame period is the nominal one times this (clock drift).
   double period_scale = 1.0;
+  // VIDIOC_QUERYCAP device_caps (a UVC camera's second node is metadata).
+  uint32_t device_caps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
   // Largest buffer count REQBUFS grants.
   uint32_t max_buffers = 32;
 };

@@ -11,6 +11,8 @@ namespace {
 
 constexpr std::array kCommands = {
     Command{"field", "check a field file and summarise it", &RunFieldCommand},
+    Command{"cameras", "list cameras, their formats and controls; set controls", &RunCamerasCommand},
+    Command{"grab", "stream epochs from all cameras; report rates, drops, faults", &RunGrabCommand},
     Command{"status", "show the state of a running rigcald", &RunStatusCommand},
     Command{"trigger", "ask a running rigcald to capture an epoch now", &RunTriggerCommand},
 };

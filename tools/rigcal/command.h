@@ -47,6 +47,8 @@ bool ParseCommandLine(CLI::App& app, const std::vector<std::string>& args, Io io
 
 // The subcommands (one file each).
 int RunFieldCommand(const std::vector<std::string>& args, Io io);
+int RunCamerasCommand(const std::vector<std::string>& args, Io io);
+int RunGrabCommand(const std::vector<std::string>& args, Io io);
 int RunStatusCommand(const std::vector<std::string>& args, Io io);
 int RunTriggerCommand(const std::vector<std::string>& args, Io io);
 

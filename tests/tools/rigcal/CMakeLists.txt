@@ -1,1 +1,1 @@
-rigcal_test(tools_rigcal_test SOURCES command_test.cpp LINKS rigcal_cli rigcal_daemon)
+rigcal_test(tools_rigcal_test SOURCES command_test.cpp capture_command_test.cpp LINKS rigcal_cli rigcal_daemon)
