@@ -12,9 +12,11 @@
 // V4L2_BUF_FLAG_ERROR are counted and skipped; sequence gaps are counted as
 // drops; timestamps that jump are counted. Nothing in the loop throws.
 
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "capture/controls.h"
@@ -87,6 +89,12 @@ class MultiCamera {
   // Triggers an epoch now and runs the capture loop until it is complete.
   // 0, -ETIMEDOUT, or -ENODEV when no camera is streaming.
   virtual int GrabEpoch(Epoch* epoch, int64_t timeout_ns) = 0;
+  // Keeps every camera streaming between epochs (dequeues and requeues, so
+  // the drivers never run out of buffers and drops stay meaningful), waiting
+  // up to `timeout_ms`. Backends that stream on threads of their own just wait.
+  virtual void Service(int timeout_ms) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+  }
   virtual void Stop() = 0;
   virtual int camera_count() const = 0;
   virtual std::vector<CameraStats> Stats() const = 0;
@@ -102,6 +110,7 @@ class V4l2Grabber final : public MultiCamera {
 
   Status Start() override;
   int GrabEpoch(Epoch* epoch, int64_t timeout_ns) override;
+  void Service(int timeout_ms) override { Step(timeout_ms); }
   void Stop() override;
   int camera_count() const override { return int(cameras_.size()); }
   std::vector<CameraStats> Stats() const override;

@@ -65,6 +65,12 @@ double StillDetector::StillSeconds(int camera, int64_t now_ns) const {
   return static_cast<double>(now_ns - c.still_since_ns) * 1e-9;
 }
 
+bool StillDetector::Moving(int camera) const {
+  if (camera < 0 || static_cast<size_t>(camera) >= cameras_.size()) return false;
+  const Camera& c = cameras_[static_cast<size_t>(camera)];
+  return c.width > 0 && c.still_since_ns < 0;
+}
+
 bool StillDetector::AllStill(int64_t now_ns) const {
   bool any = false;
   for (size_t i = 0; i < cameras_.size(); ++i) {

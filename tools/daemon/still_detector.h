@@ -32,6 +32,9 @@ class StillDetector {
   // True when every camera that delivers frames has been still for
   // still_seconds up to `now_ns`.
   bool AllStill(int64_t now_ns) const;
+  // True when the camera has history and its last frame differed from the
+  // one before.
+  bool Moving(int camera) const;
   // Seconds camera `camera` has been still, 0 when moving or unknown.
   double StillSeconds(int camera, int64_t now_ns) const;
 
