@@ -33,14 +33,12 @@ std::map<std::string, std::string> ByPathLinks(const fs::path& dev_root) {
   return links;
 }
 
-std::string SysfsId(const fs::path& sys_root, const std::string& node) {
-  const fs::path class_dir = sys_root / "class" / "video4linux" / node;
-  std::error_code ec;
-  const fs::path device = fs::canonical(class_dir / "device", ec);
-  if (ec) return "";
+// The node's index within its device (a UVC camera's video node is 0, its
+// metadata node 1); 0 when sysfs does not say.
+std::string NodeIndex(const fs::path& sys_root, const std::string& node) {
   std::string index = "0";
-  if (std::ifstream in(class_dir / "index"); in) in >> index;
-  return "sysfs-" + device.filename().string() + "-video-index" + index;
+  if (std::ifstream in(sys_root / "class" / "video4linux" / node / "index"); in) in >> index;
+  return index;
 }
 
 std::vector<std::string> VideoNodes(const DiscoveryOptions& options) {
@@ -75,13 +73,34 @@ std::vector<DiscoveredCamera> DiscoverCameras(V4l2Io& io, const DiscoveryOptions
     }
     DiscoveredCamera camera;
     const auto link = links.find(node);
-    camera.id = link != links.end() ? link->second : SysfsId(options.sys_root, node);
-    if (camera.id.empty()) camera.id = "node-" + node;  // no udev, no sysfs: the best there is
     camera.path = path;
     camera.card = device.capabilities().card;
     camera.driver = device.capabilities().driver;
     camera.bus_info = device.capabilities().bus_info;
+    if (link != links.end()) {
+      camera.id = link->second;
+    } else if (!camera.bus_info.empty()) {
+      camera.id = camera.bus_info + "-video-index" + NodeIndex(options.sys_root, node);
+    } else {
+      camera.id = "node-" + node;  // the driver names no bus: the best there is
+    }
     cameras.push_back(std::move(camera));
+  }
+  // udev's path_id can repeat itself (vivid's instances share one platform
+  // device, and only one of them keeps the link): such cameras fall back to
+  // bus_info, and a clash that remains gets the node name, with a warning.
+  std::map<std::string, int> uses;
+  for (const DiscoveredCamera& c : cameras) ++uses[c.id];
+  for (DiscoveredCamera& c : cameras) {
+    if (uses[c.id] < 2) continue;
+    const std::string by_bus = c.bus_info + "-video-index0";
+    if (!c.bus_info.empty() && c.id != by_bus && uses.count(by_bus) == 0) {
+      c.id = by_bus;
+    } else {
+      Log()->warn("{}: id '{}' is not unique; calling it '{}' (not stable across re-plugs)", c.path,
+                  c.id, c.id + "-" + fs::path(c.path).filename().string());
+      c.id += "-" + fs::path(c.path).filename().string();
+    }
   }
   std::sort(cameras.begin(), cameras.end(),
             [](const DiscoveredCamera& a, const DiscoveredCamera& b) { return a.id < b.id; });

@@ -3,8 +3,9 @@
 // and re-plugs: the name of its /dev/v4l/by-path link (udev's path_id: the
 // USB port it sits in, e.g. "pci-0000:00:14.0-usb-0:2:1.0-video-index0").
 // /dev/videoN numbers follow probe order and are never used as ids. Without
-// udev (an initramfs, a container) the id comes from the node's sysfs device
-// instead ("sysfs-1-2:1.0-video-index0", "sysfs-vivid.0-video-index0").
+// a link (no udev: an initramfs, a container) the id is the driver's bus_info
+// and the node's sysfs index: "usb-0000:00:14.0-2-video-index0" (uvcvideo
+// names the USB port too), "platform:vivid-003-video-index0".
 // Both roots are injectable so tests can build a fake tree.
 
 #include <filesystem>

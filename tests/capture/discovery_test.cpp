@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <set>
 
 #include "capture/mock/mock_v4l2.h"
 
@@ -23,9 +24,15 @@ class DiscoveryTest : public ::testing::Test {
     fs::create_directories(options_.dev_root / "v4l" / "by-path");
     MockCameraSpec meta;
     meta.device_caps = V4L2_CAP_META_CAPTURE | V4L2_CAP_STREAMING;
-    AddNode("video0", {}, "1-3:1.0", "0");
+    MockCameraSpec port3;
+    port3.bus_info = "usb-0000:00:14.0-3";
+    MockCameraSpec port2;
+    port2.bus_info = "usb-0000:00:14.0-2";
+    meta.bus_info = port3.bus_info;
+    AddNode("video0", port3, "1-3:1.0", "0");
     AddNode("video1", meta, "1-3:1.0", "1");
-    AddNode("video2", {}, "1-2:1.0", "0");
+    meta.bus_info = port2.bus_info;
+    AddNode("video2", port2, "1-2:1.0", "0");
     AddNode("video3", meta, "1-2:1.0", "1");
     Link(kUsbId, "video2");
     Link("pci-0000:00:14.0-usb-0:2:1.0-video-index1", "video3");
@@ -55,13 +62,13 @@ class DiscoveryTest : public ::testing::Test {
   std::vector<int> cameras_;
 };
 
-TEST_F(DiscoveryTest, IdsComeFromByPathThenSysfsAndMetadataNodesAreLeftOut) {
+TEST_F(DiscoveryTest, IdsComeFromByPathThenBusInfoAndMetadataNodesAreLeftOut) {
   const auto found = DiscoverCameras(io_, options_);
   ASSERT_EQ(found.size(), 2u);
   EXPECT_EQ(found[0].id, kUsbId);
   EXPECT_EQ(found[0].path, (options_.dev_root / "video2").string());
   EXPECT_EQ(found[0].driver, "rigcal-mock");
-  EXPECT_EQ(found[1].id, "sysfs-1-3:1.0-video-index0");
+  EXPECT_EQ(found[1].id, "usb-0000:00:14.0-3-video-index0");
   EXPECT_EQ(found[1].path, (options_.dev_root / "video0").string());
 }
 
@@ -81,8 +88,23 @@ TEST_F(DiscoveryTest, WithoutSysfsTheDevDirectoryIsScanned) {
   options_.sys_root = root_ / "no-sys";
   const auto found = DiscoverCameras(io_, options_);
   ASSERT_EQ(found.size(), 2u);
-  EXPECT_EQ(found[0].id, "node-video0");
-  EXPECT_EQ(found[1].id, kUsbId);
+  EXPECT_EQ(found[0].id, kUsbId);
+  EXPECT_EQ(found[1].id, "usb-0000:00:14.0-3-video-index0");
+}
+
+TEST_F(DiscoveryTest, IdsThatWouldClashAreMadeUnique) {
+  // Two nodes with no link and the same bus_info (a driver that names no port).
+  MockCameraSpec twin;
+  twin.bus_info = "platform:twin";
+  AddNode("video4", twin, "twin", "0");
+  AddNode("video5", twin, "twin", "0");
+  const auto found = DiscoverCameras(io_, options_);
+  ASSERT_EQ(found.size(), 4u);
+  std::set<std::string> ids;
+  for (const auto& c : found) ids.insert(c.id);
+  EXPECT_EQ(ids.size(), 4u);
+  EXPECT_TRUE(ids.count("platform:twin-video-index0-video4"));
+  EXPECT_TRUE(ids.count(kUsbId));
 }
 
 }  // namespace
