@@ -1,2 +1,3 @@
 add_subdirectory(daemon)
+add_subdirectory(virtual_rig)
 add_subdirectory(rigcal)
