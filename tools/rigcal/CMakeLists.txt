@@ -1,7 +1,7 @@
 rigcal_library(rigcal_cli
-  SOURCES capture_command.cpp command.cpp daemon_commands.cpp field_command.cpp
+  SOURCES capture_command.cpp command.cpp daemon_commands.cpp field_command.cpp sim_commands.cpp
   PUBLIC_LINKS rigcal_field
-  PRIVATE_LINKS rigcal_capture_mock rigcal_daemon CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+  PRIVATE_LINKS rigcal_sim rigcal_capture_mock rigcal_daemon CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(rigcal_cli PRIVATE RIGCAL_VERSION="${PROJECT_VERSION}")
 
 add_executable(rigcal main.cpp)

@@ -15,6 +15,9 @@ constexpr std::array kCommands = {
     Command{"grab", "stream epochs from all cameras; report rates, drops, faults", &RunGrabCommand},
     Command{"status", "show the state of a running rigcald", &RunStatusCommand},
     Command{"trigger", "ask a running rigcald to capture an epoch now", &RunTriggerCommand},
+    Command{"simulate", "simulate a field, a rig and rendered epochs with their truth",
+            &RunSimulateCommand},
+    Command{"demo", "run rigcal on a simulated 8-camera ring", &RunDemoCommand},
 };
 
 void PrintUsage(std::ostream& out) {

@@ -51,5 +51,7 @@ int RunCamerasCommand(const std::vector<std::string>& args, Io io);
 int RunGrabCommand(const std::vector<std::string>& args, Io io);
 int RunStatusCommand(const std::vector<std::string>& args, Io io);
 int RunTriggerCommand(const std::vector<std::string>& args, Io io);
+int RunSimulateCommand(const std::vector<std::string>& args, Io io);
+int RunDemoCommand(const std::vector<std::string>& args, Io io);
 
 }  // namespace rigcal::cli

@@ -1,0 +1,237 @@
+#include "calib/sim/dataset.h"
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "calib/epoch/epoch.h"
+#include "calib/model/rotation.h"
+#include "util/atomic_file.h"
+
+namespace rigcal::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+json Vector(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json Matrix(const Eigen::Matrix3d& m) {
+  json rows = json::array();
+  for (int r = 0; r < 3; ++r) rows.push_back(json::array({m(r, 0), m(r, 1), m(r, 2)}));
+  return rows;
+}
+
+json Interior(const CameraInterior& interior) {
+  json j;
+  for (int i = 0; i < kNumInteriorParams; ++i) {
+    j[std::string(kInteriorParamNames[static_cast<size_t>(i)])] = interior[i];
+  }
+  return j;
+}
+
+// An exterior orientation world_from_cam: R of camera-model.md and Xs.
+json Exterior(const Rigid3d& world_from_cam) {
+  return {{"R", Matrix(world_from_cam.rotation)},
+          {"Xs_mm", Vector(world_from_cam.translation)},
+          {"phi_omega_kappa_deg", Vector(PhiOmegaKappaDegFromRotation(world_from_cam.rotation))}};
+}
+
+// Seed of one frame: the same frame renders the same whatever the threads.
+uint64_t FrameSeed(uint64_t seed, size_t batch, size_t epoch, size_t camera) {
+  return MixSeed(seed, 1000 + ((batch * 100000 + epoch) * 1000 + camera));
+}
+
+}  // namespace
+
+Status DatasetOptions::Validate() const {
+  if (jpeg_quality < 1 || jpeg_quality > 100) {
+    return MakeError("dataset options: jpeg_quality must be in 1..100");
+  }
+  if (threads < 1) return MakeError("dataset options: threads must be >= 1");
+  return render.Validate();
+}
+
+std::string FormatTruthJson(const SyntheticScene& scene, const DatasetOptions& options) {
+  json doc;
+  doc["format"] = kTruthFormat;
+  doc["seed"] = scene.options.seed;
+  doc["master"] = scene.rig.master;
+  doc["image_format"] = ImageFormatExtension(options.format);
+  doc["cameras"] = json::array();
+  for (size_t c = 0; c < scene.rig.cameras.size(); ++c) {
+    const SimCamera& cam = scene.rig.cameras[c];
+    doc["cameras"].push_back({{"index", c},
+                              {"width", cam.geometry.width},
+                              {"height", cam.geometry.height},
+                              {"pixel_size_mm", cam.geometry.pixel_size_mm},
+                              {"interior", Interior(cam.interior)},
+                              // rig_from_cam = master_from_cam: R_i, T_i of camera-model.md.
+                              {"relative",
+                               {{"R", Matrix(cam.rig_from_cam.rotation)},
+                                {"T_mm", Vector(cam.rig_from_cam.translation)},
+                                {"phi_omega_kappa_deg",
+                                 Vector(PhiOmegaKappaDegFromRotation(cam.rig_from_cam.rotation))}}},
+                              {"mount",
+                               {{"position_mm", Vector(cam.nominal.position_mm)},
+                                {"heading_deg", cam.nominal.heading_deg},
+                                {"tilt_deg", cam.nominal.tilt_deg},
+                                {"roll_deg", cam.nominal.roll_deg}}}});
+  }
+  const FieldOptions& fo = scene.field.options;
+  json planes = json::array();
+  for (const FieldPlane& p : scene.field.planes) {
+    planes.push_back({{"name", p.name},
+                      {"origin_mm", Vector(p.origin)},
+                      {"u", Vector(p.u)},
+                      {"v", Vector(p.v)},
+                      {"n", Vector(p.n)},
+                      {"first_column", p.first_column},
+                      {"columns", p.num_columns},
+                      {"first_row", p.first_row},
+                      {"rows", p.num_rows}});
+  }
+  doc["field"] = {{"file", "field.csv"},
+                  {"truth_file", "field_truth.csv"},
+                  {"pitch_mm", fo.pitch_mm},
+                  {"coded_radius_mm", fo.coded_radius_mm},
+                  {"common_side_mm", fo.common_side_mm},
+                  {"sheet_side_mm", fo.sheet_side_mm},
+                  {"survey_sigma_mm", fo.survey_sigma_mm},
+                  {"markers", scene.field.truth.markers.size()},
+                  {"planes", planes}};
+  doc["sessions"] = json::array();
+  for (size_t b = 0; b < scene.batches.size(); ++b) {
+    const SimBatch& batch = scene.batches[b];
+    json epochs = json::array();
+    for (size_t e = 0; e < batch.epochs.size(); ++e) {
+      const SimEpoch& epoch = batch.epochs[e];
+      json images = json::array();
+      for (size_t c = 0; c < scene.rig.cameras.size(); ++c) {
+        json markers = json::array();
+        for (const ImagePoint& p : scene.observations[b][e][c]) {
+          json m = {{"code", FormatExternalCode(p.code)},
+                    {"kind", MarkerKindName(p.kind)},
+                    {"col", p.pixel.x()},
+                    {"row", p.pixel.y()}};
+          if (p.kind == MarkerKind::kCoded) m["internal"] = p.internal;
+          markers.push_back(m);
+        }
+        images.push_back({{"camera", c},
+                          {"image", fmt::format("{}/{}/cam{}.{}", batch.name, epoch.id, c,
+                                                ImageFormatExtension(options.format))},
+                          {"world_from_cam", Exterior(scene.WorldFromCam(b, e, c))},
+                          {"markers", markers}});
+      }
+      epochs.push_back({{"id", epoch.id},
+                        {"station", epoch.station},
+                        {"heading", epoch.heading},
+                        {"world_from_rig", Exterior(epoch.world_from_rig)},
+                        {"images", images}});
+    }
+    doc["sessions"].push_back({{"name", batch.name}, {"epochs", epochs}});
+  }
+  return doc.dump(1) + "\n";
+}
+
+Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const fs::path& dir,
+                                      const DatasetOptions& options) {
+  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
+    return MakeError(
+        fmt::format("{}: exists and is not empty; give a new directory", dir.string()));
+  }
+  fs::create_directories(dir, ec);
+  if (ec) return MakeError(fmt::format("{}: cannot create: {}", dir.string(), ec.message()));
+  if (const Status s = WriteFieldFile(dir / "field.csv", scene.field.surveyed); !s.ok()) {
+    return MakeError(s.error());
+  }
+  if (const Status s = WriteFieldFile(dir / "field_truth.csv", scene.field.truth); !s.ok()) {
+    return MakeError(s.error());
+  }
+
+  DatasetSummary summary;
+  summary.dir = dir;
+  summary.sessions = scene.batches.size();
+  summary.markers = scene.field.truth.markers.size();
+  for (const FieldMarker& m : scene.field.truth.markers)
+    summary.coded_markers += m.kind == MarkerKind::kCoded;
+  const size_t m = scene.rig.cameras.size();
+  summary.points_per_camera.assign(m, 0);
+  summary.images_with_points.assign(m, 0);
+  for (size_t b = 0; b < scene.batches.size(); ++b) {
+    for (size_t e = 0; e < scene.batches[b].epochs.size(); ++e) {
+      ++summary.epochs;
+      for (size_t c = 0; c < m; ++c) {
+        const size_t n = scene.observations[b][e][c].size();
+        summary.points_per_camera[c] += n;
+        summary.images_with_points[c] += n > 0;
+        summary.image_points += n;
+      }
+    }
+  }
+
+  if (options.write_images) {
+    for (size_t b = 0; b < scene.batches.size(); ++b) {
+      const SimBatch& batch = scene.batches[b];
+      for (size_t e = 0; e < batch.epochs.size(); ++e) {
+        // The cameras of one epoch render in parallel; the epoch is then
+        // published whole.
+        std::vector<EpochImageData> images(m);
+        std::vector<std::string> errors(m);
+        std::atomic<size_t> next{0};
+        auto work = [&] {
+          for (size_t c; (c = next++) < m;) {
+            const SimCamera& cam = scene.rig.cameras[c];
+            auto image = RenderImage(scene.field, cam, scene.WorldFromCam(b, e, c), options.render,
+                                     FrameSeed(scene.options.seed, b, e, c));
+            if (!image.ok()) {
+              errors[c] = image.error();
+              continue;
+            }
+            auto bytes = EncodeImage(*image, options.format, options.jpeg_quality);
+            if (!bytes.ok()) {
+              errors[c] = bytes.error();
+              continue;
+            }
+            EpochImageData& data = images[c];
+            data.index = static_cast<int>(c);
+            data.extension = ImageFormatExtension(options.format);
+            data.bytes = std::move(bytes).value();
+            data.width = cam.geometry.width;
+            data.height = cam.geometry.height;
+            data.pixel_size_mm = cam.geometry.pixel_size_mm;
+            // Synthetic capture times: one epoch a second, 1 ms skew per camera.
+            data.timestamp_ns =
+                static_cast<int64_t>(e) * 1'000'000'000 + static_cast<int64_t>(c) * 1'000'000;
+          }
+        };
+        std::vector<std::thread> workers;
+        const size_t threads = std::min<size_t>(static_cast<size_t>(options.threads), m);
+        for (size_t t = 1; t < threads; ++t) workers.emplace_back(work);
+        work();
+        for (std::thread& t : workers) t.join();
+        for (size_t c = 0; c < m; ++c) {
+          if (!errors[c].empty()) {
+            return MakeError(
+                fmt::format("{}/{} camera {}: {}", batch.name, batch.epochs[e].id, c, errors[c]));
+          }
+        }
+        if (const Status s = WriteEpoch(dir / batch.name, batch.epochs[e].id, images); !s.ok()) {
+          return MakeError(s.error());
+        }
+        summary.images += m;
+      }
+    }
+  }
+  if (const Status s = WriteFileAtomically(dir / "truth.json", FormatTruthJson(scene, options));
+      !s.ok()) {
+    return MakeError(s.error());
+  }
+  return summary;
+}
+
+}  // namespace rigcal::sim

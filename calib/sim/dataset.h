@@ -1,0 +1,57 @@
+#pragma once
+// A complete simulated dataset on disk, readable by the offline command line
+// of formats.md:
+//
+//   <out>/field.csv          the surveyed field (truth plus survey noise)
+//   <out>/field_truth.csv    the exact field
+//   <out>/truth.json         every parameter and every visible marker's true
+//                            pixel position and code ("rigcal.sim-truth/1")
+//   <out>/s1/e0000/cam0.png  one session per batch, epochs of rendered
+//   <out>/s1/e0000/epoch.json images (epoch directory of formats.md)
+//
+// truth.json is written last: a dataset with truth.json is complete.
+
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "calib/sim/renderer.h"
+#include "calib/sim/scene.h"
+#include "util/expected.h"
+
+namespace rigcal::sim {
+
+inline constexpr std::string_view kTruthFormat = "rigcal.sim-truth/1";
+
+struct DatasetOptions {
+  ImageFormat format = ImageFormat::kPng;
+  int jpeg_quality = 92;
+  RenderOptions render;
+  int threads = 1;           // frames rendered at once
+  bool write_images = true;  // false: field files and truth only
+
+  Status Validate() const;
+};
+
+struct DatasetSummary {
+  std::filesystem::path dir;
+  size_t sessions = 0;
+  size_t epochs = 0;
+  size_t images = 0;
+  size_t markers = 0;
+  size_t coded_markers = 0;
+  size_t image_points = 0;                 // visible markers over all images
+  std::vector<size_t> points_per_camera;   // over all epochs
+  std::vector<size_t> images_with_points;  // per camera: images seeing >= 1 marker
+};
+
+// The truth file's text.
+std::string FormatTruthJson(const SyntheticScene& scene, const DatasetOptions& options);
+
+// Writes the dataset into `dir`, which must not exist or be empty. Each
+// epoch is published whole (calib/epoch); files are replaced atomically.
+Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const std::filesystem::path& dir,
+                                      const DatasetOptions& options);
+
+}  // namespace rigcal::sim

@@ -1,0 +1,152 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "calib/epoch/epoch.h"
+#include "calib/field/field.h"
+#include "tools/rigcal/command.h"
+#include "util/atomic_file.h"
+
+namespace rigcal::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int status;
+  std::string out;
+  std::string err;
+};
+
+CliRun Rigcal(const std::vector<std::string>& args) {
+  std::ostringstream out, err;
+  const int status = RunRigcal(args, {out, err});
+  return {status, out.str(), err.str()};
+}
+
+class SimCommandsTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("rigcal_sim_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+// Small images keep the test fast; the geometry is the default's (same
+// field of view).
+const std::vector<std::string> kSmall = {"--width",         "240", "--height", "135",
+                                         "--pixel-size-mm", "0.02"};
+
+TEST_F(SimCommandsTest, SimulateWritesAMultiBatchDatasetTheReadersAccept) {
+  std::vector<std::string> args = {"simulate", "--out",          dir_.string(), "--batches",
+                                   "2",        "--min-stations", "3",           "--max-stations",
+                                   "3",        "--headings",     "2",           "--seed",
+                                   "5"};
+  args.insert(args.end(), kSmall.begin(), kSmall.end());
+  const CliRun r = Rigcal(args);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("2 sessions, 12 epochs, 96 images"), std::string::npos) << r.out;
+
+  const auto field = ReadFieldFile(dir_ / "field.csv");
+  ASSERT_TRUE(field.ok()) << field.error();
+  EXPECT_EQ(field->markers.size(), 408u);
+  ASSERT_TRUE(ReadFieldFile(dir_ / "field_truth.csv").ok());
+
+  const auto truth_text = ReadFile(dir_ / "truth.json");
+  ASSERT_TRUE(truth_text.ok());
+  const auto truth = nlohmann::json::parse(*truth_text);
+  EXPECT_EQ(truth["format"], "rigcal.sim-truth/1");
+  ASSERT_EQ(truth["cameras"].size(), 8u);
+  EXPECT_EQ(truth["cameras"][0]["relative"]["T_mm"], nlohmann::json::array({0.0, 0.0, 0.0}));
+  EXPECT_TRUE(truth["cameras"][3]["interior"].contains("k1"));
+  ASSERT_EQ(truth["sessions"].size(), 2u);
+  size_t points = 0;
+  for (const auto& session : truth["sessions"]) {
+    const auto read = ReadSession(dir_ / session["name"].get<std::string>());
+    ASSERT_TRUE(read.ok()) << read.error();
+    ASSERT_EQ(read->epochs.size(), session["epochs"].size());
+    for (size_t e = 0; e < read->epochs.size(); ++e) {
+      const Epoch& epoch = read->epochs[e];
+      EXPECT_EQ(epoch.id, session["epochs"][e]["id"]);
+      ASSERT_EQ(epoch.images.size(), 8u);
+      EXPECT_EQ(epoch.images[2].pixel_size_mm, 0.02);
+      for (const auto& image : session["epochs"][e]["images"]) {
+        for (const auto& m : image["markers"]) {
+          ++points;
+          EXPECT_NE(field->FindByCode(*ParseExternalCode(m["code"].get<std::string>())), nullptr);
+          EXPECT_GE(m["col"].get<double>(), 0.0);
+          EXPECT_LE(m["col"].get<double>(), 239.0);
+        }
+      }
+    }
+  }
+  EXPECT_GT(points, 100u);
+  const auto image = LoadEpochImage(ReadEpoch(dir_ / "s2" / "e0003")->images[5]);
+  ASSERT_TRUE(image.ok()) << image.error();
+  EXPECT_EQ(image->cols, 240);
+}
+
+TEST_F(SimCommandsTest, SimulateIsDeterministic) {
+  std::vector<std::string> args = {"simulate", "--batches",      "1",  "--min-stations",
+                                   "1",        "--max-stations", "1",  "--headings",
+                                   "1",        "--format",       "jpg"};
+  args.insert(args.end(), kSmall.begin(), kSmall.end());
+  auto with_out = [&](const fs::path& out) {
+    std::vector<std::string> a = args;
+    a.insert(a.end(), {"--out", out.string()});
+    return Rigcal(a);
+  };
+  ASSERT_EQ(with_out(dir_ / "a").status, 0);
+  ASSERT_EQ(with_out(dir_ / "b").status, 0);
+  EXPECT_EQ(*ReadFile(dir_ / "a" / "truth.json"), *ReadFile(dir_ / "b" / "truth.json"));
+  for (int c = 0; c < 8; ++c) {
+    const std::string name = "cam" + std::to_string(c) + ".jpg";
+    EXPECT_EQ(*ReadFile(dir_ / "a" / "s1" / "e0000" / name),
+              *ReadFile(dir_ / "b" / "s1" / "e0000" / name));
+  }
+}
+
+TEST_F(SimCommandsTest, SimulateRefusesANonEmptyDirectoryAndBadOptions) {
+  fs::create_directories(dir_);
+  std::ofstream(dir_ / "keep.txt") << "precious";
+  const CliRun r = Rigcal({"simulate", "--out", dir_.string(), "--no-images"});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("not empty"), std::string::npos) << r.err;
+  EXPECT_EQ(*ReadFile(dir_ / "keep.txt"), "precious");
+
+  const CliRun bad = Rigcal({"simulate", "--out", (dir_ / "x").string(), "--cameras", "0"});
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_NE(bad.err.find("at least one camera"), std::string::npos) << bad.err;
+  EXPECT_EQ(Rigcal({"simulate"}).status, 2);
+  EXPECT_EQ(Rigcal({"simulate", "--out", "x", "--format", "gif"}).status, 2);
+
+  std::ofstream(dir_ / "rig.csv") << "x_mm,y_mm,z_mm,heading_deg,tilt_deg\n0,0,0,abc,0\n";
+  const CliRun layout =
+      Rigcal({"simulate", "--out", (dir_ / "y").string(), "--layout", (dir_ / "rig.csv").string()});
+  EXPECT_EQ(layout.status, 1);
+  EXPECT_NE(layout.err.find("rig.csv:2: 'heading_deg' is not a number"), std::string::npos)
+      << layout.err;
+}
+
+TEST_F(SimCommandsTest, DemoSimulatesAnEightCameraSession) {
+  std::vector<std::string> args = {"demo", "--out",          dir_.string(), "--min-stations",
+                                   "1",    "--max-stations", "1",           "--headings",
+                                   "2"};
+  args.insert(args.end(), kSmall.begin(), kSmall.end());
+  const CliRun r = Rigcal(args);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("1 sessions, 2 epochs, 16 images"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("cam7:"), std::string::npos);
+  EXPECT_TRUE(ReadSession(dir_ / "s1").ok());
+}
+
+}  // namespace
+}  // namespace rigcal::cli

@@ -1,0 +1,164 @@
+// rigcal simulate and rigcal demo: synthetic datasets from calib/sim.
+#include <fmt/format.h>
+#include <unistd.h>
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <ostream>
+#include <thread>
+
+#include "calib/sim/dataset.h"
+#include "calib/sim/scene.h"
+#include "tools/rigcal/command.h"
+
+namespace rigcal::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SimulateArgs {
+  std::string out;
+  sim::SceneOptions scene;
+  sim::DatasetOptions dataset;
+  std::string format = "png";
+  std::string layout_file;
+  double hfov_deg = 60.0;
+};
+
+void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
+  sim::SceneOptions& s = a.scene;
+  app.add_option("--seed", s.seed, "seed of everything random")->capture_default_str();
+  app.add_option("--cameras", s.rig.num_cameras, "cameras in the ring (any m >= 1)")
+      ->capture_default_str();
+  app.add_option("--layout", a.layout_file,
+                 "rig layout CSV: x_mm,y_mm,z_mm,heading_deg,tilt_deg[,roll_deg] per camera "
+                 "(replaces the ring)");
+  app.add_option("--ring-radius-mm", s.rig.ring_radius_mm)->capture_default_str();
+  app.add_option("--width", s.rig.geometry.width, "image width (px)")->capture_default_str();
+  app.add_option("--height", s.rig.geometry.height, "image height (px)")->capture_default_str();
+  app.add_option("--pixel-size-mm", s.rig.geometry.pixel_size_mm)->capture_default_str();
+  app.add_option("--hfov-deg", s.rig.interior.hfov_deg, "horizontal field of view")
+      ->capture_default_str();
+  app.add_option("--batches", s.network.num_batches, "sessions")->capture_default_str();
+  app.add_option("--min-stations", s.network.min_stations)->capture_default_str();
+  app.add_option("--max-stations", s.network.max_stations)->capture_default_str();
+  app.add_option("--headings", s.network.headings_per_station, "rig headings per station")
+      ->capture_default_str();
+  app.add_option("--distance-mm", s.field.reference_distance_mm,
+                 "distance from the stations' centre to the main wall")
+      ->capture_default_str();
+  app.add_option("--pitch-mm", s.field.pitch_mm, "grid pitch")->capture_default_str();
+  app.add_option("--rows", s.field.wall_rows, "wall rows")->capture_default_str();
+  app.add_option("--floor-rows", s.field.floor_rows)->capture_default_str();
+  app.add_option("--survey-sigma-mm", s.field.survey_sigma_mm, "survey noise in field.csv")
+      ->capture_default_str();
+  app.add_option("--format", a.format, "image format")
+      ->check(CLI::IsMember({"png", "jpg", "pgm"}))
+      ->capture_default_str();
+  app.add_option("--noise", a.dataset.render.noise_sigma, "image noise (grey levels)")
+      ->capture_default_str();
+  app.add_option("--blur-px", a.dataset.render.blur_sigma_px, "optics blur sigma (px)")
+      ->capture_default_str();
+  app.add_option("--threads", a.dataset.threads, "frames rendered at once")->capture_default_str();
+}
+
+// Finishes the options from the parsed arguments; false with one line on err.
+bool ResolveOptions(SimulateArgs& a, Io io, const std::string& command) {
+  if (!a.layout_file.empty()) {
+    auto layout = sim::ReadLayoutFile(a.layout_file);
+    if (!layout.ok()) {
+      io.err << "rigcal " << command << ": " << layout.error() << '\n';
+      return false;
+    }
+    a.scene.rig.layout = std::move(layout).value();
+  }
+  a.dataset.format = a.format == "jpg"   ? sim::ImageFormat::kJpeg
+                     : a.format == "pgm" ? sim::ImageFormat::kPgm
+                                         : sim::ImageFormat::kPng;
+  return true;
+}
+
+int RunSimulation(SimulateArgs& a, Io io, const std::string& command) {
+  const auto start = std::chrono::steady_clock::now();
+  auto scene = sim::MakeSyntheticScene(a.scene);
+  if (!scene.ok()) {
+    io.err << "rigcal " << command << ": " << scene.error() << '\n';
+    return kExitFailed;
+  }
+  auto summary = sim::WriteDataset(*scene, a.out, a.dataset);
+  if (!summary.ok()) {
+    io.err << "rigcal " << command << ": " << summary.error() << '\n';
+    return kExitFailed;
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const sim::DatasetSummary& s = *summary;
+  io.out << fmt::format(
+      "{}: {} sessions, {} epochs, {} images ({}x{}, {}), field of {} markers ({} coded) on {} "
+      "planes\n",
+      s.dir.string(), s.sessions, s.epochs, s.images, a.scene.rig.geometry.width,
+      a.scene.rig.geometry.height, a.format, s.markers, s.coded_markers,
+      scene->field.planes.size());
+  for (size_t c = 0; c < s.points_per_camera.size(); ++c) {
+    io.out << fmt::format("  cam{}: {} visible markers in {} of {} epochs\n", c,
+                          s.points_per_camera[c], s.images_with_points[c], s.epochs);
+  }
+  io.out << fmt::format("  {} true image points in truth.json; written in {:.1f} s\n",
+                        s.image_points, seconds);
+  return kExitOk;
+}
+
+}  // namespace
+
+int RunSimulateCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Simulates a calibration dataset: a multi-plane field of coded and common markers, a rig "
+      "(default: 8 cameras in a ring), batches of stations with several headings, rendered "
+      "epochs (formats.md) with field.csv, field_truth.csv and truth.json.",
+      "simulate");
+  SimulateArgs a;
+  app.add_option("--out", a.out, "output directory (new or empty)")->required();
+  AddSceneOptions(app, a);
+  bool no_images = false;
+  app.add_flag("--no-images", no_images, "write the field files and truth only");
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  if (!ResolveOptions(a, io, "simulate")) return kExitFailed;
+  a.dataset.write_images = !no_images;
+  return RunSimulation(a, io, "simulate");
+}
+
+int RunDemoCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Runs rigcal end to end on a virtual 8-camera ring in front of a simulated field: "
+      "simulates one session of epochs and summarises what each camera sees.",
+      "demo");
+  SimulateArgs a;
+  a.scene.network.num_batches = 1;
+  a.scene.network.min_stations = a.scene.network.max_stations = 3;
+  a.format = "jpg";
+  a.dataset.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  app.add_option("--out", a.out, "output directory (default: a new temporary directory)");
+  AddSceneOptions(app, a);
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  if (!ResolveOptions(a, io, "demo")) return kExitFailed;
+  if (a.out.empty()) {
+    std::string pattern = (fs::temp_directory_path() / "rigcal-demo-XXXXXX").string();
+    if (::mkdtemp(pattern.data()) == nullptr) {
+      io.err << "rigcal demo: cannot create a temporary directory in "
+             << fs::temp_directory_path().string() << '\n';
+      return kExitFailed;
+    }
+    a.out = pattern;
+  }
+  io.out << "rigcal demo: simulating a virtual 8-camera rig in front of a 3-wall + floor field\n";
+  const int status = RunSimulation(a, io, "demo");
+  if (status == kExitOk) {
+    io.out << "dataset in " << a.out << " (field.csv, s1/, truth.json)\n";
+  }
+  return status;
+}
+
+}  // namespace rigcal::cli
