@@ -6,3 +6,6 @@ rigcal_library(rigcal_capture
   PRIVATE_LINKS libjpeg-turbo::turbojpeg)
 
 add_subdirectory(mock)
+if(LIBCAMERA_FOUND)
+  add_subdirectory(libcamera)
+endif()

@@ -98,6 +98,8 @@ class MultiCamera {
   virtual void Stop() = 0;
   virtual int camera_count() const = 0;
   virtual std::vector<CameraStats> Stats() const = 0;
+  // The epoch tolerance in use (valid after Start).
+  virtual int64_t tolerance_ns() const = 0;
 };
 
 // "USB bandwidth limit ..." for ENOSPC at STREAMON, the errno text otherwise.
@@ -119,7 +121,7 @@ class V4l2Grabber final : public MultiCamera {
   // ready camera, retries lost ones that are due. For streaming without epochs.
   void Step(int timeout_ms);
 
-  int64_t tolerance_ns() const { return tolerance_ns_; }
+  int64_t tolerance_ns() const override { return tolerance_ns_; }
 
  private:
   struct Camera;

@@ -2,6 +2,9 @@ rigcal_test(capture_test
   SOURCES v4l2_device_test.cpp luma_test.cpp grabber_test.cpp discovery_test.cpp
   LINKS rigcal_capture rigcal_capture_mock libjpeg-turbo::turbojpeg)
 add_subdirectory(mock)
+if(TARGET rigcal_capture_libcamera)
+  add_subdirectory(libcamera)
+endif()
 
 # The real kernel: vivid in a qemu guest (tests/capture/vivid/vivid_test.sh).
 # The Debian kernel package is downloaded once into the cache; exit code 77

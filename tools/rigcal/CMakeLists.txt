@@ -3,6 +3,9 @@ rigcal_library(rigcal_cli
   PUBLIC_LINKS rigcal_field
   PRIVATE_LINKS rigcal_sim rigcal_capture_mock rigcal_daemon CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(rigcal_cli PRIVATE RIGCAL_VERSION="${PROJECT_VERSION}")
+if(TARGET rigcal_capture_libcamera)
+  target_link_libraries(rigcal_cli PRIVATE rigcal_capture_libcamera)
+endif()
 
 add_executable(rigcal main.cpp)
 target_link_libraries(rigcal PRIVATE rigcal_cli)

@@ -17,6 +17,9 @@
 #include "capture/grabber.h"
 #include "capture/luma.h"
 #include "capture/mock/mock_v4l2.h"
+#ifdef RIGCAL_HAVE_LIBCAMERA
+#include "capture/libcamera/libcamera_backend.h"
+#endif
 #include "tools/rigcal/command.h"
 #include "util/log.h"
 
@@ -30,8 +33,12 @@ struct DeviceSelection {
   std::string sys_root = "/sys";
   std::vector<std::string> cameras;  // ids or node paths; empty: all
   int mock = 0;                      // > 0: that many mock cameras, no kernel
+  std::string backend = "v4l2";
 
   void AddOptions(CLI::App& app) {
+    app.add_option("--backend", backend, "v4l2, or libcamera when rigcal was built with it")
+        ->check(CLI::IsMember({"v4l2", "libcamera"}))
+        ->capture_default_str();
     app.add_option("--dev-root", dev_root, "where the device nodes are")->capture_default_str();
     app.add_option("--sys-root", sys_root, "where sysfs is")->capture_default_str();
     app.add_option("--camera", cameras, "camera id or device node (repeatable; default: all)");
@@ -155,6 +162,27 @@ void PrintControls(V4l2Device& device, std::ostream& out) {
   }
 }
 
+int ListLibcamera(Io io) {
+#ifdef RIGCAL_HAVE_LIBCAMERA
+  const auto cameras = ListLibcameraCameras();
+  if (!cameras.ok()) {
+    io.err << "rigcal: " << cameras.error() << '\n';
+    return kExitFailed;
+  }
+  if (cameras->empty()) {
+    io.err << "rigcal: libcamera: no camera found\n";
+    return kExitFailed;
+  }
+  for (const LibcameraCamera& c : *cameras) {
+    io.out << c.id << "  " << (c.model.empty() ? "(no model)" : c.model) << " (libcamera)\n";
+  }
+  return kExitOk;
+#else
+  io.err << "rigcal: this rigcal was built without libcamera (install libcamera-dev and rebuild)\n";
+  return kExitFailed;
+#endif
+}
+
 }  // namespace
 
 int RunCamerasCommand(const std::vector<std::string>& args, Io io) {
@@ -172,6 +200,7 @@ int RunCamerasCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--set", sets, "set a control, NAME=VALUE or 0xID=VALUE (repeatable)");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
+  if (sel.backend == "libcamera") return ListLibcamera(io);
 
   Rig rig = OpenRig(sel);
   if (rig.cameras.empty()) {
@@ -270,16 +299,10 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
   controls.power_line_frequency = power_line;
   controls.gain = gain;
 
-  Rig rig = OpenRig(sel);
-  if (rig.cameras.empty()) {
-    io.err << NoCameraMessage(sel) << '\n';
-    return kExitFailed;
-  }
-  std::vector<CameraConfig> configs;
-  for (const DiscoveredCamera& c : rig.cameras) {
+  auto make_config = [&](const std::string& id, const std::string& path) {
     CameraConfig config;
-    config.id = c.id;
-    config.path = c.path;
+    config.id = id;
+    config.path = path;
     config.pixel_format = pixel_format;
     config.width = width;
     config.height = height;
@@ -287,22 +310,54 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
                                               : Fraction{1000, uint32_t(fps * 1000 + 0.5)};
     config.buffers = buffers;
     config.controls = controls;
-    configs.push_back(std::move(config));
-  }
+    return config;
+  };
   GrabberOptions options;
   options.tolerance_ns = int64_t(tolerance_ms * 1e6);
   options.reopen_interval_ns = int64_t(reopen_ms * 1e6);
-  std::map<std::string, std::string> mock_paths;
-  for (const auto& c : rig.cameras) mock_paths[c.id] = c.path;
-  if (rig.mock) {
-    options.resolve_path = [mock_paths](const std::string& id) { return mock_paths.at(id); };
+  std::vector<CameraConfig> configs;
+  Rig rig;  // outlives the grabber, which uses its seam
+  std::unique_ptr<MultiCamera> grabber;
+  if (sel.backend == "libcamera") {
+#ifdef RIGCAL_HAVE_LIBCAMERA
+    std::vector<std::string> ids = sel.cameras;
+    if (ids.empty()) {
+      const auto found = ListLibcameraCameras();
+      if (!found.ok()) {
+        io.err << "rigcal grab: " << found.error() << '\n';
+        return kExitFailed;
+      }
+      for (const LibcameraCamera& c : *found) ids.push_back(c.id);
+    }
+    if (ids.empty()) {
+      io.err << "rigcal grab: libcamera: no camera found\n";
+      return kExitFailed;
+    }
+    for (const std::string& id : ids) configs.push_back(make_config(id, ""));
+    grabber = std::make_unique<LibcameraGrabber>(configs, options);
+#else
+    io.err << "rigcal grab: this rigcal was built without libcamera (install libcamera-dev and rebuild)\n";
+    return kExitFailed;
+#endif
   } else {
-    options.resolve_path = [io_ptr = rig.io, discovery = rig.discovery](const std::string& id) {
-      return FindCameraPath(*io_ptr, discovery, id);
-    };
+    rig = OpenRig(sel);
+    if (rig.cameras.empty()) {
+      io.err << NoCameraMessage(sel) << '\n';
+      return kExitFailed;
+    }
+    for (const DiscoveredCamera& c : rig.cameras) configs.push_back(make_config(c.id, c.path));
+    if (rig.mock) {
+      std::map<std::string, std::string> mock_paths;
+      for (const auto& c : rig.cameras) mock_paths[c.id] = c.path;
+      options.resolve_path = [mock_paths](const std::string& id) { return mock_paths.at(id); };
+    } else {
+      options.resolve_path = [io_ptr = rig.io, discovery = rig.discovery](const std::string& id) {
+        return FindCameraPath(*io_ptr, discovery, id);
+      };
+    }
+    grabber = std::make_unique<V4l2Grabber>(*rig.io, configs, options);
   }
-  V4l2Grabber grabber(*rig.io, configs, options);
-  if (Status s = grabber.Start(); !s.ok()) {
+  if (Status s = grabber->Start(); !s.ok()) {
     io.err << "rigcal grab: " << s.error() << '\n';
     return kExitFailed;
   }
@@ -316,7 +371,7 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
   int64_t first_ns = 0, last_ns = 0;
   int result = kExitOk;
   for (int i = 0; i < epochs; ++i) {
-    const int r = grabber.GrabEpoch(&epoch, int64_t(timeout_s * 1e9));
+    const int r = grabber->GrabEpoch(&epoch, int64_t(timeout_s * 1e9));
     if (r < 0) {
       io.err << fmt::format("rigcal grab: epoch {}: {}\n", i,
                             r == -ENODEV ? "no camera is streaming"
@@ -344,8 +399,8 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
       "grabbed {} epochs from {} cameras in {:.2f} s ({:.2f} epochs/s); {} with a camera missing; "
       "spread mean {:.2f} ms, max {:.2f} ms, tolerance {:.2f} ms\n",
       grabbed, configs.size(), seconds, grabbed > 1 ? (grabbed - 1) / seconds : 0.0, partial,
-      grabbed ? spread_sum_ms / grabbed : 0.0, spread_max_ms, grabber.tolerance_ns() / 1e6);
-  const auto stats = grabber.Stats();
+      grabbed ? spread_sum_ms / grabbed : 0.0, spread_max_ms, grabber->tolerance_ns() / 1e6);
+  const auto stats = grabber->Stats();
   for (size_t c = 0; c < stats.size(); ++c) {
     const CameraStats& s = stats[c];
     io.out << fmt::format(

@@ -1,0 +1,1 @@
+rigcal_test(capture_libcamera_test SOURCES libcamera_test.cpp LINKS rigcal_capture_libcamera)
