@@ -17,6 +17,7 @@ constexpr std::array kCommands = {
     Command{"trigger", "ask a running rigcald to capture an epoch now", &RunTriggerCommand},
     Command{"simulate", "simulate a field, a rig and rendered epochs with their truth",
             &RunSimulateCommand},
+    Command{"target", "printable SVG/PDF sheets of markers and field planes", &RunTargetCommand},
     Command{"demo", "run rigcal on a simulated 8-camera ring", &RunDemoCommand},
 };
 

@@ -53,5 +53,6 @@ int RunStatusCommand(const std::vector<std::string>& args, Io io);
 int RunTriggerCommand(const std::vector<std::string>& args, Io io);
 int RunSimulateCommand(const std::vector<std::string>& args, Io io);
 int RunDemoCommand(const std::vector<std::string>& args, Io io);
+int RunTargetCommand(const std::vector<std::string>& args, Io io);
 
 }  // namespace rigcal::cli

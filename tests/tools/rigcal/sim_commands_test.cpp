@@ -148,5 +148,34 @@ TEST_F(SimCommandsTest, DemoSimulatesAnEightCameraSession) {
   EXPECT_TRUE(ReadSession(dir_ / "s1").ok());
 }
 
+TEST_F(SimCommandsTest, TargetWritesSheetsOfMarkersAndOfAFieldPlane) {
+  fs::create_directories(dir_);
+  const CliRun coded =
+      Rigcal({"target", "coded", "--internal", "3,7-9", "--radius-mm", "30", "--svg",
+              (dir_ / "coded.svg").string(), "--pdf", (dir_ / "coded.pdf").string()});
+  ASSERT_EQ(coded.status, 0) << coded.err;
+  EXPECT_TRUE(fs::exists(dir_ / "coded.pdf"));
+  const std::string svg =
+      *ReadFile(fs::exists(dir_ / "coded.svg") ? dir_ / "coded.svg" : dir_ / "coded-1.svg");
+  EXPECT_NE(svg.find("<circle"), std::string::npos);
+  EXPECT_NE(svg.find("int 3 (000011)"), std::string::npos);
+
+  ASSERT_EQ(Rigcal({"simulate", "--out", (dir_ / "data").string(), "--no-images"}).status, 0);
+  const CliRun plane = Rigcal({"target", "plane", "--field", (dir_ / "data" / "field.csv").string(),
+                               "--plane", "3", "--svg", (dir_ / "floor.svg").string()});
+  ASSERT_EQ(plane.status, 0) << plane.err;
+  EXPECT_NE(plane.out.find("4 planes"), std::string::npos) << plane.out;
+  EXPECT_NE(ReadFile(dir_ / "floor.svg")->find("int "), std::string::npos);
+
+  EXPECT_EQ(Rigcal({"target", "coded", "--internal", "5-2", "--svg", "x.svg"}).status, 2);
+  EXPECT_EQ(Rigcal({"target", "plane", "--svg", "x.svg"}).status, 2);
+  EXPECT_EQ(Rigcal({"target", "coded"}).status, 2);
+  const CliRun no_plane =
+      Rigcal({"target", "plane", "--field", (dir_ / "data" / "field.csv").string(), "--plane", "7",
+              "--svg", (dir_ / "p.svg").string()});
+  EXPECT_EQ(no_plane.status, 1);
+  EXPECT_NE(no_plane.err.find("there is no plane 7"), std::string::npos) << no_plane.err;
+}
+
 }  // namespace
 }  // namespace rigcal::cli

@@ -1,0 +1,323 @@
+#include "calib/target/sheet.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "util/atomic_file.h"
+
+namespace rigcal {
+namespace {
+
+constexpr double kPointsPerMm = 72.0 / 25.4;
+// Control-point distance of a cubic Bézier quarter circle.
+constexpr double kBezierCircle = 0.5522847498307936;
+
+std::string XmlEscape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
+  }
+  return out;
+}
+
+std::string PdfEscape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    if (c == '(' || c == ')' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+void AddMarker(const PrintedMarker& marker, const Eigen::Vector2d& at, SheetPage* page) {
+  for (PrintedShape s : marker.shapes) {
+    s.centre += at;
+    page->shapes.push_back(s);
+  }
+}
+
+void AddScaleBar(SheetPage* page, double margin) {
+  PrintedShape bar;
+  bar.type = PrintedShape::Type::kRect;
+  bar.centre = {margin + 50.0, page->height_mm - margin * 0.5};
+  bar.half_size = {50.0, 0.5};
+  page->shapes.push_back(bar);
+  page->texts.push_back({{margin + 102.0, page->height_mm - margin * 0.5 + 1.0},
+                         3.0,
+                         "100 mm (check the print scale)"});
+}
+
+std::string InternalBits(int internal) {
+  std::string bits;
+  for (int q = 5; q >= 0; --q) bits += ((internal >> q) & 1) ? '1' : '0';
+  return bits;
+}
+
+}  // namespace
+
+Status MarkerSheetOptions::Validate() const {
+  if (!(page_width_mm > 0.0) || !(page_height_mm > 0.0) || !(margin_mm >= 0.0)) {
+    return MakeError("sheet: page size must be > 0 and margin >= 0");
+  }
+  if (!(coded_radius_mm > 0.0) || !(common_side_mm > 0.0)) {
+    return MakeError("sheet: marker sizes must be > 0");
+  }
+  for (const int c : coded) {
+    if (c < 0 || c >= kNumInternalCodes) {
+      return MakeError(fmt::format("sheet: internal code {} is not in 0..63", c));
+    }
+  }
+  if (unlabelled_common < 0) return MakeError("sheet: unlabelled_common must be >= 0");
+  return OkStatus();
+}
+
+Expected<Sheet> MakeMarkerSheet(const MarkerSheetOptions& in) {
+  if (const Status s = in.Validate(); !s.ok()) return MakeError(s.error());
+  MarkerSheetOptions o = in;
+  if (o.field) {
+    if (o.field->coded_radius_mm) o.coded_radius_mm = *o.field->coded_radius_mm;
+    if (o.field->common_side_mm) o.common_side_mm = *o.field->common_side_mm;
+  }
+  struct Item {
+    bool coded;
+    int internal;
+    std::optional<uint16_t> code;
+  };
+  std::vector<Item> items;
+  for (const int c : o.coded) {
+    std::optional<uint16_t> code;
+    if (o.field) {
+      if (const FieldMarker* m = o.field->FindByInternal(c)) code = m->code;
+    }
+    items.push_back({true, c, code});
+  }
+  for (const uint16_t code : o.common) items.push_back({false, -1, code});
+  for (int i = 0; i < o.unlabelled_common; ++i) items.push_back({false, -1, std::nullopt});
+  if (items.empty()) return MakeError("sheet: no markers chosen");
+
+  const double size = std::max(2.0 * o.coded_radius_mm, o.common_side_mm);
+  const double label = 5.0;
+  const double cell_w = size + 8.0, cell_h = size + 8.0 + label;
+  const double usable_w = o.page_width_mm - 2.0 * o.margin_mm;
+  const double usable_h = o.page_height_mm - 2.0 * o.margin_mm - 6.0;  // scale bar
+  const int cols = static_cast<int>(std::floor(usable_w / cell_w));
+  const int rows = static_cast<int>(std::floor(usable_h / cell_h));
+  if (cols < 1 || rows < 1) {
+    return MakeError(
+        fmt::format("sheet: a {:.0f} mm marker does not fit on a {:.0f} x {:.0f} mm page", size,
+                    o.page_width_mm, o.page_height_mm));
+  }
+  const PrintedMarker common = CommonMarkerPrint(o.common_side_mm);
+  Sheet sheet;
+  for (size_t i = 0; i < items.size(); ++i) {
+    const size_t per_page = static_cast<size_t>(cols * rows);
+    if (i % per_page == 0) {
+      sheet.pages.push_back({o.page_width_mm, o.page_height_mm, {}, {}});
+      AddScaleBar(&sheet.pages.back(), o.margin_mm);
+    }
+    SheetPage& page = sheet.pages.back();
+    const int slot = static_cast<int>(i % per_page);
+    const Eigen::Vector2d centre(o.margin_mm + (slot % cols + 0.5) * cell_w,
+                                 o.margin_mm + (slot / cols) * cell_h + 4.0 + 0.5 * size);
+    const Item& item = items[i];
+    AddMarker(item.coded ? CodedMarkerPrint(item.internal, o.coded_radius_mm) : common, centre,
+              &page);
+    std::string text = item.coded
+                           ? fmt::format("int {} ({})", item.internal, InternalBits(item.internal))
+                           : std::string("common");
+    text += item.code ? " ext " + FormatExternalCode(*item.code) : std::string();
+    page.texts.push_back({centre + Eigen::Vector2d(-0.5 * size, 0.5 * size + 4.0), 3.0, text});
+  }
+  return sheet;
+}
+
+std::vector<FieldPlaneLayout> FieldPlanes(const Field& field) {
+  std::vector<FieldPlaneLayout> planes;
+  std::vector<double> offsets;
+  for (size_t i = 0; i < field.markers.size(); ++i) {
+    const FieldMarker& m = field.markers[i];
+    if (!m.position || !m.normal || !m.u_axis) continue;
+    const Eigen::Vector3d n = m.normal->normalized();
+    const double offset = n.dot(*m.position);
+    size_t p = 0;
+    for (; p < planes.size(); ++p) {
+      // Same plane: normals within 2.5° and offsets within 20 mm, which
+      // survey noise and printed tolerances stay well inside.
+      if (planes[p].normal.dot(n) > 0.999 && std::abs(offsets[p] - offset) < 20.0) break;
+    }
+    if (p == planes.size()) {
+      FieldPlaneLayout layout;
+      layout.normal = n;
+      layout.u_axis = (*m.u_axis - m.u_axis->dot(n) * n).normalized();
+      layout.v_axis = layout.u_axis.cross(n);  // v = u x n (markers.md)
+      planes.push_back(layout);
+      offsets.push_back(offset);
+    }
+    planes[p].markers.push_back(i);
+  }
+  return planes;
+}
+
+Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_mm) {
+  const std::vector<FieldPlaneLayout> planes = FieldPlanes(field);
+  if (planes.empty()) {
+    return MakeError("field has no marker with position, normal and u axis: no plane to lay out");
+  }
+  if (plane >= planes.size()) {
+    return MakeError(fmt::format("field has {} planes (0..{}); there is no plane {}", planes.size(),
+                                 planes.size() - 1, plane));
+  }
+  if (!field.coded_radius_mm || !field.common_side_mm) {
+    return MakeError(
+        "field lacks '# coded_radius_mm=' or '# common_side_mm=': marker sizes unknown");
+  }
+  const FieldPlaneLayout& layout = planes[plane];
+  const double r = *field.coded_radius_mm, s = *field.common_side_mm;
+  const double half = std::max(r, 0.5 * s);
+  std::vector<Eigen::Vector2d> uv;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
+  for (const size_t i : layout.markers) {
+    const Eigen::Vector3d& x = *field.markers[i].position;
+    uv.emplace_back(x.dot(layout.u_axis), x.dot(layout.v_axis));
+    lo = lo.cwiseMin(uv.back());
+    hi = hi.cwiseMax(uv.back());
+  }
+  const Eigen::Vector2d origin = lo - Eigen::Vector2d::Constant(half + margin_mm);
+  SheetPage page;
+  page.width_mm = hi.x() - lo.x() + 2.0 * (half + margin_mm);
+  page.height_mm = hi.y() - lo.y() + 2.0 * (half + margin_mm) + 10.0;
+  const PrintedMarker common = CommonMarkerPrint(s);
+  for (size_t k = 0; k < layout.markers.size(); ++k) {
+    const FieldMarker& m = field.markers[layout.markers[k]];
+    const Eigen::Vector2d centre = uv[k] - origin;
+    AddMarker(m.kind == MarkerKind::kCoded ? CodedMarkerPrint(m.internal, r) : common, centre,
+              &page);
+    std::string text = FormatExternalCode(m.code);
+    if (m.kind == MarkerKind::kCoded)
+      text += fmt::format(" int {} ({})", m.internal, InternalBits(m.internal));
+    page.texts.push_back({centre + Eigen::Vector2d(-half, half + 8.0), 6.0, text});
+  }
+  AddScaleBar(&page, std::max(margin_mm, 12.0));
+  Sheet sheet;
+  sheet.pages.push_back(std::move(page));
+  return sheet;
+}
+
+std::string FormatSvg(const SheetPage& page) {
+  std::string out = fmt::format(
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      "<!-- rigcal target sheet, true size: 1 user unit = 1 mm -->\n"
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{0}mm\" height=\"{1}mm\" "
+      "viewBox=\"0 0 {0} {1}\">\n"
+      "<rect x=\"0\" y=\"0\" width=\"{0}\" height=\"{1}\" fill=\"white\"/>\n",
+      page.width_mm, page.height_mm);
+  for (const PrintedShape& s : page.shapes) {
+    const char* fill = s.black ? "black" : "white";
+    if (s.type == PrintedShape::Type::kDisk) {
+      out += fmt::format("<circle cx=\"{}\" cy=\"{}\" r=\"{}\" fill=\"{}\"/>\n", s.centre.x(),
+                         s.centre.y(), s.radius, fill);
+    } else {
+      out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"/>\n",
+                         s.centre.x() - s.half_size.x(), s.centre.y() - s.half_size.y(),
+                         2.0 * s.half_size.x(), 2.0 * s.half_size.y(), fill);
+    }
+  }
+  for (const SheetText& t : page.texts) {
+    out += fmt::format(
+        "<text x=\"{}\" y=\"{}\" font-family=\"Helvetica, Arial, sans-serif\" font-size=\"{}\" "
+        "fill=\"black\">{}</text>\n",
+        t.position.x(), t.position.y(), t.size_mm, XmlEscape(t.text));
+  }
+  out += "</svg>\n";
+  return out;
+}
+
+std::string FormatPdf(const Sheet& sheet) {
+  // Objects: 1 catalog, 2 page tree, 3 font, then a page and its content
+  // stream per page. Coordinates in points, y up from the bottom edge.
+  std::vector<std::string> objects(3);
+  std::string kids;
+  for (size_t p = 0; p < sheet.pages.size(); ++p) {
+    const SheetPage& page = sheet.pages[p];
+    const double h = page.height_mm;
+    auto pt = [](double mm) { return mm * kPointsPerMm; };
+    std::string content;
+    for (const PrintedShape& s : page.shapes) {
+      content += s.black ? "0 g\n" : "1 g\n";
+      const double cx = pt(s.centre.x()), cy = pt(h - s.centre.y());
+      if (s.type == PrintedShape::Type::kDisk) {
+        const double r = pt(s.radius), k = kBezierCircle * r;
+        content += fmt::format("{:.4f} {:.4f} m\n", cx + r, cy);
+        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\n", cx + r, cy + k,
+                               cx + k, cy + r, cx, cy + r);
+        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\n", cx - k, cy + r,
+                               cx - r, cy + k, cx - r, cy);
+        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\n", cx - r, cy - k,
+                               cx - k, cy - r, cx, cy - r);
+        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\nf\n", cx + k, cy - r,
+                               cx + r, cy - k, cx + r, cy);
+      } else {
+        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} re f\n", cx - pt(s.half_size.x()),
+                               cy - pt(s.half_size.y()), pt(2.0 * s.half_size.x()),
+                               pt(2.0 * s.half_size.y()));
+      }
+    }
+    content += "0 g\n";
+    for (const SheetText& t : page.texts) {
+      content += fmt::format("BT /F1 {:.3f} Tf {:.4f} {:.4f} Td ({}) Tj ET\n", pt(t.size_mm),
+                             pt(t.position.x()), pt(h - t.position.y()), PdfEscape(t.text));
+    }
+    const size_t page_obj = objects.size() + 1;
+    objects.push_back(fmt::format(
+        "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {:.4f} {:.4f}] /Resources << /Font << /F1 3 "
+        "0 R >> >> /Contents {} 0 R >>",
+        pt(page.width_mm), pt(page.height_mm), page_obj + 1));
+    objects.push_back(
+        fmt::format("<< /Length {} >>\nstream\n{}endstream", content.size(), content));
+    kids += fmt::format("{} 0 R ", page_obj);
+  }
+  objects[0] = "<< /Type /Catalog /Pages 2 0 R >>";
+  objects[1] = fmt::format("<< /Type /Pages /Kids [{}] /Count {} >>", kids, sheet.pages.size());
+  objects[2] = "<< /Type /Font /Subtype /Type1 /BaseFont /Helvetica >>";
+
+  std::string pdf = "%PDF-1.4\n%\xe2\xe3\xcf\xd3\n";
+  std::vector<size_t> offsets;
+  for (size_t i = 0; i < objects.size(); ++i) {
+    offsets.push_back(pdf.size());
+    pdf += fmt::format("{} 0 obj\n{}\nendobj\n", i + 1, objects[i]);
+  }
+  const size_t xref = pdf.size();
+  pdf += fmt::format("xref\n0 {}\n0000000000 65535 f \n", objects.size() + 1);
+  for (const size_t off : offsets) pdf += fmt::format("{:010d} 00000 n \n", off);
+  pdf += fmt::format("trailer\n<< /Size {} /Root 1 0 R >>\nstartxref\n{}\n%%EOF\n",
+                     objects.size() + 1, xref);
+  return pdf;
+}
+
+Status WriteSheet(const Sheet& sheet, const std::filesystem::path& svg,
+                  const std::filesystem::path& pdf) {
+  if (!svg.empty()) {
+    for (size_t p = 0; p < sheet.pages.size(); ++p) {
+      std::filesystem::path path = svg;
+      if (sheet.pages.size() > 1) {
+        path.replace_filename(
+            fmt::format("{}-{}{}", svg.stem().string(), p + 1, svg.extension().string()));
+      }
+      if (const Status s = WriteFileAtomically(path, FormatSvg(sheet.pages[p])); !s.ok()) return s;
+    }
+  }
+  if (!pdf.empty()) return WriteFileAtomically(pdf, FormatPdf(sheet));
+  return OkStatus();
+}
+
+}  // namespace rigcal

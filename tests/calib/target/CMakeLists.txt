@@ -1,0 +1,1 @@
+rigcal_test(calib_target_test SOURCES sheet_test.cpp LINKS rigcal_target rigcal_sim)
