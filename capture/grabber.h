@@ -98,8 +98,8 @@ class MultiCamera {
   virtual void Stop() = 0;
   virtual int camera_count() const = 0;
   virtual std::vector<CameraStats> Stats() const = 0;
-  // The epoch tolerance in use (valid after Start).
-  virtual int64_t tolerance_ns() const = 0;
+  // The epoch tolerance in use after Start; 0 when the backend does not say.
+  virtual int64_t tolerance_ns() const { return 0; }
 };
 
 // "USB bandwidth limit ..." for ENOSPC at STREAMON, the errno text otherwise.

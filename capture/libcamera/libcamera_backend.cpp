@@ -323,6 +323,17 @@ int LibcameraGrabber::GrabEpoch(Epoch* epoch, int64_t timeout_ns) {
   }
 }
 
+void LibcameraGrabber::Service(int timeout_ms) {
+  Impl& d = *impl_;
+  std::deque<Impl::Completion> batch;
+  {
+    std::unique_lock lock(d.mutex);
+    d.cv.wait_for(lock, std::chrono::milliseconds(timeout_ms), [&d] { return !d.done.empty(); });
+    batch.swap(d.done);
+  }
+  for (const Impl::Completion& c : batch) d.Handle(c);
+}
+
 void LibcameraGrabber::Stop() {
   if (!impl_->manager) return;
   for (auto& cam : impl_->cams) impl_->StopCamera(*cam);
