@@ -19,6 +19,7 @@ constexpr std::array kCommands = {
             &RunSimulateCommand},
     Command{"target", "printable SVG/PDF sheets of markers and field planes", &RunTargetCommand},
     Command{"demo", "run rigcal on a simulated 8-camera ring", &RunDemoCommand},
+    Command{"decode", "find, measure and label markers in images (JSON)", &RunDecodeCommand},
 };
 
 void PrintUsage(std::ostream& out) {

@@ -54,5 +54,6 @@ int RunTriggerCommand(const std::vector<std::string>& args, Io io);
 int RunSimulateCommand(const std::vector<std::string>& args, Io io);
 int RunDemoCommand(const std::vector<std::string>& args, Io io);
 int RunTargetCommand(const std::vector<std::string>& args, Io io);
+int RunDecodeCommand(const std::vector<std::string>& args, Io io);
 
 }  // namespace rigcal::cli

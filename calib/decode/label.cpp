@@ -1,0 +1,594 @@
+#include "calib/decode/label.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "calib/decode/geometry.h"
+
+namespace rigcal::decode {
+namespace {
+
+constexpr int kMaxGapSteps = 3;  // grid growing steps over up to two empty positions
+
+// The field as a grid: (column, row) -> marker.
+class FieldGrid {
+ public:
+  explicit FieldGrid(const Field& field) : field_(field) {}
+
+  const FieldMarker* At(int col, int row) const {
+    if (col < 0 || col > 255 || row < 0 || row > 255) return nullptr;
+    return field_.FindByCode(MakeExternalCode(col, row));
+  }
+  const Field& field() const { return field_; }
+
+  // Grid pitch: the field's, else the median nearest-neighbour distance.
+  std::optional<double> Pitch() const {
+    if (field_.pitch_mm && *field_.pitch_mm > 0.0) return field_.pitch_mm;
+    return std::nullopt;
+  }
+
+ private:
+  const Field& field_;
+};
+
+bool SamePlane(const FieldMarker& a, const FieldMarker& b) {
+  if (!a.normal || !b.normal) return true;  // unknown: assume one plane
+  return a.normal->dot(*b.normal) > std::cos(10.0 * M_PI / 180.0);
+}
+
+bool KindMatches(const MeasuredMarker& m, const FieldMarker& f) {
+  if (m.kind != f.kind) return false;
+  return m.kind != MarkerKind::kCoded || m.internal == f.internal;
+}
+
+struct Scales {
+  std::optional<double> grid_per_lattice;  // coded: pitch in lattice units p = R/2
+  std::optional<double> grid_per_side;     // common: pitch in units of S
+};
+
+// Maps grid offsets (columns, rows) to the image about a marker.
+Eigen::Matrix3d GridFrame(const Eigen::Matrix3d& image_from_marker, double grid_in_marker_units,
+                          int quarter_turns) {
+  static const int kCos[4] = {1, 0, -1, 0};
+  static const int kSin[4] = {0, 1, 0, -1};
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+  const int k = ((quarter_turns % 4) + 4) % 4;
+  r(0, 0) = kCos[k] * grid_in_marker_units;
+  r(0, 1) = -kSin[k] * grid_in_marker_units;
+  r(1, 0) = kSin[k] * grid_in_marker_units;
+  r(1, 1) = kCos[k] * grid_in_marker_units;
+  return image_from_marker * r;
+}
+
+struct Grid {
+  int seed = -1;
+  std::vector<std::optional<uint16_t>> labels;  // per detection
+  std::vector<int> contradicted;  // coded detections this grid gives another code or kind
+  int field_mismatches = 0;       // common detections where the field has a coded marker
+  size_t size() const {
+    return static_cast<size_t>(std::count_if(labels.begin(), labels.end(),
+                                             [](const auto& l) { return l.has_value(); }));
+  }
+};
+
+class Labeller {
+ public:
+  Labeller(const std::vector<MeasuredMarker>& found, const Field& field,
+           const DecodeOptions& options, cv::Size image_size)
+      : found_(found), grid_(field), options_(options), image_size_(image_size) {
+    if (const auto pitch = grid_.Pitch()) {
+      if (field.coded_radius_mm && *field.coded_radius_mm > 0.0) {
+        scales_.grid_per_lattice = *pitch / (0.5 * *field.coded_radius_mm);
+      }
+      if (field.common_side_mm && *field.common_side_mm > 0.0) {
+        scales_.grid_per_side = *pitch / *field.common_side_mm;
+      }
+    }
+  }
+
+  ImageDetections Run();
+
+ private:
+  // Nearest and second-nearest detection to `p`, excluding none.
+  void Nearest(const Eigen::Vector2d& p, int* best, double* best_d, double* second_d) const {
+    *best = -1;
+    *best_d = *second_d = std::numeric_limits<double>::infinity();
+    for (size_t j = 0; j < found_.size(); ++j) {
+      const double d = (found_[j].pixel - p).norm();
+      if (d < *best_d) {
+        *second_d = *best_d;
+        *best_d = d;
+        *best = static_cast<int>(j);
+      } else if (d < *second_d) {
+        *second_d = d;
+      }
+    }
+  }
+
+  std::optional<Eigen::Matrix3d> FrameOf(int det, const Eigen::Vector2d* along_col) const;
+  Grid GrowFrom(int seed) const;
+  Grid TwoStep() const;
+  void Resect(std::vector<std::optional<uint16_t>>* labels, std::vector<std::string>* why) const;
+
+  const std::vector<MeasuredMarker>& found_;
+  FieldGrid grid_;
+  const DecodeOptions& options_;
+  cv::Size image_size_;
+  Scales scales_;
+};
+
+// The grid frame of a detection. For a common marker the quarter turn is
+// chosen to bring its +column direction closest to `along_col` (the
+// neighbour's); a coded marker's frame is fixed by its dots.
+std::optional<Eigen::Matrix3d> Labeller::FrameOf(int det, const Eigen::Vector2d* along_col) const {
+  const MeasuredMarker& m = found_[static_cast<size_t>(det)];
+  if (m.kind == MarkerKind::kCoded) {
+    if (!scales_.grid_per_lattice) return std::nullopt;
+    return GridFrame(m.image_from_marker, *scales_.grid_per_lattice, 0);
+  }
+  if (!scales_.grid_per_side || along_col == nullptr) return std::nullopt;
+  int best_k = 0;
+  double best = -2.0;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Matrix3d f = GridFrame(m.image_from_marker, *scales_.grid_per_side, k);
+    const Eigen::Vector2d dir = (Apply(f, Eigen::Vector2d(0.1, 0)) - m.pixel).normalized();
+    const double c = dir.dot(along_col->normalized());
+    if (c > best) best = c, best_k = k;
+  }
+  if (best < std::cos(M_PI / 6)) return std::nullopt;  // no quarter turn fits
+  return GridFrame(m.image_from_marker, *scales_.grid_per_side, best_k);
+}
+
+// Grows the grid outward from coded marker `seed`: from each labelled marker,
+// its own local frame predicts its four neighbours (stepping over up to two
+// empty or unseen positions), and the detection found there, unambiguously
+// and of the kind the field has there, takes that position's code. Growing
+// stops at plane folds (different normals in the field); resection takes over
+// there.
+Grid Labeller::GrowFrom(int seed) const {
+  Grid g;
+  g.seed = seed;
+  g.labels.assign(found_.size(), std::nullopt);
+  const FieldMarker* seed_marker = grid_.field().FindByInternal(found_[static_cast<size_t>(seed)].internal);
+  if (seed_marker == nullptr) return g;
+  g.labels[static_cast<size_t>(seed)] = seed_marker->code;
+  std::vector<Eigen::Matrix3d> frames(found_.size());
+  const auto seed_frame = FrameOf(seed, nullptr);
+  if (!seed_frame) return g;
+  frames[static_cast<size_t>(seed)] = *seed_frame;
+  std::vector<int> queue = {seed};
+  static const int kDirs[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  for (size_t head = 0; head < queue.size(); ++head) {
+    const int i = queue[head];
+    const auto ui = static_cast<size_t>(i);
+    const uint16_t code = *g.labels[ui];
+    const int col = ExternalCodeColumn(code), row = ExternalCodeRow(code);
+    const FieldMarker* here = grid_.At(col, row);
+    for (const auto& dir : kDirs) {
+      for (int step = 1; step <= kMaxGapSteps; ++step) {
+        const FieldMarker* target = grid_.At(col + dir[0] * step, row + dir[1] * step);
+        if (target == nullptr) continue;  // an empty grid position: step over it
+        if (here != nullptr && !SamePlane(*here, *target)) break;
+        const Eigen::Vector2d offset(dir[0] * step, dir[1] * step);
+        const Eigen::Vector2d predicted = Apply(frames[ui], offset);
+        const double pitch = (predicted - found_[ui].pixel).norm() / step;
+        int j;
+        double d, d2;
+        Nearest(predicted, &j, &d, &d2);
+        if (j < 0 || d > options_.match_tolerance * pitch) continue;  // unseen: step on
+        if (d2 < 0.5 * pitch) break;  // ambiguous
+        const auto uj = static_cast<size_t>(j);
+        const MeasuredMarker& m = found_[uj];
+        if (!KindMatches(m, *target)) {
+          if (m.kind == MarkerKind::kCoded) {
+            g.contradicted.push_back(j);
+          } else {
+            ++g.field_mismatches;
+          }
+          break;
+        }
+        if (g.labels[uj]) {
+          if (*g.labels[uj] != target->code) ++g.field_mismatches;
+          break;
+        }
+        // Continue from the new marker in its own frame, turned to agree
+        // with this one's column direction.
+        const Eigen::Vector2d along =
+            Apply(frames[ui], Eigen::Vector2d(0.1, 0)) - found_[ui].pixel;
+        const auto frame = FrameOf(j, &along);
+        if (!frame) break;
+        const double own_pitch = (Apply(*frame, offset / step) - m.pixel).norm();
+        if (own_pitch < 0.5 * pitch || own_pitch > 2.0 * pitch) break;
+        g.labels[uj] = target->code;
+        frames[uj] = *frame;
+        queue.push_back(j);
+        break;
+      }
+    }
+  }
+  return g;
+}
+
+// The paper's two-step rule (section 3.3): in the frame of the first coded
+// marker in reading order (origin its centre, x towards D1, image-plane
+// rotation only), columns are split where sorted x jumps by more than 2a (a =
+// the coded marker's semi-major axis), the column through the origin gets
+// the coded marker's column; within each column, rows by sorted y, the row
+// through the origin the coded marker's row.
+Grid Labeller::TwoStep() const {
+  Grid g;
+  g.labels.assign(found_.size(), std::nullopt);
+  int start = -1;
+  for (size_t i = 0; i < found_.size(); ++i) {
+    const MeasuredMarker& m = found_[i];
+    if (m.kind != MarkerKind::kCoded || grid_.field().FindByInternal(m.internal) == nullptr) continue;
+    if (start < 0 || std::make_pair(m.pixel.y(), m.pixel.x()) <
+                         std::make_pair(found_[static_cast<size_t>(start)].pixel.y(),
+                                        found_[static_cast<size_t>(start)].pixel.x())) {
+      start = static_cast<int>(i);
+    }
+  }
+  if (start < 0) return g;
+  g.seed = start;
+  const MeasuredMarker& s = found_[static_cast<size_t>(start)];
+  const uint16_t start_code = grid_.field().FindByInternal(s.internal)->code;
+  const Eigen::Vector2d ex =
+      (Apply(s.image_from_marker, Eigen::Vector2d(1, 0)) - s.pixel).normalized();
+  const Eigen::Vector2d ey(-ex.y(), ex.x());
+  const double a = s.outline.semi_axis_a;
+  std::vector<std::pair<Eigen::Vector2d, int>> pts;
+  for (size_t i = 0; i < found_.size(); ++i) {
+    const Eigen::Vector2d d = found_[i].pixel - s.pixel;
+    pts.push_back({Eigen::Vector2d(d.dot(ex), d.dot(ey)), static_cast<int>(i)});
+  }
+  std::sort(pts.begin(), pts.end(), [](const auto& l, const auto& r) { return l.first.x() < r.first.x(); });
+  std::vector<std::vector<std::pair<Eigen::Vector2d, int>>> columns(1);
+  for (size_t k = 0; k < pts.size(); ++k) {
+    if (k > 0 && pts[k].first.x() - pts[k - 1].first.x() > 2.0 * a) columns.emplace_back();
+    columns.back().push_back(pts[k]);
+  }
+  int start_column = -1;
+  for (size_t c = 0; c < columns.size(); ++c) {
+    double mean_abs = 0.0;
+    for (const auto& p : columns[c]) mean_abs += std::abs(p.first.x());
+    mean_abs /= static_cast<double>(columns[c].size());
+    if (mean_abs < a) start_column = static_cast<int>(c);
+  }
+  if (start_column < 0) return g;
+  for (size_t c = 0; c < columns.size(); ++c) {
+    auto& column = columns[c];
+    std::sort(column.begin(), column.end(),
+              [](const auto& l, const auto& r) { return l.first.y() < r.first.y(); });
+    int start_row = -1;
+    for (size_t d = 0; d < column.size(); ++d) {
+      if (std::abs(column[d].first.y()) < a) start_row = static_cast<int>(d);
+    }
+    if (start_row < 0) continue;
+    for (size_t d = 0; d < column.size(); ++d) {
+      const int col = ExternalCodeColumn(start_code) + static_cast<int>(c) - start_column;
+      const int row = ExternalCodeRow(start_code) + static_cast<int>(d) - start_row;
+      const FieldMarker* f = grid_.At(col, row);
+      const auto det = static_cast<size_t>(column[d].second);
+      if (f == nullptr) continue;
+      if (!KindMatches(found_[det], *f)) {
+        if (found_[det].kind == MarkerKind::kCoded) g.contradicted.push_back(column[d].second);
+        continue;
+      }
+      g.labels[det] = f->code;
+    }
+  }
+  return g;
+}
+
+// Camera model of the resection: a 3x4 DLT projection when the labelled
+// points span space, a plane homography when they are coplanar. Lens
+// distortion is ignored; guided matching works outward in rounds, so the
+// fit stays local enough.
+class Resection {
+ public:
+  static std::optional<Resection> Fit(const std::vector<Eigen::Vector3d>& world,
+                                      const std::vector<Eigen::Vector2d>& image) {
+    const size_t n = world.size();
+    if (n < 4) return std::nullopt;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& x : world) mean += x;
+    mean /= static_cast<double>(n);
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& x : world) cov += (x - mean) * (x - mean).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    Resection r;
+    r.mean_ = mean;
+    r.basis_ = eig.eigenvectors();  // columns: smallest variance first
+    const Eigen::Vector3d var = eig.eigenvalues();
+    if (!(var(2) > 0.0)) return std::nullopt;
+    r.scale_ = 1.0 / std::sqrt(var(2) / static_cast<double>(n));
+    r.planar_ = n < 8 || var(0) < 1e-3 * var(2);
+    if (r.planar_) {
+      std::vector<Eigen::Vector2d> plane;
+      for (const auto& x : world) plane.push_back(r.PlaneCoords(x).head<2>());
+      const auto h = FitHomography(plane, image);
+      if (!h) return std::nullopt;
+      r.h_ = *h;
+    } else {
+      Eigen::MatrixXd a(2 * n, 12);
+      for (size_t i = 0; i < n; ++i) {
+        const Eigen::Vector4d x = r.PlaneCoords(world[i]).homogeneous();
+        const auto k = static_cast<Eigen::Index>(2 * i);
+        a.row(k) << x.transpose(), Eigen::RowVector4d::Zero(), -image[i].x() * x.transpose();
+        a.row(k + 1) << Eigen::RowVector4d::Zero(), x.transpose(), -image[i].y() * x.transpose();
+      }
+      Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
+      const Eigen::VectorXd v = svd.matrixV().col(11);
+      for (int row = 0; row < 3; ++row) r.p_.row(row) = v.segment<4>(4 * row).transpose();
+      // Orient so the labelled points are in front (positive depth).
+      double sign = 0.0;
+      for (const auto& x : world) sign += (r.p_ * r.PlaneCoords(x).homogeneous())(2);
+      if (sign < 0.0) r.p_ = -r.p_;
+    }
+    return r;
+  }
+
+  // Image of a field point; nullopt behind the camera or off its plane.
+  std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& world) const {
+    const Eigen::Vector3d x = PlaneCoords(world);
+    if (planar_) {
+      if (std::abs(x.z()) > 0.02) return std::nullopt;  // not on the resected plane
+      const Eigen::Vector3d q = h_ * Eigen::Vector3d(x.x(), x.y(), 1.0);
+      if (!(q.z() > 0.0) && !(q.z() < 0.0)) return std::nullopt;
+      return q.hnormalized();
+    }
+    const Eigen::Vector3d q = p_ * x.homogeneous();
+    if (!(q.z() > 0.0)) return std::nullopt;
+    return q.hnormalized();
+  }
+
+ private:
+  // Normalised coordinates; for a plane, (in-plane, in-plane, off-plane).
+  Eigen::Vector3d PlaneCoords(const Eigen::Vector3d& world) const {
+    const Eigen::Vector3d d = scale_ * (world - mean_);
+    return {d.dot(basis_.col(2)), d.dot(basis_.col(1)), d.dot(basis_.col(0))};
+  }
+
+  Eigen::Vector3d mean_;
+  Eigen::Matrix3d basis_;
+  double scale_ = 1.0;
+  bool planar_ = true;
+  Eigen::Matrix3d h_;
+  Eigen::Matrix<double, 3, 4> p_;
+};
+
+// Resection of the image against the labelled markers' surveyed points, then
+// guided matching of the rest: each unlabelled detection that is the mutual
+// nearest of a projected field marker of its kind, within the match
+// tolerance of the local projected pitch, takes that code. Rounds repeat
+// while they add labels. Labelled markers the resection cannot place within
+// a few pixels lose their label (coded ones are rejected).
+void Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
+                      std::vector<std::string>* why) const {
+  const Field& field = grid_.field();
+  for (int round = 0; round < 6; ++round) {
+    std::vector<Eigen::Vector3d> world;
+    std::vector<Eigen::Vector2d> image;
+    std::vector<size_t> dets;
+    for (size_t i = 0; i < found_.size(); ++i) {
+      if (!(*labels)[i]) continue;
+      const FieldMarker* f = field.FindByCode(*(*labels)[i]);
+      if (f == nullptr || !f->position) continue;
+      world.push_back(*f->position);
+      image.push_back(found_[i].pixel);
+      dets.push_back(i);
+    }
+    auto model = Resection::Fit(world, image);
+    if (!model) return;
+    // Residual check on the labelled points.
+    std::vector<double> residual(dets.size(), std::numeric_limits<double>::infinity());
+    for (size_t k = 0; k < dets.size(); ++k) {
+      if (const auto p = model->Project(world[k])) residual[k] = (*p - image[k]).norm();
+    }
+    std::vector<double> sorted = residual;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    const double limit = std::max(3.0, 6.0 * median);
+    bool removed = false;
+    for (size_t k = 0; k < dets.size(); ++k) {
+      if (residual[k] <= limit) continue;
+      const size_t i = dets[k];
+      (*labels)[i].reset();
+      if (found_[i].kind == MarkerKind::kCoded) {
+        (*why)[i] = "disagrees with the resection on " + std::to_string(dets.size() - 1) +
+                    " other labelled markers";
+      }
+      removed = true;
+    }
+    if (removed) continue;  // refit without them
+
+    // Predictions of the field markers not yet matched.
+    std::vector<bool> used_code(65536, false);
+    for (const auto& l : *labels) {
+      if (l) used_code[*l] = true;
+    }
+    struct Prediction {
+      const FieldMarker* marker;
+      Eigen::Vector2d pixel;
+    };
+    std::vector<Prediction> predictions;
+    for (const FieldMarker& f : field.markers) {
+      if (!f.position) continue;
+      const auto p = model->Project(*f.position);
+      if (!p || p->x() < -50 || p->y() < -50 || p->x() > image_size_.width + 50 ||
+          p->y() > image_size_.height + 50) {
+        continue;
+      }
+      predictions.push_back({&f, *p});
+    }
+    bool added = false;
+    for (size_t i = 0; i < found_.size(); ++i) {
+      if ((*labels)[i] || !(*why)[i].empty()) continue;
+      // Nearest and second-nearest prediction.
+      int best = -1;
+      double d1 = std::numeric_limits<double>::infinity(), d2 = d1;
+      for (size_t k = 0; k < predictions.size(); ++k) {
+        const double d = (predictions[k].pixel - found_[i].pixel).norm();
+        if (d < d1) {
+          d2 = d1, d1 = d, best = static_cast<int>(k);
+        } else if (d < d2) {
+          d2 = d;
+        }
+      }
+      if (best < 0) continue;
+      const Prediction& pred = predictions[static_cast<size_t>(best)];
+      // The local pitch: distance from this prediction to its nearest other.
+      double pitch = std::numeric_limits<double>::infinity();
+      for (const Prediction& q : predictions) {
+        if (q.marker == pred.marker) continue;
+        pitch = std::min(pitch, (q.pixel - pred.pixel).norm());
+      }
+      if (!std::isfinite(pitch) || d1 > options_.match_tolerance * pitch) continue;
+      if (d2 < 0.5 * pitch) continue;
+      if (used_code[pred.marker->code] || !KindMatches(found_[i], *pred.marker)) continue;
+      // Mutual: no other unlabelled detection is nearer this prediction.
+      int nearest;
+      double nd, nd2;
+      Nearest(pred.pixel, &nearest, &nd, &nd2);
+      if (nearest != static_cast<int>(i)) continue;
+      (*labels)[i] = pred.marker->code;
+      used_code[pred.marker->code] = true;
+      added = true;
+    }
+    if (!added) return;
+  }
+}
+
+ImageDetections Labeller::Run() {
+  const Field& field = grid_.field();
+  const size_t n = found_.size();
+  std::vector<std::optional<uint16_t>> labels(n);
+  std::vector<std::string> why(n);
+
+  std::vector<int> seeds;
+  for (size_t i = 0; i < n; ++i) {
+    if (found_[i].kind != MarkerKind::kCoded) continue;
+    if (field.FindByInternal(found_[i].internal) == nullptr) {
+      why[i] = "internal code " + std::to_string(found_[i].internal) + " is not in the field";
+    } else {
+      seeds.push_back(static_cast<int>(i));
+    }
+  }
+
+  if (options_.label_mode == LabelMode::kTwoStep) {
+    const Grid g = TwoStep();
+    for (size_t i = 0; i < n; ++i) labels[i] = g.labels[i];
+    for (const int c : g.contradicted) {
+      const auto uc = static_cast<size_t>(c);
+      labels[uc].reset();
+      why[uc] = "disagrees with the two-step coding from the coded marker at (" +
+                std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.x())) +
+                ", " + std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.y())) +
+                ")";
+    }
+    // The other coded markers keep the code of their internal code.
+    for (const int s : seeds) {
+      const auto us = static_cast<size_t>(s);
+      if (why[us].empty() && !labels[us]) labels[us] = field.FindByInternal(found_[us].internal)->code;
+    }
+  } else {
+    std::vector<Grid> grids;
+    for (const int s : seeds) grids.push_back(GrowFrom(s));
+    const size_t m = grids.size();
+    // Pairwise verdicts between coded markers' grids.
+    std::vector<std::vector<int>> agree(m, std::vector<int>(m, 0)), disagree = agree;
+    for (size_t a = 0; a < m; ++a) {
+      for (size_t b = a + 1; b < m; ++b) {
+        int same = 0, differ = 0;
+        for (size_t i = 0; i < n; ++i) {
+          if (grids[a].labels[i] && grids[b].labels[i]) {
+            (*grids[a].labels[i] == *grids[b].labels[i] ? same : differ) += 1;
+          }
+        }
+        for (const int c : grids[a].contradicted) differ += c == grids[b].seed;
+        for (const int c : grids[b].contradicted) differ += c == grids[a].seed;
+        agree[a][b] = agree[b][a] = differ == 0 && same > 0;
+        disagree[a][b] = disagree[b][a] = differ > 0;
+      }
+    }
+    // Greedy consensus: the best-supported grids first; a grid that
+    // disagrees with an accepted one is a coding gross error.
+    std::vector<size_t> order(m);
+    for (size_t a = 0; a < m; ++a) order[a] = a;
+    auto support = [&](size_t a) {
+      int s = 0;
+      for (size_t b = 0; b < m; ++b) s += agree[a][b] - disagree[a][b];
+      return s;
+    };
+    std::sort(order.begin(), order.end(), [&](size_t l, size_t r) {
+      const int sl = support(l), sr = support(r);
+      if (sl != sr) return sl > sr;
+      const int el = grids[l].field_mismatches + static_cast<int>(grids[l].contradicted.size());
+      const int er = grids[r].field_mismatches + static_cast<int>(grids[r].contradicted.size());
+      if (el != er) return el < er;
+      return grids[l].size() > grids[r].size();
+    });
+    std::vector<size_t> accepted;
+    for (const size_t a : order) {
+      int against = 0;
+      for (const size_t b : accepted) against += disagree[a][b];
+      const auto seed = static_cast<size_t>(grids[a].seed);
+      const int errors = grids[a].field_mismatches + static_cast<int>(grids[a].contradicted.size());
+      if (against > 0) {
+        why[seed] = "disagrees with " + std::to_string(against) + " other coded marker" +
+                    (against == 1 ? "" : "s");
+        continue;
+      }
+      if (errors > 0 && errors * 5 > static_cast<int>(grids[a].size())) {
+        why[seed] = "its grid contradicts the field at " + std::to_string(errors) + " markers";
+        continue;
+      }
+      accepted.push_back(a);
+      for (size_t i = 0; i < n; ++i) {
+        if (grids[a].labels[i] && !labels[i]) labels[i] = grids[a].labels[i];
+      }
+    }
+    Resect(&labels, &why);
+  }
+
+  // Assemble; every label must be a code of the field of the detection's kind.
+  ImageDetections out;
+  out.width = image_size_.width;
+  out.height = image_size_.height;
+  std::vector<bool> code_taken(65536, false);
+  for (size_t i = 0; i < n; ++i) {
+    MarkerDetection d;
+    d.kind = found_[i].kind;
+    d.internal = found_[i].internal;
+    d.pixel = found_[i].pixel;
+    d.outline = found_[i].outline;
+    if (!why[i].empty()) {
+      d.why = why[i];
+      out.rejected.push_back(std::move(d));
+      continue;
+    }
+    const FieldMarker* f = labels[i] ? field.FindByCode(*labels[i]) : nullptr;
+    if (f != nullptr && KindMatches(found_[i], *f) && !code_taken[f->code]) {
+      code_taken[f->code] = true;
+      d.code = f->code;
+      out.markers.push_back(std::move(d));
+    } else {
+      out.unlabelled.push_back(std::move(d));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+ImageDetections LabelMarkers(const std::vector<MeasuredMarker>& found, const Field& field,
+                             const DecodeOptions& options, cv::Size image_size) {
+  return Labeller(found, field, options, image_size).Run();
+}
+
+}  // namespace rigcal::decode

@@ -1,0 +1,1 @@
+rigcal_test(calib_decode_test SOURCES detect_test.cpp LINKS rigcal_decode opencv_imgproc opencv_imgcodecs)

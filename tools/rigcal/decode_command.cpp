@@ -1,0 +1,84 @@
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <ostream>
+
+#include "calib/decode/detect.h"
+#include "calib/field/field.h"
+#include "tools/rigcal/command.h"
+
+namespace rigcal::cli {
+
+int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Finds, measures and labels the markers of a field in images; prints the detections as "
+      "JSON (rigcal.detections/1) on stdout.",
+      "decode");
+  std::string field_path, overlay_dir, mode = "grid";
+  std::vector<std::string> images;
+  app.add_option("--field", field_path, "field.csv")->required();
+  app.add_option("--overlay", overlay_dir,
+                 "write a copy of each image with outlines, centres and codes drawn into DIR");
+  app.add_option("--label-mode", mode,
+                 "grid: grid growing + resection + guided matching; two-step: the paper's rule")
+      ->check(CLI::IsMember({"grid", "two-step"}));
+  app.add_option("IMAGE", images, "8-bit gray or colour images")->required();
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+
+  const auto field = ReadFieldFile(field_path);
+  if (!field.ok()) {
+    io.err << field.error() << '\n';
+    return kExitFailed;
+  }
+  DecodeOptions options;
+  options.label_mode = mode == "two-step" ? LabelMode::kTwoStep : LabelMode::kGridAndResection;
+  if (!overlay_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(overlay_dir, ec);
+    if (ec) {
+      io.err << overlay_dir << ": cannot create directory: " << ec.message() << '\n';
+      return kExitFailed;
+    }
+  }
+  Detections all;
+  for (const std::string& path : images) {
+    cv::Mat image;
+    try {
+      image = cv::imread(path, cv::IMREAD_UNCHANGED);
+    } catch (const cv::Exception&) {
+      image.release();
+    }
+    if (image.empty()) {
+      io.err << path << ": cannot read image (missing, not an image, or corrupt)\n";
+      return kExitFailed;
+    }
+    auto detections = DetectMarkers(image, *field, options);
+    if (!detections.ok()) {
+      io.err << path << ": " << detections.error() << '\n';
+      return kExitFailed;
+    }
+    detections->image = path;
+    if (!overlay_dir.empty()) {
+      const std::filesystem::path out =
+          std::filesystem::path(overlay_dir) /
+          (std::filesystem::path(path).stem().string() + ".overlay.png");
+      bool written = false;
+      try {
+        written = cv::imwrite(out.string(), DrawDetections(image, *detections));
+      } catch (const cv::Exception&) {
+        written = false;
+      }
+      if (!written) {
+        io.err << out.string() << ": cannot write overlay\n";
+        return kExitFailed;
+      }
+    }
+    all.images.push_back(std::move(*detections));
+  }
+  io.out << FormatDetections(all);
+  return kExitOk;
+}
+
+}  // namespace rigcal::cli
