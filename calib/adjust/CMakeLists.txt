@@ -2,5 +2,6 @@
 # averaging), methods A and B on Ceres, precision, check points, batches.
 rigcal_library(rigcal_adjust
   SOURCES observations.cpp dlt.cpp rotation_average.cpp initialise.cpp adjustment.cpp
-  PUBLIC_LINKS rigcal_model rigcal_field rigcal_util Eigen3::Eigen Ceres::ceres
+    check_points.cpp calibrate.cpp
+  PUBLIC_LINKS rigcal_model rigcal_field rigcal_result rigcal_util Eigen3::Eigen Ceres::ceres
   PRIVATE_LINKS opencv_core opencv_calib3d)

@@ -101,7 +101,7 @@ Status Adjuster::Setup() {
   images_.assign(static_cast<size_t>(m_), 0);
 
   for (size_t e = 0; e < ne; ++e) {
-    const Epoch& epoch = data_.epochs[e];
+    const ObservedEpoch& epoch = data_.epochs[e];
     for (const Shot& shot : epoch.shots) {
       const auto cam = static_cast<size_t>(shot.camera);
       const auto& pose = start_.world_from_cam.at(e).at(cam);

@@ -157,7 +157,7 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
   std::vector<int> usable(static_cast<size_t>(m), 0);
   std::vector<std::string> few_points(static_cast<size_t>(m));
   for (size_t e = 0; e < ne; ++e) {
-    const Epoch& epoch = data.epochs[e];
+    const ObservedEpoch& epoch = data.epochs[e];
     corr[e].resize(epoch.shots.size());
     for (size_t s = 0; s < epoch.shots.size(); ++s) {
       const Shot& shot = epoch.shots[s];
@@ -167,13 +167,14 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
       }
       ShotCorrespondences c = Correspondences(data, shot);
       const auto cam = static_cast<size_t>(shot.camera);
+      if (c.world.empty()) continue;  // looking away from the field
       if (static_cast<int>(c.world.size()) < kMinPointsPerShot) {
         state.warnings.push_back(ShotName(data, epoch, shot) + ": " +
                                  std::to_string(c.world.size()) +
                                  " labelled control points, fewer than " +
                                  std::to_string(kMinPointsPerShot) + "; image not used");
         if (!few_points[cam].empty()) few_points[cam] += ", ";
-        few_points[cam] += epoch.id + ": " + std::to_string(c.world.size());
+        few_points[cam] += ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size());
         continue;
       }
       ++usable[cam];
@@ -199,8 +200,8 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
     if (usable[cam] == 0) {
       return MakeError("camera " + std::to_string(i) + " never sees the field: no image with at least " +
                        std::to_string(kMinPointsPerShot) + " labelled control points" +
-                       (few_points[cam].empty() ? std::string(" (no image at all)")
-                                                : " (epoch: points " + few_points[cam] + ")"));
+                       (few_points[cam].empty() ? std::string(" (no control point in any image)")
+                                                : " (labelled control points: " + few_points[cam] + ")"));
     }
     CameraInterior& interior = state.interiors[cam];
     if (!f_dlt[cam].empty()) {
@@ -230,7 +231,7 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
 
   // 3: resection of every usable image.
   for (size_t e = 0; e < ne; ++e) {
-    const Epoch& epoch = data.epochs[e];
+    const ObservedEpoch& epoch = data.epochs[e];
     for (size_t s = 0; s < epoch.shots.size(); ++s) {
       const ShotCorrespondences& c = corr[e][s];
       if (c.world.empty()) continue;

@@ -5,7 +5,7 @@
 
 namespace rigcal {
 
-const Shot* Epoch::FindShot(int camera) const {
+const Shot* ObservedEpoch::FindShot(int camera) const {
   for (const Shot& s : shots) {
     if (s.camera == camera) return &s;
   }
@@ -26,7 +26,7 @@ std::unordered_map<uint16_t, ControlPoint> ControlPointsFromField(const Field& f
   return control;
 }
 
-std::string ShotName(const CalibrationData& data, const Epoch& epoch, const Shot& shot) {
+std::string ShotName(const CalibrationData& data, const ObservedEpoch& epoch, const Shot& shot) {
   std::string name;
   if (epoch.batch >= 0 && static_cast<size_t>(epoch.batch) < data.batch_names.size()) {
     name = data.batch_names[static_cast<size_t>(epoch.batch)] + "/";
@@ -37,7 +37,7 @@ std::string ShotName(const CalibrationData& data, const Epoch& epoch, const Shot
 CalibrationData WithoutMarkers(const CalibrationData& data, const std::vector<uint16_t>& codes) {
   const std::unordered_set<uint16_t> withheld(codes.begin(), codes.end());
   CalibrationData out = data;
-  for (Epoch& e : out.epochs) {
+  for (ObservedEpoch& e : out.epochs) {
     for (Shot& s : e.shots) {
       std::erase_if(s.points, [&](const ImagePoint& p) { return withheld.count(p.code) > 0; });
     }
@@ -52,7 +52,7 @@ CalibrationData OnlyBatch(const CalibrationData& data, int batch) {
   out.control = data.control;
   out.planar_target = data.planar_target;
   out.batch_names = {data.batch_names.at(static_cast<size_t>(batch))};
-  for (const Epoch& e : data.epochs) {
+  for (const ObservedEpoch& e : data.epochs) {
     if (e.batch != batch) continue;
     out.epochs.push_back(e);
     out.epochs.back().batch = 0;

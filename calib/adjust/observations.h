@@ -31,7 +31,7 @@ struct Shot {
   std::vector<ImagePoint> points;
 };
 
-struct Epoch {
+struct ObservedEpoch {
   std::string id;
   int batch = 0;  // index into CalibrationData::batch_names
   std::vector<Shot> shots;
@@ -48,7 +48,7 @@ struct ControlPoint {
 struct CalibrationData {
   std::vector<ImageGeometry> cameras;    // index = camera number
   std::vector<std::string> batch_names;  // one per --epochs session
-  std::vector<Epoch> epochs;             // in capture order
+  std::vector<ObservedEpoch> epochs;             // in capture order
   std::unordered_map<uint16_t, ControlPoint> control;
   bool planar_target = false;  // a board: object space = board frame per epoch
 
@@ -60,7 +60,7 @@ struct CalibrationData {
 std::unordered_map<uint16_t, ControlPoint> ControlPointsFromField(const Field& field);
 
 // "batch/epoch/cam3", naming a shot in messages.
-std::string ShotName(const CalibrationData& data, const Epoch& epoch, const Shot& shot);
+std::string ShotName(const CalibrationData& data, const ObservedEpoch& epoch, const Shot& shot);
 
 // The same data without the observations of the given markers (check points).
 CalibrationData WithoutMarkers(const CalibrationData& data, const std::vector<uint16_t>& codes);

@@ -12,3 +12,7 @@ endif()
 add_executable(rigcal main.cpp)
 target_link_libraries(rigcal PRIVATE rigcal_cli)
 rigcal_target_defaults(rigcal)
+
+# rigcal calibrate.
+target_sources(rigcal_cli PRIVATE calibrate_command.cpp)
+target_link_libraries(rigcal_cli PRIVATE rigcal_ingest)

@@ -54,7 +54,7 @@ TinyRig MakeTinyRig(double noise_px, unsigned seed) {
         Eigen::Vector3d(600.0, 600.0, 1900.0), Eigen::Vector3d(300.0, 300.0, 2700.0),
         Eigen::Vector3d(900.0, 500.0, 2100.0), Eigen::Vector3d(600.0, 200.0, 2400.0)}) {
     for (double yaw : {-0.25, 0.05}) {
-      Epoch epoch;
+      ObservedEpoch epoch;
       epoch.id = "e" + std::to_string(epoch_no++);
       Rigid3d world_from_master = testing::LookAt(centre, {600.0, 400.0, 300.0});
       Rigid3d turn;

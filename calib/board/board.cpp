@@ -1,0 +1,86 @@
+#include "calib/board/board.h"
+
+#include <charconv>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+namespace rigcal {
+
+Status BoardSpec::Validate() const {
+  if (columns < 2 || rows < 2) return MakeError("a chessboard needs at least 2x2 inner corners");
+  if (columns > 255 || rows > 255) return MakeError("a chessboard has at most 255 corners per side");
+  if (!(square_mm > 0.0)) return MakeError("the square size must be positive");
+  return OkStatus();
+}
+
+Expected<BoardSpec> ParseBoardSpec(std::string_view text) {
+  const std::string bad = "target '" + std::string(text) +
+                          "' is not chessboard:COLSxROWS:SQUARE_MM (e.g. chessboard:9x6:25)";
+  constexpr std::string_view prefix = "chessboard:";
+  if (text.substr(0, prefix.size()) != prefix) return MakeError(bad);
+  const std::string_view rest = text.substr(prefix.size());
+  const size_t x = rest.find('x');
+  const size_t colon = rest.find(':');
+  if (x == std::string_view::npos || colon == std::string_view::npos || colon < x) return MakeError(bad);
+  BoardSpec spec;
+  const auto parse_int = [](std::string_view s, int* v) {
+    const auto r = std::from_chars(s.data(), s.data() + s.size(), *v);
+    return r.ec == std::errc() && r.ptr == s.data() + s.size();
+  };
+  if (!parse_int(rest.substr(0, x), &spec.columns) ||
+      !parse_int(rest.substr(x + 1, colon - x - 1), &spec.rows)) {
+    return MakeError(bad);
+  }
+  const std::string square(rest.substr(colon + 1));
+  try {
+    size_t used = 0;
+    spec.square_mm = std::stod(square, &used);
+    if (used != square.size()) return MakeError(bad);
+  } catch (const std::exception&) {
+    return MakeError(bad);
+  }
+  if (const Status s = spec.Validate(); !s.ok()) return MakeError("target '" + std::string(text) + "': " + s.error());
+  return spec;
+}
+
+std::unordered_map<uint16_t, ControlPoint> BoardControlPoints(const BoardSpec& board) {
+  std::unordered_map<uint16_t, ControlPoint> control;
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 0; c < board.columns; ++c) {
+      const uint16_t code = MakeExternalCode(c, r);
+      control[code] = ControlPoint{code, Eigen::Vector3d(c * board.square_mm, r * board.square_mm, 0.0), {}};
+    }
+  }
+  return control;
+}
+
+Expected<std::vector<ImagePoint>> DetectChessboard(const cv::Mat& gray, const BoardSpec& board) {
+  if (gray.empty() || gray.type() != CV_8UC1) return MakeError("chessboard detection needs an 8-bit grey image");
+  std::vector<cv::Point2f> corners;
+  const cv::Size size(board.columns, board.rows);
+  bool found = false;
+  try {
+    found = cv::findChessboardCorners(gray, size, corners,
+                                      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+    if (found) {
+      cv::cornerSubPix(gray, corners, cv::Size(5, 5), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
+    }
+  } catch (const cv::Exception& e) {
+    return MakeError(std::string("chessboard detection failed: ") + e.what());
+  }
+  std::vector<ImagePoint> points;
+  if (!found || corners.size() != static_cast<size_t>(board.columns * board.rows)) return points;
+  const cv::Point2f d = corners.back() - corners.front();
+  if (d.y < 0.0f || (d.y == 0.0f && d.x < 0.0f)) std::reverse(corners.begin(), corners.end());
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 0; c < board.columns; ++c) {
+      const cv::Point2f& p = corners[static_cast<size_t>(r * board.columns + c)];
+      points.push_back({MakeExternalCode(c, r), Eigen::Vector2d(p.x, p.y)});
+    }
+  }
+  return points;
+}
+
+}  // namespace rigcal

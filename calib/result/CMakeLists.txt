@@ -1,0 +1,4 @@
+# result.json of formats.md: writer (atomic) and reader.
+rigcal_library(rigcal_result
+  SOURCES result.cpp
+  PUBLIC_LINKS rigcal_model rigcal_util nlohmann_json::nlohmann_json Eigen3::Eigen)

@@ -1,0 +1,49 @@
+#pragma once
+// Calibration input from a calib/sim scene: the adjustment tests and the
+// benchmark feed the simulator's image points (truth or noisy) straight in.
+
+#include "calib/adjust/observations.h"
+#include "calib/sim/scene.h"
+
+namespace rigcal::testing {
+
+// Control points from the surveyed field (the truth when survey_sigma_mm = 0),
+// common and coded markers' image points as labelled points; one batch per
+// simulator batch.
+inline CalibrationData CalibrationDataFromScene(const sim::SyntheticScene& scene,
+                                                const sim::Observations& observations) {
+  CalibrationData data;
+  for (const sim::SimCamera& c : scene.rig.cameras) data.cameras.push_back(c.geometry);
+  data.control = ControlPointsFromField(scene.field.surveyed);
+  for (size_t b = 0; b < scene.batches.size(); ++b) {
+    data.batch_names.push_back(scene.batches[b].name);
+    for (size_t e = 0; e < scene.batches[b].epochs.size(); ++e) {
+      ObservedEpoch epoch;
+      epoch.id = scene.batches[b].epochs[e].id;
+      epoch.batch = static_cast<int>(b);
+      for (size_t cam = 0; cam < observations[b][e].size(); ++cam) {
+        Shot shot;
+        shot.camera = static_cast<int>(cam);
+        for (const sim::ImagePoint& p : observations[b][e][cam]) {
+          shot.points.push_back({p.code, p.pixel});
+        }
+        if (!shot.points.empty()) epoch.shots.push_back(std::move(shot));
+      }
+      data.epochs.push_back(std::move(epoch));
+    }
+  }
+  return data;
+}
+
+// A scene small enough for tests run many times: one batch of a few stations.
+inline sim::SceneOptions SmallSceneOptions(uint64_t seed, int batches = 1, int stations = 3) {
+  sim::SceneOptions options;
+  options.seed = seed;
+  options.field.survey_sigma_mm = 0.0;
+  options.network.num_batches = batches;
+  options.network.min_stations = stations;
+  options.network.max_stations = stations;
+  return options;
+}
+
+}  // namespace rigcal::testing

@@ -1,0 +1,163 @@
+// rigcal calibrate end to end on simulator sessions with stored detections,
+// and its bad-input behaviour: one line naming camera and epoch, no result
+// file written.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "calib/result/result.h"
+#include "tests/calib/adjust/sim_data.h"
+#include "tests/calib/adjust/sim_session.h"
+#include "tools/rigcal/command.h"
+
+namespace rigcal {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CalibrateCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(RIGCAL_BINARY_DIR) / "test_tmp" /
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(5, /*batches=*/2, /*stations=*/3));
+    ASSERT_TRUE(scene.ok()) << scene.error();
+    scene_ = std::move(*scene);
+    observations_ = sim::NoisyObservations(scene_, 0.1, 11);
+    ASSERT_TRUE(WriteFieldFile(dir_ / "field.csv", scene_.field.surveyed).ok());
+  }
+
+  void WriteSessions() {
+    for (size_t b = 0; b < scene_.batches.size(); ++b) {
+      testing::WriteSimSession(scene_, observations_, b, dir_ / scene_.batches[b].name);
+    }
+  }
+
+  int Run(std::vector<std::string> args) {
+    out_.str("");
+    err_.str("");
+    args.insert(args.begin(), "calibrate");
+    return cli::RunRigcal(args, {out_, err_});
+  }
+
+  fs::path dir_;
+  sim::SyntheticScene scene_;
+  sim::Observations observations_;
+  std::ostringstream out_, err_;
+};
+
+TEST_F(CalibrateCommand, CalibratesTwoBatchesAndWritesTheResult) {
+  WriteSessions();
+  const fs::path out = dir_ / "result.json";
+  ASSERT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
+                 "--epochs", (dir_ / "s2").string(), "--check-points", "12", "--out", out.string()}),
+            0)
+      << err_.str();
+  const auto result = ReadCalibrationResult(out);
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_EQ(result->method, "rig");
+  ASSERT_EQ(result->cameras.size(), 8u);
+  EXPECT_NEAR(result->adjustment.sigma0_px, 0.1, 0.015);
+  EXPECT_EQ(result->adjustment.dof, result->adjustment.observations - result->adjustment.unknowns);
+  EXPECT_EQ(result->check_points.count, 12);
+  EXPECT_LT(result->check_points.rms_mm.maxCoeff(), 1.0);  // survey noise 0, 0.1 px image noise
+  for (const ResultCamera& c : result->cameras) {
+    EXPECT_NEAR(c.interior[kF], scene_.rig.cameras[static_cast<size_t>(c.index)].interior[kF], 0.01);
+    EXPECT_LT(c.rms_xy_px, 0.2);
+    EXPECT_GT(c.interior_sigma[kF], 0.0);
+    EXPECT_LT((c.t_mm - scene_.rig.cameras[static_cast<size_t>(c.index)].rig_from_cam.translation).norm(), 2.0);
+  }
+  ASSERT_TRUE(result->extra.contains("batches"));
+  EXPECT_EQ(result->extra["batches"]["rig"]["per_batch"].size(), 2u);
+  // The summary has the paper's table header.
+  EXPECT_NE(out_.str().find("RMS xy/um"), std::string::npos);
+  EXPECT_NE(out_.str().find("RMS Z/mm"), std::string::npos);
+
+  // Method A writes its spread over epochs.
+  ASSERT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
+                 "--method", "single", "--fix", "b1,b2", "--out", out.string()}),
+            0)
+      << err_.str();
+  const auto single = ReadCalibrationResult(out);
+  ASSERT_TRUE(single.ok()) << single.error();
+  EXPECT_EQ(single->method, "single");
+  ASSERT_TRUE(single->cameras[1].spread);
+  EXPECT_GT(single->cameras[1].spread->epochs, 1);
+  EXPECT_EQ(single->cameras[2].interior[kB1], 0.0);
+  EXPECT_EQ(single->cameras[2].interior_sigma[kB1], 0.0);
+}
+
+TEST_F(CalibrateCommand, CameraThatNeverSeesTheFieldIsNamedAndNothingIsWritten) {
+  for (auto& batch : observations_) {
+    for (auto& epoch : batch) epoch[3].clear();
+  }
+  WriteSessions();
+  const fs::path out = dir_ / "result.json";
+  EXPECT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
+                 "--out", out.string()}),
+            1);
+  EXPECT_NE(err_.str().find("camera 3 never sees the field"), std::string::npos) << err_.str();
+  const std::string err = err_.str();
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CalibrateCommand, TooFewPointsNamesCameraAndEpochAndAnExistingResultSurvives) {
+  // Camera 5 sees only 3 markers in every epoch.
+  for (auto& batch : observations_) {
+    for (auto& epoch : batch) {
+      if (epoch[5].size() > 3) epoch[5].resize(3);
+    }
+  }
+  WriteSessions();
+  const fs::path out = dir_ / "result.json";
+  std::ofstream(out) << "previous result";
+  EXPECT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
+                 "--out", out.string()}),
+            1);
+  EXPECT_NE(err_.str().find("camera 5"), std::string::npos) << err_.str();
+  EXPECT_NE(err_.str().find("/cam5: 3"), std::string::npos) << err_.str();
+  std::ifstream in(out);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "previous result");
+}
+
+TEST_F(CalibrateCommand, MissingDetectionsAndUnreadableImagesNameTheImage) {
+  WriteSessions();
+  // An epoch without stored detections: cam2 in epoch.json has none.
+  const fs::path epoch_json = dir_ / "s1" / "e0001" / "epoch.json";
+  std::ifstream in(epoch_json);
+  nlohmann::json doc = nlohmann::json::parse(in);
+  in.close();
+  doc["cameras"][2].erase("detections");
+  std::ofstream(epoch_json) << doc.dump();
+  const fs::path out = dir_ / "result.json";
+  EXPECT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
+                 "--out", out.string()}),
+            1);
+  EXPECT_NE(err_.str().find("s1/e0001/cam2"), std::string::npos) << err_.str();
+  EXPECT_FALSE(fs::exists(out));
+
+  // A chessboard target needs the images: the placeholder cannot be decoded.
+  EXPECT_EQ(Run({"--target", "chessboard:9x6:25", "--epochs", (dir_ / "s1").string(), "--out",
+                 out.string()}),
+            1);
+  EXPECT_NE(err_.str().find("s1/e0000/cam0"), std::string::npos) << err_.str();
+  EXPECT_NE(err_.str().find("cannot decode"), std::string::npos) << err_.str();
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CalibrateCommand, UsageErrors) {
+  EXPECT_EQ(Run({"--epochs", "x", "--out", "y"}), 2);
+  EXPECT_EQ(Run({"--target", "chessboard:9:25", "--epochs", "x", "--out", "y"}), 2);
+  EXPECT_NE(err_.str().find("chessboard:COLSxROWS:SQUARE_MM"), std::string::npos);
+  EXPECT_EQ(Run({"--field", "f", "--target", "chessboard:9x6:25", "--epochs", "x", "--out", "y"}), 2);
+}
+
+}  // namespace
+}  // namespace rigcal

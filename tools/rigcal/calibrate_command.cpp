@@ -1,0 +1,172 @@
+// rigcal calibrate: epoch sessions -> result.json (formats.md) and a summary
+// on stdout laid out like the paper's Tables 3 and 4.
+
+#include <CLI/CLI.hpp>
+
+#include <ostream>
+#include <sstream>
+
+#include "calib/adjust/calibrate.h"
+#include "calib/board/board.h"
+#include "calib/field/field.h"
+#include "calib/ingest/ingest.h"
+#include "calib/result/result.h"
+#include "tools/rigcal/command.h"
+
+namespace rigcal::cli {
+namespace {
+
+// "--fix b1,b2" holds b1 and b2 of every camera; "--fix 3:k2,p1" of camera 3.
+bool ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* options, std::string* error) {
+  std::string list = text;
+  int camera = -1;
+  if (const size_t colon = text.find(':'); colon != std::string::npos) {
+    try {
+      size_t used = 0;
+      camera = std::stoi(text.substr(0, colon), &used);
+      if (used != colon) throw std::invalid_argument("camera");
+    } catch (const std::exception&) {
+      *error = "--fix " + text + ": '" + text.substr(0, colon) + "' is not a camera number";
+      return false;
+    }
+    if (camera < 0 || camera >= num_cameras) {
+      *error = "--fix " + text + ": camera " + std::to_string(camera) + " is not one of the " +
+               std::to_string(num_cameras) + " cameras";
+      return false;
+    }
+    list = text.substr(colon + 1);
+  }
+  std::stringstream ss(list);
+  std::string name;
+  while (std::getline(ss, name, ',')) {
+    int param = -1;
+    for (int k = 0; k < kNumInteriorParams; ++k) {
+      if (kInteriorParamNames[static_cast<size_t>(k)] == name) param = k;
+    }
+    if (param < 0) {
+      *error = "--fix " + text + ": '" + name + "' is not one of x0 y0 f k1 k2 p1 p2 b1 b2";
+      return false;
+    }
+    if (camera < 0) {
+      options->fixed_for_all[static_cast<size_t>(param)] = true;
+    } else {
+      options->fixed_per_camera.resize(static_cast<size_t>(num_cameras), InteriorMask{});
+      options->fixed_per_camera[static_cast<size_t>(camera)][static_cast<size_t>(param)] = true;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Calibrates a multi-camera rig from epoch sessions (one batch each): method B (rig, with "
+      "implicit constraints) or method A (single cameras). Image points come from the detections "
+      "stored in epoch.json; a planar chessboard is found with OpenCV.",
+      "calibrate");
+  std::string field_path, target, out_path, method = "rig", check_mode = "all";
+  std::vector<std::string> sessions, fixes;
+  int master = 0, check_points = 0, threads = 2;
+  double pixel_size = 0.0;
+  bool no_variance = false, no_robust = false, no_batches = false;
+  auto* field_opt = app.add_option("--field", field_path, "surveyed field file (field.csv)");
+  auto* target_opt = app.add_option("--target", target, "planar board: chessboard:COLSxROWS:SQUARE_MM");
+  field_opt->excludes(target_opt);
+  app.add_option("--epochs", sessions, "epoch session directory (repeat for several batches)")
+      ->required();
+  app.add_option("--method", method, "rig (method B) or single (method A)")
+      ->check(CLI::IsMember({"rig", "single"}));
+  app.add_option("--master", master, "master camera index");
+  app.add_option("--pixel-size-mm", pixel_size, "pixel pitch when epoch.json does not give it");
+  app.add_option("--check-points", check_points, "withhold K common markers as check points");
+  app.add_option("--check-mode", check_mode, "all: intersect from every image; pairs: stereo pairs of one camera")
+      ->check(CLI::IsMember({"all", "pairs"}));
+  app.add_option("--fix", fixes, "hold interior parameters fixed: b1,b2 (all cameras) or 3:k2 (camera 3)");
+  app.add_flag("--no-variance-components", no_variance, "one common weight instead of one per camera");
+  app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
+  app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
+  app.add_option("--threads", threads, "solver threads")->check(CLI::PositiveNumber);
+  app.add_option("--out", out_path, "result.json to write")->required();
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  if (field_path.empty() && target.empty()) {
+    io.err << "rigcal calibrate: give --field FILE or --target BOARD\n";
+    return kExitUsage;
+  }
+
+  std::unordered_map<uint16_t, ControlPoint> control;
+  std::unique_ptr<ImagePointSource> source;
+  bool planar = false;
+  if (!target.empty()) {
+    const auto board = ParseBoardSpec(target);
+    if (!board.ok()) {
+      io.err << "rigcal calibrate: " << board.error() << '\n';
+      return kExitUsage;
+    }
+    control = BoardControlPoints(*board);
+    source = std::make_unique<ChessboardSource>(*board);
+    planar = true;
+  } else {
+    const auto field = ReadFieldFile(field_path);
+    if (!field.ok()) {
+      io.err << field.error() << '\n';
+      return kExitFailed;
+    }
+    control = ControlPointsFromField(*field);
+    if (control.empty()) {
+      io.err << field_path << ": no common marker with surveyed coordinates\n";
+      return kExitFailed;
+    }
+    // On-the-fly decoding plugs in here once the decoder is available.
+    source = std::make_unique<StoredOrDecoded>(DecodeFn());
+  }
+
+  IngestOptions ingest;
+  for (const std::string& s : sessions) ingest.sessions.emplace_back(s);
+  if (pixel_size > 0.0) ingest.pixel_size_mm = pixel_size;
+  std::vector<std::string> warnings;
+  auto data = IngestSessions(ingest, *source, std::move(control), &warnings);
+  if (!data.ok()) {
+    io.err << "rigcal calibrate: " << data.error() << '\n';
+    return kExitFailed;
+  }
+  data->planar_target = planar;
+
+  CalibrateOptions options;
+  options.adjustment.method = method == "rig" ? Method::kRig : Method::kSingle;
+  options.adjustment.master = master;
+  options.adjustment.variance_components = !no_variance;
+  options.adjustment.robust = !no_robust;
+  options.adjustment.num_threads = threads;
+  options.check_points = check_points;
+  options.check_mode = check_mode == "pairs" ? CheckPointMode::kStereoPairs : CheckPointMode::kAllImages;
+  options.batch_stability = !no_batches;
+  for (const std::string& f : fixes) {
+    std::string error;
+    if (!ParseFix(f, data->num_cameras(), &options.adjustment, &error)) {
+      io.err << "rigcal calibrate: " << error << '\n';
+      return kExitUsage;
+    }
+  }
+  if (const Status s = options.Validate(data->num_cameras()); !s.ok()) {
+    io.err << "rigcal calibrate: " << s.error() << '\n';
+    return kExitUsage;
+  }
+
+  const auto report = Calibrate(*data, options);
+  if (!report.ok()) {
+    io.err << "rigcal calibrate: " << report.error() << '\n';
+    return kExitFailed;
+  }
+  CalibrationReport full = *report;
+  full.warnings.insert(full.warnings.begin(), warnings.begin(), warnings.end());
+  if (const Status s = WriteCalibrationResult(out_path, MakeCalibrationResult(*data, full)); !s.ok()) {
+    io.err << "rigcal calibrate: " << s.error() << '\n';
+    return kExitFailed;
+  }
+  io.out << FormatSummary(*data, full) << "result written to " << out_path << '\n';
+  return kExitOk;
+}
+
+}  // namespace rigcal::cli
