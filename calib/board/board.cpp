@@ -1,5 +1,6 @@
 #include "calib/board/board.h"
 
+#include <algorithm>
 #include <charconv>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -72,6 +73,18 @@ Expected<std::vector<ImagePoint>> DetectChessboard(const cv::Mat& gray, const Bo
   }
   std::vector<ImagePoint> points;
   if (!found || corners.size() != static_cast<size_t>(board.columns * board.rows)) return points;
+  // Handedness: the board frame of board.h has Z = X x Y pointing away from
+  // the viewer, so X (along a row of corners) and Y (down the rows) appear
+  // clockwise in the image (as right and down). OpenCV may return a mirrored
+  // order; reversing every row mends it.
+  const auto at = [&](int c, int r) { return corners[static_cast<size_t>(r * board.columns + c)]; };
+  const cv::Point2f dx = at(board.columns - 1, 0) - at(0, 0);
+  const cv::Point2f dy = at(0, board.rows - 1) - at(0, 0);
+  if (dx.x * dy.y - dx.y * dy.x < 0.0f) {
+    for (int r = 0; r < board.rows; ++r) {
+      std::reverse(corners.begin() + r * board.columns, corners.begin() + (r + 1) * board.columns);
+    }
+  }
   const cv::Point2f d = corners.back() - corners.front();
   if (d.y < 0.0f || (d.y == 0.0f && d.x < 0.0f)) std::reverse(corners.begin(), corners.end());
   for (int r = 0; r < board.rows; ++r) {

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "calib/adjust/adjustment.h"
+#include "calib/adjust/calibrate.h"
 #include "calib/adjust/rotation_average.h"
 #include "calib/model/rotation.h"
 #include "tests/calib/adjust/sim_data.h"
@@ -65,6 +66,40 @@ TEST(Accuracy, EveryParameterWithinThreeSigmaOfTruthOver20Seeds) {
               tally.total, 100.0 * fraction, sigma0_sum / 20.0);
   EXPECT_GE(fraction, 0.95);
   EXPECT_NEAR(sigma0_sum / 20.0, 0.1, 0.01);
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// The paper's Fig. 5 in numbers: over three batches of three stations, the
+// relative orientation of every slave varies less with method B than with
+// method A, summed over the rig, in every seed.
+TEST(Accuracy, MethodBRelativeOrientationVariesLessOverBatchesThanMethodA) {
+  for (uint64_t seed : {3, 4}) {
+    const auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(seed, /*batches=*/3));
+    ASSERT_TRUE(scene.ok()) << scene.error();
+    const CalibrationData data =
+        testing::CalibrationDataFromScene(*scene, sim::NoisyObservations(*scene, 0.1, seed));
+    AdjustmentOptions options;
+    options.master = scene->rig.master;
+    const auto batches = AnalyseBatches(data, options);
+    ASSERT_TRUE(batches.ok()) << batches.error();
+    double t_rig = 0.0, t_single = 0.0, a_rig = 0.0, a_single = 0.0;
+    for (size_t cam = 0; cam < scene->rig.cameras.size(); ++cam) {
+      if (static_cast<int>(cam) == scene->rig.master) continue;
+      t_rig += batches->rig.spread[cam].head<3>().norm();
+      t_single += batches->single.spread[cam].head<3>().norm();
+      a_rig += batches->rig.spread[cam].tail<3>().norm();
+      a_single += batches->single.spread[cam].tail<3>().norm();
+    }
+    std::printf("seed %d: spread of T over batches B %.3f mm, A %.3f mm; angles B %.4f deg, A %.4f deg\n",
+                static_cast<int>(seed), t_rig / 7, t_single / 7, a_rig / 7, a_single / 7);
+    EXPECT_LT(t_rig, t_single) << "seed " << seed;
+    EXPECT_LT(a_rig, a_single) << "seed " << seed;
+  }
 }
 
 }  // namespace

@@ -1,0 +1,153 @@
+// Planar chessboard targets: spec parsing, corner detection on a rendered
+// board, and the whole planar calibration (Zhang start, method B with the
+// board's pose per epoch) on a fixed two-camera rig.
+
+#include "calib/board/board.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <optional>
+#include <opencv2/core.hpp>
+
+#include "calib/adjust/calibrate.h"
+#include "calib/model/rig.h"
+#include "tests/calib/adjust/fixture.h"
+
+namespace rigcal {
+namespace {
+
+// Renders a chessboard (COLSxROWS inner corners, one square of white margin)
+// seen by a camera: every pixel's ray is intersected with the board plane,
+// 3x3 supersampled.
+cv::Mat RenderBoard(const BoardSpec& board, const CameraInterior& interior, const ImageGeometry& g,
+                    const Rigid3d& board_from_cam) {
+  cv::Mat image(g.height, g.width, CV_8UC1);
+  for (int row = 0; row < g.height; ++row) {
+    for (int col = 0; col < g.width; ++col) {
+      int sum = 0;
+      for (int sy = 0; sy < 3; ++sy) {
+        for (int sx = 0; sx < 3; ++sx) {
+          double x, y;
+          ImagePlaneFromPixel(g, col + (sx - 1) / 3.0, row + (sy - 1) / 3.0, &x, &y);
+          const Eigen::Vector3d d = board_from_cam.rotation * RayFromMeasured(interior.data(), x, y);
+          const Eigen::Vector3d c = board_from_cam.translation;
+          int value = 90;  // background
+          if (d.z() * c.z() < 0.0) {
+            const double t = -c.z() / d.z();
+            const Eigen::Vector3d p = c + t * d;
+            const double u = p.x() / board.square_mm + 1.0;  // squares from the board's corner
+            const double v = p.y() / board.square_mm + 1.0;
+            if (u > -1.0 && v > -1.0 && u < board.columns + 2.0 && v < board.rows + 2.0) {
+              value = 255;
+              if (u >= 0.0 && v >= 0.0 && u < board.columns + 1.0 && v < board.rows + 1.0) {
+                value = ((static_cast<int>(u) + static_cast<int>(v)) % 2) ? 255 : 20;
+              }
+            }
+          }
+          sum += value;
+        }
+      }
+      image.at<uint8_t>(row, col) = static_cast<uint8_t>(sum / 9);
+    }
+  }
+  return image;
+}
+
+TEST(Board, ParsesSpecsAndRejectsBadOnes) {
+  const auto spec = ParseBoardSpec("chessboard:9x6:25.5");
+  ASSERT_TRUE(spec.ok()) << spec.error();
+  EXPECT_EQ(spec->columns, 9);
+  EXPECT_EQ(spec->rows, 6);
+  EXPECT_DOUBLE_EQ(spec->square_mm, 25.5);
+  for (const char* bad : {"chessboard:9x6", "board:9x6:25", "chessboard:9y6:25", "chessboard:1x6:25",
+                          "chessboard:9x6:-3", "chessboard:9x6:25mm"}) {
+    EXPECT_FALSE(ParseBoardSpec(bad).ok()) << bad;
+  }
+  const auto control = BoardControlPoints(*spec);
+  EXPECT_EQ(control.size(), 54u);
+  EXPECT_EQ(control.at(MakeExternalCode(8, 5)).position, Eigen::Vector3d(8 * 25.5, 5 * 25.5, 0.0));
+}
+
+TEST(Board, PlanarCalibrationOfAFixedRig) {
+  const BoardSpec board{9, 6, 30.0};
+  const ImageGeometry g{640, 480, 0.006};
+  CameraInterior interior;
+  interior[kF] = 4.0;  // ~667 px: 51° horizontal field of view
+  interior[kX0] = 0.02;
+  interior[kY0] = -0.03;
+  interior[kK1] = -0.004;
+  std::vector<CameraInterior> interiors = {interior, interior};
+  interiors[1][kF] = 4.1;
+  Rigid3d master_from_slave;
+  master_from_slave.rotation = RotationFromPhiOmegaKappa(0.05, 0.01, 0.02);
+  master_from_slave.translation = {70.0, 5.0, 10.0};
+
+  CalibrationData data;
+  data.cameras = {g, g};
+  data.batch_names = {"board"};
+  data.control = BoardControlPoints(board);
+  data.planar_target = true;
+  const Eigen::Vector3d centre(4 * 30.0, 2.5 * 30.0, 0.0);
+  int id = 0;
+  int seen_by_both = 0;
+  for (const Eigen::Vector3d& eye :
+       {Eigen::Vector3d(-100, 0, -700), Eigen::Vector3d(250, -150, -650), Eigen::Vector3d(100, 300, -600),
+        Eigen::Vector3d(-250, 200, -750), Eigen::Vector3d(350, 250, -700), Eigen::Vector3d(0, -200, -550),
+        Eigen::Vector3d(200, 50, -800), Eigen::Vector3d(-150, -100, -600)}) {
+    // Cameras on the board's front side (-Z of the board frame).
+    // The board moves; in the board frame the master sits at `eye`.
+    const Rigid3d board_from_master = testing::LookAt(eye, centre + Eigen::Vector3d(35.0, 0.0, 0.0));
+    ObservedEpoch epoch;
+    epoch.id = "e" + std::to_string(id++);
+    std::array<std::optional<bool>, 2> labels_turned;
+    for (int cam = 0; cam < 2; ++cam) {
+      const Rigid3d board_from_cam = cam == 0 ? board_from_master : board_from_master * master_from_slave;
+      const cv::Mat image = RenderBoard(board, interiors[static_cast<size_t>(cam)], g, board_from_cam);
+      const auto corners = DetectChessboard(image, board);
+      ASSERT_TRUE(corners.ok()) << corners.error();
+      if (corners->empty()) continue;
+      // Detected corners agree with the projected truth, labels included up
+      // to the board's half-turn symmetry: (c, r) -> (C-1-c, R-1-r).
+      double worst = 0.0, worst_turned = 0.0;
+      for (const ImagePoint& p : *corners) {
+        const int c = ExternalCodeColumn(p.code), r = ExternalCodeRow(p.code);
+        Eigen::Vector2d truth, turned;
+        ASSERT_TRUE(ProjectToPixel(interiors[static_cast<size_t>(cam)], g, board_from_cam,
+                                   data.control.at(p.code).position, &truth));
+        ASSERT_TRUE(ProjectToPixel(interiors[static_cast<size_t>(cam)], g, board_from_cam,
+                                   data.control.at(MakeExternalCode(board.columns - 1 - c, board.rows - 1 - r)).position,
+                                   &turned));
+        worst = std::max(worst, (truth - p.pixel).norm());
+        worst_turned = std::max(worst_turned, (turned - p.pixel).norm());
+      }
+      EXPECT_LT(std::min(worst, worst_turned), 0.5) << epoch.id << " cam" << cam;
+      labels_turned[static_cast<size_t>(cam)] = worst_turned < worst;
+      epoch.shots.push_back({cam, epoch.id + "/cam" + std::to_string(cam), *corners});
+    }
+    // Both cameras of an epoch label the board the same way.
+    if (labels_turned[0] && labels_turned[1]) {
+      EXPECT_EQ(*labels_turned[0], *labels_turned[1]) << epoch.id;
+    }
+    seen_by_both += labels_turned[0] && labels_turned[1];
+    data.epochs.push_back(epoch);
+  }
+  EXPECT_GE(seen_by_both, 6);
+  CalibrateOptions options;
+  options.adjustment.fixed_for_all[kB1] = options.adjustment.fixed_for_all[kB2] = true;
+  options.adjustment.fixed_for_all[kK2] = true;
+  options.adjustment.fixed_for_all[kP1] = options.adjustment.fixed_for_all[kP2] = true;
+  const auto report = Calibrate(data, options);
+  ASSERT_TRUE(report.ok()) << report.error();
+  const AdjustmentResult& a = report->adjustment;
+  EXPECT_LT(a.sigma0_px, 0.1);
+  for (int cam = 0; cam < 2; ++cam) {
+    EXPECT_NEAR(a.cameras[static_cast<size_t>(cam)].interior[kF], interiors[static_cast<size_t>(cam)][kF], 0.02);
+  }
+  ASSERT_TRUE(a.cameras[1].master_from_cam);
+  EXPECT_LT((a.cameras[1].master_from_cam->translation - master_from_slave.translation).norm(), 2.0);
+}
+
+}  // namespace
+}  // namespace rigcal
