@@ -2,3 +2,4 @@
 add_subdirectory(sim)
 add_subdirectory(capture)
 add_subdirectory(decode)
+add_subdirectory(adjust)

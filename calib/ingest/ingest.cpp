@@ -97,6 +97,15 @@ Expected<SourcedPoints> DecodingSource::Points(const Epoch& epoch, const EpochIm
 Expected<SourcedPoints> StoredOrDecoded::Points(const Epoch& epoch, const EpochImage& image) {
   auto stored = stored_.Points(epoch, image);
   if (stored.ok() || !decode_) return stored;
+  if (epoch.has_metadata) {
+    // A malformed stored detection is an error, not a reason to decode.
+    const auto text = ReadFile(epoch.dir / std::string(kEpochMetadataFile));
+    if (text.ok()) {
+      const json root = json::parse(*text, nullptr, false);
+      const auto d = root.is_object() ? FindDetections(root, image) : Expected<const json*>(nullptr);
+      if (d.ok() && *d) return stored;
+    }
+  }
   return DecodingSource(decode_).Points(epoch, image);
 }
 

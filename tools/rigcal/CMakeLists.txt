@@ -15,4 +15,4 @@ rigcal_target_defaults(rigcal)
 
 # rigcal calibrate.
 target_sources(rigcal_cli PRIVATE calibrate_command.cpp)
-target_link_libraries(rigcal_cli PRIVATE rigcal_ingest)
+target_link_libraries(rigcal_cli PRIVATE rigcal_ingest rigcal_decode)

@@ -8,6 +8,7 @@
 
 #include "calib/adjust/calibrate.h"
 #include "calib/board/board.h"
+#include "calib/decode/detect.h"
 #include "calib/field/field.h"
 #include "calib/ingest/ingest.h"
 #include "calib/result/result.h"
@@ -63,7 +64,8 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
       "Calibrates a multi-camera rig from epoch sessions (one batch each): method B (rig, with "
       "implicit constraints) or method A (single cameras). Image points come from the detections "
-      "stored in epoch.json; a planar chessboard is found with OpenCV.",
+      "stored in epoch.json, or the images are decoded on the fly as by rigcal decode; a planar "
+      "chessboard is found with OpenCV.",
       "calibrate");
   std::string field_path, target, out_path, method = "rig", check_mode = "all";
   std::vector<std::string> sessions, fixes;
@@ -118,8 +120,18 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
       io.err << field_path << ": no common marker with surveyed coordinates\n";
       return kExitFailed;
     }
-    // On-the-fly decoding plugs in here once the decoder is available.
-    source = std::make_unique<StoredOrDecoded>(DecodeFn());
+    // Images without stored detections are decoded on the fly, as rigcal
+    // decode does.
+    source = std::make_unique<StoredOrDecoded>(
+        [field = *field](const cv::Mat& gray, const std::string&) -> Expected<std::vector<ImagePoint>> {
+          auto detections = DetectMarkers(gray, field);
+          if (!detections.ok()) return MakeError(detections.error());
+          std::vector<ImagePoint> points;
+          for (const MarkerDetection& m : detections->markers) {
+            if (m.code) points.push_back({*m.code, m.pixel});
+          }
+          return points;
+        });
   }
 
   IngestOptions ingest;

@@ -140,7 +140,9 @@ TEST_F(CalibrateCommand, MissingDetectionsAndUnreadableImagesNameTheImage) {
   EXPECT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
                  "--out", out.string()}),
             1);
+  // Without stored detections the image is decoded, and the placeholder cannot be.
   EXPECT_NE(err_.str().find("s1/e0001/cam2"), std::string::npos) << err_.str();
+  EXPECT_NE(err_.str().find("cannot decode"), std::string::npos) << err_.str();
   EXPECT_FALSE(fs::exists(out));
 
   // A chessboard target needs the images: the placeholder cannot be decoded.

@@ -1,0 +1,3 @@
+add_executable(adjust_bench adjust_bench.cpp)
+target_link_libraries(adjust_bench PRIVATE rigcal_adjust rigcal_sim opencv_calib3d benchmark::benchmark)
+rigcal_target_defaults(adjust_bench)
