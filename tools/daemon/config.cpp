@@ -35,7 +35,7 @@ class ConfigParser {
     std::istringstream in(text);
     std::string raw;
     int line = 0;
-    enum class Section { kNone, kDaemon, kCamera } section = Section::kNone;
+    enum class Section { kNone, kDaemon, kCamera, kVirtual } section = Section::kNone;
     CameraConfig* camera = nullptr;
     std::set<std::string> seen_keys;
     std::map<int, int> camera_line;
@@ -53,6 +53,12 @@ class ConfigParser {
           section = Section::kDaemon;
           continue;
         }
+        if (name == "virtual") {
+          if (config_.virtual_rig) return Fail(line, "second [virtual] section");
+          config_.virtual_rig = VirtualRigConfig{};
+          section = Section::kVirtual;
+          continue;
+        }
         int index = -1;
         if (name.rfind("camera ", 0) == 0) {
           const std::string n = Trim(std::string_view(name).substr(7));
@@ -61,7 +67,7 @@ class ConfigParser {
         }
         if (index < 0 || index > 255) {
           return Fail(line,
-                      fmt::format("unknown section [{}] (expected [daemon] or [camera N])", name));
+                      fmt::format("unknown section [{}] (expected [daemon], [camera N] or [virtual])", name));
         }
         if (camera_line.count(index)) {
           return Fail(line, fmt::format("[camera {}] repeats the section of line {}", index,
@@ -80,8 +86,9 @@ class ConfigParser {
       const std::string value = StripComment(std::string_view(s).substr(eq + 1));
       if (section == Section::kNone) return Fail(line, "key before any [section]");
       if (!seen_keys.insert(key).second) return Fail(line, fmt::format("'{}' given twice", key));
-      const Status st = section == Section::kDaemon ? DaemonKey(line, key, value)
-                                                    : CameraKey(line, key, value, camera);
+      const Status st = section == Section::kDaemon    ? DaemonKey(line, key, value)
+                        : section == Section::kVirtual ? VirtualKey(line, key, value)
+                                                       : CameraKey(line, key, value, camera);
       if (!st.ok()) return MakeError(st.error());
     }
     return Finish();
@@ -190,6 +197,21 @@ class ConfigParser {
     return Fail(line, fmt::format("unknown key '{}' in [camera {}]", key, cam->index));
   }
 
+  Status VirtualKey(int line, const std::string& key, const std::string& value) {
+    VirtualRigConfig& v = *config_.virtual_rig;
+    if (key == "cameras") return Assign(Integer(line, key, value, 2, 64), &v.cameras);
+    if (key == "width") return Assign(Integer(line, key, value, 64, 8192), &v.width);
+    if (key == "height") return Assign(Integer(line, key, value, 64, 8192), &v.height);
+    if (key == "poses") return Assign(Integer(line, key, value, 1, 10000), &v.poses);
+    if (key == "seed") {
+      int seed = 0;
+      if (Status st = Assign(Integer(line, key, value, 0, 2147483647), &seed); !st.ok()) return st;
+      v.seed = static_cast<uint64_t>(seed);
+      return OkStatus();
+    }
+    return Fail(line, fmt::format("unknown key '{}' in [virtual]", key));
+  }
+
   Status Path(int line, const std::string& key, const std::string& value,
               std::filesystem::path* target) {
     if (value.empty()) return Fail(line, fmt::format("{} is empty", key));
@@ -200,6 +222,16 @@ class ConfigParser {
   Expected<DaemonConfig> Finish() {
     if (!saw_daemon_) return MakeError(source_ + ": no [daemon] section");
     if (config_.field.empty()) return MakeError(source_ + ": [daemon] lacks 'field'");
+    if (config_.virtual_rig && !config_.cameras.empty()) {
+      return MakeError(source_ + ": [virtual] and [camera N] sections exclude each other");
+    }
+    if (config_.virtual_rig) {
+      if (config_.master >= config_.virtual_rig->cameras) {
+        return MakeError(fmt::format("{}: master {} is not one of the {} virtual cameras", source_,
+                                     config_.master, config_.virtual_rig->cameras));
+      }
+      return std::move(config_);
+    }
     if (config_.cameras.empty()) return MakeError(source_ + ": no [camera N] section");
     std::sort(config_.cameras.begin(), config_.cameras.end(),
               [](const CameraConfig& a, const CameraConfig& b) { return a.index < b.index; });

@@ -24,8 +24,20 @@
 //   fps = 30
 //   exposure_us = 8000                    # manual exposure; absent = the camera's auto
 //
+// Instead of [camera N] sections, a [virtual] section runs the daemon on the
+// embedded virtual rig (mock V4L2 webcams serving renders of the simulated
+// field; tools/virtual_rig); the generated field is written to `field`:
+//
+//   [virtual]
+//   cameras = 8
+//   width = 1920          # pixel pitch scales so the field of view stays ~60°
+//   height = 1080
+//   poses = 12            # the rig moves on to the next pose after each epoch
+//   seed = 1
+//
 // Errors read "<file>:<line>: <what>", or "<file>: <what>" for what is missing.
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -52,6 +64,14 @@ struct CameraConfig {
   std::optional<double> pixel_size_mm;  // overrides [daemon] pixel_size_mm
 };
 
+struct VirtualRigConfig {
+  int cameras = 8;
+  int width = 1920;
+  int height = 1080;
+  int poses = 12;
+  uint64_t seed = 1;
+};
+
 struct DaemonConfig {
   std::filesystem::path field;
   std::filesystem::path output = "/var/lib/rigcal/sessions";
@@ -66,6 +86,7 @@ struct DaemonConfig {
   double pixel_size_mm = 0.0;         // 0 = unknown (image-plane units are pixels)
   double sync_tolerance_ms = 0.0;     // 0 = half a frame period
   std::vector<CameraConfig> cameras;  // sorted by index, indices 0..m-1
+  std::optional<VirtualRigConfig> virtual_rig;  // [virtual]: cameras is empty
 };
 
 Expected<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::string& source);

@@ -35,7 +35,12 @@ Expected<std::unique_ptr<EpochStore>> EpochStore::Create(const std::filesystem::
   std::error_code ec;
   std::filesystem::create_directories(root, ec);
   if (ec) return MakeError(root.string() + ": cannot create: " + ec.message(), ec.value());
+  // Temporaries an interrupted run left: session directories being created,
+  // and epochs being written in earlier sessions.
   RemoveStaleTemporaries(root);
+  for (const auto& entry : std::filesystem::directory_iterator(root, ec)) {
+    if (entry.is_directory(ec)) RemoveStaleTemporaries(entry.path());
+  }
   // mkdir() is the claim: it fails when another run took the name first.
   for (int attempt = 1; attempt < 1000; ++attempt) {
     const std::string name =

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <thread>
@@ -58,6 +59,20 @@ VirtualRigOptions DefaultVirtualRig() {
   options.scene.network.headings_per_station = 4;
   options.render.blur_sigma_px = 0.7;
   options.render.noise_sigma = 2.0;
+  return options;
+}
+
+VirtualRigOptions ScaledVirtualRig(int cameras, int width, int height, int poses, uint64_t seed) {
+  VirtualRigOptions options = DefaultVirtualRig();
+  const ImageGeometry full = options.scene.rig.geometry;
+  options.scene.rig.num_cameras = cameras;
+  options.scene.rig.geometry = {width, height, full.pixel_size_mm * full.width / width};
+  const int headings = options.scene.network.headings_per_station;
+  const int stations = std::max(1, (poses + headings - 1) / headings);
+  options.scene.network.min_stations = stations;
+  options.scene.network.max_stations = stations;
+  options.scene.seed = seed;
+  options.max_poses = poses;
   return options;
 }
 

@@ -42,6 +42,11 @@ struct VirtualRigOptions {
 // of 3 stations x 4 headings in front of a three-wall field with a floor.
 VirtualRigOptions DefaultVirtualRig();
 
+// The default rig with `cameras` cameras of width x height pixels (the pixel
+// pitch scaled so the field of view stays that of the 1920x1080 default),
+// `poses` poses (stations of four headings) and a seed.
+VirtualRigOptions ScaledVirtualRig(int cameras, int width, int height, int poses, uint64_t seed);
+
 // One pose of the rig: the synthetic epoch it stands at.
 struct Pose {
   size_t batch = 0;

@@ -89,7 +89,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadConfig{"TwiceCamera", kDaemon + kCam0 + kCam0,
                   "rigcald.conf:5: [camera 0] repeats the section of line 3"},
         BadConfig{"UnknownSection", kDaemon + "[cameras]\n",
-                  "rigcald.conf:3: unknown section [cameras]"},
+                  "rigcald.conf:3: unknown section [cameras] (expected [daemon], [camera N] or [virtual])"},
         BadConfig{"NotKeyValue", kDaemon + "just words\n", "rigcald.conf:3: 'just words' is not"},
         BadConfig{"KeyOutsideSection", "field = x\n", "rigcald.conf:1: key before any [section]"},
         BadConfig{
@@ -104,6 +104,33 @@ INSTANTIATE_TEST_SUITE_P(
     [](const ::testing::TestParamInfo<BadConfig>& param_info) {
       return std::string(param_info.param.name);
     });
+
+}  // namespace
+}  // namespace rigcal::daemon
+
+namespace rigcal::daemon {
+namespace {
+
+TEST(DaemonConfig, VirtualRigSection) {
+  const auto config = ParseDaemonConfig(
+      "[daemon]\nfield = f.csv\ntrigger = interval\n[virtual]\ncameras = 3\nwidth = 480\n"
+      "height = 270\nposes = 5\nseed = 9\n",
+      "v.conf");
+  ASSERT_TRUE(config.ok()) << config.error();
+  ASSERT_TRUE(config->virtual_rig);
+  EXPECT_EQ(config->virtual_rig->cameras, 3);
+  EXPECT_EQ(config->virtual_rig->width, 480);
+  EXPECT_EQ(config->virtual_rig->poses, 5);
+  EXPECT_EQ(config->virtual_rig->seed, 9u);
+  EXPECT_TRUE(config->cameras.empty());
+
+  const auto both = ParseDaemonConfig("[daemon]\nfield = f\n[virtual]\n[camera 0]\nid = a\n", "v.conf");
+  ASSERT_FALSE(both.ok());
+  EXPECT_EQ(both.error(), "v.conf: [virtual] and [camera N] sections exclude each other");
+  const auto bad = ParseDaemonConfig("[daemon]\nfield = f\n[virtual]\nlens = wide\n", "v.conf");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error(), "v.conf:4: unknown key 'lens' in [virtual]");
+}
 
 }  // namespace
 }  // namespace rigcal::daemon

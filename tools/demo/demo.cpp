@@ -1,0 +1,112 @@
+#include "tools/demo/demo.h"
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <chrono>
+#include <ostream>
+#include <thread>
+
+#include "calib/field/field.h"
+#include "tools/daemon/onboard_calibrator.h"
+#include "tools/daemon/rig_daemon.h"
+
+namespace rigcal::demo {
+
+Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(options.dir, ec);
+  if (ec) return MakeError(options.dir.string() + ": cannot create: " + ec.message());
+
+  out << "virtual rig: rendering the simulated field for "
+      << options.rig.scene.rig.num_cameras << " cameras...\n"
+      << std::flush;
+  auto rig = virtual_rig::MakeVirtualRig(options.rig);
+  if (!rig.ok()) return MakeError(rig.error());
+  if (Status st = rig->generator->WaitUntilReady(); !st.ok()) return MakeError(st.error());
+
+  daemon::DaemonConfig config;
+  config.field = options.dir / "field.csv";
+  config.output = options.dir / "sessions";
+  config.calibration = options.dir / "calibration";
+  config.socket = options.dir / "control.sock";
+  config.trigger = daemon::TriggerMode::kStill;
+  config.still_s = options.still_s;
+  config.calibrate_after = 0;  // started below once every pose is taken
+  config.pixel_size_mm = rig->scene->rig.cameras.front().geometry.pixel_size_mm;
+  for (size_t i = 0; i < rig->cameras.size(); ++i) {
+    daemon::CameraConfig cam;
+    cam.index = static_cast<int>(i);
+    cam.id = rig->cameras[i].id;
+    cam.width = static_cast<int>(rig->cameras[i].width);
+    cam.height = static_cast<int>(rig->cameras[i].height);
+    config.cameras.push_back(cam);
+  }
+  if (Status st = WriteFieldFile(config.field, rig->field); !st.ok()) return MakeError(st.error());
+
+  const size_t poses = rig->generator->pose_count();
+  out << fmt::format("rigcald: {} virtual webcams, {} poses ({} stations x headings), trigger "
+                     "still after {:.1f} s\n",
+                     rig->cameras.size(), poses, poses, options.still_s)
+      << std::flush;
+
+  daemon::RigDaemon rigcald(config, rig->field, virtual_rig::MakeVirtualGrabber(*rig),
+                            daemon::MakeOnBoardCalibrator(config));
+  if (Status st = rigcald.Start(); !st.ok()) return MakeError(st.error());
+
+  std::atomic<bool> stop{false};
+  std::atomic<int> taken{0};
+  rigcald.on_epoch = [&](const std::string& id) {
+    const int n = ++taken;
+    if (options.live) {
+      const nlohmann::json status = nlohmann::json::parse(rigcald.StatusJson());
+      int markers = 0, coded = 0, cameras = 0;
+      for (const auto& cam : status["cameras"]) {
+        if (cam.value("last_epoch", "") != id) continue;
+        ++cameras;
+        markers += cam.value("markers", 0);
+        coded += cam.value("coded", 0);
+      }
+      out << fmt::format("  epoch {} [{:>2}/{}]: {} cameras, {} markers ({} coded) decoded on device\n",
+                         id, n, poses, cameras, markers, coded)
+          << std::flush;
+    }
+    // The operator carries the rig on to the next pose.
+    if (!rig->generator->MoveToNextPose()) stop = true;
+  };
+  std::thread loop([&] { rigcald.Run(stop); });
+
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<int64_t>(options.timeout_s * 1000));
+  while (!stop && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const bool timed_out = !stop;
+  stop = true;
+  loop.join();
+  if (timed_out) {
+    rigcald.Shutdown();
+    return MakeError(fmt::format("demo: only {} of {} epochs within {:.0f} s", taken.load(), poses,
+                                 options.timeout_s));
+  }
+
+  out << fmt::format("on-board calibration (method B) over {} epochs...\n", taken.load())
+      << std::flush;
+  rigcald.RequestCalibration();
+  rigcald.WaitForCalibration();
+  const daemon::DaemonStatus status = rigcald.status();
+  rigcald.Shutdown();
+  if (!status.calibration) {
+    return MakeError("demo: calibration failed: " + status.calibration_message);
+  }
+  DemoReport report;
+  report.epochs = taken.load();
+  report.session = rigcald.store()->session_dir();
+  report.result = status.calibration->result;
+  report.sigma0_px = status.calibration->sigma0_px;
+  report.summary = status.calibration->summary;
+  return report;
+}
+
+}  // namespace rigcal::demo

@@ -1,0 +1,37 @@
+#pragma once
+// The embedded default, end to end: rigcald on a virtual 8-camera rig
+// (mock V4L2 webcams serving MJPEG renders of the simulated field). The rig
+// is carried through the stations and headings of the synthetic network; at
+// each pose the daemon's still trigger takes an epoch, the markers are
+// decoded on the "device" and the epoch stored; once every pose is taken the
+// on-board calibration (method B) runs and its summary is printed with where
+// the result is.
+
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+
+#include "tools/virtual_rig/virtual_rig.h"
+#include "util/expected.h"
+
+namespace rigcal::demo {
+
+struct DemoOptions {
+  std::filesystem::path dir;  // field.csv, sessions/, calibration/, control.sock
+  virtual_rig::VirtualRigOptions rig = virtual_rig::DefaultVirtualRig();
+  double still_s = 0.4;       // the still trigger's wait at each pose
+  double timeout_s = 600.0;   // the whole run
+  bool live = true;           // a line per epoch on `out`
+};
+
+struct DemoReport {
+  int epochs = 0;
+  std::filesystem::path session;
+  std::filesystem::path result;
+  double sigma0_px = 0.0;
+  std::string summary;
+};
+
+Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out);
+
+}  // namespace rigcal::demo

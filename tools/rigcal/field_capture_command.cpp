@@ -1,0 +1,185 @@
+// `rigcal capture`: rigcald's pipeline without the daemon, for a laptop in
+// the field: the same cameras, trigger, on-device decoding and crash-safe
+// epoch store, with a live line per camera and a progress bar.
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "capture/v4l2_io.h"
+#include "tools/daemon/camera_setup.h"
+#include "tools/daemon/onboard_calibrator.h"
+#include "tools/daemon/rig_daemon.h"
+#include "tools/rigcal/command.h"
+#include "tools/virtual_rig/virtual_rig.h"
+
+namespace rigcal::cli {
+namespace {
+
+std::string ProgressBar(int done, int target, int width = 30) {
+  if (target <= 0) return fmt::format("{} epochs", done);
+  const int filled = std::min(width, done * width / target);
+  return fmt::format("[{}{}] {}/{} epochs", std::string(static_cast<size_t>(filled), '#'),
+                     std::string(static_cast<size_t>(width - filled), '-'), done, target);
+}
+
+// One line per camera and the progress bar, from the daemon's status.
+std::string LiveLines(const nlohmann::json& status, int target) {
+  std::string out;
+  for (const auto& cam : status["cameras"]) {
+    out += fmt::format("  cam{:<2} {:<9} {:5.1f} fps  drops {:<4} markers {:<4} coded {:<3} "
+                       "coverage {:3.0f}%\n",
+                       cam.value("index", 0), cam.value("state", "?"), cam.value("fps", 0.0),
+                       cam.value("drops", 0), cam.value("markers", 0), cam.value("coded", 0),
+                       100.0 * cam.value("coverage", 0.0));
+  }
+  out += "  " + ProgressBar(status.value("epochs", 0), target) + "\n";
+  return out;
+}
+
+}  // namespace
+
+int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Captures epochs with rigcald's pipeline, without the daemon: synchronised frames from every "
+      "camera, markers decoded as they come, epochs stored crash-safely. A live line per camera "
+      "shows fps, markers, coded markers and image coverage.",
+      "capture");
+  std::string config_path, out_dir, trigger;
+  bool use_virtual = false, calibrate = false;
+  int epochs = 40;
+  double interval_s = 0.0, still_s = 0.0;
+  app.add_option("--config", config_path, "rigcald config file (cameras, field, trigger)");
+  app.add_flag("--virtual", use_virtual, "the embedded virtual 8-camera rig instead of cameras");
+  app.add_option("--epochs", epochs, "stop after this many epochs")->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--out", out_dir, "where sessions go (default: the config's output)");
+  app.add_option("--trigger", trigger, "manual (Enter key), interval or still")
+      ->check(CLI::IsMember({"manual", "interval", "still"}));
+  app.add_option("--interval", interval_s, "seconds between epochs (trigger interval)");
+  app.add_option("--still", still_s, "seconds the rig must stand still (trigger still)");
+  app.add_flag("--calibrate", calibrate, "calibrate (method B) over the epochs at the end");
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  if (use_virtual == !config_path.empty()) {
+    io.err << "rigcal capture: give either --config FILE or --virtual\n";
+    return kExitUsage;
+  }
+
+  daemon::DaemonConfig config;
+  std::unique_ptr<capture::MultiCamera> cameras;
+  std::shared_ptr<virtual_rig::SimulatedRigGenerator> generator;
+  Field field;
+  if (use_virtual) {
+    if (out_dir.empty()) out_dir = "rigcal-capture";
+    auto rig = virtual_rig::MakeVirtualRig(virtual_rig::ScaledVirtualRig(8, 1920, 1080, epochs, 1));
+    if (!rig.ok()) {
+      io.err << "rigcal capture: " << rig.error() << '\n';
+      return kExitFailed;
+    }
+    if (Status st = rig->generator->WaitUntilReady(); !st.ok()) {
+      io.err << "rigcal capture: " << st.error() << '\n';
+      return kExitFailed;
+    }
+    config.field = std::filesystem::path(out_dir) / "field.csv";
+    std::error_code ec;
+    std::filesystem::create_directories(out_dir, ec);
+    if (Status st = WriteFieldFile(config.field, rig->field); !st.ok()) {
+      io.err << "rigcal capture: " << st.error() << '\n';
+      return kExitFailed;
+    }
+    config.trigger = daemon::TriggerMode::kStill;
+    config.still_s = 0.4;
+    config.pixel_size_mm = rig->scene->rig.cameras.front().geometry.pixel_size_mm;
+    field = rig->field;
+    generator = rig->generator;
+    cameras = virtual_rig::MakeVirtualGrabber(*rig);
+  } else {
+    auto read = daemon::ReadDaemonConfig(config_path);
+    if (!read.ok()) {
+      io.err << "rigcal capture: " << read.error() << '\n';
+      return kExitFailed;
+    }
+    config = std::move(*read);
+    if (config.virtual_rig) {
+      io.err << "rigcal capture: " << config_path << ": use --virtual for the virtual rig\n";
+      return kExitUsage;
+    }
+    auto f = ReadFieldFile(config.field);
+    if (!f.ok()) {
+      io.err << "rigcal capture: " << f.error() << '\n';
+      return kExitFailed;
+    }
+    field = std::move(*f);
+    cameras = daemon::MakeGrabber(config, capture::KernelIo());
+  }
+  if (!out_dir.empty()) config.output = std::filesystem::path(out_dir) / "sessions";
+  config.calibration = config.output.parent_path() / "calibration";
+  // No daemon owns the system socket here: ours lives beside the sessions.
+  config.socket = config.output.parent_path() / ".rigcal-capture.sock";
+  if (trigger == "manual") config.trigger = daemon::TriggerMode::kManual;
+  if (trigger == "interval") config.trigger = daemon::TriggerMode::kInterval;
+  if (trigger == "still") config.trigger = daemon::TriggerMode::kStill;
+  if (interval_s > 0) config.interval_s = interval_s;
+  if (still_s > 0) config.still_s = still_s;
+  config.calibrate_after = 0;  // the command decides when to calibrate
+
+  daemon::RigDaemon rig(config, std::move(field), std::move(cameras),
+                        daemon::MakeOnBoardCalibrator(config));
+  if (Status st = rig.Start(); !st.ok()) {
+    io.err << "rigcal capture: " << st.error() << '\n';
+    return kExitFailed;
+  }
+  io.out << fmt::format("capturing {} epochs into {} (trigger {}{})\n", epochs,
+                        rig.store()->session_dir().string(), TriggerModeName(config.trigger),
+                        config.trigger == daemon::TriggerMode::kManual ? ": press Enter" : "")
+         << std::flush;
+
+  std::atomic<bool> stop{false};
+  const bool tty = &io.out == &std::cout && ::isatty(STDOUT_FILENO);
+  size_t drawn_lines = 0;
+  auto draw = [&] {
+    const std::string lines = LiveLines(nlohmann::json::parse(rig.StatusJson()), epochs);
+    if (tty && drawn_lines > 0) io.out << fmt::format("\x1b[{}A", drawn_lines);
+    io.out << lines << std::flush;
+    drawn_lines = static_cast<size_t>(std::count(lines.begin(), lines.end(), '\n'));
+  };
+  rig.on_epoch = [&](const std::string&) {
+    if (!tty) draw();
+    if (generator) generator->MoveToNextPose();
+    if (rig.store()->stored() >= epochs) stop = true;
+  };
+  if (tty) rig.on_tick = draw;
+  std::thread keys;
+  if (config.trigger == daemon::TriggerMode::kManual) {
+    keys = std::thread([&] {
+      std::string line;
+      while (!stop && std::getline(std::cin, line)) rig.HandleCommand("trigger");
+    });
+    keys.detach();  // blocked on stdin; ends with the process
+  }
+  rig.Run(stop);
+  if (tty) draw();
+  io.out << fmt::format("{} epochs stored in {}\n", rig.store()->stored(),
+                        rig.store()->session_dir().string());
+  if (calibrate) {
+    rig.RequestCalibration();
+    rig.WaitForCalibration();
+    const auto status = rig.status();
+    if (!status.calibration) {
+      io.err << "rigcal capture: calibration failed: " << status.calibration_message << '\n';
+      return kExitFailed;
+    }
+    io.out << status.calibration->summary << "result: " << status.calibration->result.string()
+           << '\n';
+  }
+  return kExitOk;
+}
+
+}  // namespace rigcal::cli
