@@ -24,6 +24,7 @@ add_subdirectory(util)
 add_subdirectory(calib)
 add_subdirectory(capture)
 add_subdirectory(tools)
+add_subdirectory(systemd)
 
 if(RIGCAL_BUILD_TESTS)
   enable_testing()
