@@ -14,6 +14,8 @@ constexpr std::array kCommands = {
     Command{"cameras", "list cameras, their formats and controls; set controls", &RunCamerasCommand},
     Command{"grab", "stream epochs from all cameras; report rates, drops, faults", &RunGrabCommand},
     Command{"calibrate", "calibrate a rig from epoch sessions (result.json)", &RunCalibrateCommand},
+    Command{"capture", "capture epochs in the field: live per-camera lines, decoding, storage",
+            &RunFieldCaptureCommand},
     Command{"status", "show the state of a running rigcald", &RunStatusCommand},
     Command{"trigger", "ask a running rigcald to capture an epoch now", &RunTriggerCommand},
     Command{"simulate", "simulate a field, a rig and rendered epochs with their truth",

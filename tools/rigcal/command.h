@@ -50,6 +50,7 @@ int RunFieldCommand(const std::vector<std::string>& args, Io io);
 int RunCamerasCommand(const std::vector<std::string>& args, Io io);
 int RunGrabCommand(const std::vector<std::string>& args, Io io);
 int RunCalibrateCommand(const std::vector<std::string>& args, Io io);
+int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io);
 int RunStatusCommand(const std::vector<std::string>& args, Io io);
 int RunTriggerCommand(const std::vector<std::string>& args, Io io);
 int RunSimulateCommand(const std::vector<std::string>& args, Io io);
