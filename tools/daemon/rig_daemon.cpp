@@ -90,9 +90,9 @@ RigDaemon::RigDaemon(DaemonConfig config, Field field,
       cameras_(std::move(cameras)),
       calibrator_(std::move(calibrator)),
       decode_options_(decode_options),
-      config_path_(std::move(config_path)),
       still_(cameras_->camera_count(), StillOptions{config_.still_s, 1.5}),
-      runtime_(static_cast<size_t>(cameras_->camera_count())) {
+      runtime_(static_cast<size_t>(cameras_->camera_count())),
+      config_path_(std::move(config_path)) {
   status_.state = "starting";
 }
 

@@ -32,6 +32,7 @@ class VirtualGrabber final : public capture::MultiCamera {
   void Stop() override { grabber_.Stop(); }
   int camera_count() const override { return grabber_.camera_count(); }
   std::vector<capture::CameraStats> Stats() const override { return grabber_.Stats(); }
+  int64_t tolerance_ns() const override { return grabber_.tolerance_ns(); }
 
  private:
   std::shared_ptr<capture::MockV4l2Io> io_;
