@@ -145,7 +145,7 @@ TEST_F(RigDaemonTest, AnUnpluggedCameraShowsInStatusAndTheEpochSaysWhoTookPart) 
   auto daemon = MakeDaemon(2, TriggerMode::kManual, /*calibrator=*/false);
   ASSERT_TRUE(daemon->CaptureEpoch("test").ok());
   rig_.io->Unplug(1);
-  for (int i = 0; i < 5; ++i) daemon->CaptureEpoch("test");  // the loss is noticed
+  for (int i = 0; i < 5; ++i) (void)daemon->CaptureEpoch("test");  // the loss is noticed
   const auto id = daemon->CaptureEpoch("test");
   ASSERT_TRUE(id.ok()) << id.error();
   const json e = EpochJson(*daemon, *id);
