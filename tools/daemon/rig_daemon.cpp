@@ -94,6 +94,7 @@ RigDaemon::RigDaemon(DaemonConfig config, Field field,
       runtime_(static_cast<size_t>(cameras_->camera_count())),
       config_path_(std::move(config_path)) {
   status_.state = "starting";
+  field_.Reindex();  // lookups by code and internal code, whoever built the field
 }
 
 RigDaemon::~RigDaemon() { Shutdown(); }

@@ -225,6 +225,7 @@ Expected<VirtualRig> MakeVirtualRig(const VirtualRigOptions& options) {
     rig.cameras.push_back(config);
   }
   rig.field = rig.scene->field.surveyed;
+  rig.field.Reindex();
   return rig;
 }
 

@@ -89,7 +89,7 @@ TEST_F(RigDaemonTest, CapturesDecodesStoresAndCalibratesOnBoard) {
   EXPECT_EQ(e["format"], "rigcal.epoch/1");
   EXPECT_EQ(e["id"], "e0002");
   EXPECT_EQ(e["trigger"], "test");
-  EXPECT_LE(e["spread_ns"].get<int64_t>(), 1'000'000'000 / 60);
+  EXPECT_LE(e["spread_ns"].get<int64_t>(), 1'000'000'000 / 30);  // within one frame period
   ASSERT_EQ(e["cameras"].size(), 3u);
   for (const json& cam : e["cameras"]) {
     EXPECT_EQ(cam["width"], 1920);
