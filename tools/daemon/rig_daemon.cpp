@@ -112,6 +112,7 @@ Status RigDaemon::Start() {
     return MakeError(control.error());
   }
   control_ = std::move(*control);
+  running_ = true;  // socket calls queue for the loop from now on
   {
     std::lock_guard lock(mutex_);
     status_.state = "capturing";
@@ -126,6 +127,8 @@ Status RigDaemon::Start() {
 
 void RigDaemon::Shutdown() {
   control_.reset();
+  running_ = false;
+  RunLoopTasks();
   WaitForCalibration();
   if (calibration_thread_.joinable()) calibration_thread_.join();
   if (cameras_) cameras_->Stop();
@@ -142,7 +145,6 @@ bool RigDaemon::DeliversFrames() const {
 
 int RigDaemon::Run(const std::atomic<bool>& stop) {
   int64_t last_tick = 0, last_watchdog = 0, last_status_line = 0;
-  running_ = true;
   last_interval_trigger_ns_ = SteadyNowNs();
   while (!stop.load()) {
     cameras_->Service(20);

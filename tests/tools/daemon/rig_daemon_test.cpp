@@ -91,16 +91,20 @@ TEST_F(RigDaemonTest, CapturesDecodesStoresAndCalibratesOnBoard) {
   EXPECT_EQ(e["trigger"], "test");
   EXPECT_LE(e["spread_ns"].get<int64_t>(), 1'000'000'000 / 30);  // within one frame period
   ASSERT_EQ(e["cameras"].size(), 3u);
+  int seeing = 0;  // a ring camera may face away from the field
   for (const json& cam : e["cameras"]) {
     EXPECT_EQ(cam["width"], 1920);
     EXPECT_DOUBLE_EQ(cam["pixel_size_mm"].get<double>(), 0.0025);
     EXPECT_TRUE(cam.contains("timestamp_ns"));
     EXPECT_TRUE(cam.contains("sequence"));
     EXPECT_NE(cam["device"].get<std::string>().find("usb"), std::string::npos);
-    EXPECT_GT(cam["markers"].get<int>(), 20) << cam.dump();
-    EXPECT_GT(cam["coded"].get<int>(), 0);
     EXPECT_EQ(cam["detections"]["markers"].size(), cam["markers"].get<size_t>());
+    if (cam["markers"].get<int>() > 20) {
+      ++seeing;
+      EXPECT_GT(cam["coded"].get<int>(), 0) << cam.dump();
+    }
   }
+  EXPECT_GE(seeing, 1);
   // The reader of formats.md accepts what the daemon wrote.
   const auto session = ReadSession(daemon->store()->session_dir());
   ASSERT_TRUE(session.ok()) << session.error();
@@ -129,12 +133,14 @@ TEST_F(RigDaemonTest, ControlSocketTriggersAndReports) {
   const json s = json::parse(*SendControlCommand(config_.socket, "status"));
   EXPECT_EQ(s["epochs"], 1);
   ASSERT_EQ(s["cameras"].size(), 3u);
+  int markers = 0;
   for (const json& cam : s["cameras"]) {
     EXPECT_EQ(cam["state"], "streaming");
-    EXPECT_GT(cam["markers"].get<int>(), 0);
-    EXPECT_GT(cam["coverage"].get<double>(), 0.0);
     EXPECT_EQ(cam["last_epoch"], "e0000");
+    EXPECT_EQ(cam["coverage"].get<double>() > 0.0, cam["markers"].get<int>() > 0) << cam.dump();
+    markers += cam["markers"].get<int>();
   }
+  EXPECT_GT(markers, 20);
   const json unknown = json::parse(*SendControlCommand(config_.socket, "dance"));
   EXPECT_FALSE(unknown["ok"].get<bool>());
   stop = true;
