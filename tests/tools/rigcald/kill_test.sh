@@ -52,7 +52,7 @@ for run in $(seq 1 20); do
   pid=$!
   # Wait for this run's first epoch, then kill it at a random moment.
   for _ in $(seq 1 300); do
-    n=$(find "$work/sessions" -mindepth 2 -maxdepth 2 -name 'e*' -type d 2>/dev/null | wc -l)
+    n=$( (find "$work/sessions" -mindepth 2 -maxdepth 2 -name 'e*' -type d 2>/dev/null || true) | wc -l)
     [ "$n" -gt "$sessions_before" ] && break
     kill -0 $pid 2>/dev/null || { echo "rigcald exited early (run $run)"; exit 1; }
     sleep 0.05
