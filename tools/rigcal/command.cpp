@@ -21,7 +21,8 @@ constexpr std::array kCommands = {
     Command{"simulate", "simulate a field, a rig and rendered epochs with their truth",
             &RunSimulateCommand},
     Command{"target", "printable SVG/PDF sheets of markers and field planes", &RunTargetCommand},
-    Command{"demo", "run rigcal on a simulated 8-camera ring", &RunDemoCommand},
+    Command{"demo", "rigcald end to end on a virtual 8-camera rig (the embedded default)",
+            &RunDemoCommand},
     Command{"decode", "find, measure and label markers in images (JSON)", &RunDecodeCommand},
 };
 

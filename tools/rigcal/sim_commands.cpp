@@ -129,36 +129,4 @@ int RunSimulateCommand(const std::vector<std::string>& args, Io io) {
   return RunSimulation(a, io, "simulate");
 }
 
-int RunDemoCommand(const std::vector<std::string>& args, Io io) {
-  CLI::App app(
-      "Runs rigcal end to end on a virtual 8-camera ring in front of a simulated field: "
-      "simulates one session of epochs and summarises what each camera sees.",
-      "demo");
-  SimulateArgs a;
-  a.scene.network.num_batches = 1;
-  a.scene.network.min_stations = a.scene.network.max_stations = 3;
-  a.format = "jpg";
-  a.dataset.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  app.add_option("--out", a.out, "output directory (default: a new temporary directory)");
-  AddSceneOptions(app, a);
-  int code = 0;
-  if (!ParseCommandLine(app, args, io, &code)) return code;
-  if (!ResolveOptions(a, io, "demo")) return kExitFailed;
-  if (a.out.empty()) {
-    std::string pattern = (fs::temp_directory_path() / "rigcal-demo-XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) {
-      io.err << "rigcal demo: cannot create a temporary directory in "
-             << fs::temp_directory_path().string() << '\n';
-      return kExitFailed;
-    }
-    a.out = pattern;
-  }
-  io.out << "rigcal demo: simulating a virtual 8-camera rig in front of a 3-wall + floor field\n";
-  const int status = RunSimulation(a, io, "demo");
-  if (status == kExitOk) {
-    io.out << "dataset in " << a.out << " (field.csv, s1/, truth.json)\n";
-  }
-  return status;
-}
-
 }  // namespace rigcal::cli

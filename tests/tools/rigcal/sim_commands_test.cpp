@@ -136,18 +136,6 @@ TEST_F(SimCommandsTest, SimulateRefusesANonEmptyDirectoryAndBadOptions) {
       << layout.err;
 }
 
-TEST_F(SimCommandsTest, DemoSimulatesAnEightCameraSession) {
-  std::vector<std::string> args = {"demo", "--out",          dir_.string(), "--min-stations",
-                                   "1",    "--max-stations", "1",           "--headings",
-                                   "2"};
-  args.insert(args.end(), kSmall.begin(), kSmall.end());
-  const CliRun r = Rigcal(args);
-  ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("1 sessions, 2 epochs, 16 images"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("cam7:"), std::string::npos);
-  EXPECT_TRUE(ReadSession(dir_ / "s1").ok());
-}
-
 TEST_F(SimCommandsTest, TargetWritesSheetsOfMarkersAndOfAFieldPlane) {
   fs::create_directories(dir_);
   const CliRun coded =
