@@ -2,6 +2,7 @@
 // on stdout laid out like the paper's Tables 3 and 4.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 
 #include <ostream>
 #include <sstream>
@@ -61,6 +62,10 @@ bool ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* optio
 }  // namespace
 
 int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
+  // `rigcal calibrate --daemon`: a running rigcald calibrates its own epochs.
+  if (std::find(args.begin(), args.end(), "--daemon") != args.end()) {
+    return RunDaemonCalibrateCommand(args, io);
+  }
   CLI::App app(
       "Calibrates a multi-camera rig from epoch sessions (one batch each): method B (rig, with "
       "implicit constraints) or method A (single cameras). Image points come from the detections "
@@ -90,6 +95,9 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
   app.add_option("--threads", threads, "solver threads")->check(CLI::PositiveNumber);
   app.add_option("--out", out_path, "result.json to write")->required();
+  bool daemon_flag = false;
+  app.add_flag("--daemon", daemon_flag,
+               "ask a running rigcald to calibrate its stored epochs instead (--socket PATH)");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   if (field_path.empty() && target.empty()) {

@@ -93,4 +93,20 @@ int RunTriggerCommand(const std::vector<std::string>& args, Io io) {
   return kExitOk;
 }
 
+int RunDaemonCalibrateCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app("Asks a running rigcald to calibrate (method B) over its stored epochs, in the "
+               "background; `rigcal status` shows when the result is written.",
+               "calibrate --daemon");
+  std::string socket = kDefaultSocket;
+  bool daemon_flag = false;
+  app.add_flag("--daemon", daemon_flag, "talk to rigcald")->required();
+  app.add_option("--socket", socket, "rigcald's control socket")->capture_default_str();
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  nlohmann::json reply;
+  if (!Ask(socket, "calibrate", io, &reply)) return kExitFailed;
+  io.out << "rigcald is calibrating; see 'rigcal status'\n";
+  return kExitOk;
+}
+
 }  // namespace rigcal::cli

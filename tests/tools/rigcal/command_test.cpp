@@ -89,6 +89,7 @@ TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
                     ("rigcal_cli_status_" + std::to_string(::getpid()) + ".sock");
   auto server = daemon::ControlServer::Listen(path, [](const std::string& command) {
     if (command == "trigger") return std::string(R"({"ok":true,"epoch":"e0003","cameras":8})");
+    if (command == "calibrate") return std::string(R"({"ok":true,"state":"running"})");
     return std::string(
         R"({"ok":true,"state":"capturing","trigger":"still","session":"s1","epochs":3,)"
         R"("target_epochs":40,"cameras":[{"index":0,"state":"streaming","fps":29.97,)"
@@ -105,6 +106,9 @@ TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
   r = Rigcal({"trigger", "--socket", path.string()});
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("epoch e0003 captured with 8 cameras"), std::string::npos) << r.out;
+  r = Rigcal({"calibrate", "--daemon", "--socket", path.string()});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("rigcald is calibrating"), std::string::npos) << r.out;
 }
 
 TEST(DaemonCommands, NoDaemonIsOneClearLine) {
