@@ -8,20 +8,10 @@
 
 #include <unistd.h>
 
+#include "tests/tools/rigcal/run_rigcal.h"
+
 namespace rigcal::cli {
 namespace {
-
-struct CliRun {
-  int status;
-  std::string out;
-  std::string err;
-};
-
-CliRun Rigcal(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  const int status = RunRigcal(args, {out, err});
-  return {status, out.str(), err.str()};
-}
 
 TEST(Rigcal, VersionPrintsTheProjectVersion) {
   const CliRun r = Rigcal({"--version"});

@@ -8,6 +8,7 @@
 
 #include "calib/epoch/epoch.h"
 #include "calib/field/field.h"
+#include "tests/tools/rigcal/run_rigcal.h"
 #include "tools/rigcal/command.h"
 #include "util/atomic_file.h"
 
@@ -15,18 +16,6 @@ namespace rigcal::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CliRun {
-  int status;
-  std::string out;
-  std::string err;
-};
-
-CliRun Rigcal(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  const int status = RunRigcal(args, {out, err});
-  return {status, out.str(), err.str()};
-}
 
 class SimCommandsTest : public ::testing::Test {
  protected:
