@@ -283,6 +283,7 @@ TEST_F(RendererTest, IsDeterministicFromTheSeed) {
 
 TEST_F(RendererTest, NoiseAndShadingHaveTheirConfiguredSize) {
   RenderOptions flat = IdealRender();
+  flat.supersampling = 2;  // levels, not edges, are measured here
   RenderOptions noisy = flat;
   noisy.noise_sigma = 3.0;
   const auto a = RenderImage(scene_.field, Camera(), WorldFromCam(), flat, 1);

@@ -31,8 +31,8 @@ class SimCommandsTest : public ::testing::Test {
 
 // Small images keep the test fast; the geometry is the default's (same
 // field of view).
-const std::vector<std::string> kSmall = {"--width",         "240", "--height", "135",
-                                         "--pixel-size-mm", "0.02"};
+const std::vector<std::string> kSmall = {"--width",         "192",  "--height", "108",
+                                         "--pixel-size-mm", "0.025"};
 
 TEST_F(SimCommandsTest, SimulateWritesAMultiBatchDatasetTheReadersAccept) {
   std::vector<std::string> args = {"simulate", "--out",          dir_.string(), "--batches",
@@ -66,13 +66,13 @@ TEST_F(SimCommandsTest, SimulateWritesAMultiBatchDatasetTheReadersAccept) {
       const Epoch& epoch = read->epochs[e];
       EXPECT_EQ(epoch.id, session["epochs"][e]["id"]);
       ASSERT_EQ(epoch.images.size(), 8u);
-      EXPECT_EQ(epoch.images[2].pixel_size_mm, 0.02);
+      EXPECT_EQ(epoch.images[2].pixel_size_mm, 0.025);
       for (const auto& image : session["epochs"][e]["images"]) {
         for (const auto& m : image["markers"]) {
           ++points;
           EXPECT_NE(field->FindByCode(*ParseExternalCode(m["code"].get<std::string>())), nullptr);
           EXPECT_GE(m["col"].get<double>(), 0.0);
-          EXPECT_LE(m["col"].get<double>(), 239.0);
+          EXPECT_LE(m["col"].get<double>(), 191.0);
         }
       }
     }
@@ -80,7 +80,7 @@ TEST_F(SimCommandsTest, SimulateWritesAMultiBatchDatasetTheReadersAccept) {
   EXPECT_GT(points, 100u);
   const auto image = LoadEpochImage(ReadEpoch(dir_ / "s2" / "e0003")->images[5]);
   ASSERT_TRUE(image.ok()) << image.error();
-  EXPECT_EQ(image->cols, 240);
+  EXPECT_EQ(image->cols, 192);
 }
 
 TEST_F(SimCommandsTest, SimulateIsDeterministic) {
