@@ -35,10 +35,10 @@ struct CameraControls {
 
 struct ControlOutcome {
   uint32_t id = 0;
-  std::string name;     // the driver's name, or the CID in hex when it has none
+  std::string name;  // the driver's name, or the CID in hex when it has none
   int32_t requested = 0;
-  int32_t actual = 0;   // read back (valid when error == 0)
-  int error = 0;        // -errno of the set, -EINVAL when the camera lacks the control
+  int32_t actual = 0;  // read back (valid when error == 0)
+  int error = 0;       // -errno of the set, -EINVAL when the camera lacks the control
   bool matches() const { return error == 0 && actual == requested; }
 };
 

@@ -22,9 +22,9 @@ struct DiscoveryOptions {
 };
 
 struct DiscoveredCamera {
-  std::string id;        // stable id
-  std::string path;      // its node now, under dev_root
-  std::string card;      // VIDIOC_QUERYCAP
+  std::string id;    // stable id
+  std::string path;  // its node now, under dev_root
+  std::string card;  // VIDIOC_QUERYCAP
   std::string driver;
   std::string bus_info;
 };

@@ -21,7 +21,8 @@ void EpochAssembler::MoveWindow() {
   reference_ns_ += period_ns_;
   ++attempts_;
   for (Slot& s : slots_) {
-    if (s.filled && std::abs(s.frame.timestamp_ns - reference_ns_) > tolerance_ns_) s.filled = false;
+    if (s.filled && std::abs(s.frame.timestamp_ns - reference_ns_) > tolerance_ns_)
+      s.filled = false;
   }
 }
 

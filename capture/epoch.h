@@ -29,11 +29,11 @@ struct EpochFrame {
 };
 
 struct Epoch {
-  uint64_t index = 0;          // counts epochs of one grabber from 0
-  int64_t trigger_ns = 0;      // when it was requested
-  int64_t reference_ns = 0;    // the common reference time the frames are close to
-  int64_t spread_ns = 0;       // latest minus earliest frame timestamp
-  int attempts = 0;            // windows tried (1 unless a camera missed one)
+  uint64_t index = 0;              // counts epochs of one grabber from 0
+  int64_t trigger_ns = 0;          // when it was requested
+  int64_t reference_ns = 0;        // the common reference time the frames are close to
+  int64_t spread_ns = 0;           // latest minus earliest frame timestamp
+  int attempts = 0;                // windows tried (1 unless a camera missed one)
   std::vector<EpochFrame> frames;  // one per camera that was streaming, by camera index
   std::vector<int> missing;        // cameras that were not streaming (lost, restarting)
 };

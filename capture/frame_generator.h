@@ -7,8 +7,8 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <mutex>
 #include <map>
+#include <mutex>
 #include <span>
 #include <string>
 #include <vector>
@@ -19,10 +19,10 @@
 namespace rigcal::capture {
 
 struct FrameRequest {
-  int camera = 0;              // the mock camera's index
-  uint64_t frame_number = 0;   // counts from 0 at each STREAMON (= the V4L2 sequence)
-  int64_t timestamp_ns = 0;    // the time the frame is stamped with (CLOCK_MONOTONIC)
-  Format format;               // the negotiated format; the buffer holds size_image bytes
+  int camera = 0;             // the mock camera's index
+  uint64_t frame_number = 0;  // counts from 0 at each STREAMON (= the V4L2 sequence)
+  int64_t timestamp_ns = 0;   // the time the frame is stamped with (CLOCK_MONOTONIC)
+  Format format;              // the negotiated format; the buffer holds size_image bytes
 };
 
 class FrameGenerator {

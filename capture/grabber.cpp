@@ -81,7 +81,8 @@ V4l2Grabber::V4l2Grabber(V4l2Io& io, std::vector<CameraConfig> cameras, GrabberO
 V4l2Grabber::~V4l2Grabber() { Stop(); }
 
 int64_t V4l2Grabber::PeriodNs(const Camera& camera) const {
-  const Fraction f = camera.stats.interval.denominator ? camera.stats.interval : camera.config.interval;
+  const Fraction f =
+      camera.stats.interval.denominator ? camera.stats.interval : camera.config.interval;
   return int64_t(f.Seconds() * 1e9);
 }
 
@@ -95,15 +96,17 @@ Status V4l2Grabber::OpenAndStart(Camera& c, bool first_time) {
     return Status(MakeError(c.config.id + ": " + message));
   };
   if (const int r = c.device.Open(path); r < 0) {
-    return fail("cannot open " + path + ": " + (r == -ENOTTY ? "not a video capture node" : ErrnoText(r)));
+    return fail("cannot open " + path + ": " +
+                (r == -ENOTTY ? "not a video capture node" : ErrnoText(r)));
   }
   Format format{cfg.pixel_format, cfg.width, cfg.height};
-  if (const int r = c.device.SetFormat(&format); r < 0) return fail("VIDIOC_S_FMT: " + ErrnoText(r));
+  if (const int r = c.device.SetFormat(&format); r < 0)
+    return fail("VIDIOC_S_FMT: " + ErrnoText(r));
   if (format.pixel_format != cfg.pixel_format || format.width != cfg.width ||
       format.height != cfg.height) {
     return fail("camera does not offer " + FormatText(cfg.pixel_format, cfg.width, cfg.height) +
-                " (the driver chose " + FormatText(format.pixel_format, format.width, format.height) +
-                ")");
+                " (the driver chose " +
+                FormatText(format.pixel_format, format.width, format.height) + ")");
   }
   Fraction interval = cfg.interval;
   if (const int r = c.device.SetFrameInterval(&interval); r < 0) {
@@ -129,8 +132,9 @@ Status V4l2Grabber::OpenAndStart(Camera& c, bool first_time) {
   c.have_last = false;
   c.last_frame_at_ns = io_.MonotonicNowNs();
   c.parked_reason.clear();
-  c.log->info("streaming {} at {} from {} ({} buffers)", FormatText(format.pixel_format, format.width, format.height),
-              IntervalText(interval), path, c.device.buffer_count());
+  c.log->info("streaming {} at {} from {} ({} buffers)",
+              FormatText(format.pixel_format, format.width, format.height), IntervalText(interval),
+              path, c.device.buffer_count());
   return OkStatus();
 }
 
@@ -145,7 +149,8 @@ Status V4l2Grabber::Start() {
       errors += (errors.empty() ? "" : "\n") + c->config.id + ": at least 4 buffers are needed";
       continue;
     }
-    if (Status s = OpenAndStart(*c, true); !s.ok()) errors += (errors.empty() ? "" : "\n") + s.error();
+    if (Status s = OpenAndStart(*c, true); !s.ok())
+      errors += (errors.empty() ? "" : "\n") + s.error();
   }
   if (!errors.empty()) {
     Stop();
@@ -179,8 +184,9 @@ std::vector<CameraStats> V4l2Grabber::Stats() const {
 void V4l2Grabber::MarkLost(Camera& c, int error) {
   if (error == -ENODEV) {
     ++c.stats.lost;
-    c.log->warn("lost (ENODEV: unplugged or reset); the other cameras go on, this one is re-opened "
-                "when it returns");
+    c.log->warn(
+        "lost (ENODEV: unplugged or reset); the other cameras go on, this one is re-opened "
+        "when it returns");
   }
   c.device.Close();
   c.streaming = false;
@@ -198,7 +204,8 @@ void V4l2Grabber::RestartStream(Camera& c, const char* why) {
   if (const int r = c.device.StartStreaming(std::max<uint32_t>(c.config.buffers, 4)); r < 0) {
     if (r != -ENODEV) {
       c.parked_reason = DescribeStreamOnError(r, c.config);
-      c.log->warn("{}; retrying every {} ms", c.parked_reason, options_.reopen_interval_ns / 1'000'000);
+      c.log->warn("{}; retrying every {} ms", c.parked_reason,
+                  options_.reopen_interval_ns / 1'000'000);
     }
     MarkLost(c, r);
   }
@@ -210,7 +217,8 @@ bool V4l2Grabber::HandleFrame(Camera& c, const Frame& frame) {
   int64_t ts = frame.timestamp_ns;
   if (!frame.monotonic) {
     // Grouping needs one clock for all cameras; dequeue time is the next best.
-    if (!c.warned_clock) c.log->warn("driver timestamps are not CLOCK_MONOTONIC; using dequeue time");
+    if (!c.warned_clock)
+      c.log->warn("driver timestamps are not CLOCK_MONOTONIC; using dequeue time");
     c.warned_clock = true;
     ts = now;
   }

@@ -63,16 +63,16 @@ struct GrabberOptions {
 struct CameraStats {
   std::string id;
   bool streaming = false;
-  Format format;                  // as negotiated
-  Fraction interval;              // as negotiated
-  uint64_t frames = 0;            // good frames dequeued
-  uint64_t dropped = 0;           // missing sequence numbers
-  uint64_t error_frames = 0;      // V4L2_BUF_FLAG_ERROR
-  uint64_t io_errors = 0;         // -EIO (and other unexpected errors) from DQBUF/QBUF
-  uint64_t timestamp_jumps = 0;   // interval off by more than half a period, or backwards
-  uint64_t stalls = 0;            // restarts after silence
+  Format format;                 // as negotiated
+  Fraction interval;             // as negotiated
+  uint64_t frames = 0;           // good frames dequeued
+  uint64_t dropped = 0;          // missing sequence numbers
+  uint64_t error_frames = 0;     // V4L2_BUF_FLAG_ERROR
+  uint64_t io_errors = 0;        // -EIO (and other unexpected errors) from DQBUF/QBUF
+  uint64_t timestamp_jumps = 0;  // interval off by more than half a period, or backwards
+  uint64_t stalls = 0;           // restarts after silence
   uint64_t stream_restarts = 0;
-  uint64_t lost = 0;              // -ENODEV
+  uint64_t lost = 0;  // -ENODEV
   uint64_t reopened = 0;
   int64_t first_timestamp_ns = 0;
   int64_t last_timestamp_ns = 0;

@@ -87,8 +87,8 @@ Status LumaDecoder::Decode(const Format& format, std::span<const uint8_t> data, 
   image->width = w;
   image->height = h;
   image->pixels.resize(size_t(w) * h);
-  if (tjDecompress2(tj, data.data(), static_cast<unsigned long>(end), image->pixels.data(), jw,
-                    jw, jh, TJPF_GRAY, TJFLAG_STOPONWARNING) != 0) {
+  if (tjDecompress2(tj, data.data(), static_cast<unsigned long>(end), image->pixels.data(), jw, jw,
+                    jh, TJPF_GRAY, TJFLAG_STOPONWARNING) != 0) {
     const bool warning = tjGetErrorCode(tj) == TJERR_WARNING;
     Status error = MakeError(std::string("MJPG decode ") + (warning ? "warning" : "error") + ": " +
                              tjGetErrorStr2(tj));
@@ -122,7 +122,8 @@ Expected<std::vector<uint8_t>> EncodeGreyJpeg(std::span<const uint8_t> pixels, u
                             subsampling, quality, 0);
   Expected<std::vector<uint8_t>> result =
       r == 0 ? Expected<std::vector<uint8_t>>(std::vector<uint8_t>(out, out + size))
-             : Expected<std::vector<uint8_t>>(MakeError(std::string("JPEG encode: ") + tjGetErrorStr2(tj)));
+             : Expected<std::vector<uint8_t>>(
+                   MakeError(std::string("JPEG encode: ") + tjGetErrorStr2(tj)));
   tjFree(out);
   tjDestroy(tj);
   return result;

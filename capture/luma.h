@@ -44,8 +44,8 @@ class LumaDecoder {
 };
 
 enum class JpegLayout {
-  kGrey,         // one component
-  kYcbcr422,     // three components, chroma subsampled 2x1: what UVC webcams send
+  kGrey,      // one component
+  kYcbcr422,  // three components, chroma subsampled 2x1: what UVC webcams send
 };
 
 // Encodes 8-bit grey pixels (stride = width) as a baseline JPEG, for test

@@ -10,7 +10,8 @@ namespace {
 
 template <size_t N>
 std::string FromCString(const uint8_t (&chars)[N]) {
-  return std::string(reinterpret_cast<const char*>(chars), strnlen(reinterpret_cast<const char*>(chars), N));
+  return std::string(reinterpret_cast<const char*>(chars),
+                     strnlen(reinterpret_cast<const char*>(chars), N));
 }
 
 template <size_t N>
@@ -68,7 +69,8 @@ int V4l2Device::QueryCapabilities(Capabilities* caps) {
   caps->bus_info = FromCString(cap.bus_info);
   caps->capabilities = cap.capabilities;
   // Drivers without per-node caps describe the node with the device's caps.
-  caps->device_caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
+  caps->device_caps =
+      (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
   return 0;
 }
 
@@ -81,8 +83,8 @@ int V4l2Device::EnumerateFormats(std::vector<FormatDescription>* formats) {
     const int r = Xioctl(VIDIOC_ENUM_FMT, &d);
     if (r == -EINVAL) return 0;  // the end of the list
     if (r < 0) return r;
-    formats->push_back({d.pixelformat, FromCString(d.description),
-                        (d.flags & V4L2_FMT_FLAG_COMPRESSED) != 0});
+    formats->push_back(
+        {d.pixelformat, FromCString(d.description), (d.flags & V4L2_FMT_FLAG_COMPRESSED) != 0});
   }
 }
 
@@ -300,9 +302,9 @@ int V4l2Device::DequeueFrame(Frame* frame) {
   frame->data = {static_cast<const uint8_t*>(buffer.address),
                  std::min<size_t>(b.bytesused, buffer.length)};
   frame->sequence = b.sequence;
-  frame->timestamp_ns = int64_t{b.timestamp.tv_sec} * 1'000'000'000 + int64_t{b.timestamp.tv_usec} * 1000;
-  frame->monotonic =
-      (b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
+  frame->timestamp_ns =
+      int64_t{b.timestamp.tv_sec} * 1'000'000'000 + int64_t{b.timestamp.tv_usec} * 1000;
+  frame->monotonic = (b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
   frame->error = (b.flags & V4L2_BUF_FLAG_ERROR) != 0;
   return 0;
 }

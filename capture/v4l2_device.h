@@ -85,7 +85,7 @@ struct ControlInfo {
 // One dequeued buffer. `data` points into the driver's mapping and stays
 // valid until the frame is requeued or streaming stops.
 struct Frame {
-  uint32_t index = 0;  // buffer index, to give back with RequeueFrame
+  uint32_t index = 0;             // buffer index, to give back with RequeueFrame
   std::span<const uint8_t> data;  // bytesused bytes
   uint32_t sequence = 0;
   int64_t timestamp_ns = 0;  // CLOCK_MONOTONIC when the driver says so (see monotonic)

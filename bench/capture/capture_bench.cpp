@@ -76,8 +76,8 @@ void CaptureLoop(benchmark::State& state) {
   }
   state.SetItemsProcessed(int64_t(frames));
   // Seconds per frame (printed with an SI prefix: "14u" is 14 microseconds).
-  state.counters["time_per_frame"] = benchmark::Counter(
-      double(frames), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["time_per_frame"] =
+      benchmark::Counter(double(frames), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["jpeg_kB"] = double(WebcamLikeJpeg().size()) / 1024.0;
   uint64_t dropped = 0;
   for (const CameraStats& s : grabber.Stats()) dropped += s.dropped;

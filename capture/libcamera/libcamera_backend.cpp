@@ -4,8 +4,8 @@
 #include <sys/mman.h>
 
 #include <cerrno>
-#include <cstdlib>
 #include <condition_variable>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <map>
@@ -131,7 +131,8 @@ Status LibcameraGrabber::Impl::StartCamera(int index) {
   const CameraConfig& cfg = cam.config;
   auto fail = [&cfg](const std::string& what) { return Status(MakeError(cfg.id + ": " + what)); };
   cam.camera = manager->get(cfg.id);
-  if (!cam.camera) return fail("libcamera has no such camera (see 'rigcal cameras --backend libcamera')");
+  if (!cam.camera)
+    return fail("libcamera has no such camera (see 'rigcal cameras --backend libcamera')");
   if (cam.camera->acquire() < 0) return fail("in use by another process");
   cam.acquired = true;
   cam.configuration = cam.camera->generateConfiguration({lc::StreamRole::VideoRecording});
@@ -165,7 +166,8 @@ Status LibcameraGrabber::Impl::StartCamera(int index) {
     }
     cam.requests.push_back(std::move(request));
   }
-  cam.format = {cfg.pixel_format, stream.size.width, stream.size.height, stream.stride, stream.frameSize};
+  cam.format = {cfg.pixel_format, stream.size.width, stream.size.height, stream.stride,
+                stream.frameSize};
   cam.stats.format = cam.format;
   cam.stats.interval = cfg.interval;
   cam.camera->requestCompleted.connect(this, &Impl::OnRequestCompleted);
@@ -187,9 +189,10 @@ Status LibcameraGrabber::Impl::StartCamera(int index) {
       cam.log->warn("libcamera offers no exposure control for this camera");
     }
   }
-  if (cfg.controls.focus || cfg.controls.white_balance_kelvin || cfg.controls.power_line_frequency ||
-      cfg.controls.gain) {
-    cam.log->warn("focus, white balance, power line and gain are set through the V4L2 backend only");
+  if (cfg.controls.focus || cfg.controls.white_balance_kelvin ||
+      cfg.controls.power_line_frequency || cfg.controls.gain) {
+    cam.log->warn(
+        "focus, white balance, power line and gain are set through the V4L2 backend only");
   }
   if (const int r = cam.camera->start(&controls); r < 0) {
     return fail(std::string("start: ") + std::strerror(-r));
@@ -274,7 +277,8 @@ Status LibcameraGrabber::Start() {
   }
   int error = 0;
   impl_->manager = StartManager(&error);
-  if (!impl_->manager) return MakeError(std::string("libcamera: cannot start: ") + std::strerror(-error));
+  if (!impl_->manager)
+    return MakeError(std::string("libcamera: cannot start: ") + std::strerror(-error));
   if (impl_->manager->cameras().empty()) {
     Stop();
     return MakeError("libcamera: no camera found");
@@ -283,7 +287,8 @@ Status LibcameraGrabber::Start() {
   impl_->manager->cameraRemoved.connect(impl_.get(), &Impl::OnCameraRemoved);
   std::string errors;
   for (int i = 0; i < int(impl_->cams.size()); ++i) {
-    if (Status s = impl_->StartCamera(i); !s.ok()) errors += (errors.empty() ? "" : "\n") + s.error();
+    if (Status s = impl_->StartCamera(i); !s.ok())
+      errors += (errors.empty() ? "" : "\n") + s.error();
   }
   if (!errors.empty()) {
     Stop();
@@ -292,7 +297,8 @@ Status LibcameraGrabber::Start() {
   for (const auto& cam : impl_->cams) {
     impl_->period_ns = std::max(impl_->period_ns, int64_t(cam->config.interval.Seconds() * 1e9));
   }
-  impl_->tolerance_ns = impl_->options.tolerance_ns > 0 ? impl_->options.tolerance_ns : impl_->period_ns / 2;
+  impl_->tolerance_ns =
+      impl_->options.tolerance_ns > 0 ? impl_->options.tolerance_ns : impl_->period_ns / 2;
   return OkStatus();
 }
 

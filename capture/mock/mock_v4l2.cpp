@@ -59,14 +59,14 @@ std::map<uint32_t, MockControl> DefaultControls() {
   add(V4L2_CID_GAIN, V4L2_CTRL_TYPE_INTEGER, "Gain", 0, 255, 1, 32);
   add(V4L2_CID_POWER_LINE_FREQUENCY, V4L2_CTRL_TYPE_MENU, "Power Line Frequency", 0, 2, 1, 1,
       {{0, "Disabled"}, {1, "50 Hz"}, {2, "60 Hz"}});
-  add(V4L2_CID_WHITE_BALANCE_TEMPERATURE, V4L2_CTRL_TYPE_INTEGER, "White Balance Temperature",
-      2800, 6500, 10, 4600);
+  add(V4L2_CID_WHITE_BALANCE_TEMPERATURE, V4L2_CTRL_TYPE_INTEGER, "White Balance Temperature", 2800,
+      6500, 10, 4600);
   add(V4L2_CID_EXPOSURE_AUTO, V4L2_CTRL_TYPE_MENU, "Auto Exposure", 0, 3, 1, 3,
       {{1, "Manual Mode"}, {3, "Aperture Priority Mode"}});
   add(V4L2_CID_EXPOSURE_ABSOLUTE, V4L2_CTRL_TYPE_INTEGER, "Exposure Time, Absolute", 3, 2047, 1,
       250);
-  add(V4L2_CID_EXPOSURE_AUTO_PRIORITY, V4L2_CTRL_TYPE_BOOLEAN, "Exposure, Dynamic Framerate", 0,
-      1, 1, 1);
+  add(V4L2_CID_EXPOSURE_AUTO_PRIORITY, V4L2_CTRL_TYPE_BOOLEAN, "Exposure, Dynamic Framerate", 0, 1,
+      1, 1);
   add(V4L2_CID_FOCUS_ABSOLUTE, V4L2_CTRL_TYPE_INTEGER, "Focus, Absolute", 0, 250, 5, 0);
   add(V4L2_CID_FOCUS_AUTO, V4L2_CTRL_TYPE_BOOLEAN, "Focus, Automatic Continuous", 0, 1, 1, 1);
   return c;
@@ -132,9 +132,7 @@ struct MockV4l2Io::Camera {
   MockCameraSpec spec;
   std::shared_ptr<Node> node;  // null while unplugged
   uint64_t frames_produced = 0;
-  double period_ns(const Node& n) const {
-    return 1e9 * n.interval.Seconds() * spec.period_scale;
-  }
+  double period_ns(const Node& n) const { return 1e9 * n.interval.Seconds() * spec.period_scale; }
 };
 
 MockV4l2Io::MockV4l2Io(std::shared_ptr<FrameGenerator> generator, Clock clock)
@@ -324,7 +322,8 @@ int MockV4l2Io::Ioctl(int fd, unsigned long request, void* arg) {
   if (it == fds_.end()) return -EBADF;
   std::shared_ptr<Node> node = it->second.node;
   if (!node->alive) return -ENODEV;
-  if (auto f = node->ioctl_faults.find(request); f != node->ioctl_faults.end() && f->second.second > 0) {
+  if (auto f = node->ioctl_faults.find(request);
+      f != node->ioctl_faults.end() && f->second.second > 0) {
     --f->second.second;
     return -f->second.first;
   }
@@ -405,7 +404,8 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
       if (request != VIDIOC_G_FMT) {
         // Like a driver: an unknown pixel format becomes the default one and
         // the size the nearest the camera has; never -EINVAL.
-        const FourCc pf = has_format(f->fmt.pix.pixelformat) ? f->fmt.pix.pixelformat : spec.formats[0];
+        const FourCc pf =
+            has_format(f->fmt.pix.pixelformat) ? f->fmt.pix.pixelformat : spec.formats[0];
         FrameSize best = spec.sizes[0];
         int64_t best_cost = INT64_MAX;
         for (const FrameSize& s : spec.sizes) {
@@ -476,9 +476,11 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
       q->default_value = int32_t(info.default_value);
       // Like uvcvideo: the manual value is inactive while its automatic mode is on.
       auto value_of = [&node](uint32_t cid) { return node.controls.at(cid).value; };
-      if ((info.id == V4L2_CID_EXPOSURE_ABSOLUTE && value_of(V4L2_CID_EXPOSURE_AUTO) != V4L2_EXPOSURE_MANUAL) ||
+      if ((info.id == V4L2_CID_EXPOSURE_ABSOLUTE &&
+           value_of(V4L2_CID_EXPOSURE_AUTO) != V4L2_EXPOSURE_MANUAL) ||
           (info.id == V4L2_CID_FOCUS_ABSOLUTE && value_of(V4L2_CID_FOCUS_AUTO)) ||
-          (info.id == V4L2_CID_WHITE_BALANCE_TEMPERATURE && value_of(V4L2_CID_AUTO_WHITE_BALANCE))) {
+          (info.id == V4L2_CID_WHITE_BALANCE_TEMPERATURE &&
+           value_of(V4L2_CID_AUTO_WHITE_BALANCE))) {
         q->flags |= V4L2_CTRL_FLAG_INACTIVE;
       }
       return 0;
@@ -530,7 +532,8 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
     }
     case VIDIOC_REQBUFS: {
       auto* req = static_cast<v4l2_requestbuffers*>(arg);
-      if (req->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || req->memory != V4L2_MEMORY_MMAP) return -EINVAL;
+      if (req->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || req->memory != V4L2_MEMORY_MMAP)
+        return -EINVAL;
       if (node.owner_fd >= 0 && node.owner_fd != fd) return -EBUSY;
       if (node.streaming) return -EBUSY;
       if (!node.buffers.empty() && node.Mapped(mappings_)) return -EBUSY;
@@ -582,7 +585,8 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
       b->bytesused = buffer.bytes_used;
       b->sequence = buffer.sequence;
       b->field = V4L2_FIELD_NONE;
-      b->flags = buffer.flags & ~uint32_t(V4L2_BUF_FLAG_QUEUED | V4L2_BUF_FLAG_DONE | V4L2_BUF_FLAG_MAPPED);
+      b->flags = buffer.flags &
+                 ~uint32_t(V4L2_BUF_FLAG_QUEUED | V4L2_BUF_FLAG_DONE | V4L2_BUF_FLAG_MAPPED);
       if (buffer.state == State::kQueued) b->flags |= V4L2_BUF_FLAG_QUEUED;
       if (buffer.state == State::kDone) b->flags |= V4L2_BUF_FLAG_DONE;
       if (mappings_.count(buffer.storage.get())) b->flags |= V4L2_BUF_FLAG_MAPPED;
@@ -600,8 +604,9 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
         node.streaming = true;
         node.queue_error = false;
         node.sequence = 0;
-        node.next_frame_ns =
-            MonotonicNowNs() + int64_t(cameras_[size_t(node.camera)]->period_ns(node)) + spec.phase_ns;
+        node.next_frame_ns = MonotonicNowNs() +
+                             int64_t(cameras_[size_t(node.camera)]->period_ns(node)) +
+                             spec.phase_ns;
         return 0;
       }
       node.streaming = false;
@@ -638,7 +643,8 @@ int MockV4l2Io::Poll(pollfd* fds, nfds_t count, int timeout_ms) {
       if (it == fds_.end()) {
         fds[i].revents = POLLNVAL;
       } else {
-        fds[i].revents = short(Readiness(it->second) & (fds[i].events | POLLERR | POLLHUP | POLLNVAL));
+        fds[i].revents =
+            short(Readiness(it->second) & (fds[i].events | POLLERR | POLLHUP | POLLNVAL));
         const Node& node = *it->second.node;
         if (node.alive && node.streaming && !node.queue_error) {
           next_frame = std::min(next_frame, node.next_frame_ns);

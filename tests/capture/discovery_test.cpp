@@ -41,7 +41,8 @@ class DiscoveryTest : public ::testing::Test {
   void AddNode(const std::string& node, MockCameraSpec spec, const std::string& usb_interface,
                const std::string& index) {
     std::ofstream(options_.dev_root / node).put('\n');
-    const fs::path device = options_.sys_root / "devices/pci0000:00/0000:00:14.0/usb1" / usb_interface;
+    const fs::path device =
+        options_.sys_root / "devices/pci0000:00/0000:00:14.0/usb1" / usb_interface;
     fs::create_directories(device);
     const fs::path cls = options_.sys_root / "class" / "video4linux" / node;
     fs::create_directories(cls);
@@ -78,7 +79,8 @@ TEST_F(DiscoveryTest, AReplugUnderANewNodeKeepsItsId) {
   // udev gives it video7 this time and moves the link.
   std::ofstream(options_.dev_root / "video7").put('\n');
   fs::remove(options_.dev_root / "video2");
-  fs::rename(options_.sys_root / "class/video4linux/video2", options_.sys_root / "class/video4linux/video7");
+  fs::rename(options_.sys_root / "class/video4linux/video2",
+             options_.sys_root / "class/video4linux/video7");
   Link(kUsbId, "video7");
   io_.Replug(cameras_[2], (options_.dev_root / "video7").string());
   EXPECT_EQ(FindCameraPath(io_, options_, kUsbId), (options_.dev_root / "video7").string());

@@ -21,7 +21,7 @@ class GrabberTest : public ::testing::Test {
   void SetUp() override {
     for (int i = 0; i < 8; ++i) {
       MockCameraSpec spec;
-      spec.phase_ns = kPeriod * i / 8;  // free-running, each with its own phase
+      spec.phase_ns = kPeriod * i / 8;           // free-running, each with its own phase
       spec.period_scale = 1.0 + 1e-4 * (i - 4);  // and its own crystal
       spec.bus_info = "usb-0000:00:14.0-" + std::to_string(i + 1);
       const std::string path = "/dev/video" + std::to_string(2 * i);
@@ -257,7 +257,7 @@ TEST(EpochAssembler, ACameraThatMissesTheWindowMovesItOnePeriod) {
   EpochAssembler a(2);
   const Format f{kMjpg, 4, 4, 0, 16};
   const std::vector<uint8_t> data = {1, 2, 3};
-  a.Trigger(1000, 50, 100);  // window [1000, 1100]
+  a.Trigger(1000, 50, 100);                   // window [1000, 1100]
   EXPECT_FALSE(a.Offer(0, 0, 990, f, data));  // too early
   EXPECT_TRUE(a.Offer(0, 1, 1020, f, data));
   EXPECT_FALSE(a.Offer(0, 2, 1090, f, data));  // camera 0 already has one

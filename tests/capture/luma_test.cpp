@@ -86,7 +86,8 @@ TEST(LumaDecoder, RejectsDamagedMjpeg) {
 
   const auto wrong_size = decoder.Decode({kMjpg, 640, 480, 0, 0}, *jpeg, &image);
   ASSERT_FALSE(wrong_size.ok());
-  EXPECT_NE(wrong_size.error().find("320x240 in a 640x480"), std::string::npos) << wrong_size.error();
+  EXPECT_NE(wrong_size.error().find("320x240 in a 640x480"), std::string::npos)
+      << wrong_size.error();
 }
 
 TEST(JpegFileGenerator, ServesFilesInTurnAndOnlyAsMjpeg) {

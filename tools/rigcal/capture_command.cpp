@@ -88,7 +88,8 @@ Rig OpenRig(const DeviceSelection& sel) {
 }
 
 std::string NoCameraMessage(const DeviceSelection& sel) {
-  if (!sel.cameras.empty()) return "rigcal: none of the cameras asked for is there (see 'rigcal cameras')";
+  if (!sel.cameras.empty())
+    return "rigcal: none of the cameras asked for is there (see 'rigcal cameras')";
   return fmt::format("rigcal: no V4L2 video capture camera found under {} (sysfs {})", sel.dev_root,
                      sel.sys_root);
 }
@@ -153,7 +154,8 @@ void PrintControls(V4l2Device& device, std::ostream& out) {
     line += fmt::format(", default {}]", c.default_value);
     if (!c.menu.empty()) {
       std::string items;
-      for (const auto& [index, name] : c.menu) items += fmt::format("{}{}={}", items.empty() ? "" : ", ", index, name);
+      for (const auto& [index, name] : c.menu)
+        items += fmt::format("{}{}={}", items.empty() ? "" : ", ", index, name);
       line += " {" + items + "}";
     }
     if (c.flags & V4L2_CTRL_FLAG_INACTIVE) line += " inactive";
@@ -266,21 +268,30 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
   controls.exposure_auto_priority_off = true;
   std::optional<int32_t> exposure, focus, white_balance, power_line, gain;
   std::string log_level = "info";
-  app.add_option("--epochs", epochs, "epochs to grab")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--epochs", epochs, "epochs to grab")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--format", format, "pixel format (MJPG, YUYV, GREY)")->capture_default_str();
   app.add_option("--size", size, "frame size WxH")->capture_default_str();
   app.add_option("--fps", fps, "frame rate")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--buffers", buffers, "MMAP buffers per camera")->check(CLI::Range(4, 32))->capture_default_str();
+  app.add_option("--buffers", buffers, "MMAP buffers per camera")
+      ->check(CLI::Range(4, 32))
+      ->capture_default_str();
   app.add_option("--tolerance-ms", tolerance_ms, "epoch tolerance (default: half a frame period)");
-  app.add_option("--timeout-s", timeout_s, "longest wait for one epoch")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--reopen-ms", reopen_ms, "how often a lost camera is looked for")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--timeout-s", timeout_s, "longest wait for one epoch")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--reopen-ms", reopen_ms, "how often a lost camera is looked for")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_flag("--decode", decode, "decode every frame to luma and count the frames that fail");
   app.add_option("--exposure", exposure, "manual exposure, 100 us units");
   app.add_option("--focus", focus, "manual focus (driver units)");
   app.add_option("--white-balance", white_balance, "manual white balance, kelvin");
   app.add_option("--power-line", power_line, "power line frequency: 0 off, 1 50 Hz, 2 60 Hz");
   app.add_option("--gain", gain, "manual gain (driver units)");
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
+      ->capture_default_str();
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   if (!SetLogLevel(log_level)) {
@@ -289,7 +300,8 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
   }
   const FourCc pixel_format = FourCcFromString(format);
   unsigned width = 0, height = 0;
-  if (pixel_format == 0 || std::sscanf(size.c_str(), "%ux%u", &width, &height) != 2 || !width || !height) {
+  if (pixel_format == 0 || std::sscanf(size.c_str(), "%ux%u", &width, &height) != 2 || !width ||
+      !height) {
     io.err << "rigcal grab: --format wants four characters and --size WxH\n";
     return kExitUsage;
   }
@@ -336,7 +348,8 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
     for (const std::string& id : ids) configs.push_back(make_config(id, ""));
     grabber = std::make_unique<LibcameraGrabber>(configs, options);
 #else
-    io.err << "rigcal grab: this rigcal was built without libcamera (install libcamera-dev and rebuild)\n";
+    io.err << "rigcal grab: this rigcal was built without libcamera (install libcamera-dev and "
+              "rebuild)\n";
     return kExitFailed;
 #endif
   } else {
@@ -406,8 +419,8 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
     io.out << fmt::format(
         "camera {}: {} frames {:.2f} fps, dropped {}, error frames {}, io errors {}, timestamp "
         "jumps {}, stalls {}, restarts {}, lost {}, reopened {}{}{}\n",
-        s.id, s.frames, s.MeasuredFps(), s.dropped, s.error_frames, s.io_errors,
-        s.timestamp_jumps, s.stalls, s.stream_restarts, s.lost, s.reopened,
+        s.id, s.frames, s.MeasuredFps(), s.dropped, s.error_frames, s.io_errors, s.timestamp_jumps,
+        s.stalls, s.stream_restarts, s.lost, s.reopened,
         decode ? fmt::format(", decode failures {}", decode_failures[c]) : "",
         s.streaming ? "" : ", NOT STREAMING");
   }

@@ -68,7 +68,7 @@ TEST_F(MockV4l2Test, BufferOwnershipFollowsVb2) {
   ASSERT_EQ(RequestBuffers(4), 0);
   EXPECT_EQ(Buffer(VIDIOC_QBUF, 4), -EINVAL);  // no such buffer
   EXPECT_EQ(Buffer(VIDIOC_QBUF, 0), 0);
-  EXPECT_EQ(Buffer(VIDIOC_QBUF, 0), -EINVAL);  // already queued
+  EXPECT_EQ(Buffer(VIDIOC_QBUF, 0), -EINVAL);   // already queued
   EXPECT_EQ(Buffer(VIDIOC_DQBUF, 0), -EINVAL);  // not streaming
   v4l2_buffer info{};
   ASSERT_EQ(Buffer(VIDIOC_QUERYBUF, 0, &info), 0);

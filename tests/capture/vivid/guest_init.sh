@@ -53,8 +53,15 @@ check grab-decoded [ "$(grep -c 'decode failures 0' /tmp/grab.txt)" = 8 ]
 $GRAB --epochs 150 --reopen-ms 200 --timeout-s 20 > /tmp/fault.txt 2>&1 &
 grab_pid=$!
 sleep 3
-$R cameras --camera "$A" --set disconnect=1 > /dev/null 2>&1
-$R cameras --camera "$B" --set inject_fatal_streaming_error=1 > /tmp/inject.txt 2>&1
+# The setter cannot read a button back from a node that is gone, so its exit
+# status is moot; it is retried only if it never reached the control.
+for attempt in 1 2 3; do
+  $R cameras --camera "$A" --set disconnect=1 > /tmp/inject.txt 2>&1
+  grep -q 'Disconnect' /tmp/inject.txt && break
+  cat /tmp/inject.txt
+  sleep 1
+done
+$R cameras --camera "$B" --set inject_fatal_streaming_error=1 >> /tmp/inject.txt 2>&1
 $R cameras --camera "$C" --set inject_v4l2_buf_flag_error=1 >> /tmp/inject.txt 2>&1
 $R cameras --camera "$D" --set percentage_of_dropped_buffers=30 >> /tmp/inject.txt 2>&1
 show /tmp/inject.txt
