@@ -153,7 +153,7 @@ Expected<Epoch> ReadEpoch(const fs::path& dir) {
   return epoch;
 }
 
-Expected<Session> ReadSession(const fs::path& dir) {
+Expected<Session> ReadSession(const fs::path& dir, std::vector<std::string>* skipped) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) {
     return MakeError(fmt::format("{}: not a session directory", dir.string()));
@@ -172,8 +172,15 @@ Expected<Session> ReadSession(const fs::path& dir) {
   session.dir = dir;
   for (const fs::path& p : epoch_dirs) {
     Expected<Epoch> epoch = ReadEpoch(p);
-    if (!epoch.ok()) return MakeError(epoch.error());
+    if (!epoch.ok()) {
+      if (skipped == nullptr) return MakeError(epoch.error());
+      skipped->push_back(epoch.error());
+      continue;
+    }
     session.epochs.push_back(std::move(epoch).value());
+  }
+  if (session.epochs.empty()) {
+    return MakeError(fmt::format("{}: no readable epoch", dir.string()));
   }
   return session;
 }

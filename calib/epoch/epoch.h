@@ -56,7 +56,13 @@ Expected<Epoch> ReadEpoch(const std::filesystem::path& dir);
 // Reads a session: every subdirectory whose name does not start with '.'
 // (hidden names are epochs still being written) is an epoch. A session
 // without any epoch is an error.
-Expected<Session> ReadSession(const std::filesystem::path& dir);
+//
+// With `skipped` given, an epoch that cannot be read (a malformed or
+// half-written epoch.json, say) is left out and its one-line error appended
+// there instead of failing the whole session: recalibrating from what a
+// crashed or damaged capture left.
+Expected<Session> ReadSession(const std::filesystem::path& dir,
+                              std::vector<std::string>* skipped = nullptr);
 
 // Decodes an epoch image as 8-bit grey, checking its size against epoch.json.
 Expected<cv::Mat> LoadEpochImage(const EpochImage& image);

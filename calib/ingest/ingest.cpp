@@ -134,8 +134,13 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
   std::map<int, std::string> geometry_from;
   bool warned_pitch = false;
   for (size_t b = 0; b < options.sessions.size(); ++b) {
-    const auto session = ReadSession(options.sessions[b]);
+    // A damaged epoch is skipped with a warning; the rest still calibrate.
+    std::vector<std::string> skipped;
+    const auto session = ReadSession(options.sessions[b], &skipped);
     if (!session.ok()) return MakeError(session.error());
+    if (warnings) {
+      for (const std::string& why : skipped) warnings->push_back("epoch skipped: " + why);
+    }
     std::string name = options.sessions[b].filename().string();
     if (name.empty()) name = options.sessions[b].parent_path().filename().string();
     data.batch_names.push_back(name);

@@ -155,6 +155,27 @@ TEST_F(EpochTest, MalformedMetadataIsOneLineNamingFileAndKey) {
   }
 }
 
+TEST_F(EpochTest, ASessionCanSkipADamagedEpochWithItsMessage) {
+  ASSERT_TRUE(WriteEpoch(dir_, "e1", {Png(0, 8, 8, 1)}).ok());
+  ASSERT_TRUE(WriteEpoch(dir_, "e2", {Png(0, 8, 8, 2)}).ok());
+  ASSERT_TRUE(WriteEpoch(dir_, "e3", {Png(0, 8, 8, 3)}).ok());
+  Write(dir_ / "e2" / "epoch.json", R"({"format": "rigcal.epoch/1", "cameras": [{"ind)");
+  // Strict: the damaged epoch fails the session, naming its file.
+  const auto strict = ReadSession(dir_);
+  ASSERT_FALSE(strict.ok());
+  EXPECT_NE(strict.error().find((dir_ / "e2" / "epoch.json").string()), std::string::npos);
+  // Skipping: the others are read, the damaged one is said.
+  std::vector<std::string> skipped;
+  const auto session = ReadSession(dir_, &skipped);
+  ASSERT_TRUE(session.ok()) << session.error();
+  ASSERT_EQ(session->epochs.size(), 2u);
+  EXPECT_EQ(session->epochs[0].id, "e1");
+  EXPECT_EQ(session->epochs[1].id, "e3");
+  ASSERT_EQ(skipped.size(), 1u);
+  EXPECT_NE(skipped[0].find("e2"), std::string::npos) << skipped[0];
+  EXPECT_NE(skipped[0].find("not valid JSON"), std::string::npos) << skipped[0];
+}
+
 TEST_F(EpochTest, TwoImagesForOneCameraAreRejected) {
   const cv::Mat image(4, 4, CV_8U, cv::Scalar(0));
   fs::create_directories(dir_ / "e0");
