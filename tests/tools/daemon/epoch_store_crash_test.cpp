@@ -47,12 +47,26 @@ TEST(EpochStoreCrash, KillNineTwentyTimesLeavesOnlyWholeEpochs) {
   const fs::path root = fs::temp_directory_path() / ("rigcal_crash_" + std::to_string(::getpid()));
   fs::remove_all(root);
   std::mt19937 rng(2026);
-  std::uniform_int_distribution<int> delay_us(2000, 60000);
+  std::uniform_int_distribution<int> delay_us(0, 30000);
   int epochs_seen = 0;
+  auto count_epochs = [&root] {
+    int n = 0;
+    std::error_code ec;
+    for (const auto& session : fs::directory_iterator(root, ec)) {
+      for (const auto& epoch : fs::directory_iterator(session.path(), ec)) {
+        n += !IsAtomicTemporaryName(epoch.path().filename().string());
+      }
+    }
+    return n;
+  };
   for (int run = 0; run < 20; ++run) {
+    const int before = count_epochs();
     const pid_t child = ::fork();
     ASSERT_GE(child, 0);
     if (child == 0) WriteForever(root);
+    // Kill it while it writes: once its first epoch is out (however slow the
+    // machine), at a random moment within the next ones.
+    for (int i = 0; i < 2000 && count_epochs() == before; ++i) ::usleep(5000);
     ::usleep(static_cast<useconds_t>(delay_us(rng)));
     ASSERT_EQ(::kill(child, SIGKILL), 0);
     int status = 0;
