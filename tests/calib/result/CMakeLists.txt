@@ -1,0 +1,1 @@
+rigcal_test(calib_result_test SOURCES result_test.cpp LINKS rigcal_result)
