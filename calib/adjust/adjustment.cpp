@@ -395,8 +395,21 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
     if (problem->IsParameterBlockConstant(interior)) {
       c.interior_sigma.fill(0.0);
     } else {
-      Eigen::Matrix<double, 9, 9, Eigen::RowMajor> q;
-      covariance.GetCovarianceBlock(interior, interior, q.data());
+      // With parameters held fixed, the tangent space is the free ones; the
+      // covariance is read there and scattered into 9x9 (zeros for fixed).
+      // (Reading it in ambient space would multiply by the manifold's
+      // Jacobian inside Ceres.)
+      std::vector<int> free;
+      for (int k = 0; k < kNumInteriorParams; ++k) {
+        if (!options_.IsFixed(i, k)) free.push_back(k);
+      }
+      const auto nf = static_cast<Eigen::Index>(free.size());
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> qt(nf, nf);
+      covariance.GetCovarianceBlockInTangentSpace(interior, interior, qt.data());
+      Eigen::Matrix<double, 9, 9, Eigen::RowMajor> q = Eigen::Matrix<double, 9, 9, Eigen::RowMajor>::Zero();
+      for (Eigen::Index a = 0; a < nf; ++a) {
+        for (Eigen::Index b = 0; b < nf; ++b) q(free[static_cast<size_t>(a)], free[static_cast<size_t>(b)]) = qt(a, b);
+      }
       for (int k = 0; k < kNumInteriorParams; ++k) {
         c.interior_sigma[static_cast<size_t>(k)] = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
       }

@@ -28,7 +28,8 @@ struct Tally {
 TEST(Accuracy, EveryParameterWithinThreeSigmaOfTruthOver20Seeds) {
   Tally tally;
   double sigma0_sum = 0.0;
-  for (uint64_t seed = 1; seed <= 20; ++seed) {
+  const uint64_t seeds = testing::kSanitizedBuild ? 2 : 20;
+  for (uint64_t seed = 1; seed <= seeds; ++seed) {
     const auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(seed));
     ASSERT_TRUE(scene.ok()) << scene.error();
     const CalibrationData data =
@@ -63,9 +64,9 @@ TEST(Accuracy, EveryParameterWithinThreeSigmaOfTruthOver20Seeds) {
   const double fraction = static_cast<double>(tally.within) / tally.total;
   RecordProperty("within_3_sigma", std::to_string(fraction));
   std::printf("within 3 sigma: %d of %d (%.2f%%), mean sigma0 %.4f px\n", tally.within,
-              tally.total, 100.0 * fraction, sigma0_sum / 20.0);
+              tally.total, 100.0 * fraction, sigma0_sum / seeds);
   EXPECT_GE(fraction, 0.95);
-  EXPECT_NEAR(sigma0_sum / 20.0, 0.1, 0.01);
+  EXPECT_NEAR(sigma0_sum / seeds, 0.1, 0.01);
 }
 
 }  // namespace
@@ -79,6 +80,7 @@ namespace {
 // method A, summed over the rig, in every seed.
 TEST(Accuracy, MethodBRelativeOrientationVariesLessOverBatchesThanMethodA) {
   for (uint64_t seed : {3, 4}) {
+    if (testing::kSanitizedBuild && seed > 3) break;
     const auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(seed, /*batches=*/3));
     ASSERT_TRUE(scene.ok()) << scene.error();
     const CalibrationData data =

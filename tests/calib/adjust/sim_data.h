@@ -47,3 +47,16 @@ inline sim::SceneOptions SmallSceneOptions(uint64_t seed, int batches = 1, int s
 }
 
 }  // namespace rigcal::testing
+
+namespace rigcal::testing {
+
+// Sanitizer builds (Debug, ASan + UBSan) run Ceres autodiff some 20-50 times
+// slower; the heavy statistical tests use fewer seeds there (the ci preset
+// runs them in full).
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kSanitizedBuild = true;
+#else
+inline constexpr bool kSanitizedBuild = false;
+#endif
+
+}  // namespace rigcal::testing

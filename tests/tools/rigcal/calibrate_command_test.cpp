@@ -55,7 +55,8 @@ TEST_F(CalibrateCommand, CalibratesTwoBatchesAndWritesTheResult) {
   WriteSessions();
   const fs::path out = dir_ / "result.json";
   ASSERT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
-                 "--epochs", (dir_ / "s2").string(), "--check-points", "12", "--out", out.string()}),
+                 "--epochs", (dir_ / "s2").string(), "--check-points", "12", "--threads", "2",
+                 "--out", out.string()}),
             0)
       << err_.str();
   const auto result = ReadCalibrationResult(out);
