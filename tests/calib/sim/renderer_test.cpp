@@ -173,6 +173,7 @@ TEST_F(RendererTest, CommonCrossMatchesTheProjectedSurveyPoint) {
   Make(1);  // full size: the bars must be a few pixels wide to be measured
   RenderOptions options = IdealRender();
   options.blur_sigma_px = 0.5;
+  options.supersampling = 4;  // with the blur, enough at this size; keeps asan runs short
   const auto image = RenderImage(scene_.field, Camera(), WorldFromCam(), options, 1);
   ASSERT_TRUE(image.ok());
   const double paper = options.gain * options.paper;
