@@ -81,7 +81,8 @@ namespace {
 TEST(Accuracy, MethodBRelativeOrientationVariesLessOverBatchesThanMethodA) {
   for (uint64_t seed : {3, 4}) {
     if (testing::kSanitizedBuild && seed > 3) break;
-    const auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(seed, /*batches=*/3));
+    const auto scene = sim::MakeSyntheticScene(
+        testing::SmallSceneOptions(seed, /*batches=*/testing::kSanitizedBuild ? 2 : 3));
     ASSERT_TRUE(scene.ok()) << scene.error();
     const CalibrationData data =
         testing::CalibrationDataFromScene(*scene, sim::NoisyObservations(*scene, 0.1, seed));

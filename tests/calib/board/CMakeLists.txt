@@ -1,1 +1,1 @@
-rigcal_test(calib_board_test SOURCES board_test.cpp LINKS rigcal_board rigcal_adjust opencv_core)
+rigcal_test(calib_board_test SOURCES board_test.cpp LINKS rigcal_board rigcal_adjust rigcal_sim opencv_core)

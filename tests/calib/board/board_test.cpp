@@ -14,23 +14,24 @@
 #include "calib/adjust/calibrate.h"
 #include "calib/model/rig.h"
 #include "tests/calib/adjust/fixture.h"
+#include "tests/calib/adjust/sim_data.h"
 
 namespace rigcal {
 namespace {
 
 // Renders a chessboard (COLSxROWS inner corners, one square of white margin)
 // seen by a camera: every pixel's ray is intersected with the board plane,
-// 3x3 supersampled.
+// n x n supersampled.
 cv::Mat RenderBoard(const BoardSpec& board, const CameraInterior& interior, const ImageGeometry& g,
-                    const Rigid3d& board_from_cam) {
+                    const Rigid3d& board_from_cam, int n) {
   cv::Mat image(g.height, g.width, CV_8UC1);
   for (int row = 0; row < g.height; ++row) {
     for (int col = 0; col < g.width; ++col) {
       int sum = 0;
-      for (int sy = 0; sy < 3; ++sy) {
-        for (int sx = 0; sx < 3; ++sx) {
+      for (int sy = 0; sy < n; ++sy) {
+        for (int sx = 0; sx < n; ++sx) {
           double x, y;
-          ImagePlaneFromPixel(g, col + (sx - 1) / 3.0, row + (sy - 1) / 3.0, &x, &y);
+          ImagePlaneFromPixel(g, col + (sx + 0.5) / n - 0.5, row + (sy + 0.5) / n - 0.5, &x, &y);
           const Eigen::Vector3d d = board_from_cam.rotation * RayFromMeasured(interior.data(), x, y);
           const Eigen::Vector3d c = board_from_cam.translation;
           int value = 90;  // background
@@ -49,7 +50,7 @@ cv::Mat RenderBoard(const BoardSpec& board, const CameraInterior& interior, cons
           sum += value;
         }
       }
-      image.at<uint8_t>(row, col) = static_cast<uint8_t>(sum / 9);
+      image.at<uint8_t>(row, col) = static_cast<uint8_t>(sum / (n * n));
     }
   }
   return image;
@@ -96,7 +97,9 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
        {Eigen::Vector3d(-100, 0, -700), Eigen::Vector3d(250, -150, -650), Eigen::Vector3d(100, 300, -600),
         Eigen::Vector3d(-250, 200, -750), Eigen::Vector3d(350, 250, -700), Eigen::Vector3d(0, -200, -550),
         Eigen::Vector3d(200, 50, -800), Eigen::Vector3d(-150, -100, -600)}) {
-    // Cameras on the board's front side (-Z of the board frame).
+    // Cameras on the board's front side (-Z of the board frame). Sanitizer
+    // builds render 4 epochs.
+    if (testing::kSanitizedBuild && id >= 4) break;
     // The board moves; in the board frame the master sits at `eye`.
     const Rigid3d board_from_master = testing::LookAt(eye, centre + Eigen::Vector3d(35.0, 0.0, 0.0));
     ObservedEpoch epoch;
@@ -104,7 +107,8 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
     std::array<std::optional<bool>, 2> labels_turned;
     for (int cam = 0; cam < 2; ++cam) {
       const Rigid3d board_from_cam = cam == 0 ? board_from_master : board_from_master * master_from_slave;
-      const cv::Mat image = RenderBoard(board, interiors[static_cast<size_t>(cam)], g, board_from_cam);
+      const cv::Mat image = RenderBoard(board, interiors[static_cast<size_t>(cam)], g, board_from_cam,
+                                        3);
       const auto corners = DetectChessboard(image, board);
       ASSERT_TRUE(corners.ok()) << corners.error();
       if (corners->empty()) continue;
@@ -133,7 +137,7 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
     seen_by_both += labels_turned[0] && labels_turned[1];
     data.epochs.push_back(epoch);
   }
-  EXPECT_GE(seen_by_both, 6);
+  EXPECT_GE(seen_by_both, testing::kSanitizedBuild ? 3 : 6);
   CalibrateOptions options;
   options.adjustment.fixed_for_all[kB1] = options.adjustment.fixed_for_all[kB2] = true;
   options.adjustment.fixed_for_all[kK2] = true;
