@@ -3,25 +3,13 @@
 #include <filesystem>
 #include <sstream>
 
-#include "tools/rigcal/command.h"
+#include "tests/tools/rigcal/run_rigcal.h"
 
 namespace rigcal::cli {
 namespace {
 
-struct CaptureRun {
-  int status;
-  std::string out;
-  std::string err;
-};
-
-CaptureRun Rigcal(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  const int status = RunRigcal(args, {out, err});
-  return {status, out.str(), err.str()};
-}
-
 TEST(GrabCommand, GrabsEpochsFromMockCamerasAndReportsEachCamera) {
-  const CaptureRun r = Rigcal({"grab", "--mock", "4", "--epochs", "5", "--size", "640x480",
+  const CliRun r = Rigcal({"grab", "--mock", "4", "--epochs", "5", "--size", "640x480",
                                "--decode", "--log-level", "warn"});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("grabbed 5 epochs from 4 cameras"), std::string::npos) << r.out;
@@ -31,7 +19,7 @@ TEST(GrabCommand, GrabsEpochsFromMockCamerasAndReportsEachCamera) {
 }
 
 TEST(GrabCommand, AnUnofferedFormatFailsWithOneLinePerCamera) {
-  const CaptureRun r = Rigcal({"grab", "--mock", "2", "--size", "999x999", "--log-level", "off"});
+  const CliRun r = Rigcal({"grab", "--mock", "2", "--size", "999x999", "--log-level", "off"});
   EXPECT_EQ(r.status, kExitFailed);
   EXPECT_NE(r.err.find("does not offer 999x999 MJPG"), std::string::npos) << r.err;
 }
@@ -39,7 +27,7 @@ TEST(GrabCommand, AnUnofferedFormatFailsWithOneLinePerCamera) {
 TEST(CamerasCommand, NoCamerasIsOneClearLine) {
   const auto empty = std::filesystem::temp_directory_path() / "rigcal_no_cameras";
   std::filesystem::create_directories(empty);
-  const CaptureRun r =
+  const CliRun r =
       Rigcal({"cameras", "--dev-root", empty.string(), "--sys-root", empty.string()});
   EXPECT_EQ(r.status, kExitFailed);
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -47,12 +35,12 @@ TEST(CamerasCommand, NoCamerasIsOneClearLine) {
 }
 
 TEST(CamerasCommand, SetsControlsByNameAndReadsThemBack) {
-  const CaptureRun r = Rigcal({"cameras", "--mock", "1", "--set", "gain=300", "--set",
+  const CliRun r = Rigcal({"cameras", "--mock", "1", "--set", "gain=300", "--set",
                                "Power Line Frequency=2", "--controls"});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("set Gain = 255 (asked 300)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Power Line Frequency = 2"), std::string::npos) << r.out;
-  const CaptureRun bad = Rigcal({"cameras", "--mock", "1", "--set", "zoom=3"});
+  const CliRun bad = Rigcal({"cameras", "--mock", "1", "--set", "zoom=3"});
   EXPECT_EQ(bad.status, kExitFailed);
   EXPECT_NE(bad.err.find("no control 'zoom'"), std::string::npos) << bad.err;
 }
