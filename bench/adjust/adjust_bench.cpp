@@ -18,33 +18,19 @@ namespace rigcal {
 namespace {
 
 struct BenchData {
-  sim::SyntheticScene scene;
   CalibrationData data;
   double points_per_image = 0.0;
   int images = 0;
 };
 
-// 8-camera ring, one batch of `epochs` / 4 stations x 4 headings, 0.1 px noise,
-// a 170 mm grid on the simulator's room.
+// testing::DenseRoomData: the 8-camera ring, `epochs` epochs, 0.1 px noise,
+// about 100 markers per image.
 const BenchData& Data(int epochs) {
   static std::map<int, std::unique_ptr<BenchData>> cache;
   auto& entry = cache[epochs];
   if (!entry) {
-    sim::SceneOptions options = testing::SmallSceneOptions(7, 1, epochs / 4);
-    options.network.station_radius_mm = 600.0;
-    // The paper's room with a denser grid: about 100 markers per image.
-    options.field.pitch_mm = 170.0;
-    options.field.sheet_side_mm = 150.0;
-    options.field.coded_radius_mm = 40.0;
-    options.field.common_side_mm = 60.0;
-    options.field.walls = {{18, 90.0}, {24, 90.0}, {18, 90.0}};
-    options.field.wall_rows = 13;
-    options.field.floor_rows = 6;
-    auto scene = sim::MakeSyntheticScene(options);
-    if (!scene.ok()) throw std::runtime_error(scene.error());
     entry = std::make_unique<BenchData>();
-    entry->scene = std::move(*scene);
-    entry->data = testing::CalibrationDataFromScene(entry->scene, sim::NoisyObservations(entry->scene, 0.1, 3));
+    entry->data = testing::DenseRoomData(epochs);
     size_t points = 0;
     for (const ObservedEpoch& e : entry->data.epochs) {
       for (const Shot& s : e.shots) {
@@ -72,18 +58,24 @@ void BM_MethodB(benchmark::State& state) {
   double sigma0 = 0.0;
   for (auto _ : state) {
     const auto start = Initialise(d.data, 0);
-    if (!start.ok()) state.SkipWithError(start.error().c_str());
+    if (!start.ok()) {
+      state.SkipWithError(start.error().c_str());
+      break;
+    }
     AdjustmentOptions options;
     options.compute_covariance = state.range(1) != 0;
     const auto result = Adjust(d.data, *start, options);
-    if (!result.ok()) state.SkipWithError(result.error().c_str());
+    if (!result.ok()) {
+      state.SkipWithError(result.error().c_str());
+      break;
+    }
     sigma0 = result->sigma0_px;
   }
   SetCounters(state, d);
   state.counters["sigma0"] = sigma0;
 }
 BENCHMARK(BM_MethodB)
-    ->ArgsProduct({{12, 20, 40, 100, 200}, {1}})
+    ->ArgsProduct({{10, 20, 40, 100, 200}, {1}})
     ->Args({40, 0})
     ->ArgNames({"epochs", "cov"})
     ->Unit(benchmark::kMillisecond);
@@ -91,7 +83,10 @@ BENCHMARK(BM_MethodB)
 // OpenCV's calibrateCamera on the same observations, the 8 cameras one by
 // one (it has no rig model). A non-planar target needs a start for K: the
 // principal distance of our initialisation is given (not timed); OpenCV's
-// own 5-parameter distortion.
+// own 5-parameter distortion. Counter `converged`: cameras whose RMS
+// reprojection error came below 1 px (OpenCV's start of the exterior
+// orientations, a DLT per view, fails on views that see little depth; the
+// default 30 iterations run either way, so the time is comparable).
 void BM_OpenCvCalibrateCamera(benchmark::State& state) {
   const BenchData& d = Data(static_cast<int>(state.range(0)));
   const auto start = Initialise(d.data, 0);
@@ -120,23 +115,28 @@ void BM_OpenCvCalibrateCamera(benchmark::State& state) {
     }
   }
   double rms_sum = 0.0;
+  int converged = 0;
   for (auto _ : state) {
     rms_sum = 0.0;
+    converged = 0;
     for (int cam = 0; cam < m; ++cam) {
       const ImageGeometry& g = d.data.cameras[static_cast<size_t>(cam)];
       const double f_px = start->interiors[static_cast<size_t>(cam)][kF] / g.pixel_size_mm;
       cv::Mat k = (cv::Mat_<double>(3, 3) << f_px, 0, 0.5 * (g.width - 1), 0, f_px, 0.5 * (g.height - 1), 0, 0, 1);
       cv::Mat dist = cv::Mat::zeros(5, 1, CV_64F);
       std::vector<cv::Mat> rvecs, tvecs;
-      rms_sum += cv::calibrateCamera(object[static_cast<size_t>(cam)], image[static_cast<size_t>(cam)],
-                                     cv::Size(g.width, g.height), k, dist, rvecs, tvecs,
-                                     cv::CALIB_USE_INTRINSIC_GUESS);
+      const double rms = cv::calibrateCamera(object[static_cast<size_t>(cam)], image[static_cast<size_t>(cam)],
+                                             cv::Size(g.width, g.height), k, dist, rvecs, tvecs,
+                                             cv::CALIB_USE_INTRINSIC_GUESS);
+      rms_sum += rms;
+      converged += rms < 1.0;
     }
   }
   SetCounters(state, d);
   state.counters["rms_px"] = rms_sum / m;
+  state.counters["converged"] = converged;
 }
-BENCHMARK(BM_OpenCvCalibrateCamera)->Arg(12)->Arg(40)->Arg(200)->ArgName("epochs")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OpenCvCalibrateCamera)->Arg(10)->Arg(40)->Arg(200)->ArgName("epochs")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace rigcal

@@ -26,16 +26,31 @@ Eigen::Matrix<double, D + 1, D + 1> NormalisingTransform(
 
 }  // namespace
 
-double NonCoplanarity(const std::vector<Eigen::Vector3d>& world) {
-  if (world.size() < 4) return 0.0;
+namespace {
+
+// Eigenvalues of the centred points' scatter matrix, ascending.
+Eigen::Vector3d ScatterEigenvalues(const std::vector<Eigen::Vector3d>& world) {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const auto& p : world) centroid += p;
   centroid /= static_cast<double>(world.size());
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   for (const auto& p : world) scatter += (p - centroid) * (p - centroid).transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
-  const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(0.0);  // ascending
+  return eig.eigenvalues().cwiseMax(0.0);
+}
+
+}  // namespace
+
+double NonCoplanarity(const std::vector<Eigen::Vector3d>& world) {
+  if (world.size() < 4) return 0.0;
+  const Eigen::Vector3d ev = ScatterEigenvalues(world);
   return ev(2) > 0.0 ? std::sqrt(ev(0) / ev(2)) : 0.0;
+}
+
+double NonCollinearity(const std::vector<Eigen::Vector3d>& world) {
+  if (world.size() < 3) return 0.0;
+  const Eigen::Vector3d ev = ScatterEigenvalues(world);
+  return ev(2) > 0.0 ? std::sqrt(ev(1) / ev(2)) : 0.0;
 }
 
 Expected<PinholeStart> SolveDlt(const std::vector<Eigen::Vector3d>& world,

@@ -27,6 +27,10 @@ struct PinholeStart {
 // points on one plane (or line), about 1 for a well spread cloud.
 double NonCoplanarity(const std::vector<Eigen::Vector3d>& world);
 
+// The middle singular value of the centred points over the largest: 0 for
+// points on one line, from which no pose can be resected.
+double NonCollinearity(const std::vector<Eigen::Vector3d>& world);
+
 // DLT (11 parameters, Hartley-normalised) from at least 6 correspondences of
 // non-coplanar object points, decomposed by RQ into interior and exterior
 // orientation. Fails on coplanar points, too few points, or a decomposition

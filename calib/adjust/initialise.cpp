@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
+#include <optional>
 #include <opencv2/calib3d.hpp>
 #include <queue>
 
@@ -25,6 +27,7 @@ double Median(std::vector<double> v) {
 // A shot's points lie on one plane when their scatter is flat; then the DLT
 // has no solution and the plane's homography is used instead.
 constexpr double kCoplanarBelow = 0.02;
+constexpr double kCollinearBelow = 0.02;
 
 // Object points of a planar shot in a frame of their own plane: (u, v) on it.
 struct PlaneFrame {
@@ -63,28 +66,9 @@ ShotCorrespondences Correspondences(const CalibrationData& data, const Shot& sho
   return c;
 }
 
-Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
-                                          const ShotCorrespondences& c) {
-  if (c.world.size() < 4) return MakeError("too few points for a resection");
-  // OpenCV's camera looks along +z with y down: p_cv = diag(1,-1,-1) p_cam,
-  // and its normalised coordinates are (x_c / f, -y_c / f).
-  std::vector<cv::Point3d> object;
-  std::vector<cv::Point2d> normalised;
-  for (size_t k = 0; k < c.world.size(); ++k) {
-    double xc, yc;
-    CorrectedFromMeasured(interior.data(), c.image_mm[k].x(), c.image_mm[k].y(), &xc, &yc);
-    object.emplace_back(c.world[k].x(), c.world[k].y(), c.world[k].z());
-    normalised.emplace_back(xc / interior[kF], -yc / interior[kF]);
-  }
-  cv::Mat rvec, tvec;
-  bool ok = false;
-  try {
-    ok = cv::solvePnP(object, normalised, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec,
-                      false, cv::SOLVEPNP_SQPNP);
-  } catch (const cv::Exception& e) {
-    return MakeError(std::string("resection failed: ") + e.what());
-  }
-  if (!ok) return MakeError("resection found no pose");
+namespace {
+
+Rigid3d WorldFromCamFromOpenCv(const cv::Mat& rvec, const cv::Mat& tvec) {
   cv::Mat r_cv;
   cv::Rodrigues(rvec, r_cv);
   Eigen::Matrix3d cam_cv_from_world;
@@ -93,11 +77,78 @@ Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
     for (int j = 0; j < 3; ++j) cam_cv_from_world(i, j) = r_cv.at<double>(i, j);
     t(i) = tvec.at<double>(i);
   }
+  // OpenCV's camera looks along +z with y down: p_cv = diag(1,-1,-1) p_cam.
   const Eigen::Matrix3d flip = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
   Rigid3d world_from_cam;
   world_from_cam.rotation = cam_cv_from_world.transpose() * flip;
   world_from_cam.translation = -cam_cv_from_world.transpose() * t;
   return world_from_cam;
+}
+
+}  // namespace
+
+Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
+                                          const ShotCorrespondences& c) {
+  if (c.world.size() < 4) return MakeError("too few points for a resection");
+  // Normalised OpenCV coordinates of the corrected points: (x_c / f, -y_c / f).
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> normalised;
+  std::vector<Eigen::Vector2d> corrected;
+  for (size_t k = 0; k < c.world.size(); ++k) {
+    double xc, yc;
+    CorrectedFromMeasured(interior.data(), c.image_mm[k].x(), c.image_mm[k].y(), &xc, &yc);
+    object.emplace_back(c.world[k].x(), c.world[k].y(), c.world[k].z());
+    normalised.emplace_back(xc / interior[kF], -yc / interior[kF]);
+    corrected.emplace_back(xc, yc);
+  }
+  // SQPnP is the global minimiser of its object-space error, but on a few
+  // points of one plane seen obliquely the minimum can be the mirror pose
+  // with points behind the camera. The candidates of every solver that
+  // applies are checked for cheirality and the best fitting one is kept.
+  const bool planar = NonCoplanarity(c.world) < kCoplanarBelow;
+  std::vector<int> methods = {cv::SOLVEPNP_SQPNP, cv::SOLVEPNP_EPNP};
+  if (planar) methods.push_back(cv::SOLVEPNP_IPPE);
+  std::optional<Rigid3d> best;
+  double best_error = std::numeric_limits<double>::infinity();
+  int most_behind = 0;
+  for (const int method : methods) {
+    std::vector<cv::Mat> rvecs, tvecs;
+    try {
+      cv::solvePnPGeneric(object, normalised, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvecs, tvecs,
+                          false, static_cast<cv::SolvePnPMethod>(method));
+    } catch (const cv::Exception&) {
+      continue;  // this solver does not apply to these points; others may
+    }
+    for (size_t s = 0; s < rvecs.size(); ++s) {
+      const Rigid3d pose = WorldFromCamFromOpenCv(rvecs[s], tvecs[s]);
+      int behind = 0;
+      double error = 0.0;
+      for (size_t k = 0; k < c.world.size(); ++k) {
+        const Eigen::Vector3d p = pose.rotation.transpose() * (c.world[k] - pose.translation);
+        if (!(p.z() < 0.0)) {
+          ++behind;
+          continue;
+        }
+        error += (Eigen::Vector2d(-interior[kF] * p.x() / p.z(), -interior[kF] * p.y() / p.z()) -
+                  corrected[k])
+                     .squaredNorm();
+      }
+      if (behind > 0) {
+        most_behind = std::max(most_behind, behind);
+        continue;
+      }
+      if (error < best_error) {
+        best_error = error;
+        best = pose;
+      }
+    }
+  }
+  if (!best) {
+    return MakeError("no resection puts all " + std::to_string(c.world.size()) +
+                     " points in front of the camera (" + std::to_string(most_behind) +
+                     " behind in a candidate)" + (planar ? "; the points lie on one plane" : ""));
+  }
+  return *best;
 }
 
 Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry& geometry,
@@ -177,6 +228,15 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
         few_points[cam] += ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size());
         continue;
       }
+      if (NonCollinearity(c.world) < kCollinearBelow) {
+        // One column or row of markers at the edge of the view: the rotation
+        // about that line is free.
+        state.warnings.push_back(ShotName(data, epoch, shot) + ": the " + std::to_string(c.world.size()) +
+                                 " labelled control points lie on one line; image not used");
+        if (!few_points[cam].empty()) few_points[cam] += ", ";
+        few_points[cam] += ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size()) + " on one line";
+        continue;
+      }
       ++usable[cam];
       if (NonCoplanarity(c.world) >= kCoplanarBelow) {
         const auto dlt = SolveDlt(c.world, c.image_mm);
@@ -230,6 +290,8 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
   }
 
   // 3: resection of every usable image.
+  std::vector<int> resected(static_cast<size_t>(m), 0);
+  std::vector<std::string> resection_failures(static_cast<size_t>(m));
   for (size_t e = 0; e < ne; ++e) {
     const ObservedEpoch& epoch = data.epochs[e];
     for (size_t s = 0; s < epoch.shots.size(); ++s) {
@@ -237,14 +299,27 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
       if (c.world.empty()) continue;
       const Shot& shot = epoch.shots[s];
       const auto cam = static_cast<size_t>(shot.camera);
+      // One image that cannot be resected is left out with a warning; only
+      // a camera left with no image fails the initialisation.
       auto start = PoseFromCorrespondences(state.interiors[cam], c);
-      if (!start.ok()) {
-        return MakeError(ShotName(data, epoch, shot) + ": " + start.error());
-      }
       double rms = 0.0;
-      auto pose = ResectShot(state.interiors[cam], data.cameras[cam], c, *start, &rms);
-      if (!pose.ok()) return MakeError(ShotName(data, epoch, shot) + ": " + pose.error());
+      auto pose = start.ok() ? ResectShot(state.interiors[cam], data.cameras[cam], c, *start, &rms)
+                             : Expected<Rigid3d>(MakeError(start.error()));
+      if (!pose.ok()) {
+        state.warnings.push_back(ShotName(data, epoch, shot) + ": " + pose.error() + "; image not used");
+        resection_failures[cam] += (resection_failures[cam].empty() ? "" : "; ") +
+                                   ShotName(data, epoch, shot) + ": " + pose.error();
+        continue;
+      }
       state.world_from_cam[e][cam] = *pose;
+      ++resected[cam];
+    }
+  }
+
+  for (int i = 0; i < m; ++i) {
+    if (resected[static_cast<size_t>(i)] == 0) {
+      return MakeError("camera " + std::to_string(i) + ": no image could be resected (" +
+                       resection_failures[static_cast<size_t>(i)] + ")");
     }
   }
 

@@ -4,8 +4,10 @@
 //     plane only, or a planar board: plane-to-image homographies;
 //  2. each camera's interior from its DLTs (median f, x0, y0), or, for a
 //     camera with planar views only, Zhang's closed form; distortion zero;
-//  3. every image resected (SQPnP start, then a robust least-squares
-//     resection with that interior);
+//  3. every image resected (SQPnP, EPnP or IPPE start, whichever puts all
+//     points in front of the camera and fits best, then a robust
+//     least-squares resection with that interior); an image that cannot be
+//     resected is left out with a warning;
 //  4. the rig: master_from_slave of each slave by rotation averaging of the
 //     per-epoch relative orientations (eq. 4), and each epoch's master
 //     orientation from whichever cameras saw the field in it.
@@ -44,8 +46,10 @@ ShotCorrespondences Correspondences(const CalibrationData& data, const Shot& sho
 Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry& geometry,
                              const ShotCorrespondences& c, const Rigid3d& start, double* rms_px);
 
-// A start for the exterior orientation of an image by SQPnP on the
-// distortion-corrected points.
+// A start for the exterior orientation of an image from the
+// distortion-corrected points: the candidate of SQPnP, EPnP and (for points
+// on one plane) IPPE with every point in front of the camera and the least
+// image error. Fails when no candidate has all points in front.
 Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
                                           const ShotCorrespondences& c);
 

@@ -2,6 +2,9 @@
 // Calibration input from a calib/sim scene: the adjustment tests and the
 // benchmark feed the simulator's image points (truth or noisy) straight in.
 
+#include <algorithm>
+#include <stdexcept>
+
 #include "calib/adjust/observations.h"
 #include "calib/sim/scene.h"
 
@@ -44,6 +47,27 @@ inline sim::SceneOptions SmallSceneOptions(uint64_t seed, int batches = 1, int s
   options.network.min_stations = stations;
   options.network.max_stations = stations;
   return options;
+}
+
+// The benchmark's scene (issue 5, item 10): the 8-camera ring in the paper's
+// room with a 170 mm grid, about 100 markers per image; one batch of
+// `epochs` epochs (stations of 4 headings, the last one cut short), 0.1 px
+// noise on the true image points.
+inline CalibrationData DenseRoomData(int epochs, uint64_t seed = 7) {
+  sim::SceneOptions options = SmallSceneOptions(seed, 1, (epochs + 3) / 4);
+  options.network.station_radius_mm = 600.0;
+  options.field.pitch_mm = 170.0;
+  options.field.sheet_side_mm = 150.0;
+  options.field.coded_radius_mm = 40.0;
+  options.field.common_side_mm = 60.0;
+  options.field.walls = {{18, 90.0}, {24, 90.0}, {18, 90.0}};
+  options.field.wall_rows = 13;
+  options.field.floor_rows = 6;
+  auto scene = sim::MakeSyntheticScene(options);
+  if (!scene.ok()) throw std::runtime_error(scene.error());
+  CalibrationData data = CalibrationDataFromScene(*scene, sim::NoisyObservations(*scene, 0.1, 3));
+  data.epochs.resize(std::min(data.epochs.size(), static_cast<size_t>(epochs)));
+  return data;
 }
 
 }  // namespace rigcal::testing
