@@ -311,8 +311,15 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
   }
   for (const auto& [code, point] : x_.points) {
     const ControlPoint* cp = data_.FindControl(code);
-    if (cp->sigma_mm && *cp->sigma_mm > 0.0) {
+    // A point whose every image point was rejected is not in the problem.
+    if (cp->sigma_mm && *cp->sigma_mm > 0.0 && problem->HasParameterBlock(point.data())) {
       vtpv += ((point - cp->position) * sigma_ref_ / *cp->sigma_mm).squaredNorm();
+      AdjustedControlPoint a;
+      a.code = code;
+      a.surveyed_mm = cp->position;
+      a.adjusted_mm = point;
+      a.sigma_apriori_mm = *cp->sigma_mm;
+      result->adjusted_control.push_back(a);
     }
   }
   result->sigma0_px = redundancy_ > 0 ? std::sqrt(vtpv / redundancy_) : kNaN;
@@ -382,6 +389,10 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
       blocks.emplace_back(rel, rel);
     }
   }
+  for (const AdjustedControlPoint& a : result->adjusted_control) {
+    const double* point = x_.points.at(a.code).data();
+    blocks.emplace_back(point, point);
+  }
   if (!covariance.Compute(blocks, problem)) {
     result->warnings.push_back(
         "the normal matrix is rank deficient (degenerate geometry): no standard deviations");
@@ -431,6 +442,12 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
         c.relative_sigma(3 + k) = std::sqrt(std::max(angles(k, k), 0.0) * s0sq);
       }
     }
+  }
+  for (AdjustedControlPoint& a : result->adjusted_control) {
+    const double* point = x_.points.at(a.code).data();
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q;
+    covariance.GetCovarianceBlock(point, point, q.data());
+    for (int k = 0; k < 3; ++k) a.sigma_mm(k) = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
   }
 }
 
@@ -556,11 +573,23 @@ AdjustmentResult::Correlation AdjustmentResult::LargestInteriorCorrelation() con
   return best;
 }
 
+Eigen::Vector3d AdjustmentResult::ControlCorrectionRms() const {
+  if (adjusted_control.empty()) return Eigen::Vector3d::Constant(kNaN);
+  Eigen::Vector3d sq = Eigen::Vector3d::Zero();
+  for (const AdjustedControlPoint& a : adjusted_control) sq += (a.adjusted_mm - a.surveyed_mm).cwiseAbs2();
+  return (sq / static_cast<double>(adjusted_control.size())).cwiseSqrt();
+}
+
 std::string AdjustmentResult::Summary() const {
   std::ostringstream s;
   s << "method " << MethodName(method) << ": n=" << observations << " h=" << unknowns
     << " T=" << dof << " sigma0=" << sigma0_px << " px, " << reweightings << " reweightings, "
     << iterations << " iterations, " << rejected.size() << " rejected";
+  if (!adjusted_control.empty()) {
+    const Eigen::Vector3d rms = ControlCorrectionRms();
+    s << ", " << adjusted_control.size() << " weighted control points (RMS correction X " << rms.x()
+      << " Y " << rms.y() << " Z " << rms.z() << " mm)";
+  }
   return s.str();
 }
 

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -81,6 +82,17 @@ struct RejectedPoint {
   Eigen::Vector2d residual_px = Eigen::Vector2d::Zero();
 };
 
+// A control point given an a-priori σ (field.csv `sigma_mm`): a weighted
+// observation whose object coordinates are adjusted with the rest.
+struct AdjustedControlPoint {
+  uint16_t code = 0;
+  Eigen::Vector3d surveyed_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d adjusted_mm = Eigen::Vector3d::Zero();
+  double sigma_apriori_mm = 0.0;
+  // A-posteriori σ of X, Y, Z (mm) from the covariance; NaN without it.
+  Eigen::Vector3d sigma_mm = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+};
+
 struct AdjustmentResult {
   Method method = Method::kRig;
   int master = 0;
@@ -95,6 +107,7 @@ struct AdjustmentResult {
   int reweightings = 0;  // outer iterations
   bool covariance_ok = false;
   std::vector<RejectedPoint> rejected;
+  std::vector<AdjustedControlPoint> adjusted_control;  // weighted ones, by code
   std::vector<std::string> warnings;
 
   // Largest |correlation| between two interior parameters of a camera.
@@ -104,6 +117,8 @@ struct AdjustmentResult {
     double value = 0.0;
   };
   Correlation LargestInteriorCorrelation() const;
+  // RMS of adjusted - surveyed over the weighted control points (mm).
+  Eigen::Vector3d ControlCorrectionRms() const;
   std::string Summary() const;
 };
 

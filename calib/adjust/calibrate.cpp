@@ -193,6 +193,17 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data, const Calib
                         {"residual_px", {num(r.residual_px.x()), num(r.residual_px.y())}}});
   }
   out.adjustment.extra["rejected_points"] = rejected;
+  if (!a.adjusted_control.empty()) {
+    json points = json::array();
+    for (const AdjustedControlPoint& p : a.adjusted_control) {
+      points.push_back({{"code", FormatExternalCode(p.code)},
+                        {"surveyed_mm", vec(p.surveyed_mm)},
+                        {"adjusted_mm", vec(p.adjusted_mm)},
+                        {"sigma_apriori_mm", num(p.sigma_apriori_mm)},
+                        {"sigma_mm", vec(p.sigma_mm)}});
+    }
+    out.adjustment.extra["weighted_control_points"] = points;
+  }
   out.adjustment.extra["warnings"] = report.warnings;
   if (report.check_points) {
     out.check_points.count = report.check_points->count;
@@ -302,6 +313,11 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
     s << "Largest interior correlation: camera " << corr.camera << ", "
       << kInteriorParamNames[static_cast<size_t>(corr.a)] << "/"
       << kInteriorParamNames[static_cast<size_t>(corr.b)] << " = " << Fmt("%.3f", corr.value) << '\n';
+  }
+  if (!a.adjusted_control.empty()) {
+    const Eigen::Vector3d rms = a.ControlCorrectionRms();
+    s << "Weighted control points: " << a.adjusted_control.size() << ", RMS correction X "
+      << Fmt("%.3f", rms(0)) << " Y " << Fmt("%.3f", rms(1)) << " Z " << Fmt("%.3f", rms(2)) << " mm\n";
   }
   if (report.check_points) {
     const auto& cp = *report.check_points;
