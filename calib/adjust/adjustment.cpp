@@ -160,28 +160,34 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
     const auto cam = static_cast<size_t>(o.camera);
     const double p = (sigma_ref_ / sigma_[cam]) * (sigma_ref_ / sigma_[cam]) * o.robust_weight;
     const double scale = std::sqrt(p) / data_.cameras[cam].pixel_size_mm;
-    double* point = x_.points.at(o.code).data();
     ceres::LossFunction* loss = robust_loss ? new ceres::HuberLoss(2.0) : nullptr;
-    if (rig() && o.camera != options_.master) {
-      problem->AddResidualBlock(SlaveCost::Create(o.mm, scale), loss, x_.interiors[cam].data(),
-                                PoseOf(o), x_.relative[cam].data(), point);
-    } else {
-      problem->AddResidualBlock(ShotCost::Create(o.mm, scale), loss, x_.interiors[cam].data(),
-                                PoseOf(o), point);
-    }
-    equations_ += 2;
-    if (!point_added[o.code]) {
-      point_added[o.code] = true;
-      const ControlPoint* cp = data_.FindControl(o.code);
-      if (cp->sigma_mm && *cp->sigma_mm > 0.0) {
+    const ControlPoint* cp = data_.FindControl(o.code);
+    const bool weighted = cp->sigma_mm && *cp->sigma_mm > 0.0;
+    const bool slave = rig() && o.camera != options_.master;
+    double* interior = x_.interiors[cam].data();
+    if (weighted) {
+      double* point = x_.points.at(o.code).data();
+      if (slave) {
+        problem->AddResidualBlock(SlaveCost::Create(o.mm, scale), loss, interior, PoseOf(o),
+                                  x_.relative[cam].data(), point);
+      } else {
+        problem->AddResidualBlock(ShotCost::Create(o.mm, scale), loss, interior, PoseOf(o), point);
+      }
+      if (!point_added[o.code]) {
+        point_added[o.code] = true;
         problem->AddResidualBlock(ControlPointPrior::Create(cp->position, *cp->sigma_mm / sigma_ref_),
                                   nullptr, point);
         equations_ += 3;
         ++weighted_points;
-      } else {
-        problem->SetParameterBlockConstant(point);
       }
+    } else if (slave) {
+      problem->AddResidualBlock(FixedPointSlaveCost::Create(o.mm, scale, cp->position), loss, interior,
+                                PoseOf(o), x_.relative[cam].data());
+    } else {
+      problem->AddResidualBlock(FixedPointShotCost::Create(o.mm, scale, cp->position), loss, interior,
+                                PoseOf(o));
     }
+    equations_ += 2;
   }
   int free_interior = 0;
   for (int i = 0; i < m_; ++i) {

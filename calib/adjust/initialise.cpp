@@ -156,12 +156,10 @@ Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry
   double pose[kPoseSize];
   PoseFromRigid(start, pose);
   CameraInterior fixed = interior;
-  std::vector<Eigen::Vector3d> points = c.world;
   ceres::Problem problem;
   for (size_t k = 0; k < c.world.size(); ++k) {
-    problem.AddResidualBlock(ShotCost::Create(c.image_mm[k], 1.0 / geometry.pixel_size_mm),
-                             new ceres::HuberLoss(2.0), fixed.data(), pose, points[k].data());
-    problem.SetParameterBlockConstant(points[k].data());
+    problem.AddResidualBlock(FixedPointShotCost::Create(c.image_mm[k], 1.0 / geometry.pixel_size_mm, c.world[k]),
+                             new ceres::HuberLoss(2.0), fixed.data(), pose);
   }
   problem.SetParameterBlockConstant(fixed.data());
   ceres::Solver::Options options;
@@ -175,9 +173,9 @@ Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry
   const Rigid3d result = RigidFromPose(pose);
   double sum = 0.0;
   for (size_t k = 0; k < c.world.size(); ++k) {
-    const ShotCost cost{{c.image_mm[k], 1.0 / geometry.pixel_size_mm}};
+    const FixedPointShotCost cost{{c.image_mm[k], 1.0 / geometry.pixel_size_mm}, c.world[k]};
     double r[2];
-    if (!cost(fixed.data(), pose, points[k].data(), r)) {
+    if (!cost(fixed.data(), pose, r)) {
       return MakeError("resection puts a point behind the camera");
     }
     sum += r[0] * r[0] + r[1] * r[1];

@@ -1,3 +1,3 @@
 rigcal_test(calib_adjust_test
-  SOURCES dlt_test.cpp initialise_test.cpp adjustment_tiny_test.cpp weighted_control_test.cpp accuracy_test.cpp
+  SOURCES cost_test.cpp dlt_test.cpp initialise_test.cpp adjustment_tiny_test.cpp weighted_control_test.cpp accuracy_test.cpp
   LINKS rigcal_adjust rigcal_sim)

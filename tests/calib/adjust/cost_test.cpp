@@ -1,0 +1,98 @@
+// The cost functors against the model's transforms (rig.h, eq. 3): the
+// angle-axis shortcut of PointInPoseFrame must give the same camera-frame
+// point as world_from_cam of rigid3.h, and the fixed-point costs the same
+// residuals and Jacobians as those with a point block.
+
+#include "calib/adjust/cost.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <memory>
+
+namespace rigcal {
+namespace {
+
+CameraInterior Interior() {
+  CameraInterior c{};
+  c[kX0] = 0.01;
+  c[kY0] = -0.02;
+  c[kF] = 4.2;
+  c[kK1] = -4e-3;
+  c[kK2] = 1.5e-4;
+  c[kP1] = 3e-5;
+  c[kP2] = -2e-5;
+  c[kB1] = 1e-4;
+  c[kB2] = -5e-5;
+  return c;
+}
+
+Rigid3d Pose(double phi, double omega, double kappa, const Eigen::Vector3d& t) {
+  Rigid3d r;
+  r.rotation = RotationFromPhiOmegaKappa(phi, omega, kappa);
+  r.translation = t;
+  return r;
+}
+
+TEST(Cost, PointInPoseFrameIsCamFromWorldOfTheRigidTransform) {
+  const Rigid3d world_from_cam = Pose(0.4, -0.2, 1.1, {100.0, -50.0, 1500.0});
+  std::array<double, kPoseSize> pose;
+  PoseFromRigid(world_from_cam, pose.data());
+  const Eigen::Vector3d x(300.0, 200.0, -100.0);
+  const Eigen::Vector3d expected = world_from_cam.rotation.transpose() * (x - world_from_cam.translation);
+  EXPECT_LT((PointInPoseFrame(pose.data(), x) - expected).norm(), 1e-9);
+}
+
+TEST(Cost, SlaveResidualFollowsEquation3) {
+  const CameraInterior interior = Interior();
+  const Rigid3d world_from_master = Pose(0.1, 0.05, -0.3, {0.0, 0.0, 1300.0});
+  const Rigid3d master_from_slave = Pose(0.785, 0.01, 0.02, {80.0, 3.0, -40.0});
+  const Rigid3d world_from_slave = WorldFromSlave(world_from_master, master_from_slave);
+  // An object point in front of the slave: 2 m along its viewing axis, off-axis.
+  Eigen::Vector3d x = world_from_slave.translation + world_from_slave.rotation * Eigen::Vector3d(150.0, -90.0, -2000.0);
+  const Eigen::Vector2d observed(0.31, -0.18);
+  const double scale = 1.0 / 0.003;
+  std::array<double, kPoseSize> master, relative;
+  PoseFromRigid(world_from_master, master.data());
+  PoseFromRigid(master_from_slave, relative.data());
+
+  double expected[2], slave[2], fixed[2];
+  const CollinearityResidual residual{observed, scale};
+  ASSERT_TRUE(residual(interior.data(), world_from_slave, x, expected));
+  ASSERT_TRUE((SlaveCost{residual})(interior.data(), master.data(), relative.data(), x.data(), slave));
+  ASSERT_TRUE((FixedPointSlaveCost{residual, x})(interior.data(), master.data(), relative.data(), fixed));
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(slave[k], expected[k], 1e-9);
+    EXPECT_NEAR(fixed[k], expected[k], 1e-9);
+  }
+
+  // Jacobians of the shared blocks agree between the two forms.
+  std::unique_ptr<ceres::CostFunction> with_point(SlaveCost::Create(observed, scale));
+  std::unique_ptr<ceres::CostFunction> without(FixedPointSlaveCost::Create(observed, scale, x));
+  const double* params4[] = {interior.data(), master.data(), relative.data(), x.data()};
+  const double* params3[] = {interior.data(), master.data(), relative.data()};
+  std::array<double, 2 * 9> ji4, ji3;
+  std::array<double, 2 * 6> jm4, jm3, jr4, jr3;
+  std::array<double, 2 * 3> jp4;
+  double* jac4[] = {ji4.data(), jm4.data(), jr4.data(), jp4.data()};
+  double* jac3[] = {ji3.data(), jm3.data(), jr3.data()};
+  double r4[2], r3[2];
+  ASSERT_TRUE(with_point->Evaluate(params4, r4, jac4));
+  ASSERT_TRUE(without->Evaluate(params3, r3, jac3));
+  for (size_t k = 0; k < ji4.size(); ++k) EXPECT_NEAR(ji4[k], ji3[k], 1e-9 * (1.0 + std::abs(ji4[k])));
+  for (size_t k = 0; k < jm4.size(); ++k) EXPECT_NEAR(jm4[k], jm3[k], 1e-9 * (1.0 + std::abs(jm4[k])));
+  for (size_t k = 0; k < jr4.size(); ++k) EXPECT_NEAR(jr4[k], jr3[k], 1e-9 * (1.0 + std::abs(jr4[k])));
+}
+
+TEST(Cost, PointBehindTheCameraFailsTheResidual) {
+  const CameraInterior interior = Interior();
+  std::array<double, kPoseSize> pose{};
+  const Eigen::Vector3d behind(0.0, 0.0, 100.0);  // the camera looks along -z
+  double r[2];
+  EXPECT_FALSE((FixedPointShotCost{{Eigen::Vector2d::Zero(), 1.0}, behind})(interior.data(), pose.data(), r));
+  EXPECT_TRUE((FixedPointShotCost{{Eigen::Vector2d::Zero(), 1.0}, -behind})(interior.data(), pose.data(), r));
+}
+
+}  // namespace
+}  // namespace rigcal
