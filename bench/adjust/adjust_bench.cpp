@@ -56,6 +56,7 @@ void SetCounters(benchmark::State& state, const BenchData& d) {
 void BM_MethodB(benchmark::State& state) {
   const BenchData& d = Data(static_cast<int>(state.range(0)));
   double sigma0 = 0.0;
+  int iterations = 0, solves = 0;
   for (auto _ : state) {
     const auto start = Initialise(d.data, 0);
     if (!start.ok()) {
@@ -70,9 +71,13 @@ void BM_MethodB(benchmark::State& state) {
       break;
     }
     sigma0 = result->sigma0_px;
+    iterations = result->iterations;
+    solves = result->reweightings;
   }
   SetCounters(state, d);
   state.counters["sigma0"] = sigma0;
+  state.counters["solves"] = solves;
+  state.counters["iterations"] = iterations;
 }
 BENCHMARK(BM_MethodB)
     ->ArgsProduct({{10, 20, 40, 100, 200}, {1}})
