@@ -1,9 +1,10 @@
-# rigcald's parts: the daemon loop, the epoch store, the control socket, the
-# config, systemd notification, and the on-board calibrator that binds the
-# calibration engine to stored epochs. tools/ is where capture and calib meet.
+# rigcald's parts: the daemon loop, the pipeline that decodes and stores epochs
+# off the loop, the epoch store, the control socket, the config, systemd
+# notification, and the on-board calibrator that binds the calibration engine
+# to stored epochs. tools/ is where capture and calib meet.
 rigcal_library(rigcal_daemon
-  SOURCES camera_setup.cpp config.cpp control_socket.cpp epoch_store.cpp onboard_calibrator.cpp
-    rig_daemon.cpp still_detector.cpp systemd_notify.cpp worker_pool.cpp
+  SOURCES camera_setup.cpp config.cpp control_socket.cpp epoch_pipeline.cpp epoch_store.cpp
+    onboard_calibrator.cpp rig_daemon.cpp still_detector.cpp systemd_notify.cpp worker_pool.cpp
   PUBLIC_LINKS rigcal_util rigcal_capture rigcal_decode rigcal_field
   PRIVATE_LINKS rigcal_epoch rigcal_ingest rigcal_adjust rigcal_result fmt::fmt
     nlohmann_json::nlohmann_json Threads::Threads)

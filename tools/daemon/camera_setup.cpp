@@ -12,6 +12,18 @@ std::string ResolvePath(const std::string& id, capture::V4l2Io& io,
 
 }  // namespace
 
+capture::CameraControls ToCameraControls(const CameraConfig& c) {
+  capture::CameraControls controls;
+  if (c.exposure_us) controls.exposure_100us = (*c.exposure_us + 50) / 100;
+  controls.focus = c.focus;
+  controls.white_balance_kelvin = c.white_balance_k;
+  controls.gain = c.gain;
+  if (c.power_line_hz) {
+    controls.power_line_frequency = *c.power_line_hz == 50 ? 1 : *c.power_line_hz == 60 ? 2 : 0;
+  }
+  return controls;
+}
+
 capture::CameraConfig ToCaptureConfig(const CameraConfig& c, capture::V4l2Io& io,
                                       const capture::DiscoveryOptions& discovery) {
   capture::CameraConfig out;
@@ -26,13 +38,7 @@ capture::CameraConfig ToCaptureConfig(const CameraConfig& c, capture::V4l2Io& io
   } else {
     out.interval = {1000, static_cast<uint32_t>(std::lround(c.fps * 1000))};
   }
-  if (c.exposure_us) out.controls.exposure_100us = (*c.exposure_us + 50) / 100;
-  out.controls.focus = c.focus;
-  out.controls.white_balance_kelvin = c.white_balance_k;
-  out.controls.gain = c.gain;
-  if (c.power_line_hz) {
-    out.controls.power_line_frequency = *c.power_line_hz == 50 ? 1 : *c.power_line_hz == 60 ? 2 : 0;
-  }
+  out.controls = ToCameraControls(c);
   return out;
 }
 

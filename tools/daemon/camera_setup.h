@@ -12,6 +12,10 @@
 
 namespace rigcal::daemon {
 
+// The controls a camera's settings ask for (exposure in 100 µs units, power
+// line frequency as the V4L2 menu index).
+capture::CameraControls ToCameraControls(const CameraConfig& camera);
+
 // Daemon camera settings -> the capture layer's (the node found now, by id;
 // an id starting with '/' is a device path used as it is).
 capture::CameraConfig ToCaptureConfig(const CameraConfig& camera, capture::V4l2Io& io,

@@ -153,6 +153,9 @@ class ConfigParser {
     if (key == "calibrate_after")
       return Assign(Integer(line, key, value, 0, 100000), &c.calibrate_after);
     if (key == "workers") return Assign(Integer(line, key, value, 0, 256), &c.workers);
+    if (key == "max_pending_epochs") {
+      return Assign(Integer(line, key, value, 1, 64), &c.max_pending_epochs);
+    }
     if (key == "master") return Assign(Integer(line, key, value, 0, 255), &c.master);
     if (key == "pixel_size_mm") return Assign(Number(line, key, value, 0.0, 1.0), &c.pixel_size_mm);
     if (key == "sync_tolerance_ms") {

@@ -14,6 +14,7 @@
 //   interval_s = 5             # trigger = interval
 //   still_s = 1.5              # trigger = still: how long every camera must see a still scene
 //   calibrate_after = 40       # epochs; 0 = only on request
+//   max_pending_epochs = 2     # epochs decoding at once; a trigger beyond is skipped
 //   pixel_size_mm = 0.0025
 //
 //   [camera 0]
@@ -82,6 +83,9 @@ struct DaemonConfig {
   double still_s = 1.5;
   int calibrate_after = 0;
   int workers = 0;  // decoding threads; 0 = one per core
+  // Epochs captured and still being decoded or stored, at most; a trigger
+  // while this many are in flight is skipped (and counted), never queued.
+  int max_pending_epochs = 2;
   int master = 0;
   double pixel_size_mm = 0.0;         // 0 = unknown (image-plane units are pixels)
   double sync_tolerance_ms = 0.0;     // 0 = half a frame period

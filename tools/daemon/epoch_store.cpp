@@ -65,7 +65,7 @@ EpochStore::EpochStore(std::filesystem::path session_dir, DirectoryWriter writer
       writer_(std::move(writer)),
       free_space_(std::move(free_space)) {}
 
-std::string EpochStore::NextEpochId() const { return fmt::format("e{:04d}", next_index_); }
+std::string EpochStore::NextEpochId() const { return fmt::format("e{:04d}", next_index_.load()); }
 
 Expected<std::string> EpochStore::Store(const std::vector<NamedBytes>& files) {
   uint64_t bytes = 0;

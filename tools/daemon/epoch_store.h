@@ -7,7 +7,11 @@
 // never leaves a partial epoch visible. A session or an epoch is never
 // overwritten. A full disk stops storing (reported), not capturing; storing
 // resumes by itself once space is free again.
+//
+// One thread at a time stores (the daemon's EpochPipeline sees to it); the
+// counters may be read from any thread.
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -35,7 +39,7 @@ class EpochStore {
       DirectoryWriter writer = WriteDirectoryAtomically, FreeSpace free_space = nullptr);
 
   // The id the next stored epoch gets ("e0000", "e0001", ...).
-  std::string NextEpochId() const;
+  std::string NextEpochId() const;  // only meaningful on the storing thread
 
   // Publishes the epoch `NextEpochId()` holding `files`. While the disk is
   // full, refuses without touching the disk until the free space exceeds
@@ -56,8 +60,8 @@ class EpochStore {
   std::filesystem::path session_dir_;
   DirectoryWriter writer_;
   FreeSpace free_space_;
-  int next_index_ = 0;
-  bool disk_full_ = false;
+  std::atomic<int> next_index_{0};
+  std::atomic<bool> disk_full_{false};
 };
 
 // A session name from the wall-clock time: "s20261214-071230".

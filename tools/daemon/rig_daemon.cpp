@@ -4,13 +4,12 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <exception>
 #include <nlohmann/json.hpp>
-#include <opencv2/core.hpp>
 
-#include "calib/decode/detections.h"
-#include "calib/epoch/epoch.h"
 #include "capture/luma.h"
 #include "util/log.h"
 
@@ -19,47 +18,23 @@ namespace {
 
 using json = nlohmann::json;
 
-// A trigger over the socket waits at most this long for its epoch.
-constexpr auto kTriggerReplyTimeout = std::chrono::seconds(15);
+// A socket trigger waits at most this long for the loop to take it, and for
+// the epoch to be stored; then it answers that the epoch is pending. Below
+// the 10 s a client (SendControlCommand) waits by default.
+constexpr auto kTriggerReplyTimeout = std::chrono::seconds(8);
+// Other commands run on the loop thread wait at most this long for it.
+constexpr auto kLoopReplyTimeout = std::chrono::seconds(15);
 // Epochs are grabbed within this; a camera that misses it is left out.
 constexpr int64_t kGrabTimeoutNs = 3'000'000'000;
 // How often the still trigger looks at the scene.
 constexpr int64_t kPreviewIntervalNs = 250'000'000;
+// How often the loop copies the camera statistics for the other threads.
+constexpr int64_t kStatsIntervalNs = 20'000'000;
 
 int64_t SteadyNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
-}
-
-// Luma as binary PGM: how raw (YUYV, GREY) frames are stored, losslessly.
-std::vector<uint8_t> EncodePgm(const capture::LumaImage& luma) {
-  const std::string header = fmt::format("P5\n{} {}\n255\n", luma.width, luma.height);
-  std::vector<uint8_t> out(header.begin(), header.end());
-  out.insert(out.end(), luma.pixels.begin(), luma.pixels.end());
-  return out;
-}
-
-// The detections of one image in the shape of formats.md's Detections JSON
-// image entry (without "image", which the epoch's camera entry already has).
-json DetectionsJson(const ImageDetections& detections) {
-  Detections one;
-  one.images.push_back(detections);
-  json doc = json::parse(FormatDetections(one));
-  json image = doc["images"].at(0);
-  image.erase("image");
-  return image;
-}
-
-json ControlsJson(const capture::CameraControls& c) {
-  json j = json::object();
-  if (c.exposure_100us) j["exposure_100us"] = *c.exposure_100us;
-  j["exposure_auto_priority"] = c.exposure_auto_priority_off ? 0 : 1;
-  if (c.focus) j["focus"] = *c.focus;
-  if (c.white_balance_kelvin) j["white_balance_kelvin"] = *c.white_balance_kelvin;
-  if (c.power_line_frequency) j["power_line_frequency"] = *c.power_line_frequency;
-  if (c.gain) j["gain"] = *c.gain;
-  return j;
 }
 
 std::string ErrorReply(const std::string& what) {
@@ -84,17 +59,17 @@ double Coverage::Fraction() const {
 
 RigDaemon::RigDaemon(DaemonConfig config, Field field,
                      std::unique_ptr<capture::MultiCamera> cameras, Calibrator calibrator,
-                     std::filesystem::path config_path, DecodeOptions decode_options)
+                     std::filesystem::path config_path, FrameDecoder decoder)
     : config_(std::move(config)),
-      field_(std::move(field)),
       cameras_(std::move(cameras)),
       calibrator_(std::move(calibrator)),
-      decode_options_(decode_options),
+      decoder_(std::move(decoder)),
       still_(cameras_->camera_count(), StillOptions{config_.still_s, 1.5}),
       runtime_(static_cast<size_t>(cameras_->camera_count())),
       config_path_(std::move(config_path)) {
+  field.Reindex();  // lookups by code and internal code, whoever built the field
+  field_ = std::make_shared<const Field>(std::move(field));
   status_.state = "starting";
-  field_.Reindex();  // lookups by code and internal code, whoever built the field
 }
 
 RigDaemon::~RigDaemon() { Shutdown(); }
@@ -104,7 +79,13 @@ Status RigDaemon::Start() {
   if (!store.ok()) return MakeError(store.error());
   store_ = std::move(*store);
   if (Status st = cameras_->Start(); !st.ok()) return st;
-  pool_ = std::make_unique<WorkerPool>(static_cast<size_t>(std::max(0, config_.workers)));
+  EpochPipelineOptions pipeline;
+  pipeline.threads = static_cast<size_t>(std::max(0, config_.workers));
+  pipeline.max_in_flight = config_.max_pending_epochs;
+  pipeline.decoder = decoder_;
+  pipeline_ = std::make_unique<EpochPipeline>(
+      store_.get(), pipeline, [this](const EpochOutcome& outcome) { OnEpochFinished(outcome); });
+  RefreshCameraStats(/*force=*/true);
   auto control = ControlServer::Listen(
       config_.socket, [this](const std::string& command) { return HandleCommand(command); });
   if (!control.ok()) {
@@ -118,9 +99,11 @@ Status RigDaemon::Start() {
     status_.state = "capturing";
     status_.session = store_->session_dir().string();
   }
-  Log()->info("session {}: {} cameras, trigger {}, {} decoding threads, control socket {}",
-              store_->session_dir().string(), cameras_->camera_count(),
-              TriggerModeName(config_.trigger), pool_->size(), config_.socket.string());
+  Log()->info(
+      "session {}: {} cameras, trigger {}, {} decoding threads, at most {} epochs in flight, "
+      "control socket {}",
+      store_->session_dir().string(), cameras_->camera_count(), TriggerModeName(config_.trigger),
+      pipeline_->threads(), config_.max_pending_epochs, config_.socket.string());
   notifier_.Ready(fmt::format("capturing into {}", store_->session_name()));
   return OkStatus();
 }
@@ -129,6 +112,8 @@ void RigDaemon::Shutdown() {
   control_.reset();
   running_ = false;
   RunLoopTasks();
+  // Epochs in flight are stored whole before the cameras and the store go.
+  if (pipeline_) pipeline_->Drain();
   WaitForCalibration();
   if (calibration_thread_.joinable()) calibration_thread_.join();
   if (cameras_) cameras_->Stop();
@@ -137,54 +122,93 @@ void RigDaemon::Shutdown() {
 }
 
 bool RigDaemon::DeliversFrames() const {
-  for (const capture::CameraStats& s : cameras_->Stats()) {
+  std::lock_guard lock(mutex_);
+  for (const capture::CameraStats& s : camera_stats_) {
     if (s.streaming) return true;
   }
   return false;
+}
+
+void RigDaemon::RefreshCameraStats(bool force) {
+  const int64_t now = SteadyNowNs();
+  if (!force && now - last_stats_ns_ < kStatsIntervalNs) return;
+  last_stats_ns_ = now;
+  std::vector<capture::CameraStats> stats = cameras_->Stats();
+  std::lock_guard lock(mutex_);
+  camera_stats_ = std::move(stats);
+}
+
+std::vector<capture::CameraStats> RigDaemon::camera_stats() const {
+  std::lock_guard lock(mutex_);
+  return camera_stats_;
 }
 
 int RigDaemon::Run(const std::atomic<bool>& stop) {
   int64_t last_tick = 0, last_watchdog = 0, last_status_line = 0;
   last_interval_trigger_ns_ = SteadyNowNs();
   while (!stop.load()) {
-    cameras_->Service(20);
-    const int64_t now = SteadyNowNs();
+    // The loop outlives whatever one turn of it throws (an allocation that
+    // fails, a callback): logged, and the cameras are serviced again.
+    try {
+      cameras_->Service(20);
+      RefreshCameraStats(/*force=*/false);
+      const int64_t now = SteadyNowNs();
 
-    RunLoopTasks();
-    if (reload_requested_.exchange(false)) Log()->info("reload: {}", Reload());
-    if (config_.trigger == TriggerMode::kInterval &&
-               now - last_interval_trigger_ns_ >= static_cast<int64_t>(config_.interval_s * 1e9)) {
-      last_interval_trigger_ns_ = now;
-      if (auto id = CaptureEpoch("interval"); !id.ok()) Log()->warn("{}", id.error());
-    } else if (config_.trigger == TriggerMode::kStill && now - last_preview_ns_ >= kPreviewIntervalNs) {
-      last_preview_ns_ = now;
-      PreviewForStillness(now);
-    }
+      RunLoopTasks();
+      FireStoredEpochs();
+      if (reload_requested_.exchange(false)) Log()->info("reload: {}", Reload());
+      if (config_.trigger == TriggerMode::kInterval &&
+          now - last_interval_trigger_ns_ >= static_cast<int64_t>(config_.interval_s * 1e9)) {
+        last_interval_trigger_ns_ = now;
+        if (auto ticket = TriggerEpoch("interval"); !ticket.ok()) Log()->warn("{}", ticket.error());
+      } else if (config_.trigger == TriggerMode::kStill &&
+                 now - last_preview_ns_ >= kPreviewIntervalNs) {
+        last_preview_ns_ = now;
+        PreviewForStillness(now);
+      }
 
-    if (config_.calibrate_after > 0 && store_->stored() - last_calibrated_epochs_ >=
-                                           config_.calibrate_after) {
-      RequestCalibration();
-    }
+      if (config_.calibrate_after > 0 &&
+          store_->stored() - last_calibrated_epochs_ >= config_.calibrate_after) {
+        RequestCalibration();
+      }
 
-    const bool delivering = DeliversFrames();
-    const auto watchdog = notifier_.watchdog_interval().count() * 1000;
-    if (delivering && watchdog > 0 && now - last_watchdog >= watchdog) {
-      notifier_.WatchdogPing();  // only while cameras deliver: a stuck rig gets restarted
-      last_watchdog = now;
-    }
-    if (now - last_status_line >= 5'000'000'000) {
-      last_status_line = now;
-      notifier_.Status(fmt::format("{} epochs in {}; calibration {}", store_->stored(),
-                                   store_->session_name(), status().calibration_state));
-    }
-    if (now - last_tick >= 500'000'000) {
-      last_tick = now;
-      if (on_tick) on_tick();
+      const bool delivering = DeliversFrames();
+      const auto watchdog = notifier_.watchdog_interval().count() * 1000;
+      if (delivering && watchdog > 0 && now - last_watchdog >= watchdog) {
+        notifier_.WatchdogPing();  // only while cameras deliver: a stuck rig gets restarted
+        last_watchdog = now;
+      }
+      if (now - last_status_line >= 5'000'000'000) {
+        last_status_line = now;
+        notifier_.Status(fmt::format("{} epochs in {} ({} decoding); calibration {}",
+                                     store_->stored(), store_->session_name(),
+                                     pipeline_->in_flight(), status().calibration_state));
+      }
+      if (now - last_tick >= 500'000'000) {
+        last_tick = now;
+        if (on_tick) on_tick();
+      }
+    } catch (const std::exception& e) {
+      Log()->error("capture loop: {}; going on", e.what());
+    } catch (...) {
+      Log()->error("capture loop: unknown exception; going on");
     }
   }
   running_ = false;
   RunLoopTasks();  // answer what is queued rather than leave it hanging
   notifier_.Stopping();
+  {
+    std::lock_guard lock(mutex_);
+    if (status_.state != "stopped") status_.state = "stopping";
+  }
+  if (pipeline_) {
+    if (const int n = pipeline_->in_flight(); n > 0) {
+      Log()->info("stopping: finishing {} epochs still being decoded", n);
+    }
+    pipeline_->Drain();
+  }
+  RefreshCameraStats(/*force=*/true);
+  FireStoredEpochs();
   return store_ ? store_->stored() : 0;
 }
 
@@ -202,147 +226,93 @@ void RigDaemon::PreviewForStillness(int64_t /*now*/) {
     any_moving = any_moving || still_.Moving(frame.camera);
   }
   if (any_moving) still_armed_ = true;
-  if (still_armed_ && still_.AllStill(preview.reference_ns)) {
+  // While the decoders are full the still trigger waits: the rig is still
+  // standing there, and the epoch is taken once there is room.
+  if (still_armed_ && !pipeline_->full() && still_.AllStill(preview.reference_ns)) {
     still_armed_ = false;  // the next still epoch waits for the rig to move
-    if (auto id = CaptureEpoch("still"); !id.ok()) Log()->warn("{}", id.error());
+    if (auto ticket = TriggerEpoch("still"); !ticket.ok()) Log()->warn("{}", ticket.error());
   }
 }
 
-Expected<std::string> RigDaemon::CaptureEpoch(const char* why) {
+Expected<EpochPipeline::Ticket> RigDaemon::TriggerEpoch(const char* why) {
+  if (!pipeline_) return MakeError("the daemon is not started");
+  if (pipeline_->full()) {
+    // Refused before grabbing: the frames would have nowhere to go.
+    const int in_flight = pipeline_->in_flight();
+    uint64_t skipped = 0;
+    {
+      std::lock_guard lock(mutex_);
+      skipped = ++skipped_busy_;
+    }
+    return MakeError(fmt::format("{} trigger skipped: {} epochs are still being decoded "
+                                 "(max_pending_epochs {}); {} skipped so far",
+                                 why, in_flight, pipeline_->max_in_flight(), skipped),
+                     EBUSY);
+  }
   capture::Epoch epoch;
   const int rc = cameras_->GrabEpoch(&epoch, kGrabTimeoutNs);
-  if (rc != 0) return MakeError(fmt::format("no epoch: {}", std::strerror(-rc)));
+  RefreshCameraStats(/*force=*/true);
+  if (rc != 0) return MakeError(fmt::format("no epoch: {}", std::strerror(-rc)), -rc);
+  EpochContext context;
+  context.trigger = why;
+  context.field = field_;
+  context.cameras = config_.cameras;
+  context.pixel_size_mm = config_.pixel_size_mm;
+  for (const capture::CameraStats& s : camera_stats()) context.device_ids.push_back(s.id);
+  return pipeline_->Submit(std::move(epoch), std::move(context));
+}
 
-  struct Decoded {
-    bool ok = false;
-    std::string error;
-    capture::LumaImage luma;
-    ImageDetections detections;
-  };
-  std::vector<Decoded> decoded(epoch.frames.size());
-  for (size_t i = 0; i < epoch.frames.size(); ++i) {
-    pool_->Submit([this, &epoch, &decoded, i] {
-      thread_local capture::LumaDecoder decoder;
-      const capture::EpochFrame& frame = epoch.frames[i];
-      Decoded& out = decoded[i];
-      if (Status st = decoder.Decode(frame.format, frame.data, &out.luma); !st.ok()) {
-        out.error = st.error();
-        return;
-      }
-      const cv::Mat gray(static_cast<int>(out.luma.height), static_cast<int>(out.luma.width),
-                         CV_8UC1, out.luma.pixels.data());
-      auto detections = DetectMarkers(gray, field_, decode_options_);
-      if (!detections.ok()) {
-        out.error = detections.error();
-        return;
-      }
-      out.detections = std::move(*detections);
-      out.ok = true;
-    });
+Expected<std::string> RigDaemon::CaptureEpoch(const char* why) {
+  auto ticket = TriggerEpoch(why);
+  if (!ticket.ok()) return MakeError(ticket.error(), ticket.error_code());
+  // The cameras go on being serviced while the epoch decodes.
+  while (ticket->outcome.wait_for(std::chrono::milliseconds(5)) != std::future_status::ready) {
+    cameras_->Service(5);
   }
-  pool_->Wait();
+  RefreshCameraStats(/*force=*/true);
+  FireStoredEpochs();
+  const EpochOutcome& outcome = ticket->outcome.get();
+  if (!outcome.stored()) return MakeError(outcome.error);
+  return outcome.id;
+}
 
-  const std::string id = store_->NextEpochId();
-  std::vector<EpochImageData> images;  // metadata only: formats.md's keys
-  std::vector<std::vector<uint8_t>> pgm_storage;
-  std::vector<NamedBytes> files;
-  json extra_cameras = json::array();
-  json left_out = json::array();
-  for (int cam : epoch.missing) left_out.push_back({{"index", cam}, {"why", "not streaming"}});
-  const auto stats = cameras_->Stats();
-  pgm_storage.reserve(epoch.frames.size());
-  for (size_t i = 0; i < epoch.frames.size(); ++i) {
-    const capture::EpochFrame& frame = epoch.frames[i];
-    const Decoded& d = decoded[i];
-    const size_t cam = static_cast<size_t>(frame.camera);
-    if (!d.ok) {
-      PrefixedLog(stats[cam].id)->warn("epoch {}: frame {} left out: {}", id, frame.sequence, d.error);
-      std::lock_guard lock(mutex_);
-      ++runtime_[cam].decode_failures;
-      runtime_[cam].last_error = d.error;
-      left_out.push_back({{"index", frame.camera}, {"why", d.error}});
+void RigDaemon::OnEpochFinished(const EpochOutcome& outcome) {
+  std::lock_guard lock(mutex_);
+  if (status_.state == "capturing" || status_.state == "disk full") {
+    status_.state = store_->disk_full() ? "disk full" : "capturing";
+  }
+  status_.epochs = store_->stored();
+  for (const FrameOutcome& frame : outcome.frames) {
+    CameraRuntime& r = runtime_[static_cast<size_t>(frame.camera)];
+    if (!frame.error.empty()) {
+      ++r.decode_failures;
+      r.last_error = frame.error;
       continue;
     }
-    const bool mjpeg = frame.format.pixel_format == capture::MakeFourCc('M', 'J', 'P', 'G');
-    EpochImageData meta;
-    meta.index = frame.camera;
-    meta.extension = mjpeg ? "jpg" : "pgm";
-    meta.width = static_cast<int>(d.luma.width);
-    meta.height = static_cast<int>(d.luma.height);
-    if (config_.pixel_size_mm > 0) meta.pixel_size_mm = config_.pixel_size_mm;
-    if (cam < config_.cameras.size() && config_.cameras[cam].pixel_size_mm) {
-      meta.pixel_size_mm = config_.cameras[cam].pixel_size_mm;
+    if (!outcome.stored()) continue;
+    r.markers = static_cast<int>(frame.detections.markers.size());
+    r.unlabelled = static_cast<int>(frame.detections.unlabelled.size());
+    r.coded = 0;
+    for (const MarkerDetection& m : frame.detections.markers) {
+      r.coded += m.kind == MarkerKind::kCoded;
+      r.coverage.Add(m.pixel.x(), m.pixel.y(), frame.width, frame.height);
     }
-    meta.timestamp_ns = frame.timestamp_ns;
-    images.push_back(meta);
-    std::span<const uint8_t> bytes = frame.data;  // the camera's JPEG, as sent
-    if (!mjpeg) {
-      pgm_storage.push_back(EncodePgm(d.luma));
-      bytes = pgm_storage.back();
-    }
-    files.push_back({fmt::format("cam{}.{}", frame.camera, meta.extension),
-                     {reinterpret_cast<const std::byte*>(bytes.data()), bytes.size()}});
-    int coded = 0;
-    for (const MarkerDetection& m : d.detections.markers) coded += m.kind == MarkerKind::kCoded;
-    json extra = {{"sequence", frame.sequence},
-                  {"device", stats[cam].id},
-                  {"pixel_format", capture::FourCcToString(frame.format.pixel_format)},
-                  {"markers", static_cast<int>(d.detections.markers.size())},
-                  {"coded", coded},
-                  {"detections", DetectionsJson(d.detections)}};
-    if (cam < config_.cameras.size()) {
-      const CameraConfig& cc = config_.cameras[cam];
-      capture::CameraControls controls;
-      if (cc.exposure_us) controls.exposure_100us = (*cc.exposure_us + 50) / 100;
-      controls.focus = cc.focus;
-      controls.white_balance_kelvin = cc.white_balance_k;
-      controls.gain = cc.gain;
-      if (cc.power_line_hz) controls.power_line_frequency = *cc.power_line_hz == 50 ? 1 : *cc.power_line_hz == 60 ? 2 : 0;
-      extra["controls"] = ControlsJson(controls);
-    }
-    extra_cameras.push_back(extra);
+    r.last_epoch = outcome.id;
   }
-  if (files.empty()) return MakeError(fmt::format("epoch {}: no camera delivered a usable frame", id));
+  if (outcome.stored()) stored_ids_.push_back(outcome.id);
+}
 
-  json doc = json::parse(FormatEpochJson(id, images));
-  for (size_t i = 0; i < doc["cameras"].size(); ++i) doc["cameras"][i].update(extra_cameras[i]);
-  doc["session"] = store_->session_name();
-  doc["trigger"] = why;
-  doc["trigger_ns"] = epoch.trigger_ns;
-  doc["reference_ns"] = epoch.reference_ns;
-  doc["spread_ns"] = epoch.spread_ns;
-  doc["attempts"] = epoch.attempts;
-  doc["left_out"] = left_out;
-  const std::string metadata = doc.dump(2) + "\n";
-  files.push_back({std::string(kEpochMetadataFile),
-                   {reinterpret_cast<const std::byte*>(metadata.data()), metadata.size()}});
-
-  auto stored = store_->Store(files);
-  {
-    std::lock_guard lock(mutex_);
-    status_.state = store_->disk_full() ? "disk full" : "capturing";
-    status_.epochs = store_->stored();
-    if (stored.ok()) {
-      for (size_t i = 0; i < epoch.frames.size(); ++i) {
-        if (!decoded[i].ok) continue;
-        CameraRuntime& r = runtime_[static_cast<size_t>(epoch.frames[i].camera)];
-        r.markers = static_cast<int>(decoded[i].detections.markers.size());
-        r.unlabelled = static_cast<int>(decoded[i].detections.unlabelled.size());
-        r.coded = 0;
-        for (const MarkerDetection& m : decoded[i].detections.markers) {
-          r.coded += m.kind == MarkerKind::kCoded;
-          r.coverage.Add(m.pixel.x(), m.pixel.y(), static_cast<int>(decoded[i].luma.width),
-                         static_cast<int>(decoded[i].luma.height));
-        }
-        r.last_epoch = id;
-      }
+void RigDaemon::FireStoredEpochs() {
+  while (true) {
+    std::string id;
+    {
+      std::lock_guard lock(mutex_);
+      if (stored_ids_.empty()) return;
+      id = std::move(stored_ids_.front());
+      stored_ids_.pop_front();
     }
+    if (on_epoch) on_epoch(id);
   }
-  if (!stored.ok()) return MakeError(stored.error());
-  Log()->info("epoch {} ({}): {} cameras, spread {:.2f} ms", id, why, images.size(),
-              static_cast<double>(epoch.spread_ns) * 1e-6);
-  if (on_epoch) on_epoch(id);
-  return id;
 }
 
 std::string RigDaemon::RunOnLoop(std::function<std::string()> task) {
@@ -353,7 +323,7 @@ std::string RigDaemon::RunOnLoop(std::function<std::string()> task) {
     std::lock_guard lock(mutex_);
     loop_tasks_.push_back(std::move(packaged));
   }
-  if (reply.wait_for(kTriggerReplyTimeout) != std::future_status::ready) {
+  if (reply.wait_for(kLoopReplyTimeout) != std::future_status::ready) {
     return ErrorReply("the capture loop did not answer within 15 s");
   }
   return reply.get();
@@ -372,6 +342,28 @@ void RigDaemon::RunLoopTasks() {
   }
 }
 
+// The loop takes the trigger (grabs and hands the epoch over); this, the
+// socket's thread, waits for the epoch to be stored, so the reply names it.
+// An epoch still decoding when the reply is due is reported as pending.
+std::string RigDaemon::TriggerReply() {
+  const auto deadline = std::chrono::steady_clock::now() + kTriggerReplyTimeout;
+  // Shared with the loop's task, which may run after a timed-out reply.
+  auto ticket = std::make_shared<EpochPipeline::Ticket>();
+  const std::string refused = RunOnLoop([this, ticket] {
+    auto taken = TriggerEpoch("request");
+    if (!taken.ok()) return ErrorReply(taken.error());
+    *ticket = *taken;
+    return std::string();
+  });
+  if (!refused.empty()) return refused;
+  if (ticket->outcome.wait_until(deadline) != std::future_status::ready) {
+    return json{{"ok", true}, {"pending", true}, {"capture", ticket->sequence}}.dump();
+  }
+  const EpochOutcome& outcome = ticket->outcome.get();
+  if (!outcome.stored()) return ErrorReply(outcome.error);
+  return json{{"ok", true}, {"epoch", outcome.id}, {"cameras", outcome.cameras_stored}}.dump();
+}
+
 std::string RigDaemon::Reload() {
   if (config_path_.empty()) return ErrorReply("reload: the daemon was not started from a file");
   auto config = ReadDaemonConfig(config_path_);
@@ -380,13 +372,19 @@ std::string RigDaemon::Reload() {
   if (!field.ok()) return ErrorReply("reload: " + field.error() + "; keeping the old settings");
   const bool cameras_changed = config->cameras.size() != config_.cameras.size() ||
                                config->output != config_.output || config->socket != config_.socket;
-  config_.trigger = config->trigger;
-  config_.interval_s = config->interval_s;
-  config_.still_s = config->still_s;
-  config_.calibrate_after = config->calibrate_after;
-  config_.pixel_size_mm = config->pixel_size_mm;
-  config_.field = config->field;
-  field_ = std::move(*field);
+  {
+    std::lock_guard lock(mutex_);  // StatusJson reads the config on the socket's thread
+    config_.trigger = config->trigger;
+    config_.interval_s = config->interval_s;
+    config_.still_s = config->still_s;
+    config_.calibrate_after = config->calibrate_after;
+    config_.pixel_size_mm = config->pixel_size_mm;
+    config_.max_pending_epochs = config->max_pending_epochs;
+    config_.field = config->field;
+  }
+  field->Reindex();
+  field_ = std::make_shared<const Field>(std::move(*field));  // epochs in flight keep theirs
+  if (pipeline_) pipeline_->set_max_in_flight(config_.max_pending_epochs);
   still_ = StillDetector(cameras_->camera_count(), StillOptions{config_.still_s, 1.5});
   json reply = {{"ok", true}, {"trigger", TriggerModeName(config_.trigger)}};
   if (cameras_changed) reply["note"] = "camera, output and socket changes take effect on restart";
@@ -394,24 +392,36 @@ std::string RigDaemon::Reload() {
 }
 
 bool RigDaemon::RequestCalibration() {
-  if (!store_ || store_->stored() == 0 || !calibrator_) return false;
+  if (!store_ || !pipeline_ || !calibrator_) return false;
+  const uint64_t captured = pipeline_->submitted();
+  const int in_flight = pipeline_->in_flight();
+  if (store_->stored() == 0 && in_flight == 0) return false;
   bool expected = false;
   if (!calibrating_.compare_exchange_strong(expected, true)) return false;
   if (calibration_thread_.joinable()) calibration_thread_.join();
-  last_calibrated_epochs_ = store_->stored();
+  last_calibrated_epochs_ = store_->stored() + in_flight;
   {
     std::lock_guard lock(mutex_);
     status_.calibration_state = "running";
-    status_.calibration_message = fmt::format("over {} epochs", store_->stored());
+    status_.calibration_message =
+        in_flight > 0 ? fmt::format("waiting for {} epochs still being decoded", in_flight)
+                      : fmt::format("over {} epochs", store_->stored());
   }
-  calibration_thread_ = std::thread(&RigDaemon::RunCalibration, this,
-                                    std::vector<std::filesystem::path>{store_->session_dir()});
+  calibration_thread_ =
+      std::thread(&RigDaemon::RunCalibration, this,
+                  std::vector<std::filesystem::path>{store_->session_dir()}, captured);
   return true;
 }
 
-void RigDaemon::RunCalibration(std::vector<std::filesystem::path> sessions) {
+void RigDaemon::RunCalibration(std::vector<std::filesystem::path> sessions, uint64_t captured) {
   // The capture loop keeps its priority; calibration gets what is left.
   ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19);
+  // Every epoch captured before the request takes part.
+  pipeline_->WaitUntilFinished(captured);
+  {
+    std::lock_guard lock(mutex_);
+    status_.calibration_message = fmt::format("over {} epochs", store_->stored());
+  }
   Expected<CalibrationOutcome> outcome = MakeError("calibrator did not run");
   try {
     std::error_code ec;
@@ -447,13 +457,18 @@ DaemonStatus RigDaemon::status() const {
 }
 
 std::string RigDaemon::StatusJson() const {
-  const auto stats = cameras_->Stats();
+  const int in_flight = pipeline_ ? pipeline_->in_flight() : 0;
+  const uint64_t captured = pipeline_ ? pipeline_->submitted() : 0;
   std::lock_guard lock(mutex_);
   json s = {{"ok", true},
             {"state", status_.state},
             {"trigger", TriggerModeName(config_.trigger)},
             {"session", status_.session},
             {"epochs", status_.epochs},
+            {"epochs_captured", captured},
+            {"epochs_in_flight", in_flight},
+            {"epochs_skipped_busy", skipped_busy_},
+            {"max_pending_epochs", config_.max_pending_epochs},
             {"target_epochs", config_.calibrate_after}};
   json cal = {{"state", status_.calibration_state}};
   if (!status_.calibration_message.empty()) cal["message"] = status_.calibration_message;
@@ -463,8 +478,8 @@ std::string RigDaemon::StatusJson() const {
   }
   s["calibration"] = cal;
   json cams = json::array();
-  for (size_t i = 0; i < stats.size(); ++i) {
-    const capture::CameraStats& st = stats[i];
+  for (size_t i = 0; i < camera_stats_.size(); ++i) {
+    const capture::CameraStats& st = camera_stats_[i];
     const CameraRuntime& r = runtime_[i];
     json c = {{"index", i},
               {"id", st.id},
@@ -482,23 +497,12 @@ std::string RigDaemon::StatusJson() const {
     cams.push_back(c);
   }
   s["cameras"] = cams;
-  return s.dump();
+  return s.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
 std::string RigDaemon::HandleCommand(const std::string& command) {
   if (command == "status") return StatusJson();
-  if (command == "trigger") {
-    return RunOnLoop([this] {
-      const auto id = CaptureEpoch("request");
-      if (!id.ok()) return ErrorReply(id.error());
-      int cameras = 0;
-      {
-        std::lock_guard lock(mutex_);
-        for (const CameraRuntime& r : runtime_) cameras += r.last_epoch == *id;
-      }
-      return json{{"ok", true}, {"epoch", *id}, {"cameras", cameras}}.dump();
-    });
-  }
+  if (command == "trigger") return TriggerReply();
   if (command == "calibrate") {
     if (!RequestCalibration()) {
       return ErrorReply(calibrating_ ? "a calibration is running already"

@@ -5,15 +5,23 @@
 //  - keeps every camera streaming (MultiCamera) and, on a trigger (control
 //    socket, fixed interval, or the rig standing still), grabs an epoch: one
 //    frame per camera at the same moment;
-//  - decodes the markers of the epoch's frames on a worker pool (one frame per
-//    thread) and stores the epoch whole: the camera's bytes as sent (MJPEG is
-//    never re-compressed; raw formats are stored as lossless PGM luma) and
-//    epoch.json with timestamps, sequence numbers, spread, device ids,
-//    controls and detections;
+//  - hands the epoch to the EpochPipeline and goes straight back to the
+//    cameras: its markers are decoded on a worker pool (one frame per
+//    thread) while the loop keeps dequeuing and requeuing every camera's
+//    buffers, and it is stored whole, in capture order: the camera's bytes as
+//    sent (MJPEG is never re-compressed; raw formats are stored as lossless
+//    PGM luma) and epoch.json with timestamps, sequence numbers, spread,
+//    device ids, controls and detections;
+//  - holds at most `max_pending_epochs` epochs in flight: an interval or
+//    socket trigger beyond that is skipped with one warning line and counted
+//    (status "epochs_skipped_busy"); the still trigger waits for room instead
+//    (the rig is still standing there);
 //  - once enough epochs are stored, or on request, runs the calibrator in the
-//    background at low priority; the calibration in force stays until the
-//    new one is written (the calibrator writes atomically);
-//  - answers status / trigger / calibrate / reload on the control socket.
+//    background at low priority over every epoch captured before the
+//    request; the calibration in force stays until the new one is written
+//    (the calibrator writes atomically);
+//  - answers status / trigger / calibrate / reload on the control socket;
+//  - on stop, finishes the epochs in flight (stored whole, or not at all).
 //
 // Nothing in the loop throws; a camera that fails is reported and the others
 // go on.
@@ -31,15 +39,14 @@
 #include <thread>
 #include <vector>
 
-#include "calib/decode/detect.h"
 #include "calib/field/field.h"
 #include "capture/grabber.h"
 #include "tools/daemon/config.h"
 #include "tools/daemon/control_socket.h"
+#include "tools/daemon/epoch_pipeline.h"
 #include "tools/daemon/epoch_store.h"
 #include "tools/daemon/still_detector.h"
 #include "tools/daemon/systemd_notify.h"
-#include "tools/daemon/worker_pool.h"
 
 namespace rigcal::daemon {
 
@@ -75,7 +82,7 @@ struct CameraRuntime {
 };
 
 struct DaemonStatus {
-  std::string state;  // "starting", "capturing", "disk full", "stopped"
+  std::string state;  // "starting", "capturing", "disk full", "stopping", "stopped"
   std::string session;
   int epochs = 0;
   std::string calibration_state = "idle";  // idle | running | done | failed
@@ -86,27 +93,38 @@ struct DaemonStatus {
 class RigDaemon {
  public:
   // `config_path` is re-read on reload (SIGHUP or the socket's "reload");
-  // empty: reload is refused.
+  // empty: reload is refused. `decoder` decodes each frame (empty: markers
+  // with the default DecodeOptions).
   RigDaemon(DaemonConfig config, Field field, std::unique_ptr<capture::MultiCamera> cameras,
             Calibrator calibrator, std::filesystem::path config_path = {},
-            DecodeOptions decode_options = {});
+            FrameDecoder decoder = {});
   ~RigDaemon();
 
   // Creates the session, starts the cameras and the control socket.
   Status Start();
-  // Runs until `stop` is set. Returns the number of epochs stored.
+  // Runs until `stop` is set, then finishes the epochs in flight (on_epoch
+  // fires for them). Returns the number of epochs stored.
   int Run(const std::atomic<bool>& stop);
-  // Stops the cameras; waits for a running calibration.
+  // Finishes the epochs in flight, waits for a running calibration, stops the
+  // cameras.
   void Shutdown();
 
   // Control commands (what the socket calls): one JSON line each.
   std::string HandleCommand(const std::string& command);
 
-  // Grabs, decodes and stores one epoch now (the loop's trigger path).
-  // Returns the epoch id.
+  // The loop's trigger path: grabs an epoch now and hands it to the decoders;
+  // returns at once with a ticket whose outcome is ready once the epoch is
+  // stored (or failed). Refused, counted as skipped (EBUSY), when
+  // max_pending_epochs epochs are in flight. On the loop thread, or with no
+  // loop running.
+  Expected<EpochPipeline::Ticket> TriggerEpoch(const char* why);
+  // TriggerEpoch, then services the cameras until the epoch is stored, and
+  // fires on_epoch. For callers that drive the daemon without Run (tests,
+  // tools); never while Run runs. Returns the epoch id.
   Expected<std::string> CaptureEpoch(const char* why);
-  // Starts a background calibration over the session's epochs; false when
-  // one is running already or nothing is stored.
+  // Starts a background calibration over the session's epochs, every epoch
+  // captured so far included (it waits for those still decoding); false when
+  // one is running already or nothing is stored or in flight.
   bool RequestCalibration();
   // Blocks until no calibration is running.
   void WaitForCalibration();
@@ -117,39 +135,52 @@ class RigDaemon {
   // Asks the loop thread to reload (for a SIGHUP handler: async-signal-safe).
   void RequestReload() { reload_requested_ = true; }
 
+  // Status, as the socket's "status" answers it. Camera figures are those the
+  // loop thread last saw (it refreshes them as it services the cameras).
   std::string StatusJson() const;
   DaemonStatus status() const;
+  std::vector<capture::CameraStats> camera_stats() const;
   const EpochStore* store() const { return store_.get(); }
   const DaemonConfig& config() const { return config_; }
 
-  // Called on the loop thread after every stored epoch (tests, `rigcal
-  // capture`'s live lines).
+  // Called on the loop thread after every stored epoch, in capture order
+  // (tests, `rigcal capture`'s live lines), once its status is in.
   std::function<void(const std::string& epoch_id)> on_epoch;
   // Called on the loop thread about twice a second.
   std::function<void()> on_tick;
 
  private:
   bool DeliversFrames() const;
+  // Copies the cameras' statistics for the other threads (loop thread);
+  // `force`: also when the last copy is recent.
+  void RefreshCameraStats(bool force);
+  // Runs on_epoch for the epochs stored since (loop thread).
+  void FireStoredEpochs();
+  // The pipeline's report of a finished epoch (worker thread).
+  void OnEpochFinished(const EpochOutcome& outcome);
+  std::string TriggerReply();
   // Runs `task` on the loop thread and returns its reply (socket thread).
   std::string RunOnLoop(std::function<std::string()> task);
   void RunLoopTasks();
   void PreviewForStillness(int64_t now_ns);
-  void RunCalibration(std::vector<std::filesystem::path> sessions);
+  void RunCalibration(std::vector<std::filesystem::path> sessions, uint64_t captured);
 
   DaemonConfig config_;
-  Field field_;
+  std::shared_ptr<const Field> field_;  // epochs in flight keep the one they were captured with
   std::unique_ptr<capture::MultiCamera> cameras_;
   Calibrator calibrator_;
-  DecodeOptions decode_options_;
+  FrameDecoder decoder_;
   std::unique_ptr<EpochStore> store_;
   std::unique_ptr<ControlServer> control_;
-  std::unique_ptr<WorkerPool> pool_;
   StillDetector still_;
   SystemdNotifier notifier_;
 
   mutable std::mutex mutex_;  // guards what the socket thread reads and asks
   DaemonStatus status_;
   std::vector<CameraRuntime> runtime_;
+  std::vector<capture::CameraStats> camera_stats_;
+  std::deque<std::string> stored_ids_;  // for on_epoch
+  uint64_t skipped_busy_ = 0;
   std::deque<std::packaged_task<std::string()>> loop_tasks_;
   std::atomic<bool> running_{false};
   std::atomic<bool> reload_requested_{false};
@@ -160,7 +191,11 @@ class RigDaemon {
   bool still_armed_ = true;  // a still trigger needs motion after the last one
   int64_t last_interval_trigger_ns_ = 0;
   int64_t last_preview_ns_ = 0;
-  int last_calibrated_epochs_ = 0;
+  int64_t last_stats_ns_ = 0;
+  std::atomic<int> last_calibrated_epochs_{0};
+
+  // Last: its workers report into what is above, so it goes first.
+  std::unique_ptr<EpochPipeline> pipeline_;
 };
 
 }  // namespace rigcal::daemon

@@ -12,6 +12,7 @@ output = /srv/sessions      # where epochs go
 trigger = interval
 interval_s = 2.5
 calibrate_after = 40
+max_pending_epochs = 3
 pixel_size_mm = 0.0025
 
 [camera 1]
@@ -35,6 +36,8 @@ TEST(DaemonConfig, ParsesAGoodFile) {
   EXPECT_EQ(config->trigger, TriggerMode::kInterval);
   EXPECT_DOUBLE_EQ(config->interval_s, 2.5);
   EXPECT_EQ(config->calibrate_after, 40);
+  EXPECT_EQ(config->max_pending_epochs, 3);
+  EXPECT_EQ(DaemonConfig{}.max_pending_epochs, 2);
   ASSERT_EQ(config->cameras.size(), 2u);
   EXPECT_EQ(config->cameras[0].index, 0);
   EXPECT_EQ(config->cameras[0].pixel_format, "MJPG");
@@ -99,6 +102,10 @@ INSTANTIATE_TEST_SUITE_P(
                   "rigcald.conf: [camera 0] lacks 'id'"},
         BadConfig{"SameIdTwice", kDaemon + kCam0 + "[camera 1]\nid = a\n",
                   "rigcald.conf: [camera 1] has the id 'a' of another camera"},
+        BadConfig{"NoPendingEpochs", kDaemon + "max_pending_epochs = 0\n" + kCam0,
+                  "rigcald.conf:3: max_pending_epochs 0 is outside 1-64"},
+        BadConfig{"PendingEpochsNotANumber", kDaemon + "max_pending_epochs = many\n" + kCam0,
+                  "rigcald.conf:3: max_pending_epochs 'many' is not an integer"},
         BadConfig{"MasterOutOfRange", kDaemon + "master = 3\n" + kCam0,
                   "rigcald.conf: master 3 is not one of the 1 cameras"}),
     [](const ::testing::TestParamInfo<BadConfig>& param_info) {
