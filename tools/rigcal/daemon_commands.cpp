@@ -39,6 +39,12 @@ void PrintStatus(const nlohmann::json& s, std::ostream& out) {
                      s.value("trigger", "?"), s.value("session", "-"));
   out << fmt::format("epochs {} stored", s.value("epochs", 0));
   if (s.value("target_epochs", 0) > 0) out << fmt::format(" of {}", s.value("target_epochs", 0));
+  if (s.value("epochs_in_flight", 0) > 0) {
+    out << fmt::format(", {} decoding", s.value("epochs_in_flight", 0));
+  }
+  if (s.value("epochs_skipped_busy", 0) > 0) {
+    out << fmt::format(", {} triggers skipped (busy)", s.value("epochs_skipped_busy", 0));
+  }
   out << '\n';
   if (s.contains("calibration") && s["calibration"].is_object()) {
     const auto& c = s["calibration"];
@@ -88,6 +94,12 @@ int RunTriggerCommand(const std::vector<std::string>& args, Io io) {
   if (!ParseCommandLine(app, args, io, &code)) return code;
   nlohmann::json reply;
   if (!Ask(socket, "trigger", io, &reply)) return kExitFailed;
+  if (reply.value("pending", false)) {
+    // Taken, and still decoding when the daemon answered.
+    io.out << "epoch captured (capture " << reply.value("capture", 0)
+           << "), still being decoded; 'rigcal status' shows when it is stored\n";
+    return kExitOk;
+  }
   io.out << "epoch " << reply.value("epoch", std::string("?")) << " captured with "
          << reply.value("cameras", 0) << " cameras\n";
   return kExitOk;

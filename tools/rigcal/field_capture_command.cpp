@@ -54,9 +54,19 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   std::string config_path, out_dir, trigger;
   bool use_virtual = false, calibrate = false;
   int epochs = 40;
+  int virtual_cameras = 8, virtual_width = 1920, virtual_height = 1080;
   double interval_s = 0.0, still_s = 0.0;
   app.add_option("--config", config_path, "rigcald config file (cameras, field, trigger)");
   app.add_flag("--virtual", use_virtual, "the embedded virtual 8-camera rig instead of cameras");
+  app.add_option("--cameras", virtual_cameras, "cameras of the virtual rig")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 64));
+  app.add_option("--width", virtual_width, "image width of the virtual rig (px)")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8192));
+  app.add_option("--height", virtual_height, "image height of the virtual rig (px)")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8192));
   app.add_option("--epochs", epochs, "stop after this many epochs")->capture_default_str()
       ->check(CLI::Range(1, 100000));
   app.add_option("--out", out_dir, "where sessions go (default: the config's output)");
@@ -71,6 +81,12 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
     io.err << "rigcal capture: give either --config FILE or --virtual\n";
     return kExitUsage;
   }
+  const bool sized = app.count("--cameras") + app.count("--width") + app.count("--height") > 0;
+  if (sized && !use_virtual) {
+    io.err << "rigcal capture: --cameras, --width and --height are for --virtual; the config "
+              "file sets the cameras\n";
+    return kExitUsage;
+  }
 
   daemon::DaemonConfig config;
   std::unique_ptr<capture::MultiCamera> cameras;
@@ -78,7 +94,8 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   Field field;
   if (use_virtual) {
     if (out_dir.empty()) out_dir = "rigcal-capture";
-    auto rig = virtual_rig::MakeVirtualRig(virtual_rig::ScaledVirtualRig(8, 1920, 1080, epochs, 1));
+    auto rig = virtual_rig::MakeVirtualRig(
+        virtual_rig::ScaledVirtualRig(virtual_cameras, virtual_width, virtual_height, epochs, 1));
     if (!rig.ok()) {
       io.err << "rigcal capture: " << rig.error() << '\n';
       return kExitFailed;

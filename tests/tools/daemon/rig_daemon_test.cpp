@@ -1,16 +1,22 @@
 // rigcald's loop on the virtual rig: epochs captured, decoded on the device,
-// stored whole; the control socket; faults; on-board calibration.
+// stored whole; the control socket; faults; on-board calibration; the loop
+// servicing the cameras while epochs decode, the bound on epochs in flight,
+// and stopping with epochs in flight.
 
 #include "tools/daemon/rig_daemon.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <thread>
 
 #include "calib/epoch/epoch.h"
+#include "tests/tools/daemon/gate.h"
 #include "tools/daemon/control_socket.h"
 #include "tools/daemon/onboard_calibrator.h"
 #include "tools/virtual_rig/virtual_rig.h"
@@ -30,6 +36,35 @@ virtual_rig::VirtualRigOptions TestRig(int poses) {
   return options;
 }
 
+// Three small cameras and one pose, for what does not need markers to be read.
+virtual_rig::VirtualRigOptions SmallRig() {
+  auto options = virtual_rig::ScaledVirtualRig(3, 640, 360, 1, 5);
+  options.clock = capture::MockV4l2Io::Clock::kVirtual;
+  return options;
+}
+
+// Blocks until `done` holds, polling; false when the deadlock guard passes.
+template <typename Done>
+bool WaitFor(Done done, std::chrono::seconds guard = std::chrono::seconds(60)) {
+  const auto deadline = std::chrono::steady_clock::now() + guard;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+struct DaemonSetup {
+  virtual_rig::VirtualRigOptions rig;
+  TriggerMode trigger = TriggerMode::kManual;
+  double interval_s = 5.0;
+  int max_pending_epochs = 2;
+  uint32_t buffers = 4;
+  bool onboard_calibrator = false;  // the daemon's, over the config below
+  Calibrator calibrator;            // else this one
+  FrameDecoder decoder;             // empty: the daemon's
+};
+
 class RigDaemonTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -42,25 +77,37 @@ class RigDaemonTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   // Builds the rig and a daemon over it; the field file is written.
-  std::unique_ptr<RigDaemon> MakeDaemon(int poses, TriggerMode trigger, bool calibrator = true) {
-    auto rig = virtual_rig::MakeVirtualRig(TestRig(poses));
+  std::unique_ptr<RigDaemon> MakeDaemon(DaemonSetup setup) {
+    auto rig = virtual_rig::MakeVirtualRig(setup.rig);
     EXPECT_TRUE(rig.ok()) << rig.error();
     rig_ = std::move(*rig);
     EXPECT_TRUE(rig_.generator->WaitUntilReady().ok());
+    for (capture::CameraConfig& camera : rig_.cameras) camera.buffers = setup.buffers;
     config_.field = dir_ / "field.csv";
     config_.output = dir_ / "sessions";
     config_.calibration = dir_ / "calibration";
     config_.socket = dir_ / "control.sock";
-    config_.trigger = trigger;
+    config_.trigger = setup.trigger;
+    config_.interval_s = setup.interval_s;
     config_.still_s = 0.2;
     config_.pixel_size_mm = 0.0025;
     config_.workers = 2;
+    config_.max_pending_epochs = setup.max_pending_epochs;
     EXPECT_TRUE(WriteFieldFile(config_.field, rig_.field).ok());
-    auto daemon = std::make_unique<RigDaemon>(config_, rig_.field, virtual_rig::MakeVirtualGrabber(rig_),
-                                              calibrator ? MakeOnBoardCalibrator(config_) : nullptr);
+    if (setup.onboard_calibrator) setup.calibrator = MakeOnBoardCalibrator(config_);
+    auto daemon = std::make_unique<RigDaemon>(config_, rig_.field,
+                                              virtual_rig::MakeVirtualGrabber(rig_),
+                                              setup.calibrator, fs::path(), setup.decoder);
     const Status st = daemon->Start();
     EXPECT_TRUE(st.ok()) << st.error();
     return daemon;
+  }
+  std::unique_ptr<RigDaemon> MakeDaemon(int poses, TriggerMode trigger, bool calibrator = true) {
+    DaemonSetup setup;
+    setup.rig = TestRig(poses);
+    setup.trigger = trigger;
+    setup.onboard_calibrator = calibrator;
+    return MakeDaemon(setup);
   }
 
   json EpochJson(const RigDaemon& daemon, const std::string& id) {
@@ -73,6 +120,15 @@ class RigDaemonTest : public ::testing::Test {
   DaemonConfig config_;
   virtual_rig::VirtualRig rig_;
 };
+
+// A decoder that waits at `gate` before decoding as the daemon does.
+FrameDecoder GatedDecoder(Gate& gate) {
+  return [&gate, decode = MarkerFrameDecoder()](const capture::EpochFrame& frame,
+                                                 const Field& field) -> Expected<DecodedFrame> {
+    if (!gate.Wait()) return MakeError("deadlock guard: the gate never opened");
+    return decode(frame, field);
+  };
+}
 
 TEST_F(RigDaemonTest, CapturesDecodesStoresAndCalibratesOnBoard) {
   auto daemon = MakeDaemon(4, TriggerMode::kManual);
@@ -181,6 +237,173 @@ TEST_F(RigDaemonTest, StillTriggerTakesOneEpochPerPose) {
   daemon->Run(stop);
   watchdog.join();
   EXPECT_EQ(ids, (std::vector<std::string>{"e0000", "e0001", "e0002"}));
+}
+
+TEST_F(RigDaemonTest, TheLoopKeepsServicingTheCamerasWhileAnEpochDecodes) {
+  // Real-time mock cameras with 8 buffers each: a camera nobody dequeues from
+  // drops every frame after its 8th. The decoder returns only once every
+  // camera has delivered 3 x 8 more frames, which only a loop that goes on
+  // servicing them while the epoch decodes can make happen.
+  constexpr uint64_t kBuffers = 8, kMoreFrames = 3 * kBuffers;
+  std::atomic<RigDaemon*> daemon_seen{nullptr};
+  std::atomic<bool> kept_servicing{false};
+  std::atomic<int> calls{0};
+  DaemonSetup setup;
+  setup.rig = SmallRig();
+  setup.rig.clock = capture::MockV4l2Io::Clock::kRealTime;
+  setup.buffers = kBuffers;
+  setup.decoder = [&, decode = MarkerFrameDecoder()](const capture::EpochFrame& frame,
+                                                      const Field& field) {
+    if (calls++ == 0) {
+      RigDaemon* daemon = daemon_seen.load();
+      std::vector<uint64_t> start;
+      for (const capture::CameraStats& s : daemon->camera_stats()) start.push_back(s.frames);
+      kept_servicing = WaitFor([&] {
+        const auto now = daemon->camera_stats();
+        for (size_t c = 0; c < start.size(); ++c) {
+          if (now[c].frames < start[c] + kMoreFrames) return false;
+        }
+        return true;
+      }, std::chrono::seconds(30));
+    }
+    return decode(frame, field);
+  };
+  auto daemon = MakeDaemon(setup);
+  daemon_seen = daemon.get();
+  std::atomic<bool> stop{false};
+  std::thread loop([&] { daemon->Run(stop); });
+  const auto reply = SendControlCommand(config_.socket, "trigger", 60000);
+  stop = true;
+  loop.join();
+  EXPECT_TRUE(kept_servicing) << "the cameras were not serviced while the epoch decoded";
+  ASSERT_TRUE(reply.ok()) << reply.error();
+  const json r = json::parse(*reply);
+  EXPECT_EQ(r["epoch"], "e0000") << *reply;  // the reply still names the stored epoch
+  EXPECT_EQ(r["cameras"], 3);
+  const json s = json::parse(daemon->StatusJson());
+  EXPECT_EQ(s["epochs"], 1);
+  for (const json& cam : s["cameras"]) {
+    EXPECT_EQ(cam["drops"], 0) << cam.dump();
+    EXPECT_GE(cam["frames"].get<uint64_t>(), kMoreFrames) << cam.dump();
+  }
+}
+
+TEST_F(RigDaemonTest, IntervalTriggersBeyondTheBoundAreSkippedCountedAndNothingIsLost) {
+  Gate gate;
+  DaemonSetup setup;
+  setup.rig = SmallRig();
+  setup.trigger = TriggerMode::kInterval;
+  setup.interval_s = 0.02;
+  setup.max_pending_epochs = 2;
+  setup.decoder = GatedDecoder(gate);
+  auto daemon = MakeDaemon(setup);
+  std::vector<std::string> ids;
+  daemon->on_epoch = [&](const std::string& id) { ids.push_back(id); };
+  std::atomic<bool> stop{false};
+  std::thread loop([&] { daemon->Run(stop); });
+  // While both epochs in flight are held, further triggers are skipped.
+  const bool skipping = WaitFor([&] {
+    return json::parse(daemon->StatusJson())["epochs_skipped_busy"].get<int>() >= 3;
+  });
+  const json busy = json::parse(daemon->StatusJson());
+  gate.Open();
+  const bool storing = WaitFor([&] { return daemon->store()->stored() >= 4; });
+  stop = true;
+  loop.join();
+  ASSERT_TRUE(skipping) << busy.dump();
+  ASSERT_TRUE(storing);
+  EXPECT_EQ(busy["epochs_in_flight"], 2) << busy.dump();
+  EXPECT_LE(busy["epochs_captured"].get<int>(), 2) << busy.dump();
+  EXPECT_EQ(busy["max_pending_epochs"], 2);
+
+  // Every epoch taken was stored, in order, and on_epoch saw each once.
+  const json s = json::parse(daemon->StatusJson());
+  EXPECT_EQ(s["epochs"], s["epochs_captured"]) << s.dump();
+  EXPECT_EQ(s["epochs_in_flight"], 0);
+  EXPECT_GE(s["epochs_skipped_busy"].get<int>(), 3);
+  const int stored = s["epochs"].get<int>();
+  ASSERT_EQ(ids.size(), static_cast<size_t>(stored));
+  for (int i = 0; i < stored; ++i) {
+    EXPECT_EQ(ids[static_cast<size_t>(i)], fmt::format("e{:04d}", i));
+  }
+  const auto session = ReadSession(daemon->store()->session_dir());
+  ASSERT_TRUE(session.ok()) << session.error();
+  EXPECT_EQ(session->epochs.size(), static_cast<size_t>(stored));
+}
+
+TEST_F(RigDaemonTest, StoppingWhileEpochsDecodeFinishesThemWhole) {
+  Gate gate;
+  DaemonSetup setup;
+  setup.rig = SmallRig();
+  setup.trigger = TriggerMode::kInterval;
+  setup.interval_s = 0.02;
+  setup.decoder = GatedDecoder(gate);
+  auto daemon = MakeDaemon(setup);
+  std::vector<std::string> ids;
+  daemon->on_epoch = [&](const std::string& id) { ids.push_back(id); };
+  std::atomic<bool> stop{false};
+  int returned = -1;
+  std::thread loop([&] { returned = daemon->Run(stop); });
+  const bool held = WaitFor([&] {
+    return json::parse(daemon->StatusJson())["epochs_in_flight"].get<int>() == 2;
+  });
+  stop = true;  // SIGTERM
+  const bool stopping = WaitFor([&] { return daemon->status().state == "stopping"; });
+  EXPECT_EQ(daemon->store()->stored(), 0);
+  gate.Open();
+  loop.join();
+  daemon->Shutdown();
+  ASSERT_TRUE(held);
+  ASSERT_TRUE(stopping);
+  EXPECT_EQ(returned, 2);
+  EXPECT_EQ(ids, (std::vector<std::string>{"e0000", "e0001"}));
+  EXPECT_EQ(daemon->status().state, "stopped");
+  // On disk: the two epochs, whole, and nothing else (no temporaries).
+  std::set<std::string> entries;
+  for (const auto& entry : fs::directory_iterator(daemon->store()->session_dir())) {
+    entries.insert(entry.path().filename().string());
+  }
+  EXPECT_EQ(entries, (std::set<std::string>{"e0000", "e0001"}));
+  const auto session = ReadSession(daemon->store()->session_dir());
+  ASSERT_TRUE(session.ok()) << session.error();
+  ASSERT_EQ(session->epochs.size(), 2u);
+  for (const Epoch& epoch : session->epochs) {
+    EXPECT_TRUE(epoch.has_metadata);
+    EXPECT_EQ(epoch.images.size(), 3u) << epoch.id;
+    for (const EpochImage& image : epoch.images) EXPECT_TRUE(LoadEpochImage(image).ok());
+  }
+}
+
+TEST_F(RigDaemonTest, ACalibrationRequestCoversTheEpochsStillDecoding) {
+  Gate gate;
+  std::atomic<int> seen{-1};
+  DaemonSetup setup;
+  setup.rig = SmallRig();
+  setup.decoder = GatedDecoder(gate);
+  setup.calibrator = [&](const std::vector<fs::path>& sessions,
+                         const fs::path& result) -> Expected<CalibrationOutcome> {
+    const auto session = ReadSession(sessions.at(0));
+    seen = session.ok() ? static_cast<int>(session->epochs.size()) : 0;
+    return CalibrationOutcome{result, 0.1, "counted"};
+  };
+  auto daemon = MakeDaemon(setup);
+  ASSERT_TRUE(daemon->TriggerEpoch("request").ok());
+  ASSERT_TRUE(daemon->TriggerEpoch("request").ok());
+  const auto refused = daemon->TriggerEpoch("request");
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error_code(), EBUSY);
+  EXPECT_EQ(refused.error(),
+            "request trigger skipped: 2 epochs are still being decoded (max_pending_epochs 2); "
+            "1 skipped so far");
+  EXPECT_EQ(json::parse(daemon->StatusJson())["epochs_skipped_busy"], 1);
+
+  ASSERT_TRUE(daemon->RequestCalibration());
+  EXPECT_EQ(daemon->status().calibration_message, "waiting for 2 epochs still being decoded");
+  gate.Open();
+  daemon->WaitForCalibration();
+  EXPECT_EQ(seen, 2);
+  EXPECT_EQ(daemon->status().calibration_state, "done");
+  EXPECT_EQ(daemon->store()->stored(), 2);
 }
 
 }  // namespace

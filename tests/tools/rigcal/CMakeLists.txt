@@ -5,3 +5,5 @@ rigcal_test(tools_rigcal_decode_test SOURCES decode_command_test.cpp
   LINKS rigcal_cli rigcal_decode opencv_imgproc opencv_imgcodecs)
 rigcal_test(tools_rigcal_calibrate_test SOURCES calibrate_command_test.cpp
   LINKS rigcal_cli rigcal_result rigcal_sim rigcal_adjust nlohmann_json::nlohmann_json)
+rigcal_test(tools_rigcal_field_capture_test SOURCES field_capture_command_test.cpp
+  LINKS rigcal_cli rigcal_epoch)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -77,11 +78,16 @@ namespace {
 TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
   const auto path = std::filesystem::temp_directory_path() /
                     ("rigcal_cli_status_" + std::to_string(::getpid()) + ".sock");
-  auto server = daemon::ControlServer::Listen(path, [](const std::string& command) {
+  std::atomic<bool> pending{false};
+  auto server = daemon::ControlServer::Listen(path, [&pending](const std::string& command) {
+    if (command == "trigger" && pending) {
+      return std::string(R"({"ok":true,"pending":true,"capture":4})");
+    }
     if (command == "trigger") return std::string(R"({"ok":true,"epoch":"e0003","cameras":8})");
     if (command == "calibrate") return std::string(R"({"ok":true,"state":"running"})");
     return std::string(
         R"({"ok":true,"state":"capturing","trigger":"still","session":"s1","epochs":3,)"
+        R"("epochs_in_flight":1,"epochs_skipped_busy":2,)"
         R"("target_epochs":40,"cameras":[{"index":0,"state":"streaming","fps":29.97,)"
         R"("drops":1,"errors":0,"markers":93,"coded":5,"id":"usb-0:1.1"},)"
         R"({"index":1,"state":"lost","fps":0,"drops":0,"errors":2,"markers":0,"coded":0,"id":"usb-0:1.2"}]})");
@@ -89,13 +95,22 @@ TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
   ASSERT_TRUE(server.ok()) << server.error();
   CliRun r = Rigcal({"status", "--socket", path.string()});
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("epochs 3 stored of 40"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("epochs 3 stored of 40, 1 decoding, 2 triggers skipped (busy)"),
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("streaming"), std::string::npos);
   EXPECT_NE(r.out.find("lost"), std::string::npos);
   EXPECT_NE(r.out.find("30.0"), std::string::npos);
   r = Rigcal({"trigger", "--socket", path.string()});
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("epoch e0003 captured with 8 cameras"), std::string::npos) << r.out;
+  pending = true;  // the epoch was taken and is still decoding when the daemon answers
+  r = Rigcal({"trigger", "--socket", path.string()});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("epoch captured (capture 4), still being decoded; 'rigcal status' shows "
+                       "when it is stored"),
+            std::string::npos)
+      << r.out;
   r = Rigcal({"calibrate", "--daemon", "--socket", path.string()});
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("rigcald is calibrating"), std::string::npos) << r.out;

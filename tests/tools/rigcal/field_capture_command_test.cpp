@@ -1,0 +1,102 @@
+// `rigcal capture --virtual`: the field capture runs rigcald's pipeline on
+// the virtual rig and leaves a session of whole epochs, with a live line per
+// camera and a progress bar on the way.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <regex>
+#include <set>
+
+#include "calib/epoch/epoch.h"
+#include "tests/tools/rigcal/run_rigcal.h"
+
+namespace rigcal::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+class FieldCaptureCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // Short: the command's control socket lives here (sun_path holds 108 bytes).
+    dir_ = fs::temp_directory_path() /
+           ("rigcal_fc_" + std::to_string(::getpid()) + "_" +
+            std::to_string(::testing::UnitTest::GetInstance()->random_seed() + ++runs_));
+    fs::remove_all(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+  static inline int runs_ = 0;
+};
+
+TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerCamera) {
+  // The smallest rig that still decodes markers: 3 cameras of 640x360.
+  const CliRun r = Rigcal({"capture", "--virtual", "--cameras", "3", "--width", "640", "--height",
+                           "360", "--epochs", "2", "--out", dir_.string()});
+  ASSERT_EQ(r.status, kExitOk) << r.err << r.out;
+
+  // The session: exactly two epochs, whole, that the reader of formats.md takes.
+  const fs::path sessions = dir_ / "sessions";
+  std::vector<fs::path> session_dirs;
+  for (const auto& entry : fs::directory_iterator(sessions)) session_dirs.push_back(entry.path());
+  ASSERT_EQ(session_dirs.size(), 1u);
+  std::set<std::string> entries;
+  for (const auto& entry : fs::directory_iterator(session_dirs[0])) {
+    entries.insert(entry.path().filename().string());
+  }
+  EXPECT_EQ(entries, (std::set<std::string>{"e0000", "e0001"}));  // no temporaries left
+  const auto session = ReadSession(session_dirs[0]);
+  ASSERT_TRUE(session.ok()) << session.error();
+  ASSERT_EQ(session->epochs.size(), 2u);
+  for (const Epoch& epoch : session->epochs) {
+    EXPECT_TRUE(epoch.has_metadata) << epoch.id;
+    ASSERT_EQ(epoch.images.size(), 3u) << epoch.id;
+    for (const EpochImage& image : epoch.images) {
+      EXPECT_EQ(image.width, 640);
+      EXPECT_EQ(image.height, 360);
+      EXPECT_TRUE(image.timestamp_ns.has_value());
+      const auto pixels = LoadEpochImage(image);
+      EXPECT_TRUE(pixels.ok()) << pixels.error();
+    }
+  }
+
+  // What it printed: where it captures, a line per camera after each epoch,
+  // the progress bar up to the target, and where the epochs are.
+  EXPECT_NE(r.out.find("capturing 2 epochs into " + session_dirs[0].string()), std::string::npos)
+      << r.out;
+  int markers = 0;
+  for (int cam = 0; cam < 3; ++cam) {
+    const std::regex line("  cam" + std::to_string(cam) +
+                          R"( +streaming +[0-9.]+ fps  drops \d+ +markers (\d+) +coded \d+ +)"
+                          R"(coverage +\d+%)");
+    std::smatch m;
+    std::string::const_iterator from = r.out.cbegin();
+    int lines = 0;
+    while (std::regex_search(from, r.out.cend(), m, line)) {
+      ++lines;
+      markers += std::stoi(m[1]);
+      from = m.suffix().first;
+    }
+    EXPECT_EQ(lines, 2) << "cam" << cam << " after each epoch:\n" << r.out;
+  }
+  EXPECT_GT(markers, 0) << r.out;
+  EXPECT_NE(r.out.find("[###############---------------] 1/2 epochs"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("[##############################] 2/2 epochs"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 epochs stored in " + session_dirs[0].string()), std::string::npos)
+      << r.out;
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "field.csv"));
+}
+
+TEST_F(FieldCaptureCommand, RigSizeOptionsAreForTheVirtualRigOnly) {
+  const CliRun r = Rigcal({"capture", "--config", (dir_ / "rigcald.conf").string(), "--cameras",
+                           "3"});
+  EXPECT_EQ(r.status, kExitUsage);
+  EXPECT_NE(r.err.find("--cameras, --width and --height are for --virtual"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+}  // namespace
+}  // namespace rigcal::cli
