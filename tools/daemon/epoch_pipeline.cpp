@@ -154,10 +154,13 @@ void EpochPipeline::FrameDone(InFlight& e) {
     } catch (...) {
       Log()->error("epoch {}: reporting it failed", outcome.id);
     }
-    head->outcome.set_value(std::move(outcome));
-    head.reset();  // the frames go before the next epoch is stored
+    head->epoch = {};  // the frames go before the next epoch is stored
+    head->decoded.clear();
+    // Counted before the outcome is ready, so whoever sees the outcome sees
+    // the room it leaves too.
     lock.lock();
     ++finished_;
+    head->outcome.set_value(std::move(outcome));
     finished_cv_.notify_all();
   }
   publishing_ = false;
