@@ -21,6 +21,7 @@ include(RigcalDependencies)
 # The dependency graph, bottom up: util <- capture; util <- calib/* <- tools.
 # capture/ never links calib/; tools/ is where they meet.
 add_subdirectory(util)
+add_subdirectory(image)
 add_subdirectory(calib)
 add_subdirectory(capture)
 add_subdirectory(tools)

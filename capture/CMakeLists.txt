@@ -2,8 +2,7 @@
 rigcal_library(rigcal_capture
   SOURCES v4l2_io.cpp v4l2_device.cpp luma.cpp frame_generator.cpp controls.cpp epoch.cpp discovery.cpp
     grabber.cpp
-  PUBLIC_LINKS rigcal_util
-  PRIVATE_LINKS libjpeg-turbo::turbojpeg)
+  PUBLIC_LINKS rigcal_image rigcal_util)
 
 add_subdirectory(mock)
 if(LIBCAMERA_FOUND)

@@ -8,6 +8,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(libjpeg-turbo REQUIRED)   # libjpeg-turbo::turbojpeg
+find_package(ZLIB REQUIRED)            # PNG chunk CRCs (image/)
 
 if(RIGCAL_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libopencv-dev libopencv-contrib-dev
   libeigen3-dev libceres-dev
-  libturbojpeg0-dev
+  libturbojpeg0-dev zlib1g-dev
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libsystemd-dev systemd

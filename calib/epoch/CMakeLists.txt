@@ -2,4 +2,4 @@
 rigcal_library(rigcal_epoch
   SOURCES epoch.cpp
   PUBLIC_LINKS rigcal_util opencv_core
-  PRIVATE_LINKS nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)
+  PRIVATE_LINKS rigcal_image nlohmann_json::nlohmann_json fmt::fmt)

@@ -6,9 +6,9 @@
 #include <charconv>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <system_error>
 
+#include "image/image_file.h"
 #include "util/atomic_file.h"
 
 namespace rigcal {
@@ -186,18 +186,9 @@ Expected<Session> ReadSession(const fs::path& dir, std::vector<std::string>* ski
 }
 
 Expected<cv::Mat> LoadEpochImage(const EpochImage& image) {
-  const Expected<std::string> bytes = ReadFile(image.path);
-  if (!bytes.ok()) return MakeError(bytes.error());
-  const cv::Mat buffer(1, static_cast<int>(bytes->size()), CV_8U, const_cast<char*>(bytes->data()));
-  cv::Mat decoded;
-  try {
-    decoded = cv::imdecode(buffer, cv::IMREAD_GRAYSCALE);
-  } catch (const cv::Exception& e) {
-    return MakeError(fmt::format("{}: cannot decode the image: {}", image.path.string(), e.what()));
-  }
-  if (decoded.empty()) {
-    return MakeError(fmt::format("{}: cannot decode the image", image.path.string()));
-  }
+  const Expected<cv::Mat> read = ReadGreyImage(image.path);
+  if (!read.ok()) return MakeError(read.error());
+  const cv::Mat& decoded = *read;
   if ((image.width && *image.width != decoded.cols) ||
       (image.height && *image.height != decoded.rows)) {
     return MakeError(fmt::format("{}: image is {}x{}, epoch.json says {}x{}", image.path.string(),

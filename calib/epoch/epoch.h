@@ -64,7 +64,8 @@ Expected<Epoch> ReadEpoch(const std::filesystem::path& dir);
 Expected<Session> ReadSession(const std::filesystem::path& dir,
                               std::vector<std::string>* skipped = nullptr);
 
-// Decodes an epoch image as 8-bit grey, checking its size against epoch.json.
+// Decodes an epoch image as 8-bit grey (strictly, image/image_file.h: a cut
+// short or damaged file is an error), checking its size against epoch.json.
 Expected<cv::Mat> LoadEpochImage(const EpochImage& image);
 
 // One image to write: encoded bytes and the file extension they are in.

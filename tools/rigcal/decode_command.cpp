@@ -6,6 +6,7 @@
 
 #include "calib/decode/detect.h"
 #include "calib/field/field.h"
+#include "image/image_file.h"
 #include "tools/rigcal/command.h"
 
 namespace rigcal::cli {
@@ -44,16 +45,12 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
   }
   Detections all;
   for (const std::string& path : images) {
-    cv::Mat image;
-    try {
-      image = cv::imread(path, cv::IMREAD_UNCHANGED);
-    } catch (const cv::Exception&) {
-      image.release();
-    }
-    if (image.empty()) {
-      io.err << path << ": cannot read image (missing, not an image, or corrupt)\n";
+    const Expected<cv::Mat> read = ReadGreyImage(path);
+    if (!read.ok()) {
+      io.err << read.error() << '\n';
       return kExitFailed;
     }
+    const cv::Mat& image = *read;
     auto detections = DetectMarkers(image, *field, options);
     if (!detections.ok()) {
       io.err << path << ": " << detections.error() << '\n';

@@ -116,10 +116,10 @@ std::shared_future<Expected<SimulatedRigGenerator::PoseImages>> SimulatedRigGene
                  return;
                }
                const cv::Mat& m = *image;
-               auto jpeg = capture::EncodeGreyJpeg({m.ptr<uint8_t>(0), m.total()},
+               auto jpeg = EncodeGreyJpeg({m.ptr<uint8_t>(0), m.total()},
                                                    static_cast<uint32_t>(m.cols),
                                                    static_cast<uint32_t>(m.rows), quality,
-                                                   capture::JpegLayout::kYcbcr422);
+                                                   JpegLayout::kYcbcr422);
                if (!jpeg.ok()) {
                  errors[c] = jpeg.error();
                  return;
