@@ -11,20 +11,6 @@
 namespace rigcal {
 namespace {
 
-CameraInterior Webcam(double f) {
-  CameraInterior c;
-  c[kX0] = 0.02;
-  c[kY0] = -0.015;
-  c[kF] = f;
-  c[kK1] = -0.012;
-  c[kK2] = 4e-4;
-  c[kP1] = 1e-4;
-  c[kP2] = -8e-5;
-  c[kB1] = 2e-4;
-  c[kB2] = -1e-4;
-  return c;
-}
-
 struct TinyRig {
   CalibrationData data;
   std::vector<CameraInterior> interiors;
@@ -35,7 +21,7 @@ TinyRig MakeTinyRig(double noise_px, unsigned seed) {
   TinyRig rig;
   const ImageGeometry g{1920, 1080, 0.0025};
   rig.data.cameras = {g, g};
-  rig.interiors = {Webcam(4.1), Webcam(4.25)};
+  rig.interiors = {testing::WebcamInterior(4.1), testing::WebcamInterior(4.25)};
   rig.interiors[1][kX0] = -0.01;
   Rigid3d rel;
   rel.rotation = RotationFromPhiOmegaKappa(0.35, 0.02, -0.01);

@@ -11,22 +11,10 @@
 #include <cmath>
 #include <memory>
 
+#include "tests/calib/adjust/fixture.h"
+
 namespace rigcal {
 namespace {
-
-CameraInterior Interior() {
-  CameraInterior c{};
-  c[kX0] = 0.01;
-  c[kY0] = -0.02;
-  c[kF] = 4.2;
-  c[kK1] = -4e-3;
-  c[kK2] = 1.5e-4;
-  c[kP1] = 3e-5;
-  c[kP2] = -2e-5;
-  c[kB1] = 1e-4;
-  c[kB2] = -5e-5;
-  return c;
-}
 
 Rigid3d Pose(double phi, double omega, double kappa, const Eigen::Vector3d& t) {
   Rigid3d r;
@@ -45,7 +33,7 @@ TEST(Cost, PointInPoseFrameIsCamFromWorldOfTheRigidTransform) {
 }
 
 TEST(Cost, SlaveResidualFollowsEquation3) {
-  const CameraInterior interior = Interior();
+  const CameraInterior interior = testing::WebcamInterior(4.2);
   const Rigid3d world_from_master = Pose(0.1, 0.05, -0.3, {0.0, 0.0, 1300.0});
   const Rigid3d master_from_slave = Pose(0.785, 0.01, 0.02, {80.0, 3.0, -40.0});
   const Rigid3d world_from_slave = WorldFromSlave(world_from_master, master_from_slave);
@@ -86,7 +74,7 @@ TEST(Cost, SlaveResidualFollowsEquation3) {
 }
 
 TEST(Cost, PointBehindTheCameraFailsTheResidual) {
-  const CameraInterior interior = Interior();
+  const CameraInterior interior = testing::WebcamInterior(4.2);
   std::array<double, kPoseSize> pose{};
   const Eigen::Vector3d behind(0.0, 0.0, 100.0);  // the camera looks along -z
   double r[2];

@@ -26,6 +26,22 @@ inline std::vector<Eigen::Vector3d> BoxPoints() {
   return points;
 }
 
+// A webcam's interior orientation with every distortion term non-zero
+// (camera_model.h order and units).
+inline CameraInterior WebcamInterior(double f_mm) {
+  CameraInterior c{};
+  c[kX0] = 0.02;
+  c[kY0] = -0.015;
+  c[kF] = f_mm;
+  c[kK1] = -0.012;
+  c[kK2] = 4e-4;
+  c[kP1] = 1e-4;
+  c[kP2] = -8e-5;
+  c[kB1] = 2e-4;
+  c[kB2] = -1e-4;
+  return c;
+}
+
 // A camera at `centre` looking at `target` with y roughly up (+Y).
 inline Rigid3d LookAt(const Eigen::Vector3d& centre, const Eigen::Vector3d& target) {
   const Eigen::Vector3d back = (centre - target).normalized();  // camera +z
