@@ -6,12 +6,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "calib/result/result.h"
 #include "tests/calib/adjust/sim_data.h"
 #include "tests/calib/adjust/sim_session.h"
 #include "tools/rigcal/command.h"
+#include "util/atomic_file.h"
 
 namespace rigcal {
 namespace {
@@ -164,6 +166,51 @@ TEST_F(CalibrateCommand, UsageErrors) {
   EXPECT_EQ(Run({"--target", "chessboard:9:25", "--epochs", "x", "--out", "y"}), 2);
   EXPECT_NE(err_.str().find("chessboard:COLSxROWS:SQUARE_MM"), std::string::npos);
   EXPECT_EQ(Run({"--field", "f", "--target", "chessboard:9x6:25", "--epochs", "x", "--out", "y"}), 2);
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// Issue 5, item 9: rendered images decoded on the fly by `rigcal calibrate`
+// (the decoder of `rigcal decode`) give σ0 ≤ 0.10 px, and the interior agrees
+// with the simulator's truth. Three cameras of the ring at 960x540 (the
+// default field of view) keep the rendering to a few seconds.
+TEST(CalibrateRendered, DecodedOnTheFlySigma0IsAtMostATenthOfAPixel) {
+  const fs::path dir = fs::path(RIGCAL_BINARY_DIR) / "test_tmp" / "CalibrateRendered";
+  fs::remove_all(dir);
+  std::ostringstream out, err;
+  ASSERT_EQ(cli::RunRigcal({"simulate", "--out", dir.string(), "--cameras", "3", "--batches", "1",
+                            "--min-stations", "3", "--max-stations", "3", "--headings", "2", "--width",
+                            "960", "--height", "540", "--pixel-size-mm", "0.005", "--threads", "2",
+                            "--seed", "3"},
+                           {out, err}),
+            0)
+      << err.str();
+  const fs::path result_path = dir / "result.json";
+  ASSERT_EQ(cli::RunRigcal({"calibrate", "--field", (dir / "field.csv").string(), "--epochs",
+                            (dir / "s1").string(), "--threads", "2", "--out", result_path.string()},
+                           {out, err}),
+            0)
+      << err.str();
+  const auto result = ReadCalibrationResult(result_path);
+  ASSERT_TRUE(result.ok()) << result.error();
+  ASSERT_EQ(result->cameras.size(), 3u);
+  std::printf("rendered and decoded: sigma0 %.4f px, n %d\n", result->adjustment.sigma0_px,
+              result->adjustment.observations);
+  EXPECT_LE(result->adjustment.sigma0_px, 0.10);
+  EXPECT_GT(result->adjustment.observations, 600);
+
+  const auto truth_text = ReadFile(dir / "truth.json");
+  ASSERT_TRUE(truth_text.ok()) << truth_text.error();
+  const auto truth = nlohmann::json::parse(*truth_text);
+  for (const ResultCamera& c : result->cameras) {
+    const double f_true = truth["cameras"][static_cast<size_t>(c.index)]["interior"]["f"].get<double>();
+    EXPECT_NEAR(c.interior[kF], f_true, 1e-3 * f_true) << "camera " << c.index;
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace
