@@ -22,8 +22,9 @@ struct SurveyedScene {
   CalibrationData data;
 };
 
+// Sanitizer builds run the adjustments some 30 times slower: fewer stations.
 SurveyedScene MakeSurveyedScene(uint64_t seed) {
-  sim::SceneOptions options = testing::SmallSceneOptions(seed);
+  sim::SceneOptions options = testing::SmallSceneOptions(seed, 1, testing::kSanitizedBuild ? 2 : 3);
   options.field.survey_sigma_mm = kSurveySigmaMm;
   auto scene = sim::MakeSyntheticScene(options);
   if (!scene.ok()) throw std::runtime_error(scene.error());
