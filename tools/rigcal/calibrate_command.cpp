@@ -76,7 +76,7 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   std::vector<std::string> sessions, fixes;
   int master = 0, check_points = 0, threads = 2;
   double pixel_size = 0.0;
-  bool no_variance = false, no_robust = false, no_batches = false;
+  bool no_variance = false, no_robust = false, no_batches = false, fixed_control = false;
   auto* field_opt = app.add_option("--field", field_path, "surveyed field file (field.csv)");
   auto* target_opt = app.add_option("--target", target, "planar board: chessboard:COLSxROWS:SQUARE_MM");
   field_opt->excludes(target_opt);
@@ -90,6 +90,9 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--check-mode", check_mode, "all: intersect from every image; pairs: stereo pairs of one camera")
       ->check(CLI::IsMember({"all", "pairs"}));
   app.add_option("--fix", fixes, "hold interior parameters fixed: b1,b2 (all cameras) or 3:k2 (camera 3)");
+  app.add_flag("--fixed-control", fixed_control,
+               "hold every control point at its surveyed coordinates, even where field.csv gives sigma_mm "
+               "(by default those are weighted observations, adjusted with the rest)");
   app.add_flag("--no-variance-components", no_variance, "one common weight instead of one per camera");
   app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
   app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
@@ -124,6 +127,9 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
       return kExitFailed;
     }
     control = ControlPointsFromField(*field);
+    if (fixed_control) {
+      for (auto& entry : control) entry.second.sigma_mm.reset();
+    }
     if (control.empty()) {
       io.err << field_path << ": no common marker with surveyed coordinates\n";
       return kExitFailed;

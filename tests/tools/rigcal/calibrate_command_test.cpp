@@ -203,6 +203,20 @@ TEST(CalibrateRendered, DecodedOnTheFlySigma0IsAtMostATenthOfAPixel) {
   EXPECT_LE(result->adjustment.sigma0_px, 0.10);
   EXPECT_GT(result->adjustment.observations, 600);
 
+  // field.csv carries the survey's sigma_mm: weighted control points, unless
+  // --fixed-control holds them.
+  EXPECT_NE(out.str().find("Weighted control points: "), std::string::npos);
+  std::ostringstream fixed_out;
+  ASSERT_EQ(cli::RunRigcal({"calibrate", "--field", (dir / "field.csv").string(), "--epochs",
+                            (dir / "s1").string(), "--fixed-control", "--out", (dir / "fixed.json").string()},
+                           {fixed_out, err}),
+            0)
+      << err.str();
+  EXPECT_EQ(fixed_out.str().find("Weighted control points: "), std::string::npos);
+  const auto fixed = ReadCalibrationResult(dir / "fixed.json");
+  ASSERT_TRUE(fixed.ok()) << fixed.error();
+  EXPECT_LT(fixed->adjustment.unknowns, result->adjustment.unknowns);
+
   const auto truth_text = ReadFile(dir / "truth.json");
   ASSERT_TRUE(truth_text.ok()) << truth_text.error();
   const auto truth = nlohmann::json::parse(*truth_text);
