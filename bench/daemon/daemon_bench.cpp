@@ -20,9 +20,9 @@
 
 #include <atomic>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <thread>
 #include <vector>
-#include <nlohmann/json.hpp>
 
 #include "tools/daemon/rig_daemon.h"
 #include "tools/virtual_rig/virtual_rig.h"
@@ -43,7 +43,8 @@ void CaptureWhileDecoding(benchmark::State& state) {
     state.SkipWithError("virtual rig failed");
     return;
   }
-  const fs::path dir = fs::temp_directory_path() / ("rigcal_bench_daemon_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("rigcal_bench_daemon_" + std::to_string(::getpid()));
   double frames = 0, drops = 0, epochs = 0, skipped = 0;
   std::atomic<bool> loaded{true};
   std::vector<std::thread> load;

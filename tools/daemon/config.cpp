@@ -66,8 +66,9 @@ class ConfigParser {
           if (ec != std::errc() || p != n.data() + n.size()) index = -1;
         }
         if (index < 0 || index > 255) {
-          return Fail(line,
-                      fmt::format("unknown section [{}] (expected [daemon], [camera N] or [virtual])", name));
+          return Fail(
+              line, fmt::format("unknown section [{}] (expected [daemon], [camera N] or [virtual])",
+                                name));
         }
         if (camera_line.count(index)) {
           return Fail(line, fmt::format("[camera {}] repeats the section of line {}", index,

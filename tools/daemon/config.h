@@ -87,9 +87,9 @@ struct DaemonConfig {
   // while this many are in flight is skipped (and counted), never queued.
   int max_pending_epochs = 2;
   int master = 0;
-  double pixel_size_mm = 0.0;         // 0 = unknown (image-plane units are pixels)
-  double sync_tolerance_ms = 0.0;     // 0 = half a frame period
-  std::vector<CameraConfig> cameras;  // sorted by index, indices 0..m-1
+  double pixel_size_mm = 0.0;                   // 0 = unknown (image-plane units are pixels)
+  double sync_tolerance_ms = 0.0;               // 0 = half a frame period
+  std::vector<CameraConfig> cameras;            // sorted by index, indices 0..m-1
   std::optional<VirtualRigConfig> virtual_rig;  // [virtual]: cameras is empty
 };
 

@@ -69,8 +69,8 @@ struct EpochPipeline::InFlight {
   uint64_t sequence = 0;
   capture::Epoch epoch;
   EpochContext context;
-  std::vector<std::string> errors;     // by frame; empty: decoded
-  std::vector<DecodedFrame> decoded;   // by frame
+  std::vector<std::string> errors;    // by frame; empty: decoded
+  std::vector<DecodedFrame> decoded;  // by frame
   size_t frames_left = 0;
   std::promise<EpochOutcome> outcome;
 };
@@ -231,7 +231,8 @@ EpochOutcome EpochPipeline::Record(InFlight& e) {
                     {"markers", static_cast<int>(d.detections.markers.size())},
                     {"coded", coded},
                     {"detections", DetectionsJson(d.detections)}};
-      if (cam < context.cameras.size()) extra["controls"] = ControlsJson(ToCameraControls(context.cameras[cam]));
+      if (cam < context.cameras.size())
+        extra["controls"] = ControlsJson(ToCameraControls(context.cameras[cam]));
       extra_cameras.push_back(extra);
     }
     if (files.empty()) {

@@ -78,8 +78,8 @@ struct FrameOutcome {
 struct EpochOutcome {
   uint64_t sequence = 0;  // capture order, from 0
   std::string trigger;
-  std::string id;     // the stored epoch's id; empty when it was not stored
-  std::string error;  // why it was not stored
+  std::string id;                    // the stored epoch's id; empty when it was not stored
+  std::string error;                 // why it was not stored
   std::vector<FrameOutcome> frames;  // the cameras that delivered a frame, by camera index
   int cameras_stored = 0;
   bool stored() const { return !id.empty(); }

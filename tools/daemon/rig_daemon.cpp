@@ -511,7 +511,8 @@ std::string RigDaemon::HandleCommand(const std::string& command) {
     return json{{"ok", true}, {"state", "running"}}.dump();
   }
   if (command == "reload") return RunOnLoop([this] { return Reload(); });
-  return ErrorReply(fmt::format("unknown command '{}' (status, trigger, calibrate, reload)", command));
+  return ErrorReply(
+      fmt::format("unknown command '{}' (status, trigger, calibrate, reload)", command));
 }
 
 }  // namespace rigcal::daemon

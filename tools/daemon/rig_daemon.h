@@ -28,8 +28,8 @@
 
 #include <atomic>
 #include <condition_variable>
-#include <filesystem>
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <future>
 #include <memory>

@@ -106,9 +106,10 @@ int RunTriggerCommand(const std::vector<std::string>& args, Io io) {
 }
 
 int RunDaemonCalibrateCommand(const std::vector<std::string>& args, Io io) {
-  CLI::App app("Asks a running rigcald to calibrate (method B) over its stored epochs, in the "
-               "background; `rigcal status` shows when the result is written.",
-               "calibrate --daemon");
+  CLI::App app(
+      "Asks a running rigcald to calibrate (method B) over its stored epochs, in the "
+      "background; `rigcal status` shows when the result is written.",
+      "calibrate --daemon");
   std::string socket = kDefaultSocket;
   bool daemon_flag = false;
   app.add_flag("--daemon", daemon_flag, "talk to rigcald")->required();

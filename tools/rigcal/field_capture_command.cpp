@@ -33,11 +33,12 @@ std::string ProgressBar(int done, int target, int width = 30) {
 std::string LiveLines(const nlohmann::json& status, int target) {
   std::string out;
   for (const auto& cam : status["cameras"]) {
-    out += fmt::format("  cam{:<2} {:<9} {:5.1f} fps  drops {:<4} markers {:<4} coded {:<3} "
-                       "coverage {:3.0f}%\n",
-                       cam.value("index", 0), cam.value("state", "?"), cam.value("fps", 0.0),
-                       cam.value("drops", 0), cam.value("markers", 0), cam.value("coded", 0),
-                       100.0 * cam.value("coverage", 0.0));
+    out += fmt::format(
+        "  cam{:<2} {:<9} {:5.1f} fps  drops {:<4} markers {:<4} coded {:<3} "
+        "coverage {:3.0f}%\n",
+        cam.value("index", 0), cam.value("state", "?"), cam.value("fps", 0.0),
+        cam.value("drops", 0), cam.value("markers", 0), cam.value("coded", 0),
+        100.0 * cam.value("coverage", 0.0));
   }
   out += "  " + ProgressBar(status.value("epochs", 0), target) + "\n";
   return out;
@@ -67,7 +68,8 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--height", virtual_height, "image height of the virtual rig (px)")
       ->capture_default_str()
       ->check(CLI::Range(64, 8192));
-  app.add_option("--epochs", epochs, "stop after this many epochs")->capture_default_str()
+  app.add_option("--epochs", epochs, "stop after this many epochs")
+      ->capture_default_str()
       ->check(CLI::Range(1, 100000));
   app.add_option("--out", out_dir, "where sessions go (default: the config's output)");
   app.add_option("--trigger", trigger, "manual (Enter key), interval or still")

@@ -206,7 +206,8 @@ TEST_F(EpochPipelineTest, ADecoderThatThrowsLeavesThatFrameOutAndNothingEscapes)
 }
 
 TEST_F(EpochPipelineTest, AnEpochWithoutFramesIsRefused) {
-  auto pipeline = MakePipeline([](const capture::EpochFrame& f, const Field&) { return PlainLuma(f); });
+  auto pipeline =
+      MakePipeline([](const capture::EpochFrame& f, const Field&) { return PlainLuma(f); });
   const auto refused = pipeline->Submit(capture::Epoch{}, Context());
   ASSERT_FALSE(refused.ok());
   EXPECT_EQ(refused.error_code(), EINVAL);

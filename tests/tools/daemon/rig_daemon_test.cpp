@@ -95,9 +95,9 @@ class RigDaemonTest : public ::testing::Test {
     config_.max_pending_epochs = setup.max_pending_epochs;
     EXPECT_TRUE(WriteFieldFile(config_.field, rig_.field).ok());
     if (setup.onboard_calibrator) setup.calibrator = MakeOnBoardCalibrator(config_);
-    auto daemon = std::make_unique<RigDaemon>(config_, rig_.field,
-                                              virtual_rig::MakeVirtualGrabber(rig_),
-                                              setup.calibrator, fs::path(), setup.decoder);
+    auto daemon =
+        std::make_unique<RigDaemon>(config_, rig_.field, virtual_rig::MakeVirtualGrabber(rig_),
+                                    setup.calibrator, fs::path(), setup.decoder);
     const Status st = daemon->Start();
     EXPECT_TRUE(st.ok()) << st.error();
     return daemon;
@@ -124,7 +124,7 @@ class RigDaemonTest : public ::testing::Test {
 // A decoder that waits at `gate` before decoding as the daemon does.
 FrameDecoder GatedDecoder(Gate& gate) {
   return [&gate, decode = MarkerFrameDecoder()](const capture::EpochFrame& frame,
-                                                 const Field& field) -> Expected<DecodedFrame> {
+                                                const Field& field) -> Expected<DecodedFrame> {
     if (!gate.Wait()) return MakeError("deadlock guard: the gate never opened");
     return decode(frame, field);
   };
@@ -231,12 +231,25 @@ TEST_F(RigDaemonTest, StillTriggerTakesOneEpochPerPose) {
     if (!rig_.generator->MoveToNextPose()) stop = true;
   };
   std::thread watchdog([&] {
-    for (int i = 0; i < 600 && !stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (int i = 0; i < 600 && !stop; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
     stop = true;
   });
   daemon->Run(stop);
   watchdog.join();
   EXPECT_EQ(ids, (std::vector<std::string>{"e0000", "e0001", "e0002"}));
+}
+
+// The small rig triggered every 20 ms, at most 2 epochs in flight, every
+// frame's decoding held at `gate`.
+DaemonSetup EveryFrameHeldAt(Gate& gate) {
+  DaemonSetup setup;
+  setup.rig = SmallRig();
+  setup.trigger = TriggerMode::kInterval;
+  setup.interval_s = 0.02;
+  setup.max_pending_epochs = 2;
+  setup.decoder = GatedDecoder(gate);
+  return setup;
 }
 
 TEST_F(RigDaemonTest, TheLoopKeepsServicingTheCamerasWhileAnEpochDecodes) {
@@ -253,18 +266,20 @@ TEST_F(RigDaemonTest, TheLoopKeepsServicingTheCamerasWhileAnEpochDecodes) {
   setup.rig.clock = capture::MockV4l2Io::Clock::kRealTime;
   setup.buffers = kBuffers;
   setup.decoder = [&, decode = MarkerFrameDecoder()](const capture::EpochFrame& frame,
-                                                      const Field& field) {
+                                                     const Field& field) {
     if (calls++ == 0) {
       RigDaemon* daemon = daemon_seen.load();
       std::vector<uint64_t> start;
       for (const capture::CameraStats& s : daemon->camera_stats()) start.push_back(s.frames);
-      kept_servicing = WaitFor([&] {
-        const auto now = daemon->camera_stats();
-        for (size_t c = 0; c < start.size(); ++c) {
-          if (now[c].frames < start[c] + kMoreFrames) return false;
-        }
-        return true;
-      }, std::chrono::seconds(30));
+      kept_servicing = WaitFor(
+          [&] {
+            const auto now = daemon->camera_stats();
+            for (size_t c = 0; c < start.size(); ++c) {
+              if (now[c].frames < start[c] + kMoreFrames) return false;
+            }
+            return true;
+          },
+          std::chrono::seconds(30));
     }
     return decode(frame, field);
   };
@@ -290,21 +305,14 @@ TEST_F(RigDaemonTest, TheLoopKeepsServicingTheCamerasWhileAnEpochDecodes) {
 
 TEST_F(RigDaemonTest, IntervalTriggersBeyondTheBoundAreSkippedCountedAndNothingIsLost) {
   Gate gate;
-  DaemonSetup setup;
-  setup.rig = SmallRig();
-  setup.trigger = TriggerMode::kInterval;
-  setup.interval_s = 0.02;
-  setup.max_pending_epochs = 2;
-  setup.decoder = GatedDecoder(gate);
-  auto daemon = MakeDaemon(setup);
   std::vector<std::string> ids;
+  auto daemon = MakeDaemon(EveryFrameHeldAt(gate));
   daemon->on_epoch = [&](const std::string& id) { ids.push_back(id); };
   std::atomic<bool> stop{false};
   std::thread loop([&] { daemon->Run(stop); });
   // While both epochs in flight are held, further triggers are skipped.
-  const bool skipping = WaitFor([&] {
-    return json::parse(daemon->StatusJson())["epochs_skipped_busy"].get<int>() >= 3;
-  });
+  const bool skipping = WaitFor(
+      [&] { return json::parse(daemon->StatusJson())["epochs_skipped_busy"].get<int>() >= 3; });
   const json busy = json::parse(daemon->StatusJson());
   gate.Open();
   const bool storing = WaitFor([&] { return daemon->store()->stored() >= 4; });
@@ -333,20 +341,14 @@ TEST_F(RigDaemonTest, IntervalTriggersBeyondTheBoundAreSkippedCountedAndNothingI
 
 TEST_F(RigDaemonTest, StoppingWhileEpochsDecodeFinishesThemWhole) {
   Gate gate;
-  DaemonSetup setup;
-  setup.rig = SmallRig();
-  setup.trigger = TriggerMode::kInterval;
-  setup.interval_s = 0.02;
-  setup.decoder = GatedDecoder(gate);
-  auto daemon = MakeDaemon(setup);
   std::vector<std::string> ids;
+  auto daemon = MakeDaemon(EveryFrameHeldAt(gate));
   daemon->on_epoch = [&](const std::string& id) { ids.push_back(id); };
   std::atomic<bool> stop{false};
   int returned = -1;
   std::thread loop([&] { returned = daemon->Run(stop); });
-  const bool held = WaitFor([&] {
-    return json::parse(daemon->StatusJson())["epochs_in_flight"].get<int>() == 2;
-  });
+  const bool held = WaitFor(
+      [&] { return json::parse(daemon->StatusJson())["epochs_in_flight"].get<int>() == 2; });
   stop = true;  // SIGTERM
   const bool stopping = WaitFor([&] { return daemon->status().state == "stopping"; });
   EXPECT_EQ(daemon->store()->stored(), 0);

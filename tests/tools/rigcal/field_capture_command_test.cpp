@@ -90,8 +90,8 @@ TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerC
 }
 
 TEST_F(FieldCaptureCommand, RigSizeOptionsAreForTheVirtualRigOnly) {
-  const CliRun r = Rigcal({"capture", "--config", (dir_ / "rigcald.conf").string(), "--cameras",
-                           "3"});
+  const CliRun r =
+      Rigcal({"capture", "--config", (dir_ / "rigcald.conf").string(), "--cameras", "3"});
   EXPECT_EQ(r.status, kExitUsage);
   EXPECT_NE(r.err.find("--cameras, --width and --height are for --virtual"), std::string::npos)
       << r.err;

@@ -2,7 +2,9 @@
 # kill -9 of rigcald during epoch writes, 20 times over: only whole epochs are
 # ever visible, every restart opens a new session, nothing is overwritten.
 # rigcald runs on the virtual rig with an interval trigger of 50 ms, so it is
-# always in the middle of writing one.
+# always in the middle of writing one. Few poses: the rig stays at its last
+# one and epochs go on, and each start (20 of them, slow under the
+# sanitizers) generates less of a scene.
 set -euo pipefail
 rigcald="$1"
 work=$(mktemp -d); trap 'kill -9 $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
@@ -18,7 +20,7 @@ interval_s = 0.05
 cameras = 3
 width = 640
 height = 360
-poses = 400
+poses = 4
 CONF
 
 check() {
