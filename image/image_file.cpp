@@ -32,9 +32,10 @@ Status CheckPng(std::span<const uint8_t> bytes) {
     const uint32_t length = BigEndian32(bytes.data() + at);
     const uint8_t* type = bytes.data() + at + 4;
     if (length > bytes.size() - at - 12) {
-      return MakeError("PNG cut short: chunk " + std::string(reinterpret_cast<const char*>(type), 4) +
-                       " at byte " + std::to_string(at) + " needs " + std::to_string(length) +
-                       " bytes, " + std::to_string(bytes.size() - at - 12) + " remain");
+      return MakeError("PNG cut short: chunk " +
+                       std::string(reinterpret_cast<const char*>(type), 4) + " at byte " +
+                       std::to_string(at) + " needs " + std::to_string(length) + " bytes, " +
+                       std::to_string(bytes.size() - at - 12) + " remain");
     }
     const uint32_t stored = BigEndian32(type + 4 + length);
     const uint32_t computed = static_cast<uint32_t>(crc32(crc32(0L, Z_NULL, 0), type, 4 + length));
@@ -63,7 +64,8 @@ Status CheckPgm(std::span<const uint8_t> bytes) {
       }
     }
     if (at >= bytes.size() || !std::isdigit(bytes[at])) return MakeError("PGM header is malformed");
-    while (at < bytes.size() && std::isdigit(bytes[at]) && v < 1000000) v = 10 * v + (bytes[at++] - '0');
+    while (at < bytes.size() && std::isdigit(bytes[at]) && v < 1000000)
+      v = 10 * v + (bytes[at++] - '0');
   }
   if (values[0] <= 0 || values[1] <= 0 || values[2] <= 0 || values[2] > 65535) {
     return MakeError("PGM header is malformed");
@@ -109,7 +111,8 @@ Expected<cv::Mat> DecodeGreyImage(std::span<const uint8_t> bytes, const std::str
     decoded = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
     if (decoded.empty()) return fail("the decoder rejected it");
     if (decoded.depth() != CV_8U) {
-      return fail(std::to_string(8 * decoded.elemSize1()) + "-bit samples; only 8-bit images are supported");
+      return fail(std::to_string(8 * decoded.elemSize1()) +
+                  "-bit samples; only 8-bit images are supported");
     }
     if (decoded.channels() == 3) cv::cvtColor(decoded, decoded, cv::COLOR_BGR2GRAY);
     if (decoded.channels() == 4) cv::cvtColor(decoded, decoded, cv::COLOR_BGRA2GRAY);
@@ -123,7 +126,8 @@ Expected<cv::Mat> DecodeGreyImage(std::span<const uint8_t> bytes, const std::str
 Expected<cv::Mat> ReadGreyImage(const std::filesystem::path& path) {
   const Expected<std::string> bytes = ReadFile(path);
   if (!bytes.ok()) return MakeError(bytes.error());
-  return DecodeGreyImage({reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size()}, path.string());
+  return DecodeGreyImage({reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size()},
+                         path.string());
 }
 
 }  // namespace rigcal

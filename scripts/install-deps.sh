@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git clang-format
   libopencv-dev libopencv-contrib-dev
   libeigen3-dev libceres-dev
   libturbojpeg0-dev zlib1g-dev

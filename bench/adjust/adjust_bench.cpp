@@ -127,12 +127,13 @@ void BM_OpenCvCalibrateCamera(benchmark::State& state) {
     for (int cam = 0; cam < m; ++cam) {
       const ImageGeometry& g = d.data.cameras[static_cast<size_t>(cam)];
       const double f_px = start->interiors[static_cast<size_t>(cam)][kF] / g.pixel_size_mm;
-      cv::Mat k = (cv::Mat_<double>(3, 3) << f_px, 0, 0.5 * (g.width - 1), 0, f_px, 0.5 * (g.height - 1), 0, 0, 1);
+      cv::Mat k = (cv::Mat_<double>(3, 3) << f_px, 0, 0.5 * (g.width - 1), 0, f_px,
+                   0.5 * (g.height - 1), 0, 0, 1);
       cv::Mat dist = cv::Mat::zeros(5, 1, CV_64F);
       std::vector<cv::Mat> rvecs, tvecs;
-      const double rms = cv::calibrateCamera(object[static_cast<size_t>(cam)], image[static_cast<size_t>(cam)],
-                                             cv::Size(g.width, g.height), k, dist, rvecs, tvecs,
-                                             cv::CALIB_USE_INTRINSIC_GUESS);
+      const double rms = cv::calibrateCamera(
+          object[static_cast<size_t>(cam)], image[static_cast<size_t>(cam)],
+          cv::Size(g.width, g.height), k, dist, rvecs, tvecs, cv::CALIB_USE_INTRINSIC_GUESS);
       rms_sum += rms;
       converged += rms < 1.0;
     }
@@ -141,7 +142,12 @@ void BM_OpenCvCalibrateCamera(benchmark::State& state) {
   state.counters["rms_px"] = rms_sum / m;
   state.counters["converged"] = converged;
 }
-BENCHMARK(BM_OpenCvCalibrateCamera)->Arg(10)->Arg(40)->Arg(200)->ArgName("epochs")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OpenCvCalibrateCamera)
+    ->Arg(10)
+    ->Arg(40)
+    ->Arg(200)
+    ->ArgName("epochs")
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace rigcal

@@ -29,9 +29,9 @@ struct OurFrame {
     std::vector<std::array<int, 3>> coded;
     for (int k = 0; k < 8; ++k) coded.push_back({(k * 5 + 1) % kCols, k, k * 7});
     field = rigcal::testing::GridField(&s, kCols, kRows, coded);
-    s.image_from_plane = rigcal::testing::LookAtPlane(1500, s.width, s.height,
-                                                      {0.5 * 40 * (kCols - 1), 0.5 * 40 * (kRows - 1)},
-                                                      470, 6.0, 10.0, 3.0);
+    s.image_from_plane = rigcal::testing::LookAtPlane(
+        1500, s.width, s.height, {0.5 * 40 * (kCols - 1), 0.5 * 40 * (kRows - 1)}, 470, 6.0, 10.0,
+        3.0);
     image = rigcal::testing::Render(s);
   }
 };

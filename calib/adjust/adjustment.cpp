@@ -125,7 +125,8 @@ Status Adjuster::Setup() {
         x_.points.emplace(p.code, cp->position);
       }
     }
-    if (rig() && epoch_used_[e]) PoseFromRigid(*start_.world_from_master[e], x_.master_poses[e].data());
+    if (rig() && epoch_used_[e])
+      PoseFromRigid(*start_.world_from_master[e], x_.master_poses[e].data());
   }
   for (int i = 0; i < m_; ++i) {
     if (images_[static_cast<size_t>(i)] == 0) {
@@ -175,17 +176,17 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
       }
       if (!point_added[o.code]) {
         point_added[o.code] = true;
-        problem->AddResidualBlock(ControlPointPrior::Create(cp->position, *cp->sigma_mm / sigma_ref_),
-                                  nullptr, point);
+        problem->AddResidualBlock(
+            ControlPointPrior::Create(cp->position, *cp->sigma_mm / sigma_ref_), nullptr, point);
         equations_ += 3;
         ++weighted_points;
       }
     } else if (slave) {
-      problem->AddResidualBlock(FixedPointSlaveCost::Create(o.mm, scale, cp->position), loss, interior,
-                                PoseOf(o), x_.relative[cam].data());
+      problem->AddResidualBlock(FixedPointSlaveCost::Create(o.mm, scale, cp->position), loss,
+                                interior, PoseOf(o), x_.relative[cam].data());
     } else {
-      problem->AddResidualBlock(FixedPointShotCost::Create(o.mm, scale, cp->position), loss, interior,
-                                PoseOf(o));
+      problem->AddResidualBlock(FixedPointShotCost::Create(o.mm, scale, cp->position), loss,
+                                interior, PoseOf(o));
     }
     equations_ += 2;
   }
@@ -242,7 +243,8 @@ void Adjuster::ComputeResiduals() {
 // (the exact redundancy numbers need the full Q_vv). Returns true when the
 // weights have settled.
 bool Adjuster::Reweight(const std::vector<double>& sigma_before) {
-  const double share = equations_ > 0 ? std::max(redundancy_, 1) / static_cast<double>(equations_) : 1.0;
+  const double share =
+      equations_ > 0 ? std::max(redundancy_, 1) / static_cast<double>(equations_) : 1.0;
   std::vector<double> sum(static_cast<size_t>(m_), 0.0), count(static_cast<size_t>(m_), 0.0);
   for (const Observation& o : obs_) {
     if (o.robust_weight <= 0.0) continue;
@@ -274,7 +276,8 @@ bool Adjuster::Reweight(const std::vector<double>& sigma_before) {
       } else if (t > options_.downweight_above) {
         w = options_.downweight_above / t;
       }
-      if ((w == 0.0) != (o.robust_weight == 0.0) || std::abs(w - o.robust_weight) > 0.05) changed = true;
+      if ((w == 0.0) != (o.robust_weight == 0.0) || std::abs(w - o.robust_weight) > 0.05)
+        changed = true;
       o.robust_weight = w;
     }
   }
@@ -295,7 +298,8 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
   result->world_from_cam.assign(ne, std::vector<std::optional<Rigid3d>>(static_cast<size_t>(m_)));
   result->world_from_master.assign(ne, std::nullopt);
   for (size_t e = 0; e < ne; ++e) {
-    if (rig() && epoch_used_[e]) result->world_from_master[e] = RigidFromPose(x_.master_poses[e].data());
+    if (rig() && epoch_used_[e])
+      result->world_from_master[e] = RigidFromPose(x_.master_poses[e].data());
     for (int i = 0; i < m_; ++i) {
       const auto cam = static_cast<size_t>(i);
       if (!shot_used_[e][cam]) continue;
@@ -365,7 +369,8 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
     if (o.robust_weight < 1.0) ++c.downweighted;
     ++c.observations;
     Eigen::Vector2d pixel;
-    const auto& wfc = result->world_from_cam[static_cast<size_t>(o.epoch)][static_cast<size_t>(o.camera)];
+    const auto& wfc =
+        result->world_from_cam[static_cast<size_t>(o.epoch)][static_cast<size_t>(o.camera)];
     if (ProjectToPixel(c.interior, data_.cameras[static_cast<size_t>(o.camera)], *wfc,
                        x_.points.at(o.code), &pixel)) {
       sum[static_cast<size_t>(o.camera)] += (pixel - o.pixel).cwiseAbs2();
@@ -423,9 +428,11 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
       const auto nf = static_cast<Eigen::Index>(free.size());
       Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> qt(nf, nf);
       covariance.GetCovarianceBlockInTangentSpace(interior, interior, qt.data());
-      Eigen::Matrix<double, 9, 9, Eigen::RowMajor> q = Eigen::Matrix<double, 9, 9, Eigen::RowMajor>::Zero();
+      Eigen::Matrix<double, 9, 9, Eigen::RowMajor> q =
+          Eigen::Matrix<double, 9, 9, Eigen::RowMajor>::Zero();
       for (Eigen::Index a = 0; a < nf; ++a) {
-        for (Eigen::Index b = 0; b < nf; ++b) q(free[static_cast<size_t>(a)], free[static_cast<size_t>(b)]) = qt(a, b);
+        for (Eigen::Index b = 0; b < nf; ++b)
+          q(free[static_cast<size_t>(a)], free[static_cast<size_t>(b)]) = qt(a, b);
       }
       for (int k = 0; k < kNumInteriorParams; ++k) {
         c.interior_sigma[static_cast<size_t>(k)] = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
@@ -487,7 +494,8 @@ Expected<AdjustmentResult> Adjuster::Run() {
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     bool weighted_points = false;
     for (const auto& [code, point] : x_.points) {
-      if (problem->HasParameterBlock(point.data()) && !problem->IsParameterBlockConstant(point.data())) {
+      if (problem->HasParameterBlock(point.data()) &&
+          !problem->IsParameterBlockConstant(point.data())) {
         weighted_points = true;
       }
     }
@@ -508,7 +516,8 @@ Expected<AdjustmentResult> Adjuster::Run() {
       for (int i = 0; i < m_; ++i) {
         double* interior = x_.interiors[static_cast<size_t>(i)].data();
         if (problem->HasParameterBlock(interior)) ordering->AddElementToGroup(interior, 1);
-        if (rig() && i != options_.master) ordering->AddElementToGroup(x_.relative[static_cast<size_t>(i)].data(), 1);
+        if (rig() && i != options_.master)
+          ordering->AddElementToGroup(x_.relative[static_cast<size_t>(i)].data(), 1);
       }
       solver.linear_solver_ordering = ordering;
     } else {
@@ -582,7 +591,8 @@ AdjustmentResult::Correlation AdjustmentResult::LargestInteriorCorrelation() con
 Eigen::Vector3d AdjustmentResult::ControlCorrectionRms() const {
   if (adjusted_control.empty()) return Eigen::Vector3d::Constant(kNaN);
   Eigen::Vector3d sq = Eigen::Vector3d::Zero();
-  for (const AdjustedControlPoint& a : adjusted_control) sq += (a.adjusted_mm - a.surveyed_mm).cwiseAbs2();
+  for (const AdjustedControlPoint& a : adjusted_control)
+    sq += (a.adjusted_mm - a.surveyed_mm).cwiseAbs2();
   return (sq / static_cast<double>(adjusted_control.size())).cwiseSqrt();
 }
 

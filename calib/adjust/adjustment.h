@@ -23,7 +23,7 @@
 
 namespace rigcal {
 
-enum class Method { kRig, kSingle };  // method B, method A
+enum class Method { kRig, kSingle };         // method B, method A
 std::string_view MethodName(Method method);  // "rig", "single"
 
 using InteriorMask = std::array<bool, kNumInteriorParams>;  // true = held fixed
@@ -66,13 +66,13 @@ struct CameraAdjustment {
   // σ of T_x, T_y, T_z (mm) and φ, ω, κ (deg) of the relative orientation
   // (method B; NaN for method A, which reports a spread instead).
   Eigen::Matrix<double, 6, 1> relative_sigma = Eigen::Matrix<double, 6, 1>::Zero();
-  std::optional<RelativeSpread> spread;  // method A
+  std::optional<RelativeSpread> spread;                    // method A
   double rms_x_px = 0.0, rms_y_px = 0.0, rms_xy_px = 0.0;  // back-projection
-  int observations = 0;    // image points used
-  int images = 0;          // images used
-  int downweighted = 0;    // image points with weight < 1
-  int rejected = 0;        // image points rejected as gross errors
-  double sigma_px = 1.0;   // a-posteriori σ of an image coordinate (variance component)
+  int observations = 0;                                    // image points used
+  int images = 0;                                          // images used
+  int downweighted = 0;                                    // image points with weight < 1
+  int rejected = 0;                                        // image points rejected as gross errors
+  double sigma_px = 1.0;  // a-posteriori σ of an image coordinate (variance component)
 };
 
 struct RejectedPoint {
@@ -98,10 +98,10 @@ struct AdjustmentResult {
   int master = 0;
   std::vector<CameraAdjustment> cameras;
   std::vector<std::vector<std::optional<Rigid3d>>> world_from_cam;  // [epoch][camera]
-  std::vector<std::optional<Rigid3d>> world_from_master;             // [epoch], method B
-  int observations = 0;  // n: observation equations
-  int unknowns = 0;      // h
-  int dof = 0;           // T = n - h
+  std::vector<std::optional<Rigid3d>> world_from_master;            // [epoch], method B
+  int observations = 0;                                             // n: observation equations
+  int unknowns = 0;                                                 // h
+  int dof = 0;                                                      // T = n - h
   double sigma0_px = 0.0;
   int iterations = 0;    // Ceres iterations over all solves
   int reweightings = 0;  // outer iterations

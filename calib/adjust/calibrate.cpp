@@ -52,7 +52,8 @@ Status CalibrateOptions::Validate(int num_cameras) const {
   return OkStatus();
 }
 
-Expected<BatchStability> AnalyseBatches(const CalibrationData& data, const AdjustmentOptions& options) {
+Expected<BatchStability> AnalyseBatches(const CalibrationData& data,
+                                        const AdjustmentOptions& options) {
   BatchStability stability;
   stability.batches = data.batch_names;
   const int m = data.num_cameras();
@@ -69,7 +70,8 @@ Expected<BatchStability> AnalyseBatches(const CalibrationData& data, const Adjus
       if (!result.ok()) return MakeError("batch " + data.batch_names[b] + ": " + result.error());
       std::vector<std::optional<RelativeElements>> row(static_cast<size_t>(m));
       for (const CameraAdjustment& c : result->cameras) {
-        if (c.master_from_cam) row[static_cast<size_t>(c.index)] = ElementsFromRigid(*c.master_from_cam);
+        if (c.master_from_cam)
+          row[static_cast<size_t>(c.index)] = ElementsFromRigid(*c.master_from_cam);
       }
       out.per_batch.push_back(row);
       out.sigma0_px.push_back(result->sigma0_px);
@@ -85,7 +87,8 @@ Expected<BatchStability> AnalyseBatches(const CalibrationData& data, const Adjus
   return stability;
 }
 
-Expected<CalibrationReport> Calibrate(const CalibrationData& data, const CalibrateOptions& options) {
+Expected<CalibrationReport> Calibrate(const CalibrationData& data,
+                                      const CalibrateOptions& options) {
   if (const Status s = options.Validate(data.num_cameras()); !s.ok()) return MakeError(s.error());
   CalibrationReport report;
   if (options.check_points > 0) {
@@ -96,7 +99,8 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data, const Calibra
     if (static_cast<int>(report.check_codes.size()) < options.check_points) {
       return MakeError("only " + std::to_string(report.check_codes.size()) +
                        " common markers are seen from directions 10 deg apart or more; cannot "
-                       "withhold " + std::to_string(options.check_points) + " as check points");
+                       "withhold " +
+                       std::to_string(options.check_points) + " as check points");
     }
   }
   const CalibrationData adjusted = WithoutMarkers(data, report.check_codes);
@@ -108,7 +112,8 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data, const Calibra
   report.adjustment = std::move(*result);
   for (const std::string& w : report.adjustment.warnings) report.warnings.push_back(w);
   if (!report.check_codes.empty()) {
-    report.check_points = EvaluateCheckPoints(data, report.adjustment, report.check_codes, options.check_mode);
+    report.check_points =
+        EvaluateCheckPoints(data, report.adjustment, report.check_codes, options.check_mode);
   }
   if (options.batch_stability && data.batch_names.size() > 1) {
     auto batches = AnalyseBatches(adjusted, options.adjustment);
@@ -118,14 +123,17 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data, const Calibra
   return report;
 }
 
-CalibrationResult MakeCalibrationResult(const CalibrationData& data, const CalibrationReport& report) {
+CalibrationResult MakeCalibrationResult(const CalibrationData& data,
+                                        const CalibrationReport& report) {
   using nlohmann::json;
   const AdjustmentResult& a = report.adjustment;
   CalibrationResult out;
   out.method = std::string(MethodName(a.method));
   out.master = a.master;
   auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
-  auto vec = [&](const Eigen::Vector3d& v) { return json::array({num(v(0)), num(v(1)), num(v(2))}); };
+  auto vec = [&](const Eigen::Vector3d& v) {
+    return json::array({num(v(0)), num(v(1)), num(v(2))});
+  };
   for (const CameraAdjustment& c : a.cameras) {
     ResultCamera rc;
     rc.index = c.index;
@@ -141,7 +149,8 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data, const Calib
       rc.t_mm.fill(kNaN);
       rc.phi_omega_kappa_deg.fill(kNaN);
     }
-    if (c.spread) rc.spread = ResultSpread{c.spread->epochs, c.spread->t_mm, c.spread->phi_omega_kappa_deg};
+    if (c.spread)
+      rc.spread = ResultSpread{c.spread->epochs, c.spread->t_mm, c.spread->phi_omega_kappa_deg};
     rc.rms_x_px = c.rms_x_px;
     rc.rms_y_px = c.rms_y_px;
     rc.rms_xy_px = c.rms_xy_px;
@@ -164,8 +173,9 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data, const Calib
     if (report.check_points) {
       const auto cam = static_cast<size_t>(c.index);
       const Eigen::Vector3d& r = report.check_points->camera_rms_mm[cam];
-      rc.extra["check_points"] = {{"count", report.check_points->camera_count[cam]},
-                                  {"rms_mm", {{"X", num(r(0))}, {"Y", num(r(1))}, {"Z", num(r(2))}}}};
+      rc.extra["check_points"] = {
+          {"count", report.check_points->camera_count[cam]},
+          {"rms_mm", {{"X", num(r(0))}, {"Y", num(r(1))}, {"Z", num(r(2))}}}};
     }
     out.cameras.push_back(std::move(rc));
   }
@@ -186,8 +196,10 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data, const Calib
   json rejected = json::array();
   for (const RejectedPoint& r : a.rejected) {
     rejected.push_back({{"epoch", data.epochs[static_cast<size_t>(r.epoch)].id},
-                        {"batch", data.batch_names.empty() ? std::string()
-                                  : data.batch_names[static_cast<size_t>(data.epochs[static_cast<size_t>(r.epoch)].batch)]},
+                        {"batch", data.batch_names.empty()
+                                      ? std::string()
+                                      : data.batch_names[static_cast<size_t>(
+                                            data.epochs[static_cast<size_t>(r.epoch)].batch)]},
                         {"camera", r.camera},
                         {"code", FormatExternalCode(r.code)},
                         {"residual_px", {num(r.residual_px.x()), num(r.residual_px.y())}}});
@@ -254,9 +266,9 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data, const Calib
 std::string FormatSummary(const CalibrationData& data, const CalibrationReport& report) {
   const AdjustmentResult& a = report.adjustment;
   std::ostringstream s;
-  s << "Method " << (a.method == Method::kRig ? "B (rig)" : "A (single camera)") << ", master camera "
-    << a.master << ", " << data.epochs.size() << " epochs in " << data.batch_names.size()
-    << " batch(es)\n\n";
+  s << "Method " << (a.method == Method::kRig ? "B (rig)" : "A (single camera)")
+    << ", master camera " << a.master << ", " << data.epochs.size() << " epochs in "
+    << data.batch_names.size() << " batch(es)\n\n";
   s << "Interior orientation (mm; k1 mm^-2, k2 mm^-4, p mm^-1) +- sigma\n";
   s << "cam";
   for (auto name : kInteriorParamNames) s << Pad(std::string(name), 24);
@@ -264,14 +276,16 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
   for (const CameraAdjustment& c : a.cameras) {
     s << Pad(std::to_string(c.index), 3);
     for (int k = 0; k < kNumInteriorParams; ++k) {
-      s << Pad(Fmt("%.4e", c.interior[k]) + " +- " + Fmt("%.1e", c.interior_sigma[static_cast<size_t>(k)]), 24);
+      s << Pad(Fmt("%.4e", c.interior[k]) + " +- " +
+                   Fmt("%.1e", c.interior_sigma[static_cast<size_t>(k)]),
+               24);
     }
     s << '\n';
   }
   s << "\nRelative orientation to the master: T (mm), phi omega kappa (deg), "
     << (a.method == Method::kRig ? "+- sigma" : "+- spread over epochs") << '\n';
-  s << "cam" << Pad("Tx", 20) << Pad("Ty", 20) << Pad("Tz", 20) << Pad("phi", 20) << Pad("omega", 20)
-    << Pad("kappa", 20) << '\n';
+  s << "cam" << Pad("Tx", 20) << Pad("Ty", 20) << Pad("Tz", 20) << Pad("phi", 20)
+    << Pad("omega", 20) << Pad("kappa", 20) << '\n';
   for (const CameraAdjustment& c : a.cameras) {
     s << Pad(std::to_string(c.index), 3);
     if (!c.master_from_cam) {
@@ -285,19 +299,21 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
       sd.tail<3>() = c.spread->phi_omega_kappa_deg;
     }
     for (int k = 0; k < 6; ++k) {
-      s << Pad(Fmt(k < 3 ? "%.3f" : "%.4f", e(k)) + " +- " + Fmt(k < 3 ? "%.3f" : "%.4f", sd(k)), 20);
+      s << Pad(Fmt(k < 3 ? "%.3f" : "%.4f", e(k)) + " +- " + Fmt(k < 3 ? "%.3f" : "%.4f", sd(k)),
+               20);
     }
     s << '\n';
   }
   // Tables 3 and 4 of the paper.
   s << "\nBack-projection and check points (paper Tables 3/4)\n";
-  s << "cam" << Pad("RMS x/um", 10) << Pad("RMS y/um", 10) << Pad("RMS xy/um", 10) << Pad("RMS xy/px", 10)
-    << Pad("RMS X/mm", 10) << Pad("RMS Y/mm", 10) << Pad("RMS Z/mm", 10) << Pad("sigma/px", 10)
-    << Pad("points", 8) << Pad("rejected", 9) << '\n';
+  s << "cam" << Pad("RMS x/um", 10) << Pad("RMS y/um", 10) << Pad("RMS xy/um", 10)
+    << Pad("RMS xy/px", 10) << Pad("RMS X/mm", 10) << Pad("RMS Y/mm", 10) << Pad("RMS Z/mm", 10)
+    << Pad("sigma/px", 10) << Pad("points", 8) << Pad("rejected", 9) << '\n';
   for (const CameraAdjustment& c : a.cameras) {
     const double um = 1000.0 * data.cameras[static_cast<size_t>(c.index)].pixel_size_mm;
     Eigen::Vector3d check = Eigen::Vector3d::Constant(kNaN);
-    if (report.check_points) check = report.check_points->camera_rms_mm[static_cast<size_t>(c.index)];
+    if (report.check_points)
+      check = report.check_points->camera_rms_mm[static_cast<size_t>(c.index)];
     s << Pad(std::to_string(c.index), 3) << Pad(Fmt("%.3f", c.rms_x_px * um), 10)
       << Pad(Fmt("%.3f", c.rms_y_px * um), 10) << Pad(Fmt("%.3f", c.rms_xy_px * um), 10)
       << Pad(Fmt("%.3f", c.rms_xy_px), 10) << Pad(Fmt("%.3f", check(0)), 10)
@@ -312,17 +328,19 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
   if (a.covariance_ok) {
     s << "Largest interior correlation: camera " << corr.camera << ", "
       << kInteriorParamNames[static_cast<size_t>(corr.a)] << "/"
-      << kInteriorParamNames[static_cast<size_t>(corr.b)] << " = " << Fmt("%.3f", corr.value) << '\n';
+      << kInteriorParamNames[static_cast<size_t>(corr.b)] << " = " << Fmt("%.3f", corr.value)
+      << '\n';
   }
   if (!a.adjusted_control.empty()) {
     const Eigen::Vector3d rms = a.ControlCorrectionRms();
     s << "Weighted control points: " << a.adjusted_control.size() << ", RMS correction X "
-      << Fmt("%.3f", rms(0)) << " Y " << Fmt("%.3f", rms(1)) << " Z " << Fmt("%.3f", rms(2)) << " mm\n";
+      << Fmt("%.3f", rms(0)) << " Y " << Fmt("%.3f", rms(1)) << " Z " << Fmt("%.3f", rms(2))
+      << " mm\n";
   }
   if (report.check_points) {
     const auto& cp = *report.check_points;
-    s << "Check points (" << CheckPointModeName(cp.mode) << "): " << cp.codes.size() << " withheld, "
-      << cp.count << " intersections, RMS X " << Fmt("%.3f", cp.rms_mm(0)) << " Y "
+    s << "Check points (" << CheckPointModeName(cp.mode) << "): " << cp.codes.size()
+      << " withheld, " << cp.count << " intersections, RMS X " << Fmt("%.3f", cp.rms_mm(0)) << " Y "
       << Fmt("%.3f", cp.rms_mm(1)) << " Z " << Fmt("%.3f", cp.rms_mm(2)) << " mm\n";
   }
   if (report.batches) {

@@ -54,12 +54,14 @@ struct CalibrationReport {
 Expected<CalibrationReport> Calibrate(const CalibrationData& data, const CalibrateOptions& options);
 
 // The same per-batch analysis on its own (Calibrate calls it).
-Expected<BatchStability> AnalyseBatches(const CalibrationData& data, const AdjustmentOptions& options);
+Expected<BatchStability> AnalyseBatches(const CalibrationData& data,
+                                        const AdjustmentOptions& options);
 
 // result.json of formats.md, with the extras: per camera its variance
 // component, relative σ, correlations, images, down-weighted and rejected
 // counts and check points; the rejected points; the batch analysis.
-CalibrationResult MakeCalibrationResult(const CalibrationData& data, const CalibrationReport& report);
+CalibrationResult MakeCalibrationResult(const CalibrationData& data,
+                                        const CalibrationReport& report);
 
 // Human summary: per camera interior ± σ, relative orientation ± σ (or
 // spread), then the table of the paper's Tables 3/4 (RMS x, y, xy in µm and

@@ -16,8 +16,8 @@ std::string_view CheckPointModeName(CheckPointMode mode) {
   return mode == CheckPointMode::kAllImages ? "all" : "pairs";
 }
 
-std::vector<uint16_t> ChooseCheckPoints(const CalibrationData& data, const InitialState& start, int k,
-                                        double min_angle_deg) {
+std::vector<uint16_t> ChooseCheckPoints(const CalibrationData& data, const InitialState& start,
+                                        int k, double min_angle_deg) {
   std::map<uint16_t, std::vector<Eigen::Vector3d>> centres;
   for (size_t e = 0; e < data.epochs.size(); ++e) {
     for (const Shot& s : data.epochs[e].shots) {
@@ -50,7 +50,8 @@ std::vector<uint16_t> ChooseCheckPoints(const CalibrationData& data, const Initi
     dist[i] = (data.control.at(candidates[i]).position - centroid).norm();
   }
   while (static_cast<int>(chosen.size()) < k && chosen.size() < candidates.size()) {
-    const size_t best = static_cast<size_t>(std::max_element(dist.begin(), dist.end()) - dist.begin());
+    const size_t best =
+        static_cast<size_t>(std::max_element(dist.begin(), dist.end()) - dist.begin());
     if (dist[best] < 0.0) break;
     chosen.push_back(candidates[best]);
     const Eigen::Vector3d x = data.control.at(candidates[best]).position;
@@ -66,7 +67,8 @@ std::vector<uint16_t> ChooseCheckPoints(const CalibrationData& data, const Initi
   return chosen;
 }
 
-std::optional<Eigen::Vector3d> ForwardIntersect(const std::vector<Ray>& rays, double min_angle_deg) {
+std::optional<Eigen::Vector3d> ForwardIntersect(const std::vector<Ray>& rays,
+                                                double min_angle_deg) {
   if (rays.size() < 2) return std::nullopt;
   Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
   Eigen::Vector3d b = Eigen::Vector3d::Zero();
@@ -83,7 +85,8 @@ std::optional<Eigen::Vector3d> ForwardIntersect(const std::vector<Ray>& rays, do
   const double min_cos = std::cos(min_angle_deg * M_PI / 180.0);
   bool wide = false;
   for (size_t i = 0; i < directions.size() && !wide; ++i) {
-    for (size_t j = i + 1; j < directions.size() && !wide; ++j) wide = directions[i].dot(directions[j]) < min_cos;
+    for (size_t j = i + 1; j < directions.size() && !wide; ++j)
+      wide = directions[i].dot(directions[j]) < min_cos;
   }
   if (!wide) return std::nullopt;
   // a is symmetric positive semi-definite; near-parallel rays make it singular.
@@ -167,7 +170,8 @@ CheckPointReport EvaluateCheckPoints(const CalibrationData& data, const Adjustme
           own.push_back(ray);
           every.push_back(ray);
         }
-        if (const auto x = ForwardIntersect(own)) per_camera[static_cast<size_t>(cam)].Add(*x - surveyed);
+        if (const auto x = ForwardIntersect(own))
+          per_camera[static_cast<size_t>(cam)].Add(*x - surveyed);
       }
       if (const auto x = ForwardIntersect(every)) all.Add(*x - surveyed);
     } else {
@@ -182,7 +186,8 @@ CheckPointReport EvaluateCheckPoints(const CalibrationData& data, const Adjustme
           double best_d = 0.0;
           for (size_t j = 0; j < own.size(); ++j) {
             const double d = (own[i].second.world_from_cam.translation -
-                              own[j].second.world_from_cam.translation).norm();
+                              own[j].second.world_from_cam.translation)
+                                 .norm();
             if (d > best_d) {
               best_d = d;
               best = j;

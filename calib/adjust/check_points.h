@@ -24,8 +24,8 @@ std::string_view CheckPointModeName(CheckPointMode mode);  // "all", "pairs"
 // the one farthest from the centroid), among those that the started
 // exterior orientations see under rays at least `min_angle_deg` apart (points
 // seen from one station only cannot be intersected well).
-std::vector<uint16_t> ChooseCheckPoints(const CalibrationData& data, const InitialState& start, int k,
-                                        double min_angle_deg = 10.0);
+std::vector<uint16_t> ChooseCheckPoints(const CalibrationData& data, const InitialState& start,
+                                        int k, double min_angle_deg = 10.0);
 
 // Least-squares forward intersection: the point nearest all rays (linear),
 // then refined on the image residuals. Each ray is (interior, geometry,
@@ -38,7 +38,8 @@ struct Ray {
   Rigid3d world_from_cam;
   Eigen::Vector2d pixel;
 };
-std::optional<Eigen::Vector3d> ForwardIntersect(const std::vector<Ray>& rays, double min_angle_deg = 5.0);
+std::optional<Eigen::Vector3d> ForwardIntersect(const std::vector<Ray>& rays,
+                                                double min_angle_deg = 5.0);
 
 struct CheckPointReport {
   CheckPointMode mode = CheckPointMode::kAllImages;

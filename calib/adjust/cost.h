@@ -74,9 +74,10 @@ struct CollinearityResidual {
   }
 
   // The same from a world_from_cam transform (reports, evaluation).
-  bool operator()(const double* interior, const Rigid3d& world_from_cam, const Eigen::Vector3d& x_world,
-                  double* residual) const {
-    const Eigen::Vector3d p_cam = world_from_cam.rotation.transpose() * (x_world - world_from_cam.translation);
+  bool operator()(const double* interior, const Rigid3d& world_from_cam,
+                  const Eigen::Vector3d& x_world, double* residual) const {
+    const Eigen::Vector3d p_cam =
+        world_from_cam.rotation.transpose() * (x_world - world_from_cam.translation);
     return (*this)(interior, p_cam, residual);
   }
 };
@@ -89,8 +90,10 @@ struct ShotCost {
 
   template <typename T>
   bool operator()(const T* interior, const T* world_from_cam, const T* point, T* r) const {
-    return residual(interior,
-                    PointInPoseFrame(world_from_cam, Eigen::Map<const Eigen::Matrix<T, 3, 1>>(point).eval()), r);
+    return residual(
+        interior,
+        PointInPoseFrame(world_from_cam, Eigen::Map<const Eigen::Matrix<T, 3, 1>>(point).eval()),
+        r);
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_mm, double scale) {
@@ -132,8 +135,8 @@ struct SlaveCost {
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_mm, double scale) {
-    return new ceres::AutoDiffCostFunction<SlaveCost, 2, kNumInteriorParams, kPoseSize,
-                                           kPoseSize, 3>(new SlaveCost{{observed_mm, scale}});
+    return new ceres::AutoDiffCostFunction<SlaveCost, 2, kNumInteriorParams, kPoseSize, kPoseSize,
+                                           3>(new SlaveCost{{observed_mm, scale}});
   }
 };
 
@@ -144,15 +147,18 @@ struct FixedPointSlaveCost {
   Eigen::Vector3d point;
 
   template <typename T>
-  bool operator()(const T* interior, const T* world_from_master, const T* master_from_slave, T* r) const {
-    const Eigen::Matrix<T, 3, 1> p_master = PointInPoseFrame(world_from_master, point.cast<T>().eval());
+  bool operator()(const T* interior, const T* world_from_master, const T* master_from_slave,
+                  T* r) const {
+    const Eigen::Matrix<T, 3, 1> p_master =
+        PointInPoseFrame(world_from_master, point.cast<T>().eval());
     return residual(interior, PointInPoseFrame(master_from_slave, p_master), r);
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_mm, double scale,
                                      const Eigen::Vector3d& point) {
     return new ceres::AutoDiffCostFunction<FixedPointSlaveCost, 2, kNumInteriorParams, kPoseSize,
-                                           kPoseSize>(new FixedPointSlaveCost{{observed_mm, scale}, point});
+                                           kPoseSize>(
+        new FixedPointSlaveCost{{observed_mm, scale}, point});
   }
 };
 

@@ -114,7 +114,8 @@ Expected<PinholeStart> SolveDlt(const std::vector<Eigen::Vector3d>& world,
     const Eigen::Vector3d pc = start.world_from_cam.Inverse() * x;
     behind += pc.z() >= 0.0;
   }
-  if (behind > 0) return MakeError("DLT puts " + std::to_string(behind) + " points behind the camera");
+  if (behind > 0)
+    return MakeError("DLT puts " + std::to_string(behind) + " points behind the camera");
   return start;
 }
 
@@ -144,7 +145,8 @@ Expected<Eigen::Matrix3d> SolveHomography(const std::vector<Eigen::Vector2d>& pl
   return Eigen::Matrix3d(h / h.norm());
 }
 
-Expected<CameraInterior> InteriorFromHomographies(const std::vector<Eigen::Matrix3d>& homographies) {
+Expected<CameraInterior> InteriorFromHomographies(
+    const std::vector<Eigen::Matrix3d>& homographies) {
   if (homographies.empty()) return MakeError("no planar view to start the interior from");
   // B = K^-T K^-1 ∝ [[1,0,-x0],[0,1,-y0],[-x0,-y0,x0²+y0²+f²]]; unknowns
   // b = (B11, B13, B23, B33). h_iᵀ B h_j for columns i, j of each homography:

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <optional>
 #include <opencv2/calib3d.hpp>
+#include <optional>
 #include <queue>
 
 #include "calib/adjust/cost.h"
@@ -158,8 +158,9 @@ Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry
   CameraInterior fixed = interior;
   ceres::Problem problem;
   for (size_t k = 0; k < c.world.size(); ++k) {
-    problem.AddResidualBlock(FixedPointShotCost::Create(c.image_mm[k], 1.0 / geometry.pixel_size_mm, c.world[k]),
-                             new ceres::HuberLoss(2.0), fixed.data(), pose);
+    problem.AddResidualBlock(
+        FixedPointShotCost::Create(c.image_mm[k], 1.0 / geometry.pixel_size_mm, c.world[k]),
+        new ceres::HuberLoss(2.0), fixed.data(), pose);
   }
   problem.SetParameterBlockConstant(fixed.data());
   ceres::Solver::Options options;
@@ -229,10 +230,12 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
       if (NonCollinearity(c.world) < kCollinearBelow) {
         // One column or row of markers at the edge of the view: the rotation
         // about that line is free.
-        state.warnings.push_back(ShotName(data, epoch, shot) + ": the " + std::to_string(c.world.size()) +
+        state.warnings.push_back(ShotName(data, epoch, shot) + ": the " +
+                                 std::to_string(c.world.size()) +
                                  " labelled control points lie on one line; image not used");
         if (!few_points[cam].empty()) few_points[cam] += ", ";
-        few_points[cam] += ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size()) + " on one line";
+        few_points[cam] +=
+            ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size()) + " on one line";
         continue;
       }
       ++usable[cam];
@@ -246,7 +249,8 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
       } else {
         const PlaneFrame plane = FitPlane(c.world);
         std::vector<Eigen::Vector2d> uv;
-        for (const auto& p : c.world) uv.push_back((plane.axes.transpose() * (p - plane.origin)).head<2>());
+        for (const auto& p : c.world)
+          uv.push_back((plane.axes.transpose() * (p - plane.origin)).head<2>());
         const auto h = SolveHomography(uv, c.image_mm);
         if (h.ok()) homographies[cam].push_back(*h);
       }
@@ -256,10 +260,11 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
   for (int i = 0; i < m; ++i) {
     const auto cam = static_cast<size_t>(i);
     if (usable[cam] == 0) {
-      return MakeError("camera " + std::to_string(i) + " never sees the field: no image with at least " +
-                       std::to_string(kMinPointsPerShot) + " labelled control points" +
-                       (few_points[cam].empty() ? std::string(" (no control point in any image)")
-                                                : " (labelled control points: " + few_points[cam] + ")"));
+      return MakeError(
+          "camera " + std::to_string(i) + " never sees the field: no image with at least " +
+          std::to_string(kMinPointsPerShot) + " labelled control points" +
+          (few_points[cam].empty() ? std::string(" (no control point in any image)")
+                                   : " (labelled control points: " + few_points[cam] + ")"));
     }
     CameraInterior& interior = state.interiors[cam];
     if (!f_dlt[cam].empty()) {
@@ -279,7 +284,8 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
     const ImageGeometry& g = data.cameras[cam];
     const double half_diag = 0.5 * std::hypot(g.width, g.height) * g.pixel_size_mm;
     if (!(interior[kF] > 0.05 * half_diag && interior[kF] < 50.0 * half_diag)) {
-      return MakeError("camera " + std::to_string(i) + ": degenerate geometry: the start of its principal distance (" +
+      return MakeError("camera " + std::to_string(i) +
+                       ": degenerate geometry: the start of its principal distance (" +
                        std::to_string(interior[kF] / g.pixel_size_mm) + " px) is implausible");
     }
     if (std::abs(interior[kX0]) > half_diag || std::abs(interior[kY0]) > half_diag) {
@@ -304,7 +310,8 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
       auto pose = start.ok() ? ResectShot(state.interiors[cam], data.cameras[cam], c, *start, &rms)
                              : Expected<Rigid3d>(MakeError(start.error()));
       if (!pose.ok()) {
-        state.warnings.push_back(ShotName(data, epoch, shot) + ": " + pose.error() + "; image not used");
+        state.warnings.push_back(ShotName(data, epoch, shot) + ": " + pose.error() +
+                                 "; image not used");
         resection_failures[cam] += (resection_failures[cam].empty() ? "" : "; ") +
                                    ShotName(data, epoch, shot) + ": " + pose.error();
         continue;
@@ -344,7 +351,8 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
     size_t best_count = 0;
     for (const auto& [key, rel] : pair_relatives) {
       const auto [u, v] = key;
-      if (!placed[static_cast<size_t>(u)] && placed[static_cast<size_t>(v)] && rel.size() > best_count) {
+      if (!placed[static_cast<size_t>(u)] && placed[static_cast<size_t>(v)] &&
+          rel.size() > best_count) {
         best_u = u;
         best_v = v;
         best_count = rel.size();
@@ -353,7 +361,8 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
     if (best_u < 0) break;
     // master_from_u = master_from_v * v_from_u.
     state.master_from_cam[static_cast<size_t>(best_u)] =
-        *state.master_from_cam[static_cast<size_t>(best_v)] * AverageRigid(pair_relatives[{best_u, best_v}]);
+        *state.master_from_cam[static_cast<size_t>(best_v)] *
+        AverageRigid(pair_relatives[{best_u, best_v}]);
     placed[static_cast<size_t>(best_u)] = true;
   }
   for (size_t e = 0; e < ne; ++e) {

@@ -25,12 +25,12 @@ namespace rigcal {
 inline constexpr int kMinPointsPerShot = 6;
 
 struct InitialState {
-  std::vector<CameraInterior> interiors;                           // per camera
+  std::vector<CameraInterior> interiors;                            // per camera
   std::vector<std::vector<std::optional<Rigid3d>>> world_from_cam;  // [epoch][camera]
   std::vector<std::optional<Rigid3d>> master_from_cam;              // per camera; none when it
                                                                     // never shares an epoch
   std::vector<std::optional<Rigid3d>> world_from_master;            // per epoch
-  std::vector<std::string> warnings;  // shots left out, one line each
+  std::vector<std::string> warnings;                                // shots left out, one line each
 };
 
 // Control points and measured image-plane points (mm) of one shot.

@@ -42,13 +42,13 @@ struct ObservedEpoch {
 struct ControlPoint {
   uint16_t code = 0;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // mm
-  std::optional<double> sigma_mm;  // a-priori standard deviation; none = fixed
+  std::optional<double> sigma_mm;                      // a-priori standard deviation; none = fixed
 };
 
 struct CalibrationData {
   std::vector<ImageGeometry> cameras;    // index = camera number
   std::vector<std::string> batch_names;  // one per --epochs session
-  std::vector<ObservedEpoch> epochs;             // in capture order
+  std::vector<ObservedEpoch> epochs;     // in capture order
   std::unordered_map<uint16_t, ControlPoint> control;
   bool planar_target = false;  // a board: object space = board frame per epoch
 

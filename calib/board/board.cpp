@@ -10,7 +10,8 @@ namespace rigcal {
 
 Status BoardSpec::Validate() const {
   if (columns < 2 || rows < 2) return MakeError("a chessboard needs at least 2x2 inner corners");
-  if (columns > 255 || rows > 255) return MakeError("a chessboard has at most 255 corners per side");
+  if (columns > 255 || rows > 255)
+    return MakeError("a chessboard has at most 255 corners per side");
   if (!(square_mm > 0.0)) return MakeError("the square size must be positive");
   return OkStatus();
 }
@@ -23,7 +24,8 @@ Expected<BoardSpec> ParseBoardSpec(std::string_view text) {
   const std::string_view rest = text.substr(prefix.size());
   const size_t x = rest.find('x');
   const size_t colon = rest.find(':');
-  if (x == std::string_view::npos || colon == std::string_view::npos || colon < x) return MakeError(bad);
+  if (x == std::string_view::npos || colon == std::string_view::npos || colon < x)
+    return MakeError(bad);
   BoardSpec spec;
   const auto parse_int = [](std::string_view s, int* v) {
     const auto r = std::from_chars(s.data(), s.data() + s.size(), *v);
@@ -41,7 +43,8 @@ Expected<BoardSpec> ParseBoardSpec(std::string_view text) {
   } catch (const std::exception&) {
     return MakeError(bad);
   }
-  if (const Status s = spec.Validate(); !s.ok()) return MakeError("target '" + std::string(text) + "': " + s.error());
+  if (const Status s = spec.Validate(); !s.ok())
+    return MakeError("target '" + std::string(text) + "': " + s.error());
   return spec;
 }
 
@@ -50,14 +53,16 @@ std::unordered_map<uint16_t, ControlPoint> BoardControlPoints(const BoardSpec& b
   for (int r = 0; r < board.rows; ++r) {
     for (int c = 0; c < board.columns; ++c) {
       const uint16_t code = MakeExternalCode(c, r);
-      control[code] = ControlPoint{code, Eigen::Vector3d(c * board.square_mm, r * board.square_mm, 0.0), {}};
+      control[code] =
+          ControlPoint{code, Eigen::Vector3d(c * board.square_mm, r * board.square_mm, 0.0), {}};
     }
   }
   return control;
 }
 
 Expected<std::vector<ImagePoint>> DetectChessboard(const cv::Mat& gray, const BoardSpec& board) {
-  if (gray.empty() || gray.type() != CV_8UC1) return MakeError("chessboard detection needs an 8-bit grey image");
+  if (gray.empty() || gray.type() != CV_8UC1)
+    return MakeError("chessboard detection needs an 8-bit grey image");
   std::vector<cv::Point2f> corners;
   const cv::Size size(board.columns, board.rows);
   bool found = false;

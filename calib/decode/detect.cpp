@@ -12,13 +12,15 @@ std::string DecodeOptions::Validate() const {
   if (downscale != 0 && downscale != 1 && downscale != 2 && downscale != 4) {
     return "downscale must be 0 (automatic), 1, 2 or 4";
   }
-  if (!(threshold_ratio > 0.2 && threshold_ratio < 1.0)) return "threshold_ratio must be in (0.2, 1)";
+  if (!(threshold_ratio > 0.2 && threshold_ratio < 1.0))
+    return "threshold_ratio must be in (0.2, 1)";
   if (!(threshold_window_fraction > 0.0 && threshold_window_fraction <= 1.0)) {
     return "threshold_window_fraction must be in (0, 1]";
   }
   if (!(min_marker_px >= 8.0)) return "min_marker_px must be at least 8";
   if (!(min_contrast > 0.0 && min_contrast < 255.0)) return "min_contrast must be in (0, 255)";
-  if (!(match_tolerance > 0.0 && match_tolerance <= 0.4)) return "match_tolerance must be in (0, 0.4]";
+  if (!(match_tolerance > 0.0 && match_tolerance <= 0.4))
+    return "match_tolerance must be in (0, 0.4]";
   return {};
 }
 
@@ -93,8 +95,8 @@ cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections) {
     cv::drawMarker(out, centre, colour, cv::MARKER_CROSS, 8, thickness);
     std::string text = m.code ? FormatExternalCode(*m.code) : std::string("?");
     if (m.kind == MarkerKind::kCoded) text += " #" + std::to_string(m.internal);
-    cv::putText(out, text, centre + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX,
-                0.4 * thickness, colour, thickness, cv::LINE_AA);
+    cv::putText(out, text, centre + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.4 * thickness,
+                colour, thickness, cv::LINE_AA);
   };
   for (const auto& m : detections.markers) draw(m, labelled);
   for (const auto& m : detections.unlabelled) draw(m, unlabelled);

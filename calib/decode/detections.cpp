@@ -48,8 +48,7 @@ Expected<MarkerDetection> MarkerFromJson(const json& j, const std::string& where
   }
   if (m.kind == MarkerKind::kCoded) {
     const auto internal = j.find("internal");
-    if (internal == j.end() || !internal->is_number_integer() || *internal < 0 ||
-        *internal > 63) {
+    if (internal == j.end() || !internal->is_number_integer() || *internal < 0 || *internal > 63) {
       return MakeError(where + ".internal: missing or not in 0-63");
     }
     m.internal = internal->get<int>();
@@ -59,8 +58,7 @@ Expected<MarkerDetection> MarkerFromJson(const json& j, const std::string& where
     if (!code->is_string()) return MakeError(where + ".code: not a string");
     const auto parsed = ParseExternalCode(code->get<std::string>());
     if (!parsed) {
-      return MakeError(where + ".code: '" + code->get<std::string>() +
-                       "' is not four hex digits");
+      return MakeError(where + ".code: '" + code->get<std::string>() + "' is not four hex digits");
     }
     m.code = *parsed;
   } else if (need_code) {

@@ -39,7 +39,7 @@ struct MarkerDetection {
   std::optional<uint16_t> code;  // external code; absent when unlabelled
   int internal = -1;             // internal code 0-63 of a coded marker, -1 otherwise
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // (col, row)
-  std::string why;               // why it was rejected; empty otherwise
+  std::string why;                                  // why it was rejected; empty otherwise
   MarkerOutline outline;
 };
 

@@ -71,8 +71,8 @@ struct Grid {
   std::vector<int> contradicted;  // coded detections this grid gives another code or kind
   int field_mismatches = 0;       // common detections where the field has a coded marker
   size_t size() const {
-    return static_cast<size_t>(std::count_if(labels.begin(), labels.end(),
-                                             [](const auto& l) { return l.has_value(); }));
+    return static_cast<size_t>(
+        std::count_if(labels.begin(), labels.end(), [](const auto& l) { return l.has_value(); }));
   }
 };
 
@@ -154,7 +154,8 @@ Grid Labeller::GrowFrom(int seed) const {
   Grid g;
   g.seed = seed;
   g.labels.assign(found_.size(), std::nullopt);
-  const FieldMarker* seed_marker = grid_.field().FindByInternal(found_[static_cast<size_t>(seed)].internal);
+  const FieldMarker* seed_marker =
+      grid_.field().FindByInternal(found_[static_cast<size_t>(seed)].internal);
   if (seed_marker == nullptr) return g;
   g.labels[static_cast<size_t>(seed)] = seed_marker->code;
   std::vector<Eigen::Matrix3d> frames(found_.size());
@@ -181,7 +182,7 @@ Grid Labeller::GrowFrom(int seed) const {
         double d, d2;
         Nearest(predicted, &j, &d, &d2);
         if (j < 0 || d > options_.match_tolerance * pitch) continue;  // unseen: step on
-        if (d2 < 0.5 * pitch) break;  // ambiguous
+        if (d2 < 0.5 * pitch) break;                                  // ambiguous
         const auto uj = static_cast<size_t>(j);
         const MeasuredMarker& m = found_[uj];
         if (!KindMatches(m, *target)) {
@@ -198,8 +199,7 @@ Grid Labeller::GrowFrom(int seed) const {
         }
         // Continue from the new marker in its own frame, turned to agree
         // with this one's column direction.
-        const Eigen::Vector2d along =
-            Apply(frames[ui], Eigen::Vector2d(0.1, 0)) - found_[ui].pixel;
+        const Eigen::Vector2d along = Apply(frames[ui], Eigen::Vector2d(0.1, 0)) - found_[ui].pixel;
         const auto frame = FrameOf(j, &along);
         if (!frame) break;
         const double own_pitch = (Apply(*frame, offset / step) - m.pixel).norm();
@@ -226,7 +226,8 @@ Grid Labeller::TwoStep() const {
   int start = -1;
   for (size_t i = 0; i < found_.size(); ++i) {
     const MeasuredMarker& m = found_[i];
-    if (m.kind != MarkerKind::kCoded || grid_.field().FindByInternal(m.internal) == nullptr) continue;
+    if (m.kind != MarkerKind::kCoded || grid_.field().FindByInternal(m.internal) == nullptr)
+      continue;
     if (start < 0 || std::make_pair(m.pixel.y(), m.pixel.x()) <
                          std::make_pair(found_[static_cast<size_t>(start)].pixel.y(),
                                         found_[static_cast<size_t>(start)].pixel.x())) {
@@ -246,7 +247,8 @@ Grid Labeller::TwoStep() const {
     const Eigen::Vector2d d = found_[i].pixel - s.pixel;
     pts.push_back({Eigen::Vector2d(d.dot(ex), d.dot(ey)), static_cast<int>(i)});
   }
-  std::sort(pts.begin(), pts.end(), [](const auto& l, const auto& r) { return l.first.x() < r.first.x(); });
+  std::sort(pts.begin(), pts.end(),
+            [](const auto& l, const auto& r) { return l.first.x() < r.first.x(); });
   std::vector<std::vector<std::pair<Eigen::Vector2d, int>>> columns(1);
   for (size_t k = 0; k < pts.size(); ++k) {
     if (k > 0 && pts[k].first.x() - pts[k - 1].first.x() > 2.0 * a) columns.emplace_back();
@@ -486,15 +488,16 @@ ImageDetections Labeller::Run() {
     for (const int c : g.contradicted) {
       const auto uc = static_cast<size_t>(c);
       labels[uc].reset();
-      why[uc] = "disagrees with the two-step coding from the coded marker at (" +
-                std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.x())) +
-                ", " + std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.y())) +
-                ")";
+      why[uc] =
+          "disagrees with the two-step coding from the coded marker at (" +
+          std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.x())) + ", " +
+          std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.y())) + ")";
     }
     // The other coded markers keep the code of their internal code.
     for (const int s : seeds) {
       const auto us = static_cast<size_t>(s);
-      if (why[us].empty() && !labels[us]) labels[us] = field.FindByInternal(found_[us].internal)->code;
+      if (why[us].empty() && !labels[us])
+        labels[us] = field.FindByInternal(found_[us].internal)->code;
     }
   } else {
     std::vector<Grid> grids;

@@ -67,9 +67,9 @@ std::optional<Outline> RefineOutline(const cv::Mat& gray, Ellipse e, double min_
       double best = 1e9;
       for (size_t i = 0; i + 1 < profile.size(); ++i) {
         if (profile[i] < level && profile[i + 1] >= level) {
-          const double s =
-              (static_cast<double>(i) - n_in + (level - profile[i]) / (profile[i + 1] - profile[i])) *
-              step;
+          const double s = (static_cast<double>(i) - n_in +
+                            (level - profile[i]) / (profile[i + 1] - profile[i])) *
+                           step;
           if (std::abs(s) < std::abs(best)) best = s;
         }
       }
@@ -85,7 +85,8 @@ std::optional<Outline> RefineOutline(const cv::Mat& gray, Ellipse e, double min_
     std::vector<double> residual;
     residual.reserve(edge.size());
     const double scale = std::sqrt(fitted->a * fitted->b);
-    for (const auto& q : edge) residual.push_back(std::abs(fitted->Normalise(q).norm() - 1.0) * scale);
+    for (const auto& q : edge)
+      residual.push_back(std::abs(fitted->Normalise(q).norm() - 1.0) * scale);
     const double limit = std::max(0.3, 4.0 * Median(residual));
     std::vector<Eigen::Vector2d> kept;
     for (size_t i = 0; i < edge.size(); ++i) {
@@ -311,8 +312,9 @@ bool BarProfileCentre(const cv::Mat& gray, const Eigen::Vector2d& from, const Ei
 std::optional<MeasuredMarker> MeasureCommonMarker(const cv::Mat& gray,
                                                   const std::array<Eigen::Vector2d, 4>& corners,
                                                   const DecodeOptions& options) {
-  const std::array<Eigen::Vector2d, 4> square = {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(0.5, -0.5),
-                                                 Eigen::Vector2d(0.5, 0.5), Eigen::Vector2d(-0.5, 0.5)};
+  const std::array<Eigen::Vector2d, 4> square = {
+      Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(0.5, -0.5), Eigen::Vector2d(0.5, 0.5),
+      Eigen::Vector2d(-0.5, 0.5)};
   const auto h = FitHomography(square, corners);
   if (!h) return std::nullopt;
   auto sample = [&](double u, double v, double* out) {
@@ -328,8 +330,14 @@ std::optional<MeasuredMarker> MeasureCommonMarker(const cv::Mat& gray,
     if (!sample(0.25 * std::cos(t), 0.25 * std::sin(t), &v)) return std::nullopt;
     whites.push_back(v);
   }
-  for (const auto& [u, v] : {std::pair{0.4, 0.0}, {-0.4, 0.0}, {0.0, 0.4}, {0.0, -0.4},
-                             {0.38, 0.38}, {-0.38, 0.38}, {0.38, -0.38}, {-0.38, -0.38}}) {
+  for (const auto& [u, v] : {std::pair{0.4, 0.0},
+                             {-0.4, 0.0},
+                             {0.0, 0.4},
+                             {0.0, -0.4},
+                             {0.38, 0.38},
+                             {-0.38, 0.38},
+                             {0.38, -0.38},
+                             {-0.38, -0.38}}) {
     double s = 0.0;
     if (!sample(u, v, &s)) return std::nullopt;
     blacks.push_back(s);

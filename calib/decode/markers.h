@@ -3,8 +3,8 @@
 // and accepted only when it really is a marker of markers.md.
 
 #include <Eigen/Core>
-#include <optional>
 #include <opencv2/core/mat.hpp>
+#include <optional>
 
 #include "calib/decode/detections.h"
 #include "calib/decode/regions.h"
@@ -23,8 +23,7 @@ struct MeasuredMarker {
 };
 
 // The printed lattice (markers.md), in units of p, indexed by code bit.
-inline constexpr double kCodeDotLattice[6][2] = {{0, -1}, {-1, 0}, {0, 0},
-                                                 {-1, 1}, {0, 1},  {1, 1}};
+inline constexpr double kCodeDotLattice[6][2] = {{0, -1}, {-1, 0}, {0, 0}, {-1, 1}, {0, 1}, {1, 1}};
 inline constexpr double kD1[2] = {1, 0};
 inline constexpr double kD2[2] = {1, -1};
 inline constexpr double kD3[2] = {-1, -1};

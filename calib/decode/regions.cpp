@@ -79,9 +79,9 @@ std::vector<RegionCandidate> FindMarkerRegions(const cv::Mat& gray, const Decode
   } else {
     small = gray;
   }
-  const int window =
-      std::max(15, static_cast<int>(options.threshold_window_fraction *
-                                    std::min(small.cols, small.rows)) | 1);
+  const int window = std::max(
+      15,
+      static_cast<int>(options.threshold_window_fraction * std::min(small.cols, small.rows)) | 1);
   cv::Mat mean;
   cv::blur(small, mean, cv::Size(window, window), cv::Point(-1, -1), cv::BORDER_REPLICATE);
   cv::Mat threshold;
@@ -112,7 +112,8 @@ std::vector<RegionCandidate> FindMarkerRegions(const cv::Mat& gray, const Decode
     if (area < min_area) continue;
     double largest_hole = 0.0;
     for (int h = first_hole; h >= 0; h = hierarchy[static_cast<size_t>(h)][0]) {
-      largest_hole = std::max(largest_hole, std::abs(PolygonArea(contours[static_cast<size_t>(h)])));
+      largest_hole =
+          std::max(largest_hole, std::abs(PolygonArea(contours[static_cast<size_t>(h)])));
     }
     const double hole_ratio = largest_hole / area;
 

@@ -19,7 +19,8 @@ Expected<const json*> FindDetections(const json& root, const EpochImage& image) 
   if (const auto cams = root.find("cameras"); cams != root.end() && cams->is_array()) {
     for (const json& cam : *cams) {
       const auto index = cam.find("index");
-      if (index == cam.end() || !index->is_number_integer() || index->get<int>() != image.index) continue;
+      if (index == cam.end() || !index->is_number_integer() || index->get<int>() != image.index)
+        continue;
       if (const auto d = cam.find("detections"); d != cam.end()) return &*d;
     }
   }
@@ -31,8 +32,9 @@ Expected<const json*> FindDetections(const json& root, const EpochImage& image) 
         const auto name = im.find("image");
         if (name == im.end() || !name->is_string()) continue;
         const std::string n = name->get<std::string>();
-        if (n == file || (n.size() > file.size() && n.compare(n.size() - file.size(), file.size(), file) == 0 &&
-                          n[n.size() - file.size() - 1] == '/')) {
+        if (n == file ||
+            (n.size() > file.size() && n.compare(n.size() - file.size(), file.size(), file) == 0 &&
+             n[n.size() - file.size() - 1] == '/')) {
           return &im;
         }
       }
@@ -44,8 +46,10 @@ Expected<const json*> FindDetections(const json& root, const EpochImage& image) 
 Expected<SourcedPoints> ParseDetections(const json& d, const std::string& where) {
   SourcedPoints out;
   if (!d.is_object()) return MakeError(where + ": detections is not an object");
-  if (const auto w = d.find("width"); w != d.end() && w->is_number_integer()) out.width = w->get<int>();
-  if (const auto h = d.find("height"); h != d.end() && h->is_number_integer()) out.height = h->get<int>();
+  if (const auto w = d.find("width"); w != d.end() && w->is_number_integer())
+    out.width = w->get<int>();
+  if (const auto h = d.find("height"); h != d.end() && h->is_number_integer())
+    out.height = h->get<int>();
   const auto markers = d.find("markers");
   if (markers == d.end()) return out;
   if (!markers->is_array()) return MakeError(where + ": detections.markers is not an array");
@@ -55,9 +59,11 @@ Expected<SourcedPoints> ParseDetections(const json& d, const std::string& where)
     const auto code = m.find("code");
     const auto col = m.find("col");
     const auto row = m.find("row");
-    if (code == m.end() || !code->is_string()) return MakeError(at + ".code is missing or not a string");
+    if (code == m.end() || !code->is_string())
+      return MakeError(at + ".code is missing or not a string");
     const auto parsed = ParseExternalCode(code->get<std::string>());
-    if (!parsed) return MakeError(at + ".code '" + code->get<std::string>() + "' is not four hex digits");
+    if (!parsed)
+      return MakeError(at + ".code '" + code->get<std::string>() + "' is not four hex digits");
     if (col == m.end() || !col->is_number() || row == m.end() || !row->is_number()) {
       return MakeError(at + ": col and row must be numbers");
     }
@@ -70,12 +76,14 @@ Expected<SourcedPoints> ParseDetections(const json& d, const std::string& where)
 
 Expected<SourcedPoints> StoredDetections::Points(const Epoch& epoch, const EpochImage& image) {
   const std::string name = ImageName(epoch, image);
-  if (!epoch.has_metadata) return MakeError(name + ": no stored detections (the epoch has no epoch.json)");
+  if (!epoch.has_metadata)
+    return MakeError(name + ": no stored detections (the epoch has no epoch.json)");
   const std::filesystem::path path = epoch.dir / std::string(kEpochMetadataFile);
   const auto text = ReadFile(path);
   if (!text.ok()) return MakeError(text.error());
   const json root = json::parse(*text, nullptr, false);
-  if (root.is_discarded() || !root.is_object()) return MakeError(path.string() + ": not a JSON object");
+  if (root.is_discarded() || !root.is_object())
+    return MakeError(path.string() + ": not a JSON object");
   const auto d = FindDetections(root, image);
   if (!d.ok()) return MakeError(d.error());
   if (!*d) return MakeError(name + ": no stored detections in " + path.string());
@@ -102,7 +110,8 @@ Expected<SourcedPoints> StoredOrDecoded::Points(const Epoch& epoch, const EpochI
     const auto text = ReadFile(epoch.dir / std::string(kEpochMetadataFile));
     if (text.ok()) {
       const json root = json::parse(*text, nullptr, false);
-      const auto d = root.is_object() ? FindDetections(root, image) : Expected<const json*>(nullptr);
+      const auto d =
+          root.is_object() ? FindDetections(root, image) : Expected<const json*>(nullptr);
       if (d.ok() && *d) return stored;
     }
   }
@@ -169,7 +178,8 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
         } else {
           g.pixel_size_mm = 1.0;
           if (!warned_pitch && warnings) {
-            warnings->push_back(where + ": pixel size unknown (no epoch.json value, no --pixel-size-mm); "
+            warnings->push_back(where +
+                                ": pixel size unknown (no epoch.json value, no --pixel-size-mm); "
                                 "working in pixels");
           }
           warned_pitch = true;
@@ -180,7 +190,8 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
         } else if (it->second.width != g.width || it->second.height != g.height ||
                    std::abs(it->second.pixel_size_mm - g.pixel_size_mm) > 1e-12) {
           return MakeError(where + ": image geometry " + std::to_string(g.width) + "x" +
-                           std::to_string(g.height) + " differs from " + geometry_from[image.index]);
+                           std::to_string(g.height) + " differs from " +
+                           geometry_from[image.index]);
         }
         Shot shot;
         shot.camera = image.index;

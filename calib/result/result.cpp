@@ -14,7 +14,9 @@ using nlohmann::json;
 // NaN and infinity have no JSON spelling: they are written as null.
 json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-json Vector(const Eigen::Vector3d& v) { return json::array({Number(v(0)), Number(v(1)), Number(v(2))}); }
+json Vector(const Eigen::Vector3d& v) {
+  return json::array({Number(v(0)), Number(v(1)), Number(v(2))});
+}
 
 void Merge(json* target, const json& extra) {
   if (!extra.is_object()) return;
@@ -111,7 +113,8 @@ class Reader {
 json Interior(const std::array<double, kNumInteriorParams>& values) {
   json j = json::object();
   for (int k = 0; k < kNumInteriorParams; ++k) {
-    j[std::string(kInteriorParamNames[static_cast<size_t>(k)])] = Number(values[static_cast<size_t>(k)]);
+    j[std::string(kInteriorParamNames[static_cast<size_t>(k)])] =
+        Number(values[static_cast<size_t>(k)]);
   }
   return j;
 }
@@ -144,16 +147,17 @@ nlohmann::json CalibrationResultToJson(const CalibrationResult& result) {
                             {"phi_omega_kappa_deg", Vector(c.spread->phi_omega_kappa_deg)}};
     }
     cam["relative"] = relative;
-    cam["rms_px"] = {{"x", Number(c.rms_x_px)}, {"y", Number(c.rms_y_px)}, {"xy", Number(c.rms_xy_px)}};
+    cam["rms_px"] = {
+        {"x", Number(c.rms_x_px)}, {"y", Number(c.rms_y_px)}, {"xy", Number(c.rms_xy_px)}};
     cam["observations"] = c.observations;
     Merge(&cam, c.extra);
     cameras.push_back(cam);
   }
   root["cameras"] = cameras;
   const ResultAdjustment& a = result.adjustment;
-  json adjustment = {{"observations", a.observations}, {"unknowns", a.unknowns},
-                     {"dof", a.dof},                   {"sigma0_px", Number(a.sigma0_px)},
-                     {"iterations", a.iterations},     {"rejected", a.rejected}};
+  json adjustment = {
+      {"observations", a.observations},   {"unknowns", a.unknowns},     {"dof", a.dof},
+      {"sigma0_px", Number(a.sigma0_px)}, {"iterations", a.iterations}, {"rejected", a.rejected}};
   Merge(&adjustment, a.extra);
   root["adjustment"] = adjustment;
   json check = {{"count", result.check_points.count},
@@ -201,7 +205,8 @@ Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& root
       for (int k = 0; k < kNumInteriorParams && interior && sigma; ++k) {
         const std::string name(kInteriorParamNames[static_cast<size_t>(k)]);
         c.interior[k] = rd.Double(*interior, name, path + ".interior");
-        c.interior_sigma[static_cast<size_t>(k)] = rd.Double(*sigma, name, path + ".interior_sigma", true);
+        c.interior_sigma[static_cast<size_t>(k)] =
+            rd.Double(*sigma, name, path + ".interior_sigma", true);
       }
       const json* rel = rd.Child(cj, "relative", path);
       if (rel) {
@@ -210,7 +215,8 @@ Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& root
         if (r && (!r->is_array() || r->size() != 3)) rd.Fail(rp + ".R", "is not a 3x3 array");
         for (int row = 0; r && r->is_array() && r->size() == 3 && row < 3; ++row) {
           const json holder = {{"row", (*r)[static_cast<size_t>(row)]}};
-          c.r.row(row) = rd.Vector3(holder, "row", rp + ".R[" + std::to_string(row) + "]").transpose();
+          c.r.row(row) =
+              rd.Vector3(holder, "row", rp + ".R[" + std::to_string(row) + "]").transpose();
         }
         c.t_mm = rd.Vector3(*rel, "T_mm", rp);
         c.phi_omega_kappa_deg = rd.Vector3(*rel, "phi_omega_kappa_deg", rp);
@@ -257,7 +263,8 @@ Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& root
     if (cp->is_object()) result.check_points.extra = Extra(*cp, {"count", "rms_mm"});
   }
   if (rd.failed()) return MakeError(rd.error());
-  result.extra = Extra(root, {"format", "method", "master", "cameras", "adjustment", "check_points"});
+  result.extra =
+      Extra(root, {"format", "method", "master", "cameras", "adjustment", "check_points"});
   return result;
 }
 

@@ -82,7 +82,8 @@ TEST(LumaDecoder, RejectsDamagedMjpeg) {
   cut.push_back(0xd9);
   const auto warned = decoder.Decode(format, cut, &image);
   ASSERT_FALSE(warned.ok());
-  EXPECT_NE(warned.error().find("MJPG frame: JPEG decode warning"), std::string::npos) << warned.error();
+  EXPECT_NE(warned.error().find("MJPG frame: JPEG decode warning"), std::string::npos)
+      << warned.error();
 
   const auto wrong_size = decoder.Decode({kMjpg, 640, 480, 0, 0}, *jpeg, &image);
   ASSERT_FALSE(wrong_size.ok());

@@ -17,7 +17,8 @@ namespace {
 cv::Mat Pattern(int width = 64, int height = 48) {
   cv::Mat m(height, width, CV_8U);
   for (int y = 0; y < height; ++y) {
-    for (int x = 0; x < width; ++x) m.at<uint8_t>(y, x) = static_cast<uint8_t>(((x / 8 + y / 8) % 2) ? 220 : 30);
+    for (int x = 0; x < width; ++x)
+      m.at<uint8_t>(y, x) = static_cast<uint8_t>(((x / 8 + y / 8) % 2) ? 220 : 30);
   }
   return m;
 }
@@ -40,7 +41,8 @@ TEST(DecodeGreyImage, WholeFilesOfEachFormatDecodeToGrey) {
     ASSERT_TRUE(r.ok()) << r.error();
     EXPECT_EQ(cv::norm(*r, pattern, cv::NORM_INF), 0.0) << ext;
   }
-  const auto jpeg = EncodeGreyJpeg({pattern.data, pattern.total()}, 64, 48, 95, JpegLayout::kYcbcr422);
+  const auto jpeg =
+      EncodeGreyJpeg({pattern.data, pattern.total()}, 64, 48, 95, JpegLayout::kYcbcr422);
   ASSERT_TRUE(jpeg.ok());
   const auto r = DecodeGreyImage(*jpeg, "cam0.jpg");
   ASSERT_TRUE(r.ok()) << r.error();
@@ -60,7 +62,8 @@ TEST(DecodeGreyImage, JpegCutShortOrCorruptIsRejected) {
   const cv::Mat pattern = Pattern(256, 192);
   auto jpeg = EncodeGreyJpeg({pattern.data, pattern.total()}, 256, 192, 90).value();
   std::vector<uint8_t> half(jpeg.begin(), jpeg.begin() + static_cast<long>(jpeg.size() / 2));
-  EXPECT_EQ(Error(half), "s1/e0003/cam2.x: cannot decode the image: JPEG of " + std::to_string(half.size()) +
+  EXPECT_EQ(Error(half), "s1/e0003/cam2.x: cannot decode the image: JPEG of " +
+                             std::to_string(half.size()) +
                              " bytes does not end with an EOI marker (truncated)");
   // The same with an EOI glued on: the entropy data ends early.
   half.push_back(0xff);
@@ -74,7 +77,8 @@ TEST(DecodeGreyImage, JpegCutShortOrCorruptIsRejected) {
 TEST(DecodeGreyImage, PngCutShortOrCorruptIsRejected) {
   const std::vector<uint8_t> png = Encode(Pattern(), ".png");
   const std::vector<uint8_t> cut(png.begin(), png.end() - 20);
-  EXPECT_NE(Error(cut).find("s1/e0003/cam2.x: cannot decode the image: PNG cut short"), std::string::npos)
+  EXPECT_NE(Error(cut).find("s1/e0003/cam2.x: cannot decode the image: PNG cut short"),
+            std::string::npos)
       << Error(cut);
   const std::vector<uint8_t> no_end(png.begin(), png.end() - 12);  // whole chunks, no IEND
   EXPECT_NE(Error(no_end).find("no IEND chunk"), std::string::npos) << Error(no_end);
@@ -86,17 +90,20 @@ TEST(DecodeGreyImage, PngCutShortOrCorruptIsRejected) {
 TEST(DecodeGreyImage, PgmCutShortIsRejected) {
   const std::vector<uint8_t> pgm = Encode(Pattern(), ".pgm");
   const std::vector<uint8_t> cut(pgm.begin(), pgm.end() - 100);
-  EXPECT_NE(Error(cut).find("PGM cut short: 2972 of 3072 bytes of pixel data for 64x48"), std::string::npos)
+  EXPECT_NE(Error(cut).find("PGM cut short: 2972 of 3072 bytes of pixel data for 64x48"),
+            std::string::npos)
       << Error(cut);
 }
 
 TEST(DecodeGreyImage, SixteenBitSamplesAreRefusedNotShifted) {
-  EXPECT_EQ(Error(Encode(cv::Mat(8, 8, CV_16U, cv::Scalar(4000)), ".png")),
-            "s1/e0003/cam2.x: cannot decode the image: 16-bit samples; only 8-bit images are supported");
+  EXPECT_EQ(
+      Error(Encode(cv::Mat(8, 8, CV_16U, cv::Scalar(4000)), ".png")),
+      "s1/e0003/cam2.x: cannot decode the image: 16-bit samples; only 8-bit images are supported");
 }
 
 TEST(DecodeGreyImage, OtherBytesAreNotAnImage) {
-  EXPECT_EQ(Error({'h', 'e', 'l', 'l', 'o'}), "s1/e0003/cam2.x: cannot decode the image: not a JPEG, PNG or PGM file");
+  EXPECT_EQ(Error({'h', 'e', 'l', 'l', 'o'}),
+            "s1/e0003/cam2.x: cannot decode the image: not a JPEG, PNG or PGM file");
   EXPECT_EQ(Error({}), "s1/e0003/cam2.x: cannot decode the image: not a JPEG, PNG or PGM file");
 }
 

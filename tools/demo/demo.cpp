@@ -3,8 +3,8 @@
 #include <fmt/format.h>
 
 #include <atomic>
-#include <nlohmann/json.hpp>
 #include <chrono>
+#include <nlohmann/json.hpp>
 #include <ostream>
 #include <thread>
 
@@ -20,8 +20,8 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
   fs::create_directories(options.dir, ec);
   if (ec) return MakeError(options.dir.string() + ": cannot create: " + ec.message());
 
-  out << "virtual rig: rendering the simulated field for "
-      << options.rig.scene.rig.num_cameras << " cameras...\n"
+  out << "virtual rig: rendering the simulated field for " << options.rig.scene.rig.num_cameras
+      << " cameras...\n"
       << std::flush;
   auto rig = virtual_rig::MakeVirtualRig(options.rig);
   if (!rig.ok()) return MakeError(rig.error());
@@ -47,9 +47,10 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
   if (Status st = WriteFieldFile(config.field, rig->field); !st.ok()) return MakeError(st.error());
 
   const size_t poses = rig->generator->pose_count();
-  out << fmt::format("rigcald: {} virtual webcams, {} poses ({} stations x headings), trigger "
-                     "still after {:.1f} s\n",
-                     rig->cameras.size(), poses, poses, options.still_s)
+  out << fmt::format(
+             "rigcald: {} virtual webcams, {} poses ({} stations x headings), trigger "
+             "still after {:.1f} s\n",
+             rig->cameras.size(), poses, poses, options.still_s)
       << std::flush;
 
   daemon::RigDaemon rigcald(config, rig->field, virtual_rig::MakeVirtualGrabber(*rig),
@@ -69,8 +70,9 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
         markers += cam.value("markers", 0);
         coded += cam.value("coded", 0);
       }
-      out << fmt::format("  epoch {} [{:>2}/{}]: {} cameras, {} markers ({} coded) decoded on device\n",
-                         id, n, poses, cameras, markers, coded)
+      out << fmt::format(
+                 "  epoch {} [{:>2}/{}]: {} cameras, {} markers ({} coded) decoded on device\n", id,
+                 n, poses, cameras, markers, coded)
           << std::flush;
     }
     // The operator carries the rig on to the next pose.

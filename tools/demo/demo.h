@@ -19,9 +19,9 @@ namespace rigcal::demo {
 struct DemoOptions {
   std::filesystem::path dir;  // field.csv, sessions/, calibration/, control.sock
   virtual_rig::VirtualRigOptions rig = virtual_rig::DefaultVirtualRig();
-  double still_s = 0.4;       // the still trigger's wait at each pose
-  double timeout_s = 600.0;   // the whole run
-  bool live = true;           // a line per epoch on `out`
+  double still_s = 0.4;      // the still trigger's wait at each pose
+  double timeout_s = 600.0;  // the whole run
+  bool live = true;          // a line per epoch on `out`
 };
 
 struct DemoReport {

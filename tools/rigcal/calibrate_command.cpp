@@ -19,7 +19,8 @@ namespace rigcal::cli {
 namespace {
 
 // "--fix b1,b2" holds b1 and b2 of every camera; "--fix 3:k2,p1" of camera 3.
-bool ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* options, std::string* error) {
+bool ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* options,
+              std::string* error) {
   std::string list = text;
   int camera = -1;
   if (const size_t colon = text.find(':'); colon != std::string::npos) {
@@ -78,7 +79,8 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   double pixel_size = 0.0;
   bool no_variance = false, no_robust = false, no_batches = false, fixed_control = false;
   auto* field_opt = app.add_option("--field", field_path, "surveyed field file (field.csv)");
-  auto* target_opt = app.add_option("--target", target, "planar board: chessboard:COLSxROWS:SQUARE_MM");
+  auto* target_opt =
+      app.add_option("--target", target, "planar board: chessboard:COLSxROWS:SQUARE_MM");
   field_opt->excludes(target_opt);
   app.add_option("--epochs", sessions, "epoch session directory (repeat for several batches)")
       ->required();
@@ -87,13 +89,17 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--master", master, "master camera index");
   app.add_option("--pixel-size-mm", pixel_size, "pixel pitch when epoch.json does not give it");
   app.add_option("--check-points", check_points, "withhold K common markers as check points");
-  app.add_option("--check-mode", check_mode, "all: intersect from every image; pairs: stereo pairs of one camera")
+  app.add_option("--check-mode", check_mode,
+                 "all: intersect from every image; pairs: stereo pairs of one camera")
       ->check(CLI::IsMember({"all", "pairs"}));
-  app.add_option("--fix", fixes, "hold interior parameters fixed: b1,b2 (all cameras) or 3:k2 (camera 3)");
-  app.add_flag("--fixed-control", fixed_control,
-               "hold every control point at its surveyed coordinates, even where field.csv gives sigma_mm "
-               "(by default those are weighted observations, adjusted with the rest)");
-  app.add_flag("--no-variance-components", no_variance, "one common weight instead of one per camera");
+  app.add_option("--fix", fixes,
+                 "hold interior parameters fixed: b1,b2 (all cameras) or 3:k2 (camera 3)");
+  app.add_flag(
+      "--fixed-control", fixed_control,
+      "hold every control point at its surveyed coordinates, even where field.csv gives sigma_mm "
+      "(by default those are weighted observations, adjusted with the rest)");
+  app.add_flag("--no-variance-components", no_variance,
+               "one common weight instead of one per camera");
   app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
   app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
   app.add_option("--threads", threads, "solver threads")->check(CLI::PositiveNumber);
@@ -137,7 +143,8 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
     // Images without stored detections are decoded on the fly, as rigcal
     // decode does.
     source = std::make_unique<StoredOrDecoded>(
-        [field = *field](const cv::Mat& gray, const std::string&) -> Expected<std::vector<ImagePoint>> {
+        [field = *field](const cv::Mat& gray,
+                         const std::string&) -> Expected<std::vector<ImagePoint>> {
           auto detections = DetectMarkers(gray, field);
           if (!detections.ok()) return MakeError(detections.error());
           std::vector<ImagePoint> points;
@@ -166,7 +173,8 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   options.adjustment.robust = !no_robust;
   options.adjustment.num_threads = threads;
   options.check_points = check_points;
-  options.check_mode = check_mode == "pairs" ? CheckPointMode::kStereoPairs : CheckPointMode::kAllImages;
+  options.check_mode =
+      check_mode == "pairs" ? CheckPointMode::kStereoPairs : CheckPointMode::kAllImages;
   options.batch_stability = !no_batches;
   for (const std::string& f : fixes) {
     std::string error;
@@ -187,7 +195,8 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   }
   CalibrationReport full = *report;
   full.warnings.insert(full.warnings.begin(), warnings.begin(), warnings.end());
-  if (const Status s = WriteCalibrationResult(out_path, MakeCalibrationResult(*data, full)); !s.ok()) {
+  if (const Status s = WriteCalibrationResult(out_path, MakeCalibrationResult(*data, full));
+      !s.ok()) {
     io.err << "rigcal calibrate: " << s.error() << '\n';
     return kExitFailed;
   }

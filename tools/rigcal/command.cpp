@@ -11,7 +11,8 @@ namespace {
 
 constexpr std::array kCommands = {
     Command{"field", "check a field file and summarise it", &RunFieldCommand},
-    Command{"cameras", "list cameras, their formats and controls; set controls", &RunCamerasCommand},
+    Command{"cameras", "list cameras, their formats and controls; set controls",
+            &RunCamerasCommand},
     Command{"grab", "stream epochs from all cameras; report rates, drops, faults", &RunGrabCommand},
     Command{"calibrate", "calibrate a rig from epoch sessions (result.json)", &RunCalibrateCommand},
     Command{"capture", "capture epochs in the field: live per-camera lines, decoding, storage",

@@ -23,14 +23,18 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
   int cameras = 8, width = 1920, height = 1080, poses = 12;
   unsigned seed = 1;
   app.add_option("--out", out, "working directory (default: a new temporary directory)");
-  app.add_option("--cameras", cameras, "cameras in the ring")->capture_default_str()
+  app.add_option("--cameras", cameras, "cameras in the ring")
+      ->capture_default_str()
       ->check(CLI::Range(2, 64));
   app.add_option("--width", width, "image width, px (the field of view stays ~60°)")
-      ->capture_default_str()->check(CLI::Range(320, 8192));
-  app.add_option("--height", height, "image height, px")->capture_default_str()
+      ->capture_default_str()
+      ->check(CLI::Range(320, 8192));
+  app.add_option("--height", height, "image height, px")
+      ->capture_default_str()
       ->check(CLI::Range(240, 8192));
   app.add_option("--poses", poses, "poses of the rig (stations x 4 headings)")
-      ->capture_default_str()->check(CLI::Range(2, 1000));
+      ->capture_default_str()
+      ->check(CLI::Range(2, 1000));
   app.add_option("--seed", seed, "seed of the simulation")->capture_default_str();
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
@@ -52,7 +56,8 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
     io.err << "rigcal demo: " << report.error() << '\n';
     return kExitFailed;
   }
-  io.out << '\n' << report->summary << '\n'
+  io.out << '\n'
+         << report->summary << '\n'
          << "epochs:      " << report->session.string() << " (" << report->epochs << ")\n"
          << "calibration: " << report->result.string() << '\n';
   return kExitOk;

@@ -36,13 +36,15 @@ extern "C" void OnSignal(int signal) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app("rigcald: synchronised capture, on-device marker decoding, crash-safe epoch "
-               "storage and on-board calibration of a multi-camera rig.",
-               "rigcald");
+  CLI::App app(
+      "rigcald: synchronised capture, on-device marker decoding, crash-safe epoch "
+      "storage and on-board calibration of a multi-camera rig.",
+      "rigcald");
   std::string config_path = "/etc/rigcal/rigcald.conf";
   std::string log_level = "info";
   app.add_option("--config", config_path, "configuration file")->capture_default_str();
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->capture_default_str();
   app.set_version_flag("--version", std::string("rigcald ") + RIGCAL_VERSION);
   CLI11_PARSE(app, argc, argv);
   if (!rigcal::SetLogLevel(log_level)) {
@@ -62,8 +64,8 @@ int main(int argc, char** argv) {
     if (config->virtual_rig) {
       // The embedded virtual rig: its generated field is the one to use.
       const rigcal::daemon::VirtualRigConfig& v = *config->virtual_rig;
-      auto options = rigcal::virtual_rig::ScaledVirtualRig(v.cameras, v.width, v.height, v.poses,
-                                                           v.seed);
+      auto options =
+          rigcal::virtual_rig::ScaledVirtualRig(v.cameras, v.width, v.height, v.poses, v.seed);
       auto rig = rigcal::virtual_rig::MakeVirtualRig(options);
       if (!rig.ok()) {
         std::cerr << "rigcald: " << rig.error() << '\n';

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <thread>
 #include <opencv2/core.hpp>
+#include <thread>
 
 #include "capture/luma.h"
 
@@ -99,40 +99,41 @@ std::shared_future<Expected<SimulatedRigGenerator::PoseImages>> SimulatedRigGene
   const Pose pose = poses_[pose_index];
   const sim::RenderOptions render = render_;
   const int quality = jpeg_quality_;
-  return std::async(std::launch::async, [scene, pose, render, quality]() -> Expected<PoseImages> {
-           const size_t cameras = scene->rig.cameras.size();
-           // Cameras render in parallel; the machine's cores are the limit.
-           PoseImages images(cameras);
-           std::vector<std::string> errors(cameras);
-           std::vector<std::thread> jobs;
-           for (size_t c = 0; c < cameras; ++c) {
-             jobs.emplace_back([&, c] {
-               const sim::SimCamera& camera = scene->rig.cameras[c];
-               auto image = sim::RenderImage(scene->field, camera,
-                                             scene->WorldFromCam(pose.batch, pose.epoch, c), render,
-                                             RenderSeed(scene->options.seed, pose, c));
-               if (!image.ok()) {
-                 errors[c] = image.error();
-                 return;
-               }
-               const cv::Mat& m = *image;
-               auto jpeg = EncodeGreyJpeg({m.ptr<uint8_t>(0), m.total()},
-                                                   static_cast<uint32_t>(m.cols),
-                                                   static_cast<uint32_t>(m.rows), quality,
-                                                   JpegLayout::kYcbcr422);
-               if (!jpeg.ok()) {
-                 errors[c] = jpeg.error();
-                 return;
-               }
-               images[c] = std::move(*jpeg);
-             });
-           }
-           for (std::thread& t : jobs) t.join();
-           for (size_t c = 0; c < cameras; ++c) {
-             if (!errors[c].empty()) return MakeError(fmt::format("camera {}: {}", c, errors[c]));
-           }
-           return images;
-         })
+  return std::async(std::launch::async,
+                    [scene, pose, render, quality]() -> Expected<PoseImages> {
+                      const size_t cameras = scene->rig.cameras.size();
+                      // Cameras render in parallel; the machine's cores are the limit.
+                      PoseImages images(cameras);
+                      std::vector<std::string> errors(cameras);
+                      std::vector<std::thread> jobs;
+                      for (size_t c = 0; c < cameras; ++c) {
+                        jobs.emplace_back([&, c] {
+                          const sim::SimCamera& camera = scene->rig.cameras[c];
+                          auto image = sim::RenderImage(
+                              scene->field, camera, scene->WorldFromCam(pose.batch, pose.epoch, c),
+                              render, RenderSeed(scene->options.seed, pose, c));
+                          if (!image.ok()) {
+                            errors[c] = image.error();
+                            return;
+                          }
+                          const cv::Mat& m = *image;
+                          auto jpeg = EncodeGreyJpeg(
+                              {m.ptr<uint8_t>(0), m.total()}, static_cast<uint32_t>(m.cols),
+                              static_cast<uint32_t>(m.rows), quality, JpegLayout::kYcbcr422);
+                          if (!jpeg.ok()) {
+                            errors[c] = jpeg.error();
+                            return;
+                          }
+                          images[c] = std::move(*jpeg);
+                        });
+                      }
+                      for (std::thread& t : jobs) t.join();
+                      for (size_t c = 0; c < cameras; ++c) {
+                        if (!errors[c].empty())
+                          return MakeError(fmt::format("camera {}: {}", c, errors[c]));
+                      }
+                      return images;
+                    })
       .share();
 }
 
@@ -168,7 +169,8 @@ bool SimulatedRigGenerator::MoveToNextPose() {
   if (next >= poses_.size()) return false;
   std::lock_guard lock(mutex_);
   current_ = next;
-  if (next + 1 < poses_.size() && !renders_.count(next + 1)) renders_[next + 1] = RenderAsync(next + 1);
+  if (next + 1 < poses_.size() && !renders_.count(next + 1))
+    renders_[next + 1] = RenderAsync(next + 1);
   // Poses two behind are never served again.
   if (next >= 2) renders_.erase(next - 2);
   return true;

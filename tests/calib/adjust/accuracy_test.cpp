@@ -63,8 +63,8 @@ TEST(Accuracy, EveryParameterWithinThreeSigmaOfTruthOver20Seeds) {
   }
   const double fraction = static_cast<double>(tally.within) / tally.total;
   RecordProperty("within_3_sigma", std::to_string(fraction));
-  std::printf("within 3 sigma: %d of %d (%.2f%%), mean sigma0 %.4f px\n", tally.within,
-              tally.total, 100.0 * fraction, sigma0_sum / seeds);
+  std::printf("within 3 sigma: %d of %d (%.2f%%), mean sigma0 %.4f px\n", tally.within, tally.total,
+              100.0 * fraction, sigma0_sum / seeds);
   EXPECT_GE(fraction, 0.95);
   EXPECT_NEAR(sigma0_sum / seeds, 0.1, 0.01);
 }
@@ -98,8 +98,9 @@ TEST(Accuracy, MethodBRelativeOrientationVariesLessOverBatchesThanMethodA) {
       a_rig += batches->rig.spread[cam].tail<3>().norm();
       a_single += batches->single.spread[cam].tail<3>().norm();
     }
-    std::printf("seed %d: spread of T over batches B %.3f mm, A %.3f mm; angles B %.4f deg, A %.4f deg\n",
-                static_cast<int>(seed), t_rig / 7, t_single / 7, a_rig / 7, a_single / 7);
+    std::printf(
+        "seed %d: spread of T over batches B %.3f mm, A %.3f mm; angles B %.4f deg, A %.4f deg\n",
+        static_cast<int>(seed), t_rig / 7, t_single / 7, a_rig / 7, a_single / 7);
     EXPECT_LT(t_rig, t_single) << "seed " << seed;
     EXPECT_LT(a_rig, a_single) << "seed " << seed;
   }

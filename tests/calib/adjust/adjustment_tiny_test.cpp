@@ -30,7 +30,8 @@ TinyRig MakeTinyRig(double noise_px, unsigned seed) {
   rig.data.batch_names = {"tiny"};
   const auto points = testing::BoxPoints();
   for (size_t k = 0; k < points.size(); ++k) {
-    rig.data.control[static_cast<uint16_t>(k)] = ControlPoint{static_cast<uint16_t>(k), points[k], {}};
+    rig.data.control[static_cast<uint16_t>(k)] =
+        ControlPoint{static_cast<uint16_t>(k), points[k], {}};
   }
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, noise_px);
@@ -47,12 +48,15 @@ TinyRig MakeTinyRig(double noise_px, unsigned seed) {
       turn.rotation = RotationFromPhiOmegaKappa(yaw, 0.0, 0.1 * yaw);
       world_from_master = world_from_master * turn;
       for (int cam = 0; cam < 2; ++cam) {
-        const Rigid3d world_from_cam = world_from_master * rig.master_from_cam[static_cast<size_t>(cam)];
+        const Rigid3d world_from_cam =
+            world_from_master * rig.master_from_cam[static_cast<size_t>(cam)];
         Shot shot;
         shot.camera = cam;
         for (const auto& [code, cp] : rig.data.control) {
           Eigen::Vector2d px;
-          if (!ProjectToPixel(rig.interiors[static_cast<size_t>(cam)], g, world_from_cam, cp.position, &px)) continue;
+          if (!ProjectToPixel(rig.interiors[static_cast<size_t>(cam)], g, world_from_cam,
+                              cp.position, &px))
+            continue;
           if (px.x() < 0 || px.y() < 0 || px.x() > 1919 || px.y() > 1079) continue;
           shot.points.push_back({code, px + Eigen::Vector2d(noise(rng), noise(rng))});
         }
@@ -78,7 +82,10 @@ TEST(AdjustTiny, MethodBReproducesNoiseFreeData) {
                   1e-6 * std::max(1.0, std::abs(rig.interiors[static_cast<size_t>(cam)][k])))
           << "camera " << cam << " " << kInteriorParamNames[static_cast<size_t>(k)];
     }
-    EXPECT_LT((c.master_from_cam->translation - rig.master_from_cam[static_cast<size_t>(cam)].translation).norm(), 1e-4);
+    EXPECT_LT(
+        (c.master_from_cam->translation - rig.master_from_cam[static_cast<size_t>(cam)].translation)
+            .norm(),
+        1e-4);
     EXPECT_LT(c.rms_xy_px, 1e-5);
   }
   EXPECT_EQ(result->unknowns, 9 * 2 + 6 * 12 + 6);

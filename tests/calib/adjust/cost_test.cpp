@@ -28,7 +28,8 @@ TEST(Cost, PointInPoseFrameIsCamFromWorldOfTheRigidTransform) {
   std::array<double, kPoseSize> pose;
   PoseFromRigid(world_from_cam, pose.data());
   const Eigen::Vector3d x(300.0, 200.0, -100.0);
-  const Eigen::Vector3d expected = world_from_cam.rotation.transpose() * (x - world_from_cam.translation);
+  const Eigen::Vector3d expected =
+      world_from_cam.rotation.transpose() * (x - world_from_cam.translation);
   EXPECT_LT((PointInPoseFrame(pose.data(), x) - expected).norm(), 1e-9);
 }
 
@@ -38,7 +39,8 @@ TEST(Cost, SlaveResidualFollowsEquation3) {
   const Rigid3d master_from_slave = Pose(0.785, 0.01, 0.02, {80.0, 3.0, -40.0});
   const Rigid3d world_from_slave = WorldFromSlave(world_from_master, master_from_slave);
   // An object point in front of the slave: 2 m along its viewing axis, off-axis.
-  Eigen::Vector3d x = world_from_slave.translation + world_from_slave.rotation * Eigen::Vector3d(150.0, -90.0, -2000.0);
+  Eigen::Vector3d x = world_from_slave.translation +
+                      world_from_slave.rotation * Eigen::Vector3d(150.0, -90.0, -2000.0);
   const Eigen::Vector2d observed(0.31, -0.18);
   const double scale = 1.0 / 0.003;
   std::array<double, kPoseSize> master, relative;
@@ -48,8 +50,10 @@ TEST(Cost, SlaveResidualFollowsEquation3) {
   double expected[2], slave[2], fixed[2];
   const CollinearityResidual residual{observed, scale};
   ASSERT_TRUE(residual(interior.data(), world_from_slave, x, expected));
-  ASSERT_TRUE((SlaveCost{residual})(interior.data(), master.data(), relative.data(), x.data(), slave));
-  ASSERT_TRUE((FixedPointSlaveCost{residual, x})(interior.data(), master.data(), relative.data(), fixed));
+  ASSERT_TRUE(
+      (SlaveCost{residual})(interior.data(), master.data(), relative.data(), x.data(), slave));
+  ASSERT_TRUE(
+      (FixedPointSlaveCost{residual, x})(interior.data(), master.data(), relative.data(), fixed));
   for (int k = 0; k < 2; ++k) {
     EXPECT_NEAR(slave[k], expected[k], 1e-9);
     EXPECT_NEAR(fixed[k], expected[k], 1e-9);
@@ -68,9 +72,12 @@ TEST(Cost, SlaveResidualFollowsEquation3) {
   double r4[2], r3[2];
   ASSERT_TRUE(with_point->Evaluate(params4, r4, jac4));
   ASSERT_TRUE(without->Evaluate(params3, r3, jac3));
-  for (size_t k = 0; k < ji4.size(); ++k) EXPECT_NEAR(ji4[k], ji3[k], 1e-9 * (1.0 + std::abs(ji4[k])));
-  for (size_t k = 0; k < jm4.size(); ++k) EXPECT_NEAR(jm4[k], jm3[k], 1e-9 * (1.0 + std::abs(jm4[k])));
-  for (size_t k = 0; k < jr4.size(); ++k) EXPECT_NEAR(jr4[k], jr3[k], 1e-9 * (1.0 + std::abs(jr4[k])));
+  for (size_t k = 0; k < ji4.size(); ++k)
+    EXPECT_NEAR(ji4[k], ji3[k], 1e-9 * (1.0 + std::abs(ji4[k])));
+  for (size_t k = 0; k < jm4.size(); ++k)
+    EXPECT_NEAR(jm4[k], jm3[k], 1e-9 * (1.0 + std::abs(jm4[k])));
+  for (size_t k = 0; k < jr4.size(); ++k)
+    EXPECT_NEAR(jr4[k], jr3[k], 1e-9 * (1.0 + std::abs(jr4[k])));
 }
 
 TEST(Cost, PointBehindTheCameraFailsTheResidual) {
@@ -78,8 +85,10 @@ TEST(Cost, PointBehindTheCameraFailsTheResidual) {
   std::array<double, kPoseSize> pose{};
   const Eigen::Vector3d behind(0.0, 0.0, 100.0);  // the camera looks along -z
   double r[2];
-  EXPECT_FALSE((FixedPointShotCost{{Eigen::Vector2d::Zero(), 1.0}, behind})(interior.data(), pose.data(), r));
-  EXPECT_TRUE((FixedPointShotCost{{Eigen::Vector2d::Zero(), 1.0}, -behind})(interior.data(), pose.data(), r));
+  EXPECT_FALSE((FixedPointShotCost{{Eigen::Vector2d::Zero(), 1.0}, behind})(interior.data(),
+                                                                            pose.data(), r));
+  EXPECT_TRUE((FixedPointShotCost{{Eigen::Vector2d::Zero(), 1.0}, -behind})(interior.data(),
+                                                                            pose.data(), r));
 }
 
 }  // namespace

@@ -39,9 +39,10 @@ TEST(Initialise, LeavesOutImagesOfCollinearPointsAndStartsInFrontOfTheRest) {
   }
   EXPECT_GT(resected, 100);
   EXPECT_FALSE(start->world_from_cam[4][6]);
-  EXPECT_NE(std::find(start->warnings.begin(), start->warnings.end(),
-                      "s1/e0004/cam6: the 6 labelled control points lie on one line; image not used"),
-            start->warnings.end());
+  EXPECT_NE(
+      std::find(start->warnings.begin(), start->warnings.end(),
+                "s1/e0004/cam6: the 6 labelled control points lie on one line; image not used"),
+      start->warnings.end());
   const Shot& edge = *std::find_if(data.epochs[4].shots.begin(), data.epochs[4].shots.end(),
                                    [](const Shot& s) { return s.camera == 6; });
   EXPECT_FALSE(PoseFromCorrespondences(start->interiors[6], Correspondences(data, edge)).ok());
@@ -54,7 +55,8 @@ TEST(Initialise, NamesTheCameraThatNeverSeesTheField) {
   }
   const auto start = Initialise(data, 0);
   ASSERT_FALSE(start.ok());
-  EXPECT_NE(start.error().find("camera 3 never sees the field"), std::string::npos) << start.error();
+  EXPECT_NE(start.error().find("camera 3 never sees the field"), std::string::npos)
+      << start.error();
 }
 
 }  // namespace

@@ -29,7 +29,8 @@ SurveyedScene MakeSurveyedScene(uint64_t seed) {
   auto scene = sim::MakeSyntheticScene(options);
   if (!scene.ok()) throw std::runtime_error(scene.error());
   SurveyedScene s{std::move(*scene), {}};
-  s.data = testing::CalibrationDataFromScene(s.scene, sim::NoisyObservations(s.scene, 0.1, seed + 50));
+  s.data =
+      testing::CalibrationDataFromScene(s.scene, sim::NoisyObservations(s.scene, 0.1, seed + 50));
   return s;
 }
 
@@ -77,8 +78,10 @@ TEST(WeightedControl, AdjustsThePointsTowardsTheTruthAndCountsThemAsUnknowns) {
   }
   const double surveyed_rms = std::sqrt(surveyed_sq / (3.0 * p));
   const double adjusted_rms = std::sqrt(adjusted_sq / (3.0 * p));
-  std::printf("%d weighted points: RMS to truth %.3f mm surveyed, %.3f mm adjusted; %d of %d within 3 sigma\n",
-              p, surveyed_rms, adjusted_rms, within, total);
+  std::printf(
+      "%d weighted points: RMS to truth %.3f mm surveyed, %.3f mm adjusted; %d of %d within 3 "
+      "sigma\n",
+      p, surveyed_rms, adjusted_rms, within, total);
   EXPECT_NEAR(surveyed_rms, kSurveySigmaMm, 0.1);
   EXPECT_LT(adjusted_rms, 0.7 * surveyed_rms);
   EXPECT_GE(within, static_cast<int>(0.95 * total));
@@ -97,7 +100,8 @@ TEST(WeightedControl, ResultFileAndSummaryCarryTheAdjustedPoints) {
   EXPECT_EQ(points[0].at("code").get<std::string>(), FormatExternalCode(first.code));
   EXPECT_DOUBLE_EQ(points[0].at("adjusted_mm")[2].get<double>(), first.adjusted_mm.z());
   EXPECT_DOUBLE_EQ(points[0].at("sigma_apriori_mm").get<double>(), kSurveySigmaMm);
-  EXPECT_NE(FormatSummary(s.data, *report).find("Weighted control points: " + std::to_string(points.size())),
+  EXPECT_NE(FormatSummary(s.data, *report)
+                .find("Weighted control points: " + std::to_string(points.size())),
             std::string::npos);
 }
 
@@ -115,8 +119,10 @@ TEST(WeightedControl, HoldingNoisySurveyFixedInflatesSigma0) {
   ASSERT_TRUE(weighted.ok()) << weighted.error();
   ASSERT_TRUE(held.ok()) << held.error();
   EXPECT_TRUE(held->adjusted_control.empty());
-  EXPECT_EQ(weighted->unknowns - held->unknowns, 3 * static_cast<int>(weighted->adjusted_control.size()));
-  std::printf("sigma0: %.4f px weighted, %.4f px survey held fixed\n", weighted->sigma0_px, held->sigma0_px);
+  EXPECT_EQ(weighted->unknowns - held->unknowns,
+            3 * static_cast<int>(weighted->adjusted_control.size()));
+  std::printf("sigma0: %.4f px weighted, %.4f px survey held fixed\n", weighted->sigma0_px,
+              held->sigma0_px);
   EXPECT_GT(held->sigma0_px, 1.5 * weighted->sigma0_px);
 }
 

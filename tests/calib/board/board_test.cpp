@@ -8,8 +8,8 @@
 
 #include <array>
 #include <cmath>
-#include <optional>
 #include <opencv2/core.hpp>
+#include <optional>
 
 #include "calib/adjust/calibrate.h"
 #include "calib/model/rig.h"
@@ -32,7 +32,8 @@ cv::Mat RenderBoard(const BoardSpec& board, const CameraInterior& interior, cons
         for (int sx = 0; sx < n; ++sx) {
           double x, y;
           ImagePlaneFromPixel(g, col + (sx + 0.5) / n - 0.5, row + (sy + 0.5) / n - 0.5, &x, &y);
-          const Eigen::Vector3d d = board_from_cam.rotation * RayFromMeasured(interior.data(), x, y);
+          const Eigen::Vector3d d =
+              board_from_cam.rotation * RayFromMeasured(interior.data(), x, y);
           const Eigen::Vector3d c = board_from_cam.translation;
           int value = 90;  // background
           if (d.z() * c.z() < 0.0) {
@@ -62,8 +63,8 @@ TEST(Board, ParsesSpecsAndRejectsBadOnes) {
   EXPECT_EQ(spec->columns, 9);
   EXPECT_EQ(spec->rows, 6);
   EXPECT_DOUBLE_EQ(spec->square_mm, 25.5);
-  for (const char* bad : {"chessboard:9x6", "board:9x6:25", "chessboard:9y6:25", "chessboard:1x6:25",
-                          "chessboard:9x6:-3", "chessboard:9x6:25mm"}) {
+  for (const char* bad : {"chessboard:9x6", "board:9x6:25", "chessboard:9y6:25",
+                          "chessboard:1x6:25", "chessboard:9x6:-3", "chessboard:9x6:25mm"}) {
     EXPECT_FALSE(ParseBoardSpec(bad).ok()) << bad;
   }
   const auto control = BoardControlPoints(*spec);
@@ -94,21 +95,24 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
   int id = 0;
   int seen_by_both = 0;
   for (const Eigen::Vector3d& eye :
-       {Eigen::Vector3d(-100, 0, -700), Eigen::Vector3d(250, -150, -650), Eigen::Vector3d(100, 300, -600),
-        Eigen::Vector3d(-250, 200, -750), Eigen::Vector3d(350, 250, -700), Eigen::Vector3d(0, -200, -550),
+       {Eigen::Vector3d(-100, 0, -700), Eigen::Vector3d(250, -150, -650),
+        Eigen::Vector3d(100, 300, -600), Eigen::Vector3d(-250, 200, -750),
+        Eigen::Vector3d(350, 250, -700), Eigen::Vector3d(0, -200, -550),
         Eigen::Vector3d(200, 50, -800), Eigen::Vector3d(-150, -100, -600)}) {
     // Cameras on the board's front side (-Z of the board frame). Sanitizer
     // builds render 4 epochs.
     if (testing::kSanitizedBuild && id >= 4) break;
     // The board moves; in the board frame the master sits at `eye`.
-    const Rigid3d board_from_master = testing::LookAt(eye, centre + Eigen::Vector3d(35.0, 0.0, 0.0));
+    const Rigid3d board_from_master =
+        testing::LookAt(eye, centre + Eigen::Vector3d(35.0, 0.0, 0.0));
     ObservedEpoch epoch;
     epoch.id = "e" + std::to_string(id++);
     std::array<std::optional<bool>, 2> labels_turned;
     for (int cam = 0; cam < 2; ++cam) {
-      const Rigid3d board_from_cam = cam == 0 ? board_from_master : board_from_master * master_from_slave;
-      const cv::Mat image = RenderBoard(board, interiors[static_cast<size_t>(cam)], g, board_from_cam,
-                                        3);
+      const Rigid3d board_from_cam =
+          cam == 0 ? board_from_master : board_from_master * master_from_slave;
+      const cv::Mat image =
+          RenderBoard(board, interiors[static_cast<size_t>(cam)], g, board_from_cam, 3);
       const auto corners = DetectChessboard(image, board);
       ASSERT_TRUE(corners.ok()) << corners.error();
       if (corners->empty()) continue;
@@ -120,9 +124,10 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
         Eigen::Vector2d truth, turned;
         ASSERT_TRUE(ProjectToPixel(interiors[static_cast<size_t>(cam)], g, board_from_cam,
                                    data.control.at(p.code).position, &truth));
-        ASSERT_TRUE(ProjectToPixel(interiors[static_cast<size_t>(cam)], g, board_from_cam,
-                                   data.control.at(MakeExternalCode(board.columns - 1 - c, board.rows - 1 - r)).position,
-                                   &turned));
+        ASSERT_TRUE(ProjectToPixel(
+            interiors[static_cast<size_t>(cam)], g, board_from_cam,
+            data.control.at(MakeExternalCode(board.columns - 1 - c, board.rows - 1 - r)).position,
+            &turned));
         worst = std::max(worst, (truth - p.pixel).norm());
         worst_turned = std::max(worst_turned, (turned - p.pixel).norm());
       }
@@ -147,10 +152,12 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
   const AdjustmentResult& a = report->adjustment;
   EXPECT_LT(a.sigma0_px, 0.1);
   for (int cam = 0; cam < 2; ++cam) {
-    EXPECT_NEAR(a.cameras[static_cast<size_t>(cam)].interior[kF], interiors[static_cast<size_t>(cam)][kF], 0.02);
+    EXPECT_NEAR(a.cameras[static_cast<size_t>(cam)].interior[kF],
+                interiors[static_cast<size_t>(cam)][kF], 0.02);
   }
   ASSERT_TRUE(a.cameras[1].master_from_cam);
-  EXPECT_LT((a.cameras[1].master_from_cam->translation - master_from_slave.translation).norm(), 2.0);
+  EXPECT_LT((a.cameras[1].master_from_cam->translation - master_from_slave.translation).norm(),
+            2.0);
 }
 
 }  // namespace

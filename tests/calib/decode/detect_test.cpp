@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <Eigen/SVD>
+#include <cmath>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 
@@ -35,16 +35,18 @@ int CountVisible(const PlaneScene& s) {
     const double eps = 0.01;
     Eigen::Matrix2d j;
     j.col(0) = (testing::ApplyH(s.image_from_plane, m.centre_mm + Eigen::Vector2d(eps, 0)) -
-                testing::ApplyH(s.image_from_plane, m.centre_mm)) / eps;
+                testing::ApplyH(s.image_from_plane, m.centre_mm)) /
+               eps;
     j.col(1) = (testing::ApplyH(s.image_from_plane, m.centre_mm + Eigen::Vector2d(0, eps)) -
-                testing::ApplyH(s.image_from_plane, m.centre_mm)) / eps;
+                testing::ApplyH(s.image_from_plane, m.centre_mm)) /
+               eps;
     const double smallest = Eigen::JacobiSVD<Eigen::Matrix2d>(j).singularValues()(1);
     if (smallest * 0.18 * s.coded_radius_mm < 5.0) continue;
     bool inside = true;
     for (int k = 0; k < 16; ++k) {
       const double t = 2 * M_PI * k / 16;
-      const Eigen::Vector2d p =
-          testing::ApplyH(s.image_from_plane, m.centre_mm + r * Eigen::Vector2d(std::cos(t), std::sin(t)));
+      const Eigen::Vector2d p = testing::ApplyH(
+          s.image_from_plane, m.centre_mm + r * Eigen::Vector2d(std::cos(t), std::sin(t)));
       inside = inside && p.x() > 3 && p.y() > 3 && p.x() < s.width - 4 && p.y() < s.height - 4;
     }
     n += inside;
@@ -119,8 +121,8 @@ TEST(DetectMarkers, LabelsTiltedGridOfCommonAndCodedMarkers) {
     EXPECT_LT(score.RmsCommon(), 0.05);
     EXPECT_LT(score.RmsCoded(), 0.1);
     std::cout << "tilt " << tilt << ": found " << score.found << " of " << CountVisible(s)
-              << " unlabelled " << score.unlabelled << " rejected " << score.rejected << " rms common " << score.RmsCommon()
-              << " coded " << score.RmsCoded() << "\n";
+              << " unlabelled " << score.unlabelled << " rejected " << score.rejected
+              << " rms common " << score.RmsCommon() << " coded " << score.RmsCoded() << "\n";
   }
 }
 
@@ -130,9 +132,7 @@ TEST(DetectMarkers, LabelsTiltedGridOfCommonAndCodedMarkers) {
 namespace rigcal {
 namespace {
 
-Field SmallField(testing::PlaneScene* s) {
-  return testing::GridField(s, 4, 3, {{1, 1, 9}});
-}
+Field SmallField(testing::PlaneScene* s) { return testing::GridField(s, 4, 3, {{1, 1, 9}}); }
 
 TEST(DetectMarkers, BadInputGivesErrorOrEmptyResult) {
   testing::PlaneScene s;

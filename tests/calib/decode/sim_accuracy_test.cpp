@@ -41,8 +41,10 @@ double CodeDotDiameterPx(const sim::SimCamera& cam, const Rigid3d& world_from_ca
     const double t = M_PI * k / 8;
     const Eigen::Vector3d d = 0.09 * radius_mm * (std::cos(t) * *m.u_axis + std::sin(t) * v);
     Eigen::Vector2d a, b;
-    if (!ProjectToPixel(cam.interior, cam.geometry, world_from_cam, Eigen::Vector3d(*m.position + d), &a) ||
-        !ProjectToPixel(cam.interior, cam.geometry, world_from_cam, Eigen::Vector3d(*m.position - d), &b)) {
+    if (!ProjectToPixel(cam.interior, cam.geometry, world_from_cam,
+                        Eigen::Vector3d(*m.position + d), &a) ||
+        !ProjectToPixel(cam.interior, cam.geometry, world_from_cam,
+                        Eigen::Vector3d(*m.position - d), &b)) {
       return 0.0;
     }
     smallest = std::min(smallest, (a - b).norm());
@@ -95,7 +97,8 @@ TEST(DetectOnSimulatorRenders, RecallLabelsAndCentreAccuracy) {
         } else {
           const FieldMarker* f = field.truth.FindByCode(*m.code);
           ASSERT_NE(f, nullptr);
-          if (!ProjectToPixel(cam.interior, cam.geometry, world_from_cam, *f->position, &expected)) {
+          if (!ProjectToPixel(cam.interior, cam.geometry, world_from_cam, *f->position,
+                              &expected)) {
             ++t.wrong;
             continue;
           }

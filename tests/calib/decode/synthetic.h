@@ -81,8 +81,8 @@ inline Eigen::Vector2d ApplyH(const Eigen::Matrix3d& h, const Eigen::Vector2d& p
 
 namespace detail {
 
-inline void FillPolygon(cv::Mat& canvas, const Eigen::Matrix3d& h, const std::vector<Eigen::Vector2d>& poly,
-                        double value) {
+inline void FillPolygon(cv::Mat& canvas, const Eigen::Matrix3d& h,
+                        const std::vector<Eigen::Vector2d>& poly, double value) {
   constexpr int kShift = 8;
   std::vector<cv::Point> pts;
   for (const auto& p : poly) {
@@ -114,7 +114,8 @@ inline std::vector<Eigen::Vector2d> Rect(const Eigen::Vector2d& c, double hu, do
 inline constexpr double kDrawLattice[9][2] = {{0, -1}, {-1, 0}, {0, 0},  {-1, 1}, {0, 1},
                                               {1, 1},  {1, 0},  {1, -1}, {-1, -1}};
 
-inline cv::Mat Render(const PlaneScene& s, const std::vector<std::vector<Eigen::Vector2d>>& clutter = {}) {
+inline cv::Mat Render(const PlaneScene& s,
+                      const std::vector<std::vector<Eigen::Vector2d>>& clutter = {}) {
   constexpr int kSs = 8;
   cv::Mat canvas(s.height * kSs, s.width * kSs, CV_8U, cv::Scalar(s.white));
   Eigen::Matrix3d ss;

@@ -92,7 +92,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadConfig{"TwiceCamera", kDaemon + kCam0 + kCam0,
                   "rigcald.conf:5: [camera 0] repeats the section of line 3"},
         BadConfig{"UnknownSection", kDaemon + "[cameras]\n",
-                  "rigcald.conf:3: unknown section [cameras] (expected [daemon], [camera N] or [virtual])"},
+                  "rigcald.conf:3: unknown section [cameras] (expected [daemon], [camera N] or "
+                  "[virtual])"},
         BadConfig{"NotKeyValue", kDaemon + "just words\n", "rigcald.conf:3: 'just words' is not"},
         BadConfig{"KeyOutsideSection", "field = x\n", "rigcald.conf:1: key before any [section]"},
         BadConfig{
@@ -131,7 +132,8 @@ TEST(DaemonConfig, VirtualRigSection) {
   EXPECT_EQ(config->virtual_rig->seed, 9u);
   EXPECT_TRUE(config->cameras.empty());
 
-  const auto both = ParseDaemonConfig("[daemon]\nfield = f\n[virtual]\n[camera 0]\nid = a\n", "v.conf");
+  const auto both =
+      ParseDaemonConfig("[daemon]\nfield = f\n[virtual]\n[camera 0]\nid = a\n", "v.conf");
   ASSERT_FALSE(both.ok());
   EXPECT_EQ(both.error(), "v.conf: [virtual] and [camera N] sections exclude each other");
   const auto bad = ParseDaemonConfig("[daemon]\nfield = f\n[virtual]\nlens = wide\n", "v.conf");

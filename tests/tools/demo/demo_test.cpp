@@ -17,7 +17,8 @@ namespace rigcal::demo {
 namespace {
 
 TEST(Demo, RigcaldEndToEndOnTheVirtualRig) {
-  const auto dir = std::filesystem::temp_directory_path() / ("rigcal_demo_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("rigcal_demo_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   DemoOptions options;
   options.dir = dir;

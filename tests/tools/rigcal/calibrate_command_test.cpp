@@ -27,7 +27,8 @@ class CalibrateCommand : public ::testing::Test {
            ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(5, /*batches=*/2, /*stations=*/3));
+    auto scene =
+        sim::MakeSyntheticScene(testing::SmallSceneOptions(5, /*batches=*/2, /*stations=*/3));
     ASSERT_TRUE(scene.ok()) << scene.error();
     scene_ = std::move(*scene);
     observations_ = sim::NoisyObservations(scene_, 0.1, 11);
@@ -56,9 +57,12 @@ class CalibrateCommand : public ::testing::Test {
 TEST_F(CalibrateCommand, CalibratesTwoBatchesAndWritesTheResult) {
   WriteSessions();
   const fs::path out = dir_ / "result.json";
-  std::vector<std::string> args = {"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
-                                   "--epochs", (dir_ / "s2").string(), "--check-points", "12", "--threads", "2",
-                                   "--out", out.string()};
+  std::vector<std::string> args = {"--field",        (dir_ / "field.csv").string(),
+                                   "--epochs",       (dir_ / "s1").string(),
+                                   "--epochs",       (dir_ / "s2").string(),
+                                   "--check-points", "12",
+                                   "--threads",      "2",
+                                   "--out",          out.string()};
   // Sanitizer builds leave the per-batch analysis (4 more adjustments) to
   // the accuracy test.
   if (testing::kSanitizedBuild) args.push_back("--no-batches");
@@ -72,10 +76,13 @@ TEST_F(CalibrateCommand, CalibratesTwoBatchesAndWritesTheResult) {
   EXPECT_EQ(result->check_points.count, 12);
   EXPECT_LT(result->check_points.rms_mm.maxCoeff(), 1.0);  // survey noise 0, 0.1 px image noise
   for (const ResultCamera& c : result->cameras) {
-    EXPECT_NEAR(c.interior[kF], scene_.rig.cameras[static_cast<size_t>(c.index)].interior[kF], 0.01);
+    EXPECT_NEAR(c.interior[kF], scene_.rig.cameras[static_cast<size_t>(c.index)].interior[kF],
+                0.01);
     EXPECT_LT(c.rms_xy_px, 0.2);
     EXPECT_GT(c.interior_sigma[kF], 0.0);
-    EXPECT_LT((c.t_mm - scene_.rig.cameras[static_cast<size_t>(c.index)].rig_from_cam.translation).norm(), 2.0);
+    EXPECT_LT(
+        (c.t_mm - scene_.rig.cameras[static_cast<size_t>(c.index)].rig_from_cam.translation).norm(),
+        2.0);
   }
   if (!testing::kSanitizedBuild) {
     ASSERT_TRUE(result->extra.contains("batches"));
@@ -165,7 +172,8 @@ TEST_F(CalibrateCommand, UsageErrors) {
   EXPECT_EQ(Run({"--epochs", "x", "--out", "y"}), 2);
   EXPECT_EQ(Run({"--target", "chessboard:9:25", "--epochs", "x", "--out", "y"}), 2);
   EXPECT_NE(err_.str().find("chessboard:COLSxROWS:SQUARE_MM"), std::string::npos);
-  EXPECT_EQ(Run({"--field", "f", "--target", "chessboard:9x6:25", "--epochs", "x", "--out", "y"}), 2);
+  EXPECT_EQ(Run({"--field", "f", "--target", "chessboard:9x6:25", "--epochs", "x", "--out", "y"}),
+            2);
 }
 
 }  // namespace
@@ -182,12 +190,14 @@ TEST(CalibrateRendered, DecodedOnTheFlySigma0IsAtMostATenthOfAPixel) {
   const fs::path dir = fs::path(RIGCAL_BINARY_DIR) / "test_tmp" / "CalibrateRendered";
   fs::remove_all(dir);
   std::ostringstream out, err;
-  ASSERT_EQ(cli::RunRigcal({"simulate", "--out", dir.string(), "--cameras", "3", "--batches", "1",
-                            "--min-stations", "3", "--max-stations", "3", "--headings", "2", "--width",
-                            "960", "--height", "540", "--pixel-size-mm", "0.005", "--threads", "2",
-                            "--seed", "3"},
-                           {out, err}),
-            0)
+  ASSERT_EQ(
+      cli::RunRigcal(
+          {"simulate", "--out",          dir.string(), "--cameras",      "3",   "--batches",
+           "1",        "--min-stations", "3",          "--max-stations", "3",   "--headings",
+           "2",        "--width",        "960",        "--height",       "540", "--pixel-size-mm",
+           "0.005",    "--threads",      "2",          "--seed",         "3"},
+          {out, err}),
+      0)
       << err.str();
   const fs::path result_path = dir / "result.json";
   ASSERT_EQ(cli::RunRigcal({"calibrate", "--field", (dir / "field.csv").string(), "--epochs",
@@ -207,9 +217,10 @@ TEST(CalibrateRendered, DecodedOnTheFlySigma0IsAtMostATenthOfAPixel) {
   // --fixed-control holds them.
   EXPECT_NE(out.str().find("Weighted control points: "), std::string::npos);
   std::ostringstream fixed_out;
-  ASSERT_EQ(cli::RunRigcal({"calibrate", "--field", (dir / "field.csv").string(), "--epochs",
-                            (dir / "s1").string(), "--fixed-control", "--out", (dir / "fixed.json").string()},
-                           {fixed_out, err}),
+  ASSERT_EQ(cli::RunRigcal(
+                {"calibrate", "--field", (dir / "field.csv").string(), "--epochs",
+                 (dir / "s1").string(), "--fixed-control", "--out", (dir / "fixed.json").string()},
+                {fixed_out, err}),
             0)
       << err.str();
   EXPECT_EQ(fixed_out.str().find("Weighted control points: "), std::string::npos);
@@ -221,7 +232,8 @@ TEST(CalibrateRendered, DecodedOnTheFlySigma0IsAtMostATenthOfAPixel) {
   ASSERT_TRUE(truth_text.ok()) << truth_text.error();
   const auto truth = nlohmann::json::parse(*truth_text);
   for (const ResultCamera& c : result->cameras) {
-    const double f_true = truth["cameras"][static_cast<size_t>(c.index)]["interior"]["f"].get<double>();
+    const double f_true =
+        truth["cameras"][static_cast<size_t>(c.index)]["interior"]["f"].get<double>();
     EXPECT_NEAR(c.interior[kF], f_true, 1e-3 * f_true) << "camera " << c.index;
   }
   fs::remove_all(dir);

@@ -9,8 +9,8 @@ namespace rigcal::cli {
 namespace {
 
 TEST(GrabCommand, GrabsEpochsFromMockCamerasAndReportsEachCamera) {
-  const CliRun r = Rigcal({"grab", "--mock", "4", "--epochs", "5", "--size", "640x480",
-                               "--decode", "--log-level", "warn"});
+  const CliRun r = Rigcal({"grab", "--mock", "4", "--epochs", "5", "--size", "640x480", "--decode",
+                           "--log-level", "warn"});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("grabbed 5 epochs from 4 cameras"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("0 with a camera missing"), std::string::npos) << r.out;
@@ -27,8 +27,7 @@ TEST(GrabCommand, AnUnofferedFormatFailsWithOneLinePerCamera) {
 TEST(CamerasCommand, NoCamerasIsOneClearLine) {
   const auto empty = std::filesystem::temp_directory_path() / "rigcal_no_cameras";
   std::filesystem::create_directories(empty);
-  const CliRun r =
-      Rigcal({"cameras", "--dev-root", empty.string(), "--sys-root", empty.string()});
+  const CliRun r = Rigcal({"cameras", "--dev-root", empty.string(), "--sys-root", empty.string()});
   EXPECT_EQ(r.status, kExitFailed);
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find("no V4L2 video capture camera found"), std::string::npos) << r.err;
@@ -36,7 +35,7 @@ TEST(CamerasCommand, NoCamerasIsOneClearLine) {
 
 TEST(CamerasCommand, SetsControlsByNameAndReadsThemBack) {
   const CliRun r = Rigcal({"cameras", "--mock", "1", "--set", "gain=300", "--set",
-                               "Power Line Frequency=2", "--controls"});
+                           "Power Line Frequency=2", "--controls"});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("set Gain = 255 (asked 300)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Power Line Frequency = 2"), std::string::npos) << r.out;

@@ -1,9 +1,9 @@
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <algorithm>
-#include <fstream>
 #include <unistd.h>
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
@@ -30,8 +30,7 @@ CommandRun Decode(const std::vector<std::string>& args) {
 class DecodeCommand : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("rigcal_decode_" + std::to_string(::getpid()));
+    dir_ = std::filesystem::temp_directory_path() / ("rigcal_decode_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
     testing::PlaneScene s;
     const Field field = testing::GridField(&s, 4, 3, {{1, 1, 9}});
@@ -47,7 +46,8 @@ class DecodeCommand : public ::testing::Test {
 };
 
 TEST_F(DecodeCommand, PrintsDetectionsAndWritesOverlays) {
-  const CommandRun r = Decode({"--field", P("field.csv"), "--overlay", P("overlay"), P("cam0.png")});
+  const CommandRun r =
+      Decode({"--field", P("field.csv"), "--overlay", P("overlay"), P("cam0.png")});
   ASSERT_EQ(r.code, kExitOk) << r.err;
   const auto d = ParseDetections(r.out, "stdout");
   ASSERT_TRUE(d.ok()) << d.error();

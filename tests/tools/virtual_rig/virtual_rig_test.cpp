@@ -40,9 +40,9 @@ TEST(VirtualRig, ServesEachCamerasRenderOfTheCurrentPoseAsMjpeg) {
     ASSERT_TRUE(decoder.Decode(frame.format, frame.data, &luma[size_t(frame.camera)]).ok());
     // What the camera sends is the render of its pose, up to JPEG loss.
     const size_t c = size_t(frame.camera);
-    auto truth = sim::RenderImage(rig->scene->field, rig->scene->rig.cameras[c],
-                                  rig->scene->WorldFromCam(0, 0, c), testing::SmallVirtualRig().render,
-                                  rig->scene->options.seed * 1'000'003ull + c);
+    auto truth = sim::RenderImage(
+        rig->scene->field, rig->scene->rig.cameras[c], rig->scene->WorldFromCam(0, 0, c),
+        testing::SmallVirtualRig().render, rig->scene->options.seed * 1'000'003ull + c);
     ASSERT_TRUE(truth.ok());
     EXPECT_LT(MeanAbsDiff(luma[c], *truth), 2.0) << "camera " << c;
   }
