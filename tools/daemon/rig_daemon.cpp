@@ -157,8 +157,12 @@ int RigDaemon::Run(const std::atomic<bool>& stop) {
       RunLoopTasks();
       FireStoredEpochs();
       if (reload_requested_.exchange(false)) Log()->info("reload: {}", Reload());
-      if (config_.trigger == TriggerMode::kInterval &&
-          now - last_interval_trigger_ns_ >= static_cast<int64_t>(config_.interval_s * 1e9)) {
+      const bool at_limit = epoch_limit > 0 && epochs_captured() >= epoch_limit;
+      if (at_limit) {
+        // Nothing more to take; the cameras are serviced until told to stop.
+      } else if (config_.trigger == TriggerMode::kInterval &&
+                 now - last_interval_trigger_ns_ >=
+                     static_cast<int64_t>(config_.interval_s * 1e9)) {
         last_interval_trigger_ns_ = now;
         if (auto ticket = TriggerEpoch("interval"); !ticket.ok()) Log()->warn("{}", ticket.error());
       } else if (config_.trigger == TriggerMode::kStill &&
@@ -234,8 +238,19 @@ void RigDaemon::PreviewForStillness(int64_t /*now*/) {
   }
 }
 
+int RigDaemon::epochs_captured() const {
+  return pipeline_ ? static_cast<int>(pipeline_->submitted()) : 0;
+}
+
+int RigDaemon::epochs_in_flight() const { return pipeline_ ? pipeline_->in_flight() : 0; }
+
 Expected<EpochPipeline::Ticket> RigDaemon::TriggerEpoch(const char* why) {
   if (!pipeline_) return MakeError("the daemon is not started");
+  if (epoch_limit > 0 && epochs_captured() >= epoch_limit) {
+    return MakeError(
+        fmt::format("{} trigger refused: the session has its {} epochs", why, epoch_limit),
+        ECANCELED);
+  }
   if (pipeline_->full()) {
     // Refused before grabbing: the frames would have nowhere to go.
     const int in_flight = pipeline_->in_flight();

@@ -118,6 +118,14 @@ class RigDaemon {
   // max_pending_epochs epochs are in flight. On the loop thread, or with no
   // loop running.
   Expected<EpochPipeline::Ticket> TriggerEpoch(const char* why);
+  // Epochs grabbed and handed to the decoders, and of those the ones not yet
+  // stored or failed.
+  int epochs_captured() const;
+  int epochs_in_flight() const;
+  // No trigger is taken once this many epochs were captured (0: no limit),
+  // so `rigcal capture --epochs N` stores N, not N plus those in flight.
+  // Set before Run.
+  int epoch_limit = 0;
   // TriggerEpoch, then services the cameras until the epoch is stored, and
   // fires on_epoch. For callers that drive the daemon without Run (tests,
   // tools); never while Run runs. Returns the epoch id.

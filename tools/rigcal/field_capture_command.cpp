@@ -169,12 +169,21 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
     io.out << lines << std::flush;
     drawn_lines = static_cast<size_t>(std::count(lines.begin(), lines.end(), '\n'));
   };
+  // Exactly `epochs` are taken; the command ends when the last of them is
+  // stored or has failed.
+  rig.epoch_limit = epochs;
+  auto check_done = [&] {
+    if (rig.epochs_captured() >= epochs && rig.epochs_in_flight() == 0) stop = true;
+  };
   rig.on_epoch = [&](const std::string&) {
     if (!tty) draw();
     if (generator) generator->MoveToNextPose();
-    if (rig.store()->stored() >= epochs) stop = true;
+    check_done();
   };
-  if (tty) rig.on_tick = draw;
+  rig.on_tick = [&] {
+    if (tty) draw();
+    check_done();  // also when the last epoch failed to be stored
+  };
   std::thread keys;
   if (config.trigger == daemon::TriggerMode::kManual) {
     keys = std::thread([&] {

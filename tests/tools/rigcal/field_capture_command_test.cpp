@@ -89,6 +89,26 @@ TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerC
   EXPECT_TRUE(fs::is_regular_file(dir_ / "field.csv"));
 }
 
+// An interval shorter than an epoch's decoding keeps max_pending_epochs in
+// flight; the session still holds exactly the epochs asked for.
+TEST_F(FieldCaptureCommand, FastIntervalTriggerStoresExactlyTheEpochsAskedFor) {
+  const CliRun r = Rigcal({"capture", "--virtual", "--cameras", "2", "--width", "320", "--height",
+                           "180", "--trigger", "interval", "--interval", "0.01", "--epochs", "3",
+                           "--out", dir_.string()});
+  ASSERT_EQ(r.status, kExitOk) << r.err << r.out;
+  std::vector<fs::path> session_dirs;
+  for (const auto& entry : fs::directory_iterator(dir_ / "sessions")) {
+    session_dirs.push_back(entry.path());
+  }
+  ASSERT_EQ(session_dirs.size(), 1u);
+  std::set<std::string> entries;
+  for (const auto& entry : fs::directory_iterator(session_dirs[0])) {
+    entries.insert(entry.path().filename().string());
+  }
+  EXPECT_EQ(entries, (std::set<std::string>{"e0000", "e0001", "e0002"}));
+  EXPECT_NE(r.out.find("3 epochs stored in "), std::string::npos) << r.out;
+}
+
 TEST_F(FieldCaptureCommand, RigSizeOptionsAreForTheVirtualRigOnly) {
   const CliRun r =
       Rigcal({"capture", "--config", (dir_ / "rigcald.conf").string(), "--cameras", "3"});
