@@ -1,4 +1,5 @@
 #include "util/atomic_file.h"
+#include "tests/testing/test_directory.h"
 
 #include <gtest/gtest.h>
 
@@ -12,15 +13,8 @@ namespace fs = std::filesystem;
 
 class AtomicFileTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("rigcal_atomic_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  testing::TestDirectory tmp_{"atomic"};
+  const fs::path dir_ = tmp_.path();
 };
 
 TEST_F(AtomicFileTest, WritesAndReadsBack) {

@@ -1,4 +1,5 @@
 #include "calib/epoch/epoch.h"
+#include "tests/testing/test_directory.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -14,14 +15,8 @@ namespace fs = std::filesystem;
 
 class EpochTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("rigcal_epoch_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  testing::TestDirectory tmp_{"epoch"};
+  const fs::path dir_ = tmp_.path();
 
   static void Write(const fs::path& path, const std::string& text) {
     fs::create_directories(path.parent_path());
@@ -40,8 +35,6 @@ class EpochTest : public ::testing::Test {
     data.timestamp_ns = 1000 + index;
     return data;
   }
-
-  fs::path dir_;
 };
 
 TEST(CameraIndexFromFileName, AcceptsTheThreeFormatsOnly) {

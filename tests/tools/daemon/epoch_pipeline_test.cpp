@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "calib/epoch/epoch.h"
+#include "tests/testing/test_directory.h"
 #include "tests/tools/daemon/gate.h"
 #include "util/atomic_file.h"
 
@@ -65,17 +66,13 @@ Expected<DecodedFrame> PlainLuma(const capture::EpochFrame& frame) {
 
 class EpochPipelineTest : public ::testing::Test {
  protected:
+  testing::TestDirectory tmp_{"pipeline"};
+  const fs::path root_ = tmp_.path();
   void SetUp() override {
-    root_ = fs::temp_directory_path() /
-            ("rigcal_pipeline_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(root_);
     auto store = EpochStore::Create(root_, "s1");
     ASSERT_TRUE(store.ok()) << store.error();
     store_ = std::move(*store);
   }
-  void TearDown() override { fs::remove_all(root_); }
-
   std::unique_ptr<EpochPipeline> MakePipeline(FrameDecoder decoder, int max_in_flight = 2) {
     EpochPipelineOptions options;
     options.threads = 2;
@@ -93,7 +90,6 @@ class EpochPipelineTest : public ::testing::Test {
     return text.ok() ? json::parse(*text) : json();
   }
 
-  fs::path root_;
   std::unique_ptr<EpochStore> store_;
   std::mutex mutex_;
   std::vector<uint64_t> finished_;  // sequences, in the order on_finished saw them

@@ -1,4 +1,5 @@
 #include "tools/daemon/epoch_store.h"
+#include "tests/testing/test_directory.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -13,19 +14,13 @@ namespace fs = std::filesystem;
 
 class EpochStoreTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    root_ = fs::temp_directory_path() /
-            ("rigcal_store_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(root_);
-  }
-  void TearDown() override { fs::remove_all(root_); }
+  testing::TestDirectory tmp_{"store"};
+  const fs::path root_ = tmp_.path();
   static std::vector<NamedBytes> Files(const std::string& content) {
     static std::string keep;
     keep = content;
     return {{"cam0.jpg", {reinterpret_cast<const std::byte*>(keep.data()), keep.size()}}};
   }
-  fs::path root_;
 };
 
 TEST_F(EpochStoreTest, StoresNumberedEpochsInANewSession) {

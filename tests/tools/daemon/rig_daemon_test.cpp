@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "calib/epoch/epoch.h"
+#include "tests/testing/test_directory.h"
 #include "tests/tools/daemon/gate.h"
 #include "tools/daemon/control_socket.h"
 #include "tools/daemon/onboard_calibrator.h"
@@ -67,14 +68,8 @@ struct DaemonSetup {
 
 class RigDaemonTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("rigcal_daemon_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  testing::TestDirectory tmp_{"daemon"};
+  const fs::path dir_ = tmp_.path();
 
   // Builds the rig and a daemon over it; the field file is written.
   std::unique_ptr<RigDaemon> MakeDaemon(DaemonSetup setup) {
@@ -116,7 +111,6 @@ class RigDaemonTest : public ::testing::Test {
     return json::parse(*text);
   }
 
-  fs::path dir_;
   DaemonConfig config_;
   virtual_rig::VirtualRig rig_;
 };

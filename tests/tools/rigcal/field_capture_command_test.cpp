@@ -10,6 +10,7 @@
 #include <set>
 
 #include "calib/epoch/epoch.h"
+#include "tests/testing/test_directory.h"
 #include "tests/tools/rigcal/run_rigcal.h"
 
 namespace rigcal::cli {
@@ -19,16 +20,9 @@ namespace fs = std::filesystem;
 
 class FieldCaptureCommand : public ::testing::Test {
  protected:
-  void SetUp() override {
-    // Short: the command's control socket lives here (sun_path holds 108 bytes).
-    dir_ = fs::temp_directory_path() /
-           ("rigcal_fc_" + std::to_string(::getpid()) + "_" +
-            std::to_string(::testing::UnitTest::GetInstance()->random_seed() + ++runs_));
-    fs::remove_all(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-  static inline int runs_ = 0;
+  // The command's control socket lives here (TestDirectory's names are short).
+  testing::TestDirectory tmp_{"fc"};
+  const fs::path dir_ = tmp_.path();
 };
 
 TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerCamera) {

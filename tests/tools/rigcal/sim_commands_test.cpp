@@ -8,6 +8,7 @@
 
 #include "calib/epoch/epoch.h"
 #include "calib/field/field.h"
+#include "tests/testing/test_directory.h"
 #include "tests/tools/rigcal/run_rigcal.h"
 #include "tools/rigcal/command.h"
 #include "util/atomic_file.h"
@@ -19,14 +20,8 @@ namespace fs = std::filesystem;
 
 class SimCommandsTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("rigcal_sim_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  testing::TestDirectory tmp_{"sim_cli"};
+  const fs::path dir_ = tmp_.path();
 };
 
 // Small images keep the test fast; the geometry is the default's (same
