@@ -85,6 +85,21 @@ BENCHMARK(BM_MethodB)
     ->ArgNames({"epochs", "cov"})
     ->Unit(benchmark::kMillisecond);
 
+// The initialisation alone (DLT, resections, rotation averaging): the part
+// of BM_MethodB before the adjustment.
+void BM_Initialise(benchmark::State& state) {
+  const BenchData& d = Data(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    const auto start = Initialise(d.data, 0);
+    if (!start.ok()) {
+      state.SkipWithError(start.error().c_str());
+      break;
+    }
+  }
+  SetCounters(state, d);
+}
+BENCHMARK(BM_Initialise)->Arg(40)->ArgName("epochs")->Unit(benchmark::kMillisecond);
+
 // OpenCV's calibrateCamera on the same observations, the 8 cameras one by
 // one (it has no rig model). A non-planar target needs a start for K: the
 // principal distance of our initialisation is given (not timed); OpenCV's
