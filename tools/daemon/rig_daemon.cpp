@@ -85,6 +85,7 @@ Status RigDaemon::Start() {
   pipeline.decoder = decoder_;
   pipeline_ = std::make_unique<EpochPipeline>(
       store_.get(), pipeline, [this](const EpochOutcome& outcome) { OnEpochFinished(outcome); });
+  preview_pool_ = std::make_unique<WorkerPool>(1);
   RefreshCameraStats(/*force=*/true);
   auto control = ControlServer::Listen(
       config_.socket, [this](const std::string& command) { return HandleCommand(command); });
@@ -112,6 +113,7 @@ void RigDaemon::Shutdown() {
   control_.reset();
   running_ = false;
   RunLoopTasks();
+  preview_pool_.reset();  // a preview being decoded is finished and dropped
   // Epochs in flight are stored whole before the cameras and the store go.
   if (pipeline_) pipeline_->Drain();
   WaitForCalibration();
@@ -165,10 +167,12 @@ int RigDaemon::Run(const std::atomic<bool>& stop) {
                      static_cast<int64_t>(config_.interval_s * 1e9)) {
         last_interval_trigger_ns_ = now;
         if (auto ticket = TriggerEpoch("interval"); !ticket.ok()) Log()->warn("{}", ticket.error());
-      } else if (config_.trigger == TriggerMode::kStill &&
-                 now - last_preview_ns_ >= kPreviewIntervalNs) {
-        last_preview_ns_ = now;
-        PreviewForStillness(now);
+      } else if (config_.trigger == TriggerMode::kStill) {
+        ApplyPreview();
+        if (now - last_preview_ns_ >= kPreviewIntervalNs && !preview_in_flight_) {
+          last_preview_ns_ = now;
+          StartPreview();
+        }
       }
 
       if (config_.calibrate_after > 0 &&
@@ -216,23 +220,48 @@ int RigDaemon::Run(const std::atomic<bool>& stop) {
   return store_ ? store_->stored() : 0;
 }
 
-void RigDaemon::PreviewForStillness(int64_t /*now*/) {
-  capture::Epoch preview;
-  if (cameras_->GrabEpoch(&preview, kGrabTimeoutNs) != 0) return;
-  thread_local capture::LumaDecoder decoder;
-  capture::LumaImage luma;
+// Decoding 8 MJPEG frames of 1080p takes some 30 ms: off the loop, so the
+// cameras and the socket are serviced meanwhile. One preview at a time.
+void RigDaemon::StartPreview() {
+  if (preview_in_flight_) return;
+  capture::Epoch grabbed;
+  if (cameras_->GrabEpoch(&grabbed, kGrabTimeoutNs) != 0) return;
+  preview_in_flight_ = true;
+  preview_pool_->Submit([this, epoch = std::move(grabbed)] {
+    thread_local capture::LumaDecoder decoder;
+    Preview preview;
+    preview.reference_ns = epoch.reference_ns;
+    for (const capture::EpochFrame& frame : epoch.frames) {
+      PreviewFrame decoded;
+      decoded.camera = frame.camera;
+      decoded.timestamp_ns = frame.timestamp_ns;
+      if (!decoder.Decode(frame.format, frame.data, &decoded.luma).ok()) continue;
+      preview.frames.push_back(std::move(decoded));
+    }
+    std::lock_guard lock(preview_mutex_);
+    preview_done_ = std::move(preview);
+  });
+}
+
+void RigDaemon::ApplyPreview() {
+  std::optional<Preview> preview;
+  {
+    std::lock_guard lock(preview_mutex_);
+    preview.swap(preview_done_);
+  }
+  if (!preview) return;
+  preview_in_flight_ = false;
   bool any_moving = false;
-  for (const capture::EpochFrame& frame : preview.frames) {
-    if (!decoder.Decode(frame.format, frame.data, &luma).ok()) continue;
-    still_.AddFrame(frame.camera, frame.timestamp_ns, luma.pixels.data(),
-                    static_cast<int>(luma.width), static_cast<int>(luma.height),
-                    static_cast<int>(luma.width));
+  for (const PreviewFrame& frame : preview->frames) {
+    still_.AddFrame(frame.camera, frame.timestamp_ns, frame.luma.pixels.data(),
+                    static_cast<int>(frame.luma.width), static_cast<int>(frame.luma.height),
+                    static_cast<int>(frame.luma.width));
     any_moving = any_moving || still_.Moving(frame.camera);
   }
   if (any_moving) still_armed_ = true;
   // While the decoders are full the still trigger waits: the rig is still
   // standing there, and the epoch is taken once there is room.
-  if (still_armed_ && !pipeline_->full() && still_.AllStill(preview.reference_ns)) {
+  if (still_armed_ && !pipeline_->full() && still_.AllStill(preview->reference_ns)) {
     still_armed_ = false;  // the next still epoch waits for the rig to move
     if (auto ticket = TriggerEpoch("still"); !ticket.ok()) Log()->warn("{}", ticket.error());
   }

@@ -47,6 +47,7 @@
 #include "tools/daemon/epoch_store.h"
 #include "tools/daemon/still_detector.h"
 #include "tools/daemon/systemd_notify.h"
+#include "tools/daemon/worker_pool.h"
 
 namespace rigcal::daemon {
 
@@ -170,7 +171,12 @@ class RigDaemon {
   // Runs `task` on the loop thread and returns its reply (socket thread).
   std::string RunOnLoop(std::function<std::string()> task);
   void RunLoopTasks();
-  void PreviewForStillness(int64_t now_ns);
+  // The still trigger's preview: grabs frames of every camera on the loop
+  // thread and hands them to preview_pool_ to decode; ApplyPreview feeds the
+  // decoded frames to the still detector (loop thread) and takes the epoch
+  // when every camera stands still.
+  void StartPreview();
+  void ApplyPreview();
   void RunCalibration(std::vector<std::filesystem::path> sessions, uint64_t captured);
 
   DaemonConfig config_;
@@ -202,7 +208,22 @@ class RigDaemon {
   int64_t last_stats_ns_ = 0;
   std::atomic<int> last_calibrated_epochs_{0};
 
-  // Last: its workers report into what is above, so it goes first.
+  // A decoded preview: luma of every camera's frame, with its time.
+  struct PreviewFrame {
+    int camera = 0;
+    int64_t timestamp_ns = 0;
+    capture::LumaImage luma;
+  };
+  struct Preview {
+    int64_t reference_ns = 0;
+    std::vector<PreviewFrame> frames;
+  };
+  std::mutex preview_mutex_;
+  std::optional<Preview> preview_done_;  // decoded, not yet applied
+  bool preview_in_flight_ = false;       // loop thread
+
+  // Last: their workers report into what is above, so they go first.
+  std::unique_ptr<WorkerPool> preview_pool_;
   std::unique_ptr<EpochPipeline> pipeline_;
 };
 
