@@ -48,22 +48,30 @@ check grab-exit grep -q '^grab exit 0' /tmp/grab.txt
 check grab-complete grep -q '0 with a camera missing' /tmp/grab.txt
 check grab-decoded [ "$(grep -c 'decode failures 0' /tmp/grab.txt)" = 8 ]
 
-# Faults while streaming: unplug one camera, break another's stream, flag a
-# frame of a third as damaged and drop a fourth's frames.
+# Faults while streaming: drop a tenth of one camera's frames from the start,
+# then unplug one camera, break another's stream and flag a frame of a third
+# as damaged. Each `rigcal cameras` takes seconds under TCG (ASan builds the
+# longest), so the drop rate is set before the grab and the three mid-stream
+# faults are injected at once: one after the other, the last could land after
+# the grab had ended.
+$R cameras --camera "$D" --set percentage_of_dropped_buffers=10 > /tmp/inject.txt 2>&1
 $GRAB --epochs 150 --reopen-ms 200 --timeout-s 20 > /tmp/fault.txt 2>&1 &
 grab_pid=$!
 sleep 3
+$R cameras --camera "$B" --set inject_fatal_streaming_error=1 > /tmp/inject-b.txt 2>&1 &
+inject_b=$!
+$R cameras --camera "$C" --set inject_v4l2_buf_flag_error=1 > /tmp/inject-c.txt 2>&1 &
+inject_c=$!
 # The setter cannot read a button back from a node that is gone, so its exit
 # status is moot; it is retried only if it never reached the control.
 for attempt in 1 2 3; do
-  $R cameras --camera "$A" --set disconnect=1 > /tmp/inject.txt 2>&1
-  grep -q 'Disconnect' /tmp/inject.txt && break
-  cat /tmp/inject.txt
+  $R cameras --camera "$A" --set disconnect=1 > /tmp/inject-a.txt 2>&1
+  grep -q 'Disconnect' /tmp/inject-a.txt && break
+  cat /tmp/inject-a.txt
   sleep 1
 done
-$R cameras --camera "$B" --set inject_fatal_streaming_error=1 >> /tmp/inject.txt 2>&1
-$R cameras --camera "$C" --set inject_v4l2_buf_flag_error=1 >> /tmp/inject.txt 2>&1
-$R cameras --camera "$D" --set percentage_of_dropped_buffers=30 >> /tmp/inject.txt 2>&1
+wait $inject_b $inject_c
+cat /tmp/inject-a.txt /tmp/inject-b.txt /tmp/inject-c.txt >> /tmp/inject.txt
 show /tmp/inject.txt
 wait $grab_pid
 echo "grab exit $?" >> /tmp/fault.txt

@@ -73,7 +73,7 @@ log=$cache/last-run.log
 echo "booting $(basename "$vmlinuz") under TCG; guest console in $log"
 start=$(date +%s)
 set +e
-timeout 240 qemu-system-x86_64 -accel tcg -cpu max -smp 2 -m 1024 -nographic -no-reboot \
+timeout 240 qemu-system-x86_64 -accel tcg -cpu max -smp 2 -m 2048 -nographic -no-reboot \
   -kernel "$vmlinuz" -initrd "$work/initrd.gz" \
   -append "console=ttyS0 panic=-1 quiet loglevel=3" > "$log" 2>&1 < /dev/null
 status=$?
