@@ -55,7 +55,7 @@ check grab-decoded [ "$(grep -c 'decode failures 0' /tmp/grab.txt)" = 8 ]
 # faults are injected at once: one after the other, the last could land after
 # the grab had ended.
 $R cameras --camera "$D" --set percentage_of_dropped_buffers=10 > /tmp/inject.txt 2>&1
-$GRAB --epochs 150 --reopen-ms 200 --timeout-s 20 > /tmp/fault.txt 2>&1 &
+$GRAB --epochs 200 --reopen-ms 200 --timeout-s 20 > /tmp/fault.txt 2>&1 &
 grab_pid=$!
 sleep 3
 $R cameras --camera "$B" --set inject_fatal_streaming_error=1 > /tmp/inject-b.txt 2>&1 &
@@ -76,7 +76,7 @@ show /tmp/inject.txt
 wait $grab_pid
 echo "grab exit $?" >> /tmp/fault.txt
 show /tmp/fault.txt
-check fault-grab-150 grep -q '^grabbed 150 epochs from 8 cameras' /tmp/fault.txt
+check fault-grab-200 grep -q '^grabbed 200 epochs from 8 cameras' /tmp/fault.txt
 check fault-exit grep -q '^grab exit 0' /tmp/fault.txt
 check disconnect-lost-and-reopened grep -qE "^camera $A: .*lost 1, reopened 1" /tmp/fault.txt
 check stream-error-restarted grep -qE "^camera $B: .*io errors [1-9].*restarts [1-9]" /tmp/fault.txt
