@@ -9,6 +9,20 @@ constexpr FourCc kMjpg = MakeFourCc('M', 'J', 'P', 'G');
 constexpr FourCc kJpeg = MakeFourCc('J', 'P', 'E', 'G');
 constexpr FourCc kYuyv = MakeFourCc('Y', 'U', 'Y', 'V');
 constexpr FourCc kGrey = MakeFourCc('G', 'R', 'E', 'Y');
+constexpr FourCc kRgb24 = MakeFourCc('R', 'G', 'B', '3');
+constexpr FourCc kBgr24 = MakeFourCc('B', 'G', 'R', '3');
+
+uint32_t RawBytesPerPixel(FourCc f) {
+  if (f == kGrey) return 1;
+  if (f == kYuyv) return 2;
+  if (f == kRgb24 || f == kBgr24) return 3;
+  return 0;
+}
+
+// Rec. 601 luma in 8-bit fixed point (weights sum to 256, so white stays 255).
+uint8_t LumaOfRgb(uint32_t r, uint32_t g, uint32_t b) {
+  return uint8_t((77 * r + 150 * g + 29 * b + 128) >> 8);
+}
 
 std::string SizeText(uint32_t w, uint32_t h) { return std::to_string(w) + "x" + std::to_string(h); }
 
@@ -17,8 +31,7 @@ std::string SizeText(uint32_t w, uint32_t h) { return std::to_string(w) + "x" + 
 Status LumaDecoder::Decode(const Format& format, std::span<const uint8_t> data, LumaImage* image) {
   const uint32_t w = format.width;
   const uint32_t h = format.height;
-  if (format.pixel_format == kYuyv || format.pixel_format == kGrey) {
-    const uint32_t bytes_per_pixel = format.pixel_format == kYuyv ? 2 : 1;
+  if (const uint32_t bytes_per_pixel = RawBytesPerPixel(format.pixel_format)) {
     const size_t stride = std::max<size_t>(format.bytes_per_line, size_t(w) * bytes_per_pixel);
     // The last row need not carry the line padding.
     const size_t needed = h == 0 ? 0 : stride * (h - 1) + size_t(w) * bytes_per_pixel;
@@ -32,17 +45,23 @@ Status LumaDecoder::Decode(const Format& format, std::span<const uint8_t> data, 
     for (uint32_t y = 0; y < h; ++y) {
       const uint8_t* row = data.data() + stride * y;
       uint8_t* out = image->pixels.data() + size_t(w) * y;
-      if (bytes_per_pixel == 1) {
+      if (format.pixel_format == kGrey) {
         std::memcpy(out, row, w);
-      } else {
+      } else if (format.pixel_format == kYuyv) {
         for (uint32_t x = 0; x < w; ++x) out[x] = row[2 * x];
+      } else if (format.pixel_format == kRgb24) {
+        for (uint32_t x = 0; x < w; ++x)
+          out[x] = LumaOfRgb(row[3 * x], row[3 * x + 1], row[3 * x + 2]);
+      } else {
+        for (uint32_t x = 0; x < w; ++x)
+          out[x] = LumaOfRgb(row[3 * x + 2], row[3 * x + 1], row[3 * x]);
       }
     }
     return OkStatus();
   }
   if (format.pixel_format != kMjpg && format.pixel_format != kJpeg) {
     return MakeError("pixel format " + FourCcToString(format.pixel_format) +
-                     " is not supported (MJPG, YUYV, GREY are)");
+                     " is not supported (MJPG, YUYV, GREY, RGB3, BGR3 are)");
   }
   uint32_t jw = 0, jh = 0;
   if (const Status s = jpeg_.DecodeGrey(data, &image->pixels, &jw, &jh); !s.ok()) {

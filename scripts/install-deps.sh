@@ -11,8 +11,8 @@ packages=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libsystemd-dev systemd
-  libcamera-dev
-  qemu-system-x86 busybox-static cpio kmod
+  libcamera-dev libcamera-ipa
+  qemu-system-x86 busybox-static cpio kmod xz-utils
   python3
 )
 

@@ -21,11 +21,17 @@ namespace lc = libcamera;
 constexpr FourCc kMjpg = MakeFourCc('M', 'J', 'P', 'G');
 constexpr FourCc kYuyv = MakeFourCc('Y', 'U', 'Y', 'V');
 constexpr FourCc kGrey = MakeFourCc('G', 'R', 'E', 'Y');
+constexpr FourCc kRgb24 = MakeFourCc('R', 'G', 'B', '3');
+constexpr FourCc kBgr24 = MakeFourCc('B', 'G', 'R', '3');
 
+// libcamera names packed formats as DRM does, by a little-endian word:
+// its RGB888 is the bytes B,G,R (V4L2's BGR3), its BGR888 the bytes R,G,B.
 lc::PixelFormat ToLibcamera(FourCc f) {
   if (f == kMjpg) return lc::formats::MJPEG;
   if (f == kYuyv) return lc::formats::YUYV;
   if (f == kGrey) return lc::formats::R8;
+  if (f == kRgb24) return lc::formats::BGR888;
+  if (f == kBgr24) return lc::formats::RGB888;
   return {};
 }
 

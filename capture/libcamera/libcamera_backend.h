@@ -4,12 +4,13 @@
 // pipeline handlers drive (UVC webcams among them). CameraConfig::id is the
 // libcamera camera id; CameraConfig::path is not used.
 //
-// What it does: configures one stream per camera at the requested format and
-// size, sets the frame duration and a manual exposure when the camera has
-// those controls, streams into libcamera-allocated buffers, counts error
-// frames and sequence gaps, marks a removed camera lost. What it does not
-// (use the V4L2 backend for these): re-open a camera that comes back, focus,
-// white balance, power-line frequency and gain.
+// What it does: configures one stream per camera at the requested format
+// (MJPG, YUYV, GREY as libcamera's R8, packed 24-bit RGB3 and BGR3) and size,
+// sets the frame duration and a manual exposure when the camera has those
+// controls, streams into libcamera-allocated buffers, counts error frames and
+// sequence gaps, marks a removed camera lost. What it does not (use the V4L2
+// backend for these): re-open a camera that comes back, focus, white balance,
+// power-line frequency and gain.
 
 #include <memory>
 #include <string>

@@ -36,6 +36,24 @@ TEST(LumaDecoder, GreyAndYuyvWithLinePadding) {
   EXPECT_NE(short_frame.error().find("truncated"), std::string::npos) << short_frame.error();
 }
 
+TEST(LumaDecoder, PackedRgbAndBgrGiveRec601Luma) {
+  LumaDecoder decoder;
+  LumaImage image;
+  const Format rgb_format{MakeFourCc('R', 'G', 'B', '3'), 2, 2, 7, 14};
+  const Format bgr_format{MakeFourCc('B', 'G', 'R', '3'), 2, 2, 7, 14};
+  // Two pixels a row, one byte of line padding: white, red / green, blue.
+  const std::vector<uint8_t> rgb = {255, 255, 255, 255, 0, 0, 9, 0, 255, 0, 0, 0, 255};
+  ASSERT_TRUE(decoder.Decode(rgb_format, rgb, &image).ok());
+  EXPECT_EQ(image.pixels, (std::vector<uint8_t>{255, 77, 149, 29}));
+  std::vector<uint8_t> bgr = rgb;
+  for (size_t pixel : {0, 3, 7, 10}) std::swap(bgr[pixel], bgr[pixel + 2]);
+  ASSERT_TRUE(decoder.Decode(bgr_format, bgr, &image).ok());
+  EXPECT_EQ(image.pixels, (std::vector<uint8_t>{255, 77, 149, 29}));
+  const auto short_frame = decoder.Decode(rgb_format, std::span(rgb).first(12), &image);
+  ASSERT_FALSE(short_frame.ok());
+  EXPECT_NE(short_frame.error().find("truncated"), std::string::npos) << short_frame.error();
+}
+
 TEST(LumaDecoder, MjpegDecodesToTheLumaOfTheColourJpeg) {
   const uint32_t w = 64, h = 48;
   const auto pixels = Pattern(w, h);

@@ -271,7 +271,8 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--epochs", epochs, "epochs to grab")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--format", format, "pixel format (MJPG, YUYV, GREY)")->capture_default_str();
+  app.add_option("--format", format, "pixel format (MJPG, YUYV, GREY, RGB3, BGR3)")
+      ->capture_default_str();
   app.add_option("--size", size, "frame size WxH")->capture_default_str();
   app.add_option("--fps", fps, "frame rate")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--buffers", buffers, "MMAP buffers per camera")

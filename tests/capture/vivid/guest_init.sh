@@ -84,5 +84,37 @@ check error-frame-counted grep -qE "^camera $C: .*error frames [1-9]" /tmp/fault
 check drops-counted grep -qE "^camera $D: .*dropped [1-9]" /tmp/fault.txt
 check all-streaming-at-end [ "$(grep -c 'NOT STREAMING' /tmp/fault.txt)" = 0 ]
 
+# libcamera through its vimc pipeline handler (a sensor, debayer and scaler
+# behind a media controller). Loaded last: its video nodes would otherwise
+# show in the V4L2 checks above.
+if [ -e /modules/vimc.ko ]; then
+  read started _ < /proc/uptime
+  check load-vimc insmod /modules/vimc.ko
+  # libcamera enumerates through libudev and takes only the devices udevd
+  # has initialised, i.e. that have a udev database entry; there is no udevd
+  # here, so write the (empty) entries it would.
+  mkdir -p /run && mount -t tmpfs tmpfs /run && mkdir -p /run/udev/data
+  for node in /sys/bus/media/devices/* /sys/class/video4linux/*; do
+    : > /run/udev/data/c$(cat "$node/dev")
+  done
+  $R cameras --backend libcamera > /tmp/lc-cameras.txt 2>&1
+  show /tmp/lc-cameras.txt
+  check libcamera-enumerate-vimc grep -q 'vimc.* (libcamera)$' /tmp/lc-cameras.txt
+  # libcamera's vimc handler rounds widths down to a multiple of 6.
+  $R grab --backend libcamera --format BGR3 --size 480x360 --fps 30 --decode --epochs 30 \
+    --log-level warn > /tmp/lc-grab.txt 2>&1
+  echo "grab exit $?" >> /tmp/lc-grab.txt
+  show /tmp/lc-grab.txt
+  check libcamera-grab-30 grep -q '^grabbed 30 epochs from 1 cameras' /tmp/lc-grab.txt
+  check libcamera-grab-exit grep -q '^grab exit 0' /tmp/lc-grab.txt
+  # Every epoch's frame arrived whole and in sequence; a few more may have
+  # completed while the last epoch was assembled.
+  check libcamera-frames-sane grep -qE '^camera .*: 3[0-9] frames [1-9][0-9.]* fps, dropped 0, error frames 0, io errors 0, .*lost 0, reopened 0, decode failures 0$' /tmp/lc-grab.txt
+  read finished _ < /proc/uptime
+  echo "RIGCAL-VIVID libcamera checks ran from ${started} s to ${finished} s of uptime"
+else
+  echo "RIGCAL-VIVID SKIP libcamera checks: no vimc module in this initramfs"
+fi
+
 echo "RIGCAL-VIVID DONE"
 poweroff -f

@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # Real-kernel capture test: boots Debian's kernel in qemu (TCG) with a busybox
 # initramfs, loads vivid with eight webcam instances and runs `rigcal cameras`
-# and `rigcal grab` against them, faults included (guest_init.sh).
+# and `rigcal grab` against them, faults included (guest_init.sh). Then, when
+# rigcal has the libcamera backend, libcamera's vimc IPA is installed and vimc
+# can be built for the kernel (build_vimc.sh), it loads vimc and runs
+# `rigcal cameras/grab --backend libcamera` against libcamera's vimc camera;
+# otherwise those checks are skipped with the reason.
 #
 # usage: vivid_test.sh RIGCAL_BINARY CACHE_DIR
 # The kernel package is fetched once with `apt-get download` into CACHE_DIR.
@@ -40,6 +44,25 @@ fi
 vmlinuz=$(ls "$cache"/kernel/boot/vmlinuz-* | head -1)
 media=$(ls -d "$cache"/kernel/lib/modules/*/kernel/drivers/media)
 
+# --- libcamera: the vimc module (built once, cached) and the vimc IPA --------
+libcamera_checks=5
+libcamera_skip=
+libcamera_so=$(ldd "$rigcal" | awk '/libcamera\.so/{print $3; exit}')
+# libcamera looks in the /usr path it was built with; ldd may say /lib.
+ipa_dir=$(dirname "$(realpath -m "${libcamera_so:-/nonexistent}")")/libcamera
+vimc_ko=$cache/kernel/extra/vimc.ko
+if [ -z "$libcamera_so" ]; then
+  libcamera_skip="rigcal was built without libcamera (libcamera-dev)"
+elif [ ! -e "$ipa_dir/ipa_vimc.so" ] || [ ! -e /usr/share/libcamera/ipa/vimc/vimc.conf ]; then
+  libcamera_skip="libcamera's vimc IPA module is not installed (libcamera-ipa; scripts/install-deps.sh installs it)"
+elif [ ! -e "$vimc_ko" ] && ! why=$("$here/build_vimc.sh" "$cache/kernel" "$vimc_ko" 2>&1); then
+  libcamera_skip="vimc cannot be built for this kernel: $(echo "$why" | tail -3 | tr '\n' ' ')"
+fi
+if [ -n "$libcamera_skip" ]; then
+  echo "SKIP libcamera checks: $libcamera_skip"
+  libcamera_checks=0
+fi
+
 # --- initramfs: busybox, the media modules, rigcal and its libraries --------
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -60,9 +83,23 @@ for m in mc videodev rc-core cec videobuf2-common videobuf2-v4l2 videobuf2-memop
   esac
 done
 if command -v strip >/dev/null; then strip -o "$root/rigcal/rigcal" "$rigcal"; else cp "$rigcal" "$root/rigcal/rigcal"; fi
-for lib in $(ldd "$rigcal" | grep -o '/[^ ]*'); do
-  mkdir -p "$root$(dirname "$lib")"
-  cp -L "$lib" "$root$lib"
+binaries=("$rigcal")
+if [ "$libcamera_checks" -gt 0 ]; then
+  cp "$vimc_ko" "$root/modules/vimc.ko"
+  # Where libcamera looks for them: the IPA module with its signature, the
+  # proxy that runs it isolated if the signature does not verify, its config.
+  mkdir -p "$root$ipa_dir" "$root/usr/share/libcamera/ipa/vimc"
+  for f in ipa_vimc.so ipa_vimc.so.sign vimc_ipa_proxy; do
+    [ -e "$ipa_dir/$f" ] && cp "$ipa_dir/$f" "$root$ipa_dir/" && binaries+=("$ipa_dir/$f")
+  done
+  cp /usr/share/libcamera/ipa/vimc/vimc.conf "$root/usr/share/libcamera/ipa/vimc/"
+fi
+for binary in "${binaries[@]}"; do
+  for lib in $(ldd "$binary" 2>/dev/null | grep -o '/[^ ]*'); do
+    [ -e "$root$lib" ] && continue
+    mkdir -p "$root$(dirname "$lib")"
+    cp -L "$lib" "$root$lib"
+  done
 done
 cp "$here/guest_init.sh" "$root/init"
 chmod +x "$root/init"
@@ -87,5 +124,6 @@ if grep -aq "RIGCAL-VIVID FAIL" "$log"; then
   grep -a -B2 -A40 -- "----- /tmp/fault.txt" "$log" | head -60
   fail "$(grep -ac 'RIGCAL-VIVID FAIL' "$log") check(s) failed in the guest"
 fi
-[ "$passes" -eq 16 ] || fail "expected 16 passing checks, saw $passes"
+expected=$(( 16 + libcamera_checks ))
+[ "$passes" -eq "$expected" ] || fail "expected $expected passing checks, saw $passes"
 echo "PASS: $passes checks"
