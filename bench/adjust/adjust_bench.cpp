@@ -7,6 +7,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <map>
 #include <memory>
 #include <opencv2/calib3d.hpp>
@@ -103,10 +104,74 @@ BENCHMARK(BM_Initialise)->Arg(40)->ArgName("epochs")->Unit(benchmark::kMilliseco
 // OpenCV's calibrateCamera on the same observations, the 8 cameras one by
 // one (it has no rig model). A non-planar target needs a start for K: the
 // principal distance of our initialisation is given (not timed); OpenCV's
-// own 5-parameter distortion. Counter `converged`: cameras whose RMS
-// reprojection error came below 1 px (OpenCV's start of the exterior
-// orientations, a DLT per view, fails on views that see little depth; the
-// default 30 iterations run either way, so the time is comparable).
+// own 5-parameter distortion and its default 30 iterations.
+struct OpenCvView {
+  std::vector<cv::Point3f> object;
+  std::vector<cv::Point2f> image;
+};
+using OpenCvCamera = std::vector<OpenCvView>;
+
+std::vector<OpenCvCamera> OpenCvViews(const CalibrationData& data) {
+  std::vector<OpenCvCamera> cameras(static_cast<size_t>(data.num_cameras()));
+  for (const ObservedEpoch& e : data.epochs) {
+    for (const Shot& s : e.shots) {
+      OpenCvView view;
+      for (const ImagePoint& p : s.points) {
+        const ControlPoint* cp = data.FindControl(p.code);
+        if (!cp) continue;
+        view.object.emplace_back(static_cast<float>(cp->position.x()),
+                                 static_cast<float>(cp->position.y()),
+                                 static_cast<float>(cp->position.z()));
+        view.image.emplace_back(static_cast<float>(p.pixel.x()), static_cast<float>(p.pixel.y()));
+      }
+      if (view.object.size() < static_cast<size_t>(kMinPointsPerShot)) continue;
+      cameras[static_cast<size_t>(s.camera)].push_back(std::move(view));
+    }
+  }
+  return cameras;
+}
+
+struct OpenCvResult {
+  double rms_px = 0.0;
+  std::vector<double> view_rms_px;
+};
+
+OpenCvResult OpenCvCalibrate(const OpenCvCamera& views, const ImageGeometry& g, double f_mm) {
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image;
+  for (const OpenCvView& v : views) {
+    object.push_back(v.object);
+    image.push_back(v.image);
+  }
+  const double f_px = f_mm / g.pixel_size_mm;
+  cv::Mat k = (cv::Mat_<double>(3, 3) << f_px, 0, 0.5 * (g.width - 1), 0, f_px,
+               0.5 * (g.height - 1), 0, 0, 1);
+  cv::Mat dist = cv::Mat::zeros(5, 1, CV_64F);
+  std::vector<cv::Mat> rvecs, tvecs;
+  OpenCvResult result;
+  result.rms_px = cv::calibrateCamera(object, image, cv::Size(g.width, g.height), k, dist, rvecs,
+                                      tvecs, cv::CALIB_USE_INTRINSIC_GUESS);
+  for (size_t v = 0; v < views.size(); ++v) {
+    std::vector<cv::Point2f> projected;
+    cv::projectPoints(object[v], rvecs[v], tvecs[v], k, dist, projected);
+    double sum = 0.0;
+    for (size_t j = 0; j < projected.size(); ++j) {
+      const cv::Point2f d = projected[j] - image[v][j];
+      sum += d.dot(d);
+    }
+    result.view_rms_px.push_back(std::sqrt(sum / static_cast<double>(projected.size())));
+  }
+  return result;
+}
+
+constexpr double kConvergedRmsPx = 1.0;
+
+// Counter `converged`: cameras whose RMS reprojection error came below 1 px.
+// OpenCV starts each view's exterior orientation on its own (a DLT per view,
+// then Levenberg-Marquardt); on views that see little depth (5 of 56 at 10
+// epochs, 24 of 221 at 40) this start lands in a wrong minimum, and their
+// errors of tens of px keep the camera from converging. Its 30 iterations run
+// either way.
 void BM_OpenCvCalibrateCamera(benchmark::State& state) {
   const BenchData& d = Data(static_cast<int>(state.range(0)));
   const auto start = Initialise(d.data, 0);
@@ -114,53 +179,73 @@ void BM_OpenCvCalibrateCamera(benchmark::State& state) {
     state.SkipWithError(start.error().c_str());
     return;
   }
-  const int m = d.data.num_cameras();
-  std::vector<std::vector<std::vector<cv::Point3f>>> object(static_cast<size_t>(m));
-  std::vector<std::vector<std::vector<cv::Point2f>>> image(static_cast<size_t>(m));
-  for (const ObservedEpoch& e : d.data.epochs) {
-    for (const Shot& s : e.shots) {
-      if (s.points.size() < static_cast<size_t>(kMinPointsPerShot)) continue;
-      std::vector<cv::Point3f> o;
-      std::vector<cv::Point2f> i;
-      for (const ImagePoint& p : s.points) {
-        const ControlPoint* cp = d.data.FindControl(p.code);
-        if (!cp) continue;
-        o.emplace_back(static_cast<float>(cp->position.x()), static_cast<float>(cp->position.y()),
-                       static_cast<float>(cp->position.z()));
-        i.emplace_back(static_cast<float>(p.pixel.x()), static_cast<float>(p.pixel.y()));
-      }
-      if (o.size() < static_cast<size_t>(kMinPointsPerShot)) continue;
-      object[static_cast<size_t>(s.camera)].push_back(o);
-      image[static_cast<size_t>(s.camera)].push_back(i);
-    }
-  }
+  const std::vector<OpenCvCamera> cameras = OpenCvViews(d.data);
   double rms_sum = 0.0;
   int converged = 0;
   for (auto _ : state) {
     rms_sum = 0.0;
     converged = 0;
-    for (int cam = 0; cam < m; ++cam) {
-      const ImageGeometry& g = d.data.cameras[static_cast<size_t>(cam)];
-      const double f_px = start->interiors[static_cast<size_t>(cam)][kF] / g.pixel_size_mm;
-      cv::Mat k = (cv::Mat_<double>(3, 3) << f_px, 0, 0.5 * (g.width - 1), 0, f_px,
-                   0.5 * (g.height - 1), 0, 0, 1);
-      cv::Mat dist = cv::Mat::zeros(5, 1, CV_64F);
-      std::vector<cv::Mat> rvecs, tvecs;
-      const double rms = cv::calibrateCamera(
-          object[static_cast<size_t>(cam)], image[static_cast<size_t>(cam)],
-          cv::Size(g.width, g.height), k, dist, rvecs, tvecs, cv::CALIB_USE_INTRINSIC_GUESS);
-      rms_sum += rms;
-      converged += rms < 1.0;
+    for (size_t cam = 0; cam < cameras.size(); ++cam) {
+      const OpenCvResult r =
+          OpenCvCalibrate(cameras[cam], d.data.cameras[cam], start->interiors[cam][kF]);
+      rms_sum += r.rms_px;
+      converged += r.rms_px < kConvergedRmsPx;
     }
   }
   SetCounters(state, d);
-  state.counters["rms_px"] = rms_sum / m;
+  state.counters["rms_px"] = rms_sum / static_cast<double>(cameras.size());
   state.counters["converged"] = converged;
 }
 BENCHMARK(BM_OpenCvCalibrateCamera)
     ->Arg(10)
     ->Arg(40)
     ->Arg(200)
+    ->ArgName("epochs")
+    ->Unit(benchmark::kMillisecond);
+
+// OpenCV at its best: the same, on only the views whose start it gets right.
+// An untimed first run finds the views left above 1 px; the timed runs leave
+// them out, as a user would after looking at the per-view errors. Counter
+// `views_out`: views left out over the 8 cameras.
+void BM_OpenCvCalibrateCameraStartableViews(benchmark::State& state) {
+  const BenchData& d = Data(static_cast<int>(state.range(0)));
+  const auto start = Initialise(d.data, 0);
+  if (!start.ok()) {
+    state.SkipWithError(start.error().c_str());
+    return;
+  }
+  std::vector<OpenCvCamera> cameras = OpenCvViews(d.data);
+  int views_out = 0;
+  for (size_t cam = 0; cam < cameras.size(); ++cam) {
+    const OpenCvResult first =
+        OpenCvCalibrate(cameras[cam], d.data.cameras[cam], start->interiors[cam][kF]);
+    OpenCvCamera kept;
+    for (size_t v = 0; v < cameras[cam].size(); ++v) {
+      if (first.view_rms_px[v] <= kConvergedRmsPx) kept.push_back(std::move(cameras[cam][v]));
+    }
+    views_out += static_cast<int>(cameras[cam].size() - kept.size());
+    cameras[cam] = std::move(kept);
+  }
+  double rms_sum = 0.0;
+  int converged = 0;
+  for (auto _ : state) {
+    rms_sum = 0.0;
+    converged = 0;
+    for (size_t cam = 0; cam < cameras.size(); ++cam) {
+      const OpenCvResult r =
+          OpenCvCalibrate(cameras[cam], d.data.cameras[cam], start->interiors[cam][kF]);
+      rms_sum += r.rms_px;
+      converged += r.rms_px < kConvergedRmsPx;
+    }
+  }
+  SetCounters(state, d);
+  state.counters["rms_px"] = rms_sum / static_cast<double>(cameras.size());
+  state.counters["converged"] = converged;
+  state.counters["views_out"] = views_out;
+}
+BENCHMARK(BM_OpenCvCalibrateCameraStartableViews)
+    ->Arg(10)
+    ->Arg(40)
     ->ArgName("epochs")
     ->Unit(benchmark::kMillisecond);
 
