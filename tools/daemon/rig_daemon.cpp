@@ -94,9 +94,9 @@ Status RigDaemon::Start() {
     return MakeError(control.error());
   }
   control_ = std::move(*control);
-  running_ = true;  // socket calls queue for the loop from now on
   {
     std::lock_guard lock(mutex_);
+    running_ = true;  // socket calls queue for the loop from now on
     status_.state = "capturing";
     status_.session = store_->session_dir().string();
   }
@@ -111,8 +111,7 @@ Status RigDaemon::Start() {
 
 void RigDaemon::Shutdown() {
   control_.reset();
-  running_ = false;
-  RunLoopTasks();
+  StopTakingLoopTasks();
   preview_pool_.reset();  // a preview being decoded is finished and dropped
   // Epochs in flight are stored whole before the cameras and the store go.
   if (pipeline_) pipeline_->Drain();
@@ -202,8 +201,7 @@ int RigDaemon::Run(const std::atomic<bool>& stop) {
       Log()->error("capture loop: unknown exception; going on");
     }
   }
-  running_ = false;
-  RunLoopTasks();  // answer what is queued rather than leave it hanging
+  StopTakingLoopTasks();
   notifier_.Stopping();
   {
     std::lock_guard lock(mutex_);
@@ -359,18 +357,29 @@ void RigDaemon::FireStoredEpochs() {
   }
 }
 
+// The flag is read and the task queued under the one lock the loop takes to
+// clear the flag: a task is either refused or queued before the loop's last
+// RunLoopTasks, never left waiting for a loop that has gone.
 std::string RigDaemon::RunOnLoop(std::function<std::string()> task) {
-  if (!running_) return ErrorReply("the capture loop is not running");
   std::packaged_task<std::string()> packaged(std::move(task));
   std::future<std::string> reply = packaged.get_future();
   {
     std::lock_guard lock(mutex_);
+    if (!running_) return ErrorReply("the capture loop is not running");
     loop_tasks_.push_back(std::move(packaged));
   }
   if (reply.wait_for(kLoopReplyTimeout) != std::future_status::ready) {
     return ErrorReply("the capture loop did not answer within 15 s");
   }
   return reply.get();
+}
+
+void RigDaemon::StopTakingLoopTasks() {
+  {
+    std::lock_guard lock(mutex_);
+    running_ = false;
+  }
+  RunLoopTasks();  // answer what is queued rather than leave it hanging
 }
 
 void RigDaemon::RunLoopTasks() {

@@ -170,6 +170,8 @@ class RigDaemon {
   std::string TriggerReply();
   // Runs `task` on the loop thread and returns its reply (socket thread).
   std::string RunOnLoop(std::function<std::string()> task);
+  // Refuses tasks from now on and answers those already queued (loop thread).
+  void StopTakingLoopTasks();
   void RunLoopTasks();
   // The still trigger's preview: grabs frames of every camera on the loop
   // thread and hands them to preview_pool_ to decode; ApplyPreview feeds the
@@ -196,7 +198,7 @@ class RigDaemon {
   std::deque<std::string> stored_ids_;  // for on_epoch
   uint64_t skipped_busy_ = 0;
   std::deque<std::packaged_task<std::string()>> loop_tasks_;
-  std::atomic<bool> running_{false};
+  bool running_ = false;  // the loop takes tasks (guarded by mutex_)
   std::atomic<bool> reload_requested_{false};
   std::filesystem::path config_path_;
 
