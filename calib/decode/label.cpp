@@ -211,6 +211,14 @@ Grid Labeller::GrowFrom(int seed) const {
       }
     }
   }
+  // A coded marker the grid reached by one path with the wrong position and
+  // labelled by another with its own code was a step that missed (a long
+  // step over gaps under strong perspective), not a contradiction.
+  std::erase_if(g.contradicted, [&](int j) {
+    const auto uj = static_cast<size_t>(j);
+    const FieldMarker* own = grid_.field().FindByInternal(found_[uj].internal);
+    return own != nullptr && g.labels[uj] && *g.labels[uj] == own->code;
+  });
   return g;
 }
 
@@ -503,8 +511,18 @@ ImageDetections Labeller::Run() {
     std::vector<Grid> grids;
     for (const int s : seeds) grids.push_back(GrowFrom(s));
     const size_t m = grids.size();
-    // Pairwise verdicts between coded markers' grids.
-    std::vector<std::vector<int>> agree(m, std::vector<int>(m, 0)), disagree = agree;
+    // Pairwise verdicts between coded markers' grids. doubt[a][b]: grid b
+    // gives a's seed another code, or reached it where the field has another
+    // marker; with b accepted, a's code was misread. Any other clash says only
+    // that one of the two grids grew wrong (a long step under strong
+    // perspective, a fold the field's normals do not show).
+    std::vector<std::vector<int>> agree(m, std::vector<int>(m, 0)), disagree = agree, doubt = agree;
+    auto doubts = [&](const Grid& by, const Grid& of) {
+      const auto seed = static_cast<size_t>(of.seed);
+      if (by.labels[seed] && *by.labels[seed] != *of.labels[seed]) return true;
+      return std::find(by.contradicted.begin(), by.contradicted.end(), of.seed) !=
+             by.contradicted.end();
+    };
     for (size_t a = 0; a < m; ++a) {
       for (size_t b = a + 1; b < m; ++b) {
         int same = 0, differ = 0;
@@ -517,10 +535,14 @@ ImageDetections Labeller::Run() {
         for (const int c : grids[b].contradicted) differ += c == grids[a].seed;
         agree[a][b] = agree[b][a] = differ == 0 && same > 0;
         disagree[a][b] = disagree[b][a] = differ > 0;
+        doubt[a][b] = doubts(grids[b], grids[a]);
+        doubt[b][a] = doubts(grids[a], grids[b]);
       }
     }
-    // Greedy consensus: the best-supported grids first; a grid that
-    // disagrees with an accepted one is a coding gross error.
+    // Greedy consensus: the best-supported grids first; a grid whose seed an
+    // accepted grid doubts is a coding gross error. One that clashes with an
+    // accepted grid otherwise adds nothing but its seed's own code, which the
+    // resection checks like every other label.
     std::vector<size_t> order(m);
     for (size_t a = 0; a < m; ++a) order[a] = a;
     auto support = [&](size_t a) {
@@ -538,13 +560,20 @@ ImageDetections Labeller::Run() {
     });
     std::vector<size_t> accepted;
     for (const size_t a : order) {
-      int against = 0;
-      for (const size_t b : accepted) against += disagree[a][b];
+      int against = 0, grown_against = 0;
+      for (const size_t b : accepted) {
+        against += doubt[a][b];
+        grown_against += disagree[a][b] && !doubt[a][b];
+      }
       const auto seed = static_cast<size_t>(grids[a].seed);
       const int errors = grids[a].field_mismatches + static_cast<int>(grids[a].contradicted.size());
       if (against > 0) {
         why[seed] = "disagrees with " + std::to_string(against) + " other coded marker" +
                     (against == 1 ? "" : "s");
+        continue;
+      }
+      if (grown_against > 0) {
+        if (!labels[seed]) labels[seed] = grids[a].labels[seed];
         continue;
       }
       if (errors > 0 && errors * 5 > static_cast<int>(grids[a].size())) {

@@ -134,7 +134,7 @@ TEST(DetectOnSimulatorRenders, RecallLabelsAndCentreAccuracy) {
             << "), coded " << rms_coded << " px (" << t.n_coded << ")\n";
   EXPECT_GT(t.eligible, static_cast<int>(12 * kImages));
   EXPECT_EQ(t.wrong, 0);
-  EXPECT_GE(recall, 0.99);
+  EXPECT_GE(recall, 0.995);
   EXPECT_LE(rms_common, 0.05);
   EXPECT_LE(rms_coded, 0.10);
 }
