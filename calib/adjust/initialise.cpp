@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core/utility.hpp>
 #include <optional>
 #include <queue>
 
@@ -293,32 +294,49 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
     }
   }
 
-  // 3: resection of every usable image.
+  // 3: resection of every usable image. The images are independent, so they
+  // are resected in parallel (a third of the initialisation's time on one
+  // thread); the outcomes are gathered in image order, so the warnings and
+  // the start do not depend on the threads.
+  struct ShotIndex {
+    size_t epoch, shot;
+  };
+  std::vector<ShotIndex> to_resect;
+  for (size_t e = 0; e < ne; ++e) {
+    for (size_t s = 0; s < corr[e].size(); ++s) {
+      if (!corr[e][s].world.empty()) to_resect.push_back({e, s});
+    }
+  }
+  std::vector<Expected<Rigid3d>> poses(to_resect.size(), MakeError("not resected"));
+  cv::parallel_for_(cv::Range(0, static_cast<int>(to_resect.size())), [&](const cv::Range& range) {
+    for (int k = range.start; k < range.end; ++k) {
+      const auto [e, s] = to_resect[static_cast<size_t>(k)];
+      const ShotCorrespondences& c = corr[e][s];
+      const auto cam = static_cast<size_t>(data.epochs[e].shots[s].camera);
+      auto start = PoseFromCorrespondences(state.interiors[cam], c);
+      poses[static_cast<size_t>(k)] =
+          start.ok() ? ResectShot(state.interiors[cam], data.cameras[cam], c, *start, nullptr)
+                     : Expected<Rigid3d>(MakeError(start.error()));
+    }
+  });
   std::vector<int> resected(static_cast<size_t>(m), 0);
   std::vector<std::string> resection_failures(static_cast<size_t>(m));
-  for (size_t e = 0; e < ne; ++e) {
-    const ObservedEpoch& epoch = data.epochs[e];
-    for (size_t s = 0; s < epoch.shots.size(); ++s) {
-      const ShotCorrespondences& c = corr[e][s];
-      if (c.world.empty()) continue;
-      const Shot& shot = epoch.shots[s];
-      const auto cam = static_cast<size_t>(shot.camera);
-      // One image that cannot be resected is left out with a warning; only
-      // a camera left with no image fails the initialisation.
-      auto start = PoseFromCorrespondences(state.interiors[cam], c);
-      double rms = 0.0;
-      auto pose = start.ok() ? ResectShot(state.interiors[cam], data.cameras[cam], c, *start, &rms)
-                             : Expected<Rigid3d>(MakeError(start.error()));
-      if (!pose.ok()) {
-        state.warnings.push_back(ShotName(data, epoch, shot) + ": " + pose.error() +
-                                 "; image not used");
-        resection_failures[cam] += (resection_failures[cam].empty() ? "" : "; ") +
-                                   ShotName(data, epoch, shot) + ": " + pose.error();
-        continue;
-      }
-      state.world_from_cam[e][cam] = *pose;
-      ++resected[cam];
+  for (size_t k = 0; k < to_resect.size(); ++k) {
+    const ObservedEpoch& epoch = data.epochs[to_resect[k].epoch];
+    const Shot& shot = epoch.shots[to_resect[k].shot];
+    const auto cam = static_cast<size_t>(shot.camera);
+    const Expected<Rigid3d>& pose = poses[k];
+    // One image that cannot be resected is left out with a warning; only a
+    // camera left with no image fails the initialisation.
+    if (!pose.ok()) {
+      state.warnings.push_back(ShotName(data, epoch, shot) + ": " + pose.error() +
+                               "; image not used");
+      resection_failures[cam] += (resection_failures[cam].empty() ? "" : "; ") +
+                                 ShotName(data, epoch, shot) + ": " + pose.error();
+      continue;
     }
+    state.world_from_cam[to_resect[k].epoch][cam] = *pose;
+    ++resected[cam];
   }
 
   for (int i = 0; i < m; ++i) {
