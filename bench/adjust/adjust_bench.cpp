@@ -166,20 +166,10 @@ OpenCvResult OpenCvCalibrate(const OpenCvCamera& views, const ImageGeometry& g, 
 
 constexpr double kConvergedRmsPx = 1.0;
 
+// The timed part of both OpenCV benchmarks: the 8 cameras one by one.
 // Counter `converged`: cameras whose RMS reprojection error came below 1 px.
-// OpenCV starts each view's exterior orientation on its own (a DLT per view,
-// then Levenberg-Marquardt); on views that see little depth (5 of 56 at 10
-// epochs, 24 of 221 at 40) this start lands in a wrong minimum, and their
-// errors of tens of px keep the camera from converging. Its 30 iterations run
-// either way.
-void BM_OpenCvCalibrateCamera(benchmark::State& state) {
-  const BenchData& d = Data(static_cast<int>(state.range(0)));
-  const auto start = Initialise(d.data, 0);
-  if (!start.ok()) {
-    state.SkipWithError(start.error().c_str());
-    return;
-  }
-  const std::vector<OpenCvCamera> cameras = OpenCvViews(d.data);
+void TimeOpenCv(benchmark::State& state, const BenchData& d, const InitialState& start,
+                const std::vector<OpenCvCamera>& cameras) {
   double rms_sum = 0.0;
   int converged = 0;
   for (auto _ : state) {
@@ -187,7 +177,7 @@ void BM_OpenCvCalibrateCamera(benchmark::State& state) {
     converged = 0;
     for (size_t cam = 0; cam < cameras.size(); ++cam) {
       const OpenCvResult r =
-          OpenCvCalibrate(cameras[cam], d.data.cameras[cam], start->interiors[cam][kF]);
+          OpenCvCalibrate(cameras[cam], d.data.cameras[cam], start.interiors[cam][kF]);
       rms_sum += r.rms_px;
       converged += r.rms_px < kConvergedRmsPx;
     }
@@ -196,6 +186,21 @@ void BM_OpenCvCalibrateCamera(benchmark::State& state) {
   state.counters["rms_px"] = rms_sum / static_cast<double>(cameras.size());
   state.counters["converged"] = converged;
 }
+
+// Every view. OpenCV starts each view's exterior orientation on its own (a
+// DLT per view, then Levenberg-Marquardt); on views that see little depth
+// (5 of 56 at 10 epochs, 24 of 221 at 40) this start lands in a wrong
+// minimum, and their errors of tens of px keep the camera from converging.
+// Its 30 iterations run either way.
+void BM_OpenCvCalibrateCamera(benchmark::State& state) {
+  const BenchData& d = Data(static_cast<int>(state.range(0)));
+  const auto start = Initialise(d.data, 0);
+  if (!start.ok()) {
+    state.SkipWithError(start.error().c_str());
+    return;
+  }
+  TimeOpenCv(state, d, *start, OpenCvViews(d.data));
+}
 BENCHMARK(BM_OpenCvCalibrateCamera)
     ->Arg(10)
     ->Arg(40)
@@ -203,10 +208,10 @@ BENCHMARK(BM_OpenCvCalibrateCamera)
     ->ArgName("epochs")
     ->Unit(benchmark::kMillisecond);
 
-// OpenCV at its best: the same, on only the views whose start it gets right.
-// An untimed first run finds the views left above 1 px; the timed runs leave
-// them out, as a user would after looking at the per-view errors. Counter
-// `views_out`: views left out over the 8 cameras.
+// OpenCV at its best: only the views whose start it gets right. An untimed
+// first run finds the views left above 1 px; the timed runs leave them out,
+// as a user would after looking at the per-view errors. Counter `views_out`:
+// views left out over the 8 cameras.
 void BM_OpenCvCalibrateCameraStartableViews(benchmark::State& state) {
   const BenchData& d = Data(static_cast<int>(state.range(0)));
   const auto start = Initialise(d.data, 0);
@@ -226,21 +231,7 @@ void BM_OpenCvCalibrateCameraStartableViews(benchmark::State& state) {
     views_out += static_cast<int>(cameras[cam].size() - kept.size());
     cameras[cam] = std::move(kept);
   }
-  double rms_sum = 0.0;
-  int converged = 0;
-  for (auto _ : state) {
-    rms_sum = 0.0;
-    converged = 0;
-    for (size_t cam = 0; cam < cameras.size(); ++cam) {
-      const OpenCvResult r =
-          OpenCvCalibrate(cameras[cam], d.data.cameras[cam], start->interiors[cam][kF]);
-      rms_sum += r.rms_px;
-      converged += r.rms_px < kConvergedRmsPx;
-    }
-  }
-  SetCounters(state, d);
-  state.counters["rms_px"] = rms_sum / static_cast<double>(cameras.size());
-  state.counters["converged"] = converged;
+  TimeOpenCv(state, d, *start, cameras);
   state.counters["views_out"] = views_out;
 }
 BENCHMARK(BM_OpenCvCalibrateCameraStartableViews)
