@@ -106,16 +106,27 @@ chmod +x "$root/init"
 (cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) > "$work/initrd.gz"
 
 # --- boot -------------------------------------------------------------------
+# no_timer_check: on a loaded host TCG runs the kernel's early IO-APIC timer
+# check too slowly and the kernel panics before /init. A guest that panics
+# before the first check is booted once more; a failing check never is.
 log=$cache/last-run.log
-echo "booting $(basename "$vmlinuz") under TCG; guest console in $log"
-start=$(date +%s)
-set +e
-timeout 240 qemu-system-x86_64 -accel tcg -cpu max -smp 2 -m 2048 -nographic -no-reboot \
-  -kernel "$vmlinuz" -initrd "$work/initrd.gz" \
-  -append "console=ttyS0 panic=-1 quiet loglevel=3" > "$log" 2>&1 < /dev/null
-status=$?
-set -e
-echo "guest ran $(( $(date +%s) - start )) s (qemu exit $status)"
+boot() {
+  echo "booting $(basename "$vmlinuz") under TCG; guest console in $log"
+  start=$(date +%s)
+  set +e
+  timeout 240 qemu-system-x86_64 -accel tcg -cpu max -smp 2 -m 2048 -nographic -no-reboot \
+    -kernel "$vmlinuz" -initrd "$work/initrd.gz" \
+    -append "console=ttyS0 panic=-1 quiet loglevel=3 no_timer_check" > "$log" 2>&1 < /dev/null
+  status=$?
+  set -e
+  echo "guest ran $(( $(date +%s) - start )) s (qemu exit $status)"
+}
+boot
+if ! grep -aq "RIGCAL-VIVID" "$log" && grep -aq "Kernel panic" "$log"; then
+  grep -a -m1 "Kernel panic" "$log"
+  echo "the guest kernel panicked before /init; booting once more"
+  boot
+fi
 grep -a "RIGCAL-VIVID" "$log" || true
 [ $status -ne 124 ] || fail "the guest did not finish within 240 s"
 grep -aq "RIGCAL-VIVID DONE" "$log" || { tail -40 "$log"; fail "the guest did not finish its checks"; }
