@@ -382,40 +382,54 @@ void Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
                       std::vector<std::string>* why) const {
   const Field& field = grid_.field();
   for (int round = 0; round < 6; ++round) {
-    std::vector<Eigen::Vector3d> world;
-    std::vector<Eigen::Vector2d> image;
-    std::vector<size_t> dets;
-    for (size_t i = 0; i < found_.size(); ++i) {
-      if (!(*labels)[i]) continue;
-      const FieldMarker* f = field.FindByCode(*(*labels)[i]);
-      if (f == nullptr || !f->position) continue;
-      world.push_back(*f->position);
-      image.push_back(found_[i].pixel);
-      dets.push_back(i);
-    }
-    auto model = Resection::Fit(world, image);
-    if (!model) return;
-    // Residual check on the labelled points.
-    std::vector<double> residual(dets.size(), std::numeric_limits<double>::infinity());
-    for (size_t k = 0; k < dets.size(); ++k) {
-      if (const auto p = model->Project(world[k])) residual[k] = (*p - image[k]).norm();
-    }
-    std::vector<double> sorted = residual;
-    std::sort(sorted.begin(), sorted.end());
-    const double median = sorted[sorted.size() / 2];
-    const double limit = std::max(3.0, 6.0 * median);
-    bool removed = false;
-    for (size_t k = 0; k < dets.size(); ++k) {
-      if (residual[k] <= limit) continue;
-      const size_t i = dets[k];
+    // The labelled markers are checked against the resection, the worst one
+    // at a time with a refit after each. A label goes when its residual is
+    // beyond six times the median, or beyond 0.4 of the distance to its
+    // nearest labelled neighbour: a group of labels one pitch off (a grid
+    // that grew wrong) pulls the fit and the median towards itself, but it
+    // stays about a pitch from where the fit puts it.
+    std::optional<Resection> model;
+    while (true) {
+      std::vector<Eigen::Vector3d> world;
+      std::vector<Eigen::Vector2d> image;
+      std::vector<size_t> dets;
+      for (size_t i = 0; i < found_.size(); ++i) {
+        if (!(*labels)[i]) continue;
+        const FieldMarker* f = field.FindByCode(*(*labels)[i]);
+        if (f == nullptr || !f->position) continue;
+        world.push_back(*f->position);
+        image.push_back(found_[i].pixel);
+        dets.push_back(i);
+      }
+      model = Resection::Fit(world, image);
+      if (!model) return;
+      std::vector<double> residual(dets.size(), std::numeric_limits<double>::infinity());
+      for (size_t k = 0; k < dets.size(); ++k) {
+        if (const auto p = model->Project(world[k])) residual[k] = (*p - image[k]).norm();
+      }
+      std::vector<double> sorted = residual;
+      std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                       sorted.end());
+      const double limit = std::max(3.0, 6.0 * sorted[sorted.size() / 2]);
+      // The worst by its share of the limit that applies to it.
+      size_t worst = 0;
+      double worst_share = 0.0;
+      for (size_t k = 0; k < dets.size(); ++k) {
+        double spacing = std::numeric_limits<double>::infinity();
+        for (size_t l = 0; l < dets.size(); ++l) {
+          if (l != k) spacing = std::min(spacing, (image[l] - image[k]).norm());
+        }
+        const double share = residual[k] / std::min(limit, 0.4 * spacing);
+        if (share > worst_share) worst = k, worst_share = share;
+      }
+      if (worst_share <= 1.0) break;
+      const size_t i = dets[worst];
       (*labels)[i].reset();
       if (found_[i].kind == MarkerKind::kCoded) {
         (*why)[i] = "disagrees with the resection on " + std::to_string(dets.size() - 1) +
                     " other labelled markers";
       }
-      removed = true;
     }
-    if (removed) continue;  // refit without them
 
     // Predictions of the field markers not yet matched.
     std::vector<bool> used_code(65536, false);

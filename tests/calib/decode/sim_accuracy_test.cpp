@@ -8,6 +8,7 @@
 #include <cmath>
 #include <iostream>
 #include <map>
+#include <string>
 
 #include "calib/decode/detect.h"
 #include "calib/model/rig.h"
@@ -27,9 +28,14 @@ constexpr size_t kImages = 16;
 #endif
 
 struct Tally {
+  int images = 0;
   int eligible = 0, recalled = 0, labelled = 0, wrong = 0, unlabelled = 0, rejected = 0;
   double sq_common = 0, sq_coded = 0;
   int n_common = 0, n_coded = 0;
+
+  double recall() const { return eligible ? static_cast<double>(recalled) / eligible : 0.0; }
+  double rms_common() const { return n_common ? std::sqrt(sq_common / n_common) : 0.0; }
+  double rms_coded() const { return n_coded ? std::sqrt(sq_coded / n_coded) : 0.0; }
 };
 
 // Smallest image diameter of a code dot (radius 0.09 R) at the marker.
@@ -52,20 +58,20 @@ double CodeDotDiameterPx(const sim::SimCamera& cam, const Rigid3d& world_from_ca
   return smallest;
 }
 
-TEST(DetectOnSimulatorRenders, RecallLabelsAndCentreAccuracy) {
-  sim::SceneOptions options;
-  options.network.num_batches = 1;
-  options.network.min_stations = options.network.max_stations = 1;
-  options.seed = 11;
+// Renders up to kImages images (two epochs of every camera) of the scene,
+// decodes them and tallies the outcome against the truth; prints the figures
+// under `title`.
+Tally DecodeRenders(const sim::SceneOptions& options, const std::string& title) {
   const auto scene = sim::MakeSyntheticScene(options);
-  ASSERT_TRUE(scene.ok()) << scene.error();
+  EXPECT_TRUE(scene.ok()) << scene.error();
+  Tally t;
+  if (!scene.ok()) return t;
   sim::RenderOptions render;
   render.blur_sigma_px = 0.7;
   render.noise_sigma = 2.0;
 
   const sim::SimField& field = scene->field;
   const double radius = field.options.coded_radius_mm;
-  Tally t;
   int images = 0;
   const auto& epochs = scene->observations[0];
   // Two epochs (headings) of all cameras: 16 images.
@@ -74,9 +80,11 @@ TEST(DetectOnSimulatorRenders, RecallLabelsAndCentreAccuracy) {
       const sim::SimCamera& cam = scene->rig.cameras[c];
       const Rigid3d world_from_cam = scene->WorldFromCam(0, e, c);
       const auto image = sim::RenderImage(field, cam, world_from_cam, render, 100 + 10 * e + c);
-      ASSERT_TRUE(image.ok()) << image.error();
+      EXPECT_TRUE(image.ok()) << image.error();
+      if (!image.ok()) return t;
       const auto d = DetectMarkers(*image, field.surveyed);
-      ASSERT_TRUE(d.ok()) << d.error();
+      EXPECT_TRUE(d.ok()) << d.error();
+      if (!d.ok()) return t;
       ++images;
       std::map<uint16_t, Eigen::Vector2d> truth;
       std::map<uint16_t, bool> eligible;
@@ -96,7 +104,10 @@ TEST(DetectOnSimulatorRenders, RecallLabelsAndCentreAccuracy) {
           expected = it->second;
         } else {
           const FieldMarker* f = field.truth.FindByCode(*m.code);
-          ASSERT_NE(f, nullptr);
+          if (f == nullptr) {
+            ++t.wrong;
+            continue;
+          }
           if (!ProjectToPixel(cam.interior, cam.geometry, world_from_cam, *f->position,
                               &expected)) {
             ++t.wrong;
@@ -124,19 +135,45 @@ TEST(DetectOnSimulatorRenders, RecallLabelsAndCentreAccuracy) {
       t.rejected += static_cast<int>(d->rejected.size());
     }
   }
-  const double recall = t.eligible ? static_cast<double>(t.recalled) / t.eligible : 0.0;
-  const double rms_common = t.n_common ? std::sqrt(t.sq_common / t.n_common) : 0.0;
-  const double rms_coded = t.n_coded ? std::sqrt(t.sq_coded / t.n_coded) : 0.0;
-  std::cout << "simulator renders: " << images << " images, " << t.eligible
-            << " eligible markers, recall " << 100.0 * recall << "%, labelled " << t.labelled
-            << ", wrong labels " << t.wrong << ", unlabelled " << t.unlabelled << ", rejected "
-            << t.rejected << "; centre RMS common " << rms_common << " px (" << t.n_common
-            << "), coded " << rms_coded << " px (" << t.n_coded << ")\n";
+  t.images = images;
+  std::cout << title << ": " << images << " images, " << t.eligible << " eligible markers, recall "
+            << 100.0 * t.recall() << "%, labelled " << t.labelled << ", wrong labels " << t.wrong
+            << ", unlabelled " << t.unlabelled << ", rejected " << t.rejected
+            << "; centre RMS common " << t.rms_common() << " px (" << t.n_common << "), coded "
+            << t.rms_coded() << " px (" << t.n_coded << ")\n";
+  return t;
+}
+
+sim::SceneOptions RenderScene() {
+  sim::SceneOptions options;
+  options.network.num_batches = 1;
+  options.network.min_stations = options.network.max_stations = 1;
+  options.seed = 11;
+  return options;
+}
+
+TEST(DetectOnSimulatorRenders, RecallLabelsAndCentreAccuracy) {
+  const Tally t = DecodeRenders(RenderScene(), "simulator renders");
   EXPECT_GT(t.eligible, static_cast<int>(12 * kImages));
   EXPECT_EQ(t.wrong, 0);
-  EXPECT_GE(recall, 0.995);
-  EXPECT_LE(rms_common, 0.05);
-  EXPECT_LE(rms_coded, 0.10);
+  EXPECT_GE(t.recall(), 0.995);
+  EXPECT_LE(t.rms_common(), 0.05);
+  EXPECT_LE(t.rms_coded(), 0.10);
+}
+
+// Wide-angle webcams: 80 degrees across and about 10 % of barrel distortion
+// at the corners. A grid grown one column off under this distortion once
+// gave six markers the codes of their neighbours; the resection check takes
+// such a group out and guided matching labels it again.
+TEST(DetectOnSimulatorRenders, WideAngleWebcamsGetNoWrongLabels) {
+  sim::SceneOptions options = RenderScene();
+  options.rig.interior.hfov_deg = 80.0;
+  options.rig.interior.k1_mm2 = -1e-2;
+  options.rig.interior.k2_mm4 = 3e-4;
+  const Tally t = DecodeRenders(options, "wide-angle renders");
+  EXPECT_GT(t.eligible, static_cast<int>(4 * kImages));
+  EXPECT_EQ(t.wrong, 0);
+  EXPECT_GE(t.recall(), 0.98);
 }
 
 }  // namespace
