@@ -89,12 +89,13 @@ Expected<cv::Mat> DecodeGreyImage(std::span<const uint8_t> bytes, const std::str
   };
   if (bytes.size() >= 2 && bytes[0] == 0xff && bytes[1] == 0xd8) {
     thread_local JpegDecoder decoder;
-    std::vector<uint8_t> pixels;
-    uint32_t width = 0, height = 0;
-    if (const Status s = decoder.DecodeGrey(bytes, &pixels, &width, &height); !s.ok()) {
-      return fail(s.error());
-    }
-    return cv::Mat(int(height), int(width), CV_8U, pixels.data()).clone();
+    cv::Mat grey;
+    const Status s = decoder.DecodeGrey(bytes, [&](uint32_t width, uint32_t height) {
+      grey.create(int(height), int(width), CV_8U);
+      return grey.data;
+    });
+    if (!s.ok()) return fail(s.error());
+    return grey;
   }
   if (bytes.size() >= sizeof(kPngSignature) &&
       std::memcmp(bytes.data(), kPngSignature, sizeof(kPngSignature)) == 0) {

@@ -22,6 +22,17 @@ void JpegDecoder::ResetHandle() {
 
 Status JpegDecoder::DecodeGrey(std::span<const uint8_t> data, std::vector<uint8_t>* pixels,
                                uint32_t* width, uint32_t* height) {
+  return DecodeGrey(data, [&](uint32_t w, uint32_t h) {
+    pixels->resize(size_t(w) * size_t(h));
+    *width = w;
+    *height = h;
+    return pixels->data();
+  });
+}
+
+Status JpegDecoder::DecodeGrey(
+    std::span<const uint8_t> data,
+    const std::function<uint8_t*(uint32_t width, uint32_t height)>& allocate) {
   if (!handle_) return MakeError("libturbojpeg: cannot create a decompressor");
   if (data.size() < 4 || data[0] != 0xff || data[1] != 0xd8) {
     return MakeError("JPEG of " + std::to_string(data.size()) +
@@ -44,19 +55,17 @@ Status JpegDecoder::DecodeGrey(std::span<const uint8_t> data, std::vector<uint8_
     ResetHandle();
     return error;
   }
-  pixels->resize(size_t(w) * size_t(h));
+  uint8_t* const pixels = allocate(uint32_t(w), uint32_t(h));
   // Grey output: chroma is entropy-decoded, as the bitstream demands, but
   // never transformed or upsampled.
-  if (tjDecompress2(tj, data.data(), static_cast<unsigned long>(end), pixels->data(), w, w, h,
-                    TJPF_GRAY, TJFLAG_STOPONWARNING) != 0) {
+  if (tjDecompress2(tj, data.data(), static_cast<unsigned long>(end), pixels, w, w, h, TJPF_GRAY,
+                    TJFLAG_STOPONWARNING) != 0) {
     const bool warning = tjGetErrorCode(tj) == TJERR_WARNING;
     Status error = MakeError(std::string("JPEG decode ") + (warning ? "warning" : "error") + ": " +
                              tjGetErrorStr2(tj));
     ResetHandle();
     return error;
   }
-  *width = uint32_t(w);
-  *height = uint32_t(h);
   return OkStatus();
 }
 

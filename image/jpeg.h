@@ -6,6 +6,7 @@
 // must not see grey blocks where markers were.
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -29,6 +30,10 @@ class JpegDecoder {
   // truncated entropy data). Colour JPEGs are decoded to their luma.
   Status DecodeGrey(std::span<const uint8_t> data, std::vector<uint8_t>* pixels, uint32_t* width,
                     uint32_t* height);
+  // The same, into the width * height bytes that `allocate(width, height)`
+  // returns once the header is read (e.g. a cv::Mat's, with no copy after).
+  Status DecodeGrey(std::span<const uint8_t> data,
+                    const std::function<uint8_t*(uint32_t width, uint32_t height)>& allocate);
 
  private:
   void ResetHandle();
