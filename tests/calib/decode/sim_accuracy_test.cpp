@@ -19,12 +19,15 @@ namespace rigcal {
 namespace {
 
 // Rendering full-HD frames is slow in a sanitizer (Debug) build: there the
-// test holds one image to the same rules; the figures come from the
+// tests hold their first images to the same rules (the wide-angle one needs
+// its second, the one a grid once grew wrong in); the figures come from the
 // optimised build's sixteen.
 #if defined(__SANITIZE_ADDRESS__)
 constexpr size_t kImages = 1;
+constexpr size_t kWideAngleImages = 2;
 #else
 constexpr size_t kImages = 16;
+constexpr size_t kWideAngleImages = 16;
 #endif
 
 struct Tally {
@@ -58,10 +61,10 @@ double CodeDotDiameterPx(const sim::SimCamera& cam, const Rigid3d& world_from_ca
   return smallest;
 }
 
-// Renders up to kImages images (two epochs of every camera) of the scene,
+// Renders up to `max_images` images (two epochs of every camera) of the scene,
 // decodes them and tallies the outcome against the truth; prints the figures
 // under `title`.
-Tally DecodeRenders(const sim::SceneOptions& options, const std::string& title) {
+Tally DecodeRenders(const sim::SceneOptions& options, size_t max_images, const std::string& title) {
   const auto scene = sim::MakeSyntheticScene(options);
   EXPECT_TRUE(scene.ok()) << scene.error();
   Tally t;
@@ -76,7 +79,7 @@ Tally DecodeRenders(const sim::SceneOptions& options, const std::string& title) 
   const auto& epochs = scene->observations[0];
   // Two epochs (headings) of all cameras: 16 images.
   for (size_t e = 0; e < std::min<size_t>(2, epochs.size()); ++e) {
-    for (size_t c = 0; c < epochs[e].size() && static_cast<size_t>(images) < kImages; ++c) {
+    for (size_t c = 0; c < epochs[e].size() && static_cast<size_t>(images) < max_images; ++c) {
       const sim::SimCamera& cam = scene->rig.cameras[c];
       const Rigid3d world_from_cam = scene->WorldFromCam(0, e, c);
       const auto image = sim::RenderImage(field, cam, world_from_cam, render, 100 + 10 * e + c);
@@ -153,7 +156,7 @@ sim::SceneOptions RenderScene() {
 }
 
 TEST(DetectOnSimulatorRenders, RecallLabelsAndCentreAccuracy) {
-  const Tally t = DecodeRenders(RenderScene(), "simulator renders");
+  const Tally t = DecodeRenders(RenderScene(), kImages, "simulator renders");
   EXPECT_GT(t.eligible, static_cast<int>(12 * kImages));
   EXPECT_EQ(t.wrong, 0);
   EXPECT_GE(t.recall(), 0.995);
@@ -170,8 +173,8 @@ TEST(DetectOnSimulatorRenders, WideAngleWebcamsGetNoWrongLabels) {
   options.rig.interior.hfov_deg = 80.0;
   options.rig.interior.k1_mm2 = -1e-2;
   options.rig.interior.k2_mm4 = 3e-4;
-  const Tally t = DecodeRenders(options, "wide-angle renders");
-  EXPECT_GT(t.eligible, static_cast<int>(4 * kImages));
+  const Tally t = DecodeRenders(options, kWideAngleImages, "wide-angle renders");
+  EXPECT_GT(t.eligible, static_cast<int>(4 * kWideAngleImages));
   EXPECT_EQ(t.wrong, 0);
   EXPECT_GE(t.recall(), 0.98);
 }
