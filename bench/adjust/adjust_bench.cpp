@@ -105,63 +105,60 @@ BENCHMARK(BM_Initialise)->Arg(40)->ArgName("epochs")->Unit(benchmark::kMilliseco
 // one (it has no rig model). A non-planar target needs a start for K: the
 // principal distance of our initialisation is given (not timed); OpenCV's
 // own 5-parameter distortion and its default 30 iterations.
-struct OpenCvView {
-  std::vector<cv::Point3f> object;
-  std::vector<cv::Point2f> image;
+// One camera's views as calibrateCamera takes them, built before timing.
+struct OpenCvCamera {
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image;
 };
-using OpenCvCamera = std::vector<OpenCvView>;
 
 std::vector<OpenCvCamera> OpenCvViews(const CalibrationData& data) {
   std::vector<OpenCvCamera> cameras(static_cast<size_t>(data.num_cameras()));
   for (const ObservedEpoch& e : data.epochs) {
     for (const Shot& s : e.shots) {
-      OpenCvView view;
+      std::vector<cv::Point3f> object;
+      std::vector<cv::Point2f> image;
       for (const ImagePoint& p : s.points) {
         const ControlPoint* cp = data.FindControl(p.code);
         if (!cp) continue;
-        view.object.emplace_back(static_cast<float>(cp->position.x()),
-                                 static_cast<float>(cp->position.y()),
-                                 static_cast<float>(cp->position.z()));
-        view.image.emplace_back(static_cast<float>(p.pixel.x()), static_cast<float>(p.pixel.y()));
+        object.emplace_back(static_cast<float>(cp->position.x()),
+                            static_cast<float>(cp->position.y()),
+                            static_cast<float>(cp->position.z()));
+        image.emplace_back(static_cast<float>(p.pixel.x()), static_cast<float>(p.pixel.y()));
       }
-      if (view.object.size() < static_cast<size_t>(kMinPointsPerShot)) continue;
-      cameras[static_cast<size_t>(s.camera)].push_back(std::move(view));
+      if (object.size() < static_cast<size_t>(kMinPointsPerShot)) continue;
+      OpenCvCamera& camera = cameras[static_cast<size_t>(s.camera)];
+      camera.object.push_back(std::move(object));
+      camera.image.push_back(std::move(image));
     }
   }
   return cameras;
 }
 
-struct OpenCvResult {
-  double rms_px = 0.0;
-  std::vector<double> view_rms_px;
-};
-
-OpenCvResult OpenCvCalibrate(const OpenCvCamera& views, const ImageGeometry& g, double f_mm) {
-  std::vector<std::vector<cv::Point3f>> object;
-  std::vector<std::vector<cv::Point2f>> image;
-  for (const OpenCvView& v : views) {
-    object.push_back(v.object);
-    image.push_back(v.image);
-  }
+// calibrateCamera's RMS reprojection error (px); each view's own RMS into
+// *view_rms_px when it is given (outside the timed runs).
+double OpenCvCalibrate(const OpenCvCamera& camera, const ImageGeometry& g, double f_mm,
+                       std::vector<double>* view_rms_px = nullptr) {
   const double f_px = f_mm / g.pixel_size_mm;
   cv::Mat k = (cv::Mat_<double>(3, 3) << f_px, 0, 0.5 * (g.width - 1), 0, f_px,
                0.5 * (g.height - 1), 0, 0, 1);
   cv::Mat dist = cv::Mat::zeros(5, 1, CV_64F);
   std::vector<cv::Mat> rvecs, tvecs;
-  OpenCvResult result;
-  result.rms_px = cv::calibrateCamera(object, image, cv::Size(g.width, g.height), k, dist, rvecs,
-                                      tvecs, cv::CALIB_USE_INTRINSIC_GUESS);
-  for (size_t v = 0; v < views.size(); ++v) {
-    std::vector<cv::Point2f> projected;
-    cv::projectPoints(object[v], rvecs[v], tvecs[v], k, dist, projected);
-    double sum = 0.0;
-    for (size_t j = 0; j < projected.size(); ++j) {
-      const cv::Point2f d = projected[j] - image[v][j];
-      sum += d.dot(d);
+  const double rms = cv::calibrateCamera(camera.object, camera.image, cv::Size(g.width, g.height),
+                                         k, dist, rvecs, tvecs, cv::CALIB_USE_INTRINSIC_GUESS);
+  if (view_rms_px) {
+    view_rms_px->clear();
+    for (size_t v = 0; v < camera.object.size(); ++v) {
+      std::vector<cv::Point2f> projected;
+      cv::projectPoints(camera.object[v], rvecs[v], tvecs[v], k, dist, projected);
+      double sum = 0.0;
+      for (size_t j = 0; j < projected.size(); ++j) {
+        const cv::Point2f d = projected[j] - camera.image[v][j];
+        sum += d.dot(d);
+      }
+      view_rms_px->push_back(std::sqrt(sum / static_cast<double>(projected.size())));
     }
-    result.view_rms_px.push_back(std::sqrt(sum / static_cast<double>(projected.size())));
   }
-  return result;
+  return rms;
 }
 
 constexpr double kConvergedRmsPx = 1.0;
@@ -176,10 +173,10 @@ void TimeOpenCv(benchmark::State& state, const BenchData& d, const InitialState&
     rms_sum = 0.0;
     converged = 0;
     for (size_t cam = 0; cam < cameras.size(); ++cam) {
-      const OpenCvResult r =
+      const double rms =
           OpenCvCalibrate(cameras[cam], d.data.cameras[cam], start.interiors[cam][kF]);
-      rms_sum += r.rms_px;
-      converged += r.rms_px < kConvergedRmsPx;
+      rms_sum += rms;
+      converged += rms < kConvergedRmsPx;
     }
   }
   SetCounters(state, d);
@@ -222,13 +219,15 @@ void BM_OpenCvCalibrateCameraStartableViews(benchmark::State& state) {
   std::vector<OpenCvCamera> cameras = OpenCvViews(d.data);
   int views_out = 0;
   for (size_t cam = 0; cam < cameras.size(); ++cam) {
-    const OpenCvResult first =
-        OpenCvCalibrate(cameras[cam], d.data.cameras[cam], start->interiors[cam][kF]);
+    std::vector<double> view_rms_px;
+    OpenCvCalibrate(cameras[cam], d.data.cameras[cam], start->interiors[cam][kF], &view_rms_px);
     OpenCvCamera kept;
-    for (size_t v = 0; v < cameras[cam].size(); ++v) {
-      if (first.view_rms_px[v] <= kConvergedRmsPx) kept.push_back(std::move(cameras[cam][v]));
+    for (size_t v = 0; v < view_rms_px.size(); ++v) {
+      if (view_rms_px[v] > kConvergedRmsPx) continue;
+      kept.object.push_back(std::move(cameras[cam].object[v]));
+      kept.image.push_back(std::move(cameras[cam].image[v]));
     }
-    views_out += static_cast<int>(cameras[cam].size() - kept.size());
+    views_out += static_cast<int>(view_rms_px.size() - kept.object.size());
     cameras[cam] = std::move(kept);
   }
   TimeOpenCv(state, d, *start, cameras);
