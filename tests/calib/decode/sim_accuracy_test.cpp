@@ -31,7 +31,6 @@ constexpr size_t kWideAngleImages = 16;
 #endif
 
 struct Tally {
-  int images = 0;
   int eligible = 0, recalled = 0, labelled = 0, wrong = 0, unlabelled = 0, rejected = 0;
   double sq_common = 0, sq_coded = 0;
   int n_common = 0, n_coded = 0;
@@ -138,7 +137,6 @@ Tally DecodeRenders(const sim::SceneOptions& options, size_t max_images, const s
       t.rejected += static_cast<int>(d->rejected.size());
     }
   }
-  t.images = images;
   std::cout << title << ": " << images << " images, " << t.eligible << " eligible markers, recall "
             << 100.0 * t.recall() << "%, labelled " << t.labelled << ", wrong labels " << t.wrong
             << ", unlabelled " << t.unlabelled << ", rejected " << t.rejected
