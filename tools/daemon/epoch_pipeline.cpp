@@ -250,6 +250,7 @@ EpochOutcome EpochPipeline::Record(InFlight& e) {
       const std::string metadata = doc.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
       files.push_back({std::string(kEpochMetadataFile),
                        {reinterpret_cast<const std::byte*>(metadata.data()), metadata.size()}});
+      Log()->debug("epoch {}: storing {} files", id, files.size());
       auto stored = store_->Store(files);
       if (stored.ok()) {
         outcome.id = *stored;

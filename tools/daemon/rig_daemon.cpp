@@ -476,6 +476,7 @@ void RigDaemon::RunCalibration(std::vector<std::filesystem::path> sessions, uint
     status_.calibration_message = fmt::format("over {} epochs", store_->stored());
   }
   Expected<CalibrationOutcome> outcome = MakeError("calibrator did not run");
+  Log()->debug("calibration: starting over {} epochs", store_->stored());
   try {
     std::error_code ec;
     std::filesystem::create_directories(config_.calibration, ec);
