@@ -2,7 +2,7 @@
 // for tests/tools/rigcald/powercut/powercut_test.sh to compare with what
 // rigcald reported before the cut.
 //
-//   powercut_epoch_check SESSIONS_DIR CALIBRATION_DIR
+//   powercut_epoch_check SESSIONS_DIR CALIBRATION_DIR [--temporaries-only]
 //
 // Prints, for every visible epoch directory `<session>/<epoch>`:
 //   PC-EPOCH <session>/<epoch> ok <cameras>
@@ -13,9 +13,12 @@
 // An epoch is whole when its epoch.json parses as rigcal.epoch/1 naming
 // itself, and every image it names exists as a regular file holding a whole
 // JPEG (SOI first, EOI last, libturbojpeg decodes every scan line without a
-// warning) of the size epoch.json gives. It links no OpenCV: under TCG, each
-// boot of the guest pays for every library it loads. Exit status 0 when everything visible is
-// whole, 1 when anything is not, 2 on a usage error.
+// warning) of the size epoch.json gives. Only the newest session (the one
+// the last cut interrupted) is decoded in full; older ones, checked whole
+// after their own cut, get the header and EOI check. It links no OpenCV:
+// under TCG, each boot of the guest pays for every library it loads and
+// every pixel it decodes. --temporaries-only lists the PC-TEMP lines alone. Exit status 0 when
+// everything visible is whole, 1 when anything is not, 2 on a usage error.
 
 #include <algorithm>
 #include <filesystem>
@@ -43,7 +46,7 @@ std::vector<fs::directory_entry> Sorted(const fs::path& dir) {
 }
 
 // Empty when `jpeg` is a whole width x height JPEG; otherwise why not.
-std::string CheckJpeg(const std::string& jpeg, int width, int height) {
+std::string CheckJpeg(const std::string& jpeg, int width, int height, bool decode) {
   const auto* data = reinterpret_cast<const unsigned char*>(jpeg.data());
   const size_t size = jpeg.size();
   if (size < 4 || data[0] != 0xFF || data[1] != 0xD8) return "no JPEG start (SOI)";
@@ -56,7 +59,7 @@ std::string CheckJpeg(const std::string& jpeg, int width, int height) {
     why = std::string("bad JPEG header: ") + tjGetErrorStr2(tj);
   } else if (w != width || h != height) {
     why = "not the size epoch.json gives";
-  } else {
+  } else if (decode) {
     std::vector<unsigned char> grey(static_cast<size_t>(w) * static_cast<size_t>(h));
     // Strict: a warning (corrupt or missing data) counts as a failure.
     if (tjDecompress2(tj, data, size, grey.data(), w, 0, h, TJPF_GRAY, TJFLAG_STOPONWARNING) != 0)
@@ -67,7 +70,7 @@ std::string CheckJpeg(const std::string& jpeg, int width, int height) {
 }
 
 // Empty when the epoch is whole; otherwise why not.
-std::string CheckEpoch(const fs::path& dir, int* cameras) {
+std::string CheckEpoch(const fs::path& dir, bool decode, int* cameras) {
   auto text = rigcal::ReadFile(dir / "epoch.json");
   if (!text.ok()) return text.error();
   const json doc = json::parse(*text, nullptr, /*allow_exceptions=*/false);
@@ -87,7 +90,8 @@ std::string CheckEpoch(const fs::path& dir, int* cameras) {
     if (!fs::is_regular_file(path, ec)) return image + " is missing";
     auto bytes = rigcal::ReadFile(path);
     if (!bytes.ok()) return bytes.error();
-    if (const std::string why = CheckJpeg(*bytes, cam.value("width", -1), cam.value("height", -1));
+    if (const std::string why =
+            CheckJpeg(*bytes, cam.value("width", -1), cam.value("height", -1), decode);
         !why.empty()) {
       return image + ": " + why;
     }
@@ -109,8 +113,9 @@ void ListTemporaries(const fs::path& root, const fs::path& dir, bool* any) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::cerr << "usage: powercut_epoch_check SESSIONS_DIR CALIBRATION_DIR\n";
+  const bool temporaries_only = argc == 4 && std::string(argv[3]) == "--temporaries-only";
+  if (argc != 3 && !temporaries_only) {
+    std::cerr << "usage: powercut_epoch_check SESSIONS_DIR CALIBRATION_DIR [--temporaries-only]\n";
     return 2;
   }
   const fs::path sessions = argv[1];
@@ -119,22 +124,29 @@ int main(int argc, char** argv) {
   bool temporaries = false;
   int epochs = 0;
   ListTemporaries(sessions, sessions, &temporaries);
+  std::vector<fs::path> session_dirs;
   for (const auto& session : Sorted(sessions)) {
     const std::string name = session.path().filename().string();
-    if (!session.is_directory() || rigcal::IsAtomicTemporaryName(name)) continue;
-    ListTemporaries(sessions, session.path(), &temporaries);
-    for (const auto& epoch : Sorted(session.path())) {
+    if (session.is_directory() && !rigcal::IsAtomicTemporaryName(name))
+      session_dirs.push_back(session.path());
+  }
+  for (const fs::path& session : session_dirs) ListTemporaries(sessions, session, &temporaries);
+  ListTemporaries(calibration, calibration, &temporaries);
+  if (temporaries_only) return 0;
+  for (const fs::path& session : session_dirs) {
+    const std::string name = session.filename().string();
+    const bool decode = session == session_dirs.back();
+    for (const auto& epoch : Sorted(session)) {
       const std::string id = epoch.path().filename().string();
       if (rigcal::IsAtomicTemporaryName(id)) continue;
       int cameras = 0;
-      const std::string why = CheckEpoch(epoch.path(), &cameras);
+      const std::string why = CheckEpoch(epoch.path(), decode, &cameras);
       std::cout << "PC-EPOCH " << name << '/' << id << (why.empty() ? " ok " : " BAD ")
                 << (why.empty() ? std::to_string(cameras) : why) << '\n';
       bad |= !why.empty();
       ++epochs;
     }
   }
-  ListTemporaries(calibration, calibration, &temporaries);
   const fs::path result = calibration / "result.json";
   std::error_code ec;
   if (!fs::exists(result, ec)) {

@@ -73,7 +73,7 @@ while :; do
   sleep 0.2
 done
 # The stale temporaries are gone once the daemon has opened its session.
-/rigcal/powercut_epoch_check /data/sessions /data/calibration | grep '^PC-TEMP' | sed 's/^PC-TEMP/PC-TEMP-AFTER-RESTART/'
+/rigcal/powercut_epoch_check /data/sessions /data/calibration --temporaries-only | sed 's/^PC-TEMP/PC-TEMP-AFTER-RESTART/'
 echo "PC-RUNNING at $(cut -d" " -f1 /proc/uptime) s"
 wait
 echo "PC-FAIL rigcald ended before the power was cut"

@@ -34,6 +34,7 @@ while [ $# -gt 0 ]; do
 done
 here=$(cd "$(dirname "$0")" && pwd)
 skip() { echo "SKIP: $*"; exit 77; }
+trap 'echo "FAIL: powercut_test.sh:$LINENO: a command failed"' ERR
 fail() { echo "FAIL: $*"; exit 1; }
 
 command -v qemu-system-x86_64 >/dev/null || skip "qemu-system-x86_64 is not installed (scripts/install-deps.sh installs it)"
@@ -71,6 +72,22 @@ if ! ls "$cache"/kernel/boot/vmlinuz-* >/dev/null 2>&1; then
 fi
 vmlinuz=$(ls "$cache"/kernel/boot/vmlinuz-* | head -1)
 modules=$(ls -d "$cache"/kernel/lib/modules/*/kernel)
+# The kernel uncompressed: qemu starts an ELF vmlinux with a PVH entry note
+# directly, where a bzImage first runs the BIOS's boot path and decompresses
+# itself under TCG (about 20 s of each boot on this machine). Debian's
+# bzImage holds an xz stream; without one, the bzImage boots as it is.
+if [ ! -s "$cache/kernel/vmlinux" ]; then
+  offset=$(LC_ALL=C grep -obUaP '\xfd7zXZ\x00' "$vmlinuz" | head -1 | cut -d: -f1 || true)
+  if [ -n "$offset" ] && tail -c +$((offset + 1)) "$vmlinuz" | xz -dc > "$cache/kernel/vmlinux.tmp" 2>/dev/null ||
+     [ -s "$cache/kernel/vmlinux.tmp" ]; then
+    mv "$cache/kernel/vmlinux.tmp" "$cache/kernel/vmlinux"
+  fi
+  rm -f "$cache/kernel/vmlinux.tmp"
+fi
+kernel=$vmlinuz
+if [ -s "$cache/kernel/vmlinux" ] && readelf -n "$cache/kernel/vmlinux" 2>/dev/null | grep -q 0x00000012; then
+  kernel=$cache/kernel/vmlinux
+fi
 
 # --- the guest: a small initramfs that loads the modules and switches to a
 # read-only ext4 root image holding busybox, e2fsck, rigcald, the checker and
@@ -156,13 +173,14 @@ boot() {
   local append="console=ttyS0 panic=-1 quiet loglevel=3 no_timer_check rigcal_boot=$1"
   [ "${2:-}" = last ] && append="$append rigcal_last=1"
   [ $skip_fsync = 1 ] && append="$append rigcal_skip_directory_fsync=1"
+  : > "$logs/boot-$1.log"
   # -cpu qemu64: the x86-64 baseline that rigcald is built for; TCG runs it
   # about twice as fast as `max`, whose AVX it emulates.
   qemu-system-x86_64 -accel tcg -cpu qemu64 -smp 2 -m 2048 -nographic -no-reboot \
-    -kernel "$vmlinuz" -initrd "$work/initrd.gz" \
+    -kernel "$kernel" -initrd "$work/initrd.gz" \
     -drive "file=$disk,if=virtio,format=raw,cache=writeback" \
     -drive "file=$rootfs,if=virtio,format=raw,readonly=on" -nic none \
-    -append "$append" > "$logs/boot-$1.log" 2>&1 < /dev/null &
+    -append "$append" >> "$logs/boot-$1.log" 2>&1 < /dev/null &
   qemu_pid=$!
 }
 # wait_for K REGEX SECONDS: true once the console of boot K has a line matching
@@ -188,7 +206,7 @@ for (( k = 0; k <= cuts; k++ )); do
   for attempt in 1 2; do
     t0=$(date +%s.%N)
     boot $k $last
-    if wait_for $k '^PC-(RUNNING|DONE|FAIL)' 300; then break; fi
+    if wait_for $k 'PC-(RUNNING|DONE|FAIL)' 300; then break; fi
     stop_dead
     grep -aq "Kernel panic" "$logs/boot-$k.log" && [ $attempt = 1 ] &&
       { echo "boot $k: the guest kernel panicked before /init; booting once more"; continue; }
@@ -196,7 +214,7 @@ for (( k = 0; k <= cuts; k++ )); do
     fail "boot $k: the guest did not get to run rigcald"
   done
   log=$logs/boot-$k.log
-  grep -aq '^PC-FAIL' "$log" && { stop_dead; tail -30 "$log"; fail "boot $k: $(grep -a -m1 '^PC-FAIL' "$log")"; }
+  grep -aq 'PC-FAIL' "$log" && { stop_dead; tail -30 "$log"; fail "boot $k: $(grep -ao -m1 'PC-FAIL.*' "$log")"; }
   if [ -z "$last" ]; then
     # The cut: a random moment 0.2 to 6 s after the first epoch is stored.
     t_running=$(date +%s.%N)
@@ -206,7 +224,7 @@ for (( k = 0; k <= cuts; k++ )); do
     sleep "$(printf '%d.%03d' $((delay / 1000)) $((delay % 1000)))"
     stop_dead
   else
-    wait_for $k '^PC-DONE' 300 || { stop_dead; tail -30 "$log"; fail "the last boot did not finish its checks"; }
+    wait_for $k 'PC-DONE' 300 || { stop_dead; tail -30 "$log"; fail "the last boot did not finish its checks"; }
     wait $qemu_pid 2>/dev/null || true
     qemu_pid=
   fi
@@ -214,9 +232,11 @@ for (( k = 0; k <= cuts; k++ )); do
   # What the previous boot's cut left, as this boot found it.
   if [ $k -gt 0 ]; then
     prev=$logs/boot-$((k - 1)).log.txt
-    fsck=$(grep -a -m1 '^PC-FSCK' "$log.txt" | cut -d' ' -f2)
+    fsck=$(grep -a -m1 '^PC-FSCK' "$log.txt" | cut -d' ' -f2 || true)
     [ "$fsck" = 0 ] || failures+=("cut $k: e2fsck -fn exited ${fsck:-?} after the journal replay")
-    session=$(grep -a -m1 '^PC-SESSION' "$prev" | cut -d' ' -f2)
+    # rigcald writes to the same console: a guest line may be joined to one of its.
+    session=$(grep -ao -m1 'PC-SESSION [^ ]*' "$prev" | cut -d' ' -f2 || true)
+    [ -n "$session" ] || failures+=("boot $((k - 1)): the guest never named its session")
     while read -r id; do
       reported=$((reported + 1))
       grep -aq "^PC-EPOCH $session/$id ok" "$log.txt" ||
@@ -229,7 +249,7 @@ for (( k = 0; k <= cuts; k++ )); do
     grep -aq '^PC-RESULT BAD' "$log.txt" && failures+=("cut $k: $(grep -a -m1 '^PC-RESULT' "$log.txt")")
     grep -aq '^PC-RESULT ok' "$log.txt" && results_checked=$((results_checked + 1))
     # A cut during a write: the last epoch rigcald began to store is not one it finished.
-    last_storing=$(grep -aoE "$storing_re" "$prev" | grep -oE 'e[0-9]+' | tail -1)
+    last_storing=$(grep -aoE "$storing_re" "$prev" | grep -oE 'e[0-9]+' | tail -1 || true)
     if [ -n "$last_storing" ] && ! grep -aqE "epoch $last_storing \(" "$prev"; then
       during_write=$((during_write + 1))
     fi
@@ -239,7 +259,7 @@ for (( k = 0; k <= cuts; k++ )); do
     # Temporaries the cut left must be gone once rigcald has restarted.
     if [ -z "$last" ]; then
       while read -r temp; do
-        grep -aqx "PC-TEMP-AFTER-RESTART $temp" "$log.txt" &&
+        grep -aq "PC-TEMP-AFTER-RESTART $temp\$" "$log.txt" &&
           failures+=("boot $k: the temporary $temp survived rigcald's restart")
       done < <(grep -a '^PC-TEMP ' "$log.txt" | cut -d' ' -f2)
     fi
@@ -249,7 +269,7 @@ for (( k = 0; k <= cuts; k++ )); do
     'BEGIN { printf ", rigcald running after %.1f s, first epoch after %.1f s more, cut %d ms later", b - a, c - b, d }')
   echo "boot $k: $(grep -a -m1 '^PC-CHECKED' "$log.txt" | cut -d' ' -f2-)$timing"
 done
-total=$(grep -a '^PC-CHECKED' "$logs/boot-$cuts.log.txt" | cut -d' ' -f2)
+total=$(grep -a '^PC-CHECKED' "$logs/boot-$cuts.log.txt" | cut -d' ' -f2 || true)
 echo "powercut: $cuts cuts in $(( $(date +%s) - start )) s: $epochs_checked epochs checked after their cut" \
      "($reported reported stored, $total on the disk at the end), $during_write cuts during an epoch write," \
      "$during_calibration during a calibration, result.json checked whole after $results_checked cuts;" \
