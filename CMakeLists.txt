@@ -26,6 +26,7 @@ add_subdirectory(calib)
 add_subdirectory(capture)
 add_subdirectory(tools)
 add_subdirectory(systemd)
+include(RigcalPackage)
 
 if(RIGCAL_BUILD_TESTS)
   enable_testing()

@@ -14,6 +14,7 @@ packages=(
   libcamera-dev libcamera-ipa
   qemu-system-x86 busybox-static cpio kmod xz-utils
   python3
+  libyaml-cpp-dev python3-mrcal python3-numpy dpkg-dev
 )
 
 missing=()

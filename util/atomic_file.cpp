@@ -80,20 +80,21 @@ Status WriteFileAtomically(const std::filesystem::path& path, std::string_view t
       std::span<const std::byte>(reinterpret_cast<const std::byte*>(text.data()), text.size()));
 }
 
-Status WriteDirectoryAtomically(const std::filesystem::path& parent, const std::string& name,
-                                const std::vector<NamedBytes>& files) {
+namespace {
+
+// Writes `files` into a new hidden temporary directory beside
+// parent/name and fsyncs it; returns its path. On failure nothing is left.
+Expected<std::filesystem::path> WriteTemporaryDirectory(const std::filesystem::path& parent,
+                                                        const std::string& name,
+                                                        const std::vector<NamedBytes>& files) {
   namespace fs = std::filesystem;
   const fs::path final_dir = parent / name;
-  std::error_code ec;
-  if (fs::exists(final_dir, ec)) {
-    return MakeError(final_dir.string() + ": exists already; not overwriting it");
-  }
   const fs::path tmp = TemporaryBeside(final_dir);
   if (::mkdir(tmp.c_str(), 0755) != 0) {
     const int err = errno;
     return MakeError(tmp.string() + ": cannot create: " + ErrnoText(err), err);
   }
-  auto fail = [&](const std::string& what, int err = 0) -> Status {
+  auto fail = [&](const std::string& what, int err = 0) -> Error {
     std::error_code ignored;
     fs::remove_all(tmp, ignored);
     return MakeError(what, err);
@@ -125,6 +126,27 @@ Status WriteDirectoryAtomically(const std::filesystem::path& parent, const std::
     if (err != 0) return fail(final_dir.string() + "/" + file.name + ": " + ErrnoText(err), err);
   }
   if (auto st = FsyncPath(tmp); !st.ok()) return fail(st.error());
+  return tmp;
+}
+
+}  // namespace
+
+Status WriteDirectoryAtomically(const std::filesystem::path& parent, const std::string& name,
+                                const std::vector<NamedBytes>& files) {
+  namespace fs = std::filesystem;
+  const fs::path final_dir = parent / name;
+  std::error_code ec;
+  if (fs::exists(final_dir, ec)) {
+    return MakeError(final_dir.string() + ": exists already; not overwriting it");
+  }
+  auto written = WriteTemporaryDirectory(parent, name, files);
+  if (!written.ok()) return MakeError(written.error(), written.error_code());
+  const fs::path tmp = *written;
+  auto fail = [&](const std::string& what, int err = 0) -> Status {
+    std::error_code ignored;
+    fs::remove_all(tmp, ignored);
+    return MakeError(what, err);
+  };
   // rename() of a directory onto an existing one succeeds when the target is
   // empty; RENAME_NOREPLACE keeps a concurrent writer's epoch intact.
   if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, final_dir.c_str(), RENAME_NOREPLACE) != 0) {
@@ -135,6 +157,32 @@ Status WriteDirectoryAtomically(const std::filesystem::path& parent, const std::
         err);
   }
   return FsyncPath(parent);
+}
+
+Status ReplaceDirectoryAtomically(const std::filesystem::path& parent, const std::string& name,
+                                  const std::vector<NamedBytes>& files) {
+  namespace fs = std::filesystem;
+  const fs::path final_dir = parent / name;
+  std::error_code ec;
+  if (!fs::exists(final_dir, ec)) return WriteDirectoryAtomically(parent, name, files);
+  if (!fs::is_directory(final_dir, ec)) {
+    return MakeError(final_dir.string() + ": exists and is not a directory; not replacing it");
+  }
+  auto written = WriteTemporaryDirectory(parent, name, files);
+  if (!written.ok()) return MakeError(written.error(), written.error_code());
+  const fs::path tmp = *written;
+  if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, final_dir.c_str(), RENAME_EXCHANGE) != 0) {
+    const int err = errno;
+    std::error_code ignored;
+    fs::remove_all(tmp, ignored);
+    return MakeError(final_dir.string() + ": cannot replace: " + ErrnoText(err), err);
+  }
+  // `tmp` now holds the old directory; the new one is in place.
+  if (Status st = FsyncPath(parent); !st.ok()) return st;
+  fs::remove_all(tmp, ec);
+  if (ec)
+    return MakeError(tmp.string() + ": cannot remove the replaced directory: " + ec.message());
+  return OkStatus();
 }
 
 bool IsAtomicTemporaryName(const std::string& name) {

@@ -83,6 +83,22 @@ TEST_F(AtomicFileTest, NeverOverwritesAPublishedDirectory) {
   EXPECT_EQ(entries, 1);
 }
 
+TEST_F(AtomicFileTest, ReplacesADirectoryWholeInOneRename) {
+  const std::string first = "old", second = "new";
+  ASSERT_TRUE(ReplaceDirectoryAtomically(dir_, "ros",
+                                         {{"cam0.yaml", Bytes(first)}, {"cam1.yaml", Bytes(first)}})
+                  .ok());
+  ASSERT_TRUE(ReplaceDirectoryAtomically(dir_, "ros", {{"cam0.yaml", Bytes(second)}}).ok());
+  EXPECT_EQ(*ReadFile(dir_ / "ros" / "cam0.yaml"), "new");
+  EXPECT_FALSE(fs::exists(dir_ / "ros" / "cam1.yaml"));
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++entries;
+  EXPECT_EQ(entries, 1);  // the old one is gone, no temporary is left
+  ASSERT_TRUE(WriteFileAtomically(dir_ / "plain", std::string_view("x")).ok());
+  EXPECT_FALSE(ReplaceDirectoryAtomically(dir_, "plain", {{"a", Bytes(first)}}).ok());
+  EXPECT_EQ(*ReadFile(dir_ / "plain"), "x");
+}
+
 TEST_F(AtomicFileTest, BadFileNameLeavesNothing) {
   const std::string a = "x";
   ASSERT_FALSE(

@@ -16,3 +16,8 @@ rigcal_target_defaults(rigcal)
 # rigcal calibrate.
 target_sources(rigcal_cli PRIVATE calibrate_command.cpp)
 target_link_libraries(rigcal_cli PRIVATE rigcal_ingest rigcal_decode)
+
+# rigcal export.
+target_sources(rigcal_cli PRIVATE export_command.cpp)
+target_link_libraries(rigcal_cli PRIVATE rigcal_export)
+install(TARGETS rigcal)

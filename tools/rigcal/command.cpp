@@ -25,6 +25,8 @@ constexpr std::array kCommands = {
     Command{"demo", "rigcald end to end on a virtual 8-camera rig (the embedded default)",
             &RunDemoCommand},
     Command{"decode", "find, measure and label markers in images (JSON)", &RunDecodeCommand},
+    Command{"export", "write a calibration for OpenCV, ROS, Kalibr, COLMAP or mrcal",
+            &RunExportCommand},
 };
 
 void PrintUsage(std::ostream& out) {

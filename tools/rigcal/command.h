@@ -58,5 +58,6 @@ int RunSimulateCommand(const std::vector<std::string>& args, Io io);
 int RunDemoCommand(const std::vector<std::string>& args, Io io);
 int RunTargetCommand(const std::vector<std::string>& args, Io io);
 int RunDecodeCommand(const std::vector<std::string>& args, Io io);
+int RunExportCommand(const std::vector<std::string>& args, Io io);
 
 }  // namespace rigcal::cli

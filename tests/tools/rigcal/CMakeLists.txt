@@ -7,3 +7,5 @@ rigcal_test(tools_rigcal_calibrate_test SOURCES calibrate_command_test.cpp
   LINKS rigcal_cli rigcal_result rigcal_sim rigcal_adjust nlohmann_json::nlohmann_json)
 rigcal_test(tools_rigcal_field_capture_test SOURCES field_capture_command_test.cpp
   LINKS rigcal_cli rigcal_epoch)
+rigcal_test(tools_rigcal_export_test SOURCES export_command_test.cpp
+  LINKS rigcal_cli rigcal_result rigcal_sim)

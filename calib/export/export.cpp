@@ -1,0 +1,420 @@
+#include "calib/export/export.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <regex>
+#include <set>
+
+#include "calib/export/frames.h"
+#include "util/atomic_file.h"
+
+namespace rigcal {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::array kFormats = {
+    std::pair{ExportFormat::kOpenCv, std::string_view("opencv")},
+    std::pair{ExportFormat::kRos, std::string_view("ros")},
+    std::pair{ExportFormat::kKalibr, std::string_view("kalibr")},
+    std::pair{ExportFormat::kColmap, std::string_view("colmap")},
+    std::pair{ExportFormat::kMrcal, std::string_view("mrcal")},
+};
+
+std::string CamName(int index) { return fmt::format("cam{}", index); }
+
+// Shortest text that reads back as the same double (and 0, not -0).
+std::string Num(double v) { return fmt::format("{}", v == 0.0 ? 0.0 : v); }
+
+std::string NumList(std::span<const double> values) {
+  std::string text;
+  for (size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + Num(values[i]);
+  return text;
+}
+
+std::vector<double> RowMajor(const Eigen::MatrixXd& m) {
+  std::vector<double> v;
+  for (int r = 0; r < m.rows(); ++r) {
+    for (int c = 0; c < m.cols(); ++c) v.push_back(m(r, c));
+  }
+  return v;
+}
+
+Eigen::Matrix3d CameraMatrix(const PinholeCamera& c) {
+  Eigen::Matrix3d k;
+  k << c.fx(), 0.0, c.cx(), 0.0, c.fy(), c.cy(), 0.0, 0.0, 1.0;
+  return k;
+}
+
+std::string FitLine(const ExportCamera& camera) {
+  return fmt::format(
+      "{}: OpenCV pinhole ({}) fitted to rigcal's model over the whole image ({} px): RMS "
+      "{:.4f} px, max {:.4f} px",
+      CamName(camera.index), DistortionModelName(camera.fit.camera.model), camera.fit.points,
+      camera.fit.rms_px, camera.fit.max_px);
+}
+
+// A ROS / camera_info style matrix: rows, cols, data (row-major).
+std::string YamlMatrix(const Eigen::MatrixXd& m, std::string_view indent) {
+  return fmt::format("{0}rows: {1}\n{0}cols: {2}\n{0}data: [{3}]\n", indent, m.rows(), m.cols(),
+                     NumList(RowMajor(m)));
+}
+
+Expected<std::vector<ExportFile>> FormatOpenCv(const ExportRig& rig) {
+  try {
+    cv::FileStorage fs(
+        ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    fs.writeComment(
+        " rigcal calibration for OpenCV: camera_<i> holds camera i's camera_matrix and\n"
+        " distortion_coefficients (k1 k2 p1 p2 k3 [k4 k5 k6]) and R, T (mm) with\n"
+        " x_i = R x_0 + T from the master's camera frame (stereoCalibrate's R, T).");
+    fs << "format"
+       << "rigcal.opencv/1";
+    fs << "num_cameras" << static_cast<int>(rig.cameras.size());
+    fs << "master" << rig.master;
+    for (const ExportCamera& camera : rig.cameras) {
+      const PinholeCamera& p = camera.fit.camera;
+      cv::Mat k(3, 3, CV_64F), r(3, 3, CV_64F), t(3, 1, CV_64F);
+      const Eigen::Matrix3d km = CameraMatrix(p);
+      for (int i = 0; i < 3; ++i) {
+        t.at<double>(i) = camera.cam_from_master.translation(i);
+        for (int j = 0; j < 3; ++j) {
+          k.at<double>(i, j) = km(i, j);
+          r.at<double>(i, j) = camera.cam_from_master.rotation(i, j);
+        }
+      }
+      const std::span<const double> d = p.distortion();
+      cv::Mat dist(1, static_cast<int>(d.size()), CV_64F);
+      std::copy(d.begin(), d.end(), dist.ptr<double>());
+      fs << fmt::format("camera_{}", camera.index) << "{";
+      fs << "image_width" << camera.width << "image_height" << camera.height;
+      fs << "camera_matrix" << k << "distortion_coefficients" << dist;
+      fs << "distortion_model"
+         << (p.model == DistortionModel::kRational8 ? "rational_polynomial" : "plumb_bob");
+      fs << "R" << r << "T" << t;
+      fs << "fit_rms_px" << camera.fit.rms_px << "fit_max_px" << camera.fit.max_px;
+      fs << "}";
+    }
+    return std::vector<ExportFile>{{"opencv.yaml", fs.releaseAndGetString()}};
+  } catch (const cv::Exception& e) {
+    return MakeError(std::string("opencv export: ") + e.what());
+  }
+}
+
+Expected<std::vector<ExportFile>> FormatRos(const ExportRig& rig) {
+  std::vector<ExportFile> files;
+  std::string extrinsics =
+      "# rigcal calibration: camera i's frame from the master's, x_i = R x_0 + T\n"
+      "# (OpenCV axes: x right, y down, z forward), T in metres.\n";
+  extrinsics += fmt::format("master: {}\n", CamName(rig.master));
+  for (const ExportCamera& camera : rig.cameras) {
+    const PinholeCamera& p = camera.fit.camera;
+    Eigen::Matrix<double, 3, 4> projection = Eigen::Matrix<double, 3, 4>::Zero();
+    projection.leftCols<3>() = CameraMatrix(p);
+    std::string text = "# " + FitLine(camera) + "\n";
+    text += fmt::format("image_width: {}\nimage_height: {}\ncamera_name: {}\n", camera.width,
+                        camera.height, CamName(camera.index));
+    text += "camera_matrix:\n" + YamlMatrix(CameraMatrix(p), "  ");
+    text += "distortion_model: plumb_bob\n";
+    const std::span<const double> d = p.distortion();
+    text += fmt::format("distortion_coefficients:\n  rows: 1\n  cols: {}\n  data: [{}]\n", d.size(),
+                        NumList(d));
+    text += "rectification_matrix:\n" + YamlMatrix(Eigen::Matrix3d::Identity(), "  ");
+    text += "projection_matrix:\n" + YamlMatrix(projection, "  ");
+    files.push_back({CamName(camera.index) + ".yaml", std::move(text)});
+    extrinsics += CamName(camera.index) + ":\n  R:\n" +
+                  YamlMatrix(camera.cam_from_master.rotation, "    ") + "  T:\n" +
+                  YamlMatrix(camera.cam_from_master.translation / 1000.0, "    ");
+  }
+  files.push_back({"extrinsics.yaml", std::move(extrinsics)});
+  return files;
+}
+
+Expected<std::vector<ExportFile>> FormatKalibr(const ExportRig& rig) {
+  std::string text =
+      "# rigcal calibration for Kalibr: T_cn_cnm1 takes camera i-1's frame to camera i's "
+      "(metres).\n";
+  for (const ExportCamera& camera : rig.cameras) text += "# " + FitLine(camera) + "\n";
+  for (size_t i = 0; i < rig.cameras.size(); ++i) {
+    const ExportCamera& camera = rig.cameras[i];
+    const PinholeCamera& p = camera.fit.camera;
+    text += CamName(camera.index) + ":\n";
+    if (i > 0) {
+      const Rigid3d cn_from_cnm1 =
+          camera.cam_from_master * rig.cameras[i - 1].cam_from_master.Inverse();
+      Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
+      t.topLeftCorner<3, 3>() = cn_from_cnm1.rotation;
+      t.topRightCorner<3, 1>() = cn_from_cnm1.translation / 1000.0;
+      text += "  T_cn_cnm1:\n";
+      for (int r = 0; r < 4; ++r) {
+        const double row[4] = {t(r, 0), t(r, 1), t(r, 2), t(r, 3)};
+        text += "  - [" + NumList(row) + "]\n";
+      }
+    }
+    const double intrinsics[4] = {p.fx(), p.fy(), p.cx(), p.cy()};
+    text += "  camera_model: pinhole\n";
+    text += "  intrinsics: [" + NumList(intrinsics) + "]\n";
+    text += "  distortion_model: radtan\n";
+    text += "  distortion_coeffs: [" + NumList(p.distortion()) + "]\n";
+    text += fmt::format("  resolution: [{}, {}]\n", camera.width, camera.height);
+    text += fmt::format("  rostopic: /{}/image_raw\n", CamName(camera.index));
+  }
+  return std::vector<ExportFile>{{"camchain.yaml", std::move(text)}};
+}
+
+Expected<std::vector<ExportFile>> FormatColmap(const ExportRig& rig) {
+  nlohmann::json cameras = nlohmann::json::array();
+  for (const ExportCamera& camera : rig.cameras) {
+    const PinholeCamera& p = camera.fit.camera;
+    nlohmann::json c;
+    c["image_prefix"] = CamName(camera.index) + "/";
+    if (camera.index == rig.master) {
+      c["ref_sensor"] = true;
+    } else {
+      Eigen::Quaterniond q(camera.cam_from_master.rotation);
+      q.normalize();
+      if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+      c["cam_from_rig_rotation"] = {q.w(), q.x(), q.y(), q.z()};
+      const Eigen::Vector3d t = camera.cam_from_master.translation / 1000.0;
+      c["cam_from_rig_translation"] = {t.x(), t.y(), t.z()};
+    }
+    c["camera_model_name"] = "OPENCV";
+    // COLMAP's pixel origin is the top-left pixel's corner.
+    const std::span<const double> d = p.distortion();
+    c["camera_params"] = {p.fx(), p.fy(), p.cx() + 0.5, p.cy() + 0.5, d[0], d[1], d[2], d[3]};
+    c["fit_rms_px"] = camera.fit.rms_px;
+    c["fit_max_px"] = camera.fit.max_px;
+    cameras.push_back(std::move(c));
+  }
+  nlohmann::json rigs = nlohmann::json::array();
+  rigs.push_back({{"cameras", std::move(cameras)}});
+  return std::vector<ExportFile>{{"rig_config.json", rigs.dump(2) + "\n"}};
+}
+
+Expected<std::vector<ExportFile>> FormatMrcal(const ExportRig& rig) {
+  std::vector<ExportFile> files;
+  for (const ExportCamera& camera : rig.cameras) {
+    const PinholeCamera& p = camera.fit.camera;
+    const Eigen::AngleAxisd aa(camera.cam_from_master.rotation);
+    const Eigen::Vector3d r = aa.angle() * aa.axis();
+    const Eigen::Vector3d& t = camera.cam_from_master.translation;
+    const double rt[6] = {r.x(), r.y(), r.z(), t.x(), t.y(), t.z()};
+    std::string text = "# rigcal calibration, " + FitLine(camera) + "\n";
+    text += fmt::format(
+        "# extrinsics are rt_cam_ref with the master ({}) as reference, translation in mm\n",
+        CamName(rig.master));
+    text += "{\n    'lensmodel':  'LENSMODEL_OPENCV8',\n";
+    text += "    # intrinsics are fx,fy,cx,cy,k1,k2,p1,p2,k3,k4,k5,k6\n";
+    text += "    'intrinsics': [" + NumList(p.params) + "],\n";
+    text += "    'extrinsics': [" + NumList(rt) + "],\n";
+    text += fmt::format("    'imagersize': [{}, {}],\n}}\n", camera.width, camera.height);
+    files.push_back({CamName(camera.index) + ".cameramodel", std::move(text)});
+  }
+  return files;
+}
+
+// The files an export of `format` may leave in its folder.
+bool IsExportFileName(ExportFormat format, const std::string& name) {
+  static const std::regex ros(R"(cam[0-9]+\.yaml|extrinsics\.yaml)");
+  static const std::regex mrcal(R"(cam[0-9]+\.cameramodel)");
+  return std::regex_match(name, format == ExportFormat::kRos ? ros : mrcal);
+}
+
+}  // namespace
+
+Expected<ExportFormat> ParseExportFormat(std::string_view name) {
+  for (const auto& [format, text] : kFormats) {
+    if (text == name) return format;
+  }
+  return MakeError(fmt::format("'{}' is not an export format ({})", name, kExportFormatNames));
+}
+
+std::string_view ExportFormatName(ExportFormat format) {
+  for (const auto& [f, text] : kFormats) {
+    if (f == format) return text;
+  }
+  return "";
+}
+
+bool IsDirectoryExport(ExportFormat format) {
+  return format == ExportFormat::kRos || format == ExportFormat::kMrcal;
+}
+
+std::string_view DefaultExportName(ExportFormat format) {
+  switch (format) {
+    case ExportFormat::kOpenCv:
+      return "opencv.yaml";
+    case ExportFormat::kRos:
+      return "ros";
+    case ExportFormat::kKalibr:
+      return "camchain.yaml";
+    case ExportFormat::kColmap:
+      return "rig_config.json";
+    case ExportFormat::kMrcal:
+      return "mrcal";
+  }
+  return "";
+}
+
+Expected<std::vector<ExportFormat>> ParseExportFormatList(std::string_view list) {
+  std::vector<ExportFormat> formats;
+  size_t start = 0;
+  while (start <= list.size()) {
+    size_t end = list.find(',', start);
+    if (end == std::string_view::npos) end = list.size();
+    std::string_view item = list.substr(start, end - start);
+    while (!item.empty() && std::isspace(static_cast<unsigned char>(item.front()))) {
+      item.remove_prefix(1);
+    }
+    while (!item.empty() && std::isspace(static_cast<unsigned char>(item.back()))) {
+      item.remove_suffix(1);
+    }
+    if (!item.empty() || end < list.size()) {
+      auto format = ParseExportFormat(item);
+      if (!format.ok()) return MakeError(format.error());
+      if (std::find(formats.begin(), formats.end(), *format) == formats.end()) {
+        formats.push_back(*format);
+      }
+    }
+    start = end + 1;
+  }
+  return formats;
+}
+
+DistortionModel ExportDistortionModel(const ExportOptions& options) {
+  switch (options.format) {
+    case ExportFormat::kOpenCv:
+      return options.opencv_rational ? DistortionModel::kRational8 : DistortionModel::kPlumbBob5;
+    case ExportFormat::kRos:
+      return DistortionModel::kPlumbBob5;
+    case ExportFormat::kKalibr:
+    case ExportFormat::kColmap:
+      return DistortionModel::kRadTan4;
+    case ExportFormat::kMrcal:
+      return DistortionModel::kRational8;
+  }
+  return DistortionModel::kPlumbBob5;
+}
+
+Expected<ExportRig> MakeExportRig(const CalibrationResult& result, DistortionModel model,
+                                  const PinholeFitOptions& fit) {
+  if (result.cameras.empty()) return MakeError("the calibration has no cameras");
+  ExportRig rig;
+  rig.master = result.master;
+  std::set<int> indices;
+  for (const ResultCamera& camera : result.cameras) {
+    if (!indices.insert(camera.index).second) {
+      return MakeError(fmt::format("camera {} appears twice", camera.index));
+    }
+    auto fitted = FitPinhole(camera.interior, camera.geometry, model, fit);
+    if (!fitted.ok()) return MakeError(fmt::format("camera {}: {}", camera.index, fitted.error()));
+    for (double v : fitted->camera.params) {
+      if (!std::isfinite(v)) {
+        return MakeError(fmt::format("camera {}: the pinhole fit diverged", camera.index));
+      }
+    }
+    ExportCamera e;
+    e.index = camera.index;
+    e.width = camera.geometry.width;
+    e.height = camera.geometry.height;
+    e.fit = *fitted;
+    e.cam_from_master = CvCamFromCvMaster(Rigid3d{camera.r, camera.t_mm});
+    rig.cameras.push_back(std::move(e));
+  }
+  if (!indices.count(result.master)) {
+    return MakeError(fmt::format("master {} is not one of the cameras", result.master));
+  }
+  std::sort(rig.cameras.begin(), rig.cameras.end(),
+            [](const ExportCamera& a, const ExportCamera& b) { return a.index < b.index; });
+  return rig;
+}
+
+Expected<std::vector<ExportFile>> FormatExport(const ExportRig& rig, ExportFormat format) {
+  switch (format) {
+    case ExportFormat::kOpenCv:
+      return FormatOpenCv(rig);
+    case ExportFormat::kRos:
+      return FormatRos(rig);
+    case ExportFormat::kKalibr:
+      return FormatKalibr(rig);
+    case ExportFormat::kColmap:
+      return FormatColmap(rig);
+    case ExportFormat::kMrcal:
+      return FormatMrcal(rig);
+  }
+  return MakeError("unknown export format");
+}
+
+Expected<fs::path> WriteExport(const fs::path& out, ExportFormat format,
+                               const std::vector<ExportFile>& files) {
+  std::error_code ec;
+  if (!IsDirectoryExport(format)) {
+    if (files.size() != 1) return MakeError("export: one file expected");
+    fs::path path = out;
+    if (!out.has_filename() || fs::is_directory(out, ec)) path = out / DefaultExportName(format);
+    if (Status s = WriteFileAtomically(path, files[0].text); !s.ok()) return MakeError(s.error());
+    return path;
+  }
+  fs::path dir = out;
+  if (!dir.has_filename()) dir = dir.parent_path();
+  if (dir.empty()) return MakeError("export: no output folder given");
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) {
+      return MakeError(dir.string() + ": exists and is not a folder; not replacing it");
+    }
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (!entry.is_regular_file() || !IsExportFileName(format, name)) {
+        return MakeError(
+            fmt::format("{}: holds '{}', which a {} export does not write; not "
+                        "replacing the folder",
+                        dir.string(), name, ExportFormatName(format)));
+      }
+    }
+  }
+  std::vector<NamedBytes> named;
+  for (const ExportFile& f : files) {
+    named.push_back({f.name, std::as_bytes(std::span(f.text.data(), f.text.size()))});
+  }
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
+  if (Status s = ReplaceDirectoryAtomically(parent, dir.filename().string(), named); !s.ok()) {
+    return MakeError(s.error());
+  }
+  return dir;
+}
+
+Expected<ExportRig> ExportCalibration(const CalibrationResult& result, const ExportOptions& options,
+                                      const fs::path& out) {
+  auto rig = MakeExportRig(result, ExportDistortionModel(options), options.fit);
+  if (!rig.ok()) return rig;
+  auto files = FormatExport(*rig, options.format);
+  if (!files.ok()) return MakeError(files.error());
+  auto written = WriteExport(out, options.format, *files);
+  if (!written.ok()) return MakeError(written.error());
+  return rig;
+}
+
+Expected<std::vector<ExportRig>> ExportBeside(const CalibrationResult& result,
+                                              const fs::path& result_path,
+                                              const std::vector<ExportFormat>& formats) {
+  const fs::path dir = result_path.has_parent_path() ? result_path.parent_path() : fs::path(".");
+  std::vector<ExportRig> rigs;
+  for (const ExportFormat format : formats) {
+    ExportOptions options;
+    options.format = format;
+    auto rig = ExportCalibration(result, options, dir / DefaultExportName(format));
+    if (!rig.ok()) {
+      return MakeError(fmt::format("{} export beside {}: {}", ExportFormatName(format),
+                                   result_path.string(), rig.error()));
+    }
+    rigs.push_back(std::move(*rig));
+  }
+  return rigs;
+}
+
+}  // namespace rigcal

@@ -1,0 +1,100 @@
+#pragma once
+// Exports of a calibration for other tools (formats.md, "Exports"): OpenCV
+// FileStorage YAML, ROS camera_info, Kalibr camchain, COLMAP rig config and
+// mrcal cameramodels. Every export is converted from result.json's model,
+// never re-estimated from the images:
+//  - frames: each camera's OpenCV frame from the master's, x_i = R x_0 + t
+//    (frames.h), translations in mm, or metres where the format says so
+//    (ROS extrinsics, Kalibr, COLMAP);
+//  - intrinsics and distortion: the target's pinhole model fitted to rigcal's
+//    projection over the whole image (pinhole_fit.h), its RMS and maximum
+//    error written into the export (a key where the format has room, a
+//    comment otherwise).
+//
+// Building an export (MakeExportRig) is separate from formatting it
+// (FormatExport) and writing it (WriteExport), so tests can format a rig
+// whose conventions they changed and show that the readers notice.
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "calib/export/pinhole_fit.h"
+#include "calib/model/rigid3.h"
+#include "calib/result/result.h"
+#include "util/expected.h"
+
+namespace rigcal {
+
+enum class ExportFormat { kOpenCv, kRos, kKalibr, kColmap, kMrcal };
+
+inline constexpr std::string_view kExportFormatNames = "opencv, ros, kalibr, colmap, mrcal";
+Expected<ExportFormat> ParseExportFormat(std::string_view name);
+std::string_view ExportFormatName(ExportFormat format);
+// A folder of files (ros, mrcal) rather than one file.
+bool IsDirectoryExport(ExportFormat format);
+// The name an export gets beside result.json, or inside a folder given as
+// --out: opencv.yaml, ros/, camchain.yaml, rig_config.json, mrcal/.
+std::string_view DefaultExportName(ExportFormat format);
+
+// "opencv, kalibr" -> formats, in order, each once; the error names the bad one.
+Expected<std::vector<ExportFormat>> ParseExportFormatList(std::string_view list);
+
+struct ExportOptions {
+  ExportFormat format = ExportFormat::kOpenCv;
+  bool opencv_rational = false;  // opencv: OpenCV's 8-coefficient model instead of 5
+  PinholeFitOptions fit;
+};
+
+// The distortion model a format carries: opencv 5 (or 8), ros plumb_bob 5,
+// kalibr radtan 4, colmap OPENCV 4, mrcal OPENCV8.
+DistortionModel ExportDistortionModel(const ExportOptions& options);
+
+struct ExportCamera {
+  int index = 0;
+  int width = 0;
+  int height = 0;
+  PinholeFit fit;
+  Rigid3d cam_from_master;  // OpenCV frames, mm: x_i = R x_0 + t
+};
+
+struct ExportRig {
+  int master = 0;
+  std::vector<ExportCamera> cameras;  // by index
+};
+
+Expected<ExportRig> MakeExportRig(const CalibrationResult& result, DistortionModel model,
+                                  const PinholeFitOptions& fit = {});
+
+struct ExportFile {
+  std::string name;  // plain file name
+  std::string text;
+};
+
+// The export's files: one for opencv, kalibr, colmap; the folder's files for
+// ros and mrcal.
+Expected<std::vector<ExportFile>> FormatExport(const ExportRig& rig, ExportFormat format);
+
+// Writes the files atomically. For opencv, kalibr and colmap `out` is the
+// file, or a folder to write DefaultExportName into. For ros and mrcal `out`
+// is the folder, replaced whole (one rename) when it exists and holds only
+// what an export of that format writes; a folder holding anything else is
+// refused. Returns the path written.
+Expected<std::filesystem::path> WriteExport(const std::filesystem::path& out, ExportFormat format,
+                                            const std::vector<ExportFile>& files);
+
+// MakeExportRig, FormatExport and WriteExport in one, for the command line
+// and the daemon. The rig is returned for its fit figures.
+Expected<ExportRig> ExportCalibration(const CalibrationResult& result, const ExportOptions& options,
+                                      const std::filesystem::path& out);
+
+// The exports written beside a result.json, each under DefaultExportName in
+// its folder (opencv.yaml, ros/, camchain.yaml, rig_config.json, mrcal/),
+// atomically, replacing the previous run's: the daemon's and `rigcal capture
+// --calibrate`'s outputs. The opencv export uses its 5-coefficient model.
+Expected<std::vector<ExportRig>> ExportBeside(const CalibrationResult& result,
+                                              const std::filesystem::path& result_path,
+                                              const std::vector<ExportFormat>& formats);
+
+}  // namespace rigcal

@@ -1,0 +1,80 @@
+// rigcal export: result.json -> a calibration for OpenCV, ROS, Kalibr, COLMAP
+// or mrcal (formats.md, "Exports"), with each camera's model-fit error.
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <ostream>
+
+#include "calib/export/export.h"
+#include "calib/result/result.h"
+#include "tools/rigcal/command.h"
+
+namespace rigcal::cli {
+
+// A fit whose maximum error exceeds this is a warning (formats.md).
+constexpr double kFitWarningPx = 0.1;
+
+void PrintExportFits(const ExportRig& rig, ExportFormat format, Io io) {
+  for (const ExportCamera& camera : rig.cameras) {
+    io.out << fmt::format("{} cam{}: {} fit RMS {:.4f} px, max {:.4f} px ({} coefficients)\n",
+                          ExportFormatName(format), camera.index,
+                          DistortionModelName(camera.fit.camera.model), camera.fit.rms_px,
+                          camera.fit.max_px, NumDistortionCoefficients(camera.fit.camera.model));
+    if (camera.fit.max_px > kFitWarningPx) {
+      io.err << fmt::format(
+          "rigcal export: warning: cam{}: the {} model fits rigcal's to {:.3f} px at worst "
+          "(more than {} px)\n",
+          camera.index, ExportFormatName(format), camera.fit.max_px, kFitWarningPx);
+    }
+    if (camera.fit.folded_points > 0) {
+      io.err << fmt::format(
+          "rigcal export: warning: cam{}: rigcal's distortion folds the image over at {} of the "
+          "checked pixels; the fit leaves them out\n",
+          camera.index, camera.fit.folded_points);
+    }
+  }
+}
+
+int RunExportCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Writes a calibration (result.json) for another tool: opencv (FileStorage YAML), ros "
+      "(camera_info YAMLs + extrinsics.yaml), kalibr (camchain.yaml), colmap (rig_config.json) "
+      "or mrcal (cam<i>.cameramodel). Each camera's model is fitted to rigcal's projection over "
+      "the whole image; the fit's RMS and maximum are printed and written into the export.",
+      "export");
+  std::string format_name, result_path, out, opencv_model = "plumb_bob";
+  app.add_option("--format", format_name, "opencv, ros, kalibr, colmap or mrcal")
+      ->required()
+      ->check(CLI::IsMember({"opencv", "ros", "kalibr", "colmap", "mrcal"}));
+  app.add_option("result", result_path, "result.json of rigcal calibrate")->required();
+  app.add_option("--out", out,
+                 "file to write (opencv, kalibr, colmap; a folder gets opencv.yaml, "
+                 "camchain.yaml or rig_config.json) or folder (ros, mrcal)")
+      ->required();
+  app.add_option("--opencv-model", opencv_model,
+                 "opencv: plumb_bob (k1 k2 p1 p2 k3) or rational (k1..k6, p1, p2)")
+      ->check(CLI::IsMember({"plumb_bob", "rational"}));
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+
+  ExportOptions options;
+  options.format = *ParseExportFormat(format_name);
+  options.opencv_rational = opencv_model == "rational";
+  const auto result = ReadCalibrationResult(result_path);
+  if (!result.ok()) {
+    io.err << "rigcal export: " << result.error() << '\n';
+    return kExitFailed;
+  }
+  const auto rig = ExportCalibration(*result, options, out);
+  if (!rig.ok()) {
+    io.err << "rigcal export: " << result_path << ": " << rig.error() << '\n';
+    return kExitFailed;
+  }
+  PrintExportFits(*rig, options.format, io);
+  io.out << fmt::format("wrote {} export of {} cameras to {}\n", format_name, rig->cameras.size(),
+                        out);
+  return kExitOk;
+}
+
+}  // namespace rigcal::cli
