@@ -1,4 +1,5 @@
 #include "util/atomic_file.h"
+#include "util/atomic_directory.h"
 
 #include <fcntl.h>
 #include <stdio.h>

@@ -32,14 +32,6 @@ struct NamedBytes {
 Status WriteDirectoryAtomically(const std::filesystem::path& parent, const std::string& name,
                                 const std::vector<NamedBytes>& files);
 
-// The same, but an existing directory `parent/name` is replaced: the new one
-// is written beside it and the two are swapped in one rename
-// (RENAME_EXCHANGE), so a reader sees the old directory or the whole new one;
-// the old one is then removed. The caller decides whether the existing
-// directory may go.
-Status ReplaceDirectoryAtomically(const std::filesystem::path& parent, const std::string& name,
-                                  const std::vector<NamedBytes>& files);
-
 // Removes the temporaries that an interrupted WriteFileAtomically or
 // WriteDirectoryAtomically left in `dir` (names starting with '.' and
 // holding ".tmp."); returns how many were removed.

@@ -11,6 +11,7 @@
 #include <set>
 
 #include "calib/export/frames.h"
+#include "util/atomic_directory.h"
 #include "util/atomic_file.h"
 
 namespace rigcal {

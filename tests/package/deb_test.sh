@@ -43,8 +43,13 @@ grep -q -- '--format' "$work/help.txt" || { echo "rigcal export --help lacks --f
 echo "rigcal export --help: $(head -1 "$work/help.txt" | cut -c1-60)..."
 
 if command -v systemd-analyze >/dev/null; then
-  out=$(systemd-analyze verify --root="$root" /usr/lib/systemd/system/rigcald.service 2>&1) || {
-    echo "$out"; exit 1; }
+  # The installed unit as it is, but for ExecStart naming the scratch root's
+  # rigcald (verify checks that the binary exists; --root would want a whole
+  # system's units in the scratch root).
+  mkdir "$work/unit"
+  sed "s#^ExecStart=/usr/bin/rigcald #ExecStart=$root/usr/bin/rigcald #" \
+    "$root/usr/lib/systemd/system/rigcald.service" >"$work/unit/rigcald.service"
+  out=$(cd "$work/unit" && systemd-analyze verify ./rigcald.service 2>&1) || { echo "$out"; exit 1; }
   if [ -n "$out" ]; then echo "systemd-analyze verify complained:"; echo "$out"; exit 1; fi
   echo "systemd-analyze verify: clean"
 fi

@@ -1,5 +1,6 @@
 #include "util/atomic_file.h"
 #include "tests/testing/test_directory.h"
+#include "util/atomic_directory.h"
 
 #include <gtest/gtest.h>
 
