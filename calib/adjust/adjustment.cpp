@@ -359,8 +359,18 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
 
   // Back-projection RMS in measured pixel coordinates, and the tallies.
   std::vector<Eigen::Vector2d> sum(static_cast<size_t>(m_), Eigen::Vector2d::Zero());
+  result->residuals.reserve(obs_.size());
   for (const Observation& o : obs_) {
     CameraAdjustment& c = result->cameras[static_cast<size_t>(o.camera)];
+    Eigen::Vector2d pixel;
+    const auto& wfc =
+        result->world_from_cam[static_cast<size_t>(o.epoch)][static_cast<size_t>(o.camera)];
+    const bool projects = ProjectToPixel(c.interior, data_.cameras[static_cast<size_t>(o.camera)],
+                                         *wfc, x_.points.at(o.code), &pixel);
+    result->residuals.push_back(
+        {o.epoch, o.camera, o.code, o.pixel,
+         projects ? Eigen::Vector2d(pixel - o.pixel) : Eigen::Vector2d::Constant(kNaN),
+         o.robust_weight});
     if (o.robust_weight <= 0.0) {
       ++c.rejected;
       result->rejected.push_back({o.epoch, o.camera, o.code, o.residual_px});
@@ -368,15 +378,8 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
     }
     if (o.robust_weight < 1.0) ++c.downweighted;
     ++c.observations;
-    Eigen::Vector2d pixel;
-    const auto& wfc =
-        result->world_from_cam[static_cast<size_t>(o.epoch)][static_cast<size_t>(o.camera)];
-    if (ProjectToPixel(c.interior, data_.cameras[static_cast<size_t>(o.camera)], *wfc,
-                       x_.points.at(o.code), &pixel)) {
-      sum[static_cast<size_t>(o.camera)] += (pixel - o.pixel).cwiseAbs2();
-    } else {
-      sum[static_cast<size_t>(o.camera)] += o.residual_px.cwiseAbs2();
-    }
+    const Eigen::Vector2d v = projects ? Eigen::Vector2d(pixel - o.pixel) : o.residual_px;
+    sum[static_cast<size_t>(o.camera)] += v.cwiseAbs2();
   }
   for (CameraAdjustment& c : result->cameras) {
     if (c.observations == 0) continue;
@@ -394,10 +397,12 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
   std::vector<std::pair<const double*, const double*>> blocks;
   for (int i = 0; i < m_; ++i) {
     const double* interior = x_.interiors[static_cast<size_t>(i)].data();
-    if (!problem->IsParameterBlockConstant(interior)) blocks.emplace_back(interior, interior);
+    const bool free_interior = !problem->IsParameterBlockConstant(interior);
+    if (free_interior) blocks.emplace_back(interior, interior);
     if (rig() && i != options_.master) {
       const double* rel = x_.relative[static_cast<size_t>(i)].data();
       blocks.emplace_back(rel, rel);
+      if (free_interior) blocks.emplace_back(interior, rel);
     }
   }
   for (const AdjustedControlPoint& a : result->adjusted_control) {
@@ -414,6 +419,8 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
   for (int i = 0; i < m_; ++i) {
     CameraAdjustment& c = result->cameras[static_cast<size_t>(i)];
     const double* interior = x_.interiors[static_cast<size_t>(i)].data();
+    c.covariance.setZero();
+    std::vector<int> free;
     if (problem->IsParameterBlockConstant(interior)) {
       c.interior_sigma.fill(0.0);
     } else {
@@ -421,7 +428,6 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
       // covariance is read there and scattered into 9x9 (zeros for fixed).
       // (Reading it in ambient space would multiply by the manifold's
       // Jacobian inside Ceres.)
-      std::vector<int> free;
       for (int k = 0; k < kNumInteriorParams; ++k) {
         if (!options_.IsFixed(i, k)) free.push_back(k);
       }
@@ -437,6 +443,7 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
       for (int k = 0; k < kNumInteriorParams; ++k) {
         c.interior_sigma[static_cast<size_t>(k)] = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
       }
+      c.covariance.topLeftCorner<9, 9>() = q * s0sq;
       for (int a = 0; a < 9; ++a) {
         for (int b = 0; b < 9; ++b) {
           const double d = std::sqrt(q(a, a) * q(b, b));
@@ -448,6 +455,19 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
       const double* rel = x_.relative[static_cast<size_t>(i)].data();
       Eigen::Matrix<double, 6, 6, Eigen::RowMajor> q;
       covariance.GetCovarianceBlock(rel, rel, q.data());
+      c.covariance.bottomRightCorner<6, 6>() = q * s0sq;
+      if (!free.empty()) {
+        const auto nf = static_cast<Eigen::Index>(free.size());
+        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cross(nf, 6);
+        covariance.GetCovarianceBlockInTangentSpace(interior, rel, cross.data());
+        for (Eigen::Index a = 0; a < nf; ++a) {
+          for (int b = 0; b < 6; ++b) {
+            const double v = cross(a, b) * s0sq;
+            c.covariance(free[static_cast<size_t>(a)], 9 + b) = v;
+            c.covariance(9 + b, free[static_cast<size_t>(a)]) = v;
+          }
+        }
+      }
       const Eigen::Matrix3d j = AnglesJacobian(Eigen::Vector3d(rel[0], rel[1], rel[2]));
       const Eigen::Matrix3d angles = j * q.topLeftCorner<3, 3>() * j.transpose();
       for (int k = 0; k < 3; ++k) {

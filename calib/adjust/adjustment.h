@@ -73,6 +73,26 @@ struct CameraAdjustment {
   int downweighted = 0;                                    // image points with weight < 1
   int rejected = 0;                                        // image points rejected as gross errors
   double sigma_px = 1.0;  // a-posteriori σ of an image coordinate (variance component)
+  // σ0²·Q of the camera's 15 parameters: the interior (9, camera_model.h's
+  // order, zero rows for parameters held fixed), then the relative
+  // orientation master_from_cam (angle-axis 3 in rad, T 3 in mm; method B's
+  // slaves only, zero otherwise), with their cross terms. NaN without the
+  // covariance.
+  Eigen::Matrix<double, 15, 15> covariance =
+      Eigen::Matrix<double, 15, 15>::Constant(std::numeric_limits<double>::quiet_NaN());
+};
+
+// One image point of the adjustment after the last solve: the residual is
+// projected minus measured in pixel (col, row); the robust weight is 1 in
+// full, below 1 down-weighted, 0 rejected (the variance component of its
+// camera comes on top).
+struct ObservationResidual {
+  int epoch = 0;
+  int camera = 0;
+  uint16_t code = 0;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+  Eigen::Vector2d residual_px = Eigen::Vector2d::Zero();  // NaN where it no longer projects
+  double weight = 1.0;
 };
 
 struct RejectedPoint {
@@ -107,6 +127,7 @@ struct AdjustmentResult {
   int reweightings = 0;  // outer iterations
   bool covariance_ok = false;
   std::vector<RejectedPoint> rejected;
+  std::vector<ObservationResidual> residuals;          // every image point, rejected ones included
   std::vector<AdjustedControlPoint> adjusted_control;  // weighted ones, by code
   std::vector<std::string> warnings;
 

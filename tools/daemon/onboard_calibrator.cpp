@@ -5,6 +5,7 @@
 #include "calib/adjust/calibrate.h"
 #include "calib/field/field.h"
 #include "calib/ingest/ingest.h"
+#include "calib/report/report.h"
 #include "calib/result/result.h"
 
 namespace rigcal::daemon {
@@ -33,12 +34,21 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
     options.adjustment.num_threads = 1;  // the capture loop keeps the other core
     auto report = Calibrate(*data, options);
     if (!report.ok()) return MakeError(report.error());
-    if (Status st = WriteCalibrationResult(result_path, MakeCalibrationResult(*data, *report));
+    const CalibrationResult result = MakeCalibrationResult(*data, *report);
+    if (Status st = WriteCalibrationResult(result_path, result); !st.ok()) {
+      return MakeError(st.error());
+    }
+    // report.html beside each new result.json (and the residuals it is
+    // drawn from), atomically: a reader sees the previous page until the
+    // new one is whole.
+    const std::filesystem::path report_path = result_path.parent_path() / "report.html";
+    if (Status st = WriteResidualsAndReport(*data, *report, result, result_path, report_path, {});
         !st.ok()) {
       return MakeError(st.error());
     }
     CalibrationOutcome outcome;
     outcome.result = result_path;
+    outcome.report = report_path;
     outcome.sigma0_px = report->adjustment.sigma0_px;
     outcome.summary = FormatSummary(*data, *report);
     return outcome;

@@ -490,8 +490,8 @@ void RigDaemon::RunCalibration(std::vector<std::filesystem::path> sessions, uint
       status_.calibration_state = "done";
       status_.calibration = *outcome;
       status_.calibration_message.clear();
-      Log()->info("calibration written to {} (sigma0 {:.3f} px)", outcome->result.string(),
-                  outcome->sigma0_px);
+      Log()->info("calibration written to {} (sigma0 {:.3f} px), report {}",
+                  outcome->result.string(), outcome->sigma0_px, outcome->report.string());
     } else {
       status_.calibration_state = "failed";
       status_.calibration_message = outcome.error();
@@ -528,6 +528,7 @@ std::string RigDaemon::StatusJson() const {
   if (!status_.calibration_message.empty()) cal["message"] = status_.calibration_message;
   if (status_.calibration) {
     cal["result"] = status_.calibration->result.string();
+    cal["report"] = status_.calibration->report.string();
     cal["sigma0_px"] = status_.calibration->sigma0_px;
   }
   s["calibration"] = cal;

@@ -55,7 +55,8 @@ namespace rigcal::daemon {
 struct CalibrationOutcome {
   std::filesystem::path result;  // result.json written
   double sigma0_px = 0.0;
-  std::string summary;  // the human summary (Tables 3 and 4 layout)
+  std::string summary;           // the human summary (Tables 3 and 4 layout)
+  std::filesystem::path report;  // report.html written beside result.json (rigcal report)
 };
 
 // Runs an adjustment over stored sessions and writes `result` atomically.

@@ -21,3 +21,6 @@ target_link_libraries(rigcal_cli PRIVATE rigcal_ingest rigcal_decode)
 target_sources(rigcal_cli PRIVATE export_command.cpp)
 target_link_libraries(rigcal_cli PRIVATE rigcal_export)
 install(TARGETS rigcal)
+# rigcal report.
+target_sources(rigcal_cli PRIVATE report_command.cpp)
+target_link_libraries(rigcal_cli PRIVATE rigcal_report)

@@ -12,8 +12,10 @@
 #include "calib/decode/detect.h"
 #include "calib/field/field.h"
 #include "calib/ingest/ingest.h"
+#include "calib/report/report.h"
 #include "calib/result/result.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/report_options.h"
 
 namespace rigcal::cli {
 namespace {
@@ -103,7 +105,14 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
   app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
   app.add_option("--threads", threads, "solver threads")->check(CLI::PositiveNumber);
-  app.add_option("--out", out_path, "result.json to write")->required();
+  app.add_option("--out", out_path,
+                 "result.json to write (and beside it RESULT.residuals.json, what rigcal report "
+                 "needs)")
+      ->required();
+  std::string report_path;
+  ReportOptions report_options;
+  app.add_option("--report", report_path, "also write the HTML report (rigcal report) here");
+  AddReportOptions(app, &report_options);
   bool daemon_flag = false;
   app.add_flag("--daemon", daemon_flag,
                "ask a running rigcald to calibrate its stored epochs instead (--socket PATH)");
@@ -195,12 +204,20 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   }
   CalibrationReport full = *report;
   full.warnings.insert(full.warnings.begin(), warnings.begin(), warnings.end());
-  if (const Status s = WriteCalibrationResult(out_path, MakeCalibrationResult(*data, full));
+  const CalibrationResult result = MakeCalibrationResult(*data, full);
+  if (const Status s = WriteCalibrationResult(out_path, result); !s.ok()) {
+    io.err << "rigcal calibrate: " << s.error() << '\n';
+    return kExitFailed;
+  }
+  // Beside the result, what the report needs; and the report when asked.
+  if (const Status s =
+          WriteResidualsAndReport(*data, full, result, out_path, report_path, report_options);
       !s.ok()) {
     io.err << "rigcal calibrate: " << s.error() << '\n';
     return kExitFailed;
   }
   io.out << FormatSummary(*data, full) << "result written to " << out_path << '\n';
+  if (!report_path.empty()) io.out << "report written to " << report_path << '\n';
   return kExitOk;
 }
 

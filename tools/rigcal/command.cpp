@@ -27,6 +27,8 @@ constexpr std::array kCommands = {
     Command{"decode", "find, measure and label markers in images (JSON)", &RunDecodeCommand},
     Command{"export", "write a calibration for OpenCV, ROS, Kalibr, COLMAP or mrcal",
             &RunExportCommand},
+    Command{"report", "one self-contained HTML page of a calibration, with plots",
+            &RunReportCommand},
 };
 
 void PrintUsage(std::ostream& out) {

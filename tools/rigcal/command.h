@@ -59,5 +59,6 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io);
 int RunTargetCommand(const std::vector<std::string>& args, Io io);
 int RunDecodeCommand(const std::vector<std::string>& args, Io io);
 int RunExportCommand(const std::vector<std::string>& args, Io io);
+int RunReportCommand(const std::vector<std::string>& args, Io io);
 
 }  // namespace rigcal::cli

@@ -205,7 +205,8 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
       return kExitFailed;
     }
     io.out << status.calibration->summary << "result: " << status.calibration->result.string()
-           << '\n';
+           << '\n'
+           << "report: " << status.calibration->report.string() << '\n';
   }
   return kExitOk;
 }

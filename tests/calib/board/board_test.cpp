@@ -15,47 +15,10 @@
 #include "calib/model/rig.h"
 #include "tests/calib/adjust/fixture.h"
 #include "tests/calib/adjust/sim_data.h"
+#include "tests/calib/board/render_board.h"
 
 namespace rigcal {
 namespace {
-
-// Renders a chessboard (COLSxROWS inner corners, one square of white margin)
-// seen by a camera: every pixel's ray is intersected with the board plane,
-// n x n supersampled.
-cv::Mat RenderBoard(const BoardSpec& board, const CameraInterior& interior, const ImageGeometry& g,
-                    const Rigid3d& board_from_cam, int n) {
-  cv::Mat image(g.height, g.width, CV_8UC1);
-  for (int row = 0; row < g.height; ++row) {
-    for (int col = 0; col < g.width; ++col) {
-      int sum = 0;
-      for (int sy = 0; sy < n; ++sy) {
-        for (int sx = 0; sx < n; ++sx) {
-          double x, y;
-          ImagePlaneFromPixel(g, col + (sx + 0.5) / n - 0.5, row + (sy + 0.5) / n - 0.5, &x, &y);
-          const Eigen::Vector3d d =
-              board_from_cam.rotation * RayFromMeasured(interior.data(), x, y);
-          const Eigen::Vector3d c = board_from_cam.translation;
-          int value = 90;  // background
-          if (d.z() * c.z() < 0.0) {
-            const double t = -c.z() / d.z();
-            const Eigen::Vector3d p = c + t * d;
-            const double u = p.x() / board.square_mm + 1.0;  // squares from the board's corner
-            const double v = p.y() / board.square_mm + 1.0;
-            if (u > -1.0 && v > -1.0 && u < board.columns + 2.0 && v < board.rows + 2.0) {
-              value = 255;
-              if (u >= 0.0 && v >= 0.0 && u < board.columns + 1.0 && v < board.rows + 1.0) {
-                value = ((static_cast<int>(u) + static_cast<int>(v)) % 2) ? 255 : 20;
-              }
-            }
-          }
-          sum += value;
-        }
-      }
-      image.at<uint8_t>(row, col) = static_cast<uint8_t>(sum / (n * n));
-    }
-  }
-  return image;
-}
 
 TEST(Board, ParsesSpecsAndRejectsBadOnes) {
   const auto spec = ParseBoardSpec("chessboard:9x6:25.5");
@@ -73,38 +36,25 @@ TEST(Board, ParsesSpecsAndRejectsBadOnes) {
 }
 
 TEST(Board, PlanarCalibrationOfAFixedRig) {
-  const BoardSpec board{9, 6, 30.0};
-  const ImageGeometry g{640, 480, 0.006};
-  CameraInterior interior;
-  interior[kF] = 4.0;  // ~667 px: 51° horizontal field of view
-  interior[kX0] = 0.02;
-  interior[kY0] = -0.03;
-  interior[kK1] = -0.004;
-  std::vector<CameraInterior> interiors = {interior, interior};
-  interiors[1][kF] = 4.1;
-  Rigid3d master_from_slave;
-  master_from_slave.rotation = RotationFromPhiOmegaKappa(0.05, 0.01, 0.02);
-  master_from_slave.translation = {70.0, 5.0, 10.0};
+  const testing::BoardRig rig = testing::TwoCameraBoardRig();
+  const BoardSpec& board = rig.board;
+  const ImageGeometry& g = rig.geometry;
+  const std::vector<CameraInterior>& interiors = rig.interiors;
+  const Rigid3d& master_from_slave = rig.master_from_slave;
 
   CalibrationData data;
   data.cameras = {g, g};
   data.batch_names = {"board"};
   data.control = BoardControlPoints(board);
   data.planar_target = true;
-  const Eigen::Vector3d centre(4 * 30.0, 2.5 * 30.0, 0.0);
   int id = 0;
   int seen_by_both = 0;
-  for (const Eigen::Vector3d& eye :
-       {Eigen::Vector3d(-100, 0, -700), Eigen::Vector3d(250, -150, -650),
-        Eigen::Vector3d(100, 300, -600), Eigen::Vector3d(-250, 200, -750),
-        Eigen::Vector3d(350, 250, -700), Eigen::Vector3d(0, -200, -550),
-        Eigen::Vector3d(200, 50, -800), Eigen::Vector3d(-150, -100, -600)}) {
+  for (const Eigen::Vector3d& eye : rig.eyes) {
     // Cameras on the board's front side (-Z of the board frame). Sanitizer
     // builds render 4 epochs.
     if (testing::kSanitizedBuild && id >= 4) break;
     // The board moves; in the board frame the master sits at `eye`.
-    const Rigid3d board_from_master =
-        testing::LookAt(eye, centre + Eigen::Vector3d(35.0, 0.0, 0.0));
+    const Rigid3d board_from_master = testing::LookAt(eye, rig.target);
     ObservedEpoch epoch;
     epoch.id = "e" + std::to_string(id++);
     std::array<std::optional<bool>, 2> labels_turned;
@@ -112,7 +62,7 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
       const Rigid3d board_from_cam =
           cam == 0 ? board_from_master : board_from_master * master_from_slave;
       const cv::Mat image =
-          RenderBoard(board, interiors[static_cast<size_t>(cam)], g, board_from_cam, 3);
+          testing::RenderBoard(board, interiors[static_cast<size_t>(cam)], g, board_from_cam, 3);
       const auto corners = DetectChessboard(image, board);
       ASSERT_TRUE(corners.ok()) << corners.error();
       if (corners->empty()) continue;

@@ -11,6 +11,7 @@
 
 #include <cerrno>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
@@ -165,6 +166,12 @@ TEST_F(RigDaemonTest, CapturesDecodesStoresAndCalibratesOnBoard) {
   const DaemonStatus status = daemon->status();
   ASSERT_EQ(status.calibration_state, "done") << status.calibration_message;
   EXPECT_TRUE(fs::is_regular_file(dir_ / "calibration" / "result.json"));
+  // report.html beside it, drawn from the residuals beside it too.
+  EXPECT_EQ(status.calibration->report, dir_ / "calibration" / "report.html");
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "calibration" / "result.residuals.json"));
+  std::ifstream report(dir_ / "calibration" / "report.html");
+  const std::string page((std::istreambuf_iterator<char>(report)), {});
+  EXPECT_NE(page.find("id=\"cam0-residuals\""), std::string::npos);
   EXPECT_LT(status.calibration->sigma0_px, 0.3);
   EXPECT_NE(status.calibration->summary.find("sigma0"), std::string::npos);
 }

@@ -9,3 +9,7 @@ rigcal_test(tools_rigcal_field_capture_test SOURCES field_capture_command_test.c
   LINKS rigcal_cli rigcal_epoch)
 rigcal_test(tools_rigcal_export_test SOURCES export_command_test.cpp
   LINKS rigcal_cli rigcal_result rigcal_sim)
+# The report in headless chromium (scripts/install-deps.sh installs it).
+rigcal_test(tools_rigcal_report_browser_test SOURCES report_browser_test.cpp
+  LINKS rigcal_cli rigcal_sim rigcal_board rigcal_field rigcal_util nlohmann_json::nlohmann_json
+    opencv_imgcodecs opencv_imgproc)

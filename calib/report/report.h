@@ -1,0 +1,76 @@
+#pragma once
+// The calibration report (formats.md, "Calibration report"): one
+// self-contained HTML page with inline SVG figures and no reference to
+// anything outside it (no script, no font, no image file, no network), that
+// prints. Built from result.json and, where present, its residuals sidecar
+// (residuals.h); without the sidecar the figures that need it say so.
+//
+// The page: a summary verdict per camera and for the rig against
+// thresholds; per camera the residual vector field, the residual histogram
+// with its normal curve, the coverage map, the distortion field, the
+// projection-uncertainty map, per-image RMS, the worst observations, the
+// interior parameters with σ and the strongest correlations; for the rig a
+// top and a side view, the relative orientations with σ, the batch
+// stability (paper's Fig. 5) and the check points.
+
+#include <filesystem>
+#include <string>
+
+#include "calib/report/residuals.h"
+#include "calib/result/result.h"
+#include "util/expected.h"
+
+namespace rigcal {
+
+// A verdict passes when every figure is within its threshold.
+struct ReportThresholds {
+  double max_sigma0_px = 0.5;  // σ0 of the adjustment
+  double max_rms_px = 0.5;     // a camera's back-projection RMS xy
+  // Largest of the check points' RMS X, Y, Z: of the rig's intersections,
+  // and of each camera's own (a weaker geometry, as the paper's tables show).
+  double max_check_rms_mm = 2.0;
+  double min_coverage = 0.5;  // share of the coverage grid's cells with an image point
+};
+
+struct ReportOptions {
+  ReportThresholds thresholds;
+  double uncertainty_distance_mm = 2000.0;  // where the projection uncertainty is stated
+  int coverage_cols = 16, coverage_rows = 9;
+  int worst_observations = 20;
+  std::string title;   // default: "rigcal calibration report"
+  std::string source;  // shown on the page: where the result came from
+  std::string stale_sidecar;  // set by WriteReport: a sidecar of another result
+};
+
+// One verdict line.
+struct Verdict {
+  std::string subject;  // "camera 3", "rig"
+  bool pass = true;
+  std::string text;  // "σ0 0.101 px ≤ 0.5; ..."
+};
+std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const ResidualsData* residuals,
+                                  const ReportOptions& options);
+
+// Share of coverage cells holding an observation used in the adjustment.
+double CoverageFraction(const ResidualsData& residuals, const ImageGeometry& g, int camera,
+                        const ReportOptions& options);
+
+std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData* residuals,
+                           const ReportOptions& options);
+
+// Reads result.json and its sidecar (when there and written with this
+// result; otherwise the page says so) and writes the page atomically. The
+// error names the file.
+Status WriteReport(const std::filesystem::path& result_path, const std::filesystem::path& out,
+                   const ReportOptions& options);
+
+// Where a calibration ends (rigcal calibrate, the on-board calibrator),
+// after result.json is written at `result_path`: the sidecar beside it,
+// then the page at `report_path` unless that is empty. Both atomic.
+Status WriteResidualsAndReport(const CalibrationData& data, const CalibrationReport& report,
+                               const CalibrationResult& result,
+                               const std::filesystem::path& result_path,
+                               const std::filesystem::path& report_path,
+                               const ReportOptions& options);
+
+}  // namespace rigcal
