@@ -9,6 +9,8 @@ find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(libjpeg-turbo REQUIRED)   # libjpeg-turbo::turbojpeg
 find_package(ZLIB REQUIRED)            # PNG chunk CRCs (image/)
+find_package(OpenSSL REQUIRED)         # base64 (util/)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # the field web page
 
 if(RIGCAL_BUILD_TESTS)
   find_package(GTest REQUIRED)

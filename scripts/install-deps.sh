@@ -15,6 +15,7 @@ packages=(
   qemu-system-x86 busybox-static cpio kmod xz-utils
   python3
   libyaml-cpp-dev python3-mrcal python3-numpy dpkg-dev
+  libcpp-httplib-dev libssl-dev
   chromium
 )
 

@@ -1,3 +1,4 @@
 rigcal_library(rigcal_util
-  SOURCES atomic_file.cpp log.cpp
-  PUBLIC_LINKS spdlog::spdlog)
+  SOURCES atomic_file.cpp base64.cpp log.cpp
+  PUBLIC_LINKS spdlog::spdlog
+  PRIVATE_LINKS OpenSSL::Crypto)
