@@ -8,7 +8,10 @@
 //     decoded on the daemon's worker pool (one thread per core), until 6
 //     epochs are stored; L threads spin meanwhile, as other work on a loaded
 //     rig computer would (L = 2 on this 2-core machine: decoding gets about
-//     half the CPU it gets when idle).
+//     half the CPU it gets when idle);
+//   .../preview_hz:P: previews (every camera's latest frame decoded with its
+//     markers, for the live figures and the field page) P times a second;
+//     0 is the loop as it was before previews.
 //
 // Wall-clock figures: the mock serves frames in real time, so this shows what
 // a rig computer's loop sees. Counters: frames and drops summed over the
@@ -18,6 +21,7 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -38,6 +42,7 @@ void CaptureWhileDecoding(benchmark::State& state) {
   const int cameras = static_cast<int>(state.range(0));
   const double interval_s = static_cast<double>(state.range(1)) * 1e-3;
   const int load_threads = static_cast<int>(state.range(2));
+  const double preview_hz = static_cast<double>(state.range(3));
   auto rig = virtual_rig::MakeVirtualRig(virtual_rig::ScaledVirtualRig(cameras, 1920, 1080, 1, 1));
   if (!rig.ok() || !rig->generator->WaitUntilReady().ok()) {
     state.SkipWithError("virtual rig failed");
@@ -45,7 +50,7 @@ void CaptureWhileDecoding(benchmark::State& state) {
   }
   const fs::path dir =
       fs::temp_directory_path() / ("rigcal_bench_daemon_" + std::to_string(::getpid()));
-  double frames = 0, drops = 0, epochs = 0, skipped = 0;
+  double frames = 0, drops = 0, epochs = 0, skipped = 0, previews = 0;
   std::atomic<bool> loaded{true};
   std::vector<std::thread> load;
   for (int i = 0; i < load_threads; ++i) {
@@ -63,6 +68,7 @@ void CaptureWhileDecoding(benchmark::State& state) {
     config.socket = dir / "control.sock";
     config.trigger = TriggerMode::kInterval;
     config.interval_s = interval_s;
+    config.live.preview_hz = preview_hz;
     config.pixel_size_mm = rig->scene->rig.cameras.front().geometry.pixel_size_mm;
     RigDaemon daemon(config, rig->field, virtual_rig::MakeVirtualGrabber(*rig), nullptr);
     if (Status st = daemon.Start(); !st.ok()) {
@@ -78,6 +84,7 @@ void CaptureWhileDecoding(benchmark::State& state) {
     for (const auto& cam : status["cameras"]) {
       frames += cam.value("frames", 0.0);
       drops += cam.value("drops", 0.0);
+      if (cam.contains("preview")) previews = std::max(previews, cam["preview"].value("seq", 0.0));
     }
     epochs += status.value("epochs", 0.0);
     skipped += status.value("epochs_skipped_busy", 0.0);
@@ -90,15 +97,21 @@ void CaptureWhileDecoding(benchmark::State& state) {
   state.counters["epochs"] = benchmark::Counter(epochs, benchmark::Counter::kAvgIterations);
   state.counters["drops_per_epoch"] = epochs > 0 ? drops / epochs : 0.0;
   state.counters["skipped_busy"] = benchmark::Counter(skipped, benchmark::Counter::kAvgIterations);
+  // Camera previews decoded (the last sequence number handed out).
+  state.counters["previews"] = benchmark::Counter(previews, benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(CaptureWhileDecoding)
-    ->ArgNames({"cameras", "interval_ms", "load"})
-    ->Args({8, 1000, 0})
-    ->Args({8, 250, 0})
-    ->Args({8, 1000, 2})
-    ->Args({8, 250, 2})
-    ->Args({8, 1000, 6})
-    ->Args({8, 250, 6})
+    ->ArgNames({"cameras", "interval_ms", "load", "preview_hz"})
+    ->Args({8, 1000, 0, 0})
+    ->Args({8, 1000, 0, 2})
+    ->Args({8, 250, 0, 0})
+    ->Args({8, 250, 0, 2})
+    ->Args({8, 1000, 2, 0})
+    ->Args({8, 1000, 2, 2})
+    ->Args({8, 250, 2, 0})
+    ->Args({8, 250, 2, 2})
+    ->Args({8, 1000, 6, 0})
+    ->Args({8, 1000, 6, 2})
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kSecond);

@@ -162,6 +162,13 @@ class ConfigParser {
     if (key == "sync_tolerance_ms") {
       return Assign(Number(line, key, value, 0.0, 10000), &c.sync_tolerance_ms);
     }
+    if (key == "preview_hz") return Assign(Number(line, key, value, 0.0, 30.0), &c.live.preview_hz);
+    if (key == "enough_epochs") {
+      return Assign(Integer(line, key, value, 1, 100000), &c.live.enough_epochs);
+    }
+    if (key == "enough_coverage") {
+      return Assign(Number(line, key, value, 0.0, 1.0), &c.live.enough_coverage);
+    }
     return Fail(line, fmt::format("unknown key '{}' in [daemon]", key));
   }
 

@@ -44,6 +44,7 @@
 #include <string>
 #include <vector>
 
+#include "tools/daemon/live_status.h"
 #include "util/expected.h"
 
 namespace rigcal::daemon {
@@ -91,6 +92,8 @@ struct DaemonConfig {
   double sync_tolerance_ms = 0.0;               // 0 = half a frame period
   std::vector<CameraConfig> cameras;            // sorted by index, indices 0..m-1
   std::optional<VirtualRigConfig> virtual_rig;  // [virtual]: cameras is empty
+  // Previews and verdicts: preview_hz, enough_epochs, enough_coverage.
+  LiveOptions live;
 };
 
 Expected<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::string& source);

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "capture/luma.h"
+#include "util/base64.h"
 #include "util/log.h"
 
 namespace rigcal::daemon {
@@ -43,20 +44,6 @@ std::string ErrorReply(const std::string& what) {
 
 }  // namespace
 
-void Coverage::Add(double col, double row, int width, int height) {
-  if (width <= 0 || height <= 0) return;
-  const int c = static_cast<int>(col / width * kCols);
-  const int r = static_cast<int>(row / height * kRows);
-  if (c < 0 || c >= kCols || r < 0 || r >= kRows) return;
-  cells[static_cast<size_t>(r * kCols + c)] = true;
-}
-
-double Coverage::Fraction() const {
-  size_t n = 0;
-  for (const bool b : cells) n += b;
-  return static_cast<double>(n) / static_cast<double>(cells.size());
-}
-
 RigDaemon::RigDaemon(DaemonConfig config, Field field,
                      std::unique_ptr<capture::MultiCamera> cameras, Calibrator calibrator,
                      std::filesystem::path config_path, FrameDecoder decoder)
@@ -66,6 +53,7 @@ RigDaemon::RigDaemon(DaemonConfig config, Field field,
       decoder_(std::move(decoder)),
       still_(cameras_->camera_count(), StillOptions{config_.still_s, 1.5}),
       runtime_(static_cast<size_t>(cameras_->camera_count())),
+      live_(static_cast<size_t>(cameras_->camera_count()), CameraLive(config_.live)),
       config_path_(std::move(config_path)) {
   field.Reindex();  // lookups by code and internal code, whoever built the field
   field_ = std::make_shared<const Field>(std::move(field));
@@ -86,6 +74,9 @@ Status RigDaemon::Start() {
   pipeline_ = std::make_unique<EpochPipeline>(
       store_.get(), pipeline, [this](const EpochOutcome& outcome) { OnEpochFinished(outcome); });
   preview_pool_ = std::make_unique<WorkerPool>(1);
+  // Previews are for people: they take what the capture and the epochs'
+  // decoding leave.
+  preview_pool_->Submit([] { ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10); });
   RefreshCameraStats(/*force=*/true);
   auto control = ControlServer::Listen(
       config_.socket, [this](const std::string& command) { return HandleCommand(command); });
@@ -166,11 +157,18 @@ int RigDaemon::Run(const std::atomic<bool>& stop) {
                      static_cast<int64_t>(config_.interval_s * 1e9)) {
         last_interval_trigger_ns_ = now;
         if (auto ticket = TriggerEpoch("interval"); !ticket.ok()) Log()->warn("{}", ticket.error());
-      } else if (config_.trigger == TriggerMode::kStill) {
-        ApplyPreview();
-        if (now - last_preview_ns_ >= kPreviewIntervalNs && !preview_in_flight_) {
+      }
+      ApplyPreview(/*may_trigger=*/!at_limit && config_.trigger == TriggerMode::kStill);
+      if (!preview_in_flight_) {
+        const bool still = !at_limit && config_.trigger == TriggerMode::kStill &&
+                           now - last_preview_ns_ >= kPreviewIntervalNs;
+        const bool markers =
+            config_.live.preview_hz > 0 &&
+            now - last_marker_preview_ns_ >= static_cast<int64_t>(1e9 / config_.live.preview_hz);
+        if (still || markers) {
           last_preview_ns_ = now;
-          StartPreview();
+          if (markers) last_marker_preview_ns_ = now;
+          StartPreview(markers);
         }
       }
 
@@ -218,30 +216,50 @@ int RigDaemon::Run(const std::atomic<bool>& stop) {
   return store_ ? store_->stored() : 0;
 }
 
-// Decoding 8 MJPEG frames of 1080p takes some 30 ms: off the loop, so the
-// cameras and the socket are serviced meanwhile. One preview at a time.
-void RigDaemon::StartPreview() {
+// Decoding 8 MJPEG frames of 1080p takes some 30 ms, and finding their
+// markers some 10 times that: off the loop, so the cameras and the socket are
+// serviced meanwhile. One preview at a time, so a busy machine gets fewer.
+void RigDaemon::StartPreview(bool markers) {
   if (preview_in_flight_) return;
   capture::Epoch grabbed;
   if (cameras_->GrabEpoch(&grabbed, kGrabTimeoutNs) != 0) return;
   preview_in_flight_ = true;
-  preview_pool_->Submit([this, epoch = std::move(grabbed)] {
-    thread_local capture::LumaDecoder decoder;
-    Preview preview;
-    preview.reference_ns = epoch.reference_ns;
-    for (const capture::EpochFrame& frame : epoch.frames) {
-      PreviewFrame decoded;
-      decoded.camera = frame.camera;
-      decoded.timestamp_ns = frame.timestamp_ns;
-      if (!decoder.Decode(frame.format, frame.data, &decoded.luma).ok()) continue;
-      preview.frames.push_back(std::move(decoded));
-    }
-    std::lock_guard lock(preview_mutex_);
-    preview_done_ = std::move(preview);
-  });
+  FrameDecoder decode = decoder_ ? decoder_ : MarkerFrameDecoder();
+  preview_pool_->Submit(
+      [this, markers, decode = std::move(decode), field = field_, epoch = std::move(grabbed)] {
+        thread_local capture::LumaDecoder decoder;
+        Preview preview;
+        preview.reference_ns = epoch.reference_ns;
+        for (const capture::EpochFrame& frame : epoch.frames) {
+          PreviewFrame decoded;
+          decoded.camera = frame.camera;
+          decoded.timestamp_ns = frame.timestamp_ns;
+          if (markers) {
+            // A decoder that throws loses this frame's preview, never the
+            // preview (the still trigger waits for it).
+            try {
+              auto found = decode(frame, *field);
+              if (!found.ok()) continue;
+              CameraPreview live = MakePreview(found->luma, found->detections, config_.live);
+              decoded.luma = std::move(found->luma);
+              std::lock_guard lock(mutex_);
+              live.seq = ++preview_seq_;
+              live_[static_cast<size_t>(frame.camera)].SetPreview(std::move(live));
+            } catch (const std::exception& e) {
+              Log()->warn("camera {}: preview: {}", frame.camera, e.what());
+              continue;
+            }
+          } else if (!decoder.Decode(frame.format, frame.data, &decoded.luma).ok()) {
+            continue;
+          }
+          preview.frames.push_back(std::move(decoded));
+        }
+        std::lock_guard lock(preview_mutex_);
+        preview_done_ = std::move(preview);
+      });
 }
 
-void RigDaemon::ApplyPreview() {
+void RigDaemon::ApplyPreview(bool may_trigger) {
   std::optional<Preview> preview;
   {
     std::lock_guard lock(preview_mutex_);
@@ -249,6 +267,7 @@ void RigDaemon::ApplyPreview() {
   }
   if (!preview) return;
   preview_in_flight_ = false;
+  if (!may_trigger) return;
   bool any_moving = false;
   for (const PreviewFrame& frame : preview->frames) {
     still_.AddFrame(frame.camera, frame.timestamp_ns, frame.luma.pixels.data(),
@@ -263,6 +282,13 @@ void RigDaemon::ApplyPreview() {
     still_armed_ = false;  // the next still epoch waits for the rig to move
     if (auto ticket = TriggerEpoch("still"); !ticket.ok()) Log()->warn("{}", ticket.error());
   }
+}
+
+std::shared_ptr<const std::string> RigDaemon::PreviewJpeg(int index) const {
+  std::lock_guard lock(mutex_);
+  if (index < 0 || static_cast<size_t>(index) >= live_.size()) return nullptr;
+  const auto& preview = live_[static_cast<size_t>(index)].preview();
+  return preview ? preview->jpeg : nullptr;
 }
 
 int RigDaemon::epochs_captured() const {
@@ -335,10 +361,9 @@ void RigDaemon::OnEpochFinished(const EpochOutcome& outcome) {
     r.markers = static_cast<int>(frame.detections.markers.size());
     r.unlabelled = static_cast<int>(frame.detections.unlabelled.size());
     r.coded = 0;
-    for (const MarkerDetection& m : frame.detections.markers) {
+    for (const MarkerDetection& m : frame.detections.markers)
       r.coded += m.kind == MarkerKind::kCoded;
-      r.coverage.Add(m.pixel.x(), m.pixel.y(), frame.width, frame.height);
-    }
+    live_[static_cast<size_t>(frame.camera)].AddStored(frame.detections, frame.width, frame.height);
     r.last_epoch = outcome.id;
   }
   if (outcome.stored()) stored_ids_.push_back(outcome.id);
@@ -523,7 +548,12 @@ std::string RigDaemon::StatusJson() const {
             {"epochs_in_flight", in_flight},
             {"epochs_skipped_busy", skipped_busy_},
             {"max_pending_epochs", config_.max_pending_epochs},
-            {"target_epochs", config_.calibrate_after}};
+            {"source", name},
+            {"pid", ::getpid()},
+            {"socket", config_.socket.string()},
+            {"calibration_dir", config_.calibration.string()},
+            {"target_epochs", epoch_limit > 0 ? epoch_limit : config_.calibrate_after},
+            {"thresholds", ThresholdsJson(config_.live)}};
   json cal = {{"state", status_.calibration_state}};
   if (!status_.calibration_message.empty()) cal["message"] = status_.calibration_message;
   if (status_.calibration) {
@@ -533,6 +563,7 @@ std::string RigDaemon::StatusJson() const {
   }
   s["calibration"] = cal;
   json cams = json::array();
+  std::vector<std::string> verdicts;
   for (size_t i = 0; i < camera_stats_.size(); ++i) {
     const capture::CameraStats& st = camera_stats_[i];
     const CameraRuntime& r = runtime_[i];
@@ -545,13 +576,14 @@ std::string RigDaemon::StatusJson() const {
               {"errors", st.error_frames + st.io_errors + static_cast<uint64_t>(r.decode_failures)},
               {"lost", st.lost},
               {"markers", r.markers},
-              {"coded", r.coded},
-              {"coverage", r.coverage.Fraction()},
               {"last_epoch", r.last_epoch}};
+    c.update(live_[i].ToJson());
+    verdicts.push_back(c["verdict"].get<std::string>());
     if (!r.last_error.empty()) c["last_error"] = r.last_error;
     cams.push_back(c);
   }
   s["cameras"] = cams;
+  s["verdict"] = RigVerdict(verdicts);
   return s.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
@@ -566,8 +598,15 @@ std::string RigDaemon::HandleCommand(const std::string& command) {
     return json{{"ok", true}, {"state", "running"}}.dump();
   }
   if (command == "reload") return RunOnLoop([this] { return Reload(); });
+  if (command.rfind("preview ", 0) == 0) {
+    const std::string n = command.substr(8);
+    const bool number = !n.empty() && n.size() <= 4 && n.find_first_not_of("0123456789") == n.npos;
+    const auto jpeg = number ? PreviewJpeg(std::stoi(n)) : nullptr;
+    if (!jpeg) return ErrorReply(fmt::format("no preview of camera '{}' (yet)", n));
+    return json{{"ok", true}, {"camera", std::stoi(n)}, {"jpeg", Base64Encode(*jpeg)}}.dump();
+  }
   return ErrorReply(
-      fmt::format("unknown command '{}' (status, trigger, calibrate, reload)", command));
+      fmt::format("unknown command '{}' (status, trigger, calibrate, reload, preview N)", command));
 }
 
 }  // namespace rigcal::daemon

@@ -45,6 +45,7 @@
 #include "tools/daemon/control_socket.h"
 #include "tools/daemon/epoch_pipeline.h"
 #include "tools/daemon/epoch_store.h"
+#include "tools/daemon/live_status.h"
 #include "tools/daemon/still_detector.h"
 #include "tools/daemon/systemd_notify.h"
 #include "tools/daemon/worker_pool.h"
@@ -63,18 +64,7 @@ struct CalibrationOutcome {
 using Calibrator = std::function<Expected<CalibrationOutcome>(
     const std::vector<std::filesystem::path>& sessions, const std::filesystem::path& result)>;
 
-// Where in the image a camera has seen labelled markers so far: a coarse
-// grid of cells, so an operator sees whether the corners (where distortion
-// is largest) are covered.
-struct Coverage {
-  static constexpr int kCols = 16, kRows = 9;
-  std::vector<bool> cells = std::vector<bool>(kCols * kRows, false);
-  void Add(double col, double row, int width, int height);
-  double Fraction() const;  // 0..1
-};
-
 struct CameraRuntime {
-  Coverage coverage;
   int markers = 0;  // labelled markers in the last stored epoch
   int coded = 0;
   int unlabelled = 0;
@@ -128,6 +118,8 @@ class RigDaemon {
   // so `rigcal capture --epochs N` stores N, not N plus those in flight.
   // Set before Run.
   int epoch_limit = 0;
+  // What the status calls this ("rigcald", "rigcal capture"). Set before Start.
+  std::string name = "rigcald";
   // TriggerEpoch, then services the cameras until the epoch is stored, and
   // fires on_epoch. For callers that drive the daemon without Run (tests,
   // tools); never while Run runs. Returns the epoch id.
@@ -144,6 +136,10 @@ class RigDaemon {
   std::string Reload();
   // Asks the loop thread to reload (for a SIGHUP handler: async-signal-safe).
   void RequestReload() { reload_requested_ = true; }
+
+  // Camera `index`'s latest preview JPEG (detections drawn); null when it has
+  // none yet. Any thread.
+  std::shared_ptr<const std::string> PreviewJpeg(int index) const;
 
   // Status, as the socket's "status" answers it. Camera figures are those the
   // loop thread last saw (it refreshes them as it services the cameras).
@@ -178,8 +174,11 @@ class RigDaemon {
   // thread and hands them to preview_pool_ to decode; ApplyPreview feeds the
   // decoded frames to the still detector (loop thread) and takes the epoch
   // when every camera stands still.
-  void StartPreview();
-  void ApplyPreview();
+  // Previews also run, at config.live.preview_hz, for the live figures: the
+  // frames' markers are decoded (`markers`) and each camera's CameraLive
+  // gets the result, on preview_pool_'s one low-priority thread.
+  void StartPreview(bool markers);
+  void ApplyPreview(bool may_trigger);
   void RunCalibration(std::vector<std::filesystem::path> sessions, uint64_t captured);
 
   DaemonConfig config_;
@@ -195,6 +194,8 @@ class RigDaemon {
   mutable std::mutex mutex_;  // guards what the socket thread reads and asks
   DaemonStatus status_;
   std::vector<CameraRuntime> runtime_;
+  std::vector<CameraLive> live_;  // by camera index
+  uint64_t preview_seq_ = 0;
   std::vector<capture::CameraStats> camera_stats_;
   std::deque<std::string> stored_ids_;  // for on_epoch
   uint64_t skipped_busy_ = 0;
@@ -208,6 +209,7 @@ class RigDaemon {
   bool still_armed_ = true;  // a still trigger needs motion after the last one
   int64_t last_interval_trigger_ns_ = 0;
   int64_t last_preview_ns_ = 0;
+  int64_t last_marker_preview_ns_ = 0;
   int64_t last_stats_ns_ = 0;
   std::atomic<int> last_calibrated_epochs_{0};
 

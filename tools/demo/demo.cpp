@@ -55,7 +55,9 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
 
   daemon::RigDaemon rigcald(config, rig->field, virtual_rig::MakeVirtualGrabber(*rig),
                             daemon::MakeOnBoardCalibrator(config));
+  rigcald.name = "rigcal demo";
   if (Status st = rigcald.Start(); !st.ok()) return MakeError(st.error());
+  if (options.attach) options.attach(rigcald, /*finished=*/false);
 
   std::atomic<bool> stop{false};
   std::atomic<int> taken{0};
@@ -68,7 +70,7 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
         if (cam.value("last_epoch", "") != id) continue;
         ++cameras;
         markers += cam.value("markers", 0);
-        coded += cam.value("coded", 0);
+        coded += cam.value("stored_coded", 0);
       }
       out << fmt::format(
                  "  epoch {} [{:>2}/{}]: {} cameras, {} markers ({} coded) decoded on device\n", id,
@@ -99,6 +101,7 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
   rigcald.RequestCalibration();
   rigcald.WaitForCalibration();
   const daemon::DaemonStatus status = rigcald.status();
+  if (options.attach) options.attach(rigcald, /*finished=*/true);
   rigcald.Shutdown();
   if (!status.calibration) {
     return MakeError("demo: calibration failed: " + status.calibration_message);

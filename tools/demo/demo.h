@@ -8,9 +8,11 @@
 // the result is.
 
 #include <filesystem>
+#include <functional>
 #include <iosfwd>
 #include <string>
 
+#include "tools/daemon/rig_daemon.h"
 #include "tools/virtual_rig/virtual_rig.h"
 #include "util/expected.h"
 
@@ -22,6 +24,11 @@ struct DemoOptions {
   double still_s = 0.4;      // the still trigger's wait at each pose
   double timeout_s = 600.0;  // the whole run
   bool live = true;          // a line per epoch on `out`
+  // Called on the demo's thread once the daemon runs (finished false), and
+  // once more when the calibration is written, before the daemon goes
+  // (finished true): `rigcal demo --web` serves its page from the first call
+  // and keeps it up in the second until the user ends it.
+  std::function<void(daemon::RigDaemon& rigcald, bool finished)> attach;
 };
 
 struct DemoReport {

@@ -19,6 +19,7 @@ constexpr std::array kCommands = {
             &RunFieldCaptureCommand},
     Command{"status", "show the state of a running rigcald", &RunStatusCommand},
     Command{"trigger", "ask a running rigcald to capture an epoch now", &RunTriggerCommand},
+    Command{"web", "serve the field page for a running rigcald", &RunWebCommand},
     Command{"simulate", "simulate a field, a rig and rendered epochs with their truth",
             &RunSimulateCommand},
     Command{"target", "printable SVG/PDF sheets of markers and field planes", &RunTargetCommand},

@@ -53,6 +53,7 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io);
 int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io);
 int RunStatusCommand(const std::vector<std::string>& args, Io io);
 int RunTriggerCommand(const std::vector<std::string>& args, Io io);
+int RunWebCommand(const std::vector<std::string>& args, Io io);
 int RunDaemonCalibrateCommand(const std::vector<std::string>& args, Io io);
 int RunSimulateCommand(const std::vector<std::string>& args, Io io);
 int RunDemoCommand(const std::vector<std::string>& args, Io io);

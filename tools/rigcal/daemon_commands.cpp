@@ -28,14 +28,18 @@ bool Ask(const std::string& socket, const std::string& command, Io io, nlohmann:
     return false;
   }
   if (!reply->value("ok", false)) {
-    io.err << "rigcal: rigcald: " << reply->value("error", std::string("command failed")) << '\n';
+    io.err << "rigcal: " << socket << ": " << reply->value("error", std::string("command failed"))
+           << '\n';
     return false;
   }
   return true;
 }
 
 void PrintStatus(const nlohmann::json& s, std::ostream& out) {
-  out << fmt::format("rigcald {}  trigger {}  session {}\n", s.value("state", "?"),
+  // Who answered: rigcald, or a `rigcal capture` serving its own socket.
+  out << fmt::format("{} (pid {}, {}) {}  trigger {}  session {}\n",
+                     s.value("source", std::string("rigcald")), s.value("pid", 0),
+                     s.value("socket", std::string("?")), s.value("state", "?"),
                      s.value("trigger", "?"), s.value("session", "-"));
   out << fmt::format("epochs {} stored", s.value("epochs", 0));
   if (s.value("target_epochs", 0) > 0) out << fmt::format(" of {}", s.value("target_epochs", 0));
@@ -45,7 +49,7 @@ void PrintStatus(const nlohmann::json& s, std::ostream& out) {
   if (s.value("epochs_skipped_busy", 0) > 0) {
     out << fmt::format(", {} triggers skipped (busy)", s.value("epochs_skipped_busy", 0));
   }
-  out << '\n';
+  out << fmt::format("; rig {}\n", s.value("verdict", std::string("-")));
   if (s.contains("calibration") && s["calibration"].is_object()) {
     const auto& c = s["calibration"];
     out << fmt::format("calibration {}", c.value("state", "?"));
@@ -55,21 +59,27 @@ void PrintStatus(const nlohmann::json& s, std::ostream& out) {
     if (c.contains("message")) out << "  " << c.value("message", "");
     out << '\n';
   }
-  out << fmt::format("{:>3}  {:<10} {:>6} {:>6} {:>6} {:>8} {:>6}  {}\n", "cam", "state", "fps",
-                     "drops", "errors", "markers", "coded", "id");
+  out << fmt::format("{:>3}  {:<10} {:>6} {:>6} {:>6} {:>8} {:>6} {:>6} {:>5} {:>5}  {:<7} {}\n",
+                     "cam", "state", "fps", "drops", "errors", "labelled", "coded", "small",
+                     "cover", "usable", "verdict", "id");
   for (const auto& cam : s.value("cameras", nlohmann::json::array())) {
-    out << fmt::format("{:>3}  {:<10} {:>6.1f} {:>6} {:>6} {:>8} {:>6}  {}\n",
-                       cam.value("index", -1), cam.value("state", "?"), cam.value("fps", 0.0),
-                       cam.value("drops", 0), cam.value("errors", 0), cam.value("markers", 0),
-                       cam.value("coded", 0), cam.value("id", ""));
+    out << fmt::format(
+        "{:>3}  {:<10} {:>6.1f} {:>6} {:>6} {:>8} {:>6} {:>6} {:>4.0f}% {:>5}  {:<7} {}\n",
+        cam.value("index", -1), cam.value("state", "?"), cam.value("fps", 0.0),
+        cam.value("drops", 0), cam.value("errors", 0), cam.value("labelled", 0),
+        cam.value("coded", 0), cam.value("too_small", 0), 100.0 * cam.value("coverage", 0.0),
+        cam.value("usable_epochs", 0), cam.value("verdict", std::string("-")), cam.value("id", ""));
   }
 }
 
 }  // namespace
 
 int RunStatusCommand(const std::vector<std::string>& args, Io io) {
-  CLI::App app("Shows the state of a running rigcald: per camera state, fps, drops, markers.",
-               "status");
+  CLI::App app(
+      "Shows the state of a running rigcald or `rigcal capture` (whichever serves the socket): "
+      "per camera state, fps, drops, labelled points, coverage, verdict; epochs against the "
+      "target.",
+      "status");
   std::string socket = kDefaultSocket;
   bool json = false;
   app.add_option("--socket", socket, "rigcald's control socket")->capture_default_str();

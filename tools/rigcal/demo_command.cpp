@@ -1,6 +1,7 @@
 // `rigcal demo`: the embedded default, rigcald end to end on the virtual rig
 // (tools/demo/demo.h).
 
+#include <signal.h>
 #include <stdlib.h>
 
 #include <CLI/CLI.hpp>
@@ -9,6 +10,8 @@
 
 #include "tools/demo/demo.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/web_command.h"
+#include "tools/web/command_source.h"
 
 namespace rigcal::cli {
 
@@ -36,6 +39,11 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
       ->capture_default_str()
       ->check(CLI::Range(2, 1000));
   app.add_option("--seed", seed, "seed of the simulation")->capture_default_str();
+  std::string web_address, web_token;
+  app.add_option("--web", web_address,
+                 "serve the field page on HOST:PORT while the demo runs, and after it until "
+                 "Ctrl-C (e.g. 127.0.0.1:8080)");
+  app.add_option("--web-token", web_token, "a secret every request to the page must carry");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
 
@@ -51,7 +59,39 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
   }
   options.dir = out;
   options.rig = virtual_rig::ScaledVirtualRig(cameras, width, height, poses, seed);
+  std::unique_ptr<web::CommandFieldSource> source;
+  std::unique_ptr<web::FieldWebServer> page;
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  std::string web_error;
+  if (!web_address.empty()) {
+    // Taken by sigwait below: blocked before the demo's threads start.
+    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+    options.attach = [&](daemon::RigDaemon& rigcald, bool finished) {
+      if (!finished) {
+        source = std::make_unique<web::CommandFieldSource>(
+            [&rigcald](const std::string& command) -> Expected<std::string> {
+              return rigcald.HandleCommand(command);
+            });
+        auto served = ServeFieldPage(web_address, web_token, source.get());
+        if (!served.ok()) {
+          web_error = served.error();
+          return;
+        }
+        page = std::move(*served);
+        io.out << "field page: " << page->url() << std::endl;
+      } else if (page) {
+        io.out << "the calibration is written; the page stays up until Ctrl-C" << std::endl;
+        int signal = 0;
+        sigwait(&stop_signals, &signal);
+        page.reset();
+      }
+    };
+  }
   const auto report = demo::RunDemo(options, io.out);
+  if (!web_error.empty()) io.err << "rigcal demo: " << web_error << '\n';
   if (!report.ok()) {
     io.err << "rigcal demo: " << report.error() << '\n';
     return kExitFailed;

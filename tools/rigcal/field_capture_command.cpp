@@ -6,8 +6,10 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <chrono>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include <fmt/format.h>
@@ -17,31 +19,22 @@
 #include "tools/daemon/onboard_calibrator.h"
 #include "tools/daemon/rig_daemon.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/live_view.h"
+#include "tools/rigcal/web_command.h"
 #include "tools/virtual_rig/virtual_rig.h"
+#include "tools/web/command_source.h"
+#include "util/log.h"
 
 namespace rigcal::cli {
 namespace {
 
-std::string ProgressBar(int done, int target, int width = 30) {
-  if (target <= 0) return fmt::format("{} epochs", done);
-  const int filled = std::min(width, done * width / target);
-  return fmt::format("[{}{}] {}/{} epochs", std::string(static_cast<size_t>(filled), '#'),
-                     std::string(static_cast<size_t>(width - filled), '-'), done, target);
-}
+// The interval of the plain lines when stdout is not a terminal.
+constexpr int64_t kPlainIntervalNs = 5'000'000'000;
 
-// One line per camera and the progress bar, from the daemon's status.
-std::string LiveLines(const nlohmann::json& status, int target) {
-  std::string out;
-  for (const auto& cam : status["cameras"]) {
-    out += fmt::format(
-        "  cam{:<2} {:<9} {:5.1f} fps  drops {:<4} markers {:<4} coded {:<3} "
-        "coverage {:3.0f}%\n",
-        cam.value("index", 0), cam.value("state", "?"), cam.value("fps", 0.0),
-        cam.value("drops", 0), cam.value("markers", 0), cam.value("coded", 0),
-        100.0 * cam.value("coverage", 0.0));
-  }
-  out += "  " + ProgressBar(status.value("epochs", 0), target) + "\n";
-  return out;
+int64_t SteadyNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
 }
 
 }  // namespace
@@ -50,7 +43,9 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
       "Captures epochs with rigcald's pipeline, without the daemon: synchronised frames from every "
       "camera, markers decoded as they come, epochs stored crash-safely. A live line per camera "
-      "shows fps, markers, coded markers and image coverage.",
+      "shows, from previews decoded while the rig streams, the labelled control points against "
+      "the 6 needed, coded markers, markers too small to read, clipped pixels, the coverage of "
+      "the stored observations and a verdict (aim, ok, enough); --web serves the same as a page.",
       "capture");
   std::string config_path, out_dir, trigger;
   bool use_virtual = false, calibrate = false;
@@ -77,6 +72,23 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--interval", interval_s, "seconds between epochs (trigger interval)");
   app.add_option("--still", still_s, "seconds the rig must stand still (trigger still)");
   app.add_flag("--calibrate", calibrate, "calibrate (method B) over the epochs at the end");
+  daemon::LiveOptions live;
+  app.add_option("--preview-hz", live.preview_hz, "previews decoded per second (0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 30.0));
+  app.add_option("--enough-epochs", live.enough_epochs,
+                 "a camera is 'enough' after this many epochs with 6 labelled points...")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--enough-coverage", live.enough_coverage,
+                 "...whose points cover this share of the 8x6 grid cells")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  std::string web_address, web_token;
+  app.add_option("--web", web_address,
+                 "serve the field page on HOST:PORT (e.g. 127.0.0.1:8080; loopback unless "
+                 "--web-token)");
+  app.add_option("--web-token", web_token, "a secret every request to the page must carry");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   if (use_virtual == !config_path.empty()) {
@@ -148,40 +160,73 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   if (interval_s > 0) config.interval_s = interval_s;
   if (still_s > 0) config.still_s = still_s;
   config.calibrate_after = 0;  // the command decides when to calibrate
+  if (app.count("--preview-hz")) config.live.preview_hz = live.preview_hz;
+  if (app.count("--enough-epochs")) config.live.enough_epochs = live.enough_epochs;
+  if (app.count("--enough-coverage")) config.live.enough_coverage = live.enough_coverage;
+  if (!web_token.empty() && web_address.empty()) {
+    io.err << "rigcal capture: --web-token is for --web\n";
+    return kExitUsage;
+  }
+
+  const bool tty = &io.out == &std::cout && ::isatty(STDOUT_FILENO);
+  LiveTerminal view(io.out, tty, [] { return TerminalWidth(STDOUT_FILENO); });
+  // Log lines go through the view when both share the terminal; otherwise
+  // stderr keeps them.
+  std::optional<RouteLogsTo> route;
+  if (tty && ::isatty(STDERR_FILENO)) route.emplace(&view);
 
   daemon::RigDaemon rig(config, std::move(field), std::move(cameras),
                         daemon::MakeOnBoardCalibrator(config));
+  rig.name = "rigcal capture";
+  // Exactly `epochs` are taken; the command ends when the last of them is
+  // stored or has failed.
+  rig.epoch_limit = epochs;
   if (Status st = rig.Start(); !st.ok()) {
     io.err << "rigcal capture: " << st.error() << '\n';
     return kExitFailed;
   }
-  io.out << fmt::format("capturing {} epochs into {} (trigger {}{})\n", epochs,
-                        rig.store()->session_dir().string(), TriggerModeName(config.trigger),
-                        config.trigger == daemon::TriggerMode::kManual ? ": press Enter" : "")
-         << std::flush;
+  view.Print(fmt::format("capturing {} epochs into {} (trigger {}{})", epochs,
+                         rig.store()->session_dir().string(), TriggerModeName(config.trigger),
+                         config.trigger == daemon::TriggerMode::kManual ? ": press Enter" : ""));
+  web::CommandFieldSource source([&rig](const std::string& command) -> Expected<std::string> {
+    return rig.HandleCommand(command);
+  });
+  std::unique_ptr<web::FieldWebServer> page;
+  if (!web_address.empty()) {
+    auto served = ServeFieldPage(web_address, web_token, &source);
+    if (!served.ok()) {
+      io.err << "rigcal capture: " << served.error() << '\n';
+      return kExitFailed;
+    }
+    page = std::move(*served);
+    view.Print("field page: " + page->url());
+  }
 
   std::atomic<bool> stop{false};
-  const bool tty = &io.out == &std::cout && ::isatty(STDOUT_FILENO);
-  size_t drawn_lines = 0;
-  auto draw = [&] {
-    const std::string lines = LiveLines(nlohmann::json::parse(rig.StatusJson()), epochs);
-    if (tty && drawn_lines > 0) io.out << fmt::format("\x1b[{}A", drawn_lines);
-    io.out << lines << std::flush;
-    drawn_lines = static_cast<size_t>(std::count(lines.begin(), lines.end(), '\n'));
-  };
-  // Exactly `epochs` are taken; the command ends when the last of them is
-  // stored or has failed.
-  rig.epoch_limit = epochs;
+  int64_t last_plain_ns = SteadyNowNs();
+  auto draw = [&] { view.Draw(nlohmann::json::parse(rig.StatusJson()), epochs); };
   auto check_done = [&] {
     if (rig.epochs_captured() >= epochs && rig.epochs_in_flight() == 0) stop = true;
   };
-  rig.on_epoch = [&](const std::string&) {
-    if (!tty) draw();
+  rig.on_epoch = [&](const std::string& id) {
+    const auto status = nlohmann::json::parse(rig.StatusJson());
+    int cams = 0, labelled = 0;
+    for (const auto& cam : status["cameras"]) {
+      if (cam.value("last_epoch", std::string()) != id) continue;
+      ++cams;
+      labelled += cam.value("stored_labelled", 0);
+    }
+    Log()->info("epoch {} stored: {} cameras, {} labelled points", id, cams, labelled);
+    draw();
+    last_plain_ns = SteadyNowNs();
     if (generator) generator->MoveToNextPose();
     check_done();
   };
   rig.on_tick = [&] {
-    if (tty) draw();
+    if (tty || SteadyNowNs() - last_plain_ns >= kPlainIntervalNs) {
+      draw();
+      last_plain_ns = SteadyNowNs();
+    }
     check_done();  // also when the last epoch failed to be stored
   };
   std::thread keys;
@@ -194,6 +239,8 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   }
   rig.Run(stop);
   if (tty) draw();
+  view.Finish();
+  route.reset();
   io.out << fmt::format("{} epochs stored in {}\n", rig.store()->stored(),
                         rig.store()->session_dir().string());
   if (calibrate) {

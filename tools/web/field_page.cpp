@@ -33,6 +33,7 @@ constexpr const char* kPage = R"html(<!DOCTYPE html>
              gap: 12px; padding: 6px 16px 16px; }
   .camera { background: #fff; border-radius: 6px; padding: 8px; box-shadow: 0 1px 3px #0002; }
   .camera h2 { font-size: 14px; margin: 0 0 6px; display: flex; gap: 8px; align-items: center; }
+  .camera h2 .name { white-space: nowrap; }
   .camera h2 .id { font-weight: 400; color: #667; overflow: hidden; text-overflow: ellipsis;
                    white-space: nowrap; font-size: 12px; }
   .views { display: flex; gap: 6px; }
@@ -55,9 +56,9 @@ constexpr const char* kPage = R"html(<!DOCTYPE html>
   <span id="message">connecting...</span>
 </header>
 <div class="legend">
-  <span style="--c:#20c040">labelled control point</span>
-  <span style="--c:#ffb000">unlabelled marker</span>
-  <span style="--c:#ff3030">rejected (coding error)</span>
+  <span style="--c:#00c800">labelled control point</span>
+  <span style="--c:#ffc800">unlabelled marker</span>
+  <span style="--c:#ff0000">rejected (coding error)</span>
   <span style="--c:#e040e0">too small to read</span>
   <span style="--c:linear-gradient(90deg,#eef,#2050d0)">heat map: stored observations per cell</span>
 </div>
@@ -72,7 +73,7 @@ const withToken = (url) => token ? url + (url.includes("?") ? "&" : "?") +
     "token=" + encodeURIComponent(token) : url;
 const headers = token ? { "Authorization": "Bearer " + token } : {};
 const cards = new Map();
-const colours = { l: "#20c040", u: "#ffb000", r: "#ff3030", s: "#e040e0" };
+const colours = { l: "#00c800", u: "#ffc800", r: "#ff0000", s: "#e040e0" };
 let minPoints = 6;
 
 function el(tag, cls, text) {
@@ -138,6 +139,7 @@ function drawHeat(canvas, cam) {
   }
   const p = cam.preview;
   if (!p || !p.width) return;
+  canvas.style.aspectRatio = p.width + " / " + p.height;
   for (const [x, y, kind] of p.markers || []) {
     g.fillStyle = colours[kind] || "#000";
     g.beginPath();

@@ -1,7 +1,7 @@
 rigcal_test(tools_daemon_test
   SOURCES config_test.cpp control_socket_test.cpp epoch_pipeline_test.cpp epoch_store_test.cpp
-    epoch_store_crash_test.cpp still_detector_test.cpp worker_pool_test.cpp
-  LINKS rigcal_daemon rigcal_epoch nlohmann_json::nlohmann_json Threads::Threads)
+    epoch_store_crash_test.cpp live_status_test.cpp still_detector_test.cpp worker_pool_test.cpp
+  LINKS rigcal_daemon rigcal_epoch opencv_imgcodecs nlohmann_json::nlohmann_json Threads::Threads)
 rigcal_test(tools_daemon_rig_test
   SOURCES rig_daemon_test.cpp
   LINKS rigcal_daemon rigcal_virtual_rig rigcal_epoch fmt::fmt nlohmann_json::nlohmann_json

@@ -23,6 +23,7 @@
 #include "tools/daemon/onboard_calibrator.h"
 #include "tools/virtual_rig/virtual_rig.h"
 #include "util/atomic_file.h"
+#include "util/base64.h"
 
 namespace rigcal::daemon {
 namespace {
@@ -200,6 +201,51 @@ TEST_F(RigDaemonTest, ControlSocketTriggersAndReports) {
   EXPECT_GT(markers, 20);
   const json unknown = json::parse(*SendControlCommand(config_.socket, "dance"));
   EXPECT_FALSE(unknown["ok"].get<bool>());
+  stop = true;
+  loop.join();
+}
+
+// Previews give the live figures before any epoch is taken: labelled points,
+// coded markers, clipping, a verdict per camera and for the rig, and a JPEG
+// per camera over the socket ("preview N").
+TEST_F(RigDaemonTest, PreviewsGiveLiveFiguresBeforeAnyEpoch) {
+  auto daemon = MakeDaemon(2, TriggerMode::kManual, /*calibrator=*/false);
+  daemon->epoch_limit = 7;
+  std::atomic<bool> stop{false};
+  std::thread loop([&] { daemon->Run(stop); });
+  json s;
+  const bool seen = WaitFor([&] {
+    s = json::parse(*SendControlCommand(config_.socket, "status"));
+    for (const json& cam : s["cameras"]) {
+      if (!cam.contains("preview")) return false;
+    }
+    return true;
+  });
+  ASSERT_TRUE(seen) << s.dump();
+  EXPECT_EQ(s["epochs"], 0);
+  EXPECT_EQ(s["source"], "rigcald");
+  EXPECT_EQ(s["target_epochs"], 7);
+  EXPECT_EQ(s["thresholds"]["points"], 6);
+  int labelled = 0;
+  for (const json& cam : s["cameras"]) {
+    labelled += cam["labelled"].get<int>();
+    EXPECT_EQ(cam["preview"]["markers"].size(), cam["labelled"].get<size_t>() +
+                                                    cam["unlabelled"].get<size_t>() +
+                                                    cam["rejected"].get<size_t>());
+    EXPECT_EQ(cam["verdict"], cam["labelled"].get<int>() >= 6 ? "ok" : "aim") << cam.dump();
+    EXPECT_EQ(cam["coverage"], 0.0);  // nothing stored yet
+    EXPECT_EQ(cam["coverage_grid"]["counts"].size(), 48u);
+    EXPECT_GE(cam["clipped_over"].get<double>(), 0.0);
+  }
+  EXPECT_GT(labelled, 20);
+  EXPECT_NE(s["verdict"], "enough");
+  const json preview = json::parse(*SendControlCommand(config_.socket, "preview 0"));
+  ASSERT_TRUE(preview["ok"].get<bool>()) << preview.dump().substr(0, 200);
+  const auto jpeg = Base64Decode(preview["jpeg"].get<std::string>());
+  ASSERT_TRUE(jpeg.ok());
+  EXPECT_EQ(jpeg->substr(0, 2), "\xff\xd8");
+  EXPECT_FALSE(json::parse(*SendControlCommand(config_.socket, "preview 9"))["ok"].get<bool>());
+  EXPECT_FALSE(json::parse(*SendControlCommand(config_.socket, "preview x"))["ok"].get<bool>());
   stop = true;
   loop.join();
 }

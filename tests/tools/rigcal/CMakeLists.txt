@@ -13,3 +13,8 @@ rigcal_test(tools_rigcal_export_test SOURCES export_command_test.cpp
 rigcal_test(tools_rigcal_report_browser_test SOURCES report_browser_test.cpp
   LINKS rigcal_cli rigcal_sim rigcal_board rigcal_field rigcal_util nlohmann_json::nlohmann_json
     opencv_imgcodecs opencv_imgproc)
+rigcal_test(tools_rigcal_live_view_test SOURCES live_view_test.cpp
+  LINKS rigcal_cli rigcal_util fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
+add_test(NAME capture_terminal_test
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/capture_terminal_test.sh $<TARGET_FILE:rigcal>)
+set_tests_properties(capture_terminal_test PROPERTIES TIMEOUT 900)

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <regex>
 #include <set>
+#include <thread>
 
 #include "calib/epoch/epoch.h"
 #include "tests/testing/test_directory.h"
@@ -62,22 +63,24 @@ TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerC
       << r.out;
   int markers = 0;
   for (int cam = 0; cam < 3; ++cam) {
-    const std::regex line("  cam" + std::to_string(cam) +
-                          R"( +streaming +[0-9.]+ fps  drops \d+ +markers (\d+) +coded \d+ +)"
-                          R"(coverage +\d+%)");
+    const std::regex line("cam" + std::to_string(cam) +
+                          R"( +(aim|ok|enough) +labelled +(\d+)/6  coverage +\d+% )");
     std::smatch m;
     std::string::const_iterator from = r.out.cbegin();
     int lines = 0;
     while (std::regex_search(from, r.out.cend(), m, line)) {
       ++lines;
-      markers += std::stoi(m[1]);
+      markers += std::stoi(m[2]);
       from = m.suffix().first;
     }
-    EXPECT_EQ(lines, 2) << "cam" << cam << " after each epoch:\n" << r.out;
+    // After each epoch, and every 5 s (a slow machine).
+    EXPECT_GE(lines, 2) << "cam" << cam << " after each epoch:\n" << r.out;
   }
   EXPECT_GT(markers, 0) << r.out;
-  EXPECT_NE(r.out.find("[###############---------------] 1/2 epochs"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("[##############################] 2/2 epochs"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("[##########----------] 1/2 epochs"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("[####################] 2/2 epochs"), std::string::npos) << r.out;
+  // Piped: no escape codes.
+  EXPECT_EQ(r.out.find('\x1b'), std::string::npos);
   EXPECT_NE(r.out.find("2 epochs stored in " + session_dirs[0].string()), std::string::npos)
       << r.out;
   EXPECT_TRUE(fs::is_regular_file(dir_ / "field.csv"));
@@ -101,6 +104,36 @@ TEST_F(FieldCaptureCommand, FastIntervalTriggerStoresExactlyTheEpochsAskedFor) {
   }
   EXPECT_EQ(entries, (std::set<std::string>{"e0000", "e0001", "e0002"}));
   EXPECT_NE(r.out.find("3 epochs stored in "), std::string::npos) << r.out;
+}
+
+// `rigcal status` against a capture's socket names the capture and the
+// target it was given; `rigcal trigger` takes its epochs.
+TEST_F(FieldCaptureCommand, StatusNamesTheCaptureAndItsTarget) {
+  CliRun capture{-1, "", ""};
+  std::thread run([&] {
+    capture = Rigcal({"capture", "--virtual", "--cameras", "2", "--width", "320", "--height", "180",
+                      "--trigger", "manual", "--epochs", "3", "--out", dir_.string()});
+  });
+  const std::string socket = (dir_ / ".rigcal-capture.sock").string();
+  CliRun status{-1, "", ""};
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (std::chrono::steady_clock::now() < deadline) {
+    status = Rigcal({"status", "--socket", socket});
+    if (status.status == kExitOk) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(status.status, kExitOk) << status.err;
+  EXPECT_NE(status.out.find("rigcal capture (pid " + std::to_string(::getpid()) + ", " + socket),
+            std::string::npos)
+      << status.out;
+  EXPECT_NE(status.out.find("epochs 0 stored of 3"), std::string::npos) << status.out;
+  for (int i = 0; i < 3; ++i) {
+    const CliRun trigger = Rigcal({"trigger", "--socket", socket});
+    EXPECT_EQ(trigger.status, kExitOk) << trigger.err;
+  }
+  run.join();
+  EXPECT_EQ(capture.status, kExitOk) << capture.err << capture.out;
+  EXPECT_NE(capture.out.find("3 epochs stored in "), std::string::npos) << capture.out;
 }
 
 TEST_F(FieldCaptureCommand, RigSizeOptionsAreForTheVirtualRigOnly) {

@@ -339,7 +339,9 @@ TEST_F(FieldWebServerTest, IdleConnectionsHoldNoWorker) {
   }
   // Those closed on arrival show it soon; the others stay silent.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (closed < 10 && std::chrono::steady_clock::now() < deadline) {
+  // 20 more than the 50 held (or 49, once the half-sent request timed out)
+  // against a bound of 60: 9 or 10 are closed; without a bound, none.
+  while (closed < 9 && std::chrono::steady_clock::now() < deadline) {
     ::poll(polls.data(), polls.size(), 200);
     for (pollfd& p : polls) {
       char c;
@@ -353,7 +355,7 @@ TEST_F(FieldWebServerTest, IdleConnectionsHoldNoWorker) {
   for (const pollfd& p : polls) {
     if (p.fd >= 0) ::close(p.fd);
   }
-  EXPECT_GE(closed, 10);
+  EXPECT_GE(closed, 9);
   for (const int fd : idle) ::close(fd);
 }
 
