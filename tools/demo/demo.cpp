@@ -56,6 +56,7 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
   daemon::RigDaemon rigcald(config, rig->field, virtual_rig::MakeVirtualGrabber(*rig),
                             daemon::MakeOnBoardCalibrator(config));
   rigcald.name = "rigcal demo";
+  rigcald.epoch_limit = static_cast<int>(poses);  // the status's target
   if (Status st = rigcald.Start(); !st.ok()) return MakeError(st.error());
   if (options.attach) options.attach(rigcald, /*finished=*/false);
 
