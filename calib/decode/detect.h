@@ -9,9 +9,9 @@
 //     lines;
 //  3. coded markers: orientation dots by the distance rule (in the frame in
 //     which the outline ellipse is a circle), code dots read on the lattice,
-//     internal code; image point = image of the disk centre (outline ellipse
-//     centre corrected for the perspective bias with the homography of the
-//     dot lattice);
+//     internal code; image point = image of the disk centre: the origin of
+//     the homography that carries the rim onto the outline ellipse and the
+//     dots onto their blobs (outline_homography.h), not the ellipse centre;
 //  4. external codes: grid growing from each coded marker with local
 //     predictions, then resection against the field's 3D coordinates and
 //     guided matching (default), or the paper's two-step rule (baseline).

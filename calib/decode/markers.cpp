@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "calib/decode/outline_homography.h"
+
 namespace rigcal::decode {
 namespace {
 
@@ -244,22 +246,19 @@ std::optional<MeasuredMarker> MeasureCodedMarker(const cv::Mat& gray, const Elli
     image.push_back(blob.centre);
   }
 
-  // Image of the disk centre: the outline's centre minus the perspective
-  // bias that the homography of the dots predicts for a circle of radius
-  // R = 2p. The outline centre is not one of the homography's points: tying
-  // H(0, 0) to a corrected centre feeds the correction back into H's
-  // perspective, which the dots alone hold only loosely.
+  // Image of the disk centre: the origin under the homography that carries
+  // the rim onto the outline and the dots onto their blobs (see
+  // outline_homography.h). The outline centre itself is no dot: drop it.
   lattice.erase(lattice.begin() + 3);
   image.erase(image.begin() + 3);
-  Eigen::Vector2d centre = e.centre;
-  if (lattice.size() >= 4) {
-    const auto dots = FitHomography(lattice, image);
-    if (!dots) return std::nullopt;
-    const auto projected = ProjectedCircleCentre(*dots, 2.0);
-    if (!projected) return std::nullopt;
-    centre = e.centre - (*projected - Apply(*dots, Eigen::Vector2d::Zero()));
-    h = dots;
+  std::vector<DotSighting> sightings;
+  for (size_t k = 0; k < lattice.size(); ++k) {
+    sightings.push_back({lattice[k], k < 3 ? kOrientationDotRadius : kCodeDotRadius, image[k]});
   }
+  const auto fitted = FitOutlineHomography(e, sightings, *h);
+  if (!fitted) return std::nullopt;
+  h = fitted;
+  const Eigen::Vector2d centre = Apply(*h, Eigen::Vector2d::Zero());
   // Every orientation dot must fit the refined lattice.
   for (size_t k = 0; k < 3; ++k) {
     if ((e.Normalise(Apply(*h, lattice[k])) - e.Normalise(image[k])).norm() > 0.1) {

@@ -27,6 +27,9 @@ inline constexpr double kCodeDotLattice[6][2] = {{0, -1}, {-1, 0}, {0, 0}, {-1, 
 inline constexpr double kD1[2] = {1, 0};
 inline constexpr double kD2[2] = {1, -1};
 inline constexpr double kD3[2] = {-1, -1};
+// Dot radii in units of p: orientation dots 0.15 R, code dots 0.09 R.
+inline constexpr double kOrientationDotRadius = 0.30;
+inline constexpr double kCodeDotRadius = 0.18;
 
 std::optional<MeasuredMarker> MeasureCodedMarker(const cv::Mat& gray, const Ellipse& initial,
                                                  const DecodeOptions& options);

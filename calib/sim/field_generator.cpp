@@ -82,6 +82,9 @@ Status FieldOptions::Validate() const {
     return fail("grid_bottom_mm, wall_above_grid_mm and floor_gap_mm must be >= 0");
   }
   if (!(survey_sigma_mm >= 0.0)) return fail("survey_sigma_mm must be >= 0");
+  if (!(irregular_offset_mm >= 0.0 && irregular_offset_mm <= 0.5 * (pitch_mm - sheet_side_mm))) {
+    return fail("irregular_offset_mm must be in [0, (pitch_mm - sheet_side_mm) / 2]");
+  }
   return OkStatus();
 }
 
@@ -94,6 +97,16 @@ int FieldPlane::MarkerAt(int column, int row) const {
 Eigen::Vector3d FieldPlane::GridPoint(int column, int row) const {
   const double pitch = width_mm / num_columns;
   return origin + (column - first_column + 0.5) * pitch * u + (row - first_row + 0.5) * pitch * v;
+}
+
+Eigen::Vector2d FieldPlane::CellOffset(int ci, int ri) const {
+  if (cell_offset.empty()) return Eigen::Vector2d::Zero();
+  return cell_offset[static_cast<size_t>(ri * num_columns + ci)];
+}
+
+Eigen::Vector3d FieldPlane::MarkerPoint(int column, int row) const {
+  const Eigen::Vector2d offset = CellOffset(column - first_column, row - first_row);
+  return GridPoint(column, row) + offset.x() * u + offset.y() * v;
 }
 
 Eigen::Vector2d FieldPlane::PlaneCoordinates(const Eigen::Vector3d& x) const {
@@ -168,6 +181,21 @@ Expected<SimField> MakeField(const FieldOptions& options, uint64_t seed) {
     sim.planes.push_back(f);
   }
 
+  // Off-lattice planes: their own random stream, so that a field without
+  // them is the same as before they existed.
+  Random offsets(MixSeed(seed, 9));
+  for (FieldPlane& plane : sim.planes) {
+    if (std::find(o.irregular_planes.begin(), o.irregular_planes.end(), plane.name) ==
+        o.irregular_planes.end()) {
+      continue;
+    }
+    plane.cell_offset.resize(static_cast<size_t>(plane.num_rows * plane.num_columns));
+    for (Eigen::Vector2d& d : plane.cell_offset) {
+      d.x() = offsets.Uniform(-o.irregular_offset_mm, o.irregular_offset_mm);
+      d.y() = offsets.Uniform(-o.irregular_offset_mm, o.irregular_offset_mm);
+    }
+  }
+
   // Grid positions, plane by plane, row by row.
   const std::set<uint16_t> gaps(o.gaps.begin(), o.gaps.end());
   struct Position {
@@ -181,7 +209,7 @@ Expected<SimField> MakeField(const FieldOptions& options, uint64_t seed) {
     for (int r = plane.first_row; r < plane.first_row + plane.num_rows; ++r) {
       for (int c = plane.first_column; c < plane.first_column + plane.num_columns; ++c) {
         if (gaps.count(MakeExternalCode(c, r))) continue;
-        positions.push_back({static_cast<int>(p), c, r, plane.GridPoint(c, r)});
+        positions.push_back({static_cast<int>(p), c, r, plane.MarkerPoint(c, r)});
       }
     }
   }

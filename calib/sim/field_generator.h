@@ -57,6 +57,13 @@ struct FieldOptions {
   // External codes left empty (doors, gaps).
   std::vector<uint16_t> gaps;
 
+  // Planes (by name: "wall0", ..., "floor") whose markers are not on one
+  // regular lattice: each marker moves, with its sheet, off its grid position
+  // by up to irregular_offset_mm along u and along v (uniform, from the
+  // seed). At most (pitch_mm - sheet_side_mm) / 2, so sheets never overlap.
+  std::vector<std::string> irregular_planes;
+  double irregular_offset_mm = 0.0;
+
   // Standard deviation of the survey noise added to every coordinate in the
   // surveyed field (mm). The truth keeps the exact positions.
   double survey_sigma_mm = 0.5;
@@ -81,9 +88,16 @@ struct FieldPlane {
   // Marker index (into Field::markers) per grid cell, row-major
   // [row - first_row][column - first_column]; -1 for an empty cell.
   std::vector<int> cell_marker;
+  // Per grid cell (same order), the marker's offset from its grid position
+  // (along u, along v, mm); empty when every marker sits on the lattice.
+  std::vector<Eigen::Vector2d> cell_offset;
 
   int MarkerAt(int column, int row) const;
   Eigen::Vector3d GridPoint(int column, int row) const;
+  // Where the marker of a cell sits: GridPoint plus the cell's offset.
+  Eigen::Vector3d MarkerPoint(int column, int row) const;
+  // The offset of the cell at plane coordinates' cell (ci, ri), zero when none.
+  Eigen::Vector2d CellOffset(int ci, int ri) const;
   // In-plane coordinates (along u, along v, mm) of an object point.
   Eigen::Vector2d PlaneCoordinates(const Eigen::Vector3d& x) const;
   bool SurfaceContains(const Eigen::Vector2d& ab) const;

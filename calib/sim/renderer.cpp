@@ -43,6 +43,7 @@ class FrameSampler {
     common_ = CommonMarkerPrint(fo.common_side_mm);
     half_sheet_ = 0.5 * fo.sheet_side_mm;
     half_gap_ = 0.5 * (fo.pitch_mm - fo.sheet_side_mm);
+    max_offset_ = fo.irregular_offset_mm;
     const Eigen::Vector3d& c = world_from_cam.translation;
     for (const FieldPlane& p : field.planes) {
       PlaneFrame f;
@@ -107,12 +108,19 @@ class FrameSampler {
     const int ri = static_cast<int>(std::floor(b / f.pitch));
     if (ci >= 0 && ci < p.num_columns && ri >= 0 && ri < p.num_rows) {
       const int m = p.cell_marker[static_cast<size_t>(ri * p.num_columns + ci)];
-      const double lu = a - (ci + 0.5) * f.pitch;
-      const double lv = b - (ri + 0.5) * f.pitch;
-      if (m < 0) {
-        const double to_cell_border = 0.5 * f.pitch - std::max(std::abs(lu), std::abs(lv));
-        nearest = std::min(nearest, to_cell_border + half_gap_);
-      } else {
+      const Eigen::Vector2d offset = p.CellOffset(ci, ri);
+      const double lattice_u = a - (ci + 0.5) * f.pitch, lattice_v = b - (ri + 0.5) * f.pitch;
+      const double lu = lattice_u - offset.x(), lv = lattice_v - offset.y();
+      // A neighbour's sheet is at least this far away: half the gap between
+      // centred sheets beyond the cell border, less what an off-lattice
+      // neighbour may have moved towards it.
+      const double to_cell_border =
+          0.5 * f.pitch - std::max(std::abs(lattice_u), std::abs(lattice_v));
+      const double neighbour_gap = p.cell_offset.empty() ? half_gap_ : half_gap_ - max_offset_;
+      if (m < 0 || !p.cell_offset.empty()) {
+        nearest = std::min(nearest, to_cell_border + neighbour_gap);
+      }
+      if (m >= 0) {
         const double ex = std::abs(lu) - half_sheet_, ey = std::abs(lv) - half_sheet_;
         if (ex <= 0.0 && ey <= 0.0) {
           reflectance = options_.paper;
@@ -144,6 +152,7 @@ class FrameSampler {
   PrintedMarker common_;
   double half_sheet_ = 0.0;
   double half_gap_ = 0.0;
+  double max_offset_ = 0.0;
   std::vector<PlaneFrame> planes_;
   double footprint_per_mm_ = 0.0;
 };
