@@ -1,7 +1,8 @@
 // Detect + decode + label on a 1920x1080 frame holding 112 markers, beside
 // OpenCV ArUco's detectMarkers on a 1920x1080 frame holding 112 ArUco
 // markers of the same size and spacing. One thread, as in the daemon (one
-// frame per core).
+// frame per core). Also: the decoder on hard views of the simulator (oblique,
+// rolled, wide-angle, JPEG; calib/sim/hard_views.h), the mean over a few.
 //
 //   build/release/bench/decode/decode_bench
 
@@ -13,6 +14,7 @@
 #include <random>
 
 #include "calib/decode/detect.h"
+#include "calib/sim/hard_views.h"
 #include "tests/calib/decode/synthetic.h"
 
 namespace {
@@ -74,6 +76,38 @@ void BM_RigcalDetectDecodeLabel(benchmark::State& state) {
   state.counters["markers_labelled"] = static_cast<double>(labelled);
 }
 BENCHMARK(BM_RigcalDetectDecodeLabel)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+struct HardFrames {
+  rigcal::Field field;
+  std::vector<cv::Mat> images;
+  HardFrames() {
+    const auto scene = rigcal::sim::MakeHardViews({}, 1);
+    if (!scene.ok()) return;
+    field = scene->field_file;
+    for (size_t v = 0; v < 8; ++v) {
+      auto image = rigcal::sim::RenderHardView(*scene, v * 5);
+      if (image.ok()) images.push_back(*image);
+    }
+  }
+};
+
+void BM_RigcalHardViews(benchmark::State& state) {
+  cv::setNumThreads(1);
+  static const HardFrames frames;
+  size_t labelled = 0, k = 0;
+  for (auto _ : state) {
+    if (frames.images.empty()) {
+      state.SkipWithError("no hard views");
+      break;
+    }
+    auto d = rigcal::DetectMarkers(frames.images[k++ % frames.images.size()], frames.field);
+    benchmark::DoNotOptimize(d);
+    labelled += d.ok() ? d->markers.size() : 0;
+  }
+  state.counters["markers_labelled_per_frame"] =
+      benchmark::Counter(static_cast<double>(labelled), benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_RigcalHardViews)->Unit(benchmark::kMillisecond);
 
 void BM_ArucoDetectMarkers(benchmark::State& state) {
   cv::setNumThreads(1);

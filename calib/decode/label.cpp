@@ -9,6 +9,7 @@
 #include <string>
 
 #include "calib/decode/geometry.h"
+#include "calib/decode/resection.h"
 
 namespace rigcal::decode {
 namespace {
@@ -70,6 +71,12 @@ struct Grid {
   std::vector<std::optional<uint16_t>> labels;  // per detection
   std::vector<int> contradicted;  // coded detections this grid gives another code or kind
   int field_mismatches = 0;       // common detections where the field has a coded marker
+  // Detections the grid puts where the field has a marker of the other kind
+  // (a coded one on a common position or the reverse). A misread or
+  // misprinted internal code gives a coded marker another coded position;
+  // only a wrong grid puts a coded marker where the field has a common one.
+  int kind_clashes = 0;
+  std::vector<int> clash_detections;
   size_t size() const {
     return static_cast<size_t>(
         std::count_if(labels.begin(), labels.end(), [](const auto& l) { return l.has_value(); }));
@@ -110,10 +117,36 @@ class Labeller {
     }
   }
 
+  // Nearest and second-nearest detection to grid offset `offset` of `frame`
+  // (grid offsets -> image), in grid units; only detections on the frame's
+  // side of its vanishing line count.
+  void NearestInFrame(const Eigen::Matrix3d& frame, const Eigen::Vector2d& offset, int* best,
+                      double* best_d, double* second_d) const {
+    const Eigen::Matrix3d inverse = frame.inverse();
+    const double side = (inverse * Apply(frame, offset).homogeneous()).z();
+    *best = -1;
+    *best_d = *second_d = std::numeric_limits<double>::infinity();
+    for (size_t j = 0; j < found_.size(); ++j) {
+      const Eigen::Vector3d q = inverse * found_[j].pixel.homogeneous();
+      if (!(q.z() * side > 0.0)) continue;
+      const double d = (q.hnormalized() - offset).norm();
+      if (d < *best_d) {
+        *second_d = *best_d;
+        *best_d = d;
+        *best = static_cast<int>(j);
+      } else if (d < *second_d) {
+        *second_d = d;
+      }
+    }
+  }
+
   std::optional<Eigen::Matrix3d> FrameOf(int det, const Eigen::Vector2d* along_col) const;
   Grid GrowFrom(int seed) const;
   Grid TwoStep() const;
-  void Resect(std::vector<std::optional<uint16_t>>* labels, std::vector<std::string>* why) const;
+  std::optional<Resection> Resect(std::vector<std::optional<uint16_t>>* labels,
+                                  std::vector<std::string>* why) const;
+  void CheckAgainstField(const Resection& model, std::vector<std::optional<uint16_t>>* labels,
+                         std::vector<std::string>* why) const;
 
   const std::vector<MeasuredMarker>& found_;
   FieldGrid grid_;
@@ -178,14 +211,22 @@ Grid Labeller::GrowFrom(int seed) const {
         const Eigen::Vector2d offset(dir[0] * step, dir[1] * step);
         const Eigen::Vector2d predicted = Apply(frames[ui], offset);
         const double pitch = (predicted - found_[ui].pixel).norm() / step;
+        // Distances in grid units of this marker's frame: under strong
+        // foreshortening the rows may be a third of a column apart in the
+        // image, and a pixel tolerance would be too loose one way and too
+        // tight the other.
         int j;
         double d, d2;
-        Nearest(predicted, &j, &d, &d2);
-        if (j < 0 || d > options_.match_tolerance * pitch) continue;  // unseen: step on
-        if (d2 < 0.5 * pitch) break;                                  // ambiguous
+        NearestInFrame(frames[ui], offset, &j, &d, &d2);
+        if (j < 0 || d > options_.match_tolerance) continue;  // unseen: step on
+        if (d2 < 0.5) break;                                  // ambiguous
         const auto uj = static_cast<size_t>(j);
         const MeasuredMarker& m = found_[uj];
         if (!KindMatches(m, *target)) {
+          if (m.kind != target->kind) {
+            ++g.kind_clashes;
+            g.clash_detections.push_back(j);
+          }
           if (m.kind == MarkerKind::kCoded) {
             g.contradicted.push_back(j);
           } else {
@@ -295,91 +336,14 @@ Grid Labeller::TwoStep() const {
   return g;
 }
 
-// Camera model of the resection: a 3x4 DLT projection when the labelled
-// points span space, a plane homography when they are coplanar. Lens
-// distortion is ignored; guided matching works outward in rounds, so the
-// fit stays local enough.
-class Resection {
- public:
-  static std::optional<Resection> Fit(const std::vector<Eigen::Vector3d>& world,
-                                      const std::vector<Eigen::Vector2d>& image) {
-    const size_t n = world.size();
-    if (n < 4) return std::nullopt;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const auto& x : world) mean += x;
-    mean /= static_cast<double>(n);
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (const auto& x : world) cov += (x - mean) * (x - mean).transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-    Resection r;
-    r.mean_ = mean;
-    r.basis_ = eig.eigenvectors();  // columns: smallest variance first
-    const Eigen::Vector3d var = eig.eigenvalues();
-    if (!(var(2) > 0.0)) return std::nullopt;
-    r.scale_ = 1.0 / std::sqrt(var(2) / static_cast<double>(n));
-    r.planar_ = n < 8 || var(0) < 1e-3 * var(2);
-    if (r.planar_) {
-      std::vector<Eigen::Vector2d> plane;
-      for (const auto& x : world) plane.push_back(r.PlaneCoords(x).head<2>());
-      const auto h = FitHomography(plane, image);
-      if (!h) return std::nullopt;
-      r.h_ = *h;
-    } else {
-      Eigen::MatrixXd a(2 * n, 12);
-      for (size_t i = 0; i < n; ++i) {
-        const Eigen::Vector4d x = r.PlaneCoords(world[i]).homogeneous();
-        const auto k = static_cast<Eigen::Index>(2 * i);
-        a.row(k) << x.transpose(), Eigen::RowVector4d::Zero(), -image[i].x() * x.transpose();
-        a.row(k + 1) << Eigen::RowVector4d::Zero(), x.transpose(), -image[i].y() * x.transpose();
-      }
-      Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
-      const Eigen::VectorXd v = svd.matrixV().col(11);
-      for (int row = 0; row < 3; ++row) r.p_.row(row) = v.segment<4>(4 * row).transpose();
-      // Orient so the labelled points are in front (positive depth).
-      double sign = 0.0;
-      for (const auto& x : world) sign += (r.p_ * r.PlaneCoords(x).homogeneous())(2);
-      if (sign < 0.0) r.p_ = -r.p_;
-    }
-    return r;
-  }
-
-  // Image of a field point; nullopt behind the camera or off its plane.
-  std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& world) const {
-    const Eigen::Vector3d x = PlaneCoords(world);
-    if (planar_) {
-      if (std::abs(x.z()) > 0.02) return std::nullopt;  // not on the resected plane
-      const Eigen::Vector3d q = h_ * Eigen::Vector3d(x.x(), x.y(), 1.0);
-      if (!(q.z() > 0.0) && !(q.z() < 0.0)) return std::nullopt;
-      return q.hnormalized();
-    }
-    const Eigen::Vector3d q = p_ * x.homogeneous();
-    if (!(q.z() > 0.0)) return std::nullopt;
-    return q.hnormalized();
-  }
-
- private:
-  // Normalised coordinates; for a plane, (in-plane, in-plane, off-plane).
-  Eigen::Vector3d PlaneCoords(const Eigen::Vector3d& world) const {
-    const Eigen::Vector3d d = scale_ * (world - mean_);
-    return {d.dot(basis_.col(2)), d.dot(basis_.col(1)), d.dot(basis_.col(0))};
-  }
-
-  Eigen::Vector3d mean_;
-  Eigen::Matrix3d basis_;
-  double scale_ = 1.0;
-  bool planar_ = true;
-  Eigen::Matrix3d h_;
-  Eigen::Matrix<double, 3, 4> p_;
-};
-
 // Resection of the image against the labelled markers' surveyed points, then
 // guided matching of the rest: each unlabelled detection that is the mutual
 // nearest of a projected field marker of its kind, within the match
 // tolerance of the local projected pitch, takes that code. Rounds repeat
 // while they add labels. Labelled markers the resection cannot place within
 // a few pixels lose their label (coded ones are rejected).
-void Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
-                      std::vector<std::string>* why) const {
+std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
+                                          std::vector<std::string>* why) const {
   const Field& field = grid_.field();
   for (int round = 0; round < 6; ++round) {
     // The labelled markers are checked against the resection, the worst one
@@ -389,6 +353,8 @@ void Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
     // that grew wrong) pulls the fit and the median towards itself, but it
     // stays about a pitch from where the fit puts it.
     std::optional<Resection> model;
+    double radial = 0.0;
+    bool radial_estimated = false;
     while (true) {
       std::vector<Eigen::Vector3d> world;
       std::vector<Eigen::Vector2d> image;
@@ -401,8 +367,14 @@ void Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
         image.push_back(found_[i].pixel);
         dets.push_back(i);
       }
-      model = Resection::Fit(world, image);
-      if (!model) return;
+      // The lens's radial distortion, once per round (from the median
+      // residual, which a minority of wrong labels does not move).
+      if (!radial_estimated) {
+        radial = Resection::EstimateRadial(world, image, image_size_);
+        radial_estimated = true;
+      }
+      model = Resection::Fit(world, image, image_size_, radial);
+      if (!model) return std::nullopt;
       std::vector<double> residual(dets.size(), std::numeric_limits<double>::infinity());
       for (size_t k = 0; k < dets.size(); ++k) {
         if (const auto p = model->Project(world[k])) residual[k] = (*p - image[k]).norm();
@@ -484,7 +456,70 @@ void Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
       used_code[pred.marker->code] = true;
       added = true;
     }
-    if (!added) return;
+    if (!added) return model;
+  }
+  return std::nullopt;
+}
+
+// The final labelling against the whole surveyed field: under the final
+// resection, every detection that sits on a projected field marker must be
+// of that marker's kind. A grid one pitch (or one misread code) off is as
+// self-consistent as the right one, but it puts coded markers where the
+// field has common ones, or common ones on coded positions, wherever the
+// field's coded markers, gaps and plane edges do not repeat. When that
+// happens nothing in the image decides the labels: all are withdrawn and
+// the coded markers are rejected with the reason. Coded markers already
+// rejected (a marker printed where the field has a common one clashes with
+// every labelling) do not count.
+void Labeller::CheckAgainstField(const Resection& model,
+                                 std::vector<std::optional<uint16_t>>* labels,
+                                 std::vector<std::string>* why) const {
+  const auto centre = model.CameraCentre();
+  struct Prediction {
+    const FieldMarker* marker;
+    Eigen::Vector2d pixel;
+  };
+  std::vector<Prediction> predictions;
+  for (const FieldMarker& f : grid_.field().markers) {
+    if (!f.position) continue;
+    if (centre && f.normal && f.normal->dot(*centre - *f.position) <= 0.0) continue;  // its back
+    const auto p = model.Project(*f.position);
+    if (!p || p->x() < 0 || p->y() < 0 || p->x() > image_size_.width - 1 ||
+        p->y() > image_size_.height - 1) {
+      continue;
+    }
+    predictions.push_back({&f, *p});
+  }
+  int clashes = 0;
+  for (size_t i = 0; i < found_.size(); ++i) {
+    if (!(*why)[i].empty()) continue;
+    const Prediction* best = nullptr;
+    double d1 = std::numeric_limits<double>::infinity();
+    for (const Prediction& q : predictions) {
+      const double d = (q.pixel - found_[i].pixel).norm();
+      if (d < d1) d1 = d, best = &q;
+    }
+    if (best == nullptr) continue;
+    double pitch = std::numeric_limits<double>::infinity();
+    for (const Prediction& q : predictions) {
+      if (q.marker != best->marker) pitch = std::min(pitch, (q.pixel - best->pixel).norm());
+    }
+    if (!std::isfinite(pitch) || d1 > options_.match_tolerance * pitch) continue;
+    // Only next to the labels, where the resection does not extrapolate.
+    double to_label = std::numeric_limits<double>::infinity();
+    for (size_t j = 0; j < found_.size(); ++j) {
+      if ((*labels)[j]) to_label = std::min(to_label, (found_[j].pixel - found_[i].pixel).norm());
+    }
+    if (to_label > 1.6 * pitch) continue;
+    clashes += found_[i].kind != best->marker->kind;
+  }
+  if (clashes == 0) return;
+  const std::string reason =
+      "the field contradicts this image's labels: " + std::to_string(clashes) +
+      " marker(s) sit where the field has one of the other kind";
+  for (size_t i = 0; i < found_.size(); ++i) {
+    (*labels)[i].reset();
+    if (found_[i].kind == MarkerKind::kCoded && (*why)[i].empty()) (*why)[i] = reason;
   }
 }
 
@@ -565,6 +600,9 @@ ImageDetections Labeller::Run() {
       return s;
     };
     std::sort(order.begin(), order.end(), [&](size_t l, size_t r) {
+      if (grids[l].kind_clashes != grids[r].kind_clashes) {
+        return grids[l].kind_clashes < grids[r].kind_clashes;
+      }
       const int sl = support(l), sr = support(r);
       if (sl != sr) return sl > sr;
       const int el = grids[l].field_mismatches + static_cast<int>(grids[l].contradicted.size());
@@ -572,7 +610,7 @@ ImageDetections Labeller::Run() {
       if (el != er) return el < er;
       return grids[l].size() > grids[r].size();
     });
-    std::vector<size_t> accepted;
+    std::vector<size_t> accepted, seed_only;
     for (const size_t a : order) {
       int against = 0, grown_against = 0;
       for (const size_t b : accepted) {
@@ -587,7 +625,7 @@ ImageDetections Labeller::Run() {
         continue;
       }
       if (grown_against > 0) {
-        if (!labels[seed]) labels[seed] = grids[a].labels[seed];
+        seed_only.push_back(a);
         continue;
       }
       if (errors > 0 && errors * 5 > static_cast<int>(grids[a].size())) {
@@ -595,11 +633,43 @@ ImageDetections Labeller::Run() {
         continue;
       }
       accepted.push_back(a);
+    }
+    // A grid that no other coded marker's grid confirms stands on its seed's
+    // code alone; when it puts a marker where the field has one of the other
+    // kind, the code is contradicted by the geometry (a misprint, a swap, a
+    // misread) and the seed is rejected, even when it is the only one in the
+    // image. Markers that are themselves rejected coded markers (one printed
+    // where the field has a common marker clashes with every grid) do not
+    // count. A confirmed grid's clash is a step that went wrong; the
+    // resection check deals with it.
+    auto confirmed = [&](size_t a) {
+      for (size_t b = 0; b < m; ++b) {
+        if (b != a && agree[a][b] && why[static_cast<size_t>(grids[b].seed)].empty()) return true;
+      }
+      return false;
+    };
+    auto contradicted_by_field = [&](size_t a) {
+      if (confirmed(a)) return false;
+      int k = 0;
+      for (const int j : grids[a].clash_detections) k += why[static_cast<size_t>(j)].empty();
+      if (k == 0) return false;
+      why[static_cast<size_t>(grids[a].seed)] =
+          "its grid, which no other coded marker confirms, puts " + std::to_string(k) +
+          " marker(s) where the field has one of the other kind";
+      return true;
+    };
+    std::erase_if(accepted, contradicted_by_field);
+    std::erase_if(seed_only, contradicted_by_field);
+    for (const size_t a : accepted) {
       for (size_t i = 0; i < n; ++i) {
         if (grids[a].labels[i] && !labels[i]) labels[i] = grids[a].labels[i];
       }
     }
-    Resect(&labels, &why);
+    for (const size_t a : seed_only) {
+      const auto seed = static_cast<size_t>(grids[a].seed);
+      if (!labels[seed]) labels[seed] = grids[a].labels[seed];
+    }
+    if (const auto model = Resect(&labels, &why)) CheckAgainstField(*model, &labels, &why);
   }
 
   // Assemble; every label must be a code of the field of the detection's kind.

@@ -32,12 +32,15 @@
 namespace rigcal {
 namespace {
 
-// Under the sanitizers every seed decodes its first views only.
+// Under the sanitizers every seed decodes three of its views (a gross-error
+// view, a fold, one from anywhere); the figures come from the optimised
+// build's forty.
 #if defined(__SANITIZE_ADDRESS__)
-constexpr size_t kViewsPerSeed = 3;
+constexpr size_t kViewStride = 13;
 #else
-constexpr size_t kViewsPerSeed = 40;
+constexpr size_t kViewStride = 1;
 #endif
+constexpr bool kAllViews = kViewStride == 1;
 constexpr int kBands = 7;  // 0-10°, ..., 60-70°
 
 struct Band {
@@ -101,16 +104,15 @@ void Record(Outcome* o, const MarkerDetection* labelled, uint16_t code, bool rej
   }
 }
 
-void DecodeView(const sim::HardViewsScene& scene, size_t index, Tally* t, const char* dump) {
+void DecodeView(const sim::HardViewsScene& scene, size_t index, Tally* t, const std::string& dump) {
   const sim::HardView& view = scene.views[index];
   const auto image = sim::RenderHardView(scene, index);
   ASSERT_TRUE(image.ok()) << image.error();
   const auto d = DetectMarkers(*image, scene.field_file);
   ASSERT_TRUE(d.ok()) << d.error();
   ++t->images;
-  if (dump != nullptr) {
-    cv::imwrite((std::filesystem::path(dump) / ("view" + std::to_string(index) + ".png")).string(),
-                DrawDetections(*image, *d));
+  if (!dump.empty()) {
+    cv::imwrite(dump + "_view" + std::to_string(index) + ".png", DrawDetections(*image, *d));
   }
   const sim::SimField& field = scene.field;
   sim::VisibilityOptions any;  // every printed marker in the image, for lookups
@@ -237,8 +239,10 @@ Tally DecodeSeed(uint64_t seed) {
   const auto scene = sim::MakeHardViews({}, seed);
   EXPECT_TRUE(scene.ok()) << scene.error();
   if (!scene.ok()) return t;
-  const char* dump = std::getenv("RIGCAL_HARD_VIEWS_DUMP");
-  for (size_t v = 0; v < std::min(kViewsPerSeed, scene->views.size()); ++v) {
+  const char* dir = std::getenv("RIGCAL_HARD_VIEWS_DUMP");
+  const std::string dump =
+      dir ? (std::filesystem::path(dir) / ("seed" + std::to_string(seed))).string() : "";
+  for (size_t v = 0; v < scene->views.size(); v += kViewStride) {
     DecodeView(*scene, v, &t, dump);
   }
   Print("hard views, seed " + std::to_string(seed), t);
@@ -299,6 +303,17 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
     EXPECT_LE(Rms(all.bands[b].sq_coded, all.bands[b].n_coded), 0.10) << 10 * b << " deg";
   }
   EXPECT_LE(all.RmsCommon(), 0.05);
+  // Gross errors: a swapped pair is never used with the wrong code, a marker
+  // the field file lacks is never labelled.
+  EXPECT_EQ(all.swapped.wrong, 0);
+  EXPECT_LE(all.misprinted.wrong, 1);
+  EXPECT_EQ(all.unlisted_labelled, 0);
+  // Labelling: today's figures held (the issue asks for >= 99 % and 0 wrong
+  // labels; not reached yet: see the printed per-view misses).
+  if (kAllViews) {
+    EXPECT_GE(all.recall(), 0.76);
+    EXPECT_LE(all.wrong, 13);
+  }
 }
 
 }  // namespace
