@@ -8,9 +8,11 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(libjpeg-turbo REQUIRED)   # libjpeg-turbo::turbojpeg
-find_package(ZLIB REQUIRED)            # PNG chunk CRCs (image/)
+find_package(ZLIB REQUIRED)            # crc32 for crafted PNGs in tests
 find_package(OpenSSL REQUIRED)         # base64 (util/)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # the field web page
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)  # rigcald's INI config (tools/daemon)
+find_package(PNG REQUIRED)             # PNG::PNG, with its error callbacks and user limits (image/)
 
 if(RIGCAL_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -21,29 +21,34 @@ void JpegDecoder::ResetHandle() {
 }
 
 Status JpegDecoder::DecodeGrey(std::span<const uint8_t> data, std::vector<uint8_t>* pixels,
-                               uint32_t* width, uint32_t* height) {
-  return DecodeGrey(data, [&](uint32_t w, uint32_t h) {
-    pixels->resize(size_t(w) * size_t(h));
-    *width = w;
-    *height = h;
-    return pixels->data();
-  });
+                               uint32_t* width, uint32_t* height, uint64_t max_pixels) {
+  return DecodeGrey(
+      data,
+      [&](uint32_t w, uint32_t h) {
+        pixels->resize(size_t(w) * size_t(h));
+        *width = w;
+        *height = h;
+        return pixels->data();
+      },
+      max_pixels);
 }
 
 Status JpegDecoder::DecodeGrey(
     std::span<const uint8_t> data,
-    const std::function<uint8_t*(uint32_t width, uint32_t height)>& allocate) {
+    const std::function<uint8_t*(uint32_t width, uint32_t height)>& allocate, uint64_t max_pixels) {
   if (!handle_) return MakeError("libturbojpeg: cannot create a decompressor");
   if (data.size() < 4 || data[0] != 0xff || data[1] != 0xd8) {
     return MakeError("JPEG of " + std::to_string(data.size()) +
                      " bytes does not start with an SOI marker");
   }
-  // Zero padding after EOI is harmless; anything else after the last marker
-  // means the data was cut short. (In entropy-coded data 0xFF is always
-  // stuffed, so FF D9 at the end can only be the EOI.)
+  // The image ends at the last EOI; bytes after it (zero padding, or data
+  // some tool appended) are left out. No EOI at all means the data was cut
+  // short. (In entropy-coded data 0xFF is always stuffed, so FF D9 there can
+  // only be an EOI; one inside a marker segment, an Exif thumbnail's, say,
+  // leaves the main image's data short, which libjpeg reports below.)
   size_t end = data.size();
-  while (end > 2 && data[end - 1] == 0) --end;
-  if (data[end - 2] != 0xff || data[end - 1] != 0xd9) {
+  while (end > 2 && !(data[end - 2] == 0xff && data[end - 1] == 0xd9)) --end;
+  if (end <= 2) {
     return MakeError("JPEG of " + std::to_string(data.size()) +
                      " bytes does not end with an EOI marker (truncated)");
   }
@@ -54,6 +59,11 @@ Status JpegDecoder::DecodeGrey(
     Status error = MakeError(std::string("JPEG header: ") + tjGetErrorStr2(tj));
     ResetHandle();
     return error;
+  }
+  if (uint64_t(w) * uint64_t(h) > max_pixels) {
+    return MakeError("header declares " + std::to_string(w) + "x" + std::to_string(h) +
+                     " pixels, more than the limit of " + std::to_string(max_pixels) +
+                     " (--max-image-pixels)");
   }
   uint8_t* const pixels = allocate(uint32_t(w), uint32_t(h));
   // Grey output: chroma is entropy-decoded, as the bitstream demands, but

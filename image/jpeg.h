@@ -24,16 +24,22 @@ class JpegDecoder {
 
   // Decodes a whole JPEG to grey, row-major with stride = width, into
   // *pixels (its storage is reused); *width, *height get the image size.
-  // Rejected: data that does not start with SOI, does not end with EOI
-  // (trailing zero padding aside, which some webcams add), a header
-  // libjpeg cannot read, or any libjpeg warning while decoding (corrupt or
-  // truncated entropy data). Colour JPEGs are decoded to their luma.
+  // Rejected: data that does not start with SOI or has no EOI (truncated),
+  // a header libjpeg cannot read, a header declaring more than `max_pixels`
+  // (checked before anything is allocated), or any libjpeg warning while
+  // decoding (corrupt or truncated entropy data). Bytes after the EOI
+  // (zero padding some webcams add, or anything else appended) are not part
+  // of the image and are ignored. Colour JPEGs are decoded to their luma.
   Status DecodeGrey(std::span<const uint8_t> data, std::vector<uint8_t>* pixels, uint32_t* width,
-                    uint32_t* height);
+                    uint32_t* height, uint64_t max_pixels = kMaxJpegPixels);
   // The same, into the width * height bytes that `allocate(width, height)`
   // returns once the header is read (e.g. a cv::Mat's, with no copy after).
   Status DecodeGrey(std::span<const uint8_t> data,
-                    const std::function<uint8_t*(uint32_t width, uint32_t height)>& allocate);
+                    const std::function<uint8_t*(uint32_t width, uint32_t height)>& allocate,
+                    uint64_t max_pixels = kMaxJpegPixels);
+
+  // The default pixel limit (image/image_file.h's kDefaultMaxImagePixels).
+  static constexpr uint64_t kMaxJpegPixels = 100'000'000;
 
  private:
   void ResetHandle();

@@ -17,6 +17,8 @@ packages=(
   libyaml-cpp-dev python3-mrcal python3-numpy dpkg-dev
   libcpp-httplib-dev libssl-dev
   chromium
+  clang libclang-rt-14-dev
+  libinih-dev libpng-dev libgoogle-glog-dev
 )
 
 missing=()

@@ -1,14 +1,16 @@
 #include "util/atomic_file.h"
 #include "util/atomic_directory.h"
 
+#include "util/checked_file.h"
+
 #include <fcntl.h>
 #include <stdio.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <random>
 #include <sstream>
 
@@ -42,7 +44,11 @@ Status WriteFileAtomically(const std::filesystem::path& path, std::span<const st
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
   const std::filesystem::path tmp = TemporaryBeside(dir / path.filename());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) return MakeError(tmp.string() + ": cannot create: " + ErrnoText(errno));
+  if (fd < 0) {
+    const int err = errno;
+    return MakeError(
+        path.string() + ": cannot create a file in " + dir.string() + ": " + ErrnoText(err), err);
+  }
 
   auto fail = [&](const std::string& what, int err) -> Status {
     ::close(fd);
@@ -186,6 +192,44 @@ Status ReplaceDirectoryAtomically(const std::filesystem::path& parent, const std
   return OkStatus();
 }
 
+Status CheckWritable(const std::filesystem::path& path) {
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0) {
+    const int err = errno;
+    return MakeError(path.string() + ": folder " + dir.string() + " " +
+                         (err == ENOENT ? std::string("does not exist") : ErrnoText(err)),
+                     err);
+  }
+  if (!S_ISDIR(st.st_mode)) {
+    return MakeError(path.string() + ": " + dir.string() + " is not a folder", ENOTDIR);
+  }
+  const std::filesystem::path probe = TemporaryBeside(dir / path.filename());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    const int err = errno;
+    return MakeError(
+        path.string() + ": cannot write into folder " + dir.string() + ": " + ErrnoText(err), err);
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
+  return OkStatus();
+}
+
+int RemoveStaleTemporariesOf(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  const fs::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  const std::string prefix = "." + path.filename().string() + ".tmp.";
+  std::error_code ec;
+  int removed = 0;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (entry.path().filename().string().rfind(prefix, 0) != 0) continue;
+    std::error_code rm;
+    if (entry.is_regular_file(rm) && fs::remove(entry.path(), rm)) ++removed;
+  }
+  return removed;
+}
+
 bool IsAtomicTemporaryName(const std::string& name) {
   return !name.empty() && name[0] == '.' && name.find(".tmp.") != std::string::npos;
 }
@@ -205,12 +249,54 @@ int RemoveStaleTemporaries(const std::filesystem::path& dir) {
 }
 
 Expected<std::string> ReadFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return MakeError(path.string() + ": cannot open: " + ErrnoText(errno));
-  std::ostringstream content;
-  content << in.rdbuf();
-  if (in.bad()) return MakeError(path.string() + ": read failed");
-  return content.str();
+  return ReadFile(path, kMaxReadFileBytes);
+}
+
+Expected<std::string> ReadFile(const std::filesystem::path& path, uint64_t max_bytes) {
+  // O_NONBLOCK: opening a FIFO with no writer would otherwise wait forever.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
+  if (fd < 0) {
+    const int err = errno;
+    return MakeError(path.string() + ": cannot open: " + ErrnoText(err), err);
+  }
+  auto fail = [&](const std::string& what, int err = 0) -> Expected<std::string> {
+    ::close(fd);
+    return MakeError(path.string() + ": " + what, err);
+  };
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) return fail("cannot stat: " + ErrnoText(errno), errno);
+  if (S_ISDIR(st.st_mode)) return fail("is a directory, not a file");
+  if (!S_ISREG(st.st_mode)) return fail("not a regular file (a device, FIFO or socket)");
+  const auto size = static_cast<uint64_t>(st.st_size);
+  auto too_big = [&](uint64_t bytes) {
+    return fail("file of " + std::to_string(bytes) + " bytes is larger than the limit of " +
+                std::to_string(max_bytes) + " bytes");
+  };
+  if (size > max_bytes) return too_big(size);
+  std::string content(static_cast<size_t>(size), '\0');
+  size_t done = 0;
+  while (true) {
+    if (done == content.size()) {
+      // The file may have grown since fstat: read on, within the limit.
+      if (content.size() >= max_bytes) {
+        char probe;
+        const ssize_t n = ::read(fd, &probe, 1);
+        if (n > 0) return too_big(content.size() + 1);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) return fail("read failed: " + ErrnoText(errno), errno);
+        break;
+      }
+      content.resize(std::min<uint64_t>(max_bytes, content.size() + 65536));
+    }
+    const ssize_t n = ::read(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return fail("read failed: " + ErrnoText(errno), errno);
+    if (n == 0) break;
+    done += static_cast<size_t>(n);
+  }
+  ::close(fd);
+  content.resize(done);
+  return content;
 }
 
 }  // namespace rigcal

@@ -44,7 +44,8 @@ bool IsAtomicTemporaryName(const std::string& name);
 // Flushes `path` (a file or a directory) to stable storage.
 Status FsyncPath(const std::filesystem::path& path);
 
-// Reads a whole file; the error names the path and the errno text.
+// Reads a whole regular file, of at most kMaxReadFileBytes
+// (util/checked_file.h); the error names the path and what is wrong.
 Expected<std::string> ReadFile(const std::filesystem::path& path);
 
 }  // namespace rigcal

@@ -1,5 +1,5 @@
 # The epoch directory of formats.md: sessions of epochs of camera images.
 rigcal_library(rigcal_epoch
   SOURCES epoch.cpp
-  PUBLIC_LINKS rigcal_util opencv_core
-  PRIVATE_LINKS rigcal_image nlohmann_json::nlohmann_json fmt::fmt)
+  PUBLIC_LINKS rigcal_util rigcal_image opencv_core
+  PRIVATE_LINKS nlohmann_json::nlohmann_json fmt::fmt)

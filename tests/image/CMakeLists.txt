@@ -1,3 +1,3 @@
 rigcal_test(image_test
   SOURCES image_file_test.cpp
-  LINKS rigcal_image opencv_imgcodecs)
+  LINKS rigcal_image opencv_imgcodecs ZLIB::ZLIB)

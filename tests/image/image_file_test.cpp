@@ -5,11 +5,16 @@
 #include "image/image_file.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <zlib.h>
+
+#include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "image/jpeg.h"
+#include "tests/testing/test_directory.h"
 
 namespace rigcal {
 namespace {
@@ -81,10 +86,15 @@ TEST(DecodeGreyImage, PngCutShortOrCorruptIsRejected) {
             std::string::npos)
       << Error(cut);
   const std::vector<uint8_t> no_end(png.begin(), png.end() - 12);  // whole chunks, no IEND
-  EXPECT_NE(Error(no_end).find("no IEND chunk"), std::string::npos) << Error(no_end);
+  EXPECT_NE(Error(no_end).find("PNG cut short"), std::string::npos) << Error(no_end);
   std::vector<uint8_t> flipped = png;
   flipped[flipped.size() / 2] ^= 0x40;
-  EXPECT_NE(Error(flipped).find("is corrupt (CRC mismatch)"), std::string::npos) << Error(flipped);
+  // Inside the compressed data zlib's check fires before the chunk's CRC.
+  EXPECT_NE(Error(flipped).find("PNG: IDAT: incorrect data check"), std::string::npos)
+      << Error(flipped);
+  std::vector<uint8_t> bad_crc = png;
+  bad_crc[bad_crc.size() - 13] ^= 0x01;  // the last byte of IDAT's CRC
+  EXPECT_NE(Error(bad_crc).find("PNG: IDAT: CRC error"), std::string::npos) << Error(bad_crc);
 }
 
 TEST(DecodeGreyImage, PgmCutShortIsRejected) {
@@ -105,6 +115,122 @@ TEST(DecodeGreyImage, OtherBytesAreNotAnImage) {
   EXPECT_EQ(Error({'h', 'e', 'l', 'l', 'o'}),
             "s1/e0003/cam2.x: cannot decode the image: not a JPEG, PNG or PGM file");
   EXPECT_EQ(Error({}), "s1/e0003/cam2.x: cannot decode the image: not a JPEG, PNG or PGM file");
+}
+
+// A PNG whose IHDR declares width x height (CRC recomputed), with the
+// small image's data after it.
+std::vector<uint8_t> PngDeclaring(uint32_t width, uint32_t height) {
+  std::vector<uint8_t> png = Encode(Pattern(), ".png");
+  // Signature (8), IHDR length (4), "IHDR" (4), then width and height.
+  for (int k = 0; k < 4; ++k) {
+    png[16 + k] = static_cast<uint8_t>(width >> (24 - 8 * k));
+    png[20 + k] = static_cast<uint8_t>(height >> (24 - 8 * k));
+  }
+  const uint32_t crc = static_cast<uint32_t>(crc32(crc32(0L, Z_NULL, 0), png.data() + 12, 17));
+  for (int k = 0; k < 4; ++k) png[29 + k] = static_cast<uint8_t>(crc >> (24 - 8 * k));
+  return png;
+}
+
+// A baseline JPEG whose SOF0 declares width x height.
+std::vector<uint8_t> JpegDeclaring(uint16_t width, uint16_t height) {
+  const cv::Mat pattern = Pattern();
+  std::vector<uint8_t> jpeg = EncodeGreyJpeg({pattern.data, pattern.total()}, 64, 48, 90).value();
+  for (size_t i = 2; i + 9 < jpeg.size(); ++i) {
+    if (jpeg[i] == 0xff && jpeg[i + 1] == 0xc0) {
+      jpeg[i + 5] = static_cast<uint8_t>(height >> 8);
+      jpeg[i + 6] = static_cast<uint8_t>(height);
+      jpeg[i + 7] = static_cast<uint8_t>(width >> 8);
+      jpeg[i + 8] = static_cast<uint8_t>(width);
+      return jpeg;
+    }
+  }
+  ADD_FAILURE() << "no SOF0 marker";
+  return jpeg;
+}
+
+TEST(DecodeGreyImage, HeadersDeclaringTooManyPixelsAreRefusedBeforeDecoding) {
+  const std::string limit = "more than the limit of 100000000 (--max-image-pixels)";
+  EXPECT_EQ(
+      Error(PngDeclaring(40000, 30000)),
+      "s1/e0003/cam2.x: cannot decode the image: header declares 40000x30000 pixels, " + limit);
+  EXPECT_EQ(
+      Error(JpegDeclaring(60000, 50000)),
+      "s1/e0003/cam2.x: cannot decode the image: header declares 60000x50000 pixels, " + limit);
+  const std::string pgm = "P5\n40000 30000\n255\n0123456789";
+  EXPECT_EQ(
+      Error({pgm.begin(), pgm.end()}),
+      "s1/e0003/cam2.x: cannot decode the image: header declares 40000x30000 pixels, " + limit);
+
+  // The JPEG decoder allocates nothing for such a header.
+  JpegDecoder decoder;
+  bool allocated = false;
+  const Status s = decoder.DecodeGrey(JpegDeclaring(60000, 50000), [&](uint32_t, uint32_t) {
+    allocated = true;
+    return static_cast<uint8_t*>(nullptr);
+  });
+  EXPECT_FALSE(s.ok());
+  EXPECT_FALSE(allocated);
+
+  // A lower limit refuses a real image; a higher one lets a big header
+  // through to the decoder, which finds too little data.
+  const auto small = DecodeGreyImage(Encode(Pattern(), ".png"), "cam0.png", ImageLimits{1000});
+  ASSERT_FALSE(small.ok());
+  EXPECT_NE(small.error().find("header declares 64x48 pixels, more than the limit of 1000"),
+            std::string::npos)
+      << small.error();
+  const auto raised =
+      DecodeGreyImage(PngDeclaring(12000, 10000), "cam0.png", ImageLimits{200'000'000});
+  ASSERT_FALSE(raised.ok());
+  EXPECT_EQ(raised.error().find("limit"), std::string::npos) << raised.error();
+}
+
+TEST(DecodeGreyImage, DataAfterTheEoiIsNotTruncation) {
+  const cv::Mat pattern = Pattern();
+  auto jpeg = EncodeGreyJpeg({pattern.data, pattern.total()}, 64, 48, 95).value();
+  const std::string appended = "trailing bytes some tool appended";
+  jpeg.insert(jpeg.end(), appended.begin(), appended.end());
+  const auto r = DecodeGreyImage(jpeg, "cam0.jpg");
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->cols, 64);
+}
+
+TEST(DecodeGreyImage, PlainPgmDecodes) {
+  const std::string pgm = "P2\n# comment\n3 2\n15\n0 15 5\n10 15 0\n";
+  const auto r =
+      DecodeGreyImage({reinterpret_cast<const uint8_t*>(pgm.data()), pgm.size()}, "cam0.pgm");
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->at<uint8_t>(0, 1), 255);
+  EXPECT_EQ(r->at<uint8_t>(0, 2), 85);
+  EXPECT_EQ(r->at<uint8_t>(1, 0), 170);
+  const std::string cut = "P2\n3 2\n255\n0 1 2 3\n";
+  EXPECT_EQ(Error({cut.begin(), cut.end()}),
+            "s1/e0003/cam2.x: cannot decode the image: PGM cut short: 4 of 6 samples for 3x2");
+}
+
+TEST(ReadGreyImage, OnlyRegularFilesOfBoundedSizeAreRead) {
+  const testing::TestDirectory dir("image");
+  const std::filesystem::path fifo = dir.path() / "cam0.png";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  // Opened with nobody writing, a FIFO would block forever.
+  const auto from_fifo = ReadGreyImage(fifo);
+  ASSERT_FALSE(from_fifo.ok());
+  EXPECT_EQ(from_fifo.error(), fifo.string() + ": not a regular file (a device, FIFO or socket)");
+  const auto from_device = ReadGreyImage("/dev/zero");
+  ASSERT_FALSE(from_device.ok());
+  EXPECT_EQ(from_device.error(), "/dev/zero: not a regular file (a device, FIFO or socket)");
+  const auto from_dir = ReadGreyImage(dir.path());
+  ASSERT_FALSE(from_dir.ok());
+  EXPECT_EQ(from_dir.error(), dir.path().string() + ": is a directory, not a file");
+
+  // The size cap follows the pixel limit: 4 bytes a pixel and 1 MiB.
+  const std::filesystem::path big = dir.path() / "cam1.pgm";
+  { std::ofstream(big) << "P5\n10 10\n255\n"; }
+  std::filesystem::resize_file(big, (1u << 20) + 4 * 1000 + 1);
+  const auto too_big = ReadGreyImage(big, ImageLimits{1000});
+  ASSERT_FALSE(too_big.ok());
+  EXPECT_EQ(too_big.error(), big.string() + ": file of 1052577 bytes is larger than the limit of " +
+                                 "1052576 bytes");
+  EXPECT_TRUE(ReadGreyImage(big).ok());
 }
 
 TEST(ReadGreyImage, AMissingFileNamesThePath) {

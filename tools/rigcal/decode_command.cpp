@@ -18,7 +18,12 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
       "decode");
   std::string field_path, overlay_dir, mode = "grid";
   std::vector<std::string> images;
+  uint64_t max_image_pixels = kDefaultMaxImagePixels;
   app.add_option("--field", field_path, "field.csv")->required();
+  app.add_option("--max-image-pixels", max_image_pixels,
+                 "refuse images whose header declares more pixels (checked before decoding)")
+      ->default_val(kDefaultMaxImagePixels)
+      ->check(CLI::PositiveNumber);
   app.add_option("--overlay", overlay_dir,
                  "write a copy of each image with outlines, centres and codes drawn into DIR");
   app.add_option("--label-mode", mode,
@@ -45,7 +50,7 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
   }
   Detections all;
   for (const std::string& path : images) {
-    const Expected<cv::Mat> read = ReadGreyImage(path);
+    const Expected<cv::Mat> read = ReadGreyImage(path, ImageLimits{max_image_pixels});
     if (!read.ok()) {
       io.err << read.error() << '\n';
       return kExitFailed;
