@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <system_error>
 
-#include "image/image_file.h"
 #include "util/atomic_file.h"
+#include "util/escape.h"
 
 namespace rigcal {
 namespace {
@@ -18,17 +18,22 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 Error KeyError(const fs::path& file, const std::string& key, const std::string& what) {
-  return MakeError(fmt::format("{}: key '{}': {}", file.string(), key, what));
+  return MakeError(EscapeControlBytes(fmt::format("{}: key '{}': {}", file.string(), key, what)));
 }
 
-// Fills the metadata of `epoch` from epoch.json; every image it lists must
-// be in the directory (otherwise the epoch is half-written).
-Status ApplyMetadata(const fs::path& file, const std::string& text, Epoch* epoch) {
+}  // namespace
+
+Status ApplyEpochMetadata(const fs::path& file, const std::string& text, Epoch* epoch) {
   json doc;
   try {
     doc = json::parse(text);
   } catch (const json::parse_error& e) {
     return MakeError(fmt::format("{}: not valid JSON (byte {})", file.string(), e.byte));
+  } catch (const json::exception& e) {
+    // A number beyond double's range (1e400) is an out_of_range, not a
+    // parse_error: the epoch is as unreadable, not a reason to abort.
+    return MakeError(fmt::format("{}: not valid JSON: {}", file.string(),
+                                 e.id == 406 ? "a number is out of range" : e.what()));
   }
   if (!doc.is_object()) return MakeError(file.string() + ": not a JSON object");
   if (!doc.contains("format")) return KeyError(file, "format", "missing");
@@ -93,8 +98,6 @@ Status ApplyMetadata(const fs::path& file, const std::string& text, Epoch* epoch
   return OkStatus();
 }
 
-}  // namespace
-
 const EpochImage* Epoch::FindCamera(int index) const {
   for (const EpochImage& image : images) {
     if (image.index == index) return &image;
@@ -148,7 +151,8 @@ Expected<Epoch> ReadEpoch(const fs::path& dir) {
     const fs::path file = dir / kEpochMetadataFile;
     const Expected<std::string> text = ReadFile(file);
     if (!text.ok()) return MakeError(text.error());
-    if (const Status s = ApplyMetadata(file, *text, &epoch); !s.ok()) return MakeError(s.error());
+    if (const Status s = ApplyEpochMetadata(file, *text, &epoch); !s.ok())
+      return MakeError(s.error());
   }
   return epoch;
 }
@@ -185,8 +189,8 @@ Expected<Session> ReadSession(const fs::path& dir, std::vector<std::string>* ski
   return session;
 }
 
-Expected<cv::Mat> LoadEpochImage(const EpochImage& image) {
-  const Expected<cv::Mat> read = ReadGreyImage(image.path);
+Expected<cv::Mat> LoadEpochImage(const EpochImage& image, const ImageLimits& limits) {
+  const Expected<cv::Mat> read = ReadGreyImage(image.path, limits);
   if (!read.ok()) return MakeError(read.error());
   const cv::Mat& decoded = *read;
   if ((image.width && *image.width != decoded.cols) ||

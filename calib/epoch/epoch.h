@@ -18,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "image/image_file.h"
 #include "util/expected.h"
 
 namespace rigcal {
@@ -51,6 +52,11 @@ struct Session {
 // The camera index of a file name "cam<N>.jpg|png|pgm", or nullopt.
 std::optional<int> CameraIndexFromFileName(std::string_view name);
 
+// Fills the metadata of `epoch` (its images listed) from the text of its
+// epoch.json, `file` (named in errors). Every image the text lists must be in
+// epoch->images, otherwise the epoch is half-written.
+Status ApplyEpochMetadata(const std::filesystem::path& file, const std::string& text, Epoch* epoch);
+
 // Reads one epoch directory (the images are listed, not decoded).
 Expected<Epoch> ReadEpoch(const std::filesystem::path& dir);
 // Reads a session: every subdirectory whose name does not start with '.'
@@ -65,8 +71,9 @@ Expected<Session> ReadSession(const std::filesystem::path& dir,
                               std::vector<std::string>* skipped = nullptr);
 
 // Decodes an epoch image as 8-bit grey (strictly, image/image_file.h: a cut
-// short or damaged file is an error), checking its size against epoch.json.
-Expected<cv::Mat> LoadEpochImage(const EpochImage& image);
+// short or damaged file, or one beyond `limits`, is an error), checking its
+// size against epoch.json.
+Expected<cv::Mat> LoadEpochImage(const EpochImage& image, const ImageLimits& limits = {});
 
 // One image to write: encoded bytes and the file extension they are in.
 struct EpochImageData {

@@ -8,6 +8,7 @@
 #include <map>
 
 #include "util/atomic_file.h"
+#include "util/escape.h"
 
 namespace rigcal {
 namespace {
@@ -16,6 +17,10 @@ namespace {
 // are written with a few decimals, so "unit" and "perpendicular" are checked
 // to 1e-3.
 constexpr double kUnitTolerance = 1e-3;
+
+// A survey's a-priori standard deviation: from a nanometre to a metre.
+constexpr double kMinSigmaMm = 1e-6;
+constexpr double kMaxSigmaMm = 1e3;
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
@@ -122,7 +127,7 @@ class FieldParser {
 
  private:
   Error Fail(int line, const std::string& what) const {
-    return MakeError(fmt::format("{}:{}: {}", source_, line, what));
+    return MakeError(EscapeControlBytes(fmt::format("{}:{}: {}", source_, line, what)));
   }
 
   Status ParseComment(std::string_view line, int line_number) {
@@ -253,6 +258,13 @@ class FieldParser {
       if (!value || *value <= 0) {
         return Fail(line_number, fmt::format("marker {}: sigma_mm '{}' is not a positive number",
                                              code_name, sigma));
+      }
+      // The weight is 1/σ²: a σ of 1e-300 (or a denormal) overflows it to
+      // infinity, and one of kilometres is no survey.
+      if (*value < kMinSigmaMm || *value > kMaxSigmaMm) {
+        return Fail(line_number,
+                    fmt::format("marker {}: sigma_mm {} is outside the plausible {:g}-{:g} mm",
+                                code_name, sigma, kMinSigmaMm, kMaxSigmaMm));
       }
       marker.sigma_mm = *value;
     }

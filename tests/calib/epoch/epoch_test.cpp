@@ -169,6 +169,22 @@ TEST_F(EpochTest, ASessionCanSkipADamagedEpochWithItsMessage) {
   EXPECT_NE(skipped[0].find("not valid JSON"), std::string::npos) << skipped[0];
 }
 
+TEST_F(EpochTest, ANumberOutOfRangeSkipsThatEpochOnly) {
+  ASSERT_TRUE(WriteEpoch(dir_, "e1", {Png(0, 8, 8, 1)}).ok());
+  ASSERT_TRUE(WriteEpoch(dir_, "e2", {Png(0, 8, 8, 2)}).ok());
+  Write(dir_ / "e2" / "epoch.json",
+        R"({"format": "rigcal.epoch/1", "cameras": [{"index": 0, "image": "cam0.png",)"
+        R"( "timestamp_ns": 1e400}]})");
+  std::vector<std::string> skipped;
+  const auto session = ReadSession(dir_, &skipped);
+  ASSERT_TRUE(session.ok()) << session.error();
+  ASSERT_EQ(session->epochs.size(), 1u);
+  EXPECT_EQ(session->epochs[0].id, "e1");
+  ASSERT_EQ(skipped.size(), 1u);
+  EXPECT_EQ(skipped[0],
+            (dir_ / "e2" / "epoch.json").string() + ": not valid JSON: a number is out of range");
+}
+
 TEST_F(EpochTest, TwoImagesForOneCameraAreRejected) {
   const cv::Mat image(4, 4, CV_8U, cv::Scalar(0));
   fs::create_directories(dir_ / "e0");
