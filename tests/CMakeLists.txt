@@ -9,3 +9,4 @@ add_subdirectory(systemd)
 # One style for the whole tree (.clang-format).
 add_test(NAME clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(clang_format PROPERTIES TIMEOUT 120)
+add_subdirectory(package)

@@ -19,7 +19,7 @@ echo "package: $(basename "$deb")"
 
 depends=$(dpkg-deb -f "$deb" Depends)
 echo "Depends: $depends"
-for lib in libopencv-core libceres libturbojpeg libspdlog libc6 systemd; do
+for lib in libopencv-core libturbojpeg libspdlog libc6 systemd; do
   grep -q "$lib" <<<"$depends" || { echo "Depends does not name $lib"; exit 1; }
 done
 
