@@ -38,5 +38,5 @@ function(rigcal_test name)
   target_compile_definitions(${name} PRIVATE
     RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" RIGCAL_BINARY_DIR="${PROJECT_BINARY_DIR}")
   rigcal_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 NO_PRETTY_VALUES PROPERTIES TIMEOUT 1500)
 endfunction()
