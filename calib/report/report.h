@@ -37,8 +37,8 @@ struct ReportOptions {
   double uncertainty_distance_mm = 2000.0;  // where the projection uncertainty is stated
   int coverage_cols = 16, coverage_rows = 9;
   int worst_observations = 20;
-  std::string title;   // default: "rigcal calibration report"
-  std::string source;  // shown on the page: where the result came from
+  std::string title;          // default: "rigcal calibration report"
+  std::string source;         // shown on the page: where the result came from
   std::string stale_sidecar;  // set by WriteReport: a sidecar of another result
 };
 

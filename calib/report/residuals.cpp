@@ -141,8 +141,8 @@ json ResidualsToJson(const ResidualsData& r) {
               {"result",
                {{"observations", r.result_observations},
                 {"unknowns", r.result_unknowns},
-                {"sigma0_px", std::isfinite(r.result_sigma0_px) ? json(r.result_sigma0_px)
-                                                                : json(nullptr)}}}};
+                {"sigma0_px",
+                 std::isfinite(r.result_sigma0_px) ? json(r.result_sigma0_px) : json(nullptr)}}}};
   json epochs = json::array();
   for (const ResidualEpoch& e : r.epochs) {
     json j = {{"id", e.id}, {"batch", e.batch}};
