@@ -57,6 +57,18 @@ extern "C" void PngRead(png_structp png, png_bytep out, size_t length) {
   in->at += length;
 }
 
+// Out of line, so that no std::string lives in PngDecode's setjmp frame
+// (with it inlined, gcc at -O1 warns that a longjmp may clobber it).
+[[gnu::noinline]] bool RefuseHeader(uint64_t width, uint64_t height, int depth,
+                                    const ImageLimits& limits, std::string* refusal) {
+  if (width * height > limits.max_pixels) {
+    *refusal = TooManyPixels(width, height, limits);
+  } else if (depth > 8) {
+    *refusal = std::to_string(depth) + "-bit samples; only 8-bit images are supported";
+  }
+  return !refusal->empty();
+}
+
 // The setjmp frame holds nothing with a destructor: a longjmp out of libpng
 // skips no C++ cleanup. `grey` and `rows` are created by the caller.
 bool PngDecode(PngInput* in, const ImageLimits& limits, cv::Mat* grey, std::vector<png_bytep>* rows,
@@ -87,12 +99,7 @@ bool PngDecode(PngInput* in, const ImageLimits& limits, cv::Mat* grey, std::vect
   const png_uint_32 height = png_get_image_height(png, info);
   const int depth = png_get_bit_depth(png, info);
   const int colour = png_get_color_type(png, info);
-  if (uint64_t(width) * height > limits.max_pixels) {
-    *refusal = TooManyPixels(width, height, limits);
-  } else if (depth > 8) {
-    *refusal = std::to_string(depth) + "-bit samples; only 8-bit images are supported";
-  }
-  if (!refusal->empty()) {
+  if (RefuseHeader(width, height, depth, limits, refusal)) {
     png_destroy_read_struct(&png, &info, nullptr);
     return false;
   }

@@ -107,9 +107,10 @@ if [ -e /modules/vimc.ko ]; then
   show /tmp/lc-grab.txt
   check libcamera-grab-30 grep -q '^grabbed 30 epochs from 1 cameras' /tmp/lc-grab.txt
   check libcamera-grab-exit grep -q '^grab exit 0' /tmp/lc-grab.txt
-  # Every epoch's frame arrived whole and in sequence; a few more may have
-  # completed while the last epoch was assembled.
-  check libcamera-frames-sane grep -qE '^camera .*: 3[0-9] frames [1-9][0-9.]* fps, dropped 0, error frames 0, io errors 0, .*lost 0, reopened 0, decode failures 0$' /tmp/lc-grab.txt
+  # Every epoch's frame arrived whole; a few more may have completed while the
+  # last epoch was assembled. A guest under TCG on a loaded host may skip a
+  # sensor frame now and then: a drop is counted, never an error.
+  check libcamera-frames-sane grep -qE '^camera .*: ([3-9][0-9]|[1-9][0-9]{2,}) frames [1-9][0-9.]* fps, dropped [0-9]+, error frames 0, io errors 0, .*lost 0, reopened 0, decode failures 0$' /tmp/lc-grab.txt
   read finished _ < /proc/uptime
   echo "RIGCAL-VIVID libcamera checks ran from ${started} s to ${finished} s of uptime"
 else

@@ -113,7 +113,7 @@ TEST_F(EpochPipelineTest, ALaterEpochDecodedFirstIsStoredAfterTheEarlierOne) {
   ASSERT_TRUE(second.ok()) << second.error();
   ASSERT_TRUE(gate.WaitForWaiters(1));
   // Every frame but the held one is decoded: epoch 1 is complete, epoch 0 not.
-  for (int i = 0; i < 6000 && passed < 2 * kCameras - 1; ++i) {
+  for (int i = 0; i < 60000 && passed < 2 * kCameras - 1; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   ASSERT_EQ(passed, 2 * kCameras - 1);

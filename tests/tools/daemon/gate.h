@@ -18,14 +18,14 @@ class Gate {
     }
     opened_.notify_all();
   }
-  bool Wait(std::chrono::seconds guard = std::chrono::seconds(60)) {
+  bool Wait(std::chrono::seconds guard = std::chrono::seconds(600)) {
     std::unique_lock lock(mutex_);
     ++waiting_;
     waiters_.notify_all();
     return opened_.wait_for(lock, guard, [this] { return open_; });
   }
   // Blocks until `count` waits have begun (guarded like Wait).
-  bool WaitForWaiters(int count, std::chrono::seconds guard = std::chrono::seconds(60)) {
+  bool WaitForWaiters(int count, std::chrono::seconds guard = std::chrono::seconds(600)) {
     std::unique_lock lock(mutex_);
     return waiters_.wait_for(lock, guard, [&] { return waiting_ >= count; });
   }

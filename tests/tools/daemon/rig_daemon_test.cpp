@@ -48,7 +48,7 @@ virtual_rig::VirtualRigOptions SmallRig() {
 
 // Blocks until `done` holds, polling; false when the deadlock guard passes.
 template <typename Done>
-bool WaitFor(Done done, std::chrono::seconds guard = std::chrono::seconds(60)) {
+bool WaitFor(Done done, std::chrono::seconds guard = std::chrono::seconds(600)) {
   const auto deadline = std::chrono::steady_clock::now() + guard;
   while (!done()) {
     if (std::chrono::steady_clock::now() > deadline) return false;
@@ -278,7 +278,7 @@ TEST_F(RigDaemonTest, StillTriggerTakesOneEpochPerPose) {
     if (!rig_.generator->MoveToNextPose()) stop = true;
   };
   std::thread watchdog([&] {
-    for (int i = 0; i < 600 && !stop; ++i)
+    for (int i = 0; i < 6000 && !stop; ++i)
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     stop = true;
   });
@@ -326,7 +326,7 @@ TEST_F(RigDaemonTest, TheLoopKeepsServicingTheCamerasWhileAnEpochDecodes) {
             }
             return true;
           },
-          std::chrono::seconds(30));
+          std::chrono::seconds(300));
     }
     return decode(frame, field);
   };

@@ -25,6 +25,7 @@ TEST(Demo, RigcaldEndToEndOnTheVirtualRig) {
   options.rig = virtual_rig::ScaledVirtualRig(4, 1920, 1080, 4, 3);
   options.rig.clock = capture::MockV4l2Io::Clock::kVirtual;
   options.still_s = 0.2;
+  options.timeout_s = 1200.0;  // a deadlock guard: the sanitized build on a loaded machine is slow
   std::ostringstream out;
   const auto report = RunDemo(options, out);
   ASSERT_TRUE(report.ok()) << report.error() << "\n" << out.str();

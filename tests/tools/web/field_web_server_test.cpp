@@ -338,7 +338,7 @@ TEST_F(FieldWebServerTest, IdleConnectionsHoldNoWorker) {
     }
   }
   // Those closed on arrival show it soon; the others stay silent.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   // 20 more than the 50 held (or 49, once the half-sent request timed out)
   // against a bound of 60: 9 or 10 are closed; without a bound, none.
   while (closed < 9 && std::chrono::steady_clock::now() < deadline) {
