@@ -10,7 +10,11 @@ if(RIGCAL_WERROR)
 endif()
 if(RIGCAL_SANITIZE)
   target_compile_options(rigcal_build_flags INTERFACE
-    -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+    -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+    # gcc's maybe-uninitialized analysis is unreliable with ASan's
+    # instrumentation (gcc's manual says so under -fsanitize=address; Eigen's
+    # check_for_aliasing trips it at -O1). The ci build keeps the warning.
+    -Wno-maybe-uninitialized)
   target_link_options(rigcal_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
 

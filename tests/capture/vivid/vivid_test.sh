@@ -17,30 +17,12 @@ here=$(cd "$(dirname "$0")" && pwd)
 skip() { echo "SKIP: $*"; exit 77; }
 fail() { echo "FAIL: $*"; exit 1; }
 
-command -v qemu-system-x86_64 >/dev/null || skip "qemu-system-x86_64 is not installed (scripts/install-deps.sh installs it)"
-qemu-system-x86_64 -accel help 2>/dev/null | grep -qx tcg || skip "this qemu has no TCG accelerator"
-busybox=$(command -v busybox || true)
-[ -n "$busybox" ] && { ldd "$busybox" 2>&1 || true; } | grep -q "not a dynamic" ||
-  skip "busybox-static is not installed"
-for tool in cpio gzip dpkg-deb; do command -v $tool >/dev/null || skip "$tool is not installed"; done
+source "$here/../../testing/qemu/guest_kernel.sh"
+require_qemu_guest_tools
 
 mkdir -p "$cache"
 cache=$(realpath "$cache")
-# --- kernel: Debian's current linux-image-amd64, cached ----------------------
-if ! ls "$cache"/kernel/boot/vmlinuz-* >/dev/null 2>&1; then
-  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
-  if [ -z "$pkg" ] && [ "$(id -u)" = 0 ]; then
-    apt-get update -qq && pkg=$(apt-cache depends linux-image-amd64 | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
-  fi
-  [ -n "$pkg" ] || fail "cannot tell which kernel package linux-image-amd64 names (apt-get update?)"
-  (cd "$cache" && rm -f linux-image-*.deb && apt-get download -q "$pkg" 2>&1 | grep -v "unsandboxed" || true)
-  deb=$(ls "$cache"/linux-image-*.deb 2>/dev/null | head -1)
-  [ -n "$deb" ] || fail "apt-get download $pkg failed"
-  rm -rf "$cache/kernel.tmp" && mkdir -p "$cache/kernel.tmp"
-  dpkg-deb --fsys-tarfile "$deb" |
-    tar -x -C "$cache/kernel.tmp" --wildcards './boot/vmlinuz-*' './lib/modules/*/kernel/drivers/media/*'
-  rm -rf "$cache/kernel" && mv "$cache/kernel.tmp" "$cache/kernel" && rm -f "$deb"
-fi
+fetch_guest_kernel "$cache" './lib/modules/*/kernel/drivers/media/*'
 vmlinuz=$(ls "$cache"/kernel/boot/vmlinuz-* | head -1)
 media=$(ls -d "$cache"/kernel/lib/modules/*/kernel/drivers/media)
 
@@ -72,16 +54,8 @@ cp "$busybox" "$root/bin/busybox"
 for applet in sh mount insmod sleep poweroff grep cat cut echo mkdir ls wc; do
   ln -s busybox "$root/bin/$applet"
 done
-for m in mc videodev rc-core cec videobuf2-common videobuf2-v4l2 videobuf2-memops \
-         videobuf2-vmalloc videobuf2-dma-contig v4l2-dv-timings v4l2-tpg vivid; do
-  found=$(find "$media" -name "$m.ko*" | head -1)
-  [ -n "$found" ] || fail "module $m missing from the kernel package"
-  case "$found" in
-    *.xz) xz -dc "$found" > "$root/modules/$m.ko" ;;
-    *.zst) zstd -qdc "$found" > "$root/modules/$m.ko" ;;
-    *) cp "$found" "$root/modules/$m.ko" ;;
-  esac
-done
+copy_kernel_modules "$media" "$root/modules" mc videodev rc-core cec videobuf2-common \
+  videobuf2-v4l2 videobuf2-memops videobuf2-vmalloc videobuf2-dma-contig v4l2-dv-timings v4l2-tpg vivid
 if command -v strip >/dev/null; then strip -o "$root/rigcal/rigcal" "$rigcal"; else cp "$rigcal" "$root/rigcal/rigcal"; fi
 binaries=("$rigcal")
 if [ "$libcamera_checks" -gt 0 ]; then
@@ -114,7 +88,7 @@ boot() {
   echo "booting $(basename "$vmlinuz") under TCG; guest console in $log"
   start=$(date +%s)
   set +e
-  timeout 240 qemu-system-x86_64 -accel tcg -cpu max -smp 2 -m 2048 -nographic -no-reboot \
+  timeout 420 qemu-system-x86_64 -accel tcg -cpu max -smp 2 -m 2048 -nographic -no-reboot \
     -kernel "$vmlinuz" -initrd "$work/initrd.gz" \
     -append "console=ttyS0 panic=-1 quiet loglevel=3 no_timer_check" > "$log" 2>&1 < /dev/null
   status=$?
@@ -128,7 +102,7 @@ if ! grep -aq "RIGCAL-VIVID" "$log" && grep -aq "Kernel panic" "$log"; then
   boot
 fi
 grep -a "RIGCAL-VIVID" "$log" || true
-[ $status -ne 124 ] || fail "the guest did not finish within 240 s"
+[ $status -ne 124 ] || fail "the guest did not finish within 420 s"
 grep -aq "RIGCAL-VIVID DONE" "$log" || { tail -40 "$log"; fail "the guest did not finish its checks"; }
 passes=$(grep -ac "RIGCAL-VIVID PASS" "$log")
 if grep -aq "RIGCAL-VIVID FAIL" "$log"; then

@@ -37,14 +37,8 @@ skip() { echo "SKIP: $*"; exit 77; }
 trap 'echo "FAIL: powercut_test.sh:$LINENO: a command failed"' ERR
 fail() { echo "FAIL: $*"; exit 1; }
 
-command -v qemu-system-x86_64 >/dev/null || skip "qemu-system-x86_64 is not installed (scripts/install-deps.sh installs it)"
-qemu-system-x86_64 -accel help 2>/dev/null | grep -qx tcg || skip "this qemu has no TCG accelerator"
-busybox=$(command -v busybox || true)
-[ -n "$busybox" ] && { ldd "$busybox" 2>&1 || true; } | grep -q "not a dynamic" ||
-  skip "busybox-static is not installed"
-for tool in cpio gzip dpkg-deb mkfs.ext4 e2fsck; do
-  command -v $tool >/dev/null || skip "$tool is not installed (e2fsprogs, cpio, dpkg)"
-done
+source "$here/../../../testing/qemu/guest_kernel.sh"
+require_qemu_guest_tools mkfs.ext4 e2fsck
 e2fsck=$(command -v e2fsck)
 
 mkdir -p "$cache"
@@ -52,24 +46,11 @@ cache=$(realpath "$cache")
 # --- kernel: Debian's current linux-image-amd64, cached ----------------------
 # ext4 and virtio-blk are modules in Debian's kernel; they come from the
 # package like vivid's do in the capture test.
-if ! ls "$cache"/kernel/boot/vmlinuz-* >/dev/null 2>&1; then
-  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
-  if [ -z "$pkg" ] && [ "$(id -u)" = 0 ]; then
-    apt-get update -qq && pkg=$(apt-cache depends linux-image-amd64 | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
-  fi
-  [ -n "$pkg" ] || skip "cannot tell which kernel package linux-image-amd64 names (apt-get update?)"
-  (cd "$cache" && rm -f linux-image-*.deb && apt-get download -q "$pkg" 2>&1 | grep -v "unsandboxed" || true)
-  deb=$(ls "$cache"/linux-image-*.deb 2>/dev/null | head -1)
-  [ -n "$deb" ] || skip "apt-get download $pkg failed"
-  rm -rf "$cache/kernel.tmp" && mkdir -p "$cache/kernel.tmp"
-  dpkg-deb --fsys-tarfile "$deb" |
-    tar -x -C "$cache/kernel.tmp" --wildcards './boot/vmlinuz-*' \
-      './lib/modules/*/kernel/fs/ext4/*' './lib/modules/*/kernel/fs/jbd2/*' \
-      './lib/modules/*/kernel/fs/mbcache*' './lib/modules/*/kernel/lib/crc16*' \
-      './lib/modules/*/kernel/crypto/crc32c*' './lib/modules/*/kernel/drivers/block/virtio_blk*' \
-      './lib/modules/*/kernel/drivers/virtio/*'
-  rm -rf "$cache/kernel" && mv "$cache/kernel.tmp" "$cache/kernel" && rm -f "$deb"
-fi
+fetch_guest_kernel "$cache" \
+  './lib/modules/*/kernel/fs/ext4/*' './lib/modules/*/kernel/fs/jbd2/*' \
+  './lib/modules/*/kernel/fs/mbcache*' './lib/modules/*/kernel/lib/crc16*' \
+  './lib/modules/*/kernel/crypto/crc32c*' './lib/modules/*/kernel/drivers/block/virtio_blk*' \
+  './lib/modules/*/kernel/drivers/virtio/*'
 vmlinuz=$(ls "$cache"/kernel/boot/vmlinuz-* | head -1)
 modules=$(ls -d "$cache"/kernel/lib/modules/*/kernel)
 # The kernel uncompressed: qemu starts an ELF vmlinux with a PVH entry note
@@ -100,16 +81,8 @@ initramfs=$work/initramfs
 mkdir -p "$initramfs"/{bin,modules,proc,sys,dev,newroot}
 cp "$busybox" "$initramfs/bin/busybox"
 for applet in sh mount insmod sleep switch_root echo poweroff; do ln -s busybox "$initramfs/bin/$applet"; done
-for m in crc32c_generic crc16 mbcache jbd2 ext4 virtio_ring virtio virtio_pci_modern_dev \
-         virtio_pci_legacy_dev virtio_pci virtio_blk; do
-  found=$(find "$modules" -name "$m.ko*" | head -1)
-  [ -n "$found" ] || fail "module $m missing from the kernel package"
-  case "$found" in
-    *.xz) xz -dc "$found" > "$initramfs/modules/$m.ko" ;;
-    *.zst) zstd -qdc "$found" > "$initramfs/modules/$m.ko" ;;
-    *) cp "$found" "$initramfs/modules/$m.ko" ;;
-  esac
-done
+copy_kernel_modules "$modules" "$initramfs/modules" crc32c_generic crc16 mbcache jbd2 ext4 \
+  virtio_ring virtio virtio_pci_modern_dev virtio_pci_legacy_dev virtio_pci virtio_blk
 cat > "$initramfs/init" <<'INIT'
 #!/bin/sh
 export PATH=/bin
