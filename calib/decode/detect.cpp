@@ -5,6 +5,7 @@
 #include "calib/decode/label.h"
 #include "calib/decode/markers.h"
 #include "calib/decode/regions.h"
+#include "calib/decode/too_small.h"
 
 namespace rigcal {
 
@@ -61,7 +62,9 @@ Expected<ImageDetections> DetectMarkers(const cv::Mat& image, const Field& field
                                             : decode::MeasureCommonMarker(gray, c.corners, options);
       if (m) found.push_back(std::move(*m));
     }
-    return decode::LabelMarkers(found, field, options, gray.size());
+    ImageDetections labelled = decode::LabelMarkers(found, field, options, gray.size());
+    labelled.too_small = FindTooSmallMarkers(gray, labelled, options);
+    return labelled;
   } catch (const cv::Exception& e) {
     return MakeError(std::string("OpenCV: ") + e.what());
   }

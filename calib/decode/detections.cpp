@@ -82,12 +82,23 @@ std::string FormatDetections(const Detections& detections) {
     for (const auto& m : image.markers) markers.push_back(MarkerToJson(m, true, false));
     for (const auto& m : image.unlabelled) unlabelled.push_back(MarkerToJson(m, false, false));
     for (const auto& m : image.rejected) rejected.push_back(MarkerToJson(m, false, true));
-    images.push_back({{"image", image.image},
-                      {"width", image.width},
-                      {"height", image.height},
-                      {"markers", std::move(markers)},
-                      {"unlabelled", std::move(unlabelled)},
-                      {"rejected", std::move(rejected)}});
+    json out = {{"image", image.image},
+                {"width", image.width},
+                {"height", image.height},
+                {"markers", std::move(markers)},
+                {"unlabelled", std::move(unlabelled)},
+                {"rejected", std::move(rejected)}};
+    if (!image.too_small.empty()) {
+      json too_small = json::array();
+      for (const TooSmallMarker& m : image.too_small) {
+        too_small.push_back({{"kind", std::string(MarkerKindName(m.kind))},
+                             {"col", RoundCoordinate(m.pixel.x())},
+                             {"row", RoundCoordinate(m.pixel.y())},
+                             {"size_px", std::round(m.size_px * 10.0) / 10.0}});
+      }
+      out["too_small"] = std::move(too_small);
+    }
+    images.push_back(std::move(out));
   }
   const json doc = {{"format", std::string(kDetectionsFormat)}, {"images", std::move(images)}};
   return doc.dump(1) + "\n";
@@ -140,6 +151,22 @@ Expected<Detections> ParseDetections(std::string_view text, const std::string& s
                                 list.need_code, list.need_why);
         if (!m.ok()) return MakeError(m.error());
         list.into->push_back(std::move(*m));
+      }
+    }
+    if (const auto arr = ji.find("too_small"); arr != ji.end()) {
+      if (!arr->is_array()) return MakeError(where + ".too_small: not an array");
+      for (size_t k = 0; k < arr->size(); ++k) {
+        const json& jt = (*arr)[k];
+        const std::string at = where + ".too_small[" + std::to_string(k) + "]";
+        // Kind and position read as a marker's; too-small coded markers have no internal code.
+        json as_marker = jt;
+        if (as_marker.is_object()) as_marker["internal"] = 0;
+        auto m = MarkerFromJson(as_marker, at, false, false);
+        if (!m.ok()) return MakeError(m.error());
+        const auto size = jt.find("size_px");
+        if (size == jt.end() || !size->is_number() || !(size->get<double>() >= 0.0))
+          return MakeError(at + ".size_px: missing or not a non-negative number");
+        image.too_small.push_back({m->kind, m->pixel, size->get<double>()});
       }
     }
     out.images.push_back(std::move(image));

@@ -43,6 +43,13 @@ struct MarkerDetection {
   MarkerOutline outline;
 };
 
+// A region that looks like a marker but is too small to read (too_small.h).
+struct TooSmallMarker {
+  MarkerKind kind = MarkerKind::kCommon;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // (col, row) of its outline's centre
+  double size_px = 0.0;                             // across the outline, the longer way
+};
+
 struct ImageDetections {
   std::string image;  // as given by the caller (a path, a camera name)
   int width = 0;
@@ -50,6 +57,7 @@ struct ImageDetections {
   std::vector<MarkerDetection> markers;     // labelled: code set
   std::vector<MarkerDetection> unlabelled;  // found and measured, no code
   std::vector<MarkerDetection> rejected;    // coding gross errors, with `why`
+  std::vector<TooSmallMarker> too_small;    // seen, too small to read
 };
 
 struct Detections {

@@ -5,6 +5,7 @@
 #include <ostream>
 
 #include "calib/decode/detect.h"
+#include "calib/decode/too_small.h"
 #include "calib/field/field.h"
 #include "image/image_file.h"
 #include "tools/rigcal/command.h"
@@ -62,6 +63,8 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
       return kExitFailed;
     }
     detections->image = path;
+    if (const std::string small = TooSmallWarning(*detections); !small.empty())
+      io.err << "warning: " << path << ": " << small << '\n';
     if (!overlay_dir.empty()) {
       const std::filesystem::path out =
           std::filesystem::path(overlay_dir) /

@@ -5,3 +5,5 @@ rigcal_test(calib_decode_sim_test SOURCES sim_accuracy_test.cpp
 rigcal_test(calib_decode_hard_views_test SOURCES hard_views_test.cpp
   LINKS rigcal_decode rigcal_sim rigcal_model opencv_imgcodecs)
 rigcal_test(calib_decode_geometry_test SOURCES geometry_test.cpp LINKS rigcal_decode)
+rigcal_test(calib_decode_min_size_test SOURCES min_size_test.cpp
+  LINKS rigcal_decode rigcal_sim rigcal_model)
