@@ -104,6 +104,13 @@ cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections) {
   for (const auto& m : detections.markers) draw(m, labelled);
   for (const auto& m : detections.unlabelled) draw(m, unlabelled);
   for (const auto& m : detections.rejected) draw(m, rejected);
+  // Seen but too small to read: a ring around each, the field page's magenta.
+  const cv::Scalar too_small(224, 64, 224);
+  for (const TooSmallMarker& m : detections.too_small) {
+    const cv::Point centre(cvRound(m.pixel.x()), cvRound(m.pixel.y()));
+    cv::circle(out, centre, std::max(3, cvRound(0.5 * m.size_px) + 2), too_small,
+               std::max(1, out.cols / 960), cv::LINE_AA);
+  }
   return out;
 }
 

@@ -31,6 +31,10 @@ ImageDetections Scaled(const ImageDetections& d, double s) {
   scale(out.markers);
   scale(out.unlabelled);
   scale(out.rejected);
+  for (TooSmallMarker& m : out.too_small) {
+    m.pixel *= s;
+    m.size_px *= s;
+  }
   return out;
 }
 
@@ -94,6 +98,7 @@ CameraPreview MakePreview(const capture::LumaImage& luma, const ImageDetections&
   for (const MarkerDetection& m : detections.markers) p.coded += m.kind == MarkerKind::kCoded;
   p.unlabelled = static_cast<int>(detections.unlabelled.size());
   p.rejected = static_cast<int>(detections.rejected.size());
+  p.too_small = static_cast<int>(detections.too_small.size());
   MeasureClipping(luma, options.clip_dark, options.clip_bright, &p.clipped_over, &p.clipped_under);
   auto mark = [&](const std::vector<MarkerDetection>& markers, char kind) {
     for (const MarkerDetection& m : markers) {
@@ -103,6 +108,9 @@ CameraPreview MakePreview(const capture::LumaImage& luma, const ImageDetections&
   mark(detections.markers, 'l');
   mark(detections.unlabelled, 'u');
   mark(detections.rejected, 'r');
+  for (const TooSmallMarker& m : detections.too_small) {
+    p.marks.push_back({static_cast<float>(m.pixel.x()), static_cast<float>(m.pixel.y()), 's'});
+  }
   if (luma.width == 0 || luma.height == 0) return p;
 
   const cv::Mat gray(static_cast<int>(luma.height), static_cast<int>(luma.width), CV_8UC1,
@@ -128,6 +136,7 @@ void CameraLive::AddStored(const ImageDetections& detections, int width, int hei
   const int labelled = static_cast<int>(detections.markers.size());
   usable_epochs_ += labelled >= options_.points_needed;
   stored_labelled_ = labelled;
+  stored_too_small_ = static_cast<int>(detections.too_small.size());
   stored_coded_ = 0;
   for (const MarkerDetection& m : detections.markers) stored_coded_ += m.kind == MarkerKind::kCoded;
 }
@@ -163,7 +172,7 @@ json CameraLive::ToJson() const {
     j["coded"] = stored_coded_;
     j["unlabelled"] = 0;
     j["rejected"] = 0;
-    j["too_small"] = 0;
+    j["too_small"] = stored_too_small_;
     j["clipped_over"] = 0.0;
     j["clipped_under"] = 0.0;
   }
@@ -172,6 +181,7 @@ json CameraLive::ToJson() const {
   j["usable_epochs"] = usable_epochs_;
   j["stored_labelled"] = stored_labelled_.value_or(0);
   j["stored_coded"] = stored_coded_;
+  j["stored_too_small"] = stored_too_small_;
   j["verdict"] = Verdict();
   return j;
 }

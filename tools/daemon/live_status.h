@@ -102,7 +102,7 @@ class CameraLive {
   // The camera's live fields of the status JSON: labelled, coded,
   // unlabelled, rejected, too_small, clipped_over, clipped_under, coverage,
   // coverage_grid {cols, rows, counts}, usable_epochs, stored_labelled,
-  // stored_coded (of the last stored epoch),
+  // stored_coded, stored_too_small (of the last stored epoch),
   // verdict, preview {seq, width, height, markers: [[col, row, kind]...]}.
   nlohmann::json ToJson() const;
 
@@ -112,6 +112,7 @@ class CameraLive {
   int usable_epochs_ = 0;
   std::optional<int> stored_labelled_;  // in the last stored epoch
   int stored_coded_ = 0;
+  int stored_too_small_ = 0;  // markers seen but too small to read, last stored epoch
   std::optional<CameraPreview> preview_;
 };
 

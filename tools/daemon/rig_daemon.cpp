@@ -10,6 +10,7 @@
 #include <exception>
 #include <nlohmann/json.hpp>
 
+#include "calib/decode/too_small.h"
 #include "capture/luma.h"
 #include "util/base64.h"
 #include "util/log.h"
@@ -242,9 +243,14 @@ void RigDaemon::StartPreview(bool markers) {
               if (!found.ok()) continue;
               CameraPreview live = MakePreview(found->luma, found->detections, config_.live);
               decoded.luma = std::move(found->luma);
-              std::lock_guard lock(mutex_);
-              live.seq = ++preview_seq_;
-              live_[static_cast<size_t>(frame.camera)].SetPreview(std::move(live));
+              std::string too_small;
+              {
+                std::lock_guard lock(mutex_);
+                live.seq = ++preview_seq_;
+                live_[static_cast<size_t>(frame.camera)].SetPreview(std::move(live));
+                too_small = TooSmallNotice(frame.camera, found->detections);
+              }
+              if (!too_small.empty()) Log()->warn("camera {}: {}", frame.camera, too_small);
             } catch (const std::exception& e) {
               Log()->warn("camera {}: preview: {}", frame.camera, e.what());
               continue;
@@ -344,8 +350,28 @@ Expected<std::string> RigDaemon::CaptureEpoch(const char* why) {
   return outcome.id;
 }
 
+std::string RigDaemon::TooSmallNotice(int camera, const ImageDetections& detections) {
+  CameraRuntime& r = runtime_[static_cast<size_t>(camera)];
+  if (static_cast<int>(detections.markers.size()) >= config_.live.points_needed) {
+    r.too_small_said = false;
+    return {};
+  }
+  if (detections.too_small.empty() || r.too_small_said) return {};
+  r.too_small_said = true;
+  return TooSmallWarning(detections);
+}
+
 void RigDaemon::OnEpochFinished(const EpochOutcome& outcome) {
-  std::lock_guard lock(mutex_);
+  std::vector<std::pair<int, std::string>> too_small;
+  {
+    std::lock_guard lock(mutex_);
+    RecordEpoch(outcome, &too_small);
+  }
+  for (const auto& [camera, line] : too_small) Log()->warn("camera {}: {}", camera, line);
+}
+
+void RigDaemon::RecordEpoch(const EpochOutcome& outcome,
+                            std::vector<std::pair<int, std::string>>* too_small) {
   if (status_.state == "capturing" || status_.state == "disk full") {
     status_.state = store_->disk_full() ? "disk full" : "capturing";
   }
@@ -365,6 +391,13 @@ void RigDaemon::OnEpochFinished(const EpochOutcome& outcome) {
       r.coded += m.kind == MarkerKind::kCoded;
     live_[static_cast<size_t>(frame.camera)].AddStored(frame.detections, frame.width, frame.height);
     r.last_epoch = outcome.id;
+    if (std::string line = TooSmallNotice(frame.camera, frame.detections); !line.empty()) {
+      too_small->emplace_back(frame.camera, std::move(line));
+    }
+    if (!frame.detections.too_small.empty() && r.markers < config_.live.points_needed) {
+      ++r.too_small_epochs;
+      r.too_small_warning = TooSmallWarning(frame.detections);
+    }
   }
   if (outcome.stored()) stored_ids_.push_back(outcome.id);
 }
@@ -533,6 +566,20 @@ void RigDaemon::WaitForCalibration() {
 DaemonStatus RigDaemon::status() const {
   std::lock_guard lock(mutex_);
   return status_;
+}
+
+std::vector<std::string> RigDaemon::TooSmallSummary() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::string> out;
+  for (size_t i = 0; i < runtime_.size(); ++i) {
+    const CameraRuntime& r = runtime_[i];
+    if (r.too_small_epochs == 0) continue;
+    out.push_back(fmt::format(
+        "camera {}: {} (fewer than {} points labelled in {} of the {} stored "
+        "epochs)",
+        i, r.too_small_warning, config_.live.points_needed, r.too_small_epochs, status_.epochs));
+  }
+  return out;
 }
 
 std::string RigDaemon::StatusJson() const {

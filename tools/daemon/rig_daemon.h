@@ -37,6 +37,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "calib/field/field.h"
@@ -71,6 +72,11 @@ struct CameraRuntime {
   int decode_failures = 0;  // frames that could not be decoded (corrupt JPEG, ...)
   std::string last_epoch;   // id of the last stored epoch it took part in
   std::string last_error;
+  bool too_small_said = false;  // warned that its markers are too small to read
+  // Stored epochs in which it labelled fewer than points_needed while
+  // markers were seen but too small to read, and the last such warning.
+  int too_small_epochs = 0;
+  std::string too_small_warning;
 };
 
 struct DaemonStatus {
@@ -145,6 +151,11 @@ class RigDaemon {
   // loop thread last saw (it refreshes them as it services the cameras).
   std::string StatusJson() const;
   DaemonStatus status() const;
+  // For each camera that labelled too few points in a stored epoch because
+  // its markers were too small to read: "camera I: <TooSmallWarning> (fewer
+  // than 6 points labelled in N of the M stored epochs)". Empty when none
+  // did. Any thread.
+  std::vector<std::string> TooSmallSummary() const;
   std::vector<capture::CameraStats> camera_stats() const;
   const EpochStore* store() const { return store_.get(); }
   const DaemonConfig& config() const { return config_; }
@@ -164,6 +175,13 @@ class RigDaemon {
   void FireStoredEpochs();
   // The pipeline's report of a finished epoch (worker thread).
   void OnEpochFinished(const EpochOutcome& outcome);
+  // Its bookkeeping (mutex_ held); the cameras to warn about small markers go to `too_small`.
+  void RecordEpoch(const EpochOutcome& outcome,
+                   std::vector<std::pair<int, std::string>>* too_small);
+  // The warning for a camera whose markers are seen but too small to read
+  // (calib/decode/too_small.h) and that labels fewer than points_needed;
+  // once until it labels enough again, else empty (mutex_ held).
+  std::string TooSmallNotice(int camera, const ImageDetections& detections);
   std::string TriggerReply();
   // Runs `task` on the loop thread and returns its reply (socket thread).
   std::string RunOnLoop(std::function<std::string()> task);

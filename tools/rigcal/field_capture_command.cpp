@@ -243,6 +243,9 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   route.reset();
   io.out << fmt::format("{} epochs stored in {}\n", rig.store()->stored(),
                         rig.store()->session_dir().string());
+  for (const std::string& line : rig.TooSmallSummary()) {
+    io.err << "rigcal capture: warning: " << line << '\n';
+  }
   if (calibrate) {
     rig.RequestCalibration();
     rig.WaitForCalibration();

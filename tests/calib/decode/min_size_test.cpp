@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "calib/decode/detect.h"
@@ -200,6 +201,30 @@ void PrintRows(const char* kind, const char* read, const std::vector<Row>& rows)
   }
 }
 
+// Where the limits are for a camera: the farthest distance, head-on, at
+// which a lens of horizontal field of view `hfov` on `width` pixels images a
+// coded marker (2 R) or a common marker (S) at the size it is read from
+// (principal distance W / (2 tan(hfov / 2)) px, marker size f D / Z px).
+void PrintFarthest(double coded_px, double common_px) {
+  std::printf(
+      "  farthest distance head-on at which markers are read, m (coded 2R from %.0f px, common S "
+      "from %.0f px):\n"
+      "    width  hfov  coded R=50 mm  coded R=60 mm  common S=80 mm\n",
+      coded_px, common_px);
+  for (const auto& [width, hfov] : std::vector<std::pair<int, double>>{{640, 60},
+                                                                       {960, 90},
+                                                                       {960, 120},
+                                                                       {1280, 60},
+                                                                       {1280, 90},
+                                                                       {1920, 60},
+                                                                       {1920, 90},
+                                                                       {1920, 120}}) {
+    const double f = width / (2.0 * std::tan(hfov * M_PI / 360.0));
+    std::printf("    %5d  %3.0f  %13.2f  %13.2f  %14.2f\n", width, hfov, f * 100.0 / coded_px / 1e3,
+                f * 120.0 / coded_px / 1e3, f * 80.0 / common_px / 1e3);
+  }
+}
+
 #if defined(__SANITIZE_ADDRESS__)
 const std::vector<double> kCodedSizes = {40, 20};
 #else
@@ -226,6 +251,7 @@ TEST(MarkerSize, SmallestMarkersDetectedReadAndMeasured) {
         Limit(table.coded, detected), Limit(table.coded, read), Limit(table.coded, centre),
         Limit(table.common, detected), Limit(table.common, read), Limit(table.common, centre));
     if (yaw != 0.0) continue;
+    PrintFarthest(Limit(table.coded, read), Limit(table.common, read));
     // too_small.h's limits hold head-on: codes are read and common markers
     // detected from its sizes on...
     const double coded_read = Limit(table.coded, read);

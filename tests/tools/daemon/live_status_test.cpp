@@ -145,5 +145,47 @@ TEST(LiveOptionsTest, Validate) {
   EXPECT_NE(bad.Validate(), "");
 }
 
+// Markers the decoder saw but could not read (calib/decode/too_small.h) are
+// counted, drawn and listed as 's' marks; before any preview, the last
+// stored epoch's count stands. Such a camera labels nothing: it is `aim`.
+TEST(MakePreviewTest, MarkersTooSmallToReadAreCountedAndMarked) {
+  LiveOptions options;
+  options.thumbnail_width = 400;
+  ImageDetections d;
+  for (int i = 0; i < 5; ++i) {
+    d.too_small.push_back({MarkerKind::kCoded, {100.0 + 120 * i, 300.0}, 17.0});
+  }
+  const CameraPreview p = MakePreview(Gray(800, 600, 128), d, options);
+  EXPECT_EQ(p.too_small, 5);
+  EXPECT_EQ(p.labelled, 0);
+  ASSERT_EQ(p.marks.size(), 5u);
+  for (const PreviewMark& m : p.marks) EXPECT_EQ(m.kind, 's');
+  ASSERT_TRUE(p.jpeg);
+  const std::vector<uchar> bytes(p.jpeg->begin(), p.jpeg->end());
+  const cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  int magenta = 0;
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const cv::Vec3b px = image.at<cv::Vec3b>(y, x);  // BGR
+      magenta += px[0] - px[1] > 60 && px[2] - px[1] > 60;
+    }
+  }
+  EXPECT_GT(magenta, 20);
+
+  CameraLive cam(options);
+  cam.AddStored(d, 800, 600);
+  nlohmann::json j = cam.ToJson();
+  EXPECT_EQ(j["too_small"], 5);  // no preview yet: the stored epoch's
+  EXPECT_EQ(j["stored_too_small"], 5);
+  EXPECT_EQ(j["labelled"], 0);
+  EXPECT_EQ(j["verdict"], "aim");
+  cam.SetPreview(p);
+  j = cam.ToJson();
+  EXPECT_EQ(j["too_small"], 5);
+  ASSERT_EQ(j["preview"]["markers"].size(), 5u);
+  EXPECT_EQ(j["preview"]["markers"][0][2], "s");
+  EXPECT_EQ(j["verdict"], "aim");
+}
+
 }  // namespace
 }  // namespace rigcal::daemon

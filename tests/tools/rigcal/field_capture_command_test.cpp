@@ -27,7 +27,8 @@ class FieldCaptureCommand : public ::testing::Test {
 };
 
 TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerCamera) {
-  // The smallest rig that still decodes markers: 3 cameras of 640x360.
+  // A small rig: 3 cameras of 640x360, whose markers are mostly too small
+  // to read (about 20 px across).
   const CliRun r = Rigcal({"capture", "--virtual", "--cameras", "3", "--width", "640", "--height",
                            "360", "--epochs", "2", "--out", dir_.string()});
   ASSERT_EQ(r.status, kExitOk) << r.err << r.out;
@@ -84,6 +85,29 @@ TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerC
   EXPECT_NE(r.out.find("2 epochs stored in " + session_dirs[0].string()), std::string::npos)
       << r.out;
   EXPECT_TRUE(fs::is_regular_file(dir_ / "field.csv"));
+  // It says that the markers are too small, and from what size they are read.
+  EXPECT_NE(r.err.find("rigcal capture: warning: camera "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("seen but too small to read"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("coded markers are read from"), std::string::npos) << r.err;
+}
+
+// The README's quick example, as it gives it: a capture on a small virtual
+// rig, then `rigcal calibrate` on its session, which must succeed.
+TEST_F(FieldCaptureCommand, ReadmeQuickExampleCalibrates) {
+  const CliRun r = Rigcal({"capture", "--virtual", "--cameras", "3", "--width", "1280", "--height",
+                           "720", "--epochs", "4", "--out", dir_.string()});
+  ASSERT_EQ(r.status, kExitOk) << r.err << r.out;
+  EXPECT_EQ(r.err.find("too small to read"), std::string::npos) << r.err;
+  std::vector<fs::path> sessions;
+  for (const auto& entry : fs::directory_iterator(dir_ / "sessions")) {
+    sessions.push_back(entry.path());
+  }
+  ASSERT_EQ(sessions.size(), 1u);
+  const CliRun cal = Rigcal({"calibrate", "--field", (dir_ / "field.csv").string(), "--epochs",
+                             sessions[0].string(), "--out", (dir_ / "result.json").string()});
+  ASSERT_EQ(cal.status, kExitOk) << cal.err << cal.out;
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "result.json"));
+  EXPECT_NE(cal.out.find("result written to"), std::string::npos) << cal.out;
 }
 
 // An interval shorter than an epoch's decoding keeps max_pending_epochs in
