@@ -226,7 +226,7 @@ void PrintFarthest(double coded_px, double common_px) {
 }
 
 #if defined(__SANITIZE_ADDRESS__)
-const std::vector<double> kCodedSizes = {40, 20};
+const std::vector<double> kCodedSizes = {36, 28, 20, 12};
 #else
 const std::vector<double> kCodedSizes = {72, 56, 44, 36, 32, 28, 24, 20, 16, 12, 10, 8};
 #endif

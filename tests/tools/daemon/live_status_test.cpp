@@ -185,6 +185,14 @@ TEST(MakePreviewTest, MarkersTooSmallToReadAreCountedAndMarked) {
   ASSERT_EQ(j["preview"]["markers"].size(), 5u);
   EXPECT_EQ(j["preview"]["markers"][0][2], "s");
   EXPECT_EQ(j["verdict"], "aim");
+  // However many such epochs are stored, and with no coverage asked for.
+  LiveOptions lax = options;
+  lax.enough_epochs = 1;
+  lax.enough_coverage = 0.0;
+  CameraLive far(lax);
+  for (int i = 0; i < 10; ++i) far.AddStored(d, 800, 600);
+  EXPECT_EQ(far.ToJson()["usable_epochs"], 0);
+  EXPECT_EQ(far.Verdict(), "aim");
 }
 
 }  // namespace

@@ -45,6 +45,8 @@ for cols in 80 120; do
     case "$line" in
       "capturing 3 epochs into "*) ;;
       [0-9][0-9][0-9][0-9]-[0-9][0-9]-[0-9][0-9]\ *\ info\ \[*\]\ *) ;;
+      [0-9][0-9][0-9][0-9]-[0-9][0-9]-[0-9][0-9]\ *\ warning\ \[*\]\ *) ;;
+      "rigcal capture: warning: "*) ;;
       "3 epochs stored in "*) ;;
       EXIT=0) ;;
       "rig "* | cam[0-9]* | c[0-9]*)
@@ -64,6 +66,9 @@ for cols in 80 120; do
   grep -qE '^rig [a-z]+ .*3/3 epochs' "$screen" || fail "$cols columns: no final rig line"
   grep -E '^(cam|c)0' "$screen" | grep -qE '(labelled|pts) +[0-9]+/6' ||
     fail "$cols columns: no labelled count"
+  # 640x360 is too small for most markers: the log says so, whole, above the block.
+  grep -qE ' warning \[rigcal\] camera [0-9]: [0-9]+ markers? seen but too small to read' "$screen" ||
+    fail "$cols columns: no too-small warning"$'\n'"$(cat "$screen")"
   tmux -L "$server" kill-session -t "t$cols"
   echo "ok: $cols columns"
 done
