@@ -70,6 +70,18 @@ bool RefineQuadCorners(const std::vector<cv::Point>& contour, const std::vector<
 
 }  // namespace
 
+cv::Mat DarkPixels(const cv::Mat& gray, const DecodeOptions& options) {
+  const int window = std::max(
+      15, static_cast<int>(options.threshold_window_fraction * std::min(gray.cols, gray.rows)) | 1);
+  cv::Mat mean;
+  cv::blur(gray, mean, cv::Size(window, window), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  cv::Mat threshold;
+  mean.convertTo(threshold, CV_8U, options.threshold_ratio);
+  cv::Mat dark;
+  cv::compare(gray, threshold, dark, cv::CMP_LT);
+  return dark;
+}
+
 std::vector<RegionCandidate> FindMarkerRegions(const cv::Mat& gray, const DecodeOptions& options,
                                                int downscale) {
   cv::Mat small;
@@ -79,15 +91,7 @@ std::vector<RegionCandidate> FindMarkerRegions(const cv::Mat& gray, const Decode
   } else {
     small = gray;
   }
-  const int window = std::max(
-      15,
-      static_cast<int>(options.threshold_window_fraction * std::min(small.cols, small.rows)) | 1);
-  cv::Mat mean;
-  cv::blur(small, mean, cv::Size(window, window), cv::Point(-1, -1), cv::BORDER_REPLICATE);
-  cv::Mat threshold;
-  mean.convertTo(threshold, CV_8U, options.threshold_ratio);
-  cv::Mat dark;
-  cv::compare(small, threshold, dark, cv::CMP_LT);
+  cv::Mat dark = DarkPixels(small, options);
 
   std::vector<std::vector<cv::Point>> contours;
   std::vector<cv::Vec4i> hierarchy;

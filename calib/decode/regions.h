@@ -20,6 +20,11 @@ struct RegionCandidate {
                                            // positive (clockwise on screen) order
 };
 
+// The pixels of `gray` (CV_8UC1) darker than threshold_ratio times their
+// local mean over a box of threshold_window_fraction of the shorter side
+// (at least 15 px): 255 where dark, else 0.
+cv::Mat DarkPixels(const cv::Mat& gray, const DecodeOptions& options);
+
 // `downscale` is the resolved factor (1, 2 or 4).
 std::vector<RegionCandidate> FindMarkerRegions(const cv::Mat& gray, const DecodeOptions& options,
                                                int downscale);

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
 
+#include "calib/decode/regions.h"
+
 namespace rigcal {
 namespace {
 
@@ -20,14 +22,7 @@ std::vector<TooSmallMarker> FindTooSmallMarkers(const cv::Mat& gray, const Image
   if (gray.empty() || gray.type() != CV_8UC1) return out;
   // The detector's local threshold, at full resolution: small markers are
   // lost in its downscaled copy.
-  const int window = std::max(
-      15, static_cast<int>(options.threshold_window_fraction * std::min(gray.cols, gray.rows)) | 1);
-  cv::Mat mean;
-  cv::blur(gray, mean, cv::Size(window, window), cv::Point(-1, -1), cv::BORDER_REPLICATE);
-  cv::Mat threshold;
-  mean.convertTo(threshold, CV_8U, options.threshold_ratio);
-  cv::Mat dark;
-  cv::compare(gray, threshold, dark, cv::CMP_LT);
+  cv::Mat dark = decode::DarkPixels(gray, options);
   std::vector<std::vector<cv::Point>> contours;
   std::vector<cv::Vec4i> hierarchy;
   cv::findContours(dark, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
