@@ -400,22 +400,56 @@ Expected<ExportRig> ExportCalibration(const CalibrationResult& result, const Exp
   return rig;
 }
 
-Expected<std::vector<ExportRig>> ExportBeside(const CalibrationResult& result,
-                                              const fs::path& result_path,
-                                              const std::vector<ExportFormat>& formats) {
-  const fs::path dir = result_path.has_parent_path() ? result_path.parent_path() : fs::path(".");
-  std::vector<ExportRig> rigs;
+std::vector<std::string> ExportFitWarnings(const ExportRig& rig, ExportFormat format) {
+  std::vector<std::string> warnings;
+  for (const ExportCamera& camera : rig.cameras) {
+    if (camera.fit.max_px > kFitWarningPx) {
+      warnings.push_back(
+          fmt::format("cam{}: the {} model fits rigcal's to {:.3f} px at worst (more than {} px)",
+                      camera.index, ExportFormatName(format), camera.fit.max_px, kFitWarningPx));
+    }
+    if (camera.fit.folded_points > 0) {
+      warnings.push_back(
+          fmt::format("cam{}: rigcal's distortion folds the image over at {} of the checked "
+                      "pixels; the fit leaves them out",
+                      camera.index, camera.fit.folded_points));
+    }
+  }
+  return warnings;
+}
+
+Expected<std::vector<PreparedExport>> PrepareExports(const CalibrationResult& result,
+                                                     const std::vector<ExportFormat>& formats) {
+  std::vector<PreparedExport> prepared;
   for (const ExportFormat format : formats) {
     ExportOptions options;
     options.format = format;
-    auto rig = ExportCalibration(result, options, dir / DefaultExportName(format));
+    auto rig = MakeExportRig(result, ExportDistortionModel(options), options.fit);
     if (!rig.ok()) {
-      return MakeError(fmt::format("{} export beside {}: {}", ExportFormatName(format),
-                                   result_path.string(), rig.error()));
+      return MakeError(fmt::format("{} export: {}", ExportFormatName(format), rig.error()));
     }
-    rigs.push_back(std::move(*rig));
+    auto files = FormatExport(*rig, format);
+    if (!files.ok()) {
+      return MakeError(fmt::format("{} export: {}", ExportFormatName(format), files.error()));
+    }
+    prepared.push_back(PreparedExport{format, std::move(*rig), std::move(*files)});
   }
-  return rigs;
+  return prepared;
+}
+
+Expected<std::vector<fs::path>> WriteExportsBeside(const fs::path& result_path,
+                                                   const std::vector<PreparedExport>& exports) {
+  const fs::path dir = result_path.has_parent_path() ? result_path.parent_path() : fs::path(".");
+  std::vector<fs::path> written;
+  for (const PreparedExport& e : exports) {
+    auto path = WriteExport(dir / DefaultExportName(e.format), e.format, e.files);
+    if (!path.ok()) {
+      return MakeError(fmt::format("{} export beside {}: {}", ExportFormatName(e.format),
+                                   result_path.string(), path.error()));
+    }
+    written.push_back(std::move(*path));
+  }
+  return written;
 }
 
 }  // namespace rigcal

@@ -89,12 +89,32 @@ Expected<std::filesystem::path> WriteExport(const std::filesystem::path& out, Ex
 Expected<ExportRig> ExportCalibration(const CalibrationResult& result, const ExportOptions& options,
                                       const std::filesystem::path& out);
 
-// The exports written beside a result.json, each under DefaultExportName in
-// its folder (opencv.yaml, ros/, camchain.yaml, rig_config.json, mrcal/),
-// atomically, replacing the previous run's: the daemon's and `rigcal capture
-// --calibrate`'s outputs. The opencv export uses its 5-coefficient model.
-Expected<std::vector<ExportRig>> ExportBeside(const CalibrationResult& result,
-                                              const std::filesystem::path& result_path,
-                                              const std::vector<ExportFormat>& formats);
+// A fit whose maximum error exceeds this is a warning (formats.md).
+inline constexpr double kFitWarningPx = 0.1;
+
+// The warnings an export's fits call for, one line per camera and cause,
+// without a prefix: a maximum error above kFitWarningPx, pixels where
+// rigcal's distortion folds the image over (left out of the fit).
+std::vector<std::string> ExportFitWarnings(const ExportRig& rig, ExportFormat format);
+
+// An export fitted and formatted, in memory, to be written beside a
+// result.json under DefaultExportName. The opencv export uses its
+// 5-coefficient model.
+struct PreparedExport {
+  ExportFormat format = ExportFormat::kOpenCv;
+  ExportRig rig;  // for its fit figures
+  std::vector<ExportFile> files;
+};
+
+// The exports of the daemon and of `rigcal capture --calibrate`, in two
+// steps so that what can fail on the calibration itself (a fit that
+// diverges) is done before any file is replaced: PrepareExports fits and
+// formats every format; WriteExportsBeside writes each atomically beside
+// `result_path` (opencv.yaml, ros/, camchain.yaml, rig_config.json, mrcal/),
+// replacing the previous run's, and returns the paths written, in order.
+Expected<std::vector<PreparedExport>> PrepareExports(const CalibrationResult& result,
+                                                     const std::vector<ExportFormat>& formats);
+Expected<std::vector<std::filesystem::path>> WriteExportsBeside(
+    const std::filesystem::path& result_path, const std::vector<PreparedExport>& exports);
 
 }  // namespace rigcal

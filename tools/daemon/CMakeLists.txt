@@ -6,7 +6,7 @@ rigcal_library(rigcal_daemon
   SOURCES camera_setup.cpp config.cpp control_socket.cpp epoch_pipeline.cpp epoch_store.cpp
     live_status.cpp onboard_calibrator.cpp rig_daemon.cpp still_detector.cpp systemd_notify.cpp
     worker_pool.cpp
-  PUBLIC_LINKS rigcal_util rigcal_capture rigcal_decode rigcal_field
+  PUBLIC_LINKS rigcal_util rigcal_capture rigcal_decode rigcal_field rigcal_export
   PRIVATE_LINKS rigcal_epoch rigcal_ingest rigcal_adjust rigcal_result rigcal_report opencv_imgproc
     opencv_imgcodecs fmt::fmt
     nlohmann_json::nlohmann_json Threads::Threads)

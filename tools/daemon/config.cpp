@@ -35,7 +35,7 @@ class ConfigParser {
     std::istringstream in(text);
     std::string raw;
     int line = 0;
-    enum class Section { kNone, kDaemon, kCamera, kVirtual } section = Section::kNone;
+    enum class Section { kNone, kDaemon, kCamera, kVirtual, kCalibration } section = Section::kNone;
     CameraConfig* camera = nullptr;
     std::set<std::string> seen_keys;
     std::map<int, int> camera_line;
@@ -59,6 +59,12 @@ class ConfigParser {
           section = Section::kVirtual;
           continue;
         }
+        if (name == "calibration") {
+          if (saw_calibration_) return Fail(line, "second [calibration] section");
+          saw_calibration_ = true;
+          section = Section::kCalibration;
+          continue;
+        }
         int index = -1;
         if (name.rfind("camera ", 0) == 0) {
           const std::string n = Trim(std::string_view(name).substr(7));
@@ -66,9 +72,9 @@ class ConfigParser {
           if (ec != std::errc() || p != n.data() + n.size()) index = -1;
         }
         if (index < 0 || index > 255) {
-          return Fail(
-              line, fmt::format("unknown section [{}] (expected [daemon], [camera N] or [virtual])",
-                                name));
+          return Fail(line, fmt::format("unknown section [{}] (expected [daemon], [camera N], "
+                                        "[virtual] or [calibration])",
+                                        name));
         }
         if (camera_line.count(index)) {
           return Fail(line, fmt::format("[camera {}] repeats the section of line {}", index,
@@ -87,9 +93,10 @@ class ConfigParser {
       const std::string value = StripComment(std::string_view(s).substr(eq + 1));
       if (section == Section::kNone) return Fail(line, "key before any [section]");
       if (!seen_keys.insert(key).second) return Fail(line, fmt::format("'{}' given twice", key));
-      const Status st = section == Section::kDaemon    ? DaemonKey(line, key, value)
-                        : section == Section::kVirtual ? VirtualKey(line, key, value)
-                                                       : CameraKey(line, key, value, camera);
+      const Status st = section == Section::kDaemon        ? DaemonKey(line, key, value)
+                        : section == Section::kVirtual     ? VirtualKey(line, key, value)
+                        : section == Section::kCalibration ? CalibrationKey(line, key, value)
+                                                           : CameraKey(line, key, value, camera);
       if (!st.ok()) return MakeError(st.error());
     }
     return Finish();
@@ -223,6 +230,18 @@ class ConfigParser {
     return Fail(line, fmt::format("unknown key '{}' in [virtual]", key));
   }
 
+  Status CalibrationKey(int line, const std::string& key, const std::string& value) {
+    if (key == "exports") {
+      auto formats = ParseExportFormatList(value);
+      if (!formats.ok()) {
+        return Fail(line, fmt::format("[calibration] exports = '{}': {}", value, formats.error()));
+      }
+      config_.exports = std::move(*formats);
+      return OkStatus();
+    }
+    return Fail(line, fmt::format("unknown key '{}' in [calibration]", key));
+  }
+
   Status Path(int line, const std::string& key, const std::string& value,
               std::filesystem::path* target) {
     if (value.empty()) return Fail(line, fmt::format("{} is empty", key));
@@ -271,6 +290,7 @@ class ConfigParser {
   std::string source_;
   DaemonConfig config_;
   bool saw_daemon_ = false;
+  bool saw_calibration_ = false;
 };
 
 }  // namespace

@@ -25,6 +25,12 @@
 //   fps = 30
 //   exposure_us = 8000                    # manual exposure; absent = the camera's auto
 //
+// An optional [calibration] section names the exports (formats.md,
+// "Exports") the on-board calibrator writes beside each new result.json:
+//
+//   [calibration]
+//   exports = opencv, kalibr   # any of opencv, ros, kalibr, colmap, mrcal; empty = none
+//
 // Instead of [camera N] sections, a [virtual] section runs the daemon on the
 // embedded virtual rig (mock V4L2 webcams serving renders of the simulated
 // field; tools/virtual_rig); the generated field is written to `field`:
@@ -44,6 +50,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/export/export.h"
 #include "tools/daemon/live_status.h"
 #include "util/expected.h"
 
@@ -92,6 +99,8 @@ struct DaemonConfig {
   double sync_tolerance_ms = 0.0;               // 0 = half a frame period
   std::vector<CameraConfig> cameras;            // sorted by index, indices 0..m-1
   std::optional<VirtualRigConfig> virtual_rig;  // [virtual]: cameras is empty
+  // [calibration] exports: written beside each new result.json, in order.
+  std::vector<ExportFormat> exports;
   // Previews and verdicts: preview_hz, enough_epochs, enough_coverage.
   LiveOptions live;
 };

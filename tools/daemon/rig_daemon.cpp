@@ -448,8 +448,9 @@ std::string RigDaemon::Reload() {
   if (!config.ok()) return ErrorReply("reload: " + config.error() + "; keeping the old settings");
   auto field = ReadFieldFile(config->field);
   if (!field.ok()) return ErrorReply("reload: " + field.error() + "; keeping the old settings");
-  const bool cameras_changed = config->cameras.size() != config_.cameras.size() ||
-                               config->output != config_.output || config->socket != config_.socket;
+  const bool restart_needed =
+      config->cameras.size() != config_.cameras.size() || config->output != config_.output ||
+      config->socket != config_.socket || config->exports != config_.exports;
   {
     std::lock_guard lock(mutex_);  // StatusJson reads the config on the socket's thread
     config_.trigger = config->trigger;
@@ -465,7 +466,8 @@ std::string RigDaemon::Reload() {
   if (pipeline_) pipeline_->set_max_in_flight(config_.max_pending_epochs);
   still_ = StillDetector(cameras_->camera_count(), StillOptions{config_.still_s, 1.5});
   json reply = {{"ok", true}, {"trigger", TriggerModeName(config_.trigger)}};
-  if (cameras_changed) reply["note"] = "camera, output and socket changes take effect on restart";
+  if (restart_needed)
+    reply["note"] = "camera, output, socket and exports changes take effect on restart";
   return reply.dump();
 }
 
@@ -560,6 +562,9 @@ std::string RigDaemon::StatusJson() const {
     cal["result"] = status_.calibration->result.string();
     cal["report"] = status_.calibration->report.string();
     cal["sigma0_px"] = status_.calibration->sigma0_px;
+    json exports = json::array();
+    for (const auto& path : status_.calibration->exports) exports.push_back(path.string());
+    cal["exports"] = exports;
   }
   s["calibration"] = cal;
   json cams = json::array();

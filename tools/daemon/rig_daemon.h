@@ -58,6 +58,7 @@ struct CalibrationOutcome {
   double sigma0_px = 0.0;
   std::string summary;           // the human summary (Tables 3 and 4 layout)
   std::filesystem::path report;  // report.html written beside result.json (rigcal report)
+  std::vector<std::filesystem::path> exports;  // [calibration] exports written beside result.json
 };
 
 // Runs an adjustment over stored sessions and writes `result` atomically.

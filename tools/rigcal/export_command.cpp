@@ -12,27 +12,15 @@
 
 namespace rigcal::cli {
 
-// A fit whose maximum error exceeds this is a warning (formats.md).
-constexpr double kFitWarningPx = 0.1;
-
 void PrintExportFits(const ExportRig& rig, ExportFormat format, Io io) {
   for (const ExportCamera& camera : rig.cameras) {
     io.out << fmt::format("{} cam{}: {} fit RMS {:.4f} px, max {:.4f} px ({} coefficients)\n",
                           ExportFormatName(format), camera.index,
                           DistortionModelName(camera.fit.camera.model), camera.fit.rms_px,
                           camera.fit.max_px, NumDistortionCoefficients(camera.fit.camera.model));
-    if (camera.fit.max_px > kFitWarningPx) {
-      io.err << fmt::format(
-          "rigcal export: warning: cam{}: the {} model fits rigcal's to {:.3f} px at worst "
-          "(more than {} px)\n",
-          camera.index, ExportFormatName(format), camera.fit.max_px, kFitWarningPx);
-    }
-    if (camera.fit.folded_points > 0) {
-      io.err << fmt::format(
-          "rigcal export: warning: cam{}: rigcal's distortion folds the image over at {} of the "
-          "checked pixels; the fit leaves them out\n",
-          camera.index, camera.fit.folded_points);
-    }
+  }
+  for (const std::string& warning : ExportFitWarnings(rig, format)) {
+    io.err << "rigcal export: warning: " << warning << '\n';
   }
 }
 

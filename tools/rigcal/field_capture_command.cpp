@@ -14,6 +14,7 @@
 
 #include <fmt/format.h>
 
+#include "calib/export/export.h"
 #include "capture/v4l2_io.h"
 #include "tools/daemon/camera_setup.h"
 #include "tools/daemon/onboard_calibrator.h"
@@ -72,6 +73,10 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--interval", interval_s, "seconds between epochs (trigger interval)");
   app.add_option("--still", still_s, "seconds the rig must stand still (trigger still)");
   app.add_flag("--calibrate", calibrate, "calibrate (method B) over the epochs at the end");
+  std::string export_list;
+  app.add_option("--export", export_list,
+                 "with --calibrate: FORMAT[,FORMAT] written beside result.json (opencv, ros, "
+                 "kalibr, colmap, mrcal; formats.md, Exports)");
   daemon::LiveOptions live;
   app.add_option("--preview-hz", live.preview_hz, "previews decoded per second (0: none)")
       ->capture_default_str()
@@ -100,6 +105,20 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
     io.err << "rigcal capture: --cameras, --width and --height are for --virtual; the config "
               "file sets the cameras\n";
     return kExitUsage;
+  }
+
+  std::optional<std::vector<ExportFormat>> export_formats;
+  if (app.count("--export")) {
+    if (!calibrate) {
+      io.err << "rigcal capture: --export is for --calibrate\n";
+      return kExitUsage;
+    }
+    auto formats = ParseExportFormatList(export_list);
+    if (!formats.ok()) {
+      io.err << "rigcal capture: --export '" << export_list << "': " << formats.error() << '\n';
+      return kExitUsage;
+    }
+    export_formats = std::move(*formats);
   }
 
   daemon::DaemonConfig config;
@@ -163,6 +182,7 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   if (app.count("--preview-hz")) config.live.preview_hz = live.preview_hz;
   if (app.count("--enough-epochs")) config.live.enough_epochs = live.enough_epochs;
   if (app.count("--enough-coverage")) config.live.enough_coverage = live.enough_coverage;
+  if (export_formats) config.exports = *export_formats;  // over the config's [calibration]
   if (!web_token.empty() && web_address.empty()) {
     io.err << "rigcal capture: --web-token is for --web\n";
     return kExitUsage;

@@ -92,8 +92,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadConfig{"TwiceCamera", kDaemon + kCam0 + kCam0,
                   "rigcald.conf:5: [camera 0] repeats the section of line 3"},
         BadConfig{"UnknownSection", kDaemon + "[cameras]\n",
-                  "rigcald.conf:3: unknown section [cameras] (expected [daemon], [camera N] or "
-                  "[virtual])"},
+                  "rigcald.conf:3: unknown section [cameras] (expected [daemon], [camera N], "
+                  "[virtual] or [calibration])"},
         BadConfig{"NotKeyValue", kDaemon + "just words\n", "rigcald.conf:3: 'just words' is not"},
         BadConfig{"KeyOutsideSection", "field = x\n", "rigcald.conf:1: key before any [section]"},
         BadConfig{
@@ -107,6 +107,15 @@ INSTANTIATE_TEST_SUITE_P(
                   "rigcald.conf:3: max_pending_epochs 0 is outside 1-64"},
         BadConfig{"PendingEpochsNotANumber", kDaemon + "max_pending_epochs = many\n" + kCam0,
                   "rigcald.conf:3: max_pending_epochs 'many' is not an integer"},
+        BadConfig{"UnknownExport", kDaemon + kCam0 + "[calibration]\nexports = opencv, colmpa\n",
+                  "rigcald.conf:6: [calibration] exports = 'opencv, colmpa': 'colmpa' is not an "
+                  "export format (opencv, ros, kalibr, colmap, mrcal)"},
+        BadConfig{"EmptyExportInList", kDaemon + kCam0 + "[calibration]\nexports = opencv,,ros\n",
+                  "rigcald.conf:6: [calibration] exports = 'opencv,,ros': '' is not an export"},
+        BadConfig{"UnknownCalibrationKey", kDaemon + kCam0 + "[calibration]\nexport = opencv\n",
+                  "rigcald.conf:6: unknown key 'export' in [calibration]"},
+        BadConfig{"TwiceCalibration", kDaemon + "[calibration]\n[calibration]\n" + kCam0,
+                  "rigcald.conf:4: second [calibration] section"},
         BadConfig{"MasterOutOfRange", kDaemon + "master = 3\n" + kCam0,
                   "rigcald.conf: master 3 is not one of the 1 cameras"}),
     [](const ::testing::TestParamInfo<BadConfig>& param_info) {
@@ -118,6 +127,29 @@ INSTANTIATE_TEST_SUITE_P(
 
 namespace rigcal::daemon {
 namespace {
+
+TEST(DaemonConfig, CalibrationExports) {
+  const auto config = ParseDaemonConfig(
+      kDaemon + "[calibration]\nexports = kalibr, opencv,mrcal  # beside result.json\n" + kCam0,
+      "rigcald.conf");
+  ASSERT_TRUE(config.ok()) << config.error();
+  EXPECT_EQ(config->exports,
+            (std::vector<ExportFormat>{ExportFormat::kKalibr, ExportFormat::kOpenCv,
+                                       ExportFormat::kMrcal}));
+  const auto none = ParseDaemonConfig(kDaemon + "[calibration]\nexports =\n" + kCam0, "c");
+  ASSERT_TRUE(none.ok()) << none.error();
+  EXPECT_TRUE(none->exports.empty());
+  EXPECT_TRUE(ParseDaemonConfig(kDaemon + kCam0, "c")->exports.empty());
+}
+
+// The example installed beside the unit is a config rigcald accepts.
+TEST(DaemonConfig, TheExampleParses) {
+  const auto config =
+      ReadDaemonConfig(std::filesystem::path(RIGCAL_SOURCE_DIR) / "systemd/rigcald.conf.example");
+  ASSERT_TRUE(config.ok()) << config.error();
+  EXPECT_EQ(config->cameras.size(), 1u);
+  EXPECT_TRUE(config->exports.empty());
+}
 
 TEST(DaemonConfig, VirtualRigSection) {
   const auto config = ParseDaemonConfig(

@@ -17,6 +17,9 @@
 #include <thread>
 
 #include "calib/epoch/epoch.h"
+#include "calib/export/export.h"
+#include "calib/result/result.h"
+#include "tests/calib/export/consumer_readers.h"
 #include "tests/testing/test_directory.h"
 #include "tests/tools/daemon/gate.h"
 #include "tools/daemon/control_socket.h"
@@ -126,7 +129,52 @@ FrameDecoder GatedDecoder(Gate& gate) {
   };
 }
 
+// The exports the config names are written beside result.json, converted
+// from it: the files are those an export of the result.json beside them
+// gives, and the consumers' readers (cv::FileStorage, yaml-cpp) read models
+// that project as rigcal's within the fit's error and map master-frame points
+// as rigcal does.
+void ExpectExportsBeside(const fs::path& dir, const CalibrationOutcome& outcome) {
+  const fs::path opencv = dir / "opencv.yaml", kalibr = dir / "camchain.yaml";
+  EXPECT_EQ(outcome.exports, (std::vector<fs::path>{opencv, kalibr}));
+  EXPECT_NE(outcome.summary.find("export opencv: " + opencv.string() + ", fit RMS"),
+            std::string::npos)
+      << outcome.summary;
+  EXPECT_NE(outcome.summary.find("export kalibr: " + kalibr.string()), std::string::npos);
+  const auto result = ReadCalibrationResult(dir / "result.json");
+  ASSERT_TRUE(result.ok()) << result.error();
+  const auto expected = PrepareExports(*result, {ExportFormat::kOpenCv, ExportFormat::kKalibr});
+  ASSERT_TRUE(expected.ok()) << expected.error();
+  for (const PreparedExport& e : *expected) {
+    const auto written = ReadFile(dir / std::string(DefaultExportName(e.format)));
+    ASSERT_TRUE(written.ok()) << written.error();
+    ASSERT_EQ(e.files.size(), 1u);
+    EXPECT_EQ(*written, e.files[0].text) << ExportFormatName(e.format);
+  }
+  for (const PreparedExport& e : *expected) {
+    const auto consumer = e.format == ExportFormat::kOpenCv
+                              ? testing::ReadOpenCv(opencv)
+                              : testing::ReadKalibr(kalibr, result->master);
+    ASSERT_EQ(consumer.size(), result->cameras.size());
+    const auto errors = testing::Measure(*result, consumer);
+    for (size_t i = 0; i < consumer.size(); ++i) {
+      const PinholeFit& fit = e.rig.cameras[i].fit;
+      if (consumer[i].stated_max_px >= 0) {
+        EXPECT_DOUBLE_EQ(consumer[i].stated_max_px, fit.max_px);
+      }
+      // The probes lie between the check grid's nodes.
+      EXPECT_LE(errors[i].max_px, fit.max_px + 1e-4) << ExportFormatName(e.format) << " cam" << i;
+      EXPECT_LE(errors[i].max_mm, 1e-6) << ExportFormatName(e.format) << " cam" << i;
+    }
+  }
+  // Nothing half-written is left beside them.
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+  }
+}
+
 TEST_F(RigDaemonTest, CapturesDecodesStoresAndCalibratesOnBoard) {
+  config_.exports = {ExportFormat::kOpenCv, ExportFormat::kKalibr};  // [calibration] exports
   auto daemon = MakeDaemon(4, TriggerMode::kManual);
   for (int pose = 0; pose < 4; ++pose) {
     const auto id = daemon->CaptureEpoch("test");
@@ -175,6 +223,7 @@ TEST_F(RigDaemonTest, CapturesDecodesStoresAndCalibratesOnBoard) {
   EXPECT_NE(page.find("id=\"cam0-residuals\""), std::string::npos);
   EXPECT_LT(status.calibration->sigma0_px, 0.3);
   EXPECT_NE(status.calibration->summary.find("sigma0"), std::string::npos);
+  ExpectExportsBeside(dir_ / "calibration", *status.calibration);
 }
 
 TEST_F(RigDaemonTest, ControlSocketTriggersAndReports) {

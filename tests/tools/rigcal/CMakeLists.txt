@@ -5,8 +5,9 @@ rigcal_test(tools_rigcal_decode_test SOURCES decode_command_test.cpp
   LINKS rigcal_cli rigcal_decode opencv_imgproc opencv_imgcodecs)
 rigcal_test(tools_rigcal_calibrate_test SOURCES calibrate_command_test.cpp
   LINKS rigcal_cli rigcal_result rigcal_sim rigcal_adjust nlohmann_json::nlohmann_json)
+find_package(yaml-cpp REQUIRED)
 rigcal_test(tools_rigcal_field_capture_test SOURCES field_capture_command_test.cpp
-  LINKS rigcal_cli rigcal_epoch)
+  LINKS rigcal_cli rigcal_epoch rigcal_result rigcal_sim yaml-cpp opencv_calib3d)
 rigcal_test(tools_rigcal_export_test SOURCES export_command_test.cpp
   LINKS rigcal_cli rigcal_result rigcal_sim)
 # The report in headless chromium (scripts/install-deps.sh installs it).

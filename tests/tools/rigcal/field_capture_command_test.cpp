@@ -11,6 +11,8 @@
 #include <thread>
 
 #include "calib/epoch/epoch.h"
+#include "calib/result/result.h"
+#include "tests/calib/export/consumer_readers.h"
 #include "tests/testing/test_directory.h"
 #include "tests/tools/rigcal/run_rigcal.h"
 
@@ -143,6 +145,48 @@ TEST_F(FieldCaptureCommand, RigSizeOptionsAreForTheVirtualRigOnly) {
   EXPECT_NE(r.err.find("--cameras, --width and --height are for --virtual"), std::string::npos)
       << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+// --calibrate --export writes the exports beside result.json, as the
+// daemon's [calibration] exports do; the consumers' readers take them.
+TEST_F(FieldCaptureCommand, CalibrateWritesTheExportsBesideTheResult) {
+  const CliRun r =
+      Rigcal({"capture", "--virtual", "--cameras", "3", "--width", "960", "--height", "540",
+              "--epochs", "4", "--out", dir_.string(), "--calibrate", "--export", "opencv,kalibr"});
+  ASSERT_EQ(r.status, kExitOk) << r.err << r.out;
+  const fs::path calibration = dir_ / "calibration";
+  const auto result = ReadCalibrationResult(calibration / "result.json");
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_NE(r.out.find("export opencv: " + (calibration / "opencv.yaml").string()),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("export kalibr: " + (calibration / "camchain.yaml").string()),
+            std::string::npos)
+      << r.out;
+  const auto opencv = testing::ReadOpenCv(calibration / "opencv.yaml");
+  const auto kalibr = testing::ReadKalibr(calibration / "camchain.yaml", result->master);
+  for (const auto* consumer : {&opencv, &kalibr}) {
+    ASSERT_EQ(consumer->size(), result->cameras.size());
+    for (const testing::CameraErrors& e : testing::Measure(*result, *consumer)) {
+      EXPECT_LT(e.max_px, 0.5);  // the fits' own bounds: tests/tools/daemon, tests/calib/export
+      EXPECT_LE(e.max_mm, 1e-6);
+    }
+  }
+  EXPECT_FALSE(fs::exists(calibration / "rig_config.json"));  // only what was asked for
+}
+
+TEST_F(FieldCaptureCommand, ExportIsCheckedBeforeCapturing) {
+  const CliRun bad = Rigcal({"capture", "--virtual", "--epochs", "1", "--out", dir_.string(),
+                             "--calibrate", "--export", "opencv,colmpa"});
+  EXPECT_EQ(bad.status, kExitUsage);
+  EXPECT_EQ(bad.err,
+            "rigcal capture: --export 'opencv,colmpa': 'colmpa' is not an export format (opencv, "
+            "ros, kalibr, colmap, mrcal)\n");
+  const CliRun alone =
+      Rigcal({"capture", "--virtual", "--epochs", "1", "--out", dir_.string(), "--export", "ros"});
+  EXPECT_EQ(alone.status, kExitUsage);
+  EXPECT_EQ(alone.err, "rigcal capture: --export is for --calibrate\n");
+  EXPECT_FALSE(fs::exists(dir_ / "sessions"));
 }
 
 }  // namespace
