@@ -13,4 +13,4 @@ set(RIGCAL_VIVID_CACHE "${CMAKE_BINARY_DIR}/vivid-kernel" CACHE PATH
     "where the vivid test keeps Debian's kernel")
 add_test(NAME capture_vivid_qemu
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vivid/vivid_test.sh $<TARGET_FILE:rigcal> ${RIGCAL_VIVID_CACHE})
-set_tests_properties(capture_vivid_qemu PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+set_tests_properties(capture_vivid_qemu PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 COST 500)

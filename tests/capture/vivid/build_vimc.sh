@@ -21,7 +21,7 @@ for tool in make gcc strip xz dpkg-deb apt-cache apt-get; do
   command -v "$tool" >/dev/null || skip "$tool is not installed"
 done
 version=$(apt-cache show --no-all-versions "linux-image-$release" 2>/dev/null |
-  awk '/^Version:/{print $2; exit}')
+  awk '/^Version:/ && !n++ {print $2}')
 [ -n "$version" ] || skip "apt knows no linux-image-$release (apt-get update?)"
 
 work=$(mktemp -d)

@@ -29,7 +29,7 @@ media=$(ls -d "$cache"/kernel/lib/modules/*/kernel/drivers/media)
 # --- libcamera: the vimc module (built once, cached) and the vimc IPA --------
 libcamera_checks=5
 libcamera_skip=
-libcamera_so=$(ldd "$rigcal" | awk '/libcamera\.so/{print $3; exit}')
+libcamera_so=$(ldd "$rigcal" | awk '/libcamera\.so/ && !n++ {print $3}')
 # libcamera looks in the /usr path it was built with; ldd may say /lib.
 ipa_dir=$(dirname "$(realpath -m "${libcamera_so:-/nonexistent}")")/libcamera
 vimc_ko=$cache/kernel/extra/vimc.ko

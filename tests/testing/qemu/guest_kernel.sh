@@ -6,9 +6,9 @@
 require_qemu_guest_tools() {
   command -v qemu-system-x86_64 >/dev/null ||
     skip "qemu-system-x86_64 is not installed (scripts/install-deps.sh installs it)"
-  qemu-system-x86_64 -accel help 2>/dev/null | grep -qx tcg || skip "this qemu has no TCG accelerator"
+  qemu-system-x86_64 -accel help 2>/dev/null | grep -x tcg >/dev/null || skip "this qemu has no TCG accelerator"
   busybox=$(command -v busybox || true)
-  [ -n "$busybox" ] && { ldd "$busybox" 2>&1 || true; } | grep -q "not a dynamic" ||
+  [ -n "$busybox" ] && { ldd "$busybox" 2>&1 || true; } | grep "not a dynamic" >/dev/null ||
     skip "busybox-static is not installed"
   local tool
   for tool in cpio gzip dpkg-deb "$@"; do
@@ -26,9 +26,9 @@ fetch_guest_kernel() {
   shift
   ls "$cache"/kernel/boot/vmlinuz-* >/dev/null 2>&1 && return 0
   local pkg deb
-  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
+  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ && !n++ {print $2}')
   if [ -z "$pkg" ] && [ "$(id -u)" = 0 ]; then
-    apt-get update -qq && pkg=$(apt-cache depends linux-image-amd64 | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
+    apt-get update -qq && pkg=$(apt-cache depends linux-image-amd64 | awk '/Depends: linux-image-[0-9]/ && !n++ {print $2}')
   fi
   [ -n "$pkg" ] || skip "cannot tell which kernel package linux-image-amd64 names (apt-get update?)"
   (cd "$cache" && rm -f linux-image-*.deb && apt-get download -q "$pkg" 2>&1 | grep -v "unsandboxed" || true)

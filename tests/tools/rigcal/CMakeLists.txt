@@ -18,4 +18,4 @@ rigcal_test(tools_rigcal_live_view_test SOURCES live_view_test.cpp
   LINKS rigcal_cli rigcal_util fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
 add_test(NAME capture_terminal_test
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/capture_terminal_test.sh $<TARGET_FILE:rigcal>)
-set_tests_properties(capture_terminal_test PROPERTIES TIMEOUT 900)
+set_tests_properties(capture_terminal_test PROPERTIES TIMEOUT 900 COST 50)

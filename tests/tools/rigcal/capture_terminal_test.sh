@@ -64,7 +64,7 @@ for cols in 80 120; do
   [ "$(grep -c '^rig ' "$screen")" = 1 ] || fail "$cols columns: stale blocks"$'\n'"$(cat "$screen")"
   [ "$(grep -cE '^(cam|c)[0-9]' "$screen")" = 3 ] || fail "$cols columns: camera lines"$'\n'"$(cat "$screen")"
   grep -qE '^rig [a-z]+ .*3/3 epochs' "$screen" || fail "$cols columns: no final rig line"
-  grep -E '^(cam|c)0' "$screen" | grep -qE '(labelled|pts) +[0-9]+/6' ||
+  grep -E '^(cam|c)0' "$screen" | grep -E '(labelled|pts) +[0-9]+/6' >/dev/null ||
     fail "$cols columns: no labelled count"
   # 640x360 is too small for most markers: the log says so, whole, above the block.
   grep -qE ' warning \[rigcal\] camera [0-9]: [0-9]+ markers? seen but too small to read' "$screen" ||

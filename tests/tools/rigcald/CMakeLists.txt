@@ -1,6 +1,6 @@
 add_test(NAME rigcald_kill_nine_during_writes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh $<TARGET_FILE:rigcald>)
-set_tests_properties(rigcald_kill_nine_during_writes PROPERTIES TIMEOUT 300)
+set_tests_properties(rigcald_kill_nine_during_writes PROPERTIES TIMEOUT 300 COST 50)
 
 # The power cut: rigcald in a qemu guest on an ext4 disk, the guest killed
 # dead 20 times at random moments (powercut/powercut_test.sh). Skipped (77)
@@ -25,4 +25,7 @@ add_test(NAME rigcald_power_cut_qemu
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/powercut/powercut_test.sh $<TARGET_FILE:rigcald>
           $<TARGET_FILE:powercut_epoch_check> $<TARGET_FILE:skip_directory_fsync>
           ${RIGCAL_POWERCUT_CACHE} --cuts ${RIGCAL_POWERCUT_CUTS})
-set_tests_properties(rigcald_power_cut_qemu PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
+# COST (here and on the other long tests): a fresh build dir has no timings,
+# and ctest starts the costliest tests first, so the guests never start last.
+set_tests_properties(rigcald_power_cut_qemu PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200
+  COST 1000)

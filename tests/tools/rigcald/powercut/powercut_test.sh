@@ -66,7 +66,7 @@ if [ ! -s "$cache/kernel/vmlinux" ]; then
   rm -f "$cache/kernel/vmlinux.tmp"
 fi
 kernel=$vmlinuz
-if [ -s "$cache/kernel/vmlinux" ] && readelf -n "$cache/kernel/vmlinux" 2>/dev/null | grep -q 0x00000012; then
+if [ -s "$cache/kernel/vmlinux" ] && readelf -n "$cache/kernel/vmlinux" 2>/dev/null | grep 0x00000012 >/dev/null; then
   kernel=$cache/kernel/vmlinux
 fi
 
