@@ -224,6 +224,38 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data,
     json codes = json::array();
     for (uint16_t c : report.check_codes) codes.push_back(FormatExternalCode(c));
     out.check_points.extra["codes"] = codes;
+    const CheckPointReport& cp = *report.check_points;
+    json points = json::array();
+    for (const CheckPointResult& p : cp.points) {
+      json rays_rejected = json::array();
+      for (const RejectedCheckObservation& r : p.rejected) {
+        rays_rejected.push_back({{"image", r.image},
+                            {"camera", r.camera},
+                            {"residual_px", {num(r.residual_px.x()), num(r.residual_px.y())}},
+                            {"normalised", num(r.normalised)},
+                            {"critical", num(r.critical)}});
+      }
+      json point = {{"code", FormatExternalCode(p.code)},
+                    {"surveyed_mm", vec(p.surveyed_mm)},
+                    {"intersected_mm", p.intersected_mm ? vec(*p.intersected_mm) : json(nullptr)},
+                    {"diff_mm", p.intersected_mm ? vec(*p.intersected_mm - p.surveyed_mm)
+                                                 : json(nullptr)},
+                    {"rays", p.rays},
+                    {"rejected", rays_rejected}};
+      if (!p.intersected_mm) point["why"] = p.why;
+      points.push_back(point);
+    }
+    out.check_points.extra["points"] = points;
+    json per_camera = json::array();
+    for (size_t cam = 0; cam < cp.camera_count.size(); ++cam) {
+      const Eigen::Vector3d& r = cp.camera_rms_mm[cam];
+      per_camera.push_back({{"index", cam},
+                            {"count", cp.camera_count[cam]},
+                            {"rms_mm", {{"X", num(r(0))}, {"Y", num(r(1))}, {"Z", num(r(2))}}}});
+    }
+    out.check_points.extra["per_camera"] = per_camera;
+    out.check_points.extra["critical_normalised"] = {{"rank2", cp.intersection.critical_2d},
+                                                     {"rank1", cp.intersection.critical_1d}};
   } else {
     out.check_points.rms_mm.fill(kNaN);
   }
@@ -341,7 +373,21 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
     const auto& cp = *report.check_points;
     s << "Check points (" << CheckPointModeName(cp.mode) << "): " << cp.codes.size()
       << " withheld, " << cp.count << " intersections, RMS X " << Fmt("%.3f", cp.rms_mm(0)) << " Y "
-      << Fmt("%.3f", cp.rms_mm(1)) << " Z " << Fmt("%.3f", cp.rms_mm(2)) << " mm\n";
+      << Fmt("%.3f", cp.rms_mm(1)) << " Z " << Fmt("%.3f", cp.rms_mm(2)) << " mm, "
+      << cp.NumRejected() << (cp.NumRejected() == 1 ? " observation" : " observations")
+      << " rejected by the gross-error test\n";
+    // Every rejected ray by name: a wrong label the adjustment never saw.
+    for (const CheckPointResult& p : cp.points) {
+      for (const RejectedCheckObservation& r : p.rejected) {
+        s << "  check point " << FormatExternalCode(p.code) << ": rejected in " << r.image
+          << ", residual " << Fmt("%.2f", r.residual_px.x()) << " " << Fmt("%.2f", r.residual_px.y())
+          << " px, normalised " << Fmt("%.1f", r.normalised) << " > " << Fmt("%.2f", r.critical)
+          << '\n';
+      }
+      if (!p.intersected_mm)
+        s << "  check point " << FormatExternalCode(p.code) << ": not intersected, " << p.why
+          << '\n';
+    }
   }
   if (report.batches) {
     const BatchStability& b = *report.batches;

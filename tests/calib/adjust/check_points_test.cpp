@@ -9,6 +9,7 @@
 
 #include "calib/adjust/calibrate.h"
 #include "calib/adjust/check_points.h"
+#include "calib/result/result.h"
 #include "calib/sim/random.h"
 #include "tests/calib/adjust/fixture.h"
 #include "tests/calib/adjust/sim_data.h"
@@ -284,6 +285,71 @@ TEST_F(WrongCheckLabel, IsFoundRemovedAndReported) {
   if (!testing::kSanitizedBuild) {
     EXPECT_GT(worst_camera0, 10.0 * clean.camera_rms_mm[0].maxCoeff());
   }
+}
+
+// result.json carries every check point with its rejected observations and
+// the per-camera figures (formats.md), and the summary names the rejection.
+TEST_F(WrongCheckLabel, ResultJsonAndSummaryNameTheRejectedObservation) {
+  const CheckPointReport& clean = *report_->check_points;
+  CalibrationData wrong = *data_;
+  uint16_t code = 0;
+  std::string image;
+  for (const uint16_t c : clean.codes) {
+    image = Mislabel(&wrong, 0, c);
+    if (!image.empty()) {
+      code = c;
+      break;
+    }
+  }
+  ASSERT_FALSE(image.empty());
+  CalibrationReport report = *report_;
+  report.check_points = EvaluateCheckPoints(wrong, report.adjustment, clean.codes, clean.mode);
+  ASSERT_EQ(report.check_points->NumRejected(), 1);
+
+  const nlohmann::json j = CalibrationResultToJson(MakeCalibrationResult(wrong, report));
+  auto back = CalibrationResultFromJson(j, "result.json");
+  ASSERT_TRUE(back.ok()) << back.error();
+  const nlohmann::json& cp = j.at("check_points");
+  ASSERT_EQ(cp.at("points").size(), clean.codes.size());
+  int rejected = 0;
+  for (const nlohmann::json& p : cp.at("points")) {
+    ASSERT_TRUE(p.at("intersected_mm").is_array()) << p.dump();
+    EXPECT_EQ(p.at("surveyed_mm").size(), 3u);
+    EXPECT_GE(p.at("rays").get<int>(), 2);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(p.at("diff_mm")[k].get<double>(),
+                  p.at("intersected_mm")[k].get<double>() - p.at("surveyed_mm")[k].get<double>(),
+                  1e-9);
+    }
+    for (const nlohmann::json& r : p.at("rejected")) {
+      ++rejected;
+      EXPECT_EQ(p.at("code").get<std::string>(), FormatExternalCode(code));
+      EXPECT_EQ(r.at("image").get<std::string>(), image);
+      EXPECT_EQ(r.at("camera").get<int>(), 0);
+      EXPECT_GT(r.at("normalised").get<double>(), r.at("critical").get<double>());
+      EXPECT_EQ(r.at("residual_px").size(), 2u);
+    }
+  }
+  EXPECT_EQ(rejected, 1);
+  ASSERT_EQ(cp.at("per_camera").size(), 5u);
+  for (size_t cam = 0; cam < 5; ++cam) {
+    const nlohmann::json& c = cp.at("per_camera")[cam];
+    EXPECT_EQ(c.at("index").get<size_t>(), cam);
+    EXPECT_EQ(c.at("count").get<int>(), report.check_points->camera_count[cam]);
+    if (c.at("count").get<int>() > 0) {
+      EXPECT_NEAR(c.at("rms_mm").at("X").get<double>(), report.check_points->camera_rms_mm[cam](0),
+                  1e-12);
+    }
+  }
+  // Read back, the list survives for the report.
+  EXPECT_EQ(CalibrationResultToJson(*back).at("check_points"), cp);
+
+  const std::string summary = FormatSummary(wrong, report);
+  const std::string line = "check point " + FormatExternalCode(code) + ": rejected in " + image;
+  const size_t at = summary.find(line);
+  ASSERT_NE(at, std::string::npos) << summary;
+  std::printf("summary: %s\n", summary.substr(at, summary.find('\n', at) - at).c_str());
+  EXPECT_NE(summary.find("1 observation rejected by the gross-error test"), std::string::npos);
 }
 
 }  // namespace
