@@ -260,6 +260,10 @@ Grid Labeller::GrowFrom(int seed) const {
     const FieldMarker* own = grid_.field().FindByInternal(found_[uj].internal);
     return own != nullptr && g.labels[uj] && *g.labels[uj] == own->code;
   });
+  // A coded marker reached from several sides is one contradiction.
+  std::sort(g.contradicted.begin(), g.contradicted.end());
+  g.contradicted.erase(std::unique(g.contradicted.begin(), g.contradicted.end()),
+                       g.contradicted.end());
   return g;
 }
 
@@ -345,7 +349,10 @@ Grid Labeller::TwoStep() const {
 std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
                                           std::vector<std::string>* why) const {
   const Field& field = grid_.field();
-  for (int round = 0; round < 6; ++round) {
+  constexpr int kRounds = 6;
+  // Labels the check took away are not given again by the matching.
+  std::vector<std::pair<size_t, uint16_t>> refused;
+  for (int round = 0; round < kRounds; ++round) {
     // The labelled markers are checked against the resection, the worst one
     // at a time with a refit after each. A label goes when its residual is
     // beyond six times the median, or beyond 0.4 of the distance to its
@@ -353,6 +360,7 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
     // that grew wrong) pulls the fit and the median towards itself, but it
     // stays about a pitch from where the fit puts it.
     std::optional<Resection> model;
+    double limit = 0.0;
     double radial = 0.0;
     bool radial_estimated = false;
     while (true) {
@@ -382,7 +390,7 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
       std::vector<double> sorted = residual;
       std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
                        sorted.end());
-      const double limit = std::max(3.0, 6.0 * sorted[sorted.size() / 2]);
+      limit = std::max(3.0, 6.0 * sorted[sorted.size() / 2]);
       // The worst by its share of the limit that applies to it.
       size_t worst = 0;
       double worst_share = 0.0;
@@ -396,12 +404,16 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
       }
       if (worst_share <= 1.0) break;
       const size_t i = dets[worst];
+      refused.emplace_back(i, *(*labels)[i]);
       (*labels)[i].reset();
       if (found_[i].kind == MarkerKind::kCoded) {
         (*why)[i] = "disagrees with the resection on " + std::to_string(dets.size() - 1) +
                     " other labelled markers";
       }
     }
+
+    // Every label the matching gives is checked by the next round's fit.
+    if (round == kRounds - 1) return model;
 
     // Predictions of the field markers not yet matched.
     std::vector<bool> used_code(65536, false);
@@ -444,9 +456,17 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
         if (q.marker == pred.marker) continue;
         pitch = std::min(pitch, (q.pixel - pred.pixel).norm());
       }
-      if (!std::isfinite(pitch) || d1 > options_.match_tolerance * pitch) continue;
+      // Within the tolerance of the local pitch, and no farther than the
+      // check would let a label stand: a prediction off by more is the fit
+      // extrapolating (off the plane of its points, beyond them), not a
+      // match.
+      if (!std::isfinite(pitch) || d1 > std::min(options_.match_tolerance * pitch, limit)) continue;
       if (d2 < 0.5 * pitch) continue;
       if (used_code[pred.marker->code] || !KindMatches(found_[i], *pred.marker)) continue;
+      if (std::find(refused.begin(), refused.end(), std::make_pair(i, pred.marker->code)) !=
+          refused.end()) {
+        continue;
+      }
       // Mutual: no other unlabelled detection is nearer this prediction.
       int nearest;
       double nd, nd2;
@@ -599,10 +619,19 @@ ImageDetections Labeller::Run() {
       for (size_t b = 0; b < m; ++b) s += agree[a][b] - disagree[a][b];
       return s;
     };
+    // How many other grids find this one's seed where the field has another
+    // coded marker: a grid that explains another's seed as a gross error,
+    // and is not itself explained so, goes first.
+    auto doubted = [&](size_t a) {
+      int k = 0;
+      for (size_t b = 0; b < m; ++b) k += doubt[a][b];
+      return k;
+    };
     std::sort(order.begin(), order.end(), [&](size_t l, size_t r) {
       if (grids[l].kind_clashes != grids[r].kind_clashes) {
         return grids[l].kind_clashes < grids[r].kind_clashes;
       }
+      if (doubted(l) != doubted(r)) return doubted(l) < doubted(r);
       const int sl = support(l), sr = support(r);
       if (sl != sr) return sl > sr;
       const int el = grids[l].field_mismatches + static_cast<int>(grids[l].contradicted.size());

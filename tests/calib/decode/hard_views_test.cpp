@@ -150,6 +150,23 @@ void DecodeView(const sim::HardViewsScene& scene, size_t index, Tally* t, const 
                 << (at ? " on the printed " + FormatExternalCode(at->code) : std::string()) << "\n";
     }
   }
+  if (std::getenv("RIGCAL_HARD_VIEWS_ONLY") != nullptr) {
+    auto list = [&](const char* what, const std::vector<MarkerDetection>& l) {
+      for (const MarkerDetection& m : l) {
+        const sim::ImagePoint* at = nullptr;
+        for (const sim::ImagePoint& p : printed) {
+          if ((p.pixel - m.pixel).norm() < 1.5) at = &p;
+        }
+        std::cout << "    " << what << (m.kind == MarkerKind::kCoded ? " coded #" : " common #")
+                  << m.internal << " at (" << m.pixel.x() << ", " << m.pixel.y() << ") label "
+                  << (m.code ? FormatExternalCode(*m.code) : "-") << " truth "
+                  << (at ? FormatExternalCode(at->code) : "-") << " " << m.why << "\n";
+      }
+    };
+    list("labelled", d->markers);
+    list("unlabelled", d->unlabelled);
+    list("rejected", d->rejected);
+  }
   t->unlabelled += static_cast<int>(d->unlabelled.size());
   t->rejected += static_cast<int>(d->rejected.size());
 
@@ -242,7 +259,10 @@ Tally DecodeSeed(uint64_t seed) {
   const char* dir = std::getenv("RIGCAL_HARD_VIEWS_DUMP");
   const std::string dump =
       dir ? (std::filesystem::path(dir) / ("seed" + std::to_string(seed))).string() : "";
+  const char* only = std::getenv("RIGCAL_HARD_VIEWS_ONLY");  // "seed:view", for debugging
   for (size_t v = 0; v < scene->views.size(); v += kViewStride) {
+    if (only != nullptr && std::string(only) != std::to_string(seed) + ":" + std::to_string(v))
+      continue;
     DecodeView(*scene, v, &t, dump);
   }
   Print("hard views, seed " + std::to_string(seed), t);
@@ -311,8 +331,8 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
   // labels; not reached yet: see the printed per-view misses).
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
-    EXPECT_GE(all.recall(), 0.76);
-    EXPECT_LE(all.wrong, 13);
+    EXPECT_GE(all.recall(), 0.82);
+    EXPECT_LE(all.wrong, 3);
   }
 }
 
