@@ -363,6 +363,10 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
     double limit = 0.0;
     double radial = 0.0;
     bool radial_estimated = false;
+    // The DLT first, until its check passes (it takes gross errors in its
+    // stride); then the physical camera, whose check a group of labels on a
+    // second plane that the DLT absorbed does not pass.
+    bool physical = false;
     while (true) {
       std::vector<Eigen::Vector3d> world;
       std::vector<Eigen::Vector2d> image;
@@ -381,11 +385,15 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
         radial = Resection::EstimateRadial(world, image, image_size_);
         radial_estimated = true;
       }
-      model = Resection::Fit(world, image, image_size_, radial);
+      model = Resection::Fit(world, image, image_size_, radial, physical);
       if (!model) return std::nullopt;
       std::vector<double> residual(dets.size(), std::numeric_limits<double>::infinity());
       for (size_t k = 0; k < dets.size(); ++k) {
-        if (const auto p = model->Project(world[k])) residual[k] = (*p - image[k]).norm();
+        if (const auto p = model->Project(world[k])) {
+          residual[k] = (*p - image[k]).norm();
+        } else if (!physical) {
+          residual[k] = 0.0;  // off a plane model's plane: for the physical camera to check
+        }
       }
       std::vector<double> sorted = residual;
       std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
@@ -399,10 +407,24 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
         for (size_t l = 0; l < dets.size(); ++l) {
           if (l != k) spacing = std::min(spacing, (image[l] - image[k]).norm());
         }
-        const double share = residual[k] / std::min(limit, 0.4 * spacing);
+        // The physical camera judges a point only where the other points
+        // fix it: where they do not (a few points on a second plane that
+        // alone give the focal length), its prediction is uncertain.
+        // Its residuals grow towards the corners, where the lens departs
+        // from its one radial term, so it judges by the spacing alone: a
+        // wrong label is about a pitch off.
+        double tolerance = std::min(limit, 0.4 * spacing);
+        if (model->physical()) {
+          tolerance = std::max(0.4 * spacing, 4.0 * model->PredictionSigma(world[k]));
+        }
+        const double share = residual[k] / tolerance;
         if (share > worst_share) worst = k, worst_share = share;
       }
-      if (worst_share <= 1.0) break;
+      if (worst_share <= 1.0) {
+        if (physical) break;
+        physical = true;
+        continue;
+      }
       const size_t i = dets[worst];
       refused.emplace_back(i, *(*labels)[i]);
       (*labels)[i].reset();
@@ -462,6 +484,12 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
       // match.
       if (!std::isfinite(pitch) || d1 > std::min(options_.match_tolerance * pitch, limit)) continue;
       if (d2 < 0.5 * pitch) continue;
+      // Only where the labelled points fix the camera to well within the
+      // tolerance.
+      if (model->physical() &&
+          4.0 * model->PredictionSigma(*pred.marker->position) > options_.match_tolerance * pitch) {
+        continue;
+      }
       if (used_code[pred.marker->code] || !KindMatches(found_[i], *pred.marker)) continue;
       if (std::find(refused.begin(), refused.end(), std::make_pair(i, pred.marker->code)) !=
           refused.end()) {

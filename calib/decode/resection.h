@@ -21,10 +21,15 @@ namespace rigcal::decode {
 class Resection {
  public:
   // Fits with the radial coefficient `k` given. nullopt with fewer than four
-  // points or a degenerate set.
+  // points or a degenerate set. With `physical`, a projection that spans
+  // space is then refined as a camera with square pixels, no skew and its
+  // principal point at the image centre (7 parameters: pose and focal
+  // length; robust, Huber-weighted): the DLT's 11 can absorb a group of
+  // wrong labels on a second plane, such a camera cannot. It stays the DLT
+  // when the refinement fails.
   static std::optional<Resection> Fit(const std::vector<Eigen::Vector3d>& world,
                                       const std::vector<Eigen::Vector2d>& image, cv::Size size,
-                                      double k);
+                                      double k, bool physical = false);
 
   // The radial coefficient that minimises the median reprojection residual
   // (robust to a minority of wrong labels), searched over [-0.3, 0.5]; 0
@@ -41,17 +46,31 @@ class Resection {
   std::optional<Eigen::Vector3d> CameraCentre() const;
 
   bool planar() const { return planar_; }
+  bool physical() const { return physical_; }
+
+  // For a physical camera: the standard deviation (px, both axes together)
+  // of the image of `world` from the fitted parameters' covariance, that is
+  // how well the points the fit rests on fix it there. 0 for other models.
+  double PredictionSigma(const Eigen::Vector3d& world) const;
   double radial() const { return k_; }
 
  private:
   Eigen::Vector3d PlaneCoords(const Eigen::Vector3d& world) const;
   Eigen::Vector2d Undistort(const Eigen::Vector2d& measured) const;
   Eigen::Vector2d Distort(const Eigen::Vector2d& undistorted) const;
+  // Replaces p_ by the refined camera; false when it does not converge to one.
+  bool RefinePhysical(const std::vector<Eigen::Vector3d>& world,
+                      const std::vector<Eigen::Vector2d>& undistorted);
 
   Eigen::Vector3d mean_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d basis_ = Eigen::Matrix3d::Identity();
   double scale_ = 1.0;
   bool planar_ = true;
+  bool physical_ = false;
+  Eigen::Matrix3d cam_r_ = Eigen::Matrix3d::Identity();  // physical: world -> camera
+  Eigen::Vector3d cam_t_ = Eigen::Vector3d::Zero();
+  double cam_f_ = 0.0;
+  Eigen::Matrix<double, 7, 7> cov_ = Eigen::Matrix<double, 7, 7>::Zero();
   Eigen::Matrix3d h_ = Eigen::Matrix3d::Identity();
   Eigen::Matrix<double, 3, 4> p_ = Eigen::Matrix<double, 3, 4>::Zero();
   Eigen::Vector2d centre_ = Eigen::Vector2d::Zero();

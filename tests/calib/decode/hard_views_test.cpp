@@ -325,14 +325,15 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
   // Gross errors: a swapped pair is never used with the wrong code, a marker
   // the field file lacks is never labelled.
   EXPECT_EQ(all.swapped.wrong, 0);
-  EXPECT_LE(all.misprinted.wrong, 1);
+  EXPECT_EQ(all.misprinted.wrong, 0);
   EXPECT_EQ(all.unlisted_labelled, 0);
-  // Labelling: today's figures held (the issue asks for >= 99 % and 0 wrong
-  // labels; not reached yet: see the printed per-view misses).
+  // Labelling: no wrong label in any view; the share labelled is today's
+  // figure held (the issue asks for >= 99 %; not reached yet: see the
+  // printed per-view misses).
+  EXPECT_EQ(all.wrong, 0);
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
     EXPECT_GE(all.recall(), 0.82);
-    EXPECT_LE(all.wrong, 3);
   }
 }
 
