@@ -77,6 +77,9 @@ struct Grid {
   // only a wrong grid puts a coded marker where the field has a common one.
   int kind_clashes = 0;
   std::vector<int> clash_detections;
+  // Detections at either end of a step that reached a labelled marker with
+  // another code: one of the two paths stepped wrong.
+  std::vector<int> conflicted;
   size_t size() const {
     return static_cast<size_t>(
         std::count_if(labels.begin(), labels.end(), [](const auto& l) { return l.has_value(); }));
@@ -235,7 +238,11 @@ Grid Labeller::GrowFrom(int seed) const {
           break;
         }
         if (g.labels[uj]) {
-          if (*g.labels[uj] != target->code) ++g.field_mismatches;
+          if (*g.labels[uj] != target->code) {
+            ++g.field_mismatches;
+            g.conflicted.push_back(i);
+            g.conflicted.push_back(j);
+          }
           break;
         }
         // Continue from the new marker in its own frame, turned to agree
@@ -264,6 +271,11 @@ Grid Labeller::GrowFrom(int seed) const {
   std::sort(g.contradicted.begin(), g.contradicted.end());
   g.contradicted.erase(std::unique(g.contradicted.begin(), g.contradicted.end()),
                        g.contradicted.end());
+  // Which of two paths stepped wrong the grid cannot tell: both ends lose
+  // their labels (the resection may give them back).
+  for (const int c : g.conflicted) {
+    if (c != seed) g.labels[static_cast<size_t>(c)].reset();
+  }
   return g;
 }
 
@@ -685,7 +697,7 @@ ImageDetections Labeller::Run() {
         seed_only.push_back(a);
         continue;
       }
-      if (errors > 0 && errors * 5 > static_cast<int>(grids[a].size())) {
+      if (errors > 0 && errors * 2 > static_cast<int>(grids[a].size())) {
         why[seed] = "its grid contradicts the field at " + std::to_string(errors) + " markers";
         continue;
       }
