@@ -80,6 +80,18 @@ struct Grid {
   // Detections at either end of a step that reached a labelled marker with
   // another code: one of the two paths stepped wrong.
   std::vector<int> conflicted;
+  // Distinct errors: detections of the wrong kind or code for the field
+  // position reached, and one per conflict between two paths.
+  int Errors() const {
+    std::vector<int> wrong = clash_detections;
+    wrong.insert(wrong.end(), contradicted.begin(), contradicted.end());
+    std::vector<int> ends = conflicted;
+    for (auto* v : {&wrong, &ends}) {
+      std::sort(v->begin(), v->end());
+      v->erase(std::unique(v->begin(), v->end()), v->end());
+    }
+    return static_cast<int>(wrong.size() + (ends.size() + 1) / 2);
+  }
   size_t size() const {
     return static_cast<size_t>(
         std::count_if(labels.begin(), labels.end(), [](const auto& l) { return l.has_value(); }));
@@ -687,7 +699,7 @@ ImageDetections Labeller::Run() {
         grown_against += disagree[a][b] && !doubt[a][b];
       }
       const auto seed = static_cast<size_t>(grids[a].seed);
-      const int errors = grids[a].field_mismatches + static_cast<int>(grids[a].contradicted.size());
+      const int errors = grids[a].Errors();
       if (against > 0) {
         why[seed] = "disagrees with " + std::to_string(against) + " other coded marker" +
                     (against == 1 ? "" : "s");
