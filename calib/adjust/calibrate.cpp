@@ -230,18 +230,18 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data,
       json rays_rejected = json::array();
       for (const RejectedCheckObservation& r : p.rejected) {
         rays_rejected.push_back({{"image", r.image},
-                            {"camera", r.camera},
-                            {"residual_px", {num(r.residual_px.x()), num(r.residual_px.y())}},
-                            {"normalised", num(r.normalised)},
-                            {"critical", num(r.critical)}});
+                                 {"camera", r.camera},
+                                 {"residual_px", {num(r.residual_px.x()), num(r.residual_px.y())}},
+                                 {"normalised", num(r.normalised)},
+                                 {"critical", num(r.critical)}});
       }
-      json point = {{"code", FormatExternalCode(p.code)},
-                    {"surveyed_mm", vec(p.surveyed_mm)},
-                    {"intersected_mm", p.intersected_mm ? vec(*p.intersected_mm) : json(nullptr)},
-                    {"diff_mm", p.intersected_mm ? vec(*p.intersected_mm - p.surveyed_mm)
-                                                 : json(nullptr)},
-                    {"rays", p.rays},
-                    {"rejected", rays_rejected}};
+      json point = {
+          {"code", FormatExternalCode(p.code)},
+          {"surveyed_mm", vec(p.surveyed_mm)},
+          {"intersected_mm", p.intersected_mm ? vec(*p.intersected_mm) : json(nullptr)},
+          {"diff_mm", p.intersected_mm ? vec(*p.intersected_mm - p.surveyed_mm) : json(nullptr)},
+          {"rays", p.rays},
+          {"rejected", rays_rejected}};
       if (!p.intersected_mm) point["why"] = p.why;
       points.push_back(point);
     }
@@ -380,9 +380,9 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
     for (const CheckPointResult& p : cp.points) {
       for (const RejectedCheckObservation& r : p.rejected) {
         s << "  check point " << FormatExternalCode(p.code) << ": rejected in " << r.image
-          << ", residual " << Fmt("%.2f", r.residual_px.x()) << " " << Fmt("%.2f", r.residual_px.y())
-          << " px, normalised " << Fmt("%.1f", r.normalised) << " > " << Fmt("%.2f", r.critical)
-          << '\n';
+          << ", residual " << Fmt("%.2f", r.residual_px.x()) << " "
+          << Fmt("%.2f", r.residual_px.y()) << " px, normalised " << Fmt("%.1f", r.normalised)
+          << " > " << Fmt("%.2f", r.critical) << '\n';
       }
       if (!p.intersected_mm)
         s << "  check point " << FormatExternalCode(p.code) << ": not intersected, " << p.why
