@@ -19,6 +19,7 @@ constexpr const char* kPage = R"html(<!DOCTYPE html>
   button { font: inherit; padding: 6px 14px; border-radius: 4px; border: 1px solid #889;
            background: #fff; cursor: pointer; }
   button:disabled { opacity: .5; cursor: default; }
+  #action { font-weight: 600; }
   #message { flex: 1 1 200px; opacity: .85; }
   .verdict { display: inline-block; padding: 1px 8px; border-radius: 9px; font-weight: 600;
              text-transform: uppercase; font-size: 12px; letter-spacing: .04em; }
@@ -53,6 +54,7 @@ constexpr const char* kPage = R"html(<!DOCTYPE html>
   <span id="epochs">epochs -</span>
   <button id="trigger" type="button">Take epoch</button>
   <button id="calibrate" type="button">Calibrate now</button>
+  <span id="action"></span>
   <span id="message">connecting...</span>
 </header>
 <div class="legend">
@@ -204,17 +206,24 @@ async function poll() {
   setTimeout(poll, 500);
 }
 
+// The reply goes to #action, which the status poll leaves alone: a refused
+// trigger ("skipped: epochs are still being decoded") stays in view.
 async function post(path, button, what) {
+  const action = document.getElementById("action");
   button.disabled = true;
-  document.getElementById("message").textContent = what + "...";
+  action.textContent = what + "...";
+  action.dataset.state = "waiting";
   try {
     const r = await fetch(withToken(path), { method: "POST", headers });
     const reply = await r.json();
-    document.getElementById("message").textContent = reply.ok
-        ? (reply.epoch ? "epoch " + reply.epoch + " stored" : what + ": started")
+    action.textContent = reply.ok
+        ? (reply.epoch ? "epoch " + reply.epoch + " stored"
+                       : what + (reply.pending ? ": pending" : ": started"))
         : what + ": " + (reply.error || r.statusText);
+    action.dataset.state = reply.ok ? "done" : "refused";
   } catch (e) {
-    document.getElementById("message").textContent = what + ": " + e.message;
+    action.textContent = what + ": " + e.message;
+    action.dataset.state = "refused";
   }
   button.disabled = false;
 }

@@ -6,11 +6,13 @@
 // magenta; a legend says so), the coverage heat map of stored observations
 // with the preview's markers overlaid, the counts and the verdict; the rig's
 // verdict and epoch count; buttons "Take epoch" and "Calibrate now"; and the
-// latest report when the status names one. A token in the page's own URL
+// latest report when the status names one. The reply to a button goes to
+// #action (data-state waiting, done or refused), which the poll leaves alone. A token in the page's
+// own URL
 // (?token=T) is sent with every request it makes.
 //
 // Element ids the browser tests read: #rig-verdict, #epochs, #trigger,
-// #calibrate, #message, #report; per camera .camera[data-index] with
+// #calibrate, #action, #message, #report; per camera .camera[data-index] with
 // .thumb (img), .heat (canvas), .labelled, .coded, .too-small, .clipped,
 // .coverage, .verdict.
 

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -96,14 +97,29 @@ TEST(FieldPageBrowserTest, ThumbnailsCountsTriggerAndVerdictInChromium) {
       page.Evaluate("document.querySelector('.camera .verdict').textContent")->get<std::string>(),
       "ok");
 
-  // "Take epoch" stores one; then the rest of the capture.
+  // "Take epoch" stores one; then the rest of the capture. A trigger the
+  // daemon refuses for a documented, passing reason (decoders still full, or
+  // no frames within the grab window: the sanitized build on a loaded
+  // machine) says so in #action, and the operator clicks again; any other
+  // reply fails the test.
+  const std::string stored_n = "document.getElementById('epochs').textContent.startsWith('epochs ";
+  const std::string refused = "document.getElementById('action').dataset.state === 'refused'";
   for (int n = 1; n <= kEpochs; ++n) {
-    ASSERT_TRUE(page.WaitFor("!document.getElementById('trigger').disabled", kWaitMs));
-    ASSERT_TRUE(page.Evaluate("document.getElementById('trigger').click(), true").ok());
-    ASSERT_TRUE(page.WaitFor("document.getElementById('epochs').textContent.startsWith('epochs " +
-                                 std::to_string(n) + " ')",
-                             kWaitMs))
-        << page.Evaluate("document.body.innerText")->dump();
+    for (int attempt = 1;; ++attempt) {
+      ASSERT_TRUE(page.WaitFor("!document.getElementById('trigger').disabled", kWaitMs));
+      ASSERT_TRUE(page.Evaluate("document.getElementById('trigger').click(), true").ok());
+      const std::string stored = stored_n + std::to_string(n) + " ')";
+      ASSERT_TRUE(page.WaitFor(stored + " || " + refused, kWaitMs))
+          << page.Evaluate("document.body.innerText")->dump();
+      if (page.Evaluate(stored)->get<bool>()) break;
+      const std::string why =
+          page.Evaluate("document.getElementById('action').textContent")->get<std::string>();
+      std::printf("epoch %d, attempt %d: %s\n", n, attempt, why.c_str());
+      ASSERT_TRUE(why.find("skipped") != std::string::npos ||
+                  why.find("no epoch") != std::string::npos)
+          << why;
+      ASSERT_LT(attempt, 3) << why;
+    }
     EXPECT_EQ(daemon.store()->stored(), n);
   }
   ASSERT_TRUE(
