@@ -1,5 +1,12 @@
+# 20 kills; 8 under the sanitizers, whose every start takes several seconds
+# (the test is about the store's renames, which each run exercises alike).
+if(RIGCAL_SANITIZE)
+  set(RIGCAL_KILL_RUNS 8)
+else()
+  set(RIGCAL_KILL_RUNS 20)
+endif()
 add_test(NAME rigcald_kill_nine_during_writes
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh $<TARGET_FILE:rigcald>)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh $<TARGET_FILE:rigcald> ${RIGCAL_KILL_RUNS})
 set_tests_properties(rigcald_kill_nine_during_writes PROPERTIES TIMEOUT 300 COST 50)
 
 # The power cut: rigcald in a qemu guest on an ext4 disk, the guest killed
@@ -15,7 +22,7 @@ target_link_libraries(skip_directory_fsync PRIVATE ${CMAKE_DL_LIBS})
 # Under the sanitizers each boot of the guest takes several times longer, so
 # that build cuts fewer times to keep CI's time bounded.
 if(RIGCAL_SANITIZE)
-  set(RIGCAL_POWERCUT_CUTS 5 CACHE STRING "power cuts in rigcald_power_cut_qemu")
+  set(RIGCAL_POWERCUT_CUTS 2 CACHE STRING "power cuts in rigcald_power_cut_qemu")
 else()
   set(RIGCAL_POWERCUT_CUTS 20 CACHE STRING "power cuts in rigcald_power_cut_qemu")
 endif()

@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# kill -9 of rigcald during epoch writes, 20 times over: only whole epochs are
+# kill -9 of rigcald during epoch writes, RUNS times over (default 20): only whole epochs are
 # ever visible, every restart opens a new session, nothing is overwritten.
 # rigcald runs on the virtual rig with an interval trigger of 50 ms, so it is
 # always in the middle of writing one. Few poses: the rig stays at its last
 # one and epochs go on, and each start (20 of them, slow under the
 # sanitizers) generates less of a scene.
+#
+# usage: kill_test.sh RIGCALD [RUNS]
 set -euo pipefail
 rigcald="$1"
+runs="${2:-20}"
 work=$(mktemp -d); trap 'kill -9 $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 cat > "$work/rigcald.conf" <<CONF
 [daemon]
@@ -49,7 +52,7 @@ PY
 }
 
 sessions_before=0
-for run in $(seq 1 20); do
+for run in $(seq 1 "$runs"); do
   "$rigcald" --config "$work/rigcald.conf" --log-level warn &
   pid=$!
   # Wait for this run's first epoch, then kill it at a random moment.
@@ -66,5 +69,5 @@ for run in $(seq 1 20); do
   whole=$(check) || { echo "run $run: a visible epoch is not whole"; exit 1; }
 done
 sessions=$(find "$work/sessions" -mindepth 1 -maxdepth 1 -type d ! -name '.*' | wc -l)
-echo "20 kills: $whole whole epochs in $sessions sessions, none partial"
-[ "$sessions" -eq 20 ] || { echo "expected 20 sessions, one per run"; exit 1; }
+echo "$runs kills: $whole whole epochs in $sessions sessions, none partial"
+[ "$sessions" -eq "$runs" ] || { echo "expected $runs sessions, one per run"; exit 1; }
