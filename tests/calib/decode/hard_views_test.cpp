@@ -12,6 +12,9 @@
 // that external code.
 //
 // RIGCAL_HARD_VIEWS_DUMP=DIR writes each view with its detections drawn.
+// RIGCAL_HARD_VIEWS_ONLY=SEED:VIEW decodes that one view and lists every
+// detection with its label, the printed code there and any reason (for
+// debugging; the figures' assertions then fail).
 
 #include <gtest/gtest.h>
 
