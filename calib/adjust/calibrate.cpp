@@ -134,6 +134,9 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data,
   auto vec = [&](const Eigen::Vector3d& v) {
     return json::array({num(v(0)), num(v(1)), num(v(2))});
   };
+  auto xyz = [&](const Eigen::Vector3d& v) {
+    return json{{"X", num(v(0))}, {"Y", num(v(1))}, {"Z", num(v(2))}};
+  };
   for (const CameraAdjustment& c : a.cameras) {
     ResultCamera rc;
     rc.index = c.index;
@@ -173,9 +176,8 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data,
     if (report.check_points) {
       const auto cam = static_cast<size_t>(c.index);
       const Eigen::Vector3d& r = report.check_points->camera_rms_mm[cam];
-      rc.extra["check_points"] = {
-          {"count", report.check_points->camera_count[cam]},
-          {"rms_mm", {{"X", num(r(0))}, {"Y", num(r(1))}, {"Z", num(r(2))}}}};
+      rc.extra["check_points"] = {{"count", report.check_points->camera_count[cam]},
+                                  {"rms_mm", xyz(r)}};
     }
     out.cameras.push_back(std::move(rc));
   }
@@ -249,9 +251,7 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data,
     json per_camera = json::array();
     for (size_t cam = 0; cam < cp.camera_count.size(); ++cam) {
       const Eigen::Vector3d& r = cp.camera_rms_mm[cam];
-      per_camera.push_back({{"index", cam},
-                            {"count", cp.camera_count[cam]},
-                            {"rms_mm", {{"X", num(r(0))}, {"Y", num(r(1))}, {"Z", num(r(2))}}}});
+      per_camera.push_back({{"index", cam}, {"count", cp.camera_count[cam]}, {"rms_mm", xyz(r)}});
     }
     out.check_points.extra["per_camera"] = per_camera;
     out.check_points.extra["critical_normalised"] = {{"rank2", cp.intersection.critical_2d},
