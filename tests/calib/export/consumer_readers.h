@@ -39,6 +39,7 @@ struct ConsumerCamera {
 
 struct CameraErrors {
   double max_px = 0;  // exported projection against rigcal's, over the probes
+  double rms_px = 0;  // the same, RMS over the probes
   double max_mm = 0;  // exported master->camera mapping against rigcal's
 };
 
@@ -65,9 +66,12 @@ inline std::vector<CameraErrors> Measure(const CalibrationResult& result,
     cv::projectPoints(object, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k, c.distortion, image);
     CameraErrors e;
     for (size_t i = 0; i < image.size(); ++i) {
-      e.max_px = std::max(e.max_px, std::hypot(image[i].x - probes.pixels[i].x(),
-                                               image[i].y - probes.pixels[i].y()));
+      const double d =
+          std::hypot(image[i].x - probes.pixels[i].x(), image[i].y - probes.pixels[i].y());
+      e.max_px = std::max(e.max_px, d);
+      e.rms_px += d * d;
     }
+    if (!image.empty()) e.rms_px = std::sqrt(e.rms_px / static_cast<double>(image.size()));
     for (const Eigen::Vector3d& x0 : master_points) {
       e.max_mm =
           std::max(e.max_mm, (c.cam_from_master * x0 - RigcalCamFromMaster(camera, x0)).norm());

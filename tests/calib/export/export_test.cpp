@@ -2,7 +2,7 @@
 // cv::FileStorage (opencv), yaml-cpp (ros, kalibr), nlohmann (colmap) and
 // python3-mrcal (mrcal). What they read must project points over the whole
 // image as rigcal does (cv::projectPoints, mrcal.project), within the fit's
-// stated error and 0.05 px on the default ring, and map points from the
+// stated error and 0.05 px RMS on the default ring, and map points from the
 // master's frame into each camera as rigcal does, to 1e-6 mm.
 
 #include <fmt/format.h>
@@ -39,7 +39,7 @@ using testing::ReadOpenCv;
 using testing::ReadRos;
 
 // The round trip holds: every camera read back, each within its stated fit
-// error and 0.05 px, and mapping to 1e-6 mm.
+// error and 0.05 px RMS, and mapping to 1e-6 mm.
 ::testing::AssertionResult RoundTripHolds(const CalibrationResult& result, const ExportRig& rig,
                                           const std::vector<ConsumerCamera>& consumer,
                                           const std::vector<CameraErrors>& errors) {
@@ -68,6 +68,13 @@ using testing::ReadRos;
     if (errors[i].max_px > stated + 1e-4 || errors[i].max_px > budget) {
       return ::testing::AssertionFailure() << "cam" << c.index << ": projection off by "
                                            << errors[i].max_px << " px (fit max " << stated << ")";
+    }
+    // Over the whole image every format's model agrees with rigcal's to 0.05
+    // px RMS on the default ring; the maximum, in the corners, is the stated
+    // fit maximum (a warning above 0.1 px).
+    if (errors[i].rms_px > 0.05) {
+      return ::testing::AssertionFailure()
+             << "cam" << c.index << ": projection off by " << errors[i].rms_px << " px RMS";
     }
     if (errors[i].max_mm > 1e-6) {
       return ::testing::AssertionFailure()
@@ -119,10 +126,12 @@ std::vector<CameraErrors> MeasureThroughMrcal(const CalibrationResult& result, c
     const auto& pixels = cam.at("pixels");
     EXPECT_EQ(pixels.size(), probes[i].pixels.size());
     for (size_t k = 0; k < pixels.size(); ++k) {
-      e.max_px =
-          std::max(e.max_px, std::hypot(pixels[k][0].get<double>() - probes[i].pixels[k].x(),
-                                        pixels[k][1].get<double>() - probes[i].pixels[k].y()));
+      const double d = std::hypot(pixels[k][0].get<double>() - probes[i].pixels[k].x(),
+                                  pixels[k][1].get<double>() - probes[i].pixels[k].y());
+      e.max_px = std::max(e.max_px, d);
+      e.rms_px += d * d;
     }
+    if (!pixels.empty()) e.rms_px = std::sqrt(e.rms_px / static_cast<double>(pixels.size()));
     const auto& mapped = cam.at("mapped");
     for (size_t k = 0; k < master_points.size(); ++k) {
       const Eigen::Vector3d m(mapped[k][0], mapped[k][1], mapped[k][2]);
@@ -173,10 +182,10 @@ class ExportRoundTrip : public ::testing::Test {
                         const std::vector<CameraErrors>& errors) {
     for (size_t i = 0; i < rig.cameras.size(); ++i) {
       std::cout << fmt::format(
-          "{} cam{}: fit RMS {:.4f} px, max {:.4f} px; read back: {:.4f} px, "
-          "{:.1e} mm\n",
+          "{} cam{}: fit RMS {:.4f} px, max {:.4f} px; read back: RMS {:.4f} px, max {:.4f} "
+          "px, {:.1e} mm\n",
           label, rig.cameras[i].index, rig.cameras[i].fit.rms_px, rig.cameras[i].fit.max_px,
-          errors[i].max_px, errors[i].max_mm);
+          errors[i].rms_px, errors[i].max_px, errors[i].max_mm);
     }
   }
 
