@@ -62,11 +62,15 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
     // before result.json, so a new result.json has its exports beside it.
     auto prepared = PrepareExports(result, exports);
     if (!prepared.ok()) return MakeError(prepared.error());
+    // From here the files beside result.json are replaced; the power-cut
+    // test times its cuts into this window from this line.
+    Log()->debug("calibration: writing {} and the files beside it", result_path.string());
     auto export_paths = WriteExportsBeside(result_path, *prepared);
     if (!export_paths.ok()) return MakeError(export_paths.error());
     if (Status st = WriteCalibrationResult(result_path, result); !st.ok()) {
       return MakeError(st.error());
     }
+    Log()->debug("calibration: {} replaced", result_path.string());
     // report.html beside each new result.json (and the residuals it is
     // drawn from), atomically: a reader sees the previous page until the
     // new one is whole.

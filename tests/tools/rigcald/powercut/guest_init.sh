@@ -40,6 +40,10 @@ if [ "$last" = 1 ]; then
   poweroff -f
 fi
 
+# 8 poses of 2 cameras at 800x450 (seed 2): after the 8 poses each camera has
+# seen enough of the field for a well-conditioned on-board calibration (no
+# rank defect; 0.6 s on the host), short enough for TCG; the rig then stands
+# still, and calibrations follow every 8 epochs.
 cat > /tmp/rigcald.conf <<CONF
 [daemon]
 field = /tmp/field.csv
@@ -48,15 +52,15 @@ calibration = /data/calibration
 socket = /tmp/control.sock
 trigger = interval
 interval_s = 0.25
-calibrate_after = 2
+calibrate_after = 8
 max_pending_epochs = 2
 workers = 1
 [virtual]
 cameras = 2
 width = 800
 height = 450
-poses = 2
-seed = 1
+poses = 8
+seed = 2
 CONF
 ls /data/sessions > /tmp/sessions-before
 echo "PC-START-RIGCALD at $(cut -d" " -f1 /proc/uptime) s"

@@ -171,8 +171,36 @@ stop_dead() { kill -9 $qemu_pid 2>/dev/null || true; wait $qemu_pid 2>/dev/null 
 # e0003 (interval): 2 cameras" once it is whole on disk.
 stored_re='epoch e[0-9]+ \([a-z]+\): '
 storing_re='epoch e[0-9]+: storing '
+# The on-board calibrator's: "calibration: writing ..." before result.json and
+# the files beside it are replaced, "calibration: .../result.json replaced"
+# once result.json is (renamed, its folder synced).
+writing_re='calibration: writing '
+replaced_re='calibration: [^ ]*result.json replaced'
+# count K REGEX: lines of boot K's console matching
+count() { grep -acE "$2" "$logs/boot-$1.log" || true; }
+# wait_for_count K REGEX N SECONDS: true once boot K's console has N such lines
+wait_for_count() {
+  local deadline=$(( $(date +%s) + $4 ))
+  while [ "$(count $1 "$2")" -lt "$3" ]; do
+    kill -0 $qemu_pid 2>/dev/null || return 1
+    grep -aq 'calibration failed' "$logs/boot-$1.log" && return 1
+    [ "$(date +%s)" -lt "$deadline" ] || return 1
+    sleep 0.05
+  done
+}
+# seconds K REGEX: the guest's clock (s of the day) on boot K's first line matching
+seconds() {
+  tr -d '\r' < "$logs/boot-$1.log" | grep -aE -m1 "$2" |
+    awk '{ split($2, t, ":"); printf "%.3f", t[1] * 3600 + t[2] * 60 + t[3] }'
+}
+# How long replacing result.json takes in the guest (ms): with 6 cuts or more,
+# boot 0 waits for one on-board calibration to be written (the result.json
+# later boots replace) and measures it; every 7th cut is then timed into that
+# window of the boot's first calibration.
+write_ms=
 failures=()
-epochs_checked=0 reported=0 during_write=0 during_calibration=0 results_checked=0 lost=0 broken=0
+epochs_checked=0 reported=0 during_write=0 during_calibration=0 during_result_write=0
+results_checked=0 lost=0 broken=0
 start=$(date +%s)
 for (( k = 0; k <= cuts; k++ )); do
   last=; [ $k -eq $cuts ] && last=last
@@ -194,6 +222,18 @@ for (( k = 0; k <= cuts; k++ )); do
     wait_for $k "$stored_re" 300 || { stop_dead; tail -30 "$log"; fail "boot $k: no epoch was stored"; }
     t_stored=$(date +%s.%N)
     delay=$(( 200 + RANDOM % 5800 ))
+    if [ $k -eq 0 ] && [ $cuts -ge 6 ]; then
+      wait_for_count $k "$replaced_re" 1 600 ||
+        { stop_dead; tail -30 "$log"; fail "boot $k: no on-board calibration was written"; }
+      write_ms=$(awk -v a="$(seconds $k "$writing_re")" -v b="$(seconds $k "$replaced_re")" \
+        'BEGIN { d = (b - a) * 1000; printf "%d", d < 1 ? 1 : d }')
+      echo "boot $k: an on-board calibration replaced result.json in $write_ms ms"
+    elif [ -n "$write_ms" ] && [ $((k % 7)) -eq 6 ]; then
+      # A cut while result.json is being replaced.
+      wait_for_count $k "$writing_re" 1 600 ||
+        { stop_dead; tail -30 "$log"; fail "boot $k: no on-board calibration began to write"; }
+      delay=$(( RANDOM % write_ms ))
+    fi
     sleep "$(printf '%d.%03d' $((delay / 1000)) $((delay % 1000)))"
     stop_dead
   else
@@ -220,7 +260,12 @@ for (( k = 0; k <= cuts; k++ )); do
       broken=$((broken + 1)); failures+=("cut $k: $line")
     done < <(grep -a '^PC-EPOCH .* BAD' "$log.txt")
     grep -aq '^PC-RESULT BAD' "$log.txt" && failures+=("cut $k: $(grep -a -m1 '^PC-RESULT' "$log.txt")")
-    grep -aq '^PC-RESULT ok' "$log.txt" && results_checked=$((results_checked + 1))
+    if grep -aq '^PC-RESULT ok' "$log.txt"; then
+      results_checked=$((results_checked + 1))
+    elif [ -n "$write_ms" ]; then
+      # Boot 0 wrote one whole: from then on a replacement leaves the old or the new.
+      failures+=("cut $k: $(grep -a -m1 '^PC-RESULT' "$log.txt" || echo 'no PC-RESULT line'), after boot 0 wrote result.json")
+    fi
     # A cut during a write: the last epoch rigcald began to store is not one it finished.
     last_storing=$(grep -aoE "$storing_re" "$prev" | grep -oE 'e[0-9]+' | tail -1 || true)
     if [ -n "$last_storing" ] && ! grep -aqE "epoch $last_storing \(" "$prev"; then
@@ -228,6 +273,9 @@ for (( k = 0; k <= cuts; k++ )); do
     fi
     if [ "$(grep -ac 'calibration: starting' "$prev" || true)" -gt "$(grep -acE 'calibration (written|failed)' "$prev" || true)" ]; then
       during_calibration=$((during_calibration + 1))
+    fi
+    if [ "$(grep -acE "$writing_re" "$prev" || true)" -gt "$(grep -acE "$replaced_re" "$prev" || true)" ]; then
+      during_result_write=$((during_result_write + 1))
     fi
     # Temporaries the cut left must be gone once rigcald has restarted.
     if [ -z "$last" ]; then
@@ -245,7 +293,8 @@ done
 total=$(grep -a '^PC-CHECKED' "$logs/boot-$cuts.log.txt" | cut -d' ' -f2 || true)
 echo "powercut: $cuts cuts in $(( $(date +%s) - start )) s: $epochs_checked epochs checked after their cut" \
      "($reported reported stored, $total on the disk at the end), $during_write cuts during an epoch write," \
-     "$during_calibration during a calibration, result.json checked whole after $results_checked cuts;" \
+     "$during_calibration during a calibration, $during_result_write while result.json was being replaced," \
+     "result.json checked whole after $results_checked cuts;" \
      "$lost lost, $broken broken"
 if [ $skip_fsync = 1 ]; then
   [ ${#failures[@]} -gt 0 ] || fail "with directory fsync skipped, no cut lost or broke an epoch: the test cannot tell"
