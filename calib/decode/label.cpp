@@ -2,7 +2,9 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <optional>
@@ -162,6 +164,8 @@ class Labeller {
                                   std::vector<std::string>* why) const;
   void CheckAgainstField(const Resection& model, std::vector<std::optional<uint16_t>>* labels,
                          std::vector<std::string>* why) const;
+  bool Propagate(std::vector<std::optional<uint16_t>>* labels,
+                 const std::vector<std::string>& why) const;
 
   const std::vector<MeasuredMarker>& found_;
   FieldGrid grid_;
@@ -533,6 +537,323 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
   return std::nullopt;
 }
 
+// Plane by plane, from the labels the resection kept: each field marker of a
+// plane that holds labelled markers, within a pitch and a half of one of
+// them on the field, is predicted by a homography fitted to the labelled
+// markers of that plane about it (the field's surveyed points, not lattice
+// steps, so a plane off the lattice, gaps and any roll are the same case;
+// a labelled coded marker adds four points of its own printed frame, so
+// one coded marker alone starts its plane). A field marker across a fold
+// from labelled markers is predicted by the camera that the homography of
+// their plane gives (focal length from the homography's two orthogonality
+// constraints, principal point at the image centre; only when the two
+// agree, which an oblique plane makes them do). The detection nearest the
+// prediction takes the marker's code when it lies within a fifth of the
+// local projected pitch, nothing else does within half of it, and it is of
+// the field marker's kind. Local fits (a few pitches about the marker) keep
+// the lens's distortion out of the prediction; the fit's own residuals
+// must stay small. A detection of the other kind at a prediction stops the
+// plane: the labels there do not fit the field. Rounds repeat while they
+// add labels; true when any was added.
+bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
+                         const std::vector<std::string>& why) const {
+  const Field& field = grid_.field();
+  const auto pitch_mm = grid_.Pitch();
+  if (!pitch_mm) return false;
+  const double pitch = *pitch_mm;
+  const double lattice_unit =
+      field.coded_radius_mm && *field.coded_radius_mm > 0.0 ? 0.5 * *field.coded_radius_mm : 0.0;
+  auto on_plane = [&](const FieldMarker& a, const FieldMarker& b) {
+    return a.normal && b.normal && a.normal->dot(*b.normal) > std::cos(10.0 * M_PI / 180.0) &&
+           std::abs((*b.position - *a.position).dot(*a.normal)) < 0.1 * pitch;
+  };
+  const Eigen::Vector2d centre(0.5 * (image_size_.width - 1), 0.5 * (image_size_.height - 1));
+  std::vector<bool> stopped(field.markers.size(), false);  // per field marker: plane stopped
+  bool any = false;
+  struct Support {
+    const FieldMarker* marker;
+    size_t det;
+  };
+  // A local homography of the plane of `about` (plane coordinates: origin
+  // at `about`, axes e1, e2) from the supporting markers of that plane
+  // within `radius`; nullopt when they do not fix one or it does not hold
+  // them.
+  struct Local {
+    Eigen::Matrix3d h;
+    Eigen::Vector3d origin, e1, e2;
+    double residual_px;  // the largest of the fit's own points
+    Eigen::Vector2d Plane(const Eigen::Vector3d& x) const {
+      const Eigen::Vector3d d = x - origin;
+      return Eigen::Vector2d(d.dot(e1), d.dot(e2));
+    }
+  };
+  // Field markers within 3.2 pitches of each (any plane), nearest first;
+  // computed when first asked for.
+  const size_t nf = field.markers.size();
+  std::vector<std::vector<std::pair<double, size_t>>> around(nf);
+  std::vector<bool> around_done(nf, false);
+  // Buckets of that size, for the look-up.
+  const double cell = 3.2 * pitch;
+  auto cell_of = [cell](const Eigen::Vector3d& x) {
+    return std::array<int64_t, 3>{static_cast<int64_t>(std::floor(x.x() / cell)),
+                                  static_cast<int64_t>(std::floor(x.y() / cell)),
+                                  static_cast<int64_t>(std::floor(x.z() / cell))};
+  };
+  std::map<std::array<int64_t, 3>, std::vector<size_t>> buckets;
+  for (size_t gi = 0; gi < nf; ++gi) {
+    const FieldMarker& g = field.markers[gi];
+    if (g.position && g.normal) buckets[cell_of(*g.position)].push_back(gi);
+  }
+  auto near_of = [&](size_t fi) -> const std::vector<std::pair<double, size_t>>& {
+    if (!around_done[fi]) {
+      around_done[fi] = true;
+      const Eigen::Vector3d& x = *field.markers[fi].position;
+      const auto c = cell_of(x);
+      for (int64_t dx = -1; dx <= 1; ++dx) {
+        for (int64_t dy = -1; dy <= 1; ++dy) {
+          for (int64_t dz = -1; dz <= 1; ++dz) {
+            const auto it = buckets.find({c[0] + dx, c[1] + dy, c[2] + dz});
+            if (it == buckets.end()) continue;
+            for (const size_t gi : it->second) {
+              if (gi == fi) continue;
+              const double d = (*field.markers[gi].position - x).norm();
+              if (d <= 3.2 * pitch) around[fi].emplace_back(d, gi);
+            }
+          }
+        }
+      }
+      std::sort(around[fi].begin(), around[fi].end());
+    }
+    return around[fi];
+  };
+  std::vector<int> det_of(nf, -1);  // the labelled detection of each field marker
+  auto fit_local = [&](size_t about_index) -> std::optional<Local> {
+    const FieldMarker& about = field.markers[about_index];
+    std::vector<std::pair<double, Support>> near;
+    if (det_of[about_index] >= 0) {
+      near.emplace_back(0.0, Support{&about, static_cast<size_t>(det_of[about_index])});
+    }
+    for (const auto& [d, gi] : near_of(about_index)) {
+      if (det_of[gi] < 0 || !on_plane(about, field.markers[gi])) continue;
+      near.emplace_back(d, Support{&field.markers[gi], static_cast<size_t>(det_of[gi])});
+      if (near.size() >= 16) break;
+    }
+    Local local;
+    local.origin = *about.position;
+    const Eigen::Vector3d n = *about.normal;
+    Eigen::Vector3d e1 = about.u_axis ? *about.u_axis : n.unitOrthogonal();
+    local.e1 = (e1 - e1.dot(n) * n).normalized();
+    local.e2 = n.cross(local.e1);  // e1, e2, n right-handed
+    std::vector<Eigen::Vector2d> from, to;
+    bool coded = false;
+    Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& [d, s] : near) {
+      const Eigen::Vector2d q = local.Plane(*s.marker->position);
+      from.push_back(q);
+      to.push_back(found_[s.det].pixel);
+      spread += q * q.transpose();
+      mean += q;
+      const FieldMarker& m = *s.marker;
+      if (found_[s.det].kind == MarkerKind::kCoded && m.u_axis && lattice_unit > 0.0) {
+        const Eigen::Vector3d u = *m.u_axis, v = u.cross(*m.normal);
+        static const int kPts[4][2] = {{2, 0}, {-2, 0}, {0, 2}, {0, -2}};
+        for (const auto& k : kPts) {
+          from.push_back(local.Plane(*m.position + lattice_unit * (k[0] * u + k[1] * v)));
+          to.push_back(Apply(found_[s.det].image_from_marker, Eigen::Vector2d(k[0], k[1])));
+        }
+        coded = true;
+      }
+    }
+    const auto real = static_cast<double>(near.size());
+    if (!coded) {
+      if (near.size() < 5) return std::nullopt;
+      mean /= real;
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(spread / real - mean * mean.transpose());
+      if (!(eig.eigenvalues()(0) > 0.01 * pitch * pitch)) return std::nullopt;  // one line
+    }
+    const auto h = FitHomography(from, to);
+    if (!h) return std::nullopt;
+    local.h = *h;
+    local.residual_px = 0.0;
+    for (size_t k = 0; k < from.size(); ++k) {
+      local.residual_px = std::max(local.residual_px, (Apply(*h, from[k]) - to[k]).norm());
+    }
+    return local;
+  };
+  std::vector<size_t> fresh;  // supporting markers new in the last round
+  for (size_t i = 0; i < found_.size(); ++i) {
+    if (!(*labels)[i] || !why[i].empty()) continue;
+    const FieldMarker* f = field.FindByCode(*(*labels)[i]);
+    if (f == nullptr || !f->position || !f->normal) continue;
+    const auto fi = static_cast<size_t>(f - field.markers.data());
+    det_of[fi] = static_cast<int>(i);
+    fresh.push_back(fi);
+  }
+  std::vector<bool> used_code(65536, false);
+  for (const auto& l : *labels) {
+    if (l) used_code[*l] = true;
+  }
+  for (int round = 0; round < 64 && !fresh.empty(); ++round) {
+    // Only markers about the new support have new fits.
+    std::vector<size_t> candidates;
+    std::vector<bool> listed(nf, false);
+    for (const size_t si : fresh) {
+      for (const auto& [d, gi] : near_of(si)) {
+        if (!listed[gi]) listed[gi] = true, candidates.push_back(gi);
+      }
+    }
+    std::sort(candidates.begin(), candidates.end());
+    struct Accept {
+      size_t det;
+      size_t marker;
+    };
+    std::vector<Accept> accepted;
+    std::vector<int> taken(found_.size(), 0);
+    for (const size_t fi : candidates) {
+      const FieldMarker& f = field.markers[fi];
+      if (used_code[f.code] || stopped[fi]) continue;
+      // The nearest supporting marker, on its plane and off it.
+      int same = -1, other = -1;
+      double d_same = std::numeric_limits<double>::infinity(), d_other = d_same;
+      for (const auto& [d, gi] : near_of(fi)) {
+        if (det_of[gi] < 0) continue;
+        if (on_plane(f, field.markers[gi])) {
+          if (d < d_same) d_same = d, same = static_cast<int>(gi);
+        } else if (d < d_other) {
+          d_other = d, other = static_cast<int>(gi);
+        }
+      }
+      // The prediction p and a map from f's plane coordinates to the image
+      // about it (for the local pitch).
+      std::optional<Eigen::Vector2d> p;
+      std::function<std::optional<Eigen::Vector2d>(const Eigen::Vector3d&)> project;
+      std::optional<Local> local;
+      double fold_spread = 0.0;  // across a fold: how far the focal length moves p
+      if (same >= 0 && d_same <= 1.5 * pitch) {
+        local = fit_local(fi);
+        if (!local) continue;
+        const Local l = *local;
+        project = [l](const Eigen::Vector3d& x) -> std::optional<Eigen::Vector2d> {
+          const Eigen::Vector3d q = l.h * l.Plane(x).homogeneous();
+          if (!(std::abs(q.z()) > 1e-12)) return std::nullopt;
+          return q.hnormalized();
+        };
+      } else if (same < 0 && other >= 0 && d_other <= 1.5 * pitch) {
+        local = fit_local(static_cast<size_t>(other));
+        if (!local) continue;
+        // The camera of that plane: K^-1 H ~ [r1 r2 t], K = diag(f, f, 1)
+        // about the image centre.
+        Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
+        shift.topRightCorner<2, 1>() = -centre;
+        const Eigen::Matrix3d g = shift * local->h;
+        const Eigen::Vector3d h1 = g.col(0), h2 = g.col(1);
+        // w = 1/f^2: a w + b = 0, from r1.r2 = 0 and |r1| = |r2|.
+        const double a1 = h1.x() * h2.x() + h1.y() * h2.y(), b1 = h1.z() * h2.z();
+        const double a2 = h1.head<2>().squaredNorm() - h2.head<2>().squaredNorm();
+        const double b2 = h1.z() * h1.z() - h2.z() * h2.z();
+        if (!(std::abs(a1) > 0.0 && std::abs(a2) > 0.0)) continue;
+        const double w1 = -b1 / a1, w2 = -b2 / a2;
+        if (!(w1 > 0.0 && w2 > 0.0)) continue;
+        const double f1 = 1.0 / std::sqrt(w1), f2 = 1.0 / std::sqrt(w2);
+        if (std::abs(f1 - f2) > 0.1 * std::min(f1, f2)) continue;  // not fixed by the plane
+        const Local l = *local;
+        const Eigen::Vector3d e3 = l.e1.cross(l.e2);
+        auto camera = [&g, l, e3, centre](double focal) {
+          Eigen::Matrix3d k_inv = Eigen::Matrix3d::Identity();
+          k_inv(0, 0) = k_inv(1, 1) = 1.0 / focal;
+          Eigen::Matrix3d m = k_inv * g;
+          double scale = 2.0 / (m.col(0).norm() + m.col(1).norm());
+          if (m(2, 2) * scale < 0.0) scale = -scale;  // the plane in front
+          m *= scale;
+          Eigen::Matrix3d r;
+          r.col(0) = m.col(0);
+          r.col(1) = m.col(1);
+          r.col(2) = m.col(0).cross(m.col(1));
+          const Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
+          r = svd.matrixU() * svd.matrixV().transpose();
+          const Eigen::Vector3d t = m.col(2);
+          return [l, r, t, e3, focal,
+                  centre](const Eigen::Vector3d& x) -> std::optional<Eigen::Vector2d> {
+            const Eigen::Vector3d d = x - l.origin;
+            const Eigen::Vector3d c = r * Eigen::Vector3d(d.dot(l.e1), d.dot(l.e2), d.dot(e3)) + t;
+            if (!(c.z() > 0.0)) return std::nullopt;
+            return Eigen::Vector2d(centre + focal * c.head<2>() / c.z());
+          };
+        };
+        project = camera(0.5 * (f1 + f2));
+        // The prediction must not hang on the focal length: over the range
+        // the two estimates leave (and 5 % more each way) it moves by less
+        // than a twentieth of the distance to the nearest other marker.
+        const auto at = project(*f.position);
+        if (!at) continue;
+        double spread = 0.0;
+        for (const double focal : {0.95 * std::min(f1, f2), 1.05 * std::max(f1, f2)}) {
+          const auto q = camera(focal)(*f.position);
+          spread =
+              q ? std::max(spread, (*q - *at).norm()) : std::numeric_limits<double>::infinity();
+        }
+        fold_spread = spread;
+      } else {
+        continue;
+      }
+      p = project(*f.position);
+      if (!p) continue;
+      // The local projected pitch: to the images of f's neighbours on its
+      // plane and of points a pitch away in eight directions.
+      const Eigen::Vector3d n = *f.normal;
+      const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+      double pitch_px = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 8; ++k) {
+        const double ang = k * M_PI / 8.0;
+        const auto q = project(*f.position + pitch * (std::cos(ang) * e1 + std::sin(ang) * e2));
+        if (q) pitch_px = std::min(pitch_px, (*q - *p).norm());
+      }
+      for (const auto& [d, gi] : near_of(fi)) {
+        if (d > 1.6 * pitch) break;
+        const FieldMarker& g = field.markers[gi];
+        if (!on_plane(f, g)) continue;
+        if (const auto q = project(*g.position)) pitch_px = std::min(pitch_px, (*q - *p).norm());
+      }
+      if (!std::isfinite(pitch_px) || pitch_px < 4.0) continue;
+      if (fold_spread > 0.05 * pitch_px) continue;
+      // The fit must hold its own points.
+      if (local->residual_px > 0.05 * pitch_px + 0.5) continue;
+      if (p->x() < 0 || p->y() < 0 || p->x() > image_size_.width - 1 ||
+          p->y() > image_size_.height - 1) {
+        continue;
+      }
+      int j;
+      double d1, d2;
+      Nearest(*p, &j, &d1, &d2);
+      if (j < 0 || d1 > 0.2 * pitch_px || d2 < 0.5 * pitch_px) continue;
+      const auto uj = static_cast<size_t>(j);
+      if (found_[uj].kind != f.kind) {
+        // The other kind where the field has this one: stop the plane.
+        for (size_t gi = 0; gi < field.markers.size(); ++gi) {
+          const FieldMarker& g = field.markers[gi];
+          if (g.position && on_plane(f, g)) stopped[gi] = true;
+        }
+        continue;
+      }
+      if ((*labels)[uj] || !why[uj].empty() || !KindMatches(found_[uj], f)) continue;
+      accepted.push_back({uj, fi});
+      ++taken[uj];
+    }
+    fresh.clear();
+    for (const Accept& acc : accepted) {
+      if (taken[acc.det] != 1 || stopped[acc.marker]) continue;
+      const uint16_t code = field.markers[acc.marker].code;
+      (*labels)[acc.det] = code;
+      used_code[code] = true;
+      det_of[acc.marker] = static_cast<int>(acc.det);
+      fresh.push_back(acc.marker);
+      any = true;
+    }
+  }
+  return any;
+}
+
 // The final labelling against the whole surveyed field: under the final
 // resection, every detection that sits on a projected field marker must be
 // of that marker's kind. A grid one pitch (or one misread code) off is as
@@ -750,7 +1071,13 @@ ImageDetections Labeller::Run() {
       const auto seed = static_cast<size_t>(grids[a].seed);
       if (!labels[seed]) labels[seed] = grids[a].labels[seed];
     }
-    if (const auto model = Resect(&labels, &why)) CheckAgainstField(*model, &labels, &why);
+    const auto model = Resect(&labels, &why);
+    if (Propagate(&labels, why)) {
+      // The labels the planes gave are checked like the others.
+      if (const auto again = Resect(&labels, &why)) CheckAgainstField(*again, &labels, &why);
+    } else if (model) {
+      CheckAgainstField(*model, &labels, &why);
+    }
   }
 
   // Assemble; every label must be a code of the field of the detection's kind.
