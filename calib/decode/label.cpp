@@ -545,9 +545,11 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
 // a labelled coded marker adds four points of its own printed frame, so
 // one coded marker alone starts its plane). A field marker across a fold
 // from labelled markers is predicted by the camera that the homography of
-// their plane gives (focal length from the homography's two orthogonality
+// their plane gives (fitted to up to 40 of them, the lens's radial term
+// taken out first; focal length from the homography's two orthogonality
 // constraints, principal point at the image centre; only when the two
-// agree, which an oblique plane makes them do). The detection nearest the
+// agree, which an oblique plane makes them do, and when the focal length's
+// range does not move the prediction). The detection nearest the
 // prediction takes the marker's code when it lies within a fifth of the
 // local projected pitch, nothing else does within half of it, and it is of
 // the field marker's kind. Local fits (a few pitches about the marker) keep
@@ -627,16 +629,42 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
     return around[fi];
   };
   std::vector<int> det_of(nf, -1);  // the labelled detection of each field marker
-  auto fit_local = [&](size_t about_index) -> std::optional<Local> {
+  // The lens's radial term (resection.h's form), for the wide fits that
+  // the focal length across a fold comes from.
+  const double inv_d2 = 1.0 / std::max(1.0, centre.squaredNorm());
+  double radial = 0.0;
+  auto undistort = [&](const Eigen::Vector2d& m) {
+    return Eigen::Vector2d(centre +
+                           (m - centre) * (1.0 + radial * (m - centre).squaredNorm() * inv_d2));
+  };
+  auto distort = [&](const Eigen::Vector2d& u) {
+    Eigen::Vector2d m = u;
+    for (int it = 0; it < 20; ++it) {
+      m = centre + (u - centre) / (1.0 + radial * (m - centre).squaredNorm() * inv_d2);
+    }
+    return m;
+  };
+  auto fit_local = [&](size_t about_index, bool wide) -> std::optional<Local> {
     const FieldMarker& about = field.markers[about_index];
     std::vector<std::pair<double, Support>> near;
     if (det_of[about_index] >= 0) {
       near.emplace_back(0.0, Support{&about, static_cast<size_t>(det_of[about_index])});
     }
-    for (const auto& [d, gi] : near_of(about_index)) {
-      if (det_of[gi] < 0 || !on_plane(about, field.markers[gi])) continue;
-      near.emplace_back(d, Support{&field.markers[gi], static_cast<size_t>(det_of[gi])});
-      if (near.size() >= 16) break;
+    if (wide) {
+      for (size_t gi = 0; gi < nf; ++gi) {
+        if (gi == about_index || det_of[gi] < 0 || !on_plane(about, field.markers[gi])) continue;
+        near.emplace_back((*field.markers[gi].position - *about.position).norm(),
+                          Support{&field.markers[gi], static_cast<size_t>(det_of[gi])});
+      }
+      std::sort(near.begin(), near.end(),
+                [](const auto& l, const auto& r) { return l.first < r.first; });
+      if (near.size() > 40) near.resize(40);
+    } else {
+      for (const auto& [d, gi] : near_of(about_index)) {
+        if (det_of[gi] < 0 || !on_plane(about, field.markers[gi])) continue;
+        near.emplace_back(d, Support{&field.markers[gi], static_cast<size_t>(det_of[gi])});
+        if (near.size() >= 16) break;
+      }
     }
     Local local;
     local.origin = *about.position;
@@ -651,7 +679,7 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
     for (const auto& [d, s] : near) {
       const Eigen::Vector2d q = local.Plane(*s.marker->position);
       from.push_back(q);
-      to.push_back(found_[s.det].pixel);
+      to.push_back(wide ? undistort(found_[s.det].pixel) : found_[s.det].pixel);
       spread += q * q.transpose();
       mean += q;
       const FieldMarker& m = *s.marker;
@@ -660,7 +688,9 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
         static const int kPts[4][2] = {{2, 0}, {-2, 0}, {0, 2}, {0, -2}};
         for (const auto& k : kPts) {
           from.push_back(local.Plane(*m.position + lattice_unit * (k[0] * u + k[1] * v)));
-          to.push_back(Apply(found_[s.det].image_from_marker, Eigen::Vector2d(k[0], k[1])));
+          const Eigen::Vector2d q2 =
+              Apply(found_[s.det].image_from_marker, Eigen::Vector2d(k[0], k[1]));
+          to.push_back(wide ? undistort(q2) : q2);
         }
         coded = true;
       }
@@ -693,6 +723,15 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
   std::vector<bool> used_code(65536, false);
   for (const auto& l : *labels) {
     if (l) used_code[*l] = true;
+  }
+  {
+    std::vector<Eigen::Vector3d> world;
+    std::vector<Eigen::Vector2d> image;
+    for (const size_t fi : fresh) {
+      world.push_back(*field.markers[fi].position);
+      image.push_back(found_[static_cast<size_t>(det_of[fi])].pixel);
+    }
+    radial = Resection::EstimateRadial(world, image, image_size_);
   }
   for (int round = 0; round < 64 && !fresh.empty(); ++round) {
     // Only markers about the new support have new fits.
@@ -731,7 +770,7 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
       std::optional<Local> local;
       double fold_spread = 0.0;  // across a fold: how far the focal length moves p
       if (same >= 0 && d_same <= 1.5 * pitch) {
-        local = fit_local(fi);
+        local = fit_local(fi, false);
         if (!local) continue;
         const Local l = *local;
         project = [l](const Eigen::Vector3d& x) -> std::optional<Eigen::Vector2d> {
@@ -740,7 +779,7 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
           return q.hnormalized();
         };
       } else if (same < 0 && other >= 0 && d_other <= 1.5 * pitch) {
-        local = fit_local(static_cast<size_t>(other));
+        local = fit_local(static_cast<size_t>(other), true);
         if (!local) continue;
         // The camera of that plane: K^-1 H ~ [r1 r2 t], K = diag(f, f, 1)
         // about the image centre.
@@ -781,7 +820,15 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
             return Eigen::Vector2d(centre + focal * c.head<2>() / c.z());
           };
         };
-        project = camera(0.5 * (f1 + f2));
+        auto distorted = [&distort](auto undistorted_projection) {
+          return [undistorted_projection,
+                  &distort](const Eigen::Vector3d& x) -> std::optional<Eigen::Vector2d> {
+            const auto u = undistorted_projection(x);
+            if (!u) return std::nullopt;
+            return distort(*u);
+          };
+        };
+        project = distorted(camera(0.5 * (f1 + f2)));
         // The prediction must not hang on the focal length: over the range
         // the two estimates leave (and 5 % more each way) it moves by less
         // than a twentieth of the distance to the nearest other marker.
@@ -789,7 +836,7 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
         if (!at) continue;
         double spread = 0.0;
         for (const double focal : {0.95 * std::min(f1, f2), 1.05 * std::max(f1, f2)}) {
-          const auto q = camera(focal)(*f.position);
+          const auto q = distorted(camera(focal))(*f.position);
           spread =
               q ? std::max(spread, (*q - *at).norm()) : std::numeric_limits<double>::infinity();
         }
