@@ -1,9 +1,15 @@
 #include "calib/ingest/ingest.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 
 #include "util/atomic_file.h"
+#include "util/escape.h"
 
 namespace rigcal {
 namespace {
@@ -62,14 +68,104 @@ Expected<SourcedPoints> ParseDetections(const json& d, const std::string& where)
     if (code == m.end() || !code->is_string())
       return MakeError(at + ".code is missing or not a string");
     const auto parsed = ParseExternalCode(code->get<std::string>());
-    if (!parsed)
-      return MakeError(at + ".code '" + code->get<std::string>() + "' is not four hex digits");
+    if (!parsed) {
+      return MakeError(
+          EscapeControlBytes(at + ".code '" + code->get<std::string>() + "' is not four hex digits"));
+    }
     if (col == m.end() || !col->is_number() || row == m.end() || !row->is_number()) {
       return MakeError(at + ": col and row must be numbers");
     }
     out.points.push_back({*parsed, Eigen::Vector2d(col->get<double>(), row->get<double>())});
   }
   return out;
+}
+
+std::string Pixel(const Eigen::Vector2d& p) { return fmt::format("({:g}, {:g})", p.x(), p.y()); }
+
+// The points of one image that may be used: inside the image (pixel
+// centres run from 0 to W - 1, camera-model.md, so the image covers
+// -0.5..W-0.5), of a field marker, each marker once. A marker measured
+// twice at the same place is kept once; at two places neither is believed.
+// `why` gets one line on what was left out, empty when nothing was.
+std::vector<ImagePoint> CheckedPoints(const std::vector<ImagePoint>& points, const ImageGeometry& g,
+                                      const std::function<bool(uint16_t)>& in_field,
+                                      std::string* why) {
+  std::vector<ImagePoint> kept;
+  std::map<uint16_t, size_t> seen;  // code -> index in kept
+  std::vector<uint16_t> ambiguous;
+  int outside = 0, unknown = 0, repeated = 0;
+  std::string first;
+  auto note = [&](const std::string& what) {
+    if (first.empty()) first = what;
+  };
+  for (const ImagePoint& p : points) {
+    const Eigen::Vector2d& px = p.pixel;
+    if (!std::isfinite(px.x()) || !std::isfinite(px.y()) || px.x() < -0.5 || px.y() < -0.5 ||
+        px.x() > g.width - 0.5 || px.y() > g.height - 0.5) {
+      ++outside;
+      note(fmt::format("marker {} at {} is outside the {}x{} image", FormatExternalCode(p.code),
+                       Pixel(px), g.width, g.height));
+      continue;
+    }
+    if (!in_field(p.code)) {
+      ++unknown;
+      note(fmt::format("marker {} is not in the field", FormatExternalCode(p.code)));
+      continue;
+    }
+    if (const auto it = seen.find(p.code); it != seen.end()) {
+      ++repeated;
+      if (kept[it->second].pixel != px) {
+        ambiguous.push_back(p.code);
+        note(fmt::format("marker {} is detected twice, at {} and {}", FormatExternalCode(p.code),
+                         Pixel(kept[it->second].pixel), Pixel(px)));
+      } else {
+        note(fmt::format("marker {} is listed twice at {}", FormatExternalCode(p.code), Pixel(px)));
+      }
+      continue;
+    }
+    seen[p.code] = kept.size();
+    kept.push_back(p);
+  }
+  int dropped_ambiguous = 0;
+  if (!ambiguous.empty()) {
+    std::vector<ImagePoint> unambiguous;
+    for (const ImagePoint& p : kept) {
+      if (std::find(ambiguous.begin(), ambiguous.end(), p.code) == ambiguous.end()) {
+        unambiguous.push_back(p);
+      } else {
+        ++dropped_ambiguous;
+      }
+    }
+    kept = std::move(unambiguous);
+  }
+  why->clear();
+  const int left_out = outside + unknown + repeated + dropped_ambiguous;
+  if (left_out > 0) {
+    *why = fmt::format(
+        "{} of {} detections left out ({} outside the image, {} not in the field, "
+        "{} repeated); the first: {}",
+        left_out, points.size(), outside, unknown, repeated + dropped_ambiguous, first);
+  }
+  return kept;
+}
+
+// Bit-for-bit the same detections: the same image counted twice.
+bool SamePoints(const std::vector<ImagePoint>& a, const std::vector<ImagePoint>& b) {
+  return a.size() == b.size() &&
+         std::equal(a.begin(), a.end(), b.begin(), [](const ImagePoint& p, const ImagePoint& q) {
+           return p.code == q.code && p.pixel == q.pixel;
+         });
+}
+
+bool SameEpoch(const ObservedEpoch& a, const ObservedEpoch& b) {
+  if (a.shots.size() != b.shots.size() || a.shots.empty()) return false;
+  for (size_t i = 0; i < a.shots.size(); ++i) {
+    if (a.shots[i].camera != b.shots[i].camera || a.shots[i].points.empty() ||
+        !SamePoints(a.shots[i].points, b.shots[i].points)) {
+      return false;
+    }
+  }
+  return true;
 }
 
 }  // namespace
@@ -91,7 +187,7 @@ Expected<SourcedPoints> StoredDetections::Points(const Epoch& epoch, const Epoch
 }
 
 Expected<SourcedPoints> DecodingSource::Points(const Epoch& epoch, const EpochImage& image) {
-  const auto gray = LoadEpochImage(image);
+  const auto gray = LoadEpochImage(image, limits_);
   if (!gray.ok()) return MakeError(gray.error());
   auto points = decode_(*gray, ImageName(epoch, image));
   if (!points.ok()) return MakeError(ImageName(epoch, image) + ": " + points.error());
@@ -115,11 +211,11 @@ Expected<SourcedPoints> StoredOrDecoded::Points(const Epoch& epoch, const EpochI
       if (d.ok() && *d) return stored;
     }
   }
-  return DecodingSource(decode_).Points(epoch, image);
+  return DecodingSource(decode_, limits_).Points(epoch, image);
 }
 
 Expected<SourcedPoints> ChessboardSource::Points(const Epoch& epoch, const EpochImage& image) {
-  const auto gray = LoadEpochImage(image);
+  const auto gray = LoadEpochImage(image, limits_);
   if (!gray.ok()) return MakeError(gray.error());
   auto corners = DetectChessboard(*gray, board_);
   if (!corners.ok()) return MakeError(ImageName(epoch, image) + ": " + corners.error());
@@ -142,17 +238,40 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
   std::map<int, ImageGeometry> geometry;
   std::map<int, std::string> geometry_from;
   bool warned_pitch = false;
-  for (size_t b = 0; b < options.sessions.size(); ++b) {
+  auto warn = [&](const std::string& line) {
+    if (warnings) warnings->push_back(line);
+  };
+  auto in_field = [&](uint16_t code) {
+    return options.field_codes ? options.field_codes->count(code) > 0
+                               : data.FindControl(code) != nullptr;
+  };
+  std::vector<std::filesystem::path> read_sessions;  // as given, for messages
+  std::vector<std::filesystem::path> canonical;      // the directories they are
+  size_t first_epoch_of_batch = 0;
+  for (size_t given = 0; given < options.sessions.size(); ++given) {
+    const std::filesystem::path& session_path = options.sessions[given];
+    std::error_code ec;
+    const std::filesystem::path real = std::filesystem::weakly_canonical(session_path, ec);
+    if (!ec) {
+      const auto same = std::find(canonical.begin(), canonical.end(), real);
+      if (same != canonical.end()) {
+        warn(fmt::format("session {} is {} again; read once", session_path.string(),
+                         read_sessions[size_t(same - canonical.begin())].string()));
+        continue;
+      }
+    }
+    const size_t b = read_sessions.size();
+    read_sessions.push_back(session_path);
+    canonical.push_back(ec ? session_path : real);
     // A damaged epoch is skipped with a warning; the rest still calibrate.
     std::vector<std::string> skipped;
-    const auto session = ReadSession(options.sessions[b], &skipped);
+    const auto session = ReadSession(session_path, &skipped);
     if (!session.ok()) return MakeError(session.error());
-    if (warnings) {
-      for (const std::string& why : skipped) warnings->push_back("epoch skipped: " + why);
-    }
-    std::string name = options.sessions[b].filename().string();
-    if (name.empty()) name = options.sessions[b].parent_path().filename().string();
+    for (const std::string& why : skipped) warn("epoch skipped: " + why);
+    std::string name = session_path.filename().string();
+    if (name.empty()) name = session_path.parent_path().filename().string();
     data.batch_names.push_back(name);
+    first_epoch_of_batch = data.epochs.size();
     for (const Epoch& epoch : session->epochs) {
       ObservedEpoch observed;
       observed.id = epoch.id;
@@ -166,7 +285,7 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
         g.height = image.height.value_or(points->height.value_or(0));
         if (g.width <= 0 || g.height <= 0) {
           // Neither epoch.json nor the source knows the size: read the image.
-          const auto gray = LoadEpochImage(image);
+          const auto gray = LoadEpochImage(image, options.image_limits);
           if (!gray.ok()) return MakeError(where + ": " + gray.error());
           g.width = gray->cols;
           g.height = gray->rows;
@@ -187,19 +306,33 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
         const auto [it, inserted] = geometry.emplace(image.index, g);
         if (inserted) {
           geometry_from[image.index] = where;
-        } else if (it->second.width != g.width || it->second.height != g.height ||
-                   std::abs(it->second.pixel_size_mm - g.pixel_size_mm) > 1e-12) {
-          return MakeError(where + ": image geometry " + std::to_string(g.width) + "x" +
+        } else if (it->second.width != g.width || it->second.height != g.height) {
+          return MakeError(where + ": image size " + std::to_string(g.width) + "x" +
                            std::to_string(g.height) + " differs from " +
-                           geometry_from[image.index]);
+                           std::to_string(it->second.width) + "x" +
+                           std::to_string(it->second.height) + " of " + geometry_from[image.index]);
+        } else if (std::abs(it->second.pixel_size_mm - g.pixel_size_mm) > 1e-12) {
+          return MakeError(where + ": pixel size " + fmt::format("{}", g.pixel_size_mm) +
+                           " mm differs from " + fmt::format("{}", it->second.pixel_size_mm) +
+                           " mm of " + geometry_from[image.index]);
         }
         Shot shot;
         shot.camera = image.index;
         shot.image = where;
-        for (const ImagePoint& p : points->points) {
+        std::string why;
+        for (const ImagePoint& p : CheckedPoints(points->points, g, in_field, &why)) {
           if (data.FindControl(p.code)) shot.points.push_back(p);
         }
+        if (!why.empty()) warn(where + ": " + why);
         observed.shots.push_back(std::move(shot));
+      }
+      const auto copy = std::find_if(
+          data.epochs.begin(), data.epochs.begin() + static_cast<long>(first_epoch_of_batch),
+          [&](const ObservedEpoch& earlier) { return SameEpoch(earlier, observed); });
+      if (copy != data.epochs.begin() + static_cast<long>(first_epoch_of_batch)) {
+        warn(fmt::format("{}/{}: repeats the detections of {}/{} image for image; left out", name,
+                         epoch.id, data.batch_names[static_cast<size_t>(copy->batch)], copy->id));
+        continue;
       }
       data.epochs.push_back(std::move(observed));
     }

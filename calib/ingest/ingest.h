@@ -9,17 +9,27 @@
 //
 // Pixel size: epoch.json's pixel_size_mm, else the command line's, else 1
 // (image-plane "mm" are then pixels, with a warning).
+//
+// Every image point is checked as it is read: a detection outside its image
+// (or not a finite number), of a marker the field does not have, or a marker
+// detected twice in one image is left out, with one warning per image naming
+// it. A session given twice (by any path to the same directory) is read once,
+// and an epoch whose every image repeats, detection for detection, an epoch
+// of an earlier session (a copied session) is left out, with a warning: the
+// same observations counted twice would shrink every σ.
 
 #include <filesystem>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "calib/adjust/observations.h"
 #include "calib/board/board.h"
 #include "calib/epoch/epoch.h"
+#include "image/image_file.h"
 #include "util/expected.h"
 
 namespace rigcal {
@@ -48,42 +58,52 @@ class StoredDetections : public ImagePointSource {
   Expected<SourcedPoints> Points(const Epoch& epoch, const EpochImage& image) override;
 };
 
-// Decodes the image (LoadEpochImage) and hands it to `decode`.
+// Decodes the image (LoadEpochImage, within `limits`) and hands it to `decode`.
 using DecodeFn = std::function<Expected<std::vector<ImagePoint>>(const cv::Mat& gray,
                                                                  const std::string& image_name)>;
 class DecodingSource : public ImagePointSource {
  public:
-  explicit DecodingSource(DecodeFn decode) : decode_(std::move(decode)) {}
+  explicit DecodingSource(DecodeFn decode, ImageLimits limits = {})
+      : decode_(std::move(decode)), limits_(limits) {}
   Expected<SourcedPoints> Points(const Epoch& epoch, const EpochImage& image) override;
 
  private:
   DecodeFn decode_;
+  ImageLimits limits_;
 };
 
 // Stored detections where an image has them, otherwise the decoder (when
 // one is given): what the command line uses.
 class StoredOrDecoded : public ImagePointSource {
  public:
-  explicit StoredOrDecoded(DecodeFn decode) : decode_(std::move(decode)) {}
+  explicit StoredOrDecoded(DecodeFn decode, ImageLimits limits = {})
+      : decode_(std::move(decode)), limits_(limits) {}
   Expected<SourcedPoints> Points(const Epoch& epoch, const EpochImage& image) override;
 
  private:
   StoredDetections stored_;
   DecodeFn decode_;
+  ImageLimits limits_;
 };
 
 class ChessboardSource : public ImagePointSource {
  public:
-  explicit ChessboardSource(BoardSpec board) : board_(board) {}
+  explicit ChessboardSource(BoardSpec board, ImageLimits limits = {})
+      : board_(board), limits_(limits) {}
   Expected<SourcedPoints> Points(const Epoch& epoch, const EpochImage& image) override;
 
  private:
   BoardSpec board_;
+  ImageLimits limits_;
 };
 
 struct IngestOptions {
   std::vector<std::filesystem::path> sessions;  // one batch each
   std::optional<double> pixel_size_mm;          // from the command line
+  ImageLimits image_limits;                     // for images read to learn their size
+  // The codes of the field (common and coded markers); points of other codes
+  // are left out with a warning. Without it, the control points' codes.
+  std::optional<std::unordered_set<uint16_t>> field_codes;
 };
 
 // Reads every session and every image's points. Fails on the first session

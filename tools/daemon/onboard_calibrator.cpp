@@ -8,6 +8,8 @@
 #include "calib/ingest/ingest.h"
 #include "calib/report/report.h"
 #include "calib/result/result.h"
+#include "util/atomic_file.h"
+#include "util/checked_file.h"
 #include "util/log.h"
 
 namespace rigcal::daemon {
@@ -43,9 +45,13 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
     // must use the survey the detections were labelled against.
     auto field = ReadFieldFile(field_path);
     if (!field.ok()) return MakeError(field.error());
+    if (const Status s = CheckWritable(result_path); !s.ok()) return MakeError(s.error());
+    RemoveStaleTemporariesOf(result_path);  // a calibration killed while writing
     IngestOptions ingest;
     ingest.sessions = sessions;
     if (pixel_size_mm > 0) ingest.pixel_size_mm = pixel_size_mm;
+    ingest.field_codes.emplace();
+    for (const FieldMarker& m : field->markers) ingest.field_codes->insert(m.code);
     StoredDetections stored;
     std::vector<std::string> warnings;
     auto data = IngestSessions(ingest, stored, ControlPointsFromField(*field), &warnings);

@@ -16,6 +16,8 @@
 #include "calib/result/result.h"
 #include "tools/rigcal/command.h"
 #include "tools/rigcal/report_options.h"
+#include "util/atomic_file.h"
+#include "util/checked_file.h"
 
 namespace rigcal::cli {
 namespace {
@@ -79,6 +81,7 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   std::vector<std::string> sessions, fixes;
   int master = 0, check_points = 0, threads = 2;
   double pixel_size = 0.0;
+  uint64_t max_image_pixels = kDefaultMaxImagePixels;
   bool no_variance = false, no_robust = false, no_batches = false, fixed_control = false;
   auto* field_opt = app.add_option("--field", field_path, "surveyed field file (field.csv)");
   auto* target_opt =
@@ -90,6 +93,10 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
       ->check(CLI::IsMember({"rig", "single"}));
   app.add_option("--master", master, "master camera index");
   app.add_option("--pixel-size-mm", pixel_size, "pixel pitch when epoch.json does not give it");
+  app.add_option("--max-image-pixels", max_image_pixels,
+                 "refuse images whose header declares more pixels (checked before decoding)")
+      ->default_val(kDefaultMaxImagePixels)
+      ->check(CLI::PositiveNumber);
   app.add_option("--check-points", check_points, "withhold K common markers as check points");
   app.add_option("--check-mode", check_mode,
                  "all: intersect from every image; pairs: stereo pairs of one camera")
@@ -122,7 +129,16 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
     io.err << "rigcal calibrate: give --field FILE or --target BOARD\n";
     return kExitUsage;
   }
+  // Before the solve, not after it: a missing or read-only folder is said
+  // at once, and what a killed run left beside the result goes.
+  if (const Status s = CheckWritable(out_path); !s.ok()) {
+    io.err << "rigcal calibrate: --out " << s.error() << '\n';
+    return kExitFailed;
+  }
+  RemoveStaleTemporariesOf(out_path);
 
+  const ImageLimits limits{max_image_pixels};
+  IngestOptions ingest;
   std::unordered_map<uint16_t, ControlPoint> control;
   std::unique_ptr<ImagePointSource> source;
   bool planar = false;
@@ -133,7 +149,7 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
       return kExitUsage;
     }
     control = BoardControlPoints(*board);
-    source = std::make_unique<ChessboardSource>(*board);
+    source = std::make_unique<ChessboardSource>(*board, limits);
     planar = true;
   } else {
     const auto field = ReadFieldFile(field_path);
@@ -142,6 +158,8 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
       return kExitFailed;
     }
     control = ControlPointsFromField(*field);
+    ingest.field_codes.emplace();
+    for (const FieldMarker& m : field->markers) ingest.field_codes->insert(m.code);
     if (fixed_control) {
       for (auto& entry : control) entry.second.sigma_mm.reset();
     }
@@ -161,10 +179,11 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
             if (m.code) points.push_back({*m.code, m.pixel});
           }
           return points;
-        });
+        },
+        limits);
   }
 
-  IngestOptions ingest;
+  ingest.image_limits = limits;
   for (const std::string& s : sessions) ingest.sessions.emplace_back(s);
   if (pixel_size > 0.0) ingest.pixel_size_mm = pixel_size;
   std::vector<std::string> warnings;

@@ -3,7 +3,7 @@ rigcal_test(tools_rigcal_sim_test SOURCES sim_commands_test.cpp
   LINKS rigcal_cli rigcal_epoch rigcal_field nlohmann_json::nlohmann_json)
 rigcal_test(tools_rigcal_decode_test SOURCES decode_command_test.cpp
   LINKS rigcal_cli rigcal_decode opencv_imgproc opencv_imgcodecs)
-rigcal_test(tools_rigcal_calibrate_test SOURCES calibrate_command_test.cpp
+rigcal_test(tools_rigcal_calibrate_test SOURCES calibrate_command_test.cpp calibrate_bad_input_test.cpp
   LINKS rigcal_cli rigcal_result rigcal_sim rigcal_adjust nlohmann_json::nlohmann_json)
 find_package(yaml-cpp REQUIRED)
 rigcal_test(tools_rigcal_field_capture_test SOURCES field_capture_command_test.cpp

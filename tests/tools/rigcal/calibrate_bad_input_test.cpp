@@ -1,0 +1,183 @@
+// rigcal calibrate on input that is wrong in ways users meet (issue 16):
+// gross stored detections, data given twice, degenerate solves, a missing
+// pixel pitch, an unwritable --out. Each is caught before it can shrink or
+// wreck a result that then reports success.
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "calib/result/result.h"
+#include "tests/calib/adjust/sim_data.h"
+#include "tests/calib/adjust/sim_session.h"
+#include "tools/rigcal/command.h"
+
+namespace rigcal {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+class CalibrateBadInput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(RIGCAL_BINARY_DIR) / "test_tmp" /
+           ("bad_input_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(5, /*batches=*/1, 3));
+    ASSERT_TRUE(scene.ok()) << scene.error();
+    scene_ = std::move(*scene);
+    observations_ = sim::NoisyObservations(scene_, 0.1, 11);
+    ASSERT_TRUE(WriteFieldFile(dir_ / "field.csv", scene_.field.surveyed).ok());
+    testing::WriteSimSession(scene_, observations_, 0, dir_ / "s1");
+  }
+
+  int Run(std::vector<std::string> args, const fs::path& out = {}) {
+    out_.str("");
+    err_.str("");
+    args.insert(args.begin(), {"calibrate", "--field", (dir_ / "field.csv").string()});
+    args.insert(args.end(),
+                {"--no-batches", "--out", (out.empty() ? dir_ / "result.json" : out).string()});
+    return cli::RunRigcal(args, {out_, err_});
+  }
+
+  static json ReadJson(const fs::path& path) {
+    std::ifstream in(path);
+    return json::parse(in);
+  }
+  static void WriteJson(const fs::path& path, const json& doc) {
+    std::ofstream(path) << doc.dump();
+  }
+
+  CalibrationResult Result() {
+    auto result = ReadCalibrationResult(dir_ / "result.json");
+    EXPECT_TRUE(result.ok()) << result.error();
+    return result.ok() ? *result : CalibrationResult{};
+  }
+
+  fs::path dir_;
+  sim::SyntheticScene scene_;
+  sim::Observations observations_;
+  std::ostringstream out_, err_;
+};
+
+// Issue 16, item 1: one stored detection at col = -1e6 gave exit 0 with a
+// camera RMS of 58 000 px and no standard deviations.
+TEST_F(CalibrateBadInput, AGrossStoredDetectionIsLeftOutWithAWarningNamingTheImage) {
+  const fs::path epoch_json = dir_ / "s1" / "e0001" / "epoch.json";
+  json doc = ReadJson(epoch_json);
+  json& marker = doc["cameras"][3]["detections"]["markers"][0];
+  const std::string code = marker["code"];
+  marker["col"] = -1e6;
+  // And one of a marker the field does not have.
+  doc["cameras"][3]["detections"]["markers"].push_back(
+      {{"code", "FFFF"}, {"kind", "common"}, {"col", 10.0}, {"row", 10.0}});
+  WriteJson(epoch_json, doc);
+
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
+  EXPECT_NE(out_.str().find("warning: s1/e0001/cam3: 2 of"), std::string::npos) << out_.str();
+  EXPECT_NE(out_.str().find("the first: marker " + code + " at (-1e+06, "), std::string::npos)
+      << out_.str();
+  const CalibrationResult result = Result();
+  ASSERT_EQ(result.cameras.size(), 8u);
+  EXPECT_LT(result.cameras[3].rms_xy_px, 0.3);
+  EXPECT_NEAR(result.adjustment.sigma0_px, 0.1, 0.02);
+  EXPECT_GT(result.cameras[3].interior_sigma[kF], 0.0);
+}
+
+// Issue 16, item 4: the same session twice, a marker listed twice, a copied
+// session: each counted once, with a warning.
+TEST_F(CalibrateBadInput, RepeatedDataCountsOnce) {
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
+  const int observations = Result().adjustment.observations;
+
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string(), "--epochs", (dir_ / "s1" / ".").string(),
+                 "--epochs", (dir_ / "s1" / ".." / "s1/").string()}),
+            0)
+      << err_.str();
+  EXPECT_EQ(Result().adjustment.observations, observations);
+  EXPECT_NE(out_.str().find("warning: session " + (dir_ / "s1" / ".").string() + " is " +
+                            (dir_ / "s1").string() + " again; read once"),
+            std::string::npos)
+      << out_.str();
+
+  fs::copy(dir_ / "s1", dir_ / "s1copy", fs::copy_options::recursive);
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string(), "--epochs", (dir_ / "s1copy").string()}), 0)
+      << err_.str();
+  EXPECT_EQ(Result().adjustment.observations, observations);
+  EXPECT_NE(out_.str().find("warning: s1copy/e0000: repeats the detections of s1/e0000"),
+            std::string::npos)
+      << out_.str();
+
+  const fs::path epoch_json = dir_ / "s1" / "e0002" / "epoch.json";
+  json doc = ReadJson(epoch_json);
+  json& markers = doc["cameras"][1]["detections"]["markers"];
+  std::vector<size_t> common;  // markers that are control points
+  for (size_t i = 0; i < markers.size(); ++i) {
+    if (markers[i]["kind"] == "common") common.push_back(i);
+  }
+  ASSERT_GE(common.size(), 2u);
+  markers.push_back(markers[common[0]]);  // listed twice: kept once
+  json moved = markers[common[1]];
+  moved["col"] = moved["col"].get<double>() + 40.0;
+  markers.push_back(moved);  // at two places: neither is believed
+  WriteJson(epoch_json, doc);
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
+  EXPECT_EQ(Result().adjustment.observations, observations - 2);
+  EXPECT_NE(out_.str().find("warning: s1/e0002/cam1: 3 of"), std::string::npos) << out_.str();
+}
+
+// Issue 16, item 8: equal sizes, different pitch: the message says pitch.
+TEST_F(CalibrateBadInput, APitchThatDiffersIsNamedAsThePitch) {
+  const fs::path epoch_json = dir_ / "s1" / "e0001" / "epoch.json";
+  json doc = ReadJson(epoch_json);
+  const double pitch = doc["cameras"][2]["pixel_size_mm"];
+  doc["cameras"][2]["pixel_size_mm"] = 2 * pitch;
+  WriteJson(epoch_json, doc);
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 1);
+  EXPECT_NE(
+      err_.str().find("s1/e0001/cam2: pixel size " + fmt::format("{}", 2 * pitch) +
+                      " mm differs from " + fmt::format("{}", pitch) + " mm of s1/e0000/cam2"),
+      std::string::npos)
+      << err_.str();
+}
+
+// Issue 16, item 8: --out into a missing or read-only folder failed only
+// after the whole solve, naming the temporary; a stale temporary a kill left
+// stayed for good.
+TEST_F(CalibrateBadInput, OutIsCheckedFirstAndStaleTemporariesGo) {
+  const fs::path missing = dir_ / "no" / "such" / "result.json";
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}, missing), 1);
+  EXPECT_EQ(err_.str(), "rigcal calibrate: --out " + missing.string() + ": folder " +
+                            missing.parent_path().string() + " does not exist\n");
+  EXPECT_EQ(out_.str(), "");  // nothing was solved
+  std::ofstream(dir_ / "file") << "x";
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}, dir_ / "file" / "result.json"), 1);
+  EXPECT_NE(err_.str().find("is not a folder"), std::string::npos) << err_.str();
+  EXPECT_EQ(err_.str().find(".tmp."), std::string::npos) << err_.str();
+  if (::geteuid() != 0) {  // root writes into read-only folders
+    fs::create_directories(dir_ / "ro");
+    fs::permissions(dir_ / "ro", fs::perms::owner_read | fs::perms::owner_exec);
+    ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}, dir_ / "ro" / "result.json"), 1);
+    EXPECT_NE(err_.str().find("cannot write into folder"), std::string::npos) << err_.str();
+    fs::permissions(dir_ / "ro", fs::perms::owner_all);
+  }
+
+  // What a kill during the write left beside the result is removed.
+  std::ofstream(dir_ / ".result.json.tmp.5eed") << "half a result";
+  std::ofstream(dir_ / ".other.json.tmp.5eed") << "someone else's";
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
+  EXPECT_FALSE(fs::exists(dir_ / ".result.json.tmp.5eed"));
+  EXPECT_TRUE(fs::exists(dir_ / ".other.json.tmp.5eed"));
+}
+
+}  // namespace
+}  // namespace rigcal
