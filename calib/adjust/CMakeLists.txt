@@ -2,6 +2,6 @@
 # averaging), methods A and B on Ceres, precision, check points, batches.
 rigcal_library(rigcal_adjust
   SOURCES observations.cpp dlt.cpp rotation_average.cpp initialise.cpp adjustment.cpp
-    check_points.cpp calibrate.cpp
+    check_points.cpp calibrate.cpp quiet_logging.cpp
   PUBLIC_LINKS rigcal_model rigcal_field rigcal_result rigcal_util Eigen3::Eigen Ceres::ceres
-  PRIVATE_LINKS opencv_core opencv_calib3d)
+  PRIVATE_LINKS opencv_core opencv_calib3d fmt::fmt glog::glog)

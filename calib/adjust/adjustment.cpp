@@ -1,6 +1,10 @@
 #include "calib/adjust/adjustment.h"
 
 #include <ceres/ceres.h>
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Sparse>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +14,7 @@
 #include <sstream>
 
 #include "calib/adjust/cost.h"
+#include "calib/adjust/quiet_logging.h"
 #include "calib/adjust/rotation_average.h"
 #include "calib/model/rotation.h"
 
@@ -17,6 +22,17 @@ namespace rigcal {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The condition number (scaled, orientations eliminated) of a camera's
+// interior beyond which it is refused as undetermined, and beyond which it is
+// warned about. A well-spread set of images of the field stays in the tens
+// to hundreds; one image of one plane reaches 1e8 and more.
+constexpr double kSingularCondition = 1e8;
+constexpr double kPoorCondition = 1e5;
+// A camera whose image points still miss by this much (RMS) after the
+// adjustment was not solved, whatever the solver says: a gross error the
+// robust weighting could not isolate, or a start in the wrong place.
+constexpr double kMaxPlausibleRmsPx = 10.0;
 
 // One image point taking part in the adjustment.
 struct Observation {
@@ -70,6 +86,7 @@ class Adjuster {
   Status Setup();
   double* PoseOf(const Observation& o);
   std::unique_ptr<ceres::Problem> Build(bool robust_loss);
+  Status CheckDetermined(ceres::Problem* problem, std::vector<std::string>* warnings);
   void ComputeResiduals();
   bool Reweight(const std::vector<double>& sigma_before);
   void Collect(ceres::Problem* problem, AdjustmentResult* result);
@@ -87,6 +104,9 @@ class Adjuster {
   int unknowns_ = 0;    // h
   std::vector<bool> epoch_used_;
   std::vector<std::vector<bool>> shot_used_;
+  // Per camera, from the last Build: its image residual blocks and equations.
+  std::vector<std::vector<ceres::ResidualBlockId>> camera_blocks_;
+  std::vector<int> camera_equations_;
   std::vector<int> images_;
 };
 
@@ -156,6 +176,8 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
   std::map<uint16_t, bool> point_added;
   int weighted_points = 0;
   equations_ = 0;
+  camera_blocks_.assign(static_cast<size_t>(m_), {});
+  camera_equations_.assign(static_cast<size_t>(m_), 0);
   for (const Observation& o : obs_) {
     if (o.robust_weight <= 0.0) continue;
     const auto cam = static_cast<size_t>(o.camera);
@@ -166,13 +188,15 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
     const bool weighted = cp->sigma_mm && *cp->sigma_mm > 0.0;
     const bool slave = rig() && o.camera != options_.master;
     double* interior = x_.interiors[cam].data();
+    ceres::ResidualBlockId id = nullptr;
     if (weighted) {
       double* point = x_.points.at(o.code).data();
       if (slave) {
-        problem->AddResidualBlock(SlaveCost::Create(o.mm, scale), loss, interior, PoseOf(o),
-                                  x_.relative[cam].data(), point);
+        id = problem->AddResidualBlock(SlaveCost::Create(o.mm, scale), loss, interior, PoseOf(o),
+                                       x_.relative[cam].data(), point);
       } else {
-        problem->AddResidualBlock(ShotCost::Create(o.mm, scale), loss, interior, PoseOf(o), point);
+        id = problem->AddResidualBlock(ShotCost::Create(o.mm, scale), loss, interior, PoseOf(o),
+                                       point);
       }
       if (!point_added[o.code]) {
         point_added[o.code] = true;
@@ -182,13 +206,15 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
         ++weighted_points;
       }
     } else if (slave) {
-      problem->AddResidualBlock(FixedPointSlaveCost::Create(o.mm, scale, cp->position), loss,
-                                interior, PoseOf(o), x_.relative[cam].data());
+      id = problem->AddResidualBlock(FixedPointSlaveCost::Create(o.mm, scale, cp->position), loss,
+                                     interior, PoseOf(o), x_.relative[cam].data());
     } else {
-      problem->AddResidualBlock(FixedPointShotCost::Create(o.mm, scale, cp->position), loss,
-                                interior, PoseOf(o));
+      id = problem->AddResidualBlock(FixedPointShotCost::Create(o.mm, scale, cp->position), loss,
+                                     interior, PoseOf(o));
     }
     equations_ += 2;
+    camera_blocks_[cam].push_back(id);
+    camera_equations_[cam] += 2;
   }
   int free_interior = 0;
   for (int i = 0; i < m_; ++i) {
@@ -219,6 +245,97 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
   if (rig()) unknowns_ += kPoseSize * (m_ - 1);
   redundancy_ = equations_ - unknowns_;
   return problem;
+}
+
+// Whether each camera's own unknowns are determined by its own images: the
+// observation equations against its interior (and its exterior orientations
+// in method A, its relative orientation in method B; the rig's epoch poses
+// are shared and held), and the condition of its interior once those
+// orientations are eliminated (the Schur complement of the normal matrix,
+// columns scaled to unit diagonal). One image of a handful of points fits
+// "perfectly" with a meaningless focal length; this says so, naming the
+// camera, instead of reporting success.
+Status Adjuster::CheckDetermined(ceres::Problem* problem, std::vector<std::string>* warnings) {
+  for (int i = 0; i < m_; ++i) {
+    const auto cam = static_cast<size_t>(i);
+    double* interior = x_.interiors[cam].data();
+    if (!problem->HasParameterBlock(interior) || problem->IsParameterBlockConstant(interior))
+      continue;
+    int free = 0;
+    for (int k = 0; k < kNumInteriorParams; ++k) free += !options_.IsFixed(i, k);
+    std::vector<double*> blocks = {interior};
+    if (rig()) {
+      if (i != options_.master) blocks.push_back(x_.relative[cam].data());
+    } else {
+      for (size_t e = 0; e < data_.epochs.size(); ++e) {
+        double* pose = x_.shot_poses[e][cam].data();
+        if (shot_used_[e][cam] && problem->HasParameterBlock(pose)) blocks.push_back(pose);
+      }
+    }
+    const int own = free + kPoseSize * static_cast<int>(blocks.size() - 1);
+    const int equations = camera_equations_[cam];
+    const std::string counts = fmt::format(
+        "{} observation equations ({} image points in {} images) for {} unknowns of its own ({} "
+        "interior{})",
+        equations, equations / 2, images_[cam], own, free,
+        rig() ? (i != options_.master ? ", 6 relative" : "")
+              : fmt::format(", {} exterior", own - free));
+    if (equations - own < free) {
+      return MakeError(fmt::format(
+          "camera {}: {}: too few to determine its interior (at least {} more needed); give it "
+          "more images or markers, or hold parameters fixed (--fix)",
+          i, counts, free - (equations - own)));
+    }
+    ceres::Problem::EvaluateOptions evaluate;
+    evaluate.parameter_blocks = blocks;
+    evaluate.residual_blocks = camera_blocks_[cam];
+    evaluate.apply_loss_function = false;
+    ceres::CRSMatrix crs;
+    if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) continue;
+    std::vector<Eigen::Triplet<double>> triplets;
+    for (int r = 0; r < crs.num_rows; ++r) {
+      for (int k = crs.rows[static_cast<size_t>(r)]; k < crs.rows[static_cast<size_t>(r) + 1];
+           ++k) {
+        triplets.emplace_back(r, crs.cols[static_cast<size_t>(k)],
+                              crs.values[static_cast<size_t>(k)]);
+      }
+    }
+    Eigen::SparseMatrix<double> j(crs.num_rows, crs.num_cols);
+    j.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::MatrixXd n = Eigen::MatrixXd(j.transpose() * j);
+    // The interior's columns come first, in the tangent space (free ones).
+    const Eigen::MatrixXd nii = n.topLeftCorner(free, free);
+    Eigen::MatrixXd reduced = nii;
+    if (n.cols() > free) {
+      const Eigen::MatrixXd nip = n.topRightCorner(free, n.cols() - free);
+      const Eigen::MatrixXd npp = n.bottomRightCorner(n.cols() - free, n.cols() - free);
+      reduced = nii - nip * npp.ldlt().solve(nip.transpose());
+    }
+    const Eigen::VectorXd d = reduced.diagonal().cwiseMax(0.0).cwiseSqrt();
+    double condition = std::numeric_limits<double>::infinity();
+    if (d.minCoeff() > 0.0) {
+      const Eigen::VectorXd inv = d.cwiseInverse();
+      const Eigen::MatrixXd scaled = inv.asDiagonal() * reduced * inv.asDiagonal();
+      const Eigen::VectorXd lambda =
+          Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(scaled).eigenvalues();
+      if (lambda(0) > 0.0) condition = std::sqrt(lambda(lambda.size() - 1) / lambda(0));
+    }
+    if (!(condition < kSingularCondition)) {
+      return MakeError(fmt::format(
+          "camera {}: its interior is not determined by its images (condition number {:.1e} of "
+          "its {} free interior parameters; {}); give it more images from other directions, or "
+          "hold parameters fixed (--fix)",
+          i, condition, free, counts));
+    }
+    if (condition > kPoorCondition) {
+      warnings->push_back(fmt::format(
+          "camera {}: interior poorly determined (condition number {:.1e} of its {} free interior "
+          "parameters; {}): its values and sigmas are unreliable; give it more images from other "
+          "directions, or hold parameters fixed (--fix)",
+          i, condition, free, counts));
+    }
+  }
+  return OkStatus();
 }
 
 void Adjuster::ComputeResiduals() {
@@ -562,7 +679,19 @@ Expected<AdjustmentResult> Adjuster::Run() {
       ComputeResiduals();
     }
   }
+  if (const Status s = CheckDetermined(problem.get(), &result.warnings); !s.ok()) {
+    return MakeError(s.error());
+  }
   Collect(problem.get(), &result);
+  for (const CameraAdjustment& c : result.cameras) {
+    if (c.rms_xy_px > kMaxPlausibleRmsPx) {
+      return MakeError(fmt::format(
+          "camera {}: its {} image points miss their markers by {:.3g} px (RMS) after the "
+          "adjustment: no consistent solution (gross errors in its detections, or the wrong "
+          "pixel size?)",
+          c.index, c.observations, c.rms_xy_px));
+    }
+  }
   return result;
 }
 
@@ -629,9 +758,61 @@ std::string AdjustmentResult::Summary() const {
   return s.str();
 }
 
+namespace {
+
+// No sensor has pixels larger than this; a larger "pitch" is a stand-in (1
+// when the pitch is unknown: image-plane millimetres are then pixels).
+constexpr double kLargestPhysicalPitchMm = 0.05;
+// The pitch such a camera is adjusted with: image-plane coordinates of a few
+// mm, as for a real webcam, so that f, k1, k2, p1, p2 have columns of like
+// size. In pixel units k2 (px^-4) is ~1e-14 beside f ~1e3, the normal
+// matrix looks rank deficient to the covariance and every σ is lost.
+constexpr double kWorkingPitchMm = 0.005;
+
+// Interior orientation from image-plane units of one pitch to another that
+// is `q` times smaller (x_to = q x_from): x0, y0, f scale with q, k1 with
+// q^-2, k2 with q^-4, p1, p2 with q^-1; b1, b2 are ratios. σ alike.
+template <typename Values>
+void RescaleInterior(double q, Values* v) {
+  static constexpr std::array<double, kNumInteriorParams> kPower = {1, 1, 1, -2, -4, -1, -1, 0, 0};
+  for (int k = 0; k < kNumInteriorParams; ++k)
+    (*v)[k] *= std::pow(q, kPower[static_cast<size_t>(k)]);
+}
+
+}  // namespace
+
 Expected<AdjustmentResult> Adjust(const CalibrationData& data, const InitialState& start,
                                   const AdjustmentOptions& options) {
-  return Adjuster(data, start, options).Run();
+  QuietCeresLogging();
+  std::vector<double> q(data.cameras.size(), 1.0);  // x_working = q x_given
+  bool rescaled = false;
+  for (size_t i = 0; i < data.cameras.size(); ++i) {
+    if (data.cameras[i].pixel_size_mm > kLargestPhysicalPitchMm) {
+      q[i] = kWorkingPitchMm / data.cameras[i].pixel_size_mm;
+      rescaled = true;
+    }
+  }
+  if (!rescaled || start.interiors.size() != data.cameras.size()) {
+    return Adjuster(data, start, options).Run();
+  }
+  // The same adjustment in the working pitch, the interior converted back:
+  // the solution and its σ are those of the given units, only computed where
+  // the numbers are of like size. Residuals, poses and object space are
+  // the same in both.
+  CalibrationData working = data;
+  InitialState working_start = start;
+  for (size_t i = 0; i < data.cameras.size(); ++i) {
+    working.cameras[i].pixel_size_mm *= q[i];
+    RescaleInterior(q[i], &working_start.interiors[i]);
+  }
+  auto result = Adjuster(working, working_start, options).Run();
+  if (!result.ok()) return result;
+  for (CameraAdjustment& c : result->cameras) {
+    const double back = 1.0 / q[static_cast<size_t>(c.index)];
+    RescaleInterior(back, &c.interior);
+    RescaleInterior(back, &c.interior_sigma);
+  }
+  return result;
 }
 
 std::optional<std::pair<Rigid3d, RelativeSpread>> MeanRelativeOrientation(

@@ -13,6 +13,7 @@
 
 #include "calib/adjust/cost.h"
 #include "calib/adjust/dlt.h"
+#include "calib/adjust/quiet_logging.h"
 #include "calib/adjust/rotation_average.h"
 #include "calib/model/rotation.h"
 
@@ -154,6 +155,7 @@ Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
 
 Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry& geometry,
                              const ShotCorrespondences& c, const Rigid3d& start, double* rms_px) {
+  QuietCeresLogging();
   double pose[kPoseSize];
   PoseFromRigid(start, pose);
   CameraInterior fixed = interior;

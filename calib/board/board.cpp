@@ -74,7 +74,7 @@ Expected<std::vector<ImagePoint>> DetectChessboard(const cv::Mat& gray, const Bo
                        cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
     }
   } catch (const cv::Exception& e) {
-    return MakeError(std::string("chessboard detection failed: ") + e.what());
+    return MakeError(std::string("chessboard detection failed: ") + e.err + " (in " + e.func + ")");
   }
   std::vector<ImagePoint> points;
   if (!found || corners.size() != static_cast<size_t>(board.columns * board.rows)) return points;

@@ -66,7 +66,7 @@ Expected<ImageDetections> DetectMarkers(const cv::Mat& image, const Field& field
     labelled.too_small = FindTooSmallMarkers(gray, labelled, options);
     return labelled;
   } catch (const cv::Exception& e) {
-    return MakeError(std::string("OpenCV: ") + e.what());
+    return MakeError("OpenCV: " + e.err + " (in " + e.func + ")");
   }
 }
 

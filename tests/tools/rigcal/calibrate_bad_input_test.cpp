@@ -150,6 +150,72 @@ TEST_F(CalibrateBadInput, APitchThatDiffersIsNamedAsThePitch) {
       << err_.str();
 }
 
+// Issue 16, item 6: without epoch.json's pitch and --pixel-size-mm the
+// problem is solved in pixels; every standard deviation used to be lost
+// (the normal matrix looked rank deficient). The values are those of the
+// true pitch, in pixel units.
+TEST_F(CalibrateBadInput, WithoutAPitchTheStandardDeviationsAreKept) {
+  for (const auto& entry : fs::directory_iterator(dir_ / "s1")) {
+    json doc = ReadJson(entry.path() / "epoch.json");
+    for (json& cam : doc["cameras"]) cam.erase("pixel_size_mm");
+    WriteJson(entry.path() / "epoch.json", doc);
+  }
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
+  EXPECT_NE(out_.str().find("pixel size unknown"), std::string::npos) << out_.str();
+  const CalibrationResult result = Result();
+  ASSERT_EQ(result.cameras.size(), 8u);
+  EXPECT_EQ(result.adjustment.extra.value("covariance", false), true);
+  for (const ResultCamera& c : result.cameras) {
+    const sim::SimCamera& truth = scene_.rig.cameras[static_cast<size_t>(c.index)];
+    EXPECT_EQ(c.geometry.pixel_size_mm, 1.0);
+    EXPECT_NEAR(c.interior[kF], truth.interior[kF] / truth.geometry.pixel_size_mm,
+                0.005 * c.interior[kF]);
+    for (int k : {kX0, kY0, kF, kK1, kK2, kP1, kP2, kB1, kB2}) {
+      EXPECT_TRUE(std::isfinite(c.interior_sigma[static_cast<size_t>(k)]))
+          << "camera " << c.index << " " << kInteriorParamNames[static_cast<size_t>(k)];
+      EXPECT_GT(c.interior_sigma[static_cast<size_t>(k)], 0.0);
+    }
+  }
+}
+
+// Issue 16, item 5: one image per camera with method A gave exit 0, a focal
+// length three times the true one and a "perfect" fit. Now the camera is
+// named: refused, or warned about where it is only poorly determined.
+TEST_F(CalibrateBadInput, OneImagePerCameraIsRefusedNamingTheCamera) {
+  for (const auto& entry : fs::directory_iterator(dir_ / "s1")) {
+    if (entry.path().filename() != "e0000") fs::remove_all(entry.path());
+  }
+  const int code = Run({"--epochs", (dir_ / "s1").string(), "--method", "single"});
+  EXPECT_EQ(code, 1) << out_.str();
+  EXPECT_NE(err_.str().find("rigcal calibrate: camera "), std::string::npos) << err_.str();
+  EXPECT_NE(err_.str().find("not determined by its images"), std::string::npos) << err_.str();
+  EXPECT_FALSE(fs::exists(dir_ / "result.json"));
+}
+
+// Issue 16, item 1: one gross error inside the image is rejected by the
+// robust weighting; without it (--no-robust) it wrecks its camera, and the
+// result is refused, not reported as success.
+TEST_F(CalibrateBadInput, AWreckedCameraIsRefusedNotReportedAsSuccess) {
+  const fs::path epoch_json = dir_ / "s1" / "e0002" / "epoch.json";
+  json doc = ReadJson(epoch_json);
+  const double width = doc["cameras"][4]["width"];
+  for (json& marker : doc["cameras"][4]["detections"]["markers"]) {
+    if (marker["kind"] != "common") continue;
+    // 600 px from where it is, still inside the image.
+    const double col = marker["col"];
+    marker["col"] = col > width / 2 ? col - 600.0 : col + 600.0;
+    break;
+  }
+  WriteJson(epoch_json, doc);
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
+  EXPECT_LT(Result().cameras[4].rms_xy_px, 0.3);
+  fs::remove(dir_ / "result.json");
+  EXPECT_EQ(Run({"--epochs", (dir_ / "s1").string(), "--no-robust"}), 1) << out_.str();
+  EXPECT_NE(err_.str().find("rigcal calibrate: camera 4: its "), std::string::npos) << err_.str();
+  EXPECT_NE(err_.str().find("no consistent solution"), std::string::npos) << err_.str();
+  EXPECT_FALSE(fs::exists(dir_ / "result.json"));
+}
+
 // Issue 16, item 8: --out into a missing or read-only folder failed only
 // after the whole solve, naming the temporary; a stale temporary a kill left
 // stayed for good.
