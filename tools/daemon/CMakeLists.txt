@@ -9,7 +9,7 @@ rigcal_library(rigcal_daemon
   PUBLIC_LINKS rigcal_util rigcal_capture rigcal_decode rigcal_field rigcal_export
   PRIVATE_LINKS rigcal_epoch rigcal_ingest rigcal_adjust rigcal_result rigcal_report opencv_imgproc
     opencv_imgcodecs fmt::fmt
-    nlohmann_json::nlohmann_json Threads::Threads)
+    nlohmann_json::nlohmann_json Threads::Threads PkgConfig::INIH)
 if(SYSTEMD_FOUND)
   target_link_libraries(rigcal_daemon PRIVATE PkgConfig::SYSTEMD)
   target_compile_definitions(rigcal_daemon PRIVATE RIGCAL_HAVE_SYSTEMD=1)

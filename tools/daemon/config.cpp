@@ -1,13 +1,15 @@
 #include "tools/daemon/config.h"
 
 #include <fmt/format.h>
+#include <ini.h>
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <map>
+#include <optional>
 #include <set>
-#include <sstream>
 
 #include "util/atomic_file.h"
 
@@ -21,85 +23,195 @@ std::string Trim(std::string_view s) {
   return std::string(s.substr(b, e - b + 1));
 }
 
-// A value with its trailing comment removed.
-std::string StripComment(std::string_view value) {
-  const auto pos = value.find_first_of("#;");
-  return Trim(pos == std::string_view::npos ? value : value.substr(0, pos));
-}
+// inih (as Debian builds it) ends a value at a ';' after whitespace; inside
+// double quotes these stand in for ';' and '#' until the handler sees the
+// value. Raw control bytes are refused before, so they cannot collide.
+constexpr char kQuotedSemicolon = '\x01';
+constexpr char kQuotedHash = '\x02';
 
 class ConfigParser {
  public:
   explicit ConfigParser(std::string source) : source_(std::move(source)) {}
 
+  // inih reads the lines through Reader (which also notes the section
+  // headers: inih reports keys only) and hands every key to Key.
   Expected<DaemonConfig> Parse(const std::string& text) {
-    std::istringstream in(text);
-    std::string raw;
-    int line = 0;
-    enum class Section { kNone, kDaemon, kCamera, kVirtual, kCalibration } section = Section::kNone;
-    CameraConfig* camera = nullptr;
-    std::set<std::string> seen_keys;
-    std::map<int, int> camera_line;
-    while (std::getline(in, raw)) {
-      ++line;
-      const std::string s = Trim(raw);
-      if (s.empty() || s[0] == '#' || s[0] == ';') continue;
-      if (s.front() == '[') {
-        if (s.back() != ']') return Fail(line, "section header lacks ']'");
-        const std::string name = Trim(std::string_view(s).substr(1, s.size() - 2));
-        seen_keys.clear();
-        if (name == "daemon") {
-          if (saw_daemon_) return Fail(line, "second [daemon] section");
-          saw_daemon_ = true;
-          section = Section::kDaemon;
-          continue;
-        }
-        if (name == "virtual") {
-          if (config_.virtual_rig) return Fail(line, "second [virtual] section");
-          config_.virtual_rig = VirtualRigConfig{};
-          section = Section::kVirtual;
-          continue;
-        }
-        if (name == "calibration") {
-          if (saw_calibration_) return Fail(line, "second [calibration] section");
-          saw_calibration_ = true;
-          section = Section::kCalibration;
-          continue;
-        }
-        int index = -1;
-        if (name.rfind("camera ", 0) == 0) {
-          const std::string n = Trim(std::string_view(name).substr(7));
-          const auto [p, ec] = std::from_chars(n.data(), n.data() + n.size(), index);
-          if (ec != std::errc() || p != n.data() + n.size()) index = -1;
-        }
-        if (index < 0 || index > 255) {
-          return Fail(line, fmt::format("unknown section [{}] (expected [daemon], [camera N], "
-                                        "[virtual] or [calibration])",
-                                        name));
-        }
-        if (camera_line.count(index)) {
-          return Fail(line, fmt::format("[camera {}] repeats the section of line {}", index,
-                                        camera_line[index]));
-        }
-        camera_line[index] = line;
-        config_.cameras.push_back(CameraConfig{});
-        camera = &config_.cameras.back();
-        camera->index = index;
-        section = Section::kCamera;
-        continue;
-      }
-      const auto eq = s.find('=');
-      if (eq == std::string::npos) return Fail(line, fmt::format("'{}' is not key = value", s));
-      const std::string key = Trim(std::string_view(s).substr(0, eq));
-      const std::string value = StripComment(std::string_view(s).substr(eq + 1));
-      if (section == Section::kNone) return Fail(line, "key before any [section]");
-      if (!seen_keys.insert(key).second) return Fail(line, fmt::format("'{}' given twice", key));
-      const Status st = section == Section::kDaemon        ? DaemonKey(line, key, value)
-                        : section == Section::kVirtual     ? VirtualKey(line, key, value)
-                        : section == Section::kCalibration ? CalibrationKey(line, key, value)
-                                                           : CameraKey(line, key, value, camera);
-      if (!st.ok()) return MakeError(st.error());
+    text_ = text;
+    const int syntax = ini_parse_stream(&ConfigParser::Reader, this, &ConfigParser::Handler, this);
+    // inih goes on after a line it cannot parse: whichever came first counts.
+    if (error_ && (syntax <= 0 || error_line_ <= syntax)) return MakeError(*error_);
+    if (syntax > 0) {
+      const std::string line = Trim(lines_[static_cast<size_t>(syntax - 1)]);
+      if (!line.empty() && line.front() == '[') return Fail(syntax, "section header lacks ']'");
+      return Fail(syntax, fmt::format("'{}' is not key = value", line));
     }
+    if (syntax < 0) return MakeError(source_ + ": cannot be read");
     return Finish();
+  }
+
+ private:
+  // fgets() for inih over the text: one line per call, its leading blanks
+  // removed (inih would take an indented line for the continuation of the
+  // previous value).
+  static char* Reader(char* out, int size, void* self) {
+    auto* p = static_cast<ConfigParser*>(self);
+    if (p->error_ || p->at_ >= p->text_.size()) return nullptr;
+    const size_t nl = p->text_.find('\n', p->at_);
+    const size_t end = nl == std::string::npos ? p->text_.size() : nl;
+    std::string line = p->text_.substr(p->at_, end - p->at_);
+    p->at_ = end + 1;
+    p->lines_.push_back(line);
+    const int number = static_cast<int>(p->lines_.size());
+    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // UTF-8 BOM
+    line = line.substr(std::min(line.size(), line.find_first_not_of(" \t")));
+    if (static_cast<int>(line.size()) + 2 > size) {
+      p->Stop(p->Fail(number, fmt::format("line longer than {} characters", size - 2)).message);
+      return nullptr;
+    }
+    for (const char c : line) {
+      if ((static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r') || c == 0x7f) {
+        p->Stop(p->Fail(number, "control character in the line").message);
+        return nullptr;
+      }
+    }
+    if (!line.empty() && line.front() == '[') {
+      if (const Status st = p->Section(number, Trim(line)); !st.ok()) {
+        p->Stop(st.error());
+        return nullptr;
+      }
+    } else if (const size_t eq = line.find_first_of("=:"); eq != std::string::npos) {
+      const size_t open = line.find_first_not_of(" \t", eq + 1);
+      if (open != std::string::npos && line[open] == '"') {
+        for (size_t i = open + 1; i < line.size() && line[i] != '"'; ++i) {
+          if (line[i] == '\\' && i + 1 < line.size()) {
+            ++i;
+          } else if (line[i] == ';') {
+            line[i] = kQuotedSemicolon;
+          } else if (line[i] == '#') {
+            line[i] = kQuotedHash;
+          }
+        }
+      }
+    }
+    std::memcpy(out, line.data(), line.size());
+    out[line.size()] = '\n';
+    out[line.size() + 1] = '\0';
+    return out;
+  }
+
+  static int Handler(void* self, const char* section, const char* name, const char* value) {
+    auto* p = static_cast<ConfigParser*>(self);
+    if (p->error_) return 0;
+    const Status st = p->Key(section, name, value);
+    if (!st.ok()) {
+      p->Stop(st.error());
+      return 0;
+    }
+    return 1;
+  }
+
+  // The first error ends the parse (Reader reads no further line).
+  void Stop(std::string message) {
+    error_ = std::move(message);
+    error_line_ = line();
+  }
+
+  int line() const { return static_cast<int>(lines_.size()); }
+
+  Status Section(int number, const std::string& header) {
+    const size_t close = header.find(']');
+    if (close == std::string::npos) return Fail(number, "section header lacks ']'");
+    const std::string rest = Trim(std::string_view(header).substr(close + 1));
+    if (!rest.empty() && rest.front() != '#' && rest.front() != ';') {
+      return Fail(number, fmt::format("'{}' after the section header", rest));
+    }
+    const std::string name = Trim(std::string_view(header).substr(1, close - 1));
+    seen_keys_.clear();
+    if (name == "daemon") {
+      if (saw_daemon_) return Fail(number, "second [daemon] section");
+      saw_daemon_ = true;
+      section_ = SectionKind::kDaemon;
+      return OkStatus();
+    }
+    if (name == "virtual") {
+      if (config_.virtual_rig) return Fail(number, "second [virtual] section");
+      config_.virtual_rig = VirtualRigConfig{};
+      section_ = SectionKind::kVirtual;
+      return OkStatus();
+    }
+    if (name == "calibration") {
+      if (saw_calibration_) return Fail(number, "second [calibration] section");
+      saw_calibration_ = true;
+      section_ = SectionKind::kCalibration;
+      return OkStatus();
+    }
+    int index = -1;
+    if (name.rfind("camera ", 0) == 0) {
+      const std::string n = Trim(std::string_view(name).substr(7));
+      const auto [ptr, ec] = std::from_chars(n.data(), n.data() + n.size(), index);
+      if (ec != std::errc() || ptr != n.data() + n.size()) index = -1;
+    }
+    if (index < 0 || index > 255) {
+      return Fail(number, fmt::format("unknown section [{}] (expected [daemon], [camera N], "
+                                      "[virtual] or [calibration])",
+                                      name));
+    }
+    if (camera_line_.count(index)) {
+      return Fail(number, fmt::format("[camera {}] repeats the section of line {}", index,
+                                      camera_line_[index]));
+    }
+    camera_line_[index] = number;
+    config_.cameras.push_back(CameraConfig{});
+    config_.cameras.back().index = index;
+    camera_ = config_.cameras.size() - 1;
+    section_ = SectionKind::kCamera;
+    return OkStatus();
+  }
+
+  // A value as written: a trailing "# comment" (after whitespace, outside
+  // quotes) removed, and a double-quoted value unquoted ("\"" and "\\"
+  // inside). inih has removed a "; comment" already.
+  Expected<std::string> Value(const std::string& raw) const {
+    std::string v = raw;
+    if (!v.empty() && v.front() == '"') {
+      std::string out;
+      size_t i = 1;
+      for (; i < v.size() && v[i] != '"'; ++i) {
+        char c = v[i];
+        if (c == '\\' && i + 1 < v.size()) c = v[++i];
+        out.push_back(c == kQuotedSemicolon ? ';' : c == kQuotedHash ? '#' : c);
+      }
+      if (i >= v.size()) return Fail(line(), "unterminated quote in the value");
+      const std::string rest = Trim(std::string_view(v).substr(i + 1));
+      if (!rest.empty() && rest.front() != '#') {
+        return Fail(line(), fmt::format("'{}' after the quoted value", rest));
+      }
+      return out;
+    }
+    for (size_t i = 1; i < v.size(); ++i) {
+      if (v[i] == '#' && (v[i - 1] == ' ' || v[i - 1] == '\t')) {
+        v.resize(i);
+        break;
+      }
+    }
+    if (!v.empty() && v.front() == '#') v.clear();
+    return Trim(v);
+  }
+
+  Status Key(const char* section, const char* name, const char* raw) {
+    const int number = line();
+    if (section_ == SectionKind::kNone || *section == '\0') {
+      return Fail(number, "key before any [section]");
+    }
+    const std::string key = Trim(name);
+    const auto value = Value(raw);
+    if (!value.ok()) return MakeError(value.error());
+    if (!seen_keys_.insert(key).second) return Fail(number, fmt::format("'{}' given twice", key));
+    return section_ == SectionKind::kDaemon    ? DaemonKey(number, key, *value)
+           : section_ == SectionKind::kVirtual ? VirtualKey(number, key, *value)
+           : section_ == SectionKind::kCalibration
+               ? CalibrationKey(number, key, *value)
+               : CameraKey(number, key, *value, &config_.cameras[camera_]);
   }
 
  private:
@@ -287,7 +399,18 @@ class ConfigParser {
     return std::move(config_);
   }
 
+  enum class SectionKind { kNone, kDaemon, kCamera, kVirtual, kCalibration };
+
   std::string source_;
+  std::string text_;
+  size_t at_ = 0;                   // Reader's position in text_
+  std::vector<std::string> lines_;  // as read, for messages
+  std::optional<std::string> error_;
+  int error_line_ = 0;
+  SectionKind section_ = SectionKind::kNone;
+  size_t camera_ = 0;  // index into config_.cameras of the current [camera N]
+  std::set<std::string> seen_keys_;
+  std::map<int, int> camera_line_;
   DaemonConfig config_;
   bool saw_daemon_ = false;
   bool saw_calibration_ = false;

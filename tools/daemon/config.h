@@ -1,9 +1,14 @@
 #pragma once
 // rigcald's configuration file.
 //
-// An INI file: `key = value` lines under `[daemon]` and one `[camera N]`
-// section per camera (N = the camera's index in the rig, 0-based). `#` and
-// `;` start comments. Example:
+// An INI file, read with inih: `key = value` lines under `[daemon]` and one
+// `[camera N]` section per camera (N = the camera's index in the rig,
+// 0-based). Comments: a line starting with `#` or `;`, and after a value a
+// `#` or `;` that follows whitespace, to the end of the line. A `#` or `;`
+// inside a value is part of it (`output = /data/run#1;a` is that path); a
+// value that must hold ` #`, ` ;` or leading/trailing blanks is written in
+// double quotes, `output = "/data/run #1"`, with `\"` and `\\` inside. A line
+// holds at most 198 characters. Example:
 //
 //   [daemon]
 //   field = /etc/rigcal/field.csv

@@ -3,8 +3,10 @@
 // the service's group (and only they) can use it.
 //
 // Protocol: the client sends one command line ("status", "trigger",
-// "calibrate", "reload"); the daemon answers with one line (JSON) and closes
-// the connection.
+// "calibrate", "reload"; printable ASCII, at most 4096 bytes, a trailing CR
+// is dropped) within 2 s of connecting; the daemon answers with one line
+// (JSON) and closes the connection. Clients are served concurrently: one
+// that connects and says nothing delays nobody.
 
 #include <atomic>
 #include <filesystem>
@@ -25,8 +27,11 @@ class ControlServer {
 
   // Binds `path` (a stale socket left by a crash is replaced; a live one is
   // an error: another daemon is running) and serves on a thread of its own.
+  // A client that has not sent its command line after `client_timeout_ms`
+  // is answered "no command received" and dropped.
   static Expected<std::unique_ptr<ControlServer>> Listen(const std::filesystem::path& path,
-                                                         Handler handler);
+                                                         Handler handler,
+                                                         int client_timeout_ms = 2000);
   ~ControlServer();
 
   ControlServer(const ControlServer&) = delete;
@@ -35,14 +40,16 @@ class ControlServer {
   const std::filesystem::path& path() const { return path_; }
 
  private:
-  ControlServer(std::filesystem::path path, int listen_fd, int wake_fd, Handler handler);
+  ControlServer(std::filesystem::path path, int listen_fd, int wake_fd, Handler handler,
+                int client_timeout_ms);
   void Serve();
-  void ServeClient(int fd);
+  std::string Handle(const std::string& command);  // the handler, exceptions caught
 
   std::filesystem::path path_;
   int listen_fd_;
   int wake_fd_;  // eventfd that ends Serve()
   Handler handler_;
+  int client_timeout_ms_;
   std::thread thread_;
 };
 

@@ -168,6 +168,7 @@ void EpochPipeline::FrameDone(InFlight& e) {
 
 EpochOutcome EpochPipeline::Record(InFlight& e) {
   EpochOutcome outcome;
+  bool disk_full_refusal = false;
   outcome.sequence = e.sequence;
   outcome.trigger = e.context.trigger;
   const capture::Epoch& epoch = e.epoch;
@@ -257,6 +258,8 @@ EpochOutcome EpochPipeline::Record(InFlight& e) {
         outcome.cameras_stored = static_cast<int>(images.size());
       } else {
         outcome.error = stored.error();
+        // The store said "disk full" once when it filled; not again per trigger.
+        disk_full_refusal = stored.error_code() == ENOSPC;
       }
     }
   } catch (const std::exception& ex) {
@@ -268,6 +271,8 @@ EpochOutcome EpochPipeline::Record(InFlight& e) {
     }
     Log()->info("epoch {} ({}): {} cameras, spread {:.2f} ms", outcome.id, context.trigger,
                 outcome.cameras_stored, static_cast<double>(epoch.spread_ns) * 1e-6);
+  } else if (disk_full_refusal) {
+    Log()->debug("{} epoch not stored: {}", context.trigger, outcome.error);
   } else {
     Log()->warn("{} epoch not stored: {}", context.trigger, outcome.error);
   }

@@ -8,6 +8,8 @@
 #include <cstring>
 #include <ctime>
 
+#include "util/log.h"
+
 namespace rigcal::daemon {
 namespace {
 
@@ -75,12 +77,16 @@ Expected<std::string> EpochStore::Store(const std::vector<NamedBytes>& files) {
       return MakeError(session_dir_.string() + ": disk full; epoch not stored", ENOSPC);
     }
     disk_full_ = false;
+    Log()->warn("{}: space is free again; storing resumes", session_dir_.string());
   }
   const std::string id = NextEpochId();
   const Status st = writer_(session_dir_, id, files);
   if (!st.ok()) {
     if (st.error_code() == ENOSPC || st.error_code() == EDQUOT) {
       disk_full_ = true;
+      // Said once, when the state changes, not at every trigger after.
+      Log()->error("{}: disk full; epoch {} not stored, storing stops until space is freed",
+                   session_dir_.string(), id);
       return MakeError(session_dir_.string() + ": disk full; epoch " + id +
                            " not stored, storing stops until space is freed",
                        ENOSPC);

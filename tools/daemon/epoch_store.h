@@ -6,7 +6,9 @@
 // Each epoch is published whole (util/atomic_file.h): a crash or a power cut
 // never leaves a partial epoch visible. A session or an epoch is never
 // overwritten. A full disk stops storing (reported), not capturing; storing
-// resumes by itself once space is free again.
+// resumes by itself once space is free again. The store logs each change of
+// that state once (full: error; free again: warning); the refusals while
+// full carry ENOSPC for callers to keep quiet about.
 //
 // One thread at a time stores (the daemon's EpochPipeline sees to it); the
 // counters may be read from any thread.

@@ -1,6 +1,7 @@
 #include "tools/daemon/rig_daemon.h"
 
 #include <fmt/format.h>
+#include <malloc.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -149,7 +150,15 @@ int RigDaemon::Run(const std::atomic<bool>& stop) {
 
       RunLoopTasks();
       FireStoredEpochs();
-      if (reload_requested_.exchange(false)) Log()->info("reload: {}", Reload());
+      if (reload_requested_.exchange(false)) {
+        // A reload that failed keeps the old settings: an error, not news.
+        const std::string reply = Reload();
+        if (json::parse(reply, nullptr, false).value("ok", false)) {
+          Log()->info("reload: {}", reply);
+        } else {
+          Log()->error("reload failed: {}", reply);
+        }
+      }
       const bool at_limit = epoch_limit > 0 && epochs_captured() >= epoch_limit;
       if (at_limit) {
         // Nothing more to take; the cameras are serviced until told to stop.
@@ -558,6 +567,10 @@ void RigDaemon::RunCalibration(std::vector<std::filesystem::path> sessions, uint
       Log()->warn("calibration failed: {}", outcome.error());
     }
   }
+  // The adjustment's matrices are freed by now; glibc would keep their pages
+  // mapped, and a daemon that calibrates every few minutes would look as if
+  // it grew by its largest calibration.
+  ::malloc_trim(0);
   calibrating_ = false;
 }
 

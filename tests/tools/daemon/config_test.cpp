@@ -151,6 +151,38 @@ TEST(DaemonConfig, TheExampleParses) {
   EXPECT_TRUE(config->exports.empty());
 }
 
+// Issue 16, item 8: values were cut at '#' or ';' inside a path, so
+// sessions went to the wrong folder. A comment needs whitespace before it;
+// quotes keep anything.
+TEST(DaemonConfig, HashAndSemicolonInsideValuesAreKept) {
+  const auto config = ParseDaemonConfig(
+      "[daemon]  # the daemon\n"
+      "field = /data/run#1;a/field.csv\n"
+      "output = \"/data/run #2 ;b\"   # where epochs go\n"
+      "calibration = /data/cal ; a comment\n"
+      "socket = \"/run/rig \\\"x\\\".sock\"\n"
+      "  trigger = manual\n"
+      "[camera 0]\nid = a#b\n",
+      "rigcald.conf");
+  ASSERT_TRUE(config.ok()) << config.error();
+  EXPECT_EQ(config->field, "/data/run#1;a/field.csv");
+  EXPECT_EQ(config->output, "/data/run #2 ;b");
+  EXPECT_EQ(config->calibration, "/data/cal");
+  EXPECT_EQ(config->socket, "/run/rig \"x\".sock");
+  EXPECT_EQ(config->cameras[0].id, "a#b");
+
+  const auto unterminated = ParseDaemonConfig("[daemon]\nfield = \"/data/x\n", "r.conf");
+  ASSERT_FALSE(unterminated.ok());
+  EXPECT_EQ(unterminated.error(), "r.conf:2: unterminated quote in the value");
+  const auto long_line = ParseDaemonConfig(
+      "[daemon]\nfield = /" + std::string(250, 'x') + "\n[camera 0]\nid = a\n", "r.conf");
+  ASSERT_FALSE(long_line.ok());
+  EXPECT_EQ(long_line.error(), "r.conf:2: line longer than 198 characters");
+  const auto control = ParseDaemonConfig("[daemon]\nfield = a\x1b[2Jb\n", "r.conf");
+  ASSERT_FALSE(control.ok());
+  EXPECT_EQ(control.error(), "r.conf:2: control character in the line");
+}
+
 TEST(DaemonConfig, VirtualRigSection) {
   const auto config = ParseDaemonConfig(
       "[daemon]\nfield = f.csv\ntrigger = interval\n[virtual]\ncameras = 3\nwidth = 480\n"

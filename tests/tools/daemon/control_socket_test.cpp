@@ -7,9 +7,12 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <vector>
 
 namespace rigcal::daemon {
 namespace {
@@ -107,6 +110,59 @@ TEST(ControlSocket, SilentClientDoesNotBlockOthers) {
   ::close(silent);
   ASSERT_TRUE(reply.ok()) << reply.error();
   EXPECT_EQ(*reply, "got status");
+}
+
+int ConnectSilently(const fs::path& path) {
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::snprintf(addr.sun_path, sizeof(addr.sun_path), "%s", path.c_str());
+  EXPECT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
+  return fd;
+}
+
+// Issue 16, item 7: clients were served one at a time, 2 s each; eight that
+// said nothing delayed `rigcal status` by 16 s. With an idle deadline of an
+// hour, a status asked while 50 silent clients are connected is answered
+// only if they are served side by side; and they are all still waiting.
+TEST(ControlSocket, StatusIsAnsweredWhileFiftyIdleClientsAreConnected) {
+  const fs::path path = SocketPath("fifty");
+  auto server = ControlServer::Listen(
+      path, [](const std::string& c) { return "got " + c; }, /*client_timeout_ms=*/3600 * 1000);
+  ASSERT_TRUE(server.ok()) << server.error();
+  std::vector<int> idle;
+  for (int i = 0; i < 50; ++i) idle.push_back(ConnectSilently(path));
+  const auto started = std::chrono::steady_clock::now();
+  const auto reply = SendControlCommand(path, "status", /*timeout_ms=*/60000);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  ASSERT_TRUE(reply.ok()) << reply.error();
+  EXPECT_EQ(*reply, "got status");
+  ::testing::Test::RecordProperty("status_seconds_with_50_idle", std::to_string(seconds));
+  for (const int fd : idle) {
+    char c;
+    EXPECT_EQ(::recv(fd, &c, 1, 0), -1);  // no reply yet: still connected, waiting
+    EXPECT_TRUE(errno == EAGAIN || errno == EWOULDBLOCK);
+    ::close(fd);
+  }
+}
+
+// Issue 16, item 8: raw control bytes were echoed into replies and logs.
+TEST(ControlSocket, ControlBytesAreRefusedBeforeTheHandler) {
+  const fs::path path = SocketPath("ctrl");
+  std::atomic<int> calls{0};
+  auto server = ControlServer::Listen(path, [&](const std::string& c) {
+    ++calls;
+    return "got " + c;
+  });
+  ASSERT_TRUE(server.ok());
+  const auto escape = SendControlCommand(path, "st\x1b[2Jatus");
+  ASSERT_TRUE(escape.ok()) << escape.error();
+  EXPECT_EQ(*escape, R"({"ok":false,"error":"the command holds control or non-ASCII bytes"})");
+  EXPECT_EQ(calls.load(), 0);
+  const auto crlf = SendControlCommand(path, "status\r");
+  ASSERT_TRUE(crlf.ok());
+  EXPECT_EQ(*crlf, "got status");
 }
 
 }  // namespace

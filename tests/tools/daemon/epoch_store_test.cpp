@@ -2,10 +2,13 @@
 #include "tests/testing/test_directory.h"
 
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <filesystem>
+
+#include "util/log.h"
 
 namespace rigcal::daemon {
 namespace {
@@ -80,6 +83,38 @@ TEST_F(EpochStoreTest, FullDiskStopsStoringAndResumesWhenSpaceReturns) {
   ASSERT_TRUE(id.ok()) << id.error();
   EXPECT_EQ(*id, "e0000");
   EXPECT_FALSE((*store)->disk_full());
+}
+
+// Issue 16, item 8: the full-disk warning repeated at every trigger (389 in
+// 21 s). It is said once when the disk fills and once when space returns.
+TEST_F(EpochStoreTest, AFullDiskIsLoggedOncePerChangeOfState) {
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(1000);
+  Log()->sinks().push_back(sink);
+  bool full = true;
+  uint64_t free_bytes = 0;
+  auto writer = [&](const fs::path& parent, const std::string& name,
+                    const std::vector<NamedBytes>& files) -> Status {
+    if (full) return MakeError("write failed: No space left on device", ENOSPC);
+    return WriteDirectoryAtomically(parent, name, files);
+  };
+  auto store = EpochStore::Create(root_, "s1", writer, [&](const fs::path&) { return free_bytes; });
+  ASSERT_TRUE(store.ok());
+  for (int i = 0; i < 50; ++i) {
+    const auto id = (*store)->Store(Files("a"));
+    ASSERT_FALSE(id.ok());
+    EXPECT_EQ(id.error_code(), ENOSPC);
+  }
+  full = false;
+  free_bytes = EpochStore::kResumeMarginBytes + 1000;
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE((*store)->Store(Files("a")).ok());
+  Log()->sinks().pop_back();
+  int full_lines = 0, resumed_lines = 0;
+  for (const std::string& line : sink->last_formatted()) {
+    full_lines += line.find("disk full") != std::string::npos;
+    resumed_lines += line.find("storing resumes") != std::string::npos;
+  }
+  EXPECT_EQ(full_lines, 1);
+  EXPECT_EQ(resumed_lines, 1);
 }
 
 TEST_F(EpochStoreTest, OtherWriteErrorsAreReportedAndDoNotAdvance) {

@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <spdlog/sinks/ringbuffer_sink.h>
+
 #include <cerrno>
 #include <filesystem>
 #include <fstream>
@@ -27,6 +29,7 @@
 #include "tools/virtual_rig/virtual_rig.h"
 #include "util/atomic_file.h"
 #include "util/base64.h"
+#include "util/log.h"
 
 namespace rigcal::daemon {
 namespace {
@@ -69,6 +72,7 @@ struct DaemonSetup {
   bool onboard_calibrator = false;  // the daemon's, over the config below
   Calibrator calibrator;            // else this one
   FrameDecoder decoder;             // empty: the daemon's
+  fs::path config_path;             // what a reload reads
 };
 
 class RigDaemonTest : public ::testing::Test {
@@ -97,7 +101,7 @@ class RigDaemonTest : public ::testing::Test {
     if (setup.onboard_calibrator) setup.calibrator = MakeOnBoardCalibrator(config_);
     auto daemon =
         std::make_unique<RigDaemon>(config_, rig_.field, virtual_rig::MakeVirtualGrabber(rig_),
-                                    setup.calibrator, fs::path(), setup.decoder);
+                                    setup.calibrator, setup.config_path, setup.decoder);
     const Status st = daemon->Start();
     EXPECT_TRUE(st.ok()) << st.error();
     return daemon;
@@ -119,6 +123,33 @@ class RigDaemonTest : public ::testing::Test {
   DaemonConfig config_;
   virtual_rig::VirtualRig rig_;
 };
+
+// Issue 16, item 8: a reload that failed was logged at info level only.
+TEST_F(RigDaemonTest, AFailedReloadIsLoggedAsAnError) {
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(200);
+  sink->set_pattern("%l %v");
+  Log()->sinks().push_back(sink);
+  DaemonSetup setup;
+  setup.rig = SmallRig();
+  setup.config_path = dir_ / "rigcald.conf";
+  std::ofstream(setup.config_path) << "[daemon]\nfield = x\ntrigger = sometimes\n";
+  auto daemon = MakeDaemon(setup);
+  std::atomic<bool> stop{false};
+  std::thread loop([&] { daemon->Run(stop); });
+  daemon->RequestReload();
+  auto logged = [&] {
+    for (const std::string& line : sink->last_formatted()) {
+      if (line.find("reload failed") != std::string::npos) return line;
+    }
+    return std::string();
+  };
+  EXPECT_TRUE(WaitFor([&] { return !logged().empty(); }));
+  stop = true;
+  loop.join();
+  Log()->sinks().pop_back();
+  EXPECT_EQ(logged().rfind("error reload failed: ", 0), 0u) << logged();
+  EXPECT_NE(logged().find("trigger 'sometimes'"), std::string::npos) << logged();
+}
 
 // A decoder that waits at `gate` before decoding as the daemon does.
 FrameDecoder GatedDecoder(Gate& gate) {
