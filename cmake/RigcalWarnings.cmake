@@ -18,6 +18,15 @@ if(RIGCAL_SANITIZE)
   target_link_options(rigcal_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
+if(RIGCAL_FUZZ)
+  # Coverage for libFuzzer in every rigcal library; the fuzz targets add
+  # -fsanitize=fuzzer (its main) at link time (tests/fuzz/).
+  target_compile_options(rigcal_build_flags INTERFACE
+    -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer)
+  target_link_options(rigcal_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
 function(rigcal_target_defaults target)
   target_link_libraries(${target} PRIVATE rigcal_build_flags)
 endfunction()

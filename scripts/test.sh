@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds rigcal with warnings as errors and runs the
 # whole test suite through ctest; then the same suite under ASan + UBSan.
-# RIGCAL_TEST_SANITIZERS=0 skips the sanitizer pass.
+# RIGCAL_TEST_SANITIZERS=0 skips the sanitizer pass. Then each libFuzzer
+# target runs for RIGCAL_FUZZ_SECONDS (10; 0 skips them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -17,4 +18,9 @@ if [ "${RIGCAL_TEST_SANITIZERS:-1}" != "0" ]; then
   cmake --build --preset asan -j "$jobs"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --preset asan -j "$jobs"
+fi
+
+fuzz_seconds=${RIGCAL_FUZZ_SECONDS:-10}
+if [ "$fuzz_seconds" != "0" ]; then
+  ./scripts/fuzz.sh "$fuzz_seconds"
 fi

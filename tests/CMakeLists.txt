@@ -5,6 +5,7 @@ add_subdirectory(calib)
 add_subdirectory(capture)
 add_subdirectory(tools)
 add_subdirectory(systemd)
+add_subdirectory(fuzz)
 
 # One style for the whole tree (.clang-format).
 add_test(NAME clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format.sh ${PROJECT_SOURCE_DIR})
