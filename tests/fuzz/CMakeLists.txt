@@ -30,15 +30,17 @@ endfunction()
 # The daemon's parsers and the detections JSON on their own: the fuzz build
 # need not compile the whole daemon (capture, decoding, adjustment) or the
 # decoder for them.
+add_library(rigcal_fuzz_detections STATIC ${PROJECT_SOURCE_DIR}/calib/decode/detections.cpp)
+target_link_libraries(rigcal_fuzz_detections PUBLIC rigcal_field nlohmann_json::nlohmann_json)
+rigcal_target_defaults(rigcal_fuzz_detections)
+# config.h carries the live-status options (tools/daemon/live_status.h):
+# their headers, not their code.
 add_library(rigcal_fuzz_daemon_parsers STATIC
   ${PROJECT_SOURCE_DIR}/tools/daemon/config.cpp ${PROJECT_SOURCE_DIR}/tools/daemon/control_socket.cpp)
 target_include_directories(rigcal_fuzz_daemon_parsers PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rigcal_fuzz_daemon_parsers PUBLIC rigcal_util PRIVATE fmt::fmt Threads::Threads
-  PkgConfig::INIH)
+target_link_libraries(rigcal_fuzz_daemon_parsers PUBLIC rigcal_util rigcal_fuzz_detections
+  rigcal_image opencv_core PRIVATE fmt::fmt Threads::Threads PkgConfig::INIH)
 rigcal_target_defaults(rigcal_fuzz_daemon_parsers)
-add_library(rigcal_fuzz_detections STATIC ${PROJECT_SOURCE_DIR}/calib/decode/detections.cpp)
-target_link_libraries(rigcal_fuzz_detections PUBLIC rigcal_field PRIVATE nlohmann_json::nlohmann_json)
-rigcal_target_defaults(rigcal_fuzz_detections)
 
 rigcal_fuzz_target(field SOURCES targets/field_fuzz.cpp LINKS rigcal_field)
 rigcal_fuzz_target(epoch_json SOURCES targets/epoch_json_fuzz.cpp LINKS rigcal_epoch)

@@ -3,6 +3,7 @@
 // ordinary and sanitizer builds check them as regression tests. A crash or
 // sanitizer report fails the test; so does an empty list of inputs.
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
