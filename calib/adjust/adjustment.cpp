@@ -282,8 +282,8 @@ Status Adjuster::CheckDetermined(ceres::Problem* problem, std::vector<std::strin
               : fmt::format(", {} exterior", own - free));
     if (equations - own < free) {
       return MakeError(fmt::format(
-          "camera {}: {}: too few to determine its interior (at least {} more needed); give it "
-          "more images or markers, or hold parameters fixed (--fix)",
+          "camera {}: its interior is not determined by its images ({}: at least {} more "
+          "needed); give it more images or markers, or hold parameters fixed (--fix)",
           i, counts, free - (equations - own)));
     }
     ceres::Problem::EvaluateOptions evaluate;

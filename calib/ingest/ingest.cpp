@@ -69,8 +69,8 @@ Expected<SourcedPoints> ParseDetections(const json& d, const std::string& where)
       return MakeError(at + ".code is missing or not a string");
     const auto parsed = ParseExternalCode(code->get<std::string>());
     if (!parsed) {
-      return MakeError(
-          EscapeControlBytes(at + ".code '" + code->get<std::string>() + "' is not four hex digits"));
+      return MakeError(EscapeControlBytes(at + ".code '" + code->get<std::string>() +
+                                          "' is not four hex digits"));
     }
     if (col == m.end() || !col->is_number() || row == m.end() || !row->is_number()) {
       return MakeError(at + ": col and row must be numbers");
@@ -157,15 +157,19 @@ bool SamePoints(const std::vector<ImagePoint>& a, const std::vector<ImagePoint>&
          });
 }
 
+// Every image of the two epochs has the same detections (an image that sees
+// no marker matches one that sees none), and at least one image has some.
 bool SameEpoch(const ObservedEpoch& a, const ObservedEpoch& b) {
-  if (a.shots.size() != b.shots.size() || a.shots.empty()) return false;
+  if (a.shots.size() != b.shots.size()) return false;
+  bool any_points = false;
   for (size_t i = 0; i < a.shots.size(); ++i) {
-    if (a.shots[i].camera != b.shots[i].camera || a.shots[i].points.empty() ||
+    if (a.shots[i].camera != b.shots[i].camera ||
         !SamePoints(a.shots[i].points, b.shots[i].points)) {
       return false;
     }
+    any_points = any_points || !a.shots[i].points.empty();
   }
-  return true;
+  return any_points;
 }
 
 }  // namespace

@@ -7,10 +7,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "calib/result/result.h"
@@ -46,7 +48,12 @@ class CalibrateBadInput : public ::testing::Test {
     args.insert(args.begin(), {"calibrate", "--field", (dir_ / "field.csv").string()});
     args.insert(args.end(),
                 {"--no-batches", "--out", (out.empty() ? dir_ / "result.json" : out).string()});
-    return cli::RunRigcal(args, {out_, err_});
+    // Issue 16, item 8: everything is said through rigcal's own one-line
+    // messages; nothing of glog, Ceres or OpenCV reaches the process's stderr.
+    ::testing::internal::CaptureStderr();
+    const int code = cli::RunRigcal(args, {out_, err_});
+    EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+    return code;
   }
 
   static json ReadJson(const fs::path& path) {
@@ -55,6 +62,19 @@ class CalibrateBadInput : public ::testing::Test {
   }
   static void WriteJson(const fs::path& path, const json& doc) {
     std::ofstream(path) << doc.dump();
+  }
+  // The entries of doc["cameras"] whose detections hold at least `n`
+  // control points ("common" markers), in order: not every camera sees the
+  // field from every station.
+  static std::vector<size_t> ImagesSeeing(const json& doc, size_t n) {
+    std::vector<size_t> found;
+    for (size_t i = 0; i < doc["cameras"].size(); ++i) {
+      size_t common = 0;
+      for (const json& m : doc["cameras"][i]["detections"]["markers"])
+        common += m["kind"] == "common";
+      if (common >= n) found.push_back(i);
+    }
+    return found;
   }
 
   CalibrationResult Result() {
@@ -74,23 +94,29 @@ class CalibrateBadInput : public ::testing::Test {
 TEST_F(CalibrateBadInput, AGrossStoredDetectionIsLeftOutWithAWarningNamingTheImage) {
   const fs::path epoch_json = dir_ / "s1" / "e0001" / "epoch.json";
   json doc = ReadJson(epoch_json);
-  json& marker = doc["cameras"][3]["detections"]["markers"][0];
+  const std::vector<size_t> seeing = ImagesSeeing(doc, 6);
+  ASSERT_FALSE(seeing.empty()) << "no image of " << epoch_json << " sees the field";
+  json& image = doc["cameras"][seeing.front()];
+  const int camera = image["index"];
+  json& marker = image["detections"]["markers"][0];
   const std::string code = marker["code"];
   marker["col"] = -1e6;
   // And one of a marker the field does not have.
-  doc["cameras"][3]["detections"]["markers"].push_back(
+  image["detections"]["markers"].push_back(
       {{"code", "FFFF"}, {"kind", "common"}, {"col", 10.0}, {"row", 10.0}});
   WriteJson(epoch_json, doc);
 
   ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
-  EXPECT_NE(out_.str().find("warning: s1/e0001/cam3: 2 of"), std::string::npos) << out_.str();
+  EXPECT_NE(out_.str().find(fmt::format("warning: s1/e0001/cam{}: 2 of", camera)),
+            std::string::npos)
+      << out_.str();
   EXPECT_NE(out_.str().find("the first: marker " + code + " at (-1e+06, "), std::string::npos)
       << out_.str();
   const CalibrationResult result = Result();
   ASSERT_EQ(result.cameras.size(), 8u);
-  EXPECT_LT(result.cameras[3].rms_xy_px, 0.3);
+  EXPECT_LT(result.cameras[static_cast<size_t>(camera)].rms_xy_px, 0.3);
   EXPECT_NEAR(result.adjustment.sigma0_px, 0.1, 0.02);
-  EXPECT_GT(result.cameras[3].interior_sigma[kF], 0.0);
+  EXPECT_GT(result.cameras[static_cast<size_t>(camera)].interior_sigma[kF], 0.0);
 }
 
 // Issue 16, item 4: the same session twice, a marker listed twice, a copied
@@ -119,7 +145,10 @@ TEST_F(CalibrateBadInput, RepeatedDataCountsOnce) {
 
   const fs::path epoch_json = dir_ / "s1" / "e0002" / "epoch.json";
   json doc = ReadJson(epoch_json);
-  json& markers = doc["cameras"][1]["detections"]["markers"];
+  const std::vector<size_t> seeing = ImagesSeeing(doc, 2);
+  ASSERT_FALSE(seeing.empty()) << "no image of " << epoch_json << " sees two control points";
+  const int camera = doc["cameras"][seeing.front()]["index"];
+  json& markers = doc["cameras"][seeing.front()]["detections"]["markers"];
   std::vector<size_t> common;  // markers that are control points
   for (size_t i = 0; i < markers.size(); ++i) {
     if (markers[i]["kind"] == "common") common.push_back(i);
@@ -132,7 +161,9 @@ TEST_F(CalibrateBadInput, RepeatedDataCountsOnce) {
   WriteJson(epoch_json, doc);
   ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
   EXPECT_EQ(Result().adjustment.observations, observations - 2);
-  EXPECT_NE(out_.str().find("warning: s1/e0002/cam1: 3 of"), std::string::npos) << out_.str();
+  EXPECT_NE(out_.str().find(fmt::format("warning: s1/e0002/cam{}: 3 of", camera)),
+            std::string::npos)
+      << out_.str();
 }
 
 // Issue 16, item 8: equal sizes, different pitch: the message says pitch.
@@ -182,9 +213,33 @@ TEST_F(CalibrateBadInput, WithoutAPitchTheStandardDeviationsAreKept) {
 // length three times the true one and a "perfect" fit. Now the camera is
 // named: refused, or warned about where it is only poorly determined.
 TEST_F(CalibrateBadInput, OneImagePerCameraIsRefusedNamingTheCamera) {
-  for (const auto& entry : fs::directory_iterator(dir_ / "s1")) {
-    if (entry.path().filename() != "e0000") fs::remove_all(entry.path());
+  // Each camera keeps the first of its images that sees the field (six
+  // control points: enough to start it); its other images go.
+  std::vector<fs::path> epochs;
+  for (const auto& entry : fs::directory_iterator(dir_ / "s1")) epochs.push_back(entry.path());
+  std::sort(epochs.begin(), epochs.end());
+  std::set<int> kept;
+  for (const fs::path& epoch : epochs) {
+    json doc = ReadJson(epoch / "epoch.json");
+    const std::vector<size_t> seeing = ImagesSeeing(doc, 6);
+    json cameras = json::array();
+    for (size_t i = 0; i < doc["cameras"].size(); ++i) {
+      const json& image = doc["cameras"][i];
+      const bool sees = std::find(seeing.begin(), seeing.end(), i) != seeing.end();
+      if (sees && kept.insert(image["index"].get<int>()).second) {
+        cameras.push_back(image);
+      } else {
+        fs::remove(epoch / image["image"].get<std::string>());  // the session lists files
+      }
+    }
+    if (cameras.empty()) {
+      fs::remove_all(epoch);
+      continue;
+    }
+    doc["cameras"] = cameras;
+    WriteJson(epoch / "epoch.json", doc);
   }
+  ASSERT_EQ(kept.size(), 8u) << "a camera never sees the field";
   const int code = Run({"--epochs", (dir_ / "s1").string(), "--method", "single"});
   EXPECT_EQ(code, 1) << out_.str();
   EXPECT_NE(err_.str().find("rigcal calibrate: camera "), std::string::npos) << err_.str();
@@ -198,20 +253,30 @@ TEST_F(CalibrateBadInput, OneImagePerCameraIsRefusedNamingTheCamera) {
 TEST_F(CalibrateBadInput, AWreckedCameraIsRefusedNotReportedAsSuccess) {
   const fs::path epoch_json = dir_ / "s1" / "e0002" / "epoch.json";
   json doc = ReadJson(epoch_json);
-  const double width = doc["cameras"][4]["width"];
-  for (json& marker : doc["cameras"][4]["detections"]["markers"]) {
-    if (marker["kind"] != "common") continue;
-    // 600 px from where it is, still inside the image.
-    const double col = marker["col"];
-    marker["col"] = col > width / 2 ? col - 600.0 : col + 600.0;
-    break;
+  // The first image of the epoch that sees a control point (not every
+  // camera sees the field from every station).
+  int camera = -1;
+  for (json& cam : doc["cameras"]) {
+    const double width = cam["width"];
+    for (json& marker : cam["detections"]["markers"]) {
+      if (marker["kind"] != "common") continue;
+      // 600 px from where it is, still inside the image.
+      const double col = marker["col"];
+      marker["col"] = col > width / 2 ? col - 600.0 : col + 600.0;
+      camera = cam["index"];
+      break;
+    }
+    if (camera >= 0) break;
   }
+  ASSERT_GE(camera, 0) << "no image of " << epoch_json << " sees a control point";
   WriteJson(epoch_json, doc);
   ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
-  EXPECT_LT(Result().cameras[4].rms_xy_px, 0.3);
+  EXPECT_LT(Result().cameras[static_cast<size_t>(camera)].rms_xy_px, 0.3);
   fs::remove(dir_ / "result.json");
   EXPECT_EQ(Run({"--epochs", (dir_ / "s1").string(), "--no-robust"}), 1) << out_.str();
-  EXPECT_NE(err_.str().find("rigcal calibrate: camera 4: its "), std::string::npos) << err_.str();
+  EXPECT_NE(err_.str().find(fmt::format("rigcal calibrate: camera {}: its ", camera)),
+            std::string::npos)
+      << err_.str();
   EXPECT_NE(err_.str().find("no consistent solution"), std::string::npos) << err_.str();
   EXPECT_FALSE(fs::exists(dir_ / "result.json"));
 }
