@@ -138,6 +138,7 @@ TEST(ControlSocket, StatusIsAnsweredWhileFiftyIdleClientsAreConnected) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   ASSERT_TRUE(reply.ok()) << reply.error();
   EXPECT_EQ(*reply, "got status");
+  EXPECT_LT(seconds, 1.0);  // the bound
   ::testing::Test::RecordProperty("status_seconds_with_50_idle", std::to_string(seconds));
   for (const int fd : idle) {
     char c;
