@@ -34,12 +34,13 @@ add_library(rigcal_fuzz_detections STATIC ${PROJECT_SOURCE_DIR}/calib/decode/det
 target_link_libraries(rigcal_fuzz_detections PUBLIC rigcal_field nlohmann_json::nlohmann_json)
 rigcal_target_defaults(rigcal_fuzz_detections)
 # config.h carries the live-status options (tools/daemon/live_status.h):
-# their headers, not their code.
+# their headers, not their code; its [calibration] exports are parsed by
+# rigcal_export.
 add_library(rigcal_fuzz_daemon_parsers STATIC
   ${PROJECT_SOURCE_DIR}/tools/daemon/config.cpp ${PROJECT_SOURCE_DIR}/tools/daemon/control_socket.cpp)
 target_include_directories(rigcal_fuzz_daemon_parsers PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rigcal_fuzz_daemon_parsers PUBLIC rigcal_util rigcal_fuzz_detections
-  rigcal_image opencv_core PRIVATE fmt::fmt Threads::Threads PkgConfig::INIH)
+target_link_libraries(rigcal_fuzz_daemon_parsers PUBLIC rigcal_util rigcal_export
+  rigcal_fuzz_detections rigcal_image opencv_core PRIVATE fmt::fmt Threads::Threads PkgConfig::INIH)
 rigcal_target_defaults(rigcal_fuzz_daemon_parsers)
 
 rigcal_fuzz_target(field SOURCES targets/field_fuzz.cpp LINKS rigcal_field)
