@@ -7,7 +7,7 @@
 # memory; the input that did it is saved under build/fuzz/artifacts/ (copy it
 # into tests/fuzz/crashes/<target>/ once fixed: ctest replays those).
 #
-# usage: scripts/fuzz.sh SECONDS [TARGET...]
+# usage: scripts/fuzz.sh SECONDS [TARGET...]   (FUZZ_JOBS: build jobs, nproc)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -26,12 +26,13 @@ for t in "${targets[@]}"; do
   [ -n "${exe[$t]:-}" ] || { echo "fuzz: unknown target '$t' (${order[*]})" >&2; exit 2; }
 done
 
-if [ -f /work/ccache.env ]; then source /work/ccache.env; fi
-cmake --preset fuzz >build-fuzz-configure.log 2>&1 || { cat build-fuzz-configure.log >&2; exit 1; }
-rm -f build-fuzz-configure.log
+mkdir -p build
+log=build/fuzz-build.log
+cmake --preset fuzz >"$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
 needed=$(for t in "${targets[@]}"; do echo "${exe[$t]}"; done | sort -u)
 # shellcheck disable=SC2086
-cmake --build --preset fuzz -j "$(nproc)" --target $needed >/dev/null
+cmake --build --preset fuzz -j "${FUZZ_JOBS:-$(nproc)}" --target $needed >>"$log" 2>&1 ||
+  { tail -30 "$log" >&2; exit 1; }
 
 work=build/fuzz/run
 artifacts=build/fuzz/artifacts

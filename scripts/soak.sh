@@ -25,7 +25,6 @@ dir=${SOAK_DIR:-$(mktemp -d /tmp/rigcal-soak.XXXXXX)}
 mkdir -p "$dir"
 
 if [ ! -x "$build/tools/rigcald/rigcald" ] && [ "$build" = build/release ]; then
-  if [ -f /work/ccache.env ]; then source /work/ccache.env; fi
   cmake --preset release >/dev/null
   cmake --build --preset release -j "$(nproc)" --target rigcald >/dev/null
 fi
@@ -109,6 +108,7 @@ start = time.time()
 end = start + 60 * minutes
 warm = None            # (rss, fds) once warmed up
 calibrations = 0
+failed_calibrations = 0
 last_cal_state = None
 samples = []           # (rss, fds) while no calibration runs, after warm-up
 status = None
@@ -120,8 +120,10 @@ while time.time() < end:
     except (OSError, ValueError) as e:
         fail(f"status failed: {e}")
     cal = status.get("calibration", {}).get("state")
-    if cal == "done" and last_cal_state == "running":
+    if last_cal_state == "running" and cal == "done":
         calibrations += 1
+    if last_cal_state == "running" and cal == "failed":
+        failed_calibrations += 1
     last_cal_state = cal
     idle = cal != "running"
     warmed = calibrations >= 1 or time.time() - start > (end - start) / 3
@@ -170,7 +172,8 @@ rss_growth = last[0] / warm[0] - 1 if warm[0] > 0 else 0
 fd_growth = last[1] / warm[1] - 1 if warm[1] > 0 else 0
 print(f"soak: {stored} epochs stored, {lost} lost, {partial} partial, "
       f"RSS {warm[0]:.0f} -> {last[0]:.0f} MB, fds {warm[1]} -> {last[1]}, drops {drops}")
-print(f"soak: {minutes:g} min, {calibrations} calibrations, {captured} captured, "
+print(f"soak: {minutes:g} min, {calibrations} calibrations ({failed_calibrations} failed), "
+      f"{captured} captured, "
       f"{final.get('epochs_skipped_busy', 0)} triggers skipped while busy, "
       f"calibration {final.get('calibration', {}).get('state')}", file=sys.stderr)
 if rss_growth > 0.10:

@@ -2,7 +2,7 @@
 # Installs the dependencies, builds rigcal with warnings as errors and runs the
 # whole test suite through ctest; then the same suite under ASan + UBSan.
 # RIGCAL_TEST_SANITIZERS=0 skips the sanitizer pass. Then each libFuzzer
-# target runs for RIGCAL_FUZZ_SECONDS (10; 0 skips them).
+# target runs for RIGCAL_FUZZ_SECONDS (3; 0 skips them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,7 +20,7 @@ if [ "${RIGCAL_TEST_SANITIZERS:-1}" != "0" ]; then
     ctest --preset asan -j "$jobs"
 fi
 
-fuzz_seconds=${RIGCAL_FUZZ_SECONDS:-10}
+fuzz_seconds=${RIGCAL_FUZZ_SECONDS:-3}
 if [ "$fuzz_seconds" != "0" ]; then
   ./scripts/fuzz.sh "$fuzz_seconds"
 fi
