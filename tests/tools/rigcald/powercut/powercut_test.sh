@@ -195,8 +195,9 @@ seconds() {
 }
 # How long replacing result.json takes in the guest (ms): with 6 cuts or more,
 # boot 0 waits for one on-board calibration to be written (the result.json
-# later boots replace) and measures it; every 7th cut is then timed into that
-# window of the boot's first calibration.
+# later boots replace) and measures it; the last cut is then timed into that
+# window of its boot's first calibration (each such wait costs about 30 s of
+# TCG, so one).
 write_ms=
 failures=()
 epochs_checked=0 reported=0 during_write=0 during_calibration=0 during_result_write=0
@@ -228,7 +229,7 @@ for (( k = 0; k <= cuts; k++ )); do
       write_ms=$(awk -v a="$(seconds $k "$writing_re")" -v b="$(seconds $k "$replaced_re")" \
         'BEGIN { d = (b - a) * 1000; printf "%d", d < 1 ? 1 : d }')
       echo "boot $k: an on-board calibration replaced result.json in $write_ms ms"
-    elif [ -n "$write_ms" ] && [ $((k % 7)) -eq 6 ]; then
+    elif [ -n "$write_ms" ] && [ $k -eq $((cuts - 1)) ]; then
       # A cut while result.json is being replaced.
       wait_for_count $k "$writing_re" 1 600 ||
         { stop_dead; tail -30 "$log"; fail "boot $k: no on-board calibration began to write"; }
