@@ -1,6 +1,6 @@
 # The printed targets of markers.md: marker shapes and printable sheets.
 rigcal_library(rigcal_target
-  SOURCES marker_geometry.cpp sheet.cpp
+  SOURCES marker_geometry.cpp sheet.cpp tiling.cpp
   PUBLIC_LINKS rigcal_field rigcal_util Eigen3::Eigen
   PRIVATE_LINKS fmt::fmt)
 # The renderer of calib/sim asks these shapes about every pixel near a

@@ -213,6 +213,134 @@ Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_m
   return sheet;
 }
 
+Status ChessboardSheetOptions::Validate() const {
+  if (columns < 2 || rows < 2 || columns > 255 || rows > 255) {
+    return MakeError("sheet: a chessboard has 2 to 255 inner corners per side");
+  }
+  if (!(square_mm > 0.0)) return MakeError("sheet: the square size must be > 0");
+  if (!(page_width_mm >= 0.0) || !(page_height_mm >= 0.0) || !(margin_mm >= 0.0)) {
+    return MakeError("sheet: page size and margin must be >= 0");
+  }
+  return OkStatus();
+}
+
+namespace {
+
+// The white quiet zone around the squares (OpenCV's detector needs one); the
+// label is printed small inside its lower part.
+double QuietZone(const ChessboardSheetOptions& o) { return std::max(0.5 * o.square_mm, 6.0); }
+
+// The board with its quiet zone (mm).
+Eigen::Vector2d ChessboardExtent(const ChessboardSheetOptions& o) {
+  const double quiet = QuietZone(o);
+  return {(o.columns + 1) * o.square_mm + 2.0 * quiet, (o.rows + 1) * o.square_mm + 2.0 * quiet};
+}
+
+}  // namespace
+
+Eigen::Vector2d ChessboardSheetSize(const ChessboardSheetOptions& o) {
+  return ChessboardExtent(o) + Eigen::Vector2d::Constant(2.0 * o.margin_mm);
+}
+
+Expected<Sheet> MakeChessboardSheet(const ChessboardSheetOptions& o) {
+  if (const Status s = o.Validate(); !s.ok()) return MakeError(s.error());
+  const Eigen::Vector2d need = ChessboardSheetSize(o);
+  SheetPage page;
+  page.width_mm = o.page_width_mm > 0.0 ? o.page_width_mm : need.x();
+  page.height_mm = o.page_height_mm > 0.0 ? o.page_height_mm : need.y();
+  if (page.width_mm + 1e-9 < need.x() || page.height_mm + 1e-9 < need.y()) {
+    return MakeError(fmt::format(
+        "sheet: a {:.0f} x {:.0f} mm chessboard (with its quiet zone and margins) does not fit on "
+        "a {:.0f} x {:.0f} mm page",
+        need.x(), need.y(), page.width_mm, page.height_mm));
+  }
+  const double quiet = QuietZone(o);
+  const Eigen::Vector2d board = ChessboardExtent(o);
+  // Top-left corner of the first (black) square.
+  const Eigen::Vector2d first = 0.5 * (Eigen::Vector2d(page.width_mm, page.height_mm) - board) +
+                                Eigen::Vector2d::Constant(quiet);
+  const double half = 0.5 * o.square_mm;
+  for (int r = 0; r <= o.rows; ++r) {
+    for (int c = 0; c <= o.columns; ++c) {
+      if ((r + c) % 2 != 0) continue;
+      PrintedShape square;
+      square.type = PrintedShape::Type::kRect;
+      square.centre = first + Eigen::Vector2d((c + 0.5) * o.square_mm, (r + 0.5) * o.square_mm);
+      square.half_size = {half, half};
+      page.shapes.push_back(square);
+    }
+  }
+  const double text = std::min(3.0, 0.35 * quiet);
+  page.texts.push_back(
+      {{first.x(), first.y() + (o.rows + 1) * o.square_mm + 0.55 * quiet + 0.5 * text},
+       text,
+       fmt::format("chessboard:{}x{}:{:g}  {} x {} inner corners; every square {:g} mm (check "
+                   "with a ruler); keep this white border, mount flat",
+                   o.columns, o.rows, o.square_mm, o.columns, o.rows, o.square_mm)});
+  Sheet sheet;
+  sheet.pages.push_back(std::move(page));
+  return sheet;
+}
+
+namespace {
+
+void AppendSvg(const std::vector<PrintedShape>& shapes, const std::vector<SheetText>& texts,
+               std::string* out) {
+  for (const PrintedShape& s : shapes) {
+    const char* fill = s.black ? "black" : "white";
+    if (s.type == PrintedShape::Type::kDisk) {
+      *out += fmt::format("<circle cx=\"{}\" cy=\"{}\" r=\"{}\" fill=\"{}\"/>\n", s.centre.x(),
+                          s.centre.y(), s.radius, fill);
+    } else {
+      *out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"/>\n",
+                          s.centre.x() - s.half_size.x(), s.centre.y() - s.half_size.y(),
+                          2.0 * s.half_size.x(), 2.0 * s.half_size.y(), fill);
+    }
+  }
+  for (const SheetText& t : texts) {
+    *out += fmt::format(
+        "<text x=\"{}\" y=\"{}\" font-family=\"Helvetica, Arial, sans-serif\" font-size=\"{}\" "
+        "fill=\"black\">{}</text>\n",
+        t.position.x(), t.position.y(), t.size_mm, XmlEscape(t.text));
+  }
+}
+
+// PDF content operators for shapes and texts on a page `h` mm high
+// (points, y up from the bottom edge).
+std::string PdfContent(const std::vector<PrintedShape>& shapes, const std::vector<SheetText>& texts,
+                       double h) {
+  auto pt = [](double mm) { return mm * kPointsPerMm; };
+  std::string content;
+  for (const PrintedShape& s : shapes) {
+    content += s.black ? "0 g\n" : "1 g\n";
+    const double cx = pt(s.centre.x()), cy = pt(h - s.centre.y());
+    if (s.type == PrintedShape::Type::kDisk) {
+      const double r = pt(s.radius), k = kBezierCircle * r;
+      content += fmt::format("{:.4f} {:.4f} m\n", cx + r, cy);
+      content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\n", cx + r, cy + k,
+                             cx + k, cy + r, cx, cy + r);
+      content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\n", cx - k, cy + r,
+                             cx - r, cy + k, cx - r, cy);
+      content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\n", cx - r, cy - k,
+                             cx - k, cy - r, cx, cy - r);
+      content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\nf\n", cx + k, cy - r,
+                             cx + r, cy - k, cx + r, cy);
+    } else {
+      content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} re f\n", cx - pt(s.half_size.x()),
+                             cy - pt(s.half_size.y()), pt(2.0 * s.half_size.x()),
+                             pt(2.0 * s.half_size.y()));
+    }
+  }
+  content += "0 g\n";
+  for (const SheetText& t : texts) {
+    content += fmt::format("BT /F1 {:.3f} Tf {:.4f} {:.4f} Td ({}) Tj ET\n", pt(t.size_mm),
+                           pt(t.position.x()), pt(h - t.position.y()), PdfEscape(t.text));
+  }
+  return content;
+}
+
+}  // namespace
+
 std::string FormatSvg(const SheetPage& page) {
   std::string out = fmt::format(
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
@@ -221,23 +349,16 @@ std::string FormatSvg(const SheetPage& page) {
       "viewBox=\"0 0 {0} {1}\">\n"
       "<rect x=\"0\" y=\"0\" width=\"{0}\" height=\"{1}\" fill=\"white\"/>\n",
       page.width_mm, page.height_mm);
-  for (const PrintedShape& s : page.shapes) {
-    const char* fill = s.black ? "black" : "white";
-    if (s.type == PrintedShape::Type::kDisk) {
-      out += fmt::format("<circle cx=\"{}\" cy=\"{}\" r=\"{}\" fill=\"{}\"/>\n", s.centre.x(),
-                         s.centre.y(), s.radius, fill);
-    } else {
-      out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"/>\n",
-                         s.centre.x() - s.half_size.x(), s.centre.y() - s.half_size.y(),
-                         2.0 * s.half_size.x(), 2.0 * s.half_size.y(), fill);
-    }
-  }
-  for (const SheetText& t : page.texts) {
+  if (page.clipped) {
+    const SheetClip& c = *page.clipped;
     out += fmt::format(
-        "<text x=\"{}\" y=\"{}\" font-family=\"Helvetica, Arial, sans-serif\" font-size=\"{}\" "
-        "fill=\"black\">{}</text>\n",
-        t.position.x(), t.position.y(), t.size_mm, XmlEscape(t.text));
+        "<defs><clipPath id=\"tile\"><rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"/>"
+        "</clipPath></defs>\n<g clip-path=\"url(#tile)\">\n",
+        c.min.x(), c.min.y(), c.max.x() - c.min.x(), c.max.y() - c.min.y());
+    AppendSvg(c.shapes, c.texts, &out);
+    out += "</g>\n";
   }
+  AppendSvg(page.shapes, page.texts, &out);
   out += "</svg>\n";
   return out;
 }
@@ -247,36 +368,19 @@ std::string FormatPdf(const Sheet& sheet) {
   // stream per page. Coordinates in points, y up from the bottom edge.
   std::vector<std::string> objects(3);
   std::string kids;
+  auto pt = [](double mm) { return mm * kPointsPerMm; };
   for (size_t p = 0; p < sheet.pages.size(); ++p) {
     const SheetPage& page = sheet.pages[p];
     const double h = page.height_mm;
-    auto pt = [](double mm) { return mm * kPointsPerMm; };
     std::string content;
-    for (const PrintedShape& s : page.shapes) {
-      content += s.black ? "0 g\n" : "1 g\n";
-      const double cx = pt(s.centre.x()), cy = pt(h - s.centre.y());
-      if (s.type == PrintedShape::Type::kDisk) {
-        const double r = pt(s.radius), k = kBezierCircle * r;
-        content += fmt::format("{:.4f} {:.4f} m\n", cx + r, cy);
-        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\n", cx + r, cy + k,
-                               cx + k, cy + r, cx, cy + r);
-        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\n", cx - k, cy + r,
-                               cx - r, cy + k, cx - r, cy);
-        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\n", cx - r, cy - k,
-                               cx - k, cy - r, cx, cy - r);
-        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} c\nf\n", cx + k, cy - r,
-                               cx + r, cy - k, cx + r, cy);
-      } else {
-        content += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} re f\n", cx - pt(s.half_size.x()),
-                               cy - pt(s.half_size.y()), pt(2.0 * s.half_size.x()),
-                               pt(2.0 * s.half_size.y()));
-      }
+    if (page.clipped) {
+      const SheetClip& c = *page.clipped;
+      content +=
+          fmt::format("q\n{:.4f} {:.4f} {:.4f} {:.4f} re W n\n", pt(c.min.x()), pt(h - c.max.y()),
+                      pt(c.max.x() - c.min.x()), pt(c.max.y() - c.min.y()));
+      content += PdfContent(c.shapes, c.texts, h) + "Q\n";
     }
-    content += "0 g\n";
-    for (const SheetText& t : page.texts) {
-      content += fmt::format("BT /F1 {:.3f} Tf {:.4f} {:.4f} Td ({}) Tj ET\n", pt(t.size_mm),
-                             pt(t.position.x()), pt(h - t.position.y()), PdfEscape(t.text));
-    }
+    content += PdfContent(page.shapes, page.texts, h);
     const size_t page_obj = objects.size() + 1;
     objects.push_back(fmt::format(
         "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {:.4f} {:.4f}] /Resources << /Font << /F1 3 "
@@ -304,20 +408,40 @@ std::string FormatPdf(const Sheet& sheet) {
   return pdf;
 }
 
-Status WriteSheet(const Sheet& sheet, const std::filesystem::path& svg,
-                  const std::filesystem::path& pdf) {
+std::vector<WrittenFile> SheetFiles(const Sheet& sheet, const std::filesystem::path& svg,
+                                    const std::filesystem::path& pdf) {
+  std::vector<WrittenFile> files;
+  const size_t n = sheet.pages.size();
   if (!svg.empty()) {
-    for (size_t p = 0; p < sheet.pages.size(); ++p) {
+    for (size_t p = 0; p < n; ++p) {
       std::filesystem::path path = svg;
-      if (sheet.pages.size() > 1) {
+      if (n > 1) {
         path.replace_filename(
             fmt::format("{}-{}{}", svg.stem().string(), p + 1, svg.extension().string()));
       }
-      if (const Status s = WriteFileAtomically(path, FormatSvg(sheet.pages[p])); !s.ok()) return s;
+      files.push_back({path, n > 1 ? fmt::format("page {} of {}", p + 1, n) : "1 page"});
     }
   }
-  if (!pdf.empty()) return WriteFileAtomically(pdf, FormatPdf(sheet));
-  return OkStatus();
+  if (!pdf.empty()) files.push_back({pdf, n > 1 ? fmt::format("{} pages", n) : "1 page"});
+  return files;
+}
+
+Expected<std::vector<WrittenFile>> WriteSheet(const Sheet& sheet, const std::filesystem::path& svg,
+                                              const std::filesystem::path& pdf) {
+  const std::vector<WrittenFile> files = SheetFiles(sheet, svg, pdf);
+  const size_t svg_files = svg.empty() ? 0 : sheet.pages.size();
+  for (size_t i = 0; i < files.size(); ++i) {
+    if (const auto parent = files[i].path.parent_path(); !parent.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(parent, ec);
+      if (ec) return MakeError(parent.string() + ": cannot create: " + ec.message());
+    }
+    const std::string text = i < svg_files ? FormatSvg(sheet.pages[i]) : FormatPdf(sheet);
+    if (const Status s = WriteFileAtomically(files[i].path, text); !s.ok()) {
+      return MakeError(s.error());
+    }
+  }
+  return files;
 }
 
 }  // namespace rigcal

@@ -22,9 +22,18 @@ struct SheetText {
   std::string text;  // ASCII
 };
 
+// Shapes and texts drawn only inside a rectangle of the page (a tile of a
+// larger sheet shows its part of the sheet and nothing in its margins).
+struct SheetClip {
+  Eigen::Vector2d min = Eigen::Vector2d::Zero(), max = Eigen::Vector2d::Zero();  // page mm
+  std::vector<PrintedShape> shapes;
+  std::vector<SheetText> texts;
+};
+
 struct SheetPage {
   double width_mm = 210.0;
   double height_mm = 297.0;
+  std::optional<SheetClip> clipped;  // painted first
   std::vector<PrintedShape> shapes;  // page coordinates, painting order
   std::vector<SheetText> texts;
 };
@@ -66,12 +75,48 @@ std::vector<FieldPlaneLayout> FieldPlanes(const Field& field);
 // surveyed position in the plane's (u, v) frame, labelled with its codes.
 Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_mm = 50.0);
 
+// A planar chessboard of formats.md ("Planar boards",
+// chessboard:COLSxROWS:SQUARE_MM): COLS x ROWS inner corners, so (COLS + 1) x
+// (ROWS + 1) squares, the top-left one black, inside a white quiet zone half
+// a square wide (at least 6 mm; OpenCV's detector needs one) whose lower part
+// carries the spec in small print. Centred on a page of page_width_mm x
+// page_height_mm; with 0 for both, the page is just the board plus margin_mm
+// on every side (true size, for tiling). chessboard:9x6:25 fits A4
+// landscape.
+struct ChessboardSheetOptions {
+  int columns = 0;  // inner corners
+  int rows = 0;
+  double square_mm = 0.0;
+  double page_width_mm = 0.0;
+  double page_height_mm = 0.0;
+  double margin_mm = 5.0;
+
+  Status Validate() const;
+};
+Expected<Sheet> MakeChessboardSheet(const ChessboardSheetOptions& options);
+
+// The page a chessboard sheet needs around its board (mm), with
+// options.page_* ignored.
+Eigen::Vector2d ChessboardSheetSize(const ChessboardSheetOptions& options);
+
 std::string FormatSvg(const SheetPage& page);
 std::string FormatPdf(const Sheet& sheet);
 
-// Writes the sheet atomically: `svg` (one file per page: name-1.svg, ...
-// when there are several) and/or `pdf` (all pages), when non-empty.
-Status WriteSheet(const Sheet& sheet, const std::filesystem::path& svg,
-                  const std::filesystem::path& pdf);
+// One file WriteSheet wrote, and what it holds ("page 3 of 32", "32 pages").
+struct WrittenFile {
+  std::filesystem::path path;
+  std::string holds;
+};
+
+// The files WriteSheet writes for `sheet`: `svg` itself for a one-page
+// sheet, else name-1.svg, name-2.svg, ... (one per page) beside it; `pdf`
+// (all pages). Either may be empty (not written).
+std::vector<WrittenFile> SheetFiles(const Sheet& sheet, const std::filesystem::path& svg,
+                                    const std::filesystem::path& pdf);
+
+// Writes the files of SheetFiles atomically (making their folders) and
+// returns them.
+Expected<std::vector<WrittenFile>> WriteSheet(const Sheet& sheet, const std::filesystem::path& svg,
+                                              const std::filesystem::path& pdf);
 
 }  // namespace rigcal

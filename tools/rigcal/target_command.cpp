@@ -3,10 +3,13 @@
 #include <CLI/CLI.hpp>
 
 #include <charconv>
+#include <filesystem>
 #include <ostream>
 
+#include "calib/board/board.h"
 #include "calib/field/field.h"
 #include "calib/target/sheet.h"
+#include "calib/target/tiling.h"
 #include "tools/rigcal/command.h"
 
 namespace rigcal::cli {
@@ -42,38 +45,76 @@ std::optional<std::vector<int>> ParseRanges(const std::string& text) {
 int RunTargetCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
       "Writes printable sheets at true size: 'coded' (chosen coded markers, internal and external "
-      "code beside each), 'common' (common markers) or 'plane' (the full layout of one plane of a "
-      "field). SVG and/or PDF.",
+      "code beside each), 'common' (common markers), 'plane' (the full layout of one plane of a "
+      "field, listed by 'rigcal field') or 'chessboard:COLSxROWS:SQUARE_MM' (the planar board "
+      "'rigcal calibrate --target' takes). SVG (one file per page) and/or PDF. --tile cuts a "
+      "large sheet into pages of office paper or strips of a roll, with overlap, registration "
+      "marks and an index page. Every file written is listed.",
       "target");
-  std::string kind, field_path, internal = "0-63", codes, svg, pdf, page = "a4";
+  std::string kind, field_path, internal = "0-63", codes, svg, pdf, page = "a4", tile;
   int count = 0;
   size_t plane = 0;
   MarkerSheetOptions options;
-  app.add_option("KIND", kind, "coded, common or plane")
+  TileOptions tiling;
+  app.add_option("KIND", kind, "coded, common, plane or chessboard:COLSxROWS:SQUARE_MM")
       ->required()
-      ->check(CLI::IsMember({"coded", "common", "plane"}));
-  app.add_option("--field", field_path, "field.csv: external codes, marker sizes, plane layout");
+      ->check(CLI::Validator(
+          [](const std::string& k) -> std::string {
+            if (k == "coded" || k == "common" || k == "plane") return {};
+            const auto board = ParseBoardSpec(k);
+            return board.ok() ? std::string() : board.error();
+          },
+          "KIND"));
+  app.add_option(
+      "--field", field_path,
+      "field.csv: external codes, marker sizes, plane layout (needed for plane; default: none)");
   app.add_option("--internal", internal, "coded: internal codes, e.g. 0-63 or 3,7,12-15")
       ->capture_default_str();
-  app.add_option("--codes", codes, "common: external codes CCRR, comma-separated");
-  app.add_option("--count", count, "common: markers without a code");
-  app.add_option("--plane", plane, "plane: index of the plane (see the summary)");
-  app.add_option("--radius-mm", options.coded_radius_mm, "coded marker radius R")
+  app.add_option("--codes", codes,
+                 "common: external codes CCRR, comma-separated (default: one marker without a "
+                 "code)");
+  app.add_option("--count", count, "common: markers without a code")->capture_default_str();
+  app.add_option("--plane", plane, "plane: index of the plane, as 'rigcal field FIELD' lists them")
       ->capture_default_str();
-  app.add_option("--side-mm", options.common_side_mm, "common marker side S")
+  app.add_option("--radius-mm", options.coded_radius_mm,
+                 "coded marker radius R (the field's coded_radius_mm when --field gives it)")
       ->capture_default_str();
-  app.add_option("--page", page, "a4, a3 or WxH in mm (coded, common)")->capture_default_str();
-  app.add_option("--svg", svg, "SVG output (name-1.svg, ... for several pages)");
-  app.add_option("--pdf", pdf, "PDF output");
+  app.add_option("--side-mm", options.common_side_mm,
+                 "common marker side S (the field's common_side_mm when --field gives it)")
+      ->capture_default_str();
+  app.add_option("--page", page, "page of coded, common and chessboard sheets: a4, a3 or WxH (mm)")
+      ->capture_default_str();
+  app.add_option("--tile", tile,
+                 "plane, chessboard: cut the true-size sheet into tiles of a4, a3, WxH (mm) or "
+                 "roll:WIDTH (mm) (default: one page as large as the sheet)");
+  app.add_option("--overlap-mm", tiling.overlap_mm, "--tile: overlap of neighbouring tiles")
+      ->capture_default_str();
+  app.add_option("--svg", svg,
+                 "SVG output; a sheet of several pages is written as NAME-1.svg, NAME-2.svg, ... "
+                 "(no default: give --svg and/or --pdf)");
+  app.add_option("--pdf", pdf, "PDF output, every page in one file (no default)");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   auto fail = [&](const std::string& what) {
     io.err << "rigcal target: " << what << '\n';
     return kExitFailed;
   };
-  if (svg.empty() && pdf.empty()) {
-    io.err << "rigcal target: give --svg and/or --pdf\n";
+  auto usage = [&](const std::string& what) {
+    io.err << "rigcal target: " << what << '\n';
     return kExitUsage;
+  };
+  if (svg.empty() && pdf.empty()) return usage("give --svg and/or --pdf");
+  const bool chessboard = kind.rfind("chessboard:", 0) == 0;
+  if (!tile.empty()) {
+    if (kind != "plane" && !chessboard) return usage("--tile is for plane and chessboard sheets");
+    if (!ParsePaper(tile, &tiling.paper_width_mm, &tiling.paper_height_mm)) {
+      return usage("--tile '" + tile + "' is not a4, a3, WxH or roll:WIDTH");
+    }
+    if (const Status s = tiling.Validate(); !s.ok()) return usage(s.error());
+  }
+  double page_w = 0.0, page_h = 0.0;
+  if (!ParsePaper(page, &page_w, &page_h) || page_h == 0.0) {
+    return usage("--page '" + page + "' is not a4, a3 or WxH");
   }
   std::optional<Field> field;
   if (!field_path.empty()) {
@@ -83,40 +124,40 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
   }
 
   Expected<Sheet> sheet = MakeError("");
+  std::string title = kind;
   if (kind == "plane") {
-    if (!field) {
-      io.err << "rigcal target: 'plane' needs --field\n";
-      return kExitUsage;
-    }
+    if (!field) return usage("'plane' needs --field");
     sheet = MakePlaneSheet(*field, plane);
-    if (sheet.ok()) {
-      const std::vector<FieldPlaneLayout> planes = FieldPlanes(*field);
-      io.out << fmt::format("{}: {} planes;", field_path, planes.size());
-      for (size_t p = 0; p < planes.size(); ++p) {
-        io.out << fmt::format(" {}: {} markers, n = ({:.3f}, {:.3f}, {:.3f}){}", p,
-                              planes[p].markers.size(), planes[p].normal.x(), planes[p].normal.y(),
-                              planes[p].normal.z(), p + 1 < planes.size() ? ";" : "\n");
+    title =
+        fmt::format("plane {} of {}", plane, std::filesystem::path(field_path).filename().string());
+  } else if (chessboard) {
+    const BoardSpec board = *ParseBoardSpec(kind);
+    ChessboardSheetOptions o;
+    o.columns = board.columns;
+    o.rows = board.rows;
+    o.square_mm = board.square_mm;
+    if (tile.empty()) {
+      // On the page, turned if it fits only that way.
+      const Eigen::Vector2d need = ChessboardSheetSize(o);
+      const bool upright = need.x() <= page_w && need.y() <= page_h;
+      const bool turned = need.x() <= page_h && need.y() <= page_w;
+      if (!upright && !turned) {
+        return fail(fmt::format(
+            "a {:.0f} x {:.0f} mm chessboard sheet does not fit on {} ({:.0f} x {:.0f} mm) "
+            "either way: give a larger --page or --tile {}",
+            need.x(), need.y(), page, page_w, page_h, page));
       }
+      o.page_width_mm = upright ? page_w : page_h;
+      o.page_height_mm = upright ? page_h : page_w;
     }
+    sheet = MakeChessboardSheet(o);
   } else {
-    if (page == "a4") {
-      options.page_width_mm = 210.0;
-      options.page_height_mm = 297.0;
-    } else if (page == "a3") {
-      options.page_width_mm = 297.0;
-      options.page_height_mm = 420.0;
-    } else if (std::sscanf(page.c_str(), "%lfx%lf", &options.page_width_mm,
-                           &options.page_height_mm) != 2) {
-      io.err << "rigcal target: --page '" << page << "' is not a4, a3 or WxH\n";
-      return kExitUsage;
-    }
+    options.page_width_mm = page_w;
+    options.page_height_mm = page_h;
     options.field = field ? &*field : nullptr;
     if (kind == "coded") {
       const auto list = ParseRanges(internal);
-      if (!list) {
-        io.err << "rigcal target: --internal '" << internal << "' is not a list like 0-63 or 3,7\n";
-        return kExitUsage;
-      }
+      if (!list) return usage("--internal '" + internal + "' is not a list like 0-63 or 3,7");
       options.coded = *list;
     } else {
       options.unlabelled_common = count;
@@ -139,10 +180,28 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
     sheet = MakeMarkerSheet(options);
   }
   if (!sheet.ok()) return fail(sheet.error());
-  if (const Status s = WriteSheet(*sheet, svg, pdf); !s.ok()) return fail(s.error());
-  io.out << fmt::format("{} sheet: {} page(s), {:.0f} x {:.0f} mm{}{}\n", kind, sheet->pages.size(),
-                        sheet->pages[0].width_mm, sheet->pages[0].height_mm,
-                        svg.empty() ? "" : ", " + svg, pdf.empty() ? "" : ", " + pdf);
+  const double full_w = sheet->pages[0].width_mm, full_h = sheet->pages[0].height_mm;
+  if (!tile.empty()) {
+    tiling.title = title;
+    TileGrid grid;
+    auto tiled = TileSheet(*sheet, tiling, &grid);
+    if (!tiled.ok()) return fail(tiled.error());
+    sheet = std::move(tiled);
+    io.out << fmt::format(
+        "{}: {:.0f} x {:.0f} mm at true size, tiled onto {} {} ({} x {}) of {:.0f} x {:.0f} mm, "
+        "{:.0f} mm overlap, after an index page: {} pages\n",
+        title, full_w, full_h, grid.count(), grid.roll ? "strip(s)" : "tile(s)", grid.columns,
+        grid.rows, grid.paper.x(), grid.paper.y(), tiling.overlap_mm, sheet->pages.size());
+  } else {
+    io.out << fmt::format("{}: {} page(s) of {:.0f} x {:.0f} mm\n", title, sheet->pages.size(),
+                          full_w, full_h);
+  }
+  const auto written = WriteSheet(*sheet, svg, pdf);
+  if (!written.ok()) return fail(written.error());
+  io.out << fmt::format("wrote {} file(s):\n", written->size());
+  for (const WrittenFile& f : *written) {
+    io.out << fmt::format("  {}  ({})\n", f.path.string(), f.holds);
+  }
   return kExitOk;
 }
 

@@ -1,1 +1,2 @@
-rigcal_test(calib_target_test SOURCES sheet_test.cpp LINKS rigcal_target rigcal_sim)
+rigcal_test(calib_target_test SOURCES sheet_test.cpp tiling_test.cpp
+  LINKS rigcal_target rigcal_sim rigcal_board opencv_imgproc)
