@@ -1,6 +1,8 @@
 #include "calib/decode/detect.h"
 
+#include <array>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 
 #include "calib/decode/label.h"
 #include "calib/decode/markers.h"
@@ -25,8 +27,11 @@ std::string DecodeOptions::Validate() const {
   return {};
 }
 
-Expected<ImageDetections> DetectMarkers(const cv::Mat& image, const Field& field,
-                                        const DecodeOptions& options) {
+namespace {
+
+// DetectMarkers; without a field (nullptr) nothing is labelled.
+Expected<ImageDetections> Detect(const cv::Mat& image, const Field* field,
+                                 const DecodeOptions& options) {
   if (const std::string bad = options.Validate(); !bad.empty()) {
     return MakeError("decode options: " + bad);
   }
@@ -62,12 +67,70 @@ Expected<ImageDetections> DetectMarkers(const cv::Mat& image, const Field& field
                                             : decode::MeasureCommonMarker(gray, c.corners, options);
       if (m) found.push_back(std::move(*m));
     }
-    ImageDetections labelled = decode::LabelMarkers(found, field, options, gray.size());
-    labelled.too_small = FindTooSmallMarkers(gray, labelled, options);
-    return labelled;
+    ImageDetections result;
+    if (field) {
+      result = decode::LabelMarkers(found, *field, options, gray.size());
+    } else {
+      result = std::move(out);
+      for (const decode::MeasuredMarker& m : found) {
+        result.unlabelled.push_back({m.kind, std::nullopt, m.internal, m.pixel, {}, m.outline});
+      }
+    }
+    result.too_small = FindTooSmallMarkers(gray, result, options);
+    return result;
   } catch (const cv::Exception& e) {
     return MakeError(std::string("OpenCV: ") + e.what());
   }
+}
+
+// Colours of the overlay (BGR) and its legend's lines.
+const cv::Scalar kLabelledColour(0, 200, 0), kUnlabelledColour(0, 200, 255),
+    kRejectedColour(0, 0, 255), kTooSmallColour(224, 64, 224);
+
+// A legend in the top-left corner: what the colours and marks mean, with
+// the counts.
+void DrawLegend(const ImageDetections& d, cv::Mat* out) {
+  const int scale = std::max(1, out->cols / 960);
+  const double font = 0.45 * scale;
+  const int line = 18 * scale, pad = 6 * scale;
+  const std::array<std::pair<cv::Scalar, std::string>, 5> lines = {{
+      {kLabelledColour,
+       "labelled: " + std::to_string(d.markers.size()) + " (external code #internal)"},
+      {kUnlabelledColour, "unlabelled: " + std::to_string(d.unlabelled.size()) + " (? #internal)"},
+      {kRejectedColour, "rejected: " + std::to_string(d.rejected.size()) + " (coding error)"},
+      {kTooSmallColour,
+       "too small to read: " + std::to_string(d.too_small.size()) + " (ring around each)"},
+      {cv::Scalar(255, 255, 255), "+ image point; outline as measured"},
+  }};
+  int width = 0;
+  for (const auto& [colour, text] : lines) {
+    int baseline = 0;
+    width = std::max(width,
+                     cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, font, scale, &baseline).width);
+  }
+  const cv::Rect box(0, 0, std::min(out->cols, width + 3 * pad + line),
+                     std::min(out->rows, static_cast<int>(lines.size()) * line + 2 * pad));
+  cv::Mat area = (*out)(box);
+  area *= 0.25;  // darkened, the image still faintly visible
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const int y = pad + static_cast<int>(i) * line;
+    cv::rectangle(*out, cv::Rect(pad, y + line / 4, line / 2, line / 2), lines[i].first,
+                  cv::FILLED);
+    cv::putText(*out, lines[i].second, cv::Point(2 * pad + line / 2, y + (3 * line) / 4),
+                cv::FONT_HERSHEY_SIMPLEX, font, lines[i].first, scale, cv::LINE_AA);
+  }
+}
+
+}  // namespace
+
+Expected<ImageDetections> DetectMarkers(const cv::Mat& image, const Field& field,
+                                        const DecodeOptions& options) {
+  return Detect(image, &field, options);
+}
+
+Expected<ImageDetections> DetectMarkersWithoutField(const cv::Mat& image,
+                                                    const DecodeOptions& options) {
+  return Detect(image, nullptr, options);
 }
 
 cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections) {
@@ -77,7 +140,6 @@ cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections) {
   } else {
     out = gray.clone();
   }
-  const cv::Scalar labelled(0, 200, 0), unlabelled(0, 200, 255), rejected(0, 0, 255);
   auto draw = [&](const MarkerDetection& m, const cv::Scalar& colour) {
     const int thickness = std::max(1, out.cols / 960);
     if (m.kind == MarkerKind::kCoded) {
@@ -101,16 +163,16 @@ cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections) {
     cv::putText(out, text, centre + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.4 * thickness,
                 colour, thickness, cv::LINE_AA);
   };
-  for (const auto& m : detections.markers) draw(m, labelled);
-  for (const auto& m : detections.unlabelled) draw(m, unlabelled);
-  for (const auto& m : detections.rejected) draw(m, rejected);
+  for (const auto& m : detections.markers) draw(m, kLabelledColour);
+  for (const auto& m : detections.unlabelled) draw(m, kUnlabelledColour);
+  for (const auto& m : detections.rejected) draw(m, kRejectedColour);
   // Seen but too small to read: a ring around each, the field page's magenta.
-  const cv::Scalar too_small(224, 64, 224);
   for (const TooSmallMarker& m : detections.too_small) {
     const cv::Point centre(cvRound(m.pixel.x()), cvRound(m.pixel.y()));
-    cv::circle(out, centre, std::max(3, cvRound(0.5 * m.size_px) + 2), too_small,
+    cv::circle(out, centre, std::max(3, cvRound(0.5 * m.size_px) + 2), kTooSmallColour,
                std::max(1, out.cols / 960), cv::LINE_AA);
   }
+  DrawLegend(detections, &out);
   return out;
 }
 

@@ -63,7 +63,16 @@ struct DecodeOptions {
 Expected<ImageDetections> DetectMarkers(const cv::Mat& gray, const Field& field,
                                         const DecodeOptions& options = {});
 
-// Draws outlines, centres and codes onto a BGR copy of `gray`.
+// Finds, measures and decodes markers without a field (before it is
+// surveyed: to see which markers a camera sees): every marker is returned
+// unlabelled, coded ones with their internal code; nothing is labelled or
+// rejected.
+Expected<ImageDetections> DetectMarkersWithoutField(const cv::Mat& gray,
+                                                    const DecodeOptions& options = {});
+
+// Draws outlines, centres and codes onto a BGR copy of `gray`, in green
+// (labelled), orange (unlabelled) and red (rejected), with a legend saying so
+// in the top-left corner.
 cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections);
 
 }  // namespace rigcal
