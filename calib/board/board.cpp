@@ -67,8 +67,9 @@ Expected<std::vector<ImagePoint>> DetectChessboard(const cv::Mat& gray, const Bo
   const cv::Size size(board.columns, board.rows);
   bool found = false;
   try {
-    found = cv::findChessboardCorners(gray, size, corners,
-                                      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+    found = cv::findChessboardCorners(
+        gray, size, corners,
+        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
     if (found) {
       cv::cornerSubPix(gray, corners, cv::Size(5, 5), cv::Size(-1, -1),
                        cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));

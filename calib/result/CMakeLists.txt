@@ -1,4 +1,5 @@
 # result.json of formats.md: writer (atomic) and reader.
 rigcal_library(rigcal_result
-  SOURCES result.cpp
-  PUBLIC_LINKS rigcal_model rigcal_util nlohmann_json::nlohmann_json Eigen3::Eigen)
+  SOURCES result.cpp truth_comparison.cpp
+  PUBLIC_LINKS rigcal_model rigcal_util nlohmann_json::nlohmann_json Eigen3::Eigen
+  PRIVATE_LINKS fmt::fmt)

@@ -39,11 +39,6 @@ json Exterior(const Rigid3d& world_from_cam) {
           {"phi_omega_kappa_deg", Vector(PhiOmegaKappaDegFromRotation(world_from_cam.rotation))}};
 }
 
-// Seed of one frame: the same frame renders the same whatever the threads.
-uint64_t FrameSeed(uint64_t seed, size_t batch, size_t epoch, size_t camera) {
-  return MixSeed(seed, 1000 + ((batch * 100000 + epoch) * 1000 + camera));
-}
-
 }  // namespace
 
 Status DatasetOptions::Validate() const {
@@ -54,32 +49,39 @@ Status DatasetOptions::Validate() const {
   return render.Validate();
 }
 
+json TruthCameras(const SimRig& rig) {
+  json cameras = json::array();
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    const SimCamera& cam = rig.cameras[c];
+    cameras.push_back({{"index", c},
+                       {"width", cam.geometry.width},
+                       {"height", cam.geometry.height},
+                       {"pixel_size_mm", cam.geometry.pixel_size_mm},
+                       {"interior", Interior(cam.interior)},
+                       // rig_from_cam = master_from_cam: R_i, T_i of camera-model.md.
+                       {"relative",
+                        {{"R", Matrix(cam.rig_from_cam.rotation)},
+                         {"T_mm", Vector(cam.rig_from_cam.translation)},
+                         {"phi_omega_kappa_deg",
+                          Vector(PhiOmegaKappaDegFromRotation(cam.rig_from_cam.rotation))}}},
+                       {"mount",
+                        {{"position_mm", Vector(cam.nominal.position_mm)},
+                         {"heading_deg", cam.nominal.heading_deg},
+                         {"tilt_deg", cam.nominal.tilt_deg},
+                         {"roll_deg", cam.nominal.roll_deg}}}});
+  }
+  return cameras;
+}
+
+json TruthExterior(const Rigid3d& world_from_cam) { return Exterior(world_from_cam); }
+
 std::string FormatTruthJson(const SyntheticScene& scene, const DatasetOptions& options) {
   json doc;
   doc["format"] = kTruthFormat;
   doc["seed"] = scene.options.seed;
   doc["master"] = scene.rig.master;
   doc["image_format"] = ImageFormatExtension(options.format);
-  doc["cameras"] = json::array();
-  for (size_t c = 0; c < scene.rig.cameras.size(); ++c) {
-    const SimCamera& cam = scene.rig.cameras[c];
-    doc["cameras"].push_back({{"index", c},
-                              {"width", cam.geometry.width},
-                              {"height", cam.geometry.height},
-                              {"pixel_size_mm", cam.geometry.pixel_size_mm},
-                              {"interior", Interior(cam.interior)},
-                              // rig_from_cam = master_from_cam: R_i, T_i of camera-model.md.
-                              {"relative",
-                               {{"R", Matrix(cam.rig_from_cam.rotation)},
-                                {"T_mm", Vector(cam.rig_from_cam.translation)},
-                                {"phi_omega_kappa_deg",
-                                 Vector(PhiOmegaKappaDegFromRotation(cam.rig_from_cam.rotation))}}},
-                              {"mount",
-                               {{"position_mm", Vector(cam.nominal.position_mm)},
-                                {"heading_deg", cam.nominal.heading_deg},
-                                {"tilt_deg", cam.nominal.tilt_deg},
-                                {"roll_deg", cam.nominal.roll_deg}}}});
-  }
+  doc["cameras"] = TruthCameras(scene.rig);
   const FieldOptions& fo = scene.field.options;
   json planes = json::array();
   for (const FieldPlane& p : scene.field.planes) {
@@ -136,9 +138,59 @@ std::string FormatTruthJson(const SyntheticScene& scene, const DatasetOptions& o
   return doc.dump(1) + "\n";
 }
 
-Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const fs::path& dir,
-                                      const DatasetOptions& options) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+uint64_t FrameSeed(uint64_t seed, size_t batch, size_t epoch, size_t camera) {
+  return MixSeed(seed, 1000 + ((batch * 100000 + epoch) * 1000 + camera));
+}
+
+Status WriteRenderedEpoch(const fs::path& session, const std::string& id, size_t epoch_index,
+                          const SimRig& rig, const DatasetOptions& options,
+                          const std::function<Expected<cv::Mat>(size_t camera)>& render) {
+  // The cameras of one epoch render in parallel; the epoch is then
+  // published whole.
+  const size_t m = rig.cameras.size();
+  std::vector<EpochImageData> images(m);
+  std::vector<std::string> errors(m);
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t c; (c = next++) < m;) {
+      const SimCamera& cam = rig.cameras[c];
+      auto image = render(c);
+      if (!image.ok()) {
+        errors[c] = image.error();
+        continue;
+      }
+      auto bytes = EncodeImage(*image, options.format, options.jpeg_quality);
+      if (!bytes.ok()) {
+        errors[c] = bytes.error();
+        continue;
+      }
+      EpochImageData& data = images[c];
+      data.index = static_cast<int>(c);
+      data.extension = ImageFormatExtension(options.format);
+      data.bytes = std::move(bytes).value();
+      data.width = cam.geometry.width;
+      data.height = cam.geometry.height;
+      data.pixel_size_mm = cam.geometry.pixel_size_mm;
+      // Synthetic capture times: one epoch a second, 1 ms skew per camera.
+      data.timestamp_ns =
+          static_cast<int64_t>(epoch_index) * 1'000'000'000 + static_cast<int64_t>(c) * 1'000'000;
+    }
+  };
+  std::vector<std::thread> workers;
+  const size_t threads = std::min<size_t>(static_cast<size_t>(options.threads), m);
+  for (size_t t = 1; t < threads; ++t) workers.emplace_back(work);
+  work();
+  for (std::thread& t : workers) t.join();
+  for (size_t c = 0; c < m; ++c) {
+    if (!errors[c].empty()) {
+      return MakeError(
+          fmt::format("{}/{} camera {}: {}", session.filename().string(), id, c, errors[c]));
+    }
+  }
+  return WriteEpoch(session, id, images);
+}
+
+Status PrepareDatasetDirectory(const fs::path& dir) {
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
     return MakeError(
@@ -146,6 +198,13 @@ Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const fs::pat
   }
   fs::create_directories(dir, ec);
   if (ec) return MakeError(fmt::format("{}: cannot create: {}", dir.string(), ec.message()));
+  return OkStatus();
+}
+
+Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const fs::path& dir,
+                                      const DatasetOptions& options) {
+  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = PrepareDatasetDirectory(dir); !s.ok()) return MakeError(s.error());
   if (const Status s = WriteFieldFile(dir / "field.csv", scene.field.surveyed); !s.ok()) {
     return MakeError(s.error());
   }
@@ -178,51 +237,12 @@ Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const fs::pat
     for (size_t b = 0; b < scene.batches.size(); ++b) {
       const SimBatch& batch = scene.batches[b];
       for (size_t e = 0; e < batch.epochs.size(); ++e) {
-        // The cameras of one epoch render in parallel; the epoch is then
-        // published whole.
-        std::vector<EpochImageData> images(m);
-        std::vector<std::string> errors(m);
-        std::atomic<size_t> next{0};
-        auto work = [&] {
-          for (size_t c; (c = next++) < m;) {
-            const SimCamera& cam = scene.rig.cameras[c];
-            auto image = RenderImage(scene.field, cam, scene.WorldFromCam(b, e, c), options.render,
-                                     FrameSeed(scene.options.seed, b, e, c));
-            if (!image.ok()) {
-              errors[c] = image.error();
-              continue;
-            }
-            auto bytes = EncodeImage(*image, options.format, options.jpeg_quality);
-            if (!bytes.ok()) {
-              errors[c] = bytes.error();
-              continue;
-            }
-            EpochImageData& data = images[c];
-            data.index = static_cast<int>(c);
-            data.extension = ImageFormatExtension(options.format);
-            data.bytes = std::move(bytes).value();
-            data.width = cam.geometry.width;
-            data.height = cam.geometry.height;
-            data.pixel_size_mm = cam.geometry.pixel_size_mm;
-            // Synthetic capture times: one epoch a second, 1 ms skew per camera.
-            data.timestamp_ns =
-                static_cast<int64_t>(e) * 1'000'000'000 + static_cast<int64_t>(c) * 1'000'000;
-          }
-        };
-        std::vector<std::thread> workers;
-        const size_t threads = std::min<size_t>(static_cast<size_t>(options.threads), m);
-        for (size_t t = 1; t < threads; ++t) workers.emplace_back(work);
-        work();
-        for (std::thread& t : workers) t.join();
-        for (size_t c = 0; c < m; ++c) {
-          if (!errors[c].empty()) {
-            return MakeError(
-                fmt::format("{}/{} camera {}: {}", batch.name, batch.epochs[e].id, c, errors[c]));
-          }
-        }
-        if (const Status s = WriteEpoch(dir / batch.name, batch.epochs[e].id, images); !s.ok()) {
-          return MakeError(s.error());
-        }
+        const Status s = WriteRenderedEpoch(
+            dir / batch.name, batch.epochs[e].id, e, scene.rig, options, [&](size_t c) {
+              return RenderImage(scene.field, scene.rig.cameras[c], scene.WorldFromCam(b, e, c),
+                                 options.render, FrameSeed(scene.options.seed, b, e, c));
+            });
+        if (!s.ok()) return MakeError(s.error());
         summary.images += m;
       }
     }

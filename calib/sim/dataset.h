@@ -13,6 +13,8 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -48,6 +50,25 @@ struct DatasetSummary {
 
 // The truth file's text.
 std::string FormatTruthJson(const SyntheticScene& scene, const DatasetOptions& options);
+
+// The "cameras" array of truth.json: each camera's size, interior, relative
+// orientation (rig_from_cam: R_i, T_i) and nominal mount.
+nlohmann::json TruthCameras(const SimRig& rig);
+// An exterior orientation world_from_cam in truth.json: R, Xs_mm, angles.
+nlohmann::json TruthExterior(const Rigid3d& world_from_cam);
+
+// Seed of one frame: the same frame renders the same whatever the threads.
+uint64_t FrameSeed(uint64_t seed, size_t batch, size_t epoch, size_t camera);
+
+// Renders the cameras of one epoch with `render` (options.threads at once),
+// encodes them as options.format and publishes the epoch whole
+// (calib/epoch) as session/id. Errors name session, epoch and camera.
+Status WriteRenderedEpoch(const std::filesystem::path& session, const std::string& id,
+                          size_t epoch_index, const SimRig& rig, const DatasetOptions& options,
+                          const std::function<Expected<cv::Mat>(size_t camera)>& render);
+
+// Makes `dir`, which must not exist or be empty.
+Status PrepareDatasetDirectory(const std::filesystem::path& dir);
 
 // Writes the dataset into `dir`, which must not exist or be empty. Each
 // epoch is published whole (calib/epoch); files are replaced atomically.

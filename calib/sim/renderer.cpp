@@ -174,13 +174,11 @@ Status RenderOptions::Validate() const {
   return OkStatus();
 }
 
-Expected<cv::Mat> RenderImage(const SimField& field, const SimCamera& camera,
-                              const Rigid3d& world_from_cam, const RenderOptions& options,
-                              uint64_t seed) {
+Expected<cv::Mat> RenderReflectance(const ImageGeometry& geometry, const RenderOptions& options,
+                                    uint64_t seed, const ReflectanceSampler& sample) {
   if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
-  const int width = camera.geometry.width, height = camera.geometry.height;
+  const int width = geometry.width, height = geometry.height;
   if (width < 1 || height < 1) return MakeError("render: the camera has no image size");
-  const FrameSampler sampler(field, camera, world_from_cam, options);
   Random random(MixSeed(seed, 5));
 
   // Illumination gradient direction and the shading constants.
@@ -198,12 +196,12 @@ Expected<cv::Mat> RenderImage(const SimField& field, const SimCamera& camera,
     const double dy = row - cy;
     for (int col = 0; col < width; ++col) {
       bool edge = false;
-      double r = sampler.Sample(col, row, &edge);
+      double r = sample(col, row, &edge);
       if (edge && n > 1) {
         double sum = 0.0;
         for (int j = 0; j < n; ++j) {
           for (int i = 0; i < n; ++i) {
-            sum += sampler.Sample(col - 0.5 + (i + 0.5) / n, row - 0.5 + (j + 0.5) / n, nullptr);
+            sum += sample(col - 0.5 + (i + 0.5) / n, row - 0.5 + (j + 0.5) / n, nullptr);
           }
         }
         r = sum * inv_samples;
@@ -230,6 +228,16 @@ Expected<cv::Mat> RenderImage(const SimField& field, const SimCamera& camera,
     }
   }
   return image;
+}
+
+Expected<cv::Mat> RenderImage(const SimField& field, const SimCamera& camera,
+                              const Rigid3d& world_from_cam, const RenderOptions& options,
+                              uint64_t seed) {
+  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  const FrameSampler sampler(field, camera, world_from_cam, options);
+  return RenderReflectance(
+      camera.geometry, options, seed,
+      [&sampler](double col, double row, bool* edge) { return sampler.Sample(col, row, edge); });
 }
 
 std::string ImageFormatExtension(ImageFormat format) {

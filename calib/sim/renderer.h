@@ -14,6 +14,7 @@
 // same image bit for bit.
 
 #include <cstdint>
+#include <functional>
 #include <opencv2/core/mat.hpp>
 #include <string>
 #include <vector>
@@ -55,6 +56,14 @@ struct RenderOptions {
 Expected<cv::Mat> RenderImage(const SimField& field, const SimCamera& camera,
                               const Rigid3d& world_from_cam, const RenderOptions& options,
                               uint64_t seed);
+
+// The image of any scene: `sample` gives the reflectance (0..1) at a pixel
+// position (col, row) and, when `edge` is not null, whether an outline comes
+// near enough to need supersampling; shading, blur and noise are applied as
+// by RenderImage. Deterministic from `seed`.
+using ReflectanceSampler = std::function<double(double col, double row, bool* edge)>;
+Expected<cv::Mat> RenderReflectance(const ImageGeometry& geometry, const RenderOptions& options,
+                                    uint64_t seed, const ReflectanceSampler& sample);
 
 enum class ImageFormat { kPng, kJpeg, kPgm };
 

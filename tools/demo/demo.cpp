@@ -9,8 +9,10 @@
 #include <thread>
 
 #include "calib/field/field.h"
+#include "calib/sim/dataset.h"
 #include "tools/daemon/onboard_calibrator.h"
 #include "tools/daemon/rig_daemon.h"
+#include "util/atomic_file.h"
 
 namespace rigcal::demo {
 
@@ -45,6 +47,15 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
     config.cameras.push_back(cam);
   }
   if (Status st = WriteFieldFile(config.field, rig->field); !st.ok()) return MakeError(st.error());
+  // The virtual rig's truth, for `rigcal compare RESULT truth.json`.
+  const fs::path truth = options.dir / "truth.json";
+  const nlohmann::json truth_doc = {{"format", sim::kTruthFormat},
+                                    {"seed", options.rig.scene.seed},
+                                    {"master", rig->scene->rig.master},
+                                    {"cameras", sim::TruthCameras(rig->scene->rig)}};
+  if (Status st = WriteFileAtomically(truth, truth_doc.dump(1) + "\n"); !st.ok()) {
+    return MakeError(st.error());
+  }
 
   const size_t poses = rig->generator->pose_count();
   out << fmt::format(
@@ -111,6 +122,7 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
   report.epochs = taken.load();
   report.session = rigcald.store()->session_dir();
   report.result = status.calibration->result;
+  report.truth = truth;
   report.sigma0_px = status.calibration->sigma0_px;
   report.summary = status.calibration->summary;
   return report;

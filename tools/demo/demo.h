@@ -35,6 +35,7 @@ struct DemoReport {
   int epochs = 0;
   std::filesystem::path session;
   std::filesystem::path result;
+  std::filesystem::path truth;  // the virtual rig's cameras ("rigcal.sim-truth/1")
   double sigma0_px = 0.0;
   std::string summary;
 };

@@ -1,9 +1,10 @@
 rigcal_library(rigcal_cli
-  SOURCES capture_command.cpp command.cpp daemon_commands.cpp decode_command.cpp demo_command.cpp
-    live_view.cpp web_command.cpp
+  SOURCES capture_command.cpp command.cpp compare_command.cpp daemon_commands.cpp decode_command.cpp
+    demo_command.cpp live_view.cpp web_command.cpp
     field_capture_command.cpp field_command.cpp sim_commands.cpp target_command.cpp
   PUBLIC_LINKS rigcal_field
-  PRIVATE_LINKS rigcal_sim rigcal_target rigcal_capture_mock rigcal_daemon rigcal_virtual_rig rigcal_demo
+  PRIVATE_LINKS rigcal_sim rigcal_target rigcal_board rigcal_result rigcal_capture_mock rigcal_daemon
+    rigcal_virtual_rig rigcal_demo
     rigcal_decode rigcal_image rigcal_web CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)
 target_compile_definitions(rigcal_cli PRIVATE RIGCAL_VERSION="${PROJECT_VERSION}")
 if(TARGET rigcal_capture_libcamera)

@@ -30,6 +30,8 @@ constexpr std::array kCommands = {
             &RunExportCommand},
     Command{"report", "one self-contained HTML page of a calibration, with plots",
             &RunReportCommand},
+    Command{"compare", "compare a result with a simulation's truth, parameter by parameter",
+            &RunCompareCommand},
 };
 
 void PrintUsage(std::ostream& out) {

@@ -6,11 +6,14 @@
 // Exit status: 0 success, 1 failed (bad input, a device or solver error: one
 // line on `err` says what and where), 2 usage error.
 
+#include <filesystem>
 #include <iosfwd>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "util/expected.h"
 
 namespace CLI {
 class App;
@@ -61,5 +64,12 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io);
 int RunDecodeCommand(const std::vector<std::string>& args, Io io);
 int RunExportCommand(const std::vector<std::string>& args, Io io);
 int RunReportCommand(const std::vector<std::string>& args, Io io);
+int RunCompareCommand(const std::vector<std::string>& args, Io io);
+
+// The table of `rigcal compare RESULT TRUTH` (also printed by `rigcal demo`);
+// *beyond is set when max_z > 0 and an error exceeds max_z sigma.
+Expected<std::string> CompareResultWithTruthFile(const std::filesystem::path& result,
+                                                 const std::filesystem::path& truth, double max_z,
+                                                 bool* beyond);
 
 }  // namespace rigcal::cli

@@ -96,10 +96,18 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
     io.err << "rigcal demo: " << report.error() << '\n';
     return kExitFailed;
   }
-  io.out << '\n'
-         << report->summary << '\n'
+  io.out << '\n' << report->summary << '\n';
+  // What the numbers mean: the result against the virtual rig's truth.
+  const auto comparison = CompareResultWithTruthFile(report->result, report->truth, 0.0, nullptr);
+  if (!comparison.ok()) {
+    io.err << "rigcal demo: " << comparison.error() << '\n';
+    return kExitFailed;
+  }
+  io.out << *comparison << '\n'
          << "epochs:      " << report->session.string() << " (" << report->epochs << ")\n"
-         << "calibration: " << report->result.string() << '\n';
+         << "calibration: " << report->result.string() << '\n'
+         << "truth:       " << report->truth.string() << " (rigcal compare "
+         << report->result.string() << ' ' << report->truth.string() << ")\n";
   return kExitOk;
 }
 

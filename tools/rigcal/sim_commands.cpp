@@ -8,6 +8,8 @@
 #include <ostream>
 #include <thread>
 
+#include "calib/board/board.h"
+#include "calib/sim/board_scene.h"
 #include "calib/sim/dataset.h"
 #include "calib/sim/scene.h"
 #include "tools/rigcal/command.h"
@@ -33,24 +35,32 @@ void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
       ->capture_default_str();
   app.add_option("--layout", a.layout_file,
                  "rig layout CSV: x_mm,y_mm,z_mm,heading_deg,tilt_deg[,roll_deg] per camera "
-                 "(replaces the ring)");
-  app.add_option("--ring-radius-mm", s.rig.ring_radius_mm)->capture_default_str();
+                 "(replaces the ring; default: the ring)");
+  app.add_option("--ring-radius-mm", s.rig.ring_radius_mm, "radius of the ring of cameras")
+      ->capture_default_str();
   app.add_option("--width", s.rig.geometry.width, "image width (px)")->capture_default_str();
   app.add_option("--height", s.rig.geometry.height, "image height (px)")->capture_default_str();
-  app.add_option("--pixel-size-mm", s.rig.geometry.pixel_size_mm)->capture_default_str();
+  app.add_option("--pixel-size-mm", s.rig.geometry.pixel_size_mm, "pixel pitch s")
+      ->capture_default_str();
   app.add_option("--hfov-deg", s.rig.interior.hfov_deg, "horizontal field of view")
       ->capture_default_str();
-  app.add_option("--batches", s.network.num_batches, "sessions")->capture_default_str();
-  app.add_option("--min-stations", s.network.min_stations)->capture_default_str();
-  app.add_option("--max-stations", s.network.max_stations)->capture_default_str();
+  app.add_option("--batches", s.network.num_batches, "sessions (batches), s1, s2, ...")
+      ->capture_default_str();
+  app.add_option("--min-stations", s.network.min_stations,
+                 "fewest stations per batch (drawn from min..max)")
+      ->capture_default_str();
+  app.add_option("--max-stations", s.network.max_stations, "most stations per batch")
+      ->capture_default_str();
   app.add_option("--headings", s.network.headings_per_station, "rig headings per station")
       ->capture_default_str();
   app.add_option("--distance-mm", s.field.reference_distance_mm,
                  "distance from the stations' centre to the main wall")
       ->capture_default_str();
   app.add_option("--pitch-mm", s.field.pitch_mm, "grid pitch")->capture_default_str();
-  app.add_option("--rows", s.field.wall_rows, "wall rows")->capture_default_str();
-  app.add_option("--floor-rows", s.field.floor_rows)->capture_default_str();
+  app.add_option("--rows", s.field.wall_rows, "rows of markers on each wall")
+      ->capture_default_str();
+  app.add_option("--floor-rows", s.field.floor_rows, "rows of markers on the floor")
+      ->capture_default_str();
   app.add_option("--survey-sigma-mm", s.field.survey_sigma_mm, "survey noise in field.csv")
       ->capture_default_str();
   app.add_option("--format", a.format, "image format")
@@ -109,16 +119,73 @@ int RunSimulation(SimulateArgs& a, Io io, const std::string& command) {
   return kExitOk;
 }
 
+// `rigcal simulate --target chessboard:...`: the rig stands, the board moves.
+int RunBoardSimulation(SimulateArgs& a, const sim::BoardSceneOptions& board_options,
+                       const std::string& target, Io io) {
+  const auto start = std::chrono::steady_clock::now();
+  sim::BoardSceneOptions o = board_options;
+  o.rig = a.scene.rig;
+  o.seed = a.scene.seed;
+  o.batches = a.scene.network.num_batches;
+  auto scene = sim::MakeBoardScene(o);
+  if (!scene.ok()) {
+    io.err << "rigcal simulate: " << scene.error() << '\n';
+    return kExitFailed;
+  }
+  auto summary = sim::WriteBoardDataset(*scene, a.out, a.dataset);
+  if (!summary.ok()) {
+    io.err << "rigcal simulate: " << summary.error() << '\n';
+    return kExitFailed;
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const sim::DatasetSummary& s = *summary;
+  io.out << fmt::format(
+      "{}: {} moved before a fixed rig of {} cameras: {} sessions, {} epochs, {} images ({}x{}, "
+      "{})\n",
+      s.dir.string(), target, scene->rig.cameras.size(), s.sessions, s.epochs, s.images,
+      a.scene.rig.geometry.width, a.scene.rig.geometry.height, a.format);
+  for (size_t c = 0; c < s.points_per_camera.size(); ++c) {
+    io.out << fmt::format("  cam{}: the whole board in {} of {} epochs\n", c,
+                          s.images_with_points[c], s.epochs);
+  }
+  std::string sessions;
+  for (size_t b = 1; b <= s.sessions; ++b) {
+    sessions += fmt::format(" --epochs {}", (s.dir / fmt::format("s{}", b)).string());
+  }
+  io.out << fmt::format(
+      "  {} true corners in truth.json; written in {:.1f} s\n"
+      "  calibrate with: rigcal calibrate --target {}{} --out result.json\n",
+      s.image_points, seconds, target, sessions);
+  return kExitOk;
+}
+
 }  // namespace
 
 int RunSimulateCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
       "Simulates a calibration dataset: a multi-plane field of coded and common markers, a rig "
       "(default: 8 cameras in a ring), batches of stations with several headings, rendered "
-      "epochs (formats.md) with field.csv, field_truth.csv and truth.json.",
+      "epochs (formats.md) with field.csv, field_truth.csv and truth.json. With --target "
+      "chessboard:COLSxROWS:SQUARE_MM the rig stands still and a board is moved in front of it "
+      "instead (in each camera's view and in the overlap of neighbouring cameras); the field "
+      "and station options then do not apply.",
       "simulate");
   SimulateArgs a;
+  std::string target;
+  sim::BoardSceneOptions board;
   app.add_option("--out", a.out, "output directory (new or empty)")->required();
+  app.add_option("--target", target,
+                 "chessboard:COLSxROWS:SQUARE_MM: board epochs instead of the field (default: the "
+                 "field)");
+  app.add_option("--board-poses", board.poses_per_camera,
+                 "--target: board poses per batch in each camera's view")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--pair-poses", board.poses_per_pair,
+                 "--target: board poses per batch in the overlap of each pair of cameras")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000));
   AddSceneOptions(app, a);
   bool no_images = false;
   app.add_flag("--no-images", no_images, "write the field files and truth only");
@@ -126,6 +193,15 @@ int RunSimulateCommand(const std::vector<std::string>& args, Io io) {
   if (!ParseCommandLine(app, args, io, &code)) return code;
   if (!ResolveOptions(a, io, "simulate")) return kExitFailed;
   a.dataset.write_images = !no_images;
+  if (!target.empty()) {
+    const auto spec = ParseBoardSpec(target);
+    if (!spec.ok()) {
+      io.err << "rigcal simulate: " << spec.error() << '\n';
+      return kExitUsage;
+    }
+    board.board = {spec->columns, spec->rows, spec->square_mm};
+    return RunBoardSimulation(a, board, target, io);
+  }
   return RunSimulation(a, io, "simulate");
 }
 

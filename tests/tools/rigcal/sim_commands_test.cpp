@@ -136,7 +136,7 @@ TEST_F(SimCommandsTest, TargetWritesSheetsOfMarkersAndOfAFieldPlane) {
   const CliRun plane = Rigcal({"target", "plane", "--field", (dir_ / "data" / "field.csv").string(),
                                "--plane", "3", "--svg", (dir_ / "floor.svg").string()});
   ASSERT_EQ(plane.status, 0) << plane.err;
-  EXPECT_NE(plane.out.find("4 planes"), std::string::npos) << plane.out;
+  EXPECT_NE(plane.out.find("plane 3 of field.csv: 1 page(s)"), std::string::npos) << plane.out;
   EXPECT_NE(ReadFile(dir_ / "floor.svg")->find("int "), std::string::npos);
 
   EXPECT_EQ(Rigcal({"target", "coded", "--internal", "5-2", "--svg", "x.svg"}).status, 2);
