@@ -1,5 +1,6 @@
 #include "calib/adjust/calibrate.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -301,23 +302,52 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
   s << "Method " << (a.method == Method::kRig ? "B (rig)" : "A (single camera)")
     << ", master camera " << a.master << ", " << data.epochs.size() << " epochs in "
     << data.batch_names.size() << " batch(es)\n\n";
+  // Tables of at most 100 columns: the nine interior parameters in groups.
   s << "Interior orientation (mm; k1 mm^-2, k2 mm^-4, p mm^-1) +- sigma\n";
-  s << "cam";
-  for (auto name : kInteriorParamNames) s << Pad(std::string(name), 24);
-  s << '\n';
-  for (const CameraAdjustment& c : a.cameras) {
-    s << Pad(std::to_string(c.index), 3);
-    for (int k = 0; k < kNumInteriorParams; ++k) {
-      s << Pad(Fmt("%.4e", c.interior[k]) + " +- " +
-                   Fmt("%.1e", c.interior_sigma[static_cast<size_t>(k)]),
-               24);
+  for (const std::array<int, 4>& group :
+       {std::array<int, 4>{kF, kX0, kY0, -1}, std::array<int, 4>{kK1, kK2, kP1, kP2},
+        std::array<int, 4>{kB1, kB2, -1, -1}}) {
+    s << "cam";
+    for (const int k : group) {
+      if (k >= 0) s << Pad(std::string(kInteriorParamNames[static_cast<size_t>(k)]), 24);
     }
     s << '\n';
+    for (const CameraAdjustment& c : a.cameras) {
+      s << Pad(std::to_string(c.index), 3);
+      for (const int k : group) {
+        if (k < 0) continue;
+        s << Pad(Fmt("%.4e", c.interior[k]) + " +- " +
+                     Fmt("%.1e", c.interior_sigma[static_cast<size_t>(k)]),
+                 24);
+      }
+      s << '\n';
+    }
   }
+  // The same in pixels, as OpenCV's camera matrix (formats.md "Exports"):
+  // (0, 0) the centre of the top-left pixel, y down. The linear part of the
+  // model: the affinity b1 scales x.
+  s << "\nIn pixels (OpenCV camera matrix; fx = f / (s (1 - b1)), fy = f / s, cx = (W - 1) / 2 + "
+       "x0 / "
+       "s,\ncy = (H - 1) / 2 - y0 / s) +- sigma\n";
+  s << "cam" << Pad("fx", 20) << Pad("fy", 20) << Pad("cx", 20) << Pad("cy", 20) << '\n';
+  for (const CameraAdjustment& c : a.cameras) {
+    const ImageGeometry& g = data.cameras[static_cast<size_t>(c.index)];
+    const double px = g.pixel_size_mm;
+    const double fy = c.interior[kF] / px, fx = fy / (1.0 - c.interior[kB1]);
+    const double cx = 0.5 * (g.width - 1) + c.interior[kX0] / px;
+    const double cy = 0.5 * (g.height - 1) - c.interior[kY0] / px;
+    const auto sd = [&](int k) { return c.interior_sigma[static_cast<size_t>(k)] / px; };
+    s << Pad(std::to_string(c.index), 3)
+      << Pad(Fmt("%.2f", fx) + " +- " + Fmt("%.2f", sd(kF) / (1.0 - c.interior[kB1])), 20)
+      << Pad(Fmt("%.2f", fy) + " +- " + Fmt("%.2f", sd(kF)), 20)
+      << Pad(Fmt("%.2f", cx) + " +- " + Fmt("%.2f", sd(kX0)), 20)
+      << Pad(Fmt("%.2f", cy) + " +- " + Fmt("%.2f", sd(kY0)), 20) << '\n';
+  }
+
   s << "\nRelative orientation to the master: T (mm), phi omega kappa (deg), "
     << (a.method == Method::kRig ? "+- sigma" : "+- spread over epochs") << '\n';
-  s << "cam" << Pad("Tx", 20) << Pad("Ty", 20) << Pad("Tz", 20) << Pad("phi", 20)
-    << Pad("omega", 20) << Pad("kappa", 20) << '\n';
+  s << "cam" << Pad("Tx", 17) << Pad("Ty", 17) << Pad("Tz", 17) << Pad("phi", 17)
+    << Pad("omega", 17) << Pad("kappa", 17) << '\n';
   for (const CameraAdjustment& c : a.cameras) {
     s << Pad(std::to_string(c.index), 3);
     if (!c.master_from_cam) {
@@ -331,10 +361,32 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
       sd.tail<3>() = c.spread->phi_omega_kappa_deg;
     }
     for (int k = 0; k < 6; ++k) {
-      s << Pad(Fmt(k < 3 ? "%.3f" : "%.4f", e(k)) + " +- " + Fmt(k < 3 ? "%.3f" : "%.4f", sd(k)),
-               20);
+      s << Pad(Fmt(k < 3 ? "%.2f" : "%.4f", e(k)) + " +- " + Fmt(k < 3 ? "%.2f" : "%.4f", sd(k)),
+               17);
     }
     s << '\n';
+  }
+  // OpenCV's convention (formats.md "Exports"): x_i = R x_0 + t with
+  // R = F R_i^T F, t = -F R_i^T T_i, F = diag(1, -1, -1).
+  s << "\nThe same in OpenCV's camera convention (x right, y down, z forward; x_i = R x_0 + t,\n"
+       "as stereoCalibrate's R, T): rvec = Rodrigues(R) (rad), t (mm), R by rows\n";
+  s << "cam" << Pad("rvec x", 11) << Pad("rvec y", 11) << Pad("rvec z", 11) << Pad("t x", 11)
+    << Pad("t y", 11) << Pad("t z", 11) << '\n';
+  const Eigen::Matrix3d flip = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  for (const CameraAdjustment& c : a.cameras) {
+    if (!c.master_from_cam) continue;
+    const Eigen::Matrix3d r = flip * c.master_from_cam->rotation.transpose() * flip;
+    const Eigen::Vector3d t =
+        -flip * c.master_from_cam->rotation.transpose() * c.master_from_cam->translation;
+    const Eigen::Vector3d rvec = AngleAxisFromRotation(r);
+    s << Pad(std::to_string(c.index), 3);
+    for (int k = 0; k < 3; ++k) s << Pad(Fmt("%.5f", rvec(k)), 11);
+    for (int k = 0; k < 3; ++k) s << Pad(Fmt("%.2f", t(k)), 11);
+    s << "\n     R = [";
+    for (int row = 0; row < 3; ++row) {
+      for (int col = 0; col < 3; ++col) s << Fmt("%.6f", r(row, col)) << (col < 2 ? " " : "");
+      s << (row < 2 ? "; " : "]\n");
+    }
   }
   // Tables 3 and 4 of the paper.
   s << "\nBack-projection and check points (paper Tables 3/4)\n";
@@ -373,7 +425,7 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
     const auto& cp = *report.check_points;
     s << "Check points (" << CheckPointModeName(cp.mode) << "): " << cp.codes.size()
       << " withheld, " << cp.count << " intersections, RMS X " << Fmt("%.3f", cp.rms_mm(0)) << " Y "
-      << Fmt("%.3f", cp.rms_mm(1)) << " Z " << Fmt("%.3f", cp.rms_mm(2)) << " mm, "
+      << Fmt("%.3f", cp.rms_mm(1)) << " Z " << Fmt("%.3f", cp.rms_mm(2)) << " mm,\n  "
       << cp.NumRejected() << (cp.NumRejected() == 1 ? " observation" : " observations")
       << " rejected by the gross-error test\n";
     // Every rejected ray by name: a wrong label the adjustment never saw.

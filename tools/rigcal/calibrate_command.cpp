@@ -12,6 +12,7 @@
 #include "calib/decode/detect.h"
 #include "calib/field/field.h"
 #include "calib/ingest/ingest.h"
+#include "calib/ingest/session_folders.h"
 #include "calib/report/report.h"
 #include "calib/result/result.h"
 #include "tools/rigcal/command.h"
@@ -80,22 +81,32 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   int master = 0, check_points = 0, threads = 2;
   double pixel_size = 0.0;
   bool no_variance = false, no_robust = false, no_batches = false, fixed_control = false;
-  auto* field_opt = app.add_option("--field", field_path, "surveyed field file (field.csv)");
-  auto* target_opt =
-      app.add_option("--target", target, "planar board: chessboard:COLSxROWS:SQUARE_MM");
+  auto* field_opt = app.add_option(
+      "--field", field_path, "surveyed field file, field.csv (default: none; this or --target)");
+  auto* target_opt = app.add_option("--target", target,
+                                    "planar board: chessboard:COLSxROWS:SQUARE_MM (default: none)");
   field_opt->excludes(target_opt);
-  app.add_option("--epochs", sessions, "epoch session directory (repeat for several batches)")
+  app.add_option("--sessions,--epochs", sessions,
+                 "a session folder (its epoch folders are one batch), or a folder of sessions "
+                 "(each sub-folder one batch, as rigcal capture and rigcald lay them out); "
+                 "repeatable. --epochs is the spec's spelling")
       ->required();
   app.add_option("--method", method, "rig (method B) or single (method A)")
-      ->check(CLI::IsMember({"rig", "single"}));
-  app.add_option("--master", master, "master camera index");
-  app.add_option("--pixel-size-mm", pixel_size, "pixel pitch when epoch.json does not give it");
-  app.add_option("--check-points", check_points, "withhold K common markers as check points");
+      ->check(CLI::IsMember({"rig", "single"}))
+      ->capture_default_str();
+  app.add_option("--master", master, "master camera index")->capture_default_str();
+  app.add_option("--pixel-size-mm", pixel_size,
+                 "pixel pitch when epoch.json does not give it (default: epoch.json's, else 1: "
+                 "pixels)");
+  app.add_option("--check-points", check_points, "withhold K common markers as check points")
+      ->capture_default_str();
   app.add_option("--check-mode", check_mode,
                  "all: intersect from every image; pairs: stereo pairs of one camera")
-      ->check(CLI::IsMember({"all", "pairs"}));
+      ->check(CLI::IsMember({"all", "pairs"}))
+      ->capture_default_str();
   app.add_option("--fix", fixes,
-                 "hold interior parameters fixed: b1,b2 (all cameras) or 3:k2 (camera 3)");
+                 "hold interior parameters fixed: b1,b2 (all cameras) or 3:k2 (camera 3); "
+                 "repeatable (default: none fixed)");
   app.add_flag(
       "--fixed-control", fixed_control,
       "hold every control point at its surveyed coordinates, even where field.csv gives sigma_mm "
@@ -104,18 +115,25 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
                "one common weight instead of one per camera");
   app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
   app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
-  app.add_option("--threads", threads, "solver threads")->check(CLI::PositiveNumber);
+  app.add_option("--threads", threads, "solver threads")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--out", out_path,
                  "result.json to write (and beside it RESULT.residuals.json, what rigcal report "
                  "needs)")
       ->required();
   std::string report_path;
   ReportOptions report_options;
-  app.add_option("--report", report_path, "also write the HTML report (rigcal report) here");
+  app.add_option("--report", report_path,
+                 "also write the HTML report (rigcal report) here (default: none)");
   AddReportOptions(app, &report_options);
   bool daemon_flag = false;
+  std::string socket;
   app.add_flag("--daemon", daemon_flag,
-               "ask a running rigcald to calibrate its stored epochs instead (--socket PATH)");
+               "ask a running rigcald to calibrate its stored epochs instead (see 'rigcal "
+               "calibrate --daemon --help')");
+  app.add_option("--socket", socket,
+                 "--daemon: rigcald's control socket (default: /run/rigcal/control.sock)");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   if (field_path.empty() && target.empty()) {
@@ -165,7 +183,30 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   }
 
   IngestOptions ingest;
-  for (const std::string& s : sessions) ingest.sessions.emplace_back(s);
+  for (const std::string& s : sessions) {
+    const auto found = FindSessions(s);
+    if (!found.ok()) {
+      io.err << "rigcal calibrate: " << found.error() << '\n';
+      return kExitFailed;
+    }
+    if (found->holds_sessions) {
+      std::string names;
+      for (const auto& session : found->sessions) {
+        names += (names.empty() ? "" : ", ") + session.filename().string();
+      }
+      io.out << s << ": a folder of " << found->sessions.size()
+             << " session(s), each one batch: " << names;
+      if (!found->skipped.empty()) {
+        io.out << " (not sessions, skipped: ";
+        for (size_t k = 0; k < found->skipped.size(); ++k) {
+          io.out << (k ? ", " : "") << found->skipped[k];
+        }
+        io.out << ')';
+      }
+      io.out << '\n';
+    }
+    ingest.sessions.insert(ingest.sessions.end(), found->sessions.begin(), found->sessions.end());
+  }
   if (pixel_size > 0.0) ingest.pixel_size_mm = pixel_size;
   std::vector<std::string> warnings;
   auto data = IngestSessions(ingest, *source, std::move(control), &warnings);

@@ -3,13 +3,16 @@
 // faults and the spread of each epoch). Field capture with marker decoding
 // is `rigcal capture`; these two only talk to cameras.
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <unistd.h>
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <ostream>
 
@@ -42,7 +45,9 @@ struct DeviceSelection {
     app.add_option("--dev-root", dev_root, "where the device nodes are")->capture_default_str();
     app.add_option("--sys-root", sys_root, "where sysfs is")->capture_default_str();
     app.add_option("--camera", cameras, "camera id or device node (repeatable; default: all)");
-    app.add_option("--mock", mock, "use N mock cameras (test patterns, real time) instead of V4L2")
+    app.add_option("--mock", mock,
+                   "use N mock cameras (test patterns, real time) instead of V4L2 (default 0: "
+                   "the real cameras)")
         ->check(CLI::Range(0, 64));
   }
 };
@@ -87,11 +92,55 @@ Rig OpenRig(const DeviceSelection& sel) {
   return rig;
 }
 
+// The line saying no camera was found, and lines with the likely causes
+// seen on the machine: no device node, nodes the user may not open, nodes
+// that are no capture devices.
 std::string NoCameraMessage(const DeviceSelection& sel) {
   if (!sel.cameras.empty())
     return "rigcal: none of the cameras asked for is there (see 'rigcal cameras')";
-  return fmt::format("rigcal: no V4L2 video capture camera found under {} (sysfs {})", sel.dev_root,
-                     sel.sys_root);
+  std::string message = fmt::format(
+      "rigcal: no V4L2 video capture camera found under {} (sysfs {})", sel.dev_root, sel.sys_root);
+  std::vector<std::string> nodes, denied;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(sel.dev_root, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("video", 0) != 0) continue;
+    nodes.push_back(entry.path().string());
+    const int fd = ::open(entry.path().c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+    if (fd >= 0) {
+      ::close(fd);
+    } else if (errno == EACCES || errno == EPERM) {
+      denied.push_back(entry.path().string());
+    }
+  }
+  std::sort(nodes.begin(), nodes.end());
+  std::sort(denied.begin(), denied.end());
+  auto join = [](const std::vector<std::string>& list) {
+    std::string out;
+    for (size_t i = 0; i < list.size() && i < 4; ++i) out += (i ? ", " : "") + list[i];
+    if (list.size() > 4) out += fmt::format(" and {} more", list.size() - 4);
+    return out;
+  };
+  if (nodes.empty()) {
+    message += fmt::format(
+        "\n  no {}/video* device node: is a webcam plugged in (lsusb) and its driver loaded "
+        "(uvcvideo; dmesg)?",
+        sel.dev_root);
+  } else if (!denied.empty()) {
+    message += fmt::format(
+        "\n  {}: permission denied: add the user to group 'video' (sudo usermod -aG video "
+        "$USER, then log in again) or run as root",
+        join(denied));
+  } else {
+    message += fmt::format(
+        "\n  {} open but none offers video capture (metadata or output nodes; 'v4l2-ctl "
+        "--list-devices' tells them apart)",
+        join(nodes));
+  }
+  message +=
+      "\n  without cameras: 'rigcal cameras --mock 4' and 'rigcal grab --mock 4' use mock "
+      "cameras, 'rigcal capture --virtual' and 'rigcal demo' a virtual rig";
+  return message;
 }
 
 std::string Normalised(const std::string& name) {
@@ -199,7 +248,8 @@ int RunCamerasCommand(const std::vector<std::string>& args, Io io) {
   std::vector<std::string> sets;
   app.add_flag("--formats", formats, "list formats, frame sizes and frame rates");
   app.add_flag("--controls", controls, "list controls with their values and ranges");
-  app.add_option("--set", sets, "set a control, NAME=VALUE or 0xID=VALUE (repeatable)");
+  app.add_option("--set", sets,
+                 "set a control, NAME=VALUE or 0xID=VALUE (repeatable; default: none)");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   if (sel.backend == "libcamera") return ListLibcamera(io);
@@ -286,11 +336,14 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_flag("--decode", decode, "decode every frame to luma and count the frames that fail");
-  app.add_option("--exposure", exposure, "manual exposure, 100 us units");
-  app.add_option("--focus", focus, "manual focus (driver units)");
-  app.add_option("--white-balance", white_balance, "manual white balance, kelvin");
-  app.add_option("--power-line", power_line, "power line frequency: 0 off, 1 50 Hz, 2 60 Hz");
-  app.add_option("--gain", gain, "manual gain (driver units)");
+  app.add_option("--exposure", exposure,
+                 "manual exposure, 100 us units (default: the camera's automatic)");
+  app.add_option("--focus", focus, "manual focus, driver units (default: the camera's automatic)");
+  app.add_option("--white-balance", white_balance,
+                 "manual white balance, kelvin (default: the camera's automatic)");
+  app.add_option("--power-line", power_line,
+                 "power line frequency: 0 off, 1 50 Hz, 2 60 Hz (default: as set)");
+  app.add_option("--gain", gain, "manual gain, driver units (default: as set)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
       ->capture_default_str();
   int code = 0;

@@ -5,10 +5,13 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <ostream>
+#include <thread>
 
 #include "tools/daemon/control_socket.h"
 #include "tools/rigcal/command.h"
+#include "util/atomic_file.h"
 
 namespace rigcal::cli {
 namespace {
@@ -118,18 +121,60 @@ int RunTriggerCommand(const std::vector<std::string>& args, Io io) {
 int RunDaemonCalibrateCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
       "Asks a running rigcald to calibrate (method B) over its stored epochs, in the "
-      "background; `rigcal status` shows when the result is written.",
+      "background; `rigcal status` shows when the result is written. With --out, waits for "
+      "the calibration and copies its result there.",
       "calibrate --daemon");
-  std::string socket = kDefaultSocket;
+  std::string socket = kDefaultSocket, out;
+  double wait_s = 600.0;
   bool daemon_flag = false;
   app.add_flag("--daemon", daemon_flag, "talk to rigcald")->required();
   app.add_option("--socket", socket, "rigcald's control socket")->capture_default_str();
+  app.add_option("--out", out,
+                 "wait for the calibration and copy its result.json here (default: none, do not "
+                 "wait; rigcald writes into its calibration folder)");
+  app.add_option("--wait-s", wait_s, "--out: longest wait for the calibration, seconds")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   nlohmann::json reply;
   if (!Ask(socket, "calibrate", io, &reply)) return kExitFailed;
-  io.out << "rigcald is calibrating; see 'rigcal status'\n";
-  return kExitOk;
+  if (out.empty()) {
+    io.out << "rigcald is calibrating; see 'rigcal status'\n";
+    return kExitOk;
+  }
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<int64_t>(1000 * wait_s));
+  while (true) {
+    if (!Ask(socket, "status", io, &reply)) return kExitFailed;
+    const nlohmann::json cal = reply.value("calibration", nlohmann::json::object());
+    const std::string state = cal.value("state", "");
+    if (state == "failed") {
+      io.err << "rigcal calibrate: rigcald's calibration failed: " << cal.value("message", "")
+             << '\n';
+      return kExitFailed;
+    }
+    if (state == "done") {
+      const std::string result = cal.value("result", "");
+      const auto text = ReadFile(result);
+      if (!text.ok()) {
+        io.err << "rigcal calibrate: " << text.error() << '\n';
+        return kExitFailed;
+      }
+      if (const Status st = WriteFileAtomically(out, *text); !st.ok()) {
+        io.err << "rigcal calibrate: " << st.error() << '\n';
+        return kExitFailed;
+      }
+      io.out << "rigcald calibrated: sigma0 " << fmt::format("{:.4f}", cal.value("sigma0_px", 0.0))
+             << " px; result written to " << out << " (rigcald's: " << result << ")\n";
+      return kExitOk;
+    }
+    if (std::chrono::steady_clock::now() > deadline) {
+      io.err << fmt::format("rigcal calibrate: rigcald still calibrating after {:.0f} s\n", wait_s);
+      return kExitFailed;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
 }
 
 }  // namespace rigcal::cli

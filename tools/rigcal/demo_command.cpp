@@ -42,8 +42,9 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
   std::string web_address, web_token;
   app.add_option("--web", web_address,
                  "serve the field page on HOST:PORT while the demo runs, and after it until "
-                 "Ctrl-C (e.g. 127.0.0.1:8080)");
-  app.add_option("--web-token", web_token, "a secret every request to the page must carry");
+                 "Ctrl-C (e.g. 127.0.0.1:8080; loopback unless --web-token; default: no page)");
+  app.add_option("--web-token", web_token,
+                 "a secret every request to the page must carry (default: none)");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
 

@@ -42,7 +42,8 @@ int RunExportCommand(const std::vector<std::string>& args, Io io) {
       ->required();
   app.add_option("--opencv-model", opencv_model,
                  "opencv: plumb_bob (k1 k2 p1 p2 k3) or rational (k1..k6, p1, p2)")
-      ->check(CLI::IsMember({"plumb_bob", "rational"}));
+      ->check(CLI::IsMember({"plumb_bob", "rational"}))
+      ->capture_default_str();
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
 

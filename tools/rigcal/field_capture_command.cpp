@@ -53,7 +53,9 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   int epochs = 40;
   int virtual_cameras = 8, virtual_width = 1920, virtual_height = 1080;
   double interval_s = 0.0, still_s = 0.0;
-  app.add_option("--config", config_path, "rigcald config file (cameras, field, trigger)");
+  app.add_option("--config", config_path,
+                 "rigcald config file: cameras, field, trigger (default: none; needed without "
+                 "--virtual)");
   app.add_flag("--virtual", use_virtual, "the embedded virtual 8-camera rig instead of cameras");
   app.add_option("--cameras", virtual_cameras, "cameras of the virtual rig")
       ->capture_default_str()
@@ -64,19 +66,24 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--height", virtual_height, "image height of the virtual rig (px)")
       ->capture_default_str()
       ->check(CLI::Range(64, 8192));
-  app.add_option("--epochs", epochs, "stop after this many epochs")
+  app.add_option("--epochs", epochs,
+                 "stop after this many epochs (a count; the sessions' folder is --out)")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
   app.add_option("--out", out_dir, "where sessions go (default: the config's output)");
-  app.add_option("--trigger", trigger, "manual (Enter key), interval or still")
+  app.add_option("--trigger", trigger,
+                 "manual (Enter key), interval or still (default: the config's, else manual)")
       ->check(CLI::IsMember({"manual", "interval", "still"}));
-  app.add_option("--interval", interval_s, "seconds between epochs (trigger interval)");
-  app.add_option("--still", still_s, "seconds the rig must stand still (trigger still)");
+  app.add_option("--interval", interval_s,
+                 "seconds between epochs, trigger interval (default: the config's)");
+  app.add_option("--still", still_s,
+                 "seconds the rig must stand still, trigger still (default: the config's)");
   app.add_flag("--calibrate", calibrate, "calibrate (method B) over the epochs at the end");
   std::string export_list;
   app.add_option("--export", export_list,
                  "with --calibrate: FORMAT[,FORMAT] written beside result.json (opencv, ros, "
-                 "kalibr, colmap, mrcal; formats.md, Exports)");
+                 "kalibr, colmap, mrcal; formats.md, Exports; default: the config's [calibration] "
+                 "exports, else none)");
   daemon::LiveOptions live;
   app.add_option("--preview-hz", live.preview_hz, "previews decoded per second (0: none)")
       ->capture_default_str()
@@ -92,8 +99,9 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   std::string web_address, web_token;
   app.add_option("--web", web_address,
                  "serve the field page on HOST:PORT (e.g. 127.0.0.1:8080; loopback unless "
-                 "--web-token)");
-  app.add_option("--web-token", web_token, "a secret every request to the page must carry");
+                 "--web-token; default: no page)");
+  app.add_option("--web-token", web_token,
+                 "a secret every request to the page must carry (default: none)");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   if (use_virtual == !config_path.empty()) {

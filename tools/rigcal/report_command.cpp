@@ -40,7 +40,7 @@ int RunReportCommand(const std::vector<std::string>& args, Io io) {
   ReportOptions options;
   app.add_option("RESULT", result, "result.json of rigcal calibrate")->required();
   app.add_option("--out", out, "HTML file to write")->required();
-  app.add_option("--title", options.title, "page title");
+  app.add_option("--title", options.title, "page title (default: rigcal calibration report)");
   AddReportOptions(app, &options);
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;

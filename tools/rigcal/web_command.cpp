@@ -35,7 +35,7 @@ int RunWebCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--web", address, "HOST:PORT to serve the page on")->capture_default_str();
   app.add_option("--web-token", token,
                  "a secret every request must carry (?token=T or Authorization: Bearer T); "
-                 "required for a non-loopback address");
+                 "required for a non-loopback address (default: none)");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
 

@@ -91,6 +91,27 @@ TEST_F(CalibrateCommand, CalibratesTwoBatchesAndWritesTheResult) {
   // The summary has the paper's table header.
   EXPECT_NE(out_.str().find("RMS xy/um"), std::string::npos);
   EXPECT_NE(out_.str().find("RMS Z/mm"), std::string::npos);
+  // It fits a 100-column terminal, and gives the pixel camera matrix and the
+  // relative orientation in OpenCV's convention (formats.md "Exports").
+  const std::string summary = out_.str();
+  std::istringstream lines(summary);
+  for (std::string line; std::getline(lines, line);) EXPECT_LE(line.size(), 100u) << line;
+  const ResultCamera& c3 = result->cameras[3];
+  const double px = c3.geometry.pixel_size_mm;
+  char fx[32], cy[32];
+  std::snprintf(fx, sizeof fx, "%.2f", c3.interior[kF] / px / (1.0 - c3.interior[kB1]));
+  std::snprintf(cy, sizeof cy, "%.2f", 0.5 * (c3.geometry.height - 1) - c3.interior[kY0] / px);
+  EXPECT_NE(summary.find("In pixels (OpenCV camera matrix"), std::string::npos) << summary;
+  EXPECT_NE(summary.find(fx), std::string::npos) << fx << "\n" << summary;
+  EXPECT_NE(summary.find(cy), std::string::npos) << cy << "\n" << summary;
+  const Eigen::Matrix3d flip = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+  const Eigen::Vector3d t_cv = -flip * c3.r.transpose() * c3.t_mm;
+  char tx[32];
+  std::snprintf(tx, sizeof tx, "%.2f", t_cv.x());
+  const size_t cv_table = summary.find("The same in OpenCV's camera convention");
+  ASSERT_NE(cv_table, std::string::npos) << summary;
+  EXPECT_NE(summary.find(std::string("  3"), cv_table), std::string::npos);
+  EXPECT_NE(summary.find(tx, cv_table), std::string::npos) << tx << "\n" << summary;
 
   // Method A writes its spread over epochs.
   ASSERT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
@@ -166,6 +187,38 @@ TEST_F(CalibrateCommand, MissingDetectionsAndUnreadableImagesNameTheImage) {
   EXPECT_NE(err_.str().find("s1/e0000/cam0"), std::string::npos) << err_.str();
   EXPECT_NE(err_.str().find("cannot decode"), std::string::npos) << err_.str();
   EXPECT_FALSE(fs::exists(out));
+}
+
+// The layout rigcal capture and rigcald write: a folder of sessions, each a batch.
+TEST_F(CalibrateCommand, AFolderOfSessionsIsOneBatchPerSession) {
+  const fs::path folder = dir_ / "cap" / "sessions";
+  for (size_t b = 0; b < scene_.batches.size(); ++b) {
+    testing::WriteSimSession(scene_, observations_, b, folder / scene_.batches[b].name);
+  }
+  fs::create_directories(folder / "notes");
+  const fs::path out = dir_ / "result.json";
+  ASSERT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--sessions", folder.string(),
+                 "--no-batches", "--out", out.string()}),
+            0)
+      << err_.str();
+  EXPECT_NE(out_.str().find(folder.string() +
+                            ": a folder of 2 session(s), each one batch: s1, s2 (not sessions, "
+                            "skipped: notes)"),
+            std::string::npos)
+      << out_.str();
+  EXPECT_NE(out_.str().find("epochs in 2 batch(es)"), std::string::npos) << out_.str();
+  ASSERT_TRUE(ReadCalibrationResult(out).ok());
+
+  // A folder with nothing in it is named, and nothing is written.
+  fs::create_directories(dir_ / "empty" / "x");
+  EXPECT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "empty").string(),
+                 "--out", (dir_ / "none.json").string()}),
+            1);
+  EXPECT_NE(err_.str().find("empty: no epoch (a folder of cam<N>.jpg|png|pgm images) in it or in "
+                            "its sub-folders"),
+            std::string::npos)
+      << err_.str();
+  EXPECT_FALSE(fs::exists(dir_ / "none.json"));
 }
 
 TEST_F(CalibrateCommand, UsageErrors) {

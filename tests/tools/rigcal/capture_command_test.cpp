@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "tests/tools/rigcal/run_rigcal.h"
@@ -24,13 +25,31 @@ TEST(GrabCommand, AnUnofferedFormatFailsWithOneLinePerCamera) {
   EXPECT_NE(r.err.find("does not offer 999x999 MJPG"), std::string::npos) << r.err;
 }
 
-TEST(CamerasCommand, NoCamerasIsOneClearLine) {
+TEST(CamerasCommand, NoCamerasSaysWhyAndPointsToTheMockCameras) {
   const auto empty = std::filesystem::temp_directory_path() / "rigcal_no_cameras";
   std::filesystem::create_directories(empty);
   const CliRun r = Rigcal({"cameras", "--dev-root", empty.string(), "--sys-root", empty.string()});
   EXPECT_EQ(r.status, kExitFailed);
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find("no V4L2 video capture camera found"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.rfind("rigcal: no V4L2 video capture camera found under " + empty.string(), 0),
+            0u)
+      << r.err;
+  EXPECT_NE(r.err.find("/video* device node: is a webcam plugged in"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'rigcal cameras --mock 4'"), std::string::npos) << r.err;
+
+  // Nodes that are there but no capture devices are named.
+  const auto nodes = std::filesystem::temp_directory_path() / "rigcal_no_capture_nodes";
+  std::filesystem::create_directories(nodes);
+  std::ofstream(nodes / "video0") << "";
+  const CliRun n = Rigcal({"cameras", "--dev-root", nodes.string(), "--sys-root", empty.string()});
+  EXPECT_EQ(n.status, kExitFailed);
+  EXPECT_NE(n.err.find((nodes / "video0").string() + " open but none offers video capture"),
+            std::string::npos)
+      << n.err;
+  // grab says the same.
+  const CliRun g = Rigcal({"grab", "--dev-root", empty.string(), "--sys-root", empty.string()});
+  EXPECT_EQ(g.status, kExitFailed);
+  EXPECT_NE(g.err.find("--mock 4"), std::string::npos) << g.err;
+  std::filesystem::remove_all(nodes);
 }
 
 TEST(CamerasCommand, SetsControlsByNameAndReadsThemBack) {

@@ -78,8 +78,16 @@ namespace {
 TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
   const auto path = std::filesystem::temp_directory_path() /
                     ("rigcal_cli_status_" + std::to_string(::getpid()) + ".sock");
-  std::atomic<bool> pending{false};
-  auto server = daemon::ControlServer::Listen(path, [&pending](const std::string& command) {
+  std::atomic<bool> pending{false}, calibrated{false};
+  const auto daemon_result = std::filesystem::temp_directory_path() /
+                             ("rigcal_cli_daemon_result_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(daemon_result) << "{\"format\": \"rigcal.calibration/1\"}";
+  auto server = daemon::ControlServer::Listen(path, [&](const std::string& command) {
+    if (command == "status" && calibrated) {
+      return R"({"ok":true,"state":"capturing","calibration":{"state":"done","sigma0_px":0.1,)"
+             R"("result":")" +
+             daemon_result.string() + R"("},"cameras":[]})";
+    }
     if (command == "trigger" && pending) {
       return std::string(R"({"ok":true,"pending":true,"capture":4})");
     }
@@ -89,7 +97,7 @@ TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
         R"({"ok":true,"state":"capturing","trigger":"still","session":"s1","epochs":3,)"
         R"("epochs_in_flight":1,"epochs_skipped_busy":2,)"
         R"("target_epochs":40,"cameras":[{"index":0,"state":"streaming","fps":29.97,)"
-        R"("drops":1,"errors":0,"markers":93,"coded":5,"id":"usb-0:1.1"},)"
+        R"("drops":1,"errors":0,"markers":93,"coded":5,"coverage":0.4236,"id":"usb-0:1.1"},)"
         R"({"index":1,"state":"lost","fps":0,"drops":0,"errors":2,"markers":0,"coded":0,"id":"usb-0:1.2"}]})");
   });
   ASSERT_TRUE(server.ok()) << server.error();
@@ -101,6 +109,8 @@ TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
   EXPECT_NE(r.out.find("streaming"), std::string::npos);
   EXPECT_NE(r.out.find("lost"), std::string::npos);
   EXPECT_NE(r.out.find("30.0"), std::string::npos);
+  EXPECT_NE(r.out.find("cover"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  42% "), std::string::npos) << r.out;
   r = Rigcal({"trigger", "--socket", path.string()});
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("epoch e0003 captured with 8 cameras"), std::string::npos) << r.out;
@@ -114,6 +124,17 @@ TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
   r = Rigcal({"calibrate", "--daemon", "--socket", path.string()});
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("rigcald is calibrating"), std::string::npos) << r.out;
+  // With --out: waits for the calibration and copies the result.
+  calibrated = true;
+  const auto copy = daemon_result.string() + ".copy";
+  r = Rigcal({"calibrate", "--daemon", "--socket", path.string(), "--out", copy});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("result written to " + copy), std::string::npos) << r.out;
+  std::ifstream in(copy);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}),
+            "{\"format\": \"rigcal.calibration/1\"}");
+  std::filesystem::remove(daemon_result);
+  std::filesystem::remove(copy);
 }
 
 TEST(DaemonCommands, NoDaemonIsOneClearLine) {
