@@ -346,25 +346,32 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
 
   s << "\nRelative orientation to the master: T (mm), phi omega kappa (deg), "
     << (a.method == Method::kRig ? "+- sigma" : "+- spread over epochs") << '\n';
-  s << "cam" << Pad("Tx", 17) << Pad("Ty", 17) << Pad("Tz", 17) << Pad("phi", 17)
-    << Pad("omega", 17) << Pad("kappa", 17) << '\n';
-  for (const CameraAdjustment& c : a.cameras) {
-    s << Pad(std::to_string(c.index), 3);
-    if (!c.master_from_cam) {
-      s << "  (never seen with the master)\n";
-      continue;
-    }
-    const RelativeElements e = ElementsFromRigid(*c.master_from_cam);
-    RelativeElements sd = c.relative_sigma;
-    if (c.spread) {
-      sd.head<3>() = c.spread->t_mm;
-      sd.tail<3>() = c.spread->phi_omega_kappa_deg;
-    }
-    for (int k = 0; k < 6; ++k) {
-      s << Pad(Fmt(k < 3 ? "%.2f" : "%.4f", e(k)) + " +- " + Fmt(k < 3 ? "%.2f" : "%.4f", sd(k)),
-               17);
+  // Two tables, T and the angles, to stay within 100 columns.
+  for (const bool angles : {false, true}) {
+    s << "cam";
+    for (const char* name : angles ? std::array<const char*, 3>{"phi", "omega", "kappa"}
+                                   : std::array<const char*, 3>{"Tx", "Ty", "Tz"}) {
+      s << Pad(name, 22);
     }
     s << '\n';
+    for (const CameraAdjustment& c : a.cameras) {
+      s << Pad(std::to_string(c.index), 3);
+      if (!c.master_from_cam) {
+        s << "  (never seen with the master)\n";
+        continue;
+      }
+      const RelativeElements e = ElementsFromRigid(*c.master_from_cam);
+      RelativeElements sd = c.relative_sigma;
+      if (c.spread) {
+        sd.head<3>() = c.spread->t_mm;
+        sd.tail<3>() = c.spread->phi_omega_kappa_deg;
+      }
+      for (int k = angles ? 3 : 0; k < (angles ? 6 : 3); ++k) {
+        s << Pad(Fmt(k < 3 ? "%.3f" : "%.4f", e(k)) + " +- " + Fmt(k < 3 ? "%.3f" : "%.4f", sd(k)),
+                 22);
+      }
+      s << '\n';
+    }
   }
   // OpenCV's convention (formats.md "Exports"): x_i = R x_0 + t with
   // R = F R_i^T F, t = -F R_i^T T_i, F = diag(1, -1, -1).
@@ -406,7 +413,7 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
       << Pad(std::to_string(c.rejected), 9) << '\n';
   }
   s << "\nAdjustment: n = " << a.observations << ", h = " << a.unknowns << ", T = " << a.dof
-    << ", sigma0 = " << Fmt("%.4f", a.sigma0_px) << " px, " << a.iterations << " iterations in "
+    << ", sigma0 = " << Fmt("%.4f", a.sigma0_px) << " px,\n  " << a.iterations << " iterations in "
     << a.reweightings << " reweightings, " << a.rejected.size() << " rejected\n";
   const auto corr = a.LargestInteriorCorrelation();
   if (a.covariance_ok) {

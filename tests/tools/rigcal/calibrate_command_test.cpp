@@ -95,7 +95,10 @@ TEST_F(CalibrateCommand, CalibratesTwoBatchesAndWritesTheResult) {
   // relative orientation in OpenCV's convention (formats.md "Exports").
   const std::string summary = out_.str();
   std::istringstream lines(summary);
-  for (std::string line; std::getline(lines, line);) EXPECT_LE(line.size(), 100u) << line;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("result written to ", 0) == 0) continue;  // a path of any length
+    EXPECT_LE(line.size(), 100u) << line;
+  }
   const ResultCamera& c3 = result->cameras[3];
   const double px = c3.geometry.pixel_size_mm;
   char fx[32], cy[32];

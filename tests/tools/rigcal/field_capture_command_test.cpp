@@ -105,9 +105,15 @@ TEST_F(FieldCaptureCommand, ReadmeQuickExampleCalibrates) {
     sessions.push_back(entry.path());
   }
   ASSERT_EQ(sessions.size(), 1u);
-  const CliRun cal = Rigcal({"calibrate", "--field", (dir_ / "field.csv").string(), "--epochs",
-                             sessions[0].string(), "--out", (dir_ / "result.json").string()});
+  // The folder of sessions, as the capture lays it out: each session one batch.
+  const CliRun cal =
+      Rigcal({"calibrate", "--field", (dir_ / "field.csv").string(), "--sessions",
+              (dir_ / "sessions").string(), "--out", (dir_ / "result.json").string()});
   ASSERT_EQ(cal.status, kExitOk) << cal.err << cal.out;
+  EXPECT_NE(
+      cal.out.find("a folder of 1 session(s), each one batch: " + sessions[0].filename().string()),
+      std::string::npos)
+      << cal.out;
   EXPECT_TRUE(fs::is_regular_file(dir_ / "result.json"));
   EXPECT_NE(cal.out.find("result written to"), std::string::npos) << cal.out;
 }
