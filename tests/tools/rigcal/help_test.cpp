@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <regex>
+#include <set>
 #include <sstream>
 
 #include "tests/tools/rigcal/run_rigcal.h"
@@ -71,6 +74,50 @@ TEST(Help, OptionsTheDescriptionNamesAreListed) {
   const CliRun r = Rigcal({"calibrate", "--help"});
   ASSERT_EQ(r.status, 0);
   EXPECT_NE(r.out.find("  --socket"), std::string::npos) << r.out;
+}
+
+// The README's command-line section as a new user copies from it: every line
+// "rigcal COMMAND ..." names a command, every command is there, and every
+// option a line gives is one its command's --help lists.
+TEST(Help, TheReadmeCommandLineSectionMatchesTheCommands) {
+  std::ifstream readme(std::string(RIGCAL_SOURCE_DIR) + "/README.md");
+  ASSERT_TRUE(readme) << RIGCAL_SOURCE_DIR;
+  std::vector<std::string> lines;
+  bool in_section = false, in_block = false;
+  for (std::string line; std::getline(readme, line);) {
+    if (line.rfind("## ", 0) == 0) in_section = line == "## The command line";
+    if (!in_section) continue;
+    if (line.rfind("```", 0) == 0) {
+      if (in_block) break;  // the section's first block only
+      in_block = true;
+      continue;
+    }
+    if (in_block && line.rfind("rigcal ", 0) == 0) lines.push_back(line.substr(0, line.find('#')));
+  }
+  ASSERT_GE(lines.size(), 10u);
+  std::set<std::string> known, seen;
+  for (const Command& c : Commands()) known.insert(std::string(c.name));
+  const std::regex option("(^|[ \\[(|])(--[a-z][a-z0-9-]*)");
+  for (const std::string& line : lines) {
+    std::istringstream words(line.substr(7));
+    std::string command;
+    words >> command;
+    if (command == "--help" || command == "COMMAND") continue;
+    ASSERT_TRUE(known.count(command)) << "README: '" << line << "': no command " << command;
+    seen.insert(command);
+    if (line.find("| trigger") != std::string::npos) seen.insert("trigger");
+    std::string help = Rigcal({command, "--help"}).out;
+    if (line.find("--daemon") != std::string::npos)
+      help += Rigcal({command, "--daemon", "--help"}).out;
+    for (std::sregex_iterator it(line.begin(), line.end(), option), end; it != end; ++it) {
+      const std::string name = (*it)[2];
+      if (name == "--help") continue;
+      const std::regex listed("(^|\\n)  (-[a-z],)?(--[a-z0-9-]+,)*" + name + "[ ,\\n]");
+      EXPECT_TRUE(std::regex_search(help, listed))
+          << "README: '" << line << "': " << command << " --help lists no " << name;
+    }
+  }
+  for (const std::string& c : known) EXPECT_TRUE(seen.count(c)) << "README: no line for " << c;
 }
 
 }  // namespace
