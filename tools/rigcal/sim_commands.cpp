@@ -114,8 +114,12 @@ int RunSimulation(SimulateArgs& a, Io io, const std::string& command) {
     io.out << fmt::format("  cam{}: {} visible markers in {} of {} epochs\n", c,
                           s.points_per_camera[c], s.images_with_points[c], s.epochs);
   }
-  io.out << fmt::format("  {} true image points in truth.json; written in {:.1f} s\n",
-                        s.image_points, seconds);
+  io.out << fmt::format(
+      "  {} true image points in truth.json; written in {:.1f} s\n"
+      "  calibrate with: rigcal calibrate --field {} --sessions {} --out result.json\n"
+      "  then compare with the truth: rigcal compare result.json {}\n",
+      s.image_points, seconds, (s.dir / "field.csv").string(), s.dir.string(),
+      (s.dir / "truth.json").string());
   return kExitOk;
 }
 
@@ -155,8 +159,9 @@ int RunBoardSimulation(SimulateArgs& a, const sim::BoardSceneOptions& board_opti
   }
   io.out << fmt::format(
       "  {} true corners in truth.json; written in {:.1f} s\n"
-      "  calibrate with: rigcal calibrate --target {}{} --out result.json\n",
-      s.image_points, seconds, target, sessions);
+      "  calibrate with: rigcal calibrate --target {}{} --out result.json\n"
+      "  then compare with the truth: rigcal compare result.json {}\n",
+      s.image_points, seconds, target, sessions, (s.dir / "truth.json").string());
   return kExitOk;
 }
 

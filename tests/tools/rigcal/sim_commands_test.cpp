@@ -78,6 +78,44 @@ TEST_F(SimCommandsTest, SimulateWritesAMultiBatchDatasetTheReadersAccept) {
   EXPECT_EQ(image->cols, 192);
 }
 
+// What simulate's last lines tell a newcomer to do, done: calibrate the
+// folder of sessions, then compare the result with the truth.
+TEST_F(SimCommandsTest, SimulateThenCalibrateThenCompareAsItsOutputSays) {
+  const fs::path data = dir_ / "data";
+  // clang-format off
+  const CliRun sim = Rigcal({"simulate", "--out", data.string(), "--cameras", "3",
+                             "--width", "960", "--height", "540", "--pixel-size-mm", "0.005",
+                             "--batches", "2", "--min-stations", "2", "--max-stations", "2",
+                             "--headings", "3", "--seed", "3", "--threads", "2"});
+  // clang-format on
+  ASSERT_EQ(sim.status, 0) << sim.err;
+  const std::string calibrate = "calibrate with: rigcal calibrate --field " +
+                                (data / "field.csv").string() + " --sessions " + data.string() +
+                                " --out result.json";
+  EXPECT_NE(sim.out.find(calibrate), std::string::npos) << sim.out;
+  const std::string compare =
+      "then compare with the truth: rigcal compare result.json " + (data / "truth.json").string();
+  EXPECT_NE(sim.out.find(compare), std::string::npos) << sim.out;
+
+  const fs::path result = dir_ / "result.json";
+  const CliRun cal = Rigcal({"calibrate", "--field", (data / "field.csv").string(), "--sessions",
+                             data.string(), "--no-batches", "--out", result.string()});
+  ASSERT_EQ(cal.status, 0) << cal.err;
+  EXPECT_NE(cal.out.find(data.string() + ": a folder of 2 session(s), each one batch: s1, s2"),
+            std::string::npos)
+      << cal.out;
+  // No error beyond 5 sigma: the sigmas mean what they say.
+  const CliRun cmp =
+      Rigcal({"compare", result.string(), (data / "truth.json").string(), "--max-z", "5"});
+  ASSERT_EQ(cmp.status, 0) << cmp.err << cmp.out;
+  std::printf("%s", cmp.out.c_str());
+  // Every camera's interior and relative orientation, each against its sigma.
+  EXPECT_NE(cmp.out.find("  0 f "), std::string::npos) << cmp.out;
+  EXPECT_NE(cmp.out.find("  2 kappa "), std::string::npos) << cmp.out;
+  EXPECT_NE(cmp.out.find("parameters: within 1 sigma"), std::string::npos) << cmp.out;
+  EXPECT_NE(cmp.out.find("largest |z|: "), std::string::npos) << cmp.out;
+}
+
 TEST_F(SimCommandsTest, SimulateIsDeterministic) {
   std::vector<std::string> args = {"simulate", "--batches",      "1",  "--min-stations",
                                    "1",        "--max-stations", "1",  "--headings",
