@@ -104,10 +104,12 @@ TEST_F(DecodeCommand, OverlaysMirrorTheImagePathsAndCarryALegend) {
   }
   const cv::Mat overlay = cv::imread((dir_ / "ov" / "s2/e0002/cam0.overlay.png").string());
   ASSERT_FALSE(overlay.empty());
-  // The legend's colour swatches: labelled green, unlabelled orange, rejected red.
+  // The legend's colour swatches: labelled green, unlabelled orange, rejected
+  // red, too small to read magenta (the field page's).
   EXPECT_EQ(overlay.at<cv::Vec3b>(15, 10), cv::Vec3b(0, 200, 0));
   EXPECT_EQ(overlay.at<cv::Vec3b>(33, 10), cv::Vec3b(0, 200, 255));
   EXPECT_EQ(overlay.at<cv::Vec3b>(51, 10), cv::Vec3b(0, 0, 255));
+  EXPECT_EQ(overlay.at<cv::Vec3b>(69, 10), cv::Vec3b(224, 64, 224));
 }
 
 TEST_F(DecodeCommand, ADirectoryStandsForItsImagesSorted) {
