@@ -133,7 +133,7 @@ Expected<ImageDetections> DetectMarkersWithoutField(const cv::Mat& image,
   return Detect(image, nullptr, options);
 }
 
-cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections) {
+cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections, bool legend) {
   cv::Mat out;
   if (gray.channels() == 1) {
     cv::cvtColor(gray, out, cv::COLOR_GRAY2BGR);
@@ -172,7 +172,7 @@ cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections) {
     cv::circle(out, centre, std::max(3, cvRound(0.5 * m.size_px) + 2), kTooSmallColour,
                std::max(1, out.cols / 960), cv::LINE_AA);
   }
-  DrawLegend(detections, &out);
+  if (legend) DrawLegend(detections, &out);
   return out;
 }
 

@@ -71,8 +71,10 @@ Expected<ImageDetections> DetectMarkersWithoutField(const cv::Mat& gray,
                                                     const DecodeOptions& options = {});
 
 // Draws outlines, centres and codes onto a BGR copy of `gray`, in green
-// (labelled), orange (unlabelled) and red (rejected), with a legend saying so
-// in the top-left corner.
-cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections);
+// (labelled), orange (unlabelled) and red (rejected), markers too small to
+// read ringed in magenta; with `legend` (rigcal decode --overlay), a legend
+// saying so in the top-left corner (the live previews have none: the field
+// page explains its colours itself).
+cv::Mat DrawDetections(const cv::Mat& gray, const ImageDetections& detections, bool legend = false);
 
 }  // namespace rigcal

@@ -154,7 +154,8 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
       fs::create_directories(out.parent_path(), ec);
       bool written = false;
       try {
-        written = !ec && cv::imwrite(out.string(), DrawDetections(image, *detections));
+        written =
+            !ec && cv::imwrite(out.string(), DrawDetections(image, *detections, /*legend=*/true));
       } catch (const cv::Exception&) {
         written = false;
       }
