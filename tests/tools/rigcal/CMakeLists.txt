@@ -1,4 +1,5 @@
-rigcal_test(tools_rigcal_test SOURCES command_test.cpp capture_command_test.cpp LINKS rigcal_cli rigcal_daemon)
+rigcal_test(tools_rigcal_test SOURCES command_test.cpp capture_command_test.cpp help_test.cpp
+  LINKS rigcal_cli rigcal_daemon)
 rigcal_test(tools_rigcal_sim_test SOURCES sim_commands_test.cpp
   LINKS rigcal_cli rigcal_epoch rigcal_field nlohmann_json::nlohmann_json)
 rigcal_test(tools_rigcal_decode_test SOURCES decode_command_test.cpp
@@ -19,3 +20,7 @@ rigcal_test(tools_rigcal_live_view_test SOURCES live_view_test.cpp
 add_test(NAME capture_terminal_test
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/capture_terminal_test.sh $<TARGET_FILE:rigcal>)
 set_tests_properties(capture_terminal_test PROPERTIES TIMEOUT 900 COST 50)
+rigcal_test(tools_rigcal_target_test SOURCES target_command_test.cpp LINKS rigcal_cli)
+rigcal_test(tools_rigcal_simulate_board_test SOURCES simulate_board_test.cpp
+  LINKS rigcal_cli rigcal_result nlohmann_json::nlohmann_json)
+rigcal_test(tools_rigcal_demo_command_test SOURCES demo_command_test.cpp LINKS rigcal_cli)
