@@ -162,7 +162,7 @@ class Labeller {
   Grid TwoStep() const;
   std::optional<Resection> Resect(std::vector<std::optional<uint16_t>>* labels,
                                   std::vector<std::string>* why) const;
-  void CheckAgainstField(const Resection& model, std::vector<std::optional<uint16_t>>* labels,
+  bool CheckAgainstField(const Resection& model, std::vector<std::optional<uint16_t>>* labels,
                          std::vector<std::string>* why) const;
   bool Propagate(std::vector<std::optional<uint16_t>>* labels,
                  const std::vector<std::string>& why) const;
@@ -910,8 +910,8 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
 // happens nothing in the image decides the labels: all are withdrawn and
 // the coded markers are rejected with the reason. Coded markers already
 // rejected (a marker printed where the field has a common one clashes with
-// every labelling) do not count.
-void Labeller::CheckAgainstField(const Resection& model,
+// every labelling) do not count. Returns whether the labels stand.
+bool Labeller::CheckAgainstField(const Resection& model,
                                  std::vector<std::optional<uint16_t>>* labels,
                                  std::vector<std::string>* why) const {
   const auto centre = model.CameraCentre();
@@ -953,7 +953,7 @@ void Labeller::CheckAgainstField(const Resection& model,
     if (to_label > 1.6 * pitch) continue;
     clashes += found_[i].kind != best->marker->kind;
   }
-  if (clashes == 0) return;
+  if (clashes == 0) return true;
   const std::string reason =
       "the field contradicts this image's labels: " + std::to_string(clashes) +
       " marker(s) sit where the field has one of the other kind";
@@ -961,6 +961,7 @@ void Labeller::CheckAgainstField(const Resection& model,
     (*labels)[i].reset();
     if (found_[i].kind == MarkerKind::kCoded && (*why)[i].empty()) (*why)[i] = reason;
   }
+  return false;
 }
 
 ImageDetections Labeller::Run() {
@@ -1119,12 +1120,24 @@ ImageDetections Labeller::Run() {
       if (!labels[seed]) labels[seed] = grids[a].labels[seed];
     }
     const auto model = Resect(&labels, &why);
+    // The labels the planes gave are checked like the others. When they do
+    // not stand (one propagated label on the wrong marker, or a resection
+    // through a fold that no single camera model fits, would withdraw the
+    // whole image), the image keeps the labels it had before propagation,
+    // checked on their own.
+    const auto unpropagated_labels = labels;
+    const auto unpropagated_why = why;
+    bool checked = false;
     if (Propagate(&labels, why)) {
-      // The labels the planes gave are checked like the others.
-      if (const auto again = Resect(&labels, &why)) CheckAgainstField(*again, &labels, &why);
-    } else if (model) {
-      CheckAgainstField(*model, &labels, &why);
+      if (const auto again = Resect(&labels, &why)) {
+        checked = CheckAgainstField(*again, &labels, &why);
+      }
+      if (!checked) {
+        labels = unpropagated_labels;
+        why = unpropagated_why;
+      }
     }
+    if (!checked && model) CheckAgainstField(*model, &labels, &why);
   }
 
   // Assemble; every label must be a code of the field of the detection's kind.
