@@ -336,7 +336,7 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
   EXPECT_EQ(all.wrong, 0);
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
-    EXPECT_GE(all.recall(), 0.855);  // 86.2 % measured
+    EXPECT_GE(all.recall(), 0.855);  // 86.0 % measured
   }
 }
 
