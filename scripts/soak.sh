@@ -134,17 +134,24 @@ while time.time() < end:
         samples.append(sample)
     time.sleep(5)
 
-# Drain: no more triggers count; wait for what is in flight to be stored.
+# Drain: no more triggers count; wait for what is in flight to be stored
+# and for a running calibration to end (its working memory and open files
+# are not a leak).
 final = ask("status")
-deadline = time.time() + 300
+deadline = time.time() + 900
 while final.get("epochs_in_flight", 0) > 0 or final.get("calibration", {}).get("state") == "running":
     if time.time() > deadline:
         break
     time.sleep(2)
     final = ask("status")
+# Like is compared with like: the end is measured while no calibration
+# runs; when one still runs after the drain, the last sample taken between
+# calibrations stands for the end.
+if final.get("calibration", {}).get("state") != "running":
+    samples.append((rss_mb(), fds()))
 if warm is None:
-    warm = (rss_mb(), fds())
-last = (rss_mb(), fds())
+    warm = samples[0] if samples else (rss_mb(), fds())
+last = samples[-1] if samples else (rss_mb(), fds())
 captured = final.get("epochs_captured", 0)
 stored = final.get("epochs", 0)
 drops = sum(c.get("drops", 0) for c in final.get("cameras", []))
