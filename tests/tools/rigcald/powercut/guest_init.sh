@@ -13,11 +13,12 @@
 export PATH=/bin:/sbin
 mkdir -p /tmp && mount -t tmpfs tmpfs /tmp
 
-boot=0 last=0 skip_fsync=0
+boot=0 last=0 skip_fsync=0 calibrate=0
 for word in $(cat /proc/cmdline); do
   case "$word" in
     rigcal_boot=*) boot=${word#rigcal_boot=} ;;
     rigcal_last=1) last=1 ;;
+    rigcal_calibrate=1) calibrate=1 ;;
     rigcal_skip_directory_fsync=1) skip_fsync=1 ;;
   esac
 done
@@ -40,10 +41,15 @@ if [ "$last" = 1 ]; then
   poweroff -f
 fi
 
-# 8 poses of 2 cameras at 800x450 (seed 2): after the 8 poses each camera has
-# seen enough of the field for a well-conditioned on-board calibration (no
-# rank defect; 0.6 s on the host), short enough for TCG; the rig then stands
-# still, and calibrations follow every 8 epochs.
+# With rigcal_calibrate=1: 8 poses of 2 cameras at 800x450 (seed 2): after
+# the 8 poses each camera has seen enough of the field for a well-conditioned
+# on-board calibration (no rank defect; 0.6 s on the host), short enough for
+# TCG; the rig then stands still, and calibrations follow every 8 epochs.
+# Without: 2 poses and no calibration. These boots' cuts come within 6 s of
+# the first epoch, before a calibration could write, and a calibration's
+# 30 s of TCG would only take CPU from the rest of the suite.
+poses=2 calibrate_after=0
+[ "$calibrate" = 1 ] && poses=8 calibrate_after=8
 cat > /tmp/rigcald.conf <<CONF
 [daemon]
 field = /tmp/field.csv
@@ -52,14 +58,14 @@ calibration = /data/calibration
 socket = /tmp/control.sock
 trigger = interval
 interval_s = 0.25
-calibrate_after = 8
+calibrate_after = $calibrate_after
 max_pending_epochs = 2
 workers = 1
 [virtual]
 cameras = 2
 width = 800
 height = 450
-poses = 8
+poses = $poses
 seed = 2
 CONF
 ls /data/sessions > /tmp/sessions-before

@@ -145,6 +145,11 @@ echo "power-cut test: $cuts cuts, seed $seed$([ $skip_fsync = 1 ] && echo ', dir
 boot() {
   local append="console=ttyS0 panic=-1 quiet loglevel=3 no_timer_check rigcal_boot=$1"
   [ "${2:-}" = last ] && append="$append rigcal_last=1"
+  # On-board calibrations on the boots that wait for one (boot 0, the last
+  # cut's); with fewer than 6 cuts nothing waits, and every boot calibrates.
+  if [ $cuts -lt 6 ] || [ "$1" -eq 0 ] || [ "$1" -eq $((cuts - 1)) ]; then
+    append="$append rigcal_calibrate=1"
+  fi
   [ $skip_fsync = 1 ] && append="$append rigcal_skip_directory_fsync=1"
   : > "$logs/boot-$1.log"
   # -cpu qemu64: the x86-64 baseline that rigcald is built for; TCG runs it
