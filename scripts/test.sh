@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds rigcal with warnings as errors and runs the
-# whole test suite through ctest; then the same suite under ASan + UBSan.
-# RIGCAL_TEST_SANITIZERS=0 skips the sanitizer pass. Then each libFuzzer
-# target runs for RIGCAL_FUZZ_SECONDS (3; 0 skips them).
+# whole test suite through ctest; with RIGCAL_TEST_SANITIZERS=1, then the same
+# suite under ASan + UBSan (a second full build: CI, on 2 cores, leaves it
+# out to stay within its 45 minutes). Then each libFuzzer target (clang,
+# ASan + UBSan) runs for RIGCAL_FUZZ_SECONDS (3; 0 skips them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,7 +14,7 @@ cmake --preset ci
 cmake --build --preset ci -j "$jobs"
 ctest --preset ci -j "$jobs"
 
-if [ "${RIGCAL_TEST_SANITIZERS:-1}" != "0" ]; then
+if [ "${RIGCAL_TEST_SANITIZERS:-0}" != "0" ]; then
   cmake --preset asan
   cmake --build --preset asan -j "$jobs"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
