@@ -11,7 +11,7 @@
 #
 # usage: scripts/soak.sh MINUTES      (builds rigcald with the release preset)
 # environment: SOAK_INTERVAL_S (6), SOAK_CALIBRATE_AFTER (30), SOAK_DIR (a
-# fresh temporary directory), SOAK_BUILD_DIR (build/ci if built, else
+# fresh temporary directory, removed when the run passes), SOAK_BUILD_DIR (build/ci if built, else
 # build/release).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,6 +23,9 @@ calibrate_after=${SOAK_CALIBRATE_AFTER:-30}
 build=${SOAK_BUILD_DIR:-$([ -x build/ci/tools/rigcald/rigcald ] && echo build/ci || echo build/release)}
 dir=${SOAK_DIR:-$(mktemp -d /tmp/rigcal-soak.XXXXXX)}
 mkdir -p "$dir"
+# A temporary directory of its own goes when the run passes; a failed run
+# keeps it (rigcald.log, the sessions) and names it.
+own_dir=$([ -z "${SOAK_DIR:-}" ] && echo 1 || true)
 
 if [ ! -x "$build/tools/rigcald/rigcald" ] && [ "$build" = build/release ]; then
   cmake --preset release >/dev/null
@@ -194,4 +197,9 @@ PY
 kill -TERM $pid 2>/dev/null || true
 wait $pid 2>/dev/null || true
 trap - EXIT
+if [ "$status" = 0 ] && [ -n "$own_dir" ]; then
+  rm -rf "$dir"
+elif [ "$status" != 0 ]; then
+  echo "soak: rigcald's log and the sessions are in $dir" >&2
+fi
 exit $status
