@@ -19,12 +19,15 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(RigcalWarnings)
 include(RigcalDependencies)
 
-# The dependency graph, bottom up: util <- capture; util <- calib/* <- tools.
-# capture/ never links calib/; tools/ is where they meet.
+# The dependency graph, bottom up: util <- image <- calib/*; util <- capture;
+# capture + calib <- engine (where they meet); util <- web; engine + web <-
+# tools (executables only). capture/ never links calib/.
 add_subdirectory(util)
 add_subdirectory(image)
 add_subdirectory(calib)
 add_subdirectory(capture)
+add_subdirectory(engine)
+add_subdirectory(web)
 add_subdirectory(tools)
 add_subdirectory(systemd)
 include(RigcalPackage)

@@ -5,7 +5,7 @@
 
 namespace rigcal::capture {
 
-EpochAssembler::EpochAssembler(int camera_count) : slots_(size_t(camera_count)) {}
+EpochAssembler::EpochAssembler(int camera_count) : slots_(static_cast<size_t>(camera_count)) {}
 
 void EpochAssembler::Trigger(int64_t trigger_ns, int64_t tolerance_ns, int64_t period_ns) {
   for (Slot& s : slots_) s.filled = false;
@@ -29,7 +29,7 @@ void EpochAssembler::MoveWindow() {
 bool EpochAssembler::Offer(int camera, uint32_t sequence, int64_t timestamp_ns,
                            const Format& format, std::span<const uint8_t> data) {
   if (!pending_) return false;
-  Slot& slot = slots_[size_t(camera)];
+  Slot& slot = slots_[static_cast<size_t>(camera)];
   // A frame after the window means this camera has nothing in it: try the
   // next window (as often as needed to reach this frame).
   while (timestamp_ns > reference_ns_ + tolerance_ns_ && !slot.filled) MoveWindow();
@@ -43,9 +43,9 @@ bool EpochAssembler::Offer(int camera, uint32_t sequence, int64_t timestamp_ns,
   return true;
 }
 
-void EpochAssembler::Discard(int camera) { slots_[size_t(camera)].filled = false; }
+void EpochAssembler::Discard(int camera) { slots_[static_cast<size_t>(camera)].filled = false; }
 
-bool EpochAssembler::TryComplete(const std::vector<bool>& streaming, Epoch* epoch) {
+bool EpochAssembler::TryComplete(const std::vector<bool>& streaming, GrabbedEpoch* epoch) {
   if (!pending_) return false;
   int wanted = 0;
   for (size_t i = 0; i < slots_.size(); ++i) {
@@ -65,7 +65,7 @@ bool EpochAssembler::TryComplete(const std::vector<bool>& streaming, Epoch* epoc
   int64_t earliest = INT64_MAX, latest = INT64_MIN;
   for (size_t i = 0; i < slots_.size(); ++i) {
     if (!streaming[i]) {
-      epoch->missing.push_back(int(i));
+      epoch->missing.push_back(static_cast<int>(i));
       continue;
     }
     if (epoch->frames.size() <= n) epoch->frames.emplace_back();

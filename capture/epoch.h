@@ -28,7 +28,9 @@ struct EpochFrame {
   std::vector<uint8_t> data;  // a copy of the frame (the driver's buffer went back)
 };
 
-struct Epoch {
+// The frames of one trigger, one per camera, taken at the same moment (the
+// stored epoch, epoch.json and its images, is calib/epoch's Epoch).
+struct GrabbedEpoch {
   uint64_t index = 0;              // counts epochs of one grabber from 0
   int64_t trigger_ns = 0;          // when it was requested
   int64_t reference_ns = 0;        // the common reference time the frames are close to
@@ -60,7 +62,7 @@ class EpochAssembler {
   // When every camera marked in `streaming` has its frame (and at least one
   // does), moves the epoch into *epoch (reusing its frame storage) and
   // returns true.
-  bool TryComplete(const std::vector<bool>& streaming, Epoch* epoch);
+  bool TryComplete(const std::vector<bool>& streaming, GrabbedEpoch* epoch);
 
  private:
   struct Slot {

@@ -22,24 +22,26 @@ std::string IntervalText(Fraction f) {
 
 }  // namespace
 
-std::string GrabberOptions::Validate() const {
-  if (tolerance_ns < 0) return "epoch tolerance must not be negative";
-  if (reopen_interval_ns <= 0) return "reopen interval must be positive";
-  if (stall_timeout_ns < 0) return "stall timeout must not be negative";
-  if (poll_timeout_ms <= 0) return "poll timeout must be positive";
-  return "";
+Status GrabberOptions::Validate() const {
+  if (tolerance_ns < 0) return MakeError("epoch tolerance must not be negative");
+  if (reopen_interval_ns <= 0) return MakeError("reopen interval must be positive");
+  if (stall_timeout_ns < 0) return MakeError("stall timeout must not be negative");
+  if (poll_timeout_ms <= 0) return MakeError("poll timeout must be positive");
+  return OkStatus();
 }
 
 double CameraStats::MeasuredFps() const {
   if (frames < 2 || last_timestamp_ns <= first_timestamp_ns) return 0.0;
-  return double(frames - 1) * 1e9 / double(last_timestamp_ns - first_timestamp_ns);
+  return static_cast<double>(frames - 1) * 1e9 /
+         static_cast<double>(last_timestamp_ns - first_timestamp_ns);
 }
 
 std::string DescribeStreamOnError(int error, const CameraConfig& config) {
   if (error == -ENOSPC) {
-    const double fps = config.interval.numerator
-                           ? double(config.interval.denominator) / config.interval.numerator
-                           : 0.0;
+    const double fps =
+        config.interval.numerator
+            ? static_cast<double>(config.interval.denominator) / config.interval.numerator
+            : 0.0;
     std::ostringstream s;
     s << "USB bandwidth limit: the USB bus cannot carry this stream ("
       << FormatText(config.pixel_format, config.width, config.height) << " at " << fps
@@ -71,9 +73,9 @@ struct V4l2Grabber::Camera {
 };
 
 V4l2Grabber::V4l2Grabber(V4l2Io& io, std::vector<CameraConfig> cameras, GrabberOptions options)
-    : io_(io), options_(std::move(options)), assembler_(int(cameras.size())) {
+    : io_(io), options_(std::move(options)), assembler_(static_cast<int>(cameras.size())) {
   for (size_t i = 0; i < cameras.size(); ++i) {
-    cameras_.push_back(std::make_unique<Camera>(io_, int(i), std::move(cameras[i])));
+    cameras_.push_back(std::make_unique<Camera>(io_, static_cast<int>(i), std::move(cameras[i])));
   }
   streaming_.assign(cameras_.size(), false);
 }
@@ -83,7 +85,7 @@ V4l2Grabber::~V4l2Grabber() { Stop(); }
 int64_t V4l2Grabber::PeriodNs(const Camera& camera) const {
   const Fraction f =
       camera.stats.interval.denominator ? camera.stats.interval : camera.config.interval;
-  return int64_t(f.Seconds() * 1e9);
+  return static_cast<int64_t>(f.Seconds() * 1e9);
 }
 
 Status V4l2Grabber::OpenAndStart(Camera& c, bool first_time) {
@@ -139,8 +141,8 @@ Status V4l2Grabber::OpenAndStart(Camera& c, bool first_time) {
 }
 
 Status V4l2Grabber::Start() {
-  if (const std::string problem = options_.Validate(); !problem.empty()) {
-    return MakeError("grabber options: " + problem);
+  if (const Status problem = options_.Validate(); !problem.ok()) {
+    return MakeError("grabber options: " + problem.error());
   }
   if (cameras_.empty()) return MakeError("no cameras to grab from");
   std::string errors;
@@ -230,7 +232,7 @@ bool V4l2Grabber::HandleFrame(Camera& c, const Frame& frame) {
       c.log->debug("{} frame(s) dropped before sequence {}", step - 1, frame.sequence);
     }
     const int64_t dt = ts - c.last_timestamp_ns;
-    const int64_t expected = int64_t(step) * period;
+    const int64_t expected = static_cast<int64_t>(step) * period;
     if (dt <= 0 || std::abs(dt - expected) > period / 2) {
       ++c.stats.timestamp_jumps;
       c.log->warn("timestamp jumped by {:.3f} ms over {} frame(s) (expected {:.3f} ms)", dt / 1e6,
@@ -327,13 +329,14 @@ void V4l2Grabber::Step(int timeout_ms) {
     Log()->error("poll over {} cameras: {}", pollfds_.size(), ErrnoText(r));
   } else if (r > 0) {
     for (size_t i = 0; i < pollfds_.size(); ++i) {
-      if (pollfds_[i].revents) Service(*cameras_[size_t(poll_cameras_[i])], pollfds_[i].revents);
+      if (pollfds_[i].revents)
+        Service(*cameras_[static_cast<size_t>(poll_cameras_[i])], pollfds_[i].revents);
     }
   }
   Maintain(io_.MonotonicNowNs());
 }
 
-int V4l2Grabber::GrabEpoch(Epoch* epoch, int64_t timeout_ns) {
+int V4l2Grabber::GrabEpoch(GrabbedEpoch* epoch, int64_t timeout_ns) {
   const int64_t start = io_.MonotonicNowNs();
   const int64_t deadline = start + timeout_ns;
   assembler_.Trigger(start, tolerance_ns_, longest_period_ns_);
@@ -347,7 +350,7 @@ int V4l2Grabber::GrabEpoch(Epoch* epoch, int64_t timeout_ns) {
     const int64_t remaining = deadline - io_.MonotonicNowNs();
     if (remaining <= 0) return any ? -ETIMEDOUT : -ENODEV;
     const int64_t remaining_ms = (remaining + 999'999) / 1'000'000;
-    Step(int(std::min<int64_t>(options_.poll_timeout_ms, remaining_ms)));
+    Step(static_cast<int>(std::min<int64_t>(options_.poll_timeout_ms, remaining_ms)));
   }
 }
 

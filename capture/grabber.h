@@ -57,7 +57,7 @@ struct GrabberOptions {
   std::function<std::string(const std::string& id)> resolve_path;
 
   // Empty when valid, else what is wrong.
-  std::string Validate() const;
+  Status Validate() const;
 };
 
 struct CameraStats {
@@ -88,7 +88,7 @@ class MultiCamera {
   virtual Status Start() = 0;
   // Triggers an epoch now and runs the capture loop until it is complete.
   // 0, -ETIMEDOUT, or -ENODEV when no camera is streaming.
-  virtual int GrabEpoch(Epoch* epoch, int64_t timeout_ns) = 0;
+  virtual int GrabEpoch(GrabbedEpoch* epoch, int64_t timeout_ns) = 0;
   // Keeps every camera streaming between epochs (dequeues and requeues, so
   // the drivers never run out of buffers and drops stay meaningful), waiting
   // up to `timeout_ms`. Backends that stream on threads of their own just wait.
@@ -111,10 +111,10 @@ class V4l2Grabber final : public MultiCamera {
   ~V4l2Grabber() override;
 
   Status Start() override;
-  int GrabEpoch(Epoch* epoch, int64_t timeout_ns) override;
+  int GrabEpoch(GrabbedEpoch* epoch, int64_t timeout_ns) override;
   void Service(int timeout_ms) override { Step(timeout_ms); }
   void Stop() override;
-  int camera_count() const override { return int(cameras_.size()); }
+  int camera_count() const override { return static_cast<int>(cameras_.size()); }
   std::vector<CameraStats> Stats() const override;
 
   // One turn of the loop: waits up to `timeout_ms` for frames, services every

@@ -21,7 +21,7 @@ uint32_t RawBytesPerPixel(FourCc f) {
 
 // Rec. 601 luma in 8-bit fixed point (weights sum to 256, so white stays 255).
 uint8_t LumaOfRgb(uint32_t r, uint32_t g, uint32_t b) {
-  return uint8_t((77 * r + 150 * g + 29 * b + 128) >> 8);
+  return static_cast<uint8_t>((77 * r + 150 * g + 29 * b + 128) >> 8);
 }
 
 std::string SizeText(uint32_t w, uint32_t h) { return std::to_string(w) + "x" + std::to_string(h); }
@@ -32,19 +32,20 @@ Status LumaDecoder::Decode(const Format& format, std::span<const uint8_t> data, 
   const uint32_t w = format.width;
   const uint32_t h = format.height;
   if (const uint32_t bytes_per_pixel = RawBytesPerPixel(format.pixel_format)) {
-    const size_t stride = std::max<size_t>(format.bytes_per_line, size_t(w) * bytes_per_pixel);
+    const size_t stride =
+        std::max<size_t>(format.bytes_per_line, static_cast<size_t>(w) * bytes_per_pixel);
     // The last row need not carry the line padding.
-    const size_t needed = h == 0 ? 0 : stride * (h - 1) + size_t(w) * bytes_per_pixel;
+    const size_t needed = h == 0 ? 0 : stride * (h - 1) + static_cast<size_t>(w) * bytes_per_pixel;
     if (data.size() < needed) {
       return MakeError(FourCcToString(format.pixel_format) + " frame truncated: " +
                        std::to_string(data.size()) + " of " + std::to_string(needed) + " bytes");
     }
     image->width = w;
     image->height = h;
-    image->pixels.resize(size_t(w) * h);
+    image->pixels.resize(static_cast<size_t>(w) * h);
     for (uint32_t y = 0; y < h; ++y) {
       const uint8_t* row = data.data() + stride * y;
-      uint8_t* out = image->pixels.data() + size_t(w) * y;
+      uint8_t* out = image->pixels.data() + static_cast<size_t>(w) * y;
       if (format.pixel_format == kGrey) {
         std::memcpy(out, row, w);
       } else if (format.pixel_format == kYuyv) {

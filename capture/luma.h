@@ -22,7 +22,7 @@ struct LumaImage {
   uint32_t width = 0;
   uint32_t height = 0;
   std::vector<uint8_t> pixels;
-  uint8_t at(uint32_t x, uint32_t y) const { return pixels[size_t(y) * width + x]; }
+  uint8_t at(uint32_t x, uint32_t y) const { return pixels[static_cast<size_t>(y) * width + x]; }
 };
 
 // One per thread (holds a JPEG decompressor, not thread-safe).

@@ -24,8 +24,8 @@ std::string FromCString(const char (&chars)[N]) {
 std::string FourCcToString(FourCc code) {
   std::string s(4, ' ');
   for (int i = 0; i < 4; ++i) {
-    const char c = char((code >> (8 * i)) & 0xff);
-    s[size_t(i)] = (c >= 32 && c < 127) ? c : '?';
+    const char c = static_cast<char>((code >> (8 * i)) & 0xff);
+    s[static_cast<size_t>(i)] = (c >= 32 && c < 127) ? c : '?';
   }
   return s;
 }
@@ -181,7 +181,7 @@ int V4l2Device::QueryControl(uint32_t id, ControlInfo* info) {
   info->name = FromCString(q.name);
   info->minimum = q.minimum;
   info->maximum = q.maximum;
-  info->step = uint64_t(q.step);
+  info->step = static_cast<uint64_t>(q.step);
   info->default_value = q.default_value;
   info->flags = q.flags;
   info->menu.clear();
@@ -189,7 +189,7 @@ int V4l2Device::QueryControl(uint32_t id, ControlInfo* info) {
     for (int64_t i = q.minimum; i <= q.maximum; ++i) {
       v4l2_querymenu m{};
       m.id = q.id;
-      m.index = uint32_t(i);
+      m.index = static_cast<uint32_t>(i);
       if (Xioctl(VIDIOC_QUERYMENU, &m) < 0) continue;  // a hole in the menu
       info->menu.emplace_back(i, q.type == V4L2_CTRL_TYPE_MENU
                                      ? FromCString(m.name)
@@ -248,7 +248,8 @@ int V4l2Device::StartStreaming(uint32_t buffer_count) {
     b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     b.memory = V4L2_MEMORY_MMAP;
     result = Xioctl(VIDIOC_QUERYBUF, &b);
-    if (result == 0) result = io_->Mmap(fd_, b.length, off_t(b.m.offset), &buffers_[i].address);
+    if (result == 0)
+      result = io_->Mmap(fd_, b.length, static_cast<off_t>(b.m.offset), &buffers_[i].address);
     if (result == 0) buffers_[i].length = b.length;
   }
   for (uint32_t i = 0; result == 0 && i < req.count; ++i) result = RequeueFrame(i);

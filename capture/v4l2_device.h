@@ -21,8 +21,8 @@ namespace rigcal::capture {
 // A V4L2 pixel format code ('MJPG', 'YUYV', 'GREY').
 using FourCc = uint32_t;
 constexpr FourCc MakeFourCc(char a, char b, char c, char d) {
-  return uint32_t(uint8_t(a)) | (uint32_t(uint8_t(b)) << 8) | (uint32_t(uint8_t(c)) << 16) |
-         (uint32_t(uint8_t(d)) << 24);
+  return static_cast<uint32_t>(uint8_t(a)) | (static_cast<uint32_t>(uint8_t(b)) << 8) |
+         (static_cast<uint32_t>(uint8_t(c)) << 16) | (static_cast<uint32_t>(uint8_t(d)) << 24);
 }
 std::string FourCcToString(FourCc code);
 // "MJPG" -> code; 0 when `text` is not four characters.
@@ -32,7 +32,9 @@ FourCc FourCcFromString(const std::string& text);
 struct Fraction {
   uint32_t numerator = 0;
   uint32_t denominator = 0;
-  double Seconds() const { return denominator ? double(numerator) / denominator : 0.0; }
+  double Seconds() const {
+    return denominator ? static_cast<double>(numerator) / denominator : 0.0;
+  }
   bool operator==(const Fraction&) const = default;
 };
 
@@ -140,7 +142,7 @@ class V4l2Device {
   // STREAMOFF, unmap, REQBUFS(0). Safe to call when not streaming.
   void StopStreaming();
   bool is_streaming() const { return streaming_; }
-  uint32_t buffer_count() const { return uint32_t(buffers_.size()); }
+  uint32_t buffer_count() const { return static_cast<uint32_t>(buffers_.size()); }
 
   // DQBUF: 0 with *frame set, -EAGAIN when no buffer is ready, other -errno
   // (-ENODEV: unplugged; -EIO: the stream failed, restart it).

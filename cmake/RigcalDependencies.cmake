@@ -11,7 +11,7 @@ find_package(libjpeg-turbo REQUIRED)   # libjpeg-turbo::turbojpeg
 find_package(ZLIB REQUIRED)            # crc32 for crafted PNGs in tests
 find_package(OpenSSL REQUIRED)         # base64 (util/)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # the field web page
-pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)  # rigcald's INI config (tools/daemon)
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)  # rigcald's INI config (engine/)
 find_package(PNG REQUIRED)             # PNG::PNG, with its error callbacks and user limits (image/)
 
 if(RIGCAL_BUILD_TESTS)

@@ -112,9 +112,9 @@ bool PngDecode(PngInput* in, const ImageLimits& limits, cv::Mat* grey, std::vect
   }
   png_set_interlace_handling(png);
   png_read_update_info(png, info);
-  grey->create(int(height), int(width), CV_8U);
+  grey->create(static_cast<int>(height), static_cast<int>(width), CV_8U);
   rows->resize(height);
-  for (png_uint_32 y = 0; y < height; ++y) (*rows)[y] = grey->ptr<uint8_t>(int(y));
+  for (png_uint_32 y = 0; y < height; ++y) (*rows)[y] = grey->ptr<uint8_t>(static_cast<int>(y));
   png_read_image(png, rows->data());
   png_read_end(png, nullptr);  // the chunks after the image, through IEND
   png_destroy_read_struct(&png, &info, nullptr);
@@ -169,18 +169,18 @@ Expected<PgmHeader> ReadPgmHeader(std::span<const uint8_t> bytes) {
 // decoder (which prints its failures on stderr) out of the way.
 Expected<cv::Mat> DecodePgm(std::span<const uint8_t> bytes, const ImageLimits& limits) {
   const auto header = ReadPgmHeader(bytes);
-  if (!header.ok()) return MakeError(header.error());
+  if (!header.ok()) return header.failure();
   const auto w = static_cast<uint64_t>(header->width), h = static_cast<uint64_t>(header->height);
   if (w * h > limits.max_pixels) return MakeError(TooManyPixels(w, h, limits));
-  const int maxval = int(header->maxval);
+  const int maxval = static_cast<int>(header->maxval);
   if (maxval > 255) return MakeError("16-bit samples; only 8-bit images are supported");
-  const size_t count = size_t(w * h);
+  const size_t count = static_cast<size_t>(w * h);
   const size_t have = header->pixels_at <= bytes.size() ? bytes.size() - header->pixels_at : 0;
   if (bytes[1] == '5' && have < count) {
     return MakeError("PGM cut short: " + std::to_string(have) + " of " + std::to_string(count) +
                      " bytes of pixel data for " + std::to_string(w) + "x" + std::to_string(h));
   }
-  cv::Mat grey(int(h), int(w), CV_8U);
+  cv::Mat grey(static_cast<int>(h), static_cast<int>(w), CV_8U);
   uint8_t* out = grey.data;
   if (bytes[1] == '5') {
     std::memcpy(out, bytes.data() + header->pixels_at, count);
@@ -224,7 +224,7 @@ Expected<cv::Mat> DecodeGreyImage(std::span<const uint8_t> bytes, const std::str
     const Status s = decoder.DecodeGrey(
         bytes,
         [&](uint32_t width, uint32_t height) {
-          grey.create(int(height), int(width), CV_8U);
+          grey.create(static_cast<int>(height), static_cast<int>(width), CV_8U);
           return grey.data;
         },
         limits.max_pixels);
@@ -247,7 +247,7 @@ Expected<cv::Mat> DecodeGreyImage(std::span<const uint8_t> bytes, const std::str
 
 Expected<cv::Mat> ReadGreyImage(const std::filesystem::path& path, const ImageLimits& limits) {
   const Expected<std::string> bytes = ReadFile(path, limits.max_file_bytes());
-  if (!bytes.ok()) return MakeError(bytes.error());
+  if (!bytes.ok()) return bytes.failure();
   return DecodeGreyImage({reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size()},
                          path.string(), limits);
 }

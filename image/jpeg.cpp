@@ -25,7 +25,7 @@ Status JpegDecoder::DecodeGrey(std::span<const uint8_t> data, std::vector<uint8_
   return DecodeGrey(
       data,
       [&](uint32_t w, uint32_t h) {
-        pixels->resize(size_t(w) * size_t(h));
+        pixels->resize(static_cast<size_t>(w) * static_cast<size_t>(h));
         *width = w;
         *height = h;
         return pixels->data();
@@ -60,12 +60,12 @@ Status JpegDecoder::DecodeGrey(
     ResetHandle();
     return error;
   }
-  if (uint64_t(w) * uint64_t(h) > max_pixels) {
+  if (static_cast<uint64_t>(w) * static_cast<uint64_t>(h) > max_pixels) {
     return MakeError("header declares " + std::to_string(w) + "x" + std::to_string(h) +
                      " pixels, more than the limit of " + std::to_string(max_pixels) +
                      " (--max-image-pixels)");
   }
-  uint8_t* const pixels = allocate(uint32_t(w), uint32_t(h));
+  uint8_t* const pixels = allocate(static_cast<uint32_t>(w), static_cast<uint32_t>(h));
   // Grey output: chroma is entropy-decoded, as the bitstream demands, but
   // never transformed or upsampled.
   if (tjDecompress2(tj, data.data(), static_cast<unsigned long>(end), pixels, w, w, h, TJPF_GRAY,
@@ -81,7 +81,8 @@ Status JpegDecoder::DecodeGrey(
 
 Expected<std::vector<uint8_t>> EncodeGreyJpeg(std::span<const uint8_t> pixels, uint32_t width,
                                               uint32_t height, int quality, JpegLayout layout) {
-  if (pixels.size() < size_t(width) * height) return MakeError("EncodeGreyJpeg: too few pixels");
+  if (pixels.size() < static_cast<size_t>(width) * height)
+    return MakeError("EncodeGreyJpeg: too few pixels");
   tjhandle tj = tjInitCompress();
   if (!tj) return MakeError("libturbojpeg: cannot create a compressor");
   std::vector<uint8_t> rgb;
@@ -89,8 +90,8 @@ Expected<std::vector<uint8_t>> EncodeGreyJpeg(std::span<const uint8_t> pixels, u
   int pixel_format = TJPF_GRAY;
   int subsampling = TJSAMP_GRAY;
   if (layout == JpegLayout::kYcbcr422) {
-    rgb.resize(size_t(width) * height * 3);
-    for (size_t i = 0; i < size_t(width) * height; ++i) {
+    rgb.resize(static_cast<size_t>(width) * height * 3);
+    for (size_t i = 0; i < static_cast<size_t>(width) * height; ++i) {
       rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = pixels[i];
     }
     source = rgb.data();
@@ -99,8 +100,8 @@ Expected<std::vector<uint8_t>> EncodeGreyJpeg(std::span<const uint8_t> pixels, u
   }
   unsigned char* out = nullptr;
   unsigned long size = 0;
-  const int r = tjCompress2(tj, source, int(width), 0, int(height), pixel_format, &out, &size,
-                            subsampling, quality, 0);
+  const int r = tjCompress2(tj, source, static_cast<int>(width), 0, static_cast<int>(height),
+                            pixel_format, &out, &size, subsampling, quality, 0);
   Expected<std::vector<uint8_t>> result =
       r == 0 ? Expected<std::vector<uint8_t>>(std::vector<uint8_t>(out, out + size))
              : Expected<std::vector<uint8_t>>(

@@ -12,7 +12,7 @@ cd "$root"
 bad=()
 while IFS= read -r -d '' f; do
   clang-format --dry-run -Werror "$f" >/dev/null 2>&1 || bad+=("$f")
-done < <(find util image calib capture tools tests bench \( -name '*.cpp' -o -name '*.h' \) -print0 | sort -z)
+done < <(find util image calib capture engine web tools tests bench \( -name '*.cpp' -o -name '*.h' \) -print0 | sort -z)
 if [ ${#bad[@]} -gt 0 ]; then
   echo "check-format: ${#bad[@]} files differ from .clang-format (clang-format -i them): ${bad[*]}"
   exit 1

@@ -1,6 +1,3 @@
-add_subdirectory(daemon)
-add_subdirectory(web)
-add_subdirectory(virtual_rig)
-add_subdirectory(demo)
+# Executables only: their mains, command files and systemd notification.
 add_subdirectory(rigcald)
 add_subdirectory(rigcal)

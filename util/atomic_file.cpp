@@ -147,7 +147,7 @@ Status WriteDirectoryAtomically(const std::filesystem::path& parent, const std::
     return MakeError(final_dir.string() + ": exists already; not overwriting it");
   }
   auto written = WriteTemporaryDirectory(parent, name, files);
-  if (!written.ok()) return MakeError(written.error(), written.error_code());
+  if (!written.ok()) return written.failure();
   const fs::path tmp = *written;
   auto fail = [&](const std::string& what, int err = 0) -> Status {
     std::error_code ignored;
@@ -176,7 +176,7 @@ Status ReplaceDirectoryAtomically(const std::filesystem::path& parent, const std
     return MakeError(final_dir.string() + ": exists and is not a directory; not replacing it");
   }
   auto written = WriteTemporaryDirectory(parent, name, files);
-  if (!written.ok()) return MakeError(written.error(), written.error_code());
+  if (!written.ok()) return written.failure();
   const fs::path tmp = *written;
   if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, final_dir.c_str(), RENAME_EXCHANGE) != 0) {
     const int err = errno;

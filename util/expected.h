@@ -12,8 +12,14 @@ namespace rigcal {
 
 struct Error {
   std::string message;
-  int code = 0;  // errno where a system call failed, else 0
+  // errno where a system call failed; negative: one of rigcal's own codes
+  // below; else 0.
+  int code = 0;
 };
+
+// The caller's options do not fit the data they were given (a master camera
+// that is not one of the cameras): a usage error, not a failure of the data.
+inline constexpr int kErrorInvalidOptions = -1;
 
 inline Error MakeError(std::string message, int code = 0) {
   return Error{std::move(message), code};
@@ -53,6 +59,12 @@ class [[nodiscard]] Expected {
   int error_code() const {
     assert(!ok());
     return std::get<1>(storage_).code;
+  }
+  // The whole error (message and code), to pass on as another Expected's:
+  // `if (!x.ok()) return x.failure();`.
+  const Error& failure() const {
+    assert(!ok());
+    return std::get<1>(storage_);
   }
 
  private:

@@ -26,12 +26,13 @@ constexpr FourCc kMjpg = MakeFourCc('M', 'J', 'P', 'G');
 // as big as a webcam's 1080p MJPEG (a few hundred kB), not a flat few kB.
 const std::vector<uint8_t>& WebcamLikeJpeg() {
   static const std::vector<uint8_t> jpeg = [] {
-    std::vector<uint8_t> pixels(size_t(kWidth) * kHeight);
+    std::vector<uint8_t> pixels(static_cast<size_t>(kWidth) * kHeight);
     uint32_t state = 12345;
     for (uint32_t y = 0; y < kHeight; ++y) {
       for (uint32_t x = 0; x < kWidth; ++x) {
         state = state * 1664525u + 1013904223u;
-        pixels[size_t(y) * kWidth + x] = uint8_t(((x + y) / 8 + (state >> 28)) & 0xff);
+        pixels[static_cast<size_t>(y) * kWidth + x] =
+            static_cast<uint8_t>(((x + y) / 8 + (state >> 28)) & 0xff);
       }
     }
     return EncodeGreyJpeg(pixels, kWidth, kHeight, 85, JpegLayout::kYcbcr422).value();
@@ -64,7 +65,7 @@ void CaptureLoop(benchmark::State& state) {
     state.SkipWithError(s.error().c_str());
     return;
   }
-  Epoch epoch;
+  GrabbedEpoch epoch;
   uint64_t frames = 0;
   for (auto _ : state) {
     if (grabber.GrabEpoch(&epoch, 1'000'000'000) != 0) {
@@ -74,14 +75,14 @@ void CaptureLoop(benchmark::State& state) {
     frames += epoch.frames.size();
     benchmark::DoNotOptimize(epoch.frames.data());
   }
-  state.SetItemsProcessed(int64_t(frames));
+  state.SetItemsProcessed(static_cast<int64_t>(frames));
   // Seconds per frame (printed with an SI prefix: "14u" is 14 microseconds).
-  state.counters["time_per_frame"] =
-      benchmark::Counter(double(frames), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["jpeg_kB"] = double(WebcamLikeJpeg().size()) / 1024.0;
+  state.counters["time_per_frame"] = benchmark::Counter(
+      static_cast<double>(frames), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["jpeg_kB"] = static_cast<double>(WebcamLikeJpeg().size()) / 1024.0;
   uint64_t dropped = 0;
   for (const CameraStats& s : grabber.Stats()) dropped += s.dropped;
-  state.counters["dropped"] = double(dropped);
+  state.counters["dropped"] = static_cast<double>(dropped);
 }
 BENCHMARK(CaptureLoop)->Name("CaptureLoop/8cams_1080p30_mjpeg")->Unit(benchmark::kMicrosecond);
 
@@ -120,7 +121,7 @@ void MjpegLumaDecode(benchmark::State& state) {
     benchmark::DoNotOptimize(image.pixels.data());
   }
   state.SetItemsProcessed(state.iterations());
-  state.counters["jpeg_kB"] = double(jpeg.size()) / 1024.0;
+  state.counters["jpeg_kB"] = static_cast<double>(jpeg.size()) / 1024.0;
 }
 BENCHMARK(MjpegLumaDecode)->Name("MjpegLumaDecode/1080p")->Unit(benchmark::kMillisecond);
 

@@ -81,11 +81,11 @@ struct HardFrames {
   rigcal::Field field;
   std::vector<cv::Mat> images;
   HardFrames() {
-    const auto scene = rigcal::sim::MakeHardViews({}, 1);
+    const auto scene = rigcal::MakeHardViews({}, 1);
     if (!scene.ok()) return;
     field = scene->field_file;
     for (size_t v = 0; v < 8; ++v) {
-      auto image = rigcal::sim::RenderHardView(*scene, v * 5);
+      auto image = rigcal::RenderHardView(*scene, v * 5);
       if (image.ok()) images.push_back(*image);
     }
   }

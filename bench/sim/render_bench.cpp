@@ -6,7 +6,7 @@
 #include "calib/sim/renderer.h"
 #include "calib/sim/scene.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 struct BusiestView {
@@ -69,6 +69,6 @@ BENCHMARK(BM_EncodeFrame1920x1080)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
-}  // namespace rigcal::sim
+}  // namespace rigcal
 
 BENCHMARK_MAIN();

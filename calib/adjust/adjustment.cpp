@@ -602,11 +602,11 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
 }
 
 Expected<AdjustmentResult> Adjuster::Run() {
-  if (const Status s = options_.Validate(m_); !s.ok()) return MakeError(s.error());
+  if (const Status s = options_.Validate(m_); !s.ok()) return s.failure();
   if (static_cast<int>(start_.interiors.size()) != m_) {
     return MakeError("the starting values do not match the cameras");
   }
-  if (const Status s = Setup(); !s.ok()) return MakeError(s.error());
+  if (const Status s = Setup(); !s.ok()) return s.failure();
 
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::SPARSE_SCHUR;
@@ -680,7 +680,7 @@ Expected<AdjustmentResult> Adjuster::Run() {
     }
   }
   if (const Status s = CheckDetermined(problem.get(), &result.warnings); !s.ok()) {
-    return MakeError(s.error());
+    return s.failure();
   }
   Collect(problem.get(), &result);
   for (const CameraAdjustment& c : result.cameras) {

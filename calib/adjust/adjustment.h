@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "calib/adjust/initialise.h"
-#include "calib/adjust/observations.h"
 #include "calib/model/rigid3.h"
+#include "calib/observations/observations.h"
 #include "util/expected.h"
 
 namespace rigcal {

@@ -2,9 +2,8 @@
 // The whole calibration of `rigcal calibrate`: initialisation, the chosen
 // method's adjustment (check points withheld), check point evaluation, and,
 // with several batches, the relative orientation per batch for both methods
-// with its spread over batches (the paper's Fig. 5 in numbers). Then the
-// result file of formats.md and a summary laid out like the paper's Tables 3
-// and 4.
+// with its spread over batches (the paper's Fig. 5 in numbers). It computes;
+// calib/present turns its report into result.json and the summary.
 
 #include <optional>
 #include <string>
@@ -12,8 +11,7 @@
 
 #include "calib/adjust/adjustment.h"
 #include "calib/adjust/check_points.h"
-#include "calib/adjust/observations.h"
-#include "calib/result/result.h"
+#include "calib/observations/observations.h"
 #include "util/expected.h"
 
 namespace rigcal {
@@ -56,17 +54,5 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data, const Calibra
 // The same per-batch analysis on its own (Calibrate calls it).
 Expected<BatchStability> AnalyseBatches(const CalibrationData& data,
                                         const AdjustmentOptions& options);
-
-// result.json of formats.md, with the extras: per camera its variance
-// component, relative σ, correlations, images, down-weighted and rejected
-// counts and check points; the rejected points; the batch analysis.
-CalibrationResult MakeCalibrationResult(const CalibrationData& data,
-                                        const CalibrationReport& report);
-
-// Human summary: per camera interior ± σ, relative orientation ± σ (or
-// spread), then the table of the paper's Tables 3/4 (RMS x, y, xy in µm and
-// px; check point RMS X, Y, Z in mm), the adjustment figures and, with
-// batches, the relative elements per batch and their spread for A and B.
-std::string FormatSummary(const CalibrationData& data, const CalibrationReport& report);
 
 }  // namespace rigcal

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "calib/adjust/adjustment.h"
-#include "calib/adjust/observations.h"
+#include "calib/observations/observations.h"
 
 namespace rigcal {
 

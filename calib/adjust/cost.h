@@ -12,7 +12,7 @@
 //   interior: 9 doubles in the order of camera_model.h;
 //   pose:     6 doubles, world_from_cam angle-axis (3, radians) then the
 //             projection centre Xs (3, mm) - an exterior orientation, or a
-//             master_from_slave relative orientation (R_i, T_i);
+//             master_from_cam relative orientation (R_i, T_i);
 //   point:    3 doubles, the object point (mm): a block only where it is
 //             estimated (weighted control points, check point intersection);
 //             fixed points live in the functor (the FixedPoint costs).
@@ -44,7 +44,7 @@ inline void PoseFromRigid(const Rigid3d& rigid, double* pose) {
 }
 
 // A point in the frame of a pose block: for world_from_cam, the camera-frame
-// point p_cam = R^T (x - Xs); for master_from_slave, the slave-frame point
+// point p_cam = R^T (x - Xs); for master_from_cam, the slave-frame point
 // from a master-frame one. R^T is the rotation by the negated angle-axis,
 // which costs less than building R in Jets.
 template <typename T>
@@ -121,17 +121,17 @@ struct FixedPointShotCost {
 };
 
 // An image point of a slave in method B (eq. 3): its exterior orientation is
-// world_from_master_k * master_from_slave_i. Blocks: interior, master pose of
+// world_from_master_k * master_from_cam_i. Blocks: interior, master pose of
 // the epoch, relative orientation of the slave, point.
 struct SlaveCost {
   CollinearityResidual residual;
 
   template <typename T>
-  bool operator()(const T* interior, const T* world_from_master, const T* master_from_slave,
+  bool operator()(const T* interior, const T* world_from_master, const T* master_from_cam,
                   const T* point, T* r) const {
     const Eigen::Matrix<T, 3, 1> p_master =
         PointInPoseFrame(world_from_master, Eigen::Map<const Eigen::Matrix<T, 3, 1>>(point).eval());
-    return residual(interior, PointInPoseFrame(master_from_slave, p_master), r);
+    return residual(interior, PointInPoseFrame(master_from_cam, p_master), r);
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_mm, double scale) {
@@ -147,11 +147,11 @@ struct FixedPointSlaveCost {
   Eigen::Vector3d point;
 
   template <typename T>
-  bool operator()(const T* interior, const T* world_from_master, const T* master_from_slave,
+  bool operator()(const T* interior, const T* world_from_master, const T* master_from_cam,
                   T* r) const {
     const Eigen::Matrix<T, 3, 1> p_master =
         PointInPoseFrame(world_from_master, point.cast<T>().eval());
-    return residual(interior, PointInPoseFrame(master_from_slave, p_master), r);
+    return residual(interior, PointInPoseFrame(master_from_cam, p_master), r);
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_mm, double scale,

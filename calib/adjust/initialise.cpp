@@ -318,7 +318,7 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
       auto start = PoseFromCorrespondences(state.interiors[cam], c);
       poses[static_cast<size_t>(k)] =
           start.ok() ? ResectShot(state.interiors[cam], data.cameras[cam], c, *start, nullptr)
-                     : Expected<Rigid3d>(MakeError(start.error()));
+                     : Expected<Rigid3d>(start.failure());
     }
   });
   std::vector<int> resected(static_cast<size_t>(m), 0);

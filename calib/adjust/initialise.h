@@ -8,7 +8,7 @@
 //     points in front of the camera and fits best, then a robust
 //     least-squares resection with that interior); an image that cannot be
 //     resected is left out with a warning;
-//  4. the rig: master_from_slave of each slave by rotation averaging of the
+//  4. the rig: master_from_cam of each slave by rotation averaging of the
 //     per-epoch relative orientations (eq. 4), and each epoch's master
 //     orientation from whichever cameras saw the field in it.
 
@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "calib/adjust/observations.h"
 #include "calib/model/rigid3.h"
+#include "calib/observations/observations.h"
 #include "util/expected.h"
 
 namespace rigcal {

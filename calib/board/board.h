@@ -14,7 +14,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "calib/adjust/observations.h"
+#include "calib/observations/observations.h"
 #include "util/expected.h"
 
 namespace rigcal {

@@ -11,20 +11,21 @@
 
 namespace rigcal {
 
-std::string DecodeOptions::Validate() const {
+Status DecodeOptions::Validate() const {
   if (downscale != 0 && downscale != 1 && downscale != 2 && downscale != 4) {
-    return "downscale must be 0 (automatic), 1, 2 or 4";
+    return MakeError("downscale must be 0 (automatic), 1, 2 or 4");
   }
   if (!(threshold_ratio > 0.2 && threshold_ratio < 1.0))
-    return "threshold_ratio must be in (0.2, 1)";
+    return MakeError("threshold_ratio must be in (0.2, 1)");
   if (!(threshold_window_fraction > 0.0 && threshold_window_fraction <= 1.0)) {
-    return "threshold_window_fraction must be in (0, 1]";
+    return MakeError("threshold_window_fraction must be in (0, 1]");
   }
-  if (!(min_marker_px >= 8.0)) return "min_marker_px must be at least 8";
-  if (!(min_contrast > 0.0 && min_contrast < 255.0)) return "min_contrast must be in (0, 255)";
+  if (!(min_marker_px >= 8.0)) return MakeError("min_marker_px must be at least 8");
+  if (!(min_contrast > 0.0 && min_contrast < 255.0))
+    return MakeError("min_contrast must be in (0, 255)");
   if (!(match_tolerance > 0.0 && match_tolerance <= 0.4))
-    return "match_tolerance must be in (0, 0.4]";
-  return {};
+    return MakeError("match_tolerance must be in (0, 0.4]");
+  return OkStatus();
 }
 
 namespace {
@@ -32,8 +33,8 @@ namespace {
 // DetectMarkers; without a field (nullptr) nothing is labelled.
 Expected<ImageDetections> Detect(const cv::Mat& image, const Field* field,
                                  const DecodeOptions& options) {
-  if (const std::string bad = options.Validate(); !bad.empty()) {
-    return MakeError("decode options: " + bad);
+  if (const Status bad = options.Validate(); !bad.ok()) {
+    return MakeError("decode options: " + bad.error());
   }
   if (image.empty()) return MakeError("empty image");
   if (image.dims != 2) return MakeError("not a 2-D image");

@@ -53,7 +53,7 @@ struct DecodeOptions {
   double match_tolerance = 0.25;
 
   // Empty when usable; otherwise what is wrong.
-  std::string Validate() const;
+  Status Validate() const;
 };
 
 // Detects, decodes and labels the markers of `field` in `gray` (CV_8UC1; a

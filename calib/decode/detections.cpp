@@ -149,7 +149,7 @@ Expected<Detections> ParseDetections(std::string_view text, const std::string& s
       for (size_t k = 0; k < arr->size(); ++k) {
         auto m = MarkerFromJson((*arr)[k], where + "." + list.key + "[" + std::to_string(k) + "]",
                                 list.need_code, list.need_why);
-        if (!m.ok()) return MakeError(m.error());
+        if (!m.ok()) return m.failure();
         list.into->push_back(std::move(*m));
       }
     }
@@ -162,7 +162,7 @@ Expected<Detections> ParseDetections(std::string_view text, const std::string& s
         json as_marker = jt;
         if (as_marker.is_object()) as_marker["internal"] = 0;
         auto m = MarkerFromJson(as_marker, at, false, false);
-        if (!m.ok()) return MakeError(m.error());
+        if (!m.ok()) return m.failure();
         const auto size = jt.find("size_px");
         if (size == jt.end() || !size->is_number() || !(size->get<double>() >= 0.0))
           return MakeError(at + ".size_px: missing or not a non-negative number");

@@ -150,9 +150,8 @@ Expected<Epoch> ReadEpoch(const fs::path& dir) {
   if (has_metadata) {
     const fs::path file = dir / kEpochMetadataFile;
     const Expected<std::string> text = ReadFile(file);
-    if (!text.ok()) return MakeError(text.error());
-    if (const Status s = ApplyEpochMetadata(file, *text, &epoch); !s.ok())
-      return MakeError(s.error());
+    if (!text.ok()) return text.failure();
+    if (const Status s = ApplyEpochMetadata(file, *text, &epoch); !s.ok()) return s.failure();
   }
   return epoch;
 }
@@ -177,7 +176,7 @@ Expected<Session> ReadSession(const fs::path& dir, std::vector<std::string>* ski
   for (const fs::path& p : epoch_dirs) {
     Expected<Epoch> epoch = ReadEpoch(p);
     if (!epoch.ok()) {
-      if (skipped == nullptr) return MakeError(epoch.error());
+      if (skipped == nullptr) return epoch.failure();
       skipped->push_back(epoch.error());
       continue;
     }
@@ -191,7 +190,7 @@ Expected<Session> ReadSession(const fs::path& dir, std::vector<std::string>* ski
 
 Expected<cv::Mat> LoadEpochImage(const EpochImage& image, const ImageLimits& limits) {
   const Expected<cv::Mat> read = ReadGreyImage(image.path, limits);
-  if (!read.ok()) return MakeError(read.error());
+  if (!read.ok()) return read.failure();
   const cv::Mat& decoded = *read;
   if ((image.width && *image.width != decoded.cols) ||
       (image.height && *image.height != decoded.rows)) {

@@ -291,7 +291,7 @@ Expected<fs::path> WriteExport(const fs::path& out, ExportFormat format,
     if (files.size() != 1) return MakeError("export: one file expected");
     fs::path path = out;
     if (!out.has_filename() || fs::is_directory(out, ec)) path = out / DefaultExportName(format);
-    if (Status s = WriteFileAtomically(path, files[0].text); !s.ok()) return MakeError(s.error());
+    if (Status s = WriteFileAtomically(path, files[0].text); !s.ok()) return s.failure();
     return path;
   }
   fs::path dir = out;
@@ -317,7 +317,7 @@ Expected<fs::path> WriteExport(const fs::path& out, ExportFormat format,
   }
   const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
   if (Status s = ReplaceDirectoryAtomically(parent, dir.filename().string(), named); !s.ok()) {
-    return MakeError(s.error());
+    return s.failure();
   }
   return dir;
 }
@@ -327,9 +327,9 @@ Expected<ExportRig> ExportCalibration(const CalibrationResult& result, const Exp
   auto rig = MakeExportRig(result, ExportDistortionModel(options), options.fit);
   if (!rig.ok()) return rig;
   auto files = FormatExport(*rig, options.format);
-  if (!files.ok()) return MakeError(files.error());
+  if (!files.ok()) return files.failure();
   auto written = WriteExport(out, options.format, *files);
-  if (!written.ok()) return MakeError(written.error());
+  if (!written.ok()) return written.failure();
   return rig;
 }
 

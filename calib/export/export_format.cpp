@@ -73,7 +73,7 @@ Expected<std::vector<ExportFormat>> ParseExportFormatList(std::string_view list)
     }
     if (!item.empty() || end < list.size()) {
       auto format = ParseExportFormat(item);
-      if (!format.ok()) return MakeError(format.error());
+      if (!format.ok()) return format.failure();
       if (std::find(formats.begin(), formats.end(), *format) == formats.end()) {
         formats.push_back(*format);
       }

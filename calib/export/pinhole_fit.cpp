@@ -121,7 +121,7 @@ PinholeCamera InitialPinhole(const CameraInterior& interior, const ImageGeometry
 
 Expected<PinholeFit> FitPinhole(const CameraInterior& interior, const ImageGeometry& geometry,
                                 DistortionModel model, const PinholeFitOptions& options) {
-  if (Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (Status s = options.Validate(); !s.ok()) return s.failure();
   if (geometry.width < 2 || geometry.height < 2 || !(geometry.pixel_size_mm > 0.0)) {
     return MakeError(fmt::format("pinhole fit: bad image geometry {}x{} px, pixel {} mm",
                                  geometry.width, geometry.height, geometry.pixel_size_mm));

@@ -109,12 +109,12 @@ class FieldParser {
         continue;
       }
       if (line.front() == '#') {
-        if (auto st = ParseComment(line, line_number); !st.ok()) return MakeError(st.error());
+        if (auto st = ParseComment(line, line_number); !st.ok()) return st.failure();
       } else if (!have_header) {
-        if (auto st = ParseHeader(line, line_number); !st.ok()) return MakeError(st.error());
+        if (auto st = ParseHeader(line, line_number); !st.ok()) return st.failure();
         have_header = true;
       } else {
-        if (auto st = ParseRecord(line, line_number); !st.ok()) return MakeError(st.error());
+        if (auto st = ParseRecord(line, line_number); !st.ok()) return st.failure();
       }
       if (end == text.size()) break;
     }
@@ -366,7 +366,7 @@ Expected<Field> ParseField(std::string_view text, const std::string& source) {
 
 Expected<Field> ReadFieldFile(const std::filesystem::path& path) {
   auto text = ReadFile(path);
-  if (!text.ok()) return MakeError(text.error());
+  if (!text.ok()) return text.failure();
   return ParseField(*text, path.string());
 }
 

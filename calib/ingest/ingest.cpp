@@ -180,19 +180,19 @@ Expected<SourcedPoints> StoredDetections::Points(const Epoch& epoch, const Epoch
     return MakeError(name + ": no stored detections (the epoch has no epoch.json)");
   const std::filesystem::path path = epoch.dir / std::string(kEpochMetadataFile);
   const auto text = ReadFile(path);
-  if (!text.ok()) return MakeError(text.error());
+  if (!text.ok()) return text.failure();
   const json root = json::parse(*text, nullptr, false);
   if (root.is_discarded() || !root.is_object())
     return MakeError(path.string() + ": not a JSON object");
   const auto d = FindDetections(root, image);
-  if (!d.ok()) return MakeError(d.error());
+  if (!d.ok()) return d.failure();
   if (!*d) return MakeError(name + ": no stored detections in " + path.string());
   return ParseDetections(**d, path.string() + " (cam" + std::to_string(image.index) + ")");
 }
 
 Expected<SourcedPoints> DecodingSource::Points(const Epoch& epoch, const EpochImage& image) {
   const auto gray = LoadEpochImage(image, limits_);
-  if (!gray.ok()) return MakeError(gray.error());
+  if (!gray.ok()) return gray.failure();
   auto points = decode_(*gray, ImageName(epoch, image));
   if (!points.ok()) return MakeError(ImageName(epoch, image) + ": " + points.error());
   SourcedPoints out;
@@ -220,7 +220,7 @@ Expected<SourcedPoints> StoredOrDecoded::Points(const Epoch& epoch, const EpochI
 
 Expected<SourcedPoints> ChessboardSource::Points(const Epoch& epoch, const EpochImage& image) {
   const auto gray = LoadEpochImage(image, limits_);
-  if (!gray.ok()) return MakeError(gray.error());
+  if (!gray.ok()) return gray.failure();
   auto corners = DetectChessboard(*gray, board_);
   if (!corners.ok()) return MakeError(ImageName(epoch, image) + ": " + corners.error());
   SourcedPoints out;
@@ -260,7 +260,7 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
       const auto same = std::find(canonical.begin(), canonical.end(), real);
       if (same != canonical.end()) {
         warn(fmt::format("session {} is {} again; read once", session_path.string(),
-                         read_sessions[size_t(same - canonical.begin())].string()));
+                         read_sessions[static_cast<size_t>(same - canonical.begin())].string()));
         continue;
       }
     }
@@ -270,7 +270,7 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
     // A damaged epoch is skipped with a warning; the rest still calibrate.
     std::vector<std::string> skipped;
     const auto session = ReadSession(session_path, &skipped);
-    if (!session.ok()) return MakeError(session.error());
+    if (!session.ok()) return session.failure();
     for (const std::string& why : skipped) warn("epoch skipped: " + why);
     std::string name = session_path.filename().string();
     if (name.empty()) name = session_path.parent_path().filename().string();

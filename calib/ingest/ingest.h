@@ -26,9 +26,9 @@
 #include <unordered_set>
 #include <vector>
 
-#include "calib/adjust/observations.h"
 #include "calib/board/board.h"
 #include "calib/epoch/epoch.h"
+#include "calib/observations/observations.h"
 #include "image/image_file.h"
 #include "util/expected.h"
 

@@ -3,7 +3,8 @@
 //
 // For epoch k the master has exterior orientation world_from_master_k =
 // (R_0k, Xs_0k); slave i has the constant relative orientation
-// master_from_slave_i = (R_i, T_i), T_i in mm in the master's image space.
+// master_from_cam_i = (R_i, T_i), T_i in mm in the master's image space (one
+// vocabulary throughout: a_from_b maps b's coordinates into a's frame).
 
 #include "calib/model/camera_model.h"
 #include "calib/model/rigid3.h"
@@ -13,9 +14,8 @@ namespace rigcal {
 
 // Eq. 3: Xs_ik = R_0k T_i + Xs_0k, R_ik = R_0k R_i.
 template <typename T>
-Rigid3T<T> WorldFromSlave(const Rigid3T<T>& world_from_master,
-                          const Rigid3T<T>& master_from_slave) {
-  return world_from_master * master_from_slave;
+Rigid3T<T> WorldFromCam(const Rigid3T<T>& world_from_master, const Rigid3T<T>& master_from_cam) {
+  return world_from_master * master_from_cam;
 }
 
 // Eq. 4: camera u relative to camera v, v_from_u: T_u^v = R_v^T (Xs_u - Xs_v),

@@ -3,7 +3,7 @@
 //
 // An exterior orientation is world_from_cam: rotation = R of camera-model.md
 // (image space -> object space) and translation = the projection centre Xs in
-// object space. A slave's relative orientation is rig_from_cam with the
+// object space. A slave's relative orientation is master_from_cam with the
 // master's image space as rig frame: rotation = R_i, translation = T_i.
 
 #include <Eigen/Core>

@@ -17,8 +17,6 @@ namespace rigcal {
 namespace {
 
 using nlohmann::json;
-using svg::Escape;
-using svg::Num;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -83,11 +81,13 @@ double RoundDown(double v) {
 }
 
 std::string Figure(const std::string& id, const std::string& caption, const std::string& svg) {
-  return "<figure id=\"" + Escape(id) + "\">" + svg + "<figcaption>" + caption +
+  return "<figure id=\"" + XmlEscape(id) + "\">" + svg + "<figcaption>" + caption +
          "</figcaption></figure>\n";
 }
 
-std::string Note(const std::string& text) { return "<p class=\"note\">" + Escape(text) + "</p>\n"; }
+std::string Note(const std::string& text) {
+  return "<p class=\"note\">" + XmlEscape(text) + "</p>\n";
+}
 
 // Image-shaped plot area: `width` canvas units wide with margins for axes.
 // The plot draws on the frame's own canvas, so a frame is never copied.
@@ -104,30 +104,30 @@ struct ImageFrame {
     return (width - 52 - right_margin) * g.height / std::max(g.width, 1);
   }
 
-  svg::Canvas canvas;
-  svg::Plot plot;
+  Canvas canvas;
+  Plot plot;
 };
 
 // The canvas box of cell (c, r) of `grid` (cell edges at pixel -0.5 + k * size).
-svg::Box CellBox(const svg::Plot& plot, const Grid& grid, int c, int r) {
+Box CellBox(const Plot& plot, const Grid& grid, int c, int r) {
   const double x0 = plot.X(c * grid.cell_width - 0.5), x1 = plot.X((c + 1) * grid.cell_width - 0.5);
   const double y0 = plot.Y(r * grid.cell_height - 0.5),
                y1 = plot.Y((r + 1) * grid.cell_height - 0.5);
   return {x0, y0, x1 - x0, y1 - y0};
 }
 
-void DrawSegments(svg::Canvas* canvas, const svg::Plot& plot, const std::vector<Segment>& segments,
+void DrawSegments(Canvas* canvas, const Plot& plot, const std::vector<Segment>& segments,
                   std::string_view stroke, double width) {
   std::string d;
   for (const auto& [a, b] : segments) {
-    d += "M" + Num(plot.X(a.x())) + " " + Num(plot.Y(a.y())) + "L" + Num(plot.X(b.x())) + " " +
-         Num(plot.Y(b.y()));
+    d += "M" + SvgNumber(plot.X(a.x())) + " " + SvgNumber(plot.Y(a.y())) + "L" +
+         SvgNumber(plot.X(b.x())) + " " + SvgNumber(plot.Y(b.y()));
   }
   canvas->Path(d, stroke, width);
 }
 
 // Labels a contour at the segment nearest the plot's centre-right.
-void LabelContour(svg::Canvas* canvas, const svg::Plot& plot, const std::vector<Segment>& segments,
+void LabelContour(Canvas* canvas, const Plot& plot, const std::vector<Segment>& segments,
                   const std::string& text) {
   if (segments.empty()) return;
   const auto& s = segments[segments.size() / 2];
@@ -161,7 +161,7 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
       v.text += (v.text.empty() ? "" : "; ") + text + (ok ? "" : " ✗");
     };
     add(c.rms_xy_px <= t.max_rms_px,
-        "RMS xy " + Fixed(c.rms_xy_px, 3) + " px (≤ " + Num(t.max_rms_px, 3) + ")");
+        "RMS xy " + Fixed(c.rms_xy_px, 3) + " px (≤ " + SvgNumber(t.max_rms_px, 3) + ")");
     if (c.extra.contains("check_points")) {
       const json& cp = c.extra["check_points"];
       const json& rms = cp.value("rms_mm", json::object());
@@ -170,13 +170,13 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
       if (cp.value("count", 0) > 0) {
         add(worst <= t.max_check_rms_mm, "check points " + std::to_string(cp.value("count", 0)) +
                                              ", worst RMS " + Fixed(worst, 3) + " mm (≤ " +
-                                             Num(t.max_check_rms_mm, 3) + ")");
+                                             SvgNumber(t.max_check_rms_mm, 3) + ")");
       }
     }
     if (residuals) {
       const double cov = CoverageFraction(*residuals, c.geometry, c.index, options);
       add(cov >= t.min_coverage, "coverage " + Fixed(100 * cov, 0) + " % of cells (≥ " +
-                                     Num(100 * t.min_coverage, 1) + " %)");
+                                     SvgNumber(100 * t.min_coverage, 1) + " %)");
     }
     add(c.observations > 0, std::to_string(c.observations) + " image points");
     out.push_back(v);
@@ -188,7 +188,8 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
     rig.text += (rig.text.empty() ? "" : "; ") + text + (ok ? "" : " ✗");
   };
   const double s0 = result.adjustment.sigma0_px;
-  add(s0 <= t.max_sigma0_px, "σ0 " + Fixed(s0, 4) + " px (≤ " + Num(t.max_sigma0_px, 3) + ")");
+  add(s0 <= t.max_sigma0_px,
+      "σ0 " + Fixed(s0, 4) + " px (≤ " + SvgNumber(t.max_sigma0_px, 3) + ")");
   double worst_rms = 0;
   for (const ResultCamera& c : result.cameras) worst_rms = std::max(worst_rms, c.rms_xy_px);
   add(worst_rms <= t.max_rms_px, "worst camera RMS xy " + Fixed(worst_rms, 3) + " px");
@@ -198,7 +199,7 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
                                          ", RMS X/Y/Z " + Fixed(result.check_points.rms_mm(0), 3) +
                                          "/" + Fixed(result.check_points.rms_mm(1), 3) + "/" +
                                          Fixed(result.check_points.rms_mm(2), 3) + " mm (≤ " +
-                                         Num(t.max_check_rms_mm, 3) + ")");
+                                         SvgNumber(t.max_check_rms_mm, 3) + ")");
   }
   const std::string termination = result.adjustment.extra.value("termination", std::string());
   if (!termination.empty()) add(termination == "CONVERGENCE", "solver " + termination);
@@ -215,8 +216,8 @@ namespace {
 // as red crosses.
 std::string ResidualFieldSvg(const ImageGeometry& g, const CameraObservations& obs, int index) {
   ImageFrame f(g, "camera " + std::to_string(index) + " residual vectors");
-  svg::Canvas& cv = f.canvas;
-  const svg::Plot& plot = f.plot;
+  Canvas& cv = f.canvas;
+  const Plot& plot = f.plot;
   std::vector<double> mags;
   for (const auto* o : obs.used) mags.push_back(o->residual_px.norm());
   const double p95 = Percentile(mags, 0.95);
@@ -225,7 +226,7 @@ std::string ResidualFieldSvg(const ImageGeometry& g, const CameraObservations& o
   const double image_per_px = std::isfinite(p95) && p95 > 0 ? 0.04 * g.width / p95 : 1.0;
   const double scale = image_per_px * plot.XScale();  // canvas units per px of residual
   constexpr int kClasses = 8;
-  std::vector<svg::ArrowPath> paths(kClasses, svg::ArrowPath(3.0));
+  std::vector<ArrowPath> paths(kClasses, ArrowPath(3.0));
   for (const auto* o : obs.used) {
     const double m = o->residual_px.norm();
     const int k = std::clamp(static_cast<int>(m / top * kClasses), 0, kClasses - 1);
@@ -233,24 +234,24 @@ std::string ResidualFieldSvg(const ImageGeometry& g, const CameraObservations& o
                                       o->residual_px.x() * scale, o->residual_px.y() * scale);
   }
   for (int k = 0; k < kClasses; ++k) {
-    cv.Path(paths[static_cast<size_t>(k)].d(), svg::Viridis((k + 0.5) / kClasses).Hex(), 0.8);
+    cv.Path(paths[static_cast<size_t>(k)].d(), Viridis((k + 0.5) / kClasses).Hex(), 0.8);
   }
   std::string crosses;
   for (const auto* o : obs.rejected) {
     const double x = plot.X(o->pixel.x()), y = plot.Y(o->pixel.y());
-    crosses += "M" + Num(x - 3) + " " + Num(y - 3) + "l6 6m0 -6l-6 6";
+    crosses += "M" + SvgNumber(x - 3) + " " + SvgNumber(y - 3) + "l6 6m0 -6l-6 6";
   }
   cv.Path(crosses, "#d00000", 1.2);
   f.plot.Axes("col (px)", "row (px)");
-  const svg::Box& a = plot.area();
-  svg::ColourBar(&cv, {a.x + a.width + 12, a.y + 14, 10, a.height - 60}, 0.0, top, "|v| px");
+  const Box& a = plot.area();
+  ColourBar(&cv, {a.x + a.width + 12, a.y + 14, 10, a.height - 60}, 0.0, top, "|v| px");
   // The scale arrow: a round residual and its length.
   const double legend = RoundDown(std::isfinite(p95) ? p95 : 1.0);
-  svg::ArrowPath key(3.0);
+  ArrowPath key(3.0);
   const double lx = a.x + a.width + 8, ly = a.y + a.height - 14;
   key.Add(lx, ly, std::min(legend * scale, 60.0), 0);
   cv.Path(key.d(), "#000", 1.2);
-  cv.Text(lx, ly + 12, Num(std::min(legend * scale, 60.0) / scale, 4) + " px", 9.5);
+  cv.Text(lx, ly + 12, SvgNumber(std::min(legend * scale, 60.0) / scale, 4) + " px", 9.5);
   return cv.Finish();
 }
 
@@ -276,8 +277,8 @@ std::string HistogramSvg(const CameraObservations& obs, int index, double* sigma
   double peak = 1;
   for (const int c : h.counts) peak = std::max(peak, static_cast<double>(c));
   peak = std::max(peak, NormalBinCount(0, sigma, h.width, n)) * 1.08;
-  svg::Canvas cv(440, 260, "camera " + std::to_string(index) + " residual histogram");
-  svg::Plot plot(&cv, {60, 12, 360, 204}, -range, range, 0, peak);
+  Canvas cv(440, 260, "camera " + std::to_string(index) + " residual histogram");
+  Plot plot(&cv, {60, 12, 360, 204}, -range, range, 0, peak);
   for (size_t b = 0; b < h.counts.size(); ++b) {
     const double x0 = h.lo + static_cast<double>(b) * h.width;
     const double y = plot.Y(h.counts[b]);
@@ -303,33 +304,34 @@ std::string CoverageSvg(const ImageGeometry& g, const CameraObservations& obs, i
   double peak = 1;
   for (const double v : grid.values) peak = std::max(peak, v);
   ImageFrame f(g, "camera " + std::to_string(index) + " coverage");
-  svg::Canvas& cv = f.canvas;
-  const svg::Plot& plot = f.plot;
+  Canvas& cv = f.canvas;
+  const Plot& plot = f.plot;
   int filled = 0;
   for (int r = 0; r < grid.rows; ++r) {
     for (int c = 0; c < grid.cols; ++c) {
       const double v = grid.at(c, r);
-      const svg::Box box = CellBox(plot, grid, c, r);
+      const Box box = CellBox(plot, grid, c, r);
       const double x0 = box.x, x1 = box.x + box.width, y0 = box.y, y1 = box.y + box.height;
-      const std::string tip =
-          "cell " + std::to_string(c) + "," + std::to_string(r) + ": " + Num(v, 0) + " points";
+      const std::string tip = "cell " + std::to_string(c) + "," + std::to_string(r) + ": " +
+                              SvgNumber(v, 0) + " points";
       if (v > 0) {
         ++filled;
-        cv.Rect(x0, y0, x1 - x0, y1 - y0, svg::Viridis(v / peak).Hex(), "#fff", tip);
-        cv.Text((x0 + x1) / 2, (y0 + y1) / 2 + 3, Num(v, 0), 8, "middle", 0.0,
+        cv.Rect(x0, y0, x1 - x0, y1 - y0, Viridis(v / peak).Hex(), "#fff", tip);
+        cv.Text((x0 + x1) / 2, (y0 + y1) / 2 + 3, SvgNumber(v, 0), 8, "middle", 0.0,
                 v / peak > 0.6 ? "#000" : "#fff");
       } else {
         cv.Rect(x0, y0, x1 - x0, y1 - y0, "#fff", "#ddd", tip);
-        cv.Path("M" + Num(x0 + 3) + " " + Num(y0 + 3) + "L" + Num(x1 - 3) + " " + Num(y1 - 3) +
-                    "M" + Num(x1 - 3) + " " + Num(y0 + 3) + "L" + Num(x0 + 3) + " " + Num(y1 - 3),
+        cv.Path("M" + SvgNumber(x0 + 3) + " " + SvgNumber(y0 + 3) + "L" + SvgNumber(x1 - 3) + " " +
+                    SvgNumber(y1 - 3) + "M" + SvgNumber(x1 - 3) + " " + SvgNumber(y0 + 3) + "L" +
+                    SvgNumber(x0 + 3) + " " + SvgNumber(y1 - 3),
                 "#d00000", 1.0);
       }
     }
   }
   *fraction = static_cast<double>(filled) / static_cast<double>(grid.values.size());
   f.plot.Axes("col (px)", "row (px)");
-  const svg::Box& a = plot.area();
-  svg::ColourBar(&cv, {a.x + a.width + 12, a.y + 14, 10, a.height - 20}, 0, peak, "points");
+  const Box& a = plot.area();
+  ColourBar(&cv, {a.x + a.width + 12, a.y + 14, 10, a.height - 20}, 0, peak, "points");
   return cv.Finish();
 }
 
@@ -342,7 +344,7 @@ std::vector<double> Levels(const Grid& grid) {
     hi = std::max(hi, v);
   }
   std::vector<double> levels;
-  for (const double t : svg::NiceTicks(lo, hi, 6)) {
+  for (const double t : NiceTicks(lo, hi, 6)) {
     if (t > lo && t < hi) levels.push_back(t);
   }
   return levels;
@@ -354,8 +356,8 @@ std::string DistortionSvg(const ResultCamera& c) {
     return DistortionPx(c.interior, g, p).norm();
   });
   ImageFrame f(g, "camera " + std::to_string(c.index) + " distortion");
-  svg::Canvas& cv = f.canvas;
-  const svg::Plot& plot = f.plot;
+  Canvas& cv = f.canvas;
+  const Plot& plot = f.plot;
   double peak = 0;
   for (const double v : mag.values) peak = std::max(peak, v);
   const Grid arrows_at =
@@ -363,7 +365,7 @@ std::string DistortionSvg(const ResultCamera& c) {
   // The longest arrow spans a cell.
   const double cell = plot.XScale() * arrows_at.cell_width;
   const double scale = peak > 0 ? 0.95 * cell / peak : 0.0;
-  svg::ArrowPath arrows(3.0);
+  ArrowPath arrows(3.0);
   for (int r = 0; r < arrows_at.rows; ++r) {
     for (int col = 0; col < arrows_at.cols; ++col) {
       const Eigen::Vector2d p = arrows_at.Centre(col, r);
@@ -375,12 +377,12 @@ std::string DistortionSvg(const ResultCamera& c) {
   for (const double level : Levels(mag)) {
     const auto segments = ContourSegments(mag, level);
     DrawSegments(&cv, plot, segments, "#c00000", 1.0);
-    LabelContour(&cv, plot, segments, Num(level, 3) + " px");
+    LabelContour(&cv, plot, segments, SvgNumber(level, 3) + " px");
   }
   f.plot.Axes("col (px)", "row (px)");
-  const svg::Box& a = plot.area();
+  const Box& a = plot.area();
   cv.Text(a.x + a.width + 6, a.y + 20, "max |Δ|", 9.5);
-  cv.Text(a.x + a.width + 6, a.y + 33, Num(peak, 2) + " px", 9.5);
+  cv.Text(a.x + a.width + 6, a.y + 33, SvgNumber(peak, 2) + " px", 9.5);
   return cv.Finish();
 }
 
@@ -403,21 +405,21 @@ std::string UncertaintySvg(const ResultCamera& c, const ParameterCovariance& cov
   }
   if (!std::isfinite(lo)) lo = 0;
   ImageFrame f(g, "camera " + std::to_string(c.index) + " projection uncertainty");
-  svg::Canvas& cv = f.canvas;
-  const svg::Plot& plot = f.plot;
+  Canvas& cv = f.canvas;
+  const Plot& plot = f.plot;
   for (int r = 0; r < sigma.rows; ++r) {
     for (int col = 0; col < sigma.cols; ++col) {
       const double v = sigma.at(col, r);
-      const svg::Box box = CellBox(plot, sigma, col, r);
+      const Box box = CellBox(plot, sigma, col, r);
       // A little overlap hides the seams between cells.
       cv.Rect(box.x, box.y, box.width + 0.4, box.height + 0.4,
-              svg::Viridis(hi > lo ? (v - lo) / (hi - lo) : 0.0).Hex());
+              Viridis(hi > lo ? (v - lo) / (hi - lo) : 0.0).Hex());
     }
   }
   for (const double level : Levels(sigma)) {
     const auto segments = ContourSegments(sigma, level);
     DrawSegments(&cv, plot, segments, "#fff", 0.9);
-    LabelContour(&cv, plot, segments, Num(level, 4));
+    LabelContour(&cv, plot, segments, SvgNumber(level, 4));
   }
   // The principal point and its σ.
   double pc = 0, pr = 0;
@@ -428,8 +430,8 @@ std::string UncertaintySvg(const ResultCamera& c, const ParameterCovariance& cov
   cv.Circle(plot.X(pc), plot.Y(pr), 3, "#fff", "#000",
             "principal point: sigma " + Sci(*at_centre, 3) + " px");
   f.plot.Axes("col (px)", "row (px)");
-  const svg::Box& a = plot.area();
-  svg::ColourBar(&cv, {a.x + a.width + 12, a.y + 14, 10, a.height - 20}, lo, hi, "σ px");
+  const Box& a = plot.area();
+  ColourBar(&cv, {a.x + a.width + 12, a.y + 14, 10, a.height - 20}, lo, hi, "σ px");
   return cv.Finish();
 }
 
@@ -454,11 +456,11 @@ std::vector<ImageRms> PerImageRms(const CameraObservations& obs) {
 }
 
 std::string PerImageSvg(const std::vector<ImageRms>& rms, const ResidualsData& r, int index) {
-  svg::Canvas cv(440, 220, "camera " + std::to_string(index) + " RMS per image");
+  Canvas cv(440, 220, "camera " + std::to_string(index) + " RMS per image");
   double peak = 1e-9;
   for (const ImageRms& i : rms) peak = std::max(peak, i.rms);
   const double n = std::max<double>(static_cast<double>(rms.size()), 1);
-  svg::Plot plot(&cv, {60, 12, 360, 164}, 0, n, 0, peak * 1.1);
+  Plot plot(&cv, {60, 12, 360, 164}, 0, n, 0, peak * 1.1);
   const double w = 360 / n;
   for (size_t i = 0; i < rms.size(); ++i) {
     const double y = plot.Y(rms[i].rms);
@@ -495,8 +497,8 @@ std::string WorstTable(const CameraObservations& obs, const ResidualsData& r, in
       "<th>|v| px</th><th>vx px</th><th>vy px</th><th>weight</th></tr></thead><tbody>";
   for (const auto* o : all) {
     s += std::string("<tr") + (o->weight <= 0 ? " class=\"rejected\"" : "") + "><td>" +
-         Escape(ImageName(r, o->epoch, camera)) + "</td><td>" + Escape(o->code) + "</td><td>" +
-         Fixed(o->pixel.x(), 1) + "</td><td>" + Fixed(o->pixel.y(), 1) + "</td><td>" +
+         XmlEscape(ImageName(r, o->epoch, camera)) + "</td><td>" + XmlEscape(o->code) +
+         "</td><td>" + Fixed(o->pixel.x(), 1) + "</td><td>" + Fixed(o->pixel.y(), 1) + "</td><td>" +
          Fixed(o->residual_px.norm(), 3) + "</td><td>" + Fixed(o->residual_px.x(), 3) +
          "</td><td>" + Fixed(o->residual_px.y(), 3) + "</td><td>" +
          (o->weight <= 0 ? std::string("rejected") : Fixed(o->weight, 2)) + "</td></tr>";
@@ -619,10 +621,10 @@ std::string ViewSvg(const Scene3d& scene, int h, double hs, int v, double vs,
   x_hi += pad;
   y_lo -= pad;
   y_hi += pad;
-  svg::Canvas cv(440, 340, label);
-  const svg::Box area{64, 12, 360, 284};
-  svg::EqualAspect(area, &x_lo, &x_hi, &y_lo, &y_hi);
-  svg::Plot plot(&cv, area, x_lo, x_hi, y_lo, y_hi);
+  Canvas cv(440, 340, label);
+  const Box area{64, 12, 360, 284};
+  EqualAspect(area, &x_lo, &x_hi, &y_lo, &y_hi);
+  Plot plot(&cv, area, x_lo, x_hi, y_lo, y_hi);
   for (const auto& p : scene.points) {
     const auto q = proj(p.x);
     cv.Circle(plot.X(q.x()), plot.Y(q.y()), p.r, p.colour, "none", p.tip);
@@ -632,14 +634,14 @@ std::string ViewSvg(const Scene3d& scene, int h, double hs, int v, double vs,
     const auto& f = scene.frusta[i];
     std::string d;
     for (int k = 1; k <= 4; ++k) {
-      d += "M" + Num(plot.X(pts[0].x())) + " " + Num(plot.Y(pts[0].y())) + "L" +
-           Num(plot.X(pts[static_cast<size_t>(k)].x())) + " " +
-           Num(plot.Y(pts[static_cast<size_t>(k)].y()));
+      d += "M" + SvgNumber(plot.X(pts[0].x())) + " " + SvgNumber(plot.Y(pts[0].y())) + "L" +
+           SvgNumber(plot.X(pts[static_cast<size_t>(k)].x())) + " " +
+           SvgNumber(plot.Y(pts[static_cast<size_t>(k)].y()));
     }
-    d += "M" + Num(plot.X(pts[1].x())) + " " + Num(plot.Y(pts[1].y()));
+    d += "M" + SvgNumber(plot.X(pts[1].x())) + " " + SvgNumber(plot.Y(pts[1].y()));
     for (int k : {2, 3, 4, 1}) {
-      d += "L" + Num(plot.X(pts[static_cast<size_t>(k)].x())) + " " +
-           Num(plot.Y(pts[static_cast<size_t>(k)].y()));
+      d += "L" + SvgNumber(plot.X(pts[static_cast<size_t>(k)].x())) + " " +
+           SvgNumber(plot.Y(pts[static_cast<size_t>(k)].y()));
     }
     cv.Path(d, f.colour, 1.1);
     if (!f.label.empty()) {
@@ -722,7 +724,7 @@ std::string BatchStabilitySvg(const CalibrationResult& result) {
       mean[cam] = m / static_cast<double>(std::max<size_t>(per_batch.size(), 1));
     }
   }
-  svg::Canvas cv(900, 560, "batch stability of the relative orientations");
+  Canvas cv(900, 560, "batch stability of the relative orientations");
   for (int k = 0; k < 6; ++k) {
     double lo = 0, hi = 0;
     for (const auto& [method, cams] : values) {
@@ -738,9 +740,9 @@ std::string BatchStabilitySvg(const CalibrationResult& result) {
       }
     }
     const double pad = std::max(0.08 * (hi - lo), 1e-6);
-    const svg::Box area{62.0 + (k % 3) * 290.0, 22.0 + (k / 3) * 262.0, 210, 196};
-    svg::Plot plot(&cv, area, -0.5, std::max<double>(static_cast<double>(names.size()), 1) - 0.5,
-                   lo - pad, hi + pad);
+    const Box area{62.0 + (k % 3) * 290.0, 22.0 + (k / 3) * 262.0, 210, 196};
+    Plot plot(&cv, area, -0.5, std::max<double>(static_cast<double>(names.size()), 1) - 0.5,
+              lo - pad, hi + pad);
     cv.Text(area.x + area.width / 2, area.y - 6, std::string("Δ") + kElements[k], 11, "middle");
     for (const auto& [method, cams] : values) {
       const bool rig = method == "rig";
@@ -819,7 +821,7 @@ std::string CheckPointSection(const CalibrationResult& result, const ResidualsDa
   s += "<p>" + std::to_string(result.check_points.count) + " intersections, RMS X " +
        Fixed(result.check_points.rms_mm(0), 3) + " Y " + Fixed(result.check_points.rms_mm(1), 3) +
        " Z " + Fixed(result.check_points.rms_mm(2), 3) + " mm (mode " +
-       Escape(cp.value("mode", std::string("all"))) + ").</p>\n";
+       XmlEscape(cp.value("mode", std::string("all"))) + ").</p>\n";
   // The field with the check points coloured by their error.
   std::map<std::string, Eigen::Vector3d> diff;
   for (const json& p : points) {
@@ -844,7 +846,7 @@ std::string CheckPointSection(const CalibrationResult& result, const ResidualsDa
     for (const auto& [code, x] : residuals->control_points) {
       const auto it = diff.find(code);
       if (it != diff.end()) {
-        scene.points.push_back({x, svg::Viridis(it->second.norm() / peak).Hex(), 5.0,
+        scene.points.push_back({x, Viridis(it->second.norm() / peak).Hex(), 5.0,
                                 code + ": |d| " + Fixed(it->second.norm(), 3) + " mm"});
       } else if (checks.count(code)) {
         scene.points.push_back({x, "#d00000", 4.0, code + " (check point)"});
@@ -876,16 +878,17 @@ std::string CheckPointSection(const CalibrationResult& result, const ResidualsDa
         surveyed += (k ? ", " : "") + (v.is_number() ? Fixed(v.get<double>(), 1) : "-");
       }
     }
-    s += "<tr><td>" + Escape(code) + "</td><td>" + surveyed + "</td>";
+    s += "<tr><td>" + XmlEscape(code) + "</td><td>" + surveyed + "</td>";
     const auto it = diff.find(code);
     if (it != diff.end()) {
       for (int k = 0; k < 3; ++k) s += "<td>" + Fixed(it->second(k), 3) + "</td>";
       s += "<td>" + Fixed(it->second.norm(), 3) + "</td>";
     } else {
-      s += "<td colspan=\"4\">not intersected" +
-           (p.contains("why") && p["why"].is_string() ? ": " + Escape(p["why"].get<std::string>())
-                                                      : std::string()) +
-           "</td>";
+      s +=
+          "<td colspan=\"4\">not intersected" +
+          (p.contains("why") && p["why"].is_string() ? ": " + XmlEscape(p["why"].get<std::string>())
+                                                     : std::string()) +
+          "</td>";
     }
     const json rays = p.value("rays", json());
     const std::string ray_count = rays.is_number_integer() ? std::to_string(rays.get<int>())
@@ -1033,7 +1036,7 @@ std::string CameraSection(const CalibrationResult& result, const ResultCamera& c
     const std::string map = UncertaintySvg(c, *cov, options, &centre);
     s += Figure(id + "-uncertainty",
                 "Projection uncertainty: σ (px, worst direction) of the image of a point " +
-                    Num(options.uncertainty_distance_mm / 1000.0, 3) +
+                    SvgNumber(options.uncertainty_distance_mm / 1000.0, 3) +
                     " m away, fixed in the rig frame, propagated from the covariance of the "
                     "interior" +
                     std::string(result.method == "rig" && c.index != result.master
@@ -1089,9 +1092,9 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
       "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
       "<title>" +
-      Escape(title) + "</title><style>" + kStyle + "</style></head><body>\n";
-  s += "<h1>" + Escape(title) + "</h1>\n<p>";
-  if (!options.source.empty()) s += "<code>" + Escape(options.source) + "</code>: ";
+      XmlEscape(title) + "</title><style>" + kStyle + "</style></head><body>\n";
+  s += "<h1>" + XmlEscape(title) + "</h1>\n<p>";
+  if (!options.source.empty()) s += "<code>" + XmlEscape(options.source) + "</code>: ";
   s +=
       result.method == "rig" ? "method B (rig, implicit constraints)" : "method A (single cameras)";
   s += ", " + std::to_string(result.cameras.size()) + " cameras, master " +
@@ -1108,7 +1111,7 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
        ", T = " + std::to_string(a.dof) + ", σ0 = " + Fixed(a.sigma0_px, 4) + " px, " +
        std::to_string(a.iterations) + " iterations, " + std::to_string(a.rejected) + " rejected";
   const std::string termination = a.extra.value("termination", std::string());
-  if (!termination.empty()) s += ", solver: " + Escape(termination);
+  if (!termination.empty()) s += ", solver: " + XmlEscape(termination);
   s += ".</p>\n<nav><a href=\"#summary\">summary</a>";
   for (const ResultCamera& c : result.cameras)
     s += "<a href=\"#cam" + std::to_string(c.index) + "\">camera " + std::to_string(c.index) +
@@ -1118,15 +1121,15 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
   s += "<section id=\"summary\"><h2>Summary</h2><table class=\"verdict\"><tbody>";
   for (const Verdict& v : MakeVerdicts(result, residuals, options)) {
     s += std::string("<tr class=\"") + (v.pass ? "pass" : "fail") + "\"><td>" +
-         (v.pass ? "PASS" : "FAIL") + "</td><td>" + Escape(v.subject) + "</td><td>" +
-         Escape(v.text) + "</td></tr>";
+         (v.pass ? "PASS" : "FAIL") + "</td><td>" + XmlEscape(v.subject) + "</td><td>" +
+         XmlEscape(v.text) + "</td></tr>";
   }
   const ReportThresholds& t = options.thresholds;
   s += "</tbody></table><p class=\"note\">Thresholds (rigcal report --max-sigma0-px " +
-       Num(t.max_sigma0_px, 4) + " --max-rms-px " + Num(t.max_rms_px, 4) + " --max-check-rms-mm " +
-       Num(t.max_check_rms_mm, 4) + " --min-coverage " + Num(t.min_coverage, 3) +
-       "). Coverage: share of the " + std::to_string(options.coverage_cols) + " × " +
-       std::to_string(options.coverage_rows) +
+       SvgNumber(t.max_sigma0_px, 4) + " --max-rms-px " + SvgNumber(t.max_rms_px, 4) +
+       " --max-check-rms-mm " + SvgNumber(t.max_check_rms_mm, 4) + " --min-coverage " +
+       SvgNumber(t.min_coverage, 3) + "). Coverage: share of the " +
+       std::to_string(options.coverage_cols) + " × " + std::to_string(options.coverage_rows) +
        " cells of the image holding an image point used in the adjustment.</p>";
   if (!residuals && !options.stale_sidecar.empty()) {
     s += Note(options.stale_sidecar +
@@ -1142,7 +1145,7 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
     s += "<details><summary>" + std::to_string(warnings.size()) +
          " warning(s) of the calibration</summary><ul>";
     for (const json& w : warnings) {
-      if (w.is_string()) s += "<li>" + Escape(w.get<std::string>()) + "</li>";
+      if (w.is_string()) s += "<li>" + XmlEscape(w.get<std::string>()) + "</li>";
     }
     s += "</ul></details>";
   }
@@ -1165,7 +1168,7 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
 Status WriteReport(const std::filesystem::path& result_path, const std::filesystem::path& out,
                    const ReportOptions& options) {
   const auto result = ReadCalibrationResult(result_path);
-  if (!result.ok()) return MakeError(result.error());
+  if (!result.ok()) return result.failure();
   std::optional<ResidualsData> residuals;
   ReportOptions o = options;
   if (o.source.empty()) o.source = result_path.filename().string();
@@ -1173,7 +1176,7 @@ Status WriteReport(const std::filesystem::path& result_path, const std::filesyst
   std::error_code ec;
   if (std::filesystem::exists(sidecar, ec)) {
     auto r = ReadResiduals(sidecar);
-    if (!r.ok()) return MakeError(r.error());
+    if (!r.ok()) return r.failure();
     if (BelongsTo(*r, *result)) {
       residuals = std::move(*r);
     } else {

@@ -321,7 +321,7 @@ Status WriteResiduals(const std::filesystem::path& path, const ResidualsData& re
 
 Expected<ResidualsData> ReadResiduals(const std::filesystem::path& path) {
   const auto text = ReadFile(path);
-  if (!text.ok()) return MakeError(text.error());
+  if (!text.ok()) return text.failure();
   json j;
   try {
     j = json::parse(*text);

@@ -5,20 +5,20 @@
 #include <cmath>
 #include <cstdio>
 
-namespace rigcal::svg {
+namespace rigcal {
 namespace {
 
 std::string Attr(std::string_view name, std::string_view value) {
-  return " " + std::string(name) + "=\"" + Escape(value) + "\"";
+  return " " + std::string(name) + "=\"" + XmlEscape(value) + "\"";
 }
 
 std::string Tooltip(std::string_view tooltip) {
-  return tooltip.empty() ? std::string() : "<title>" + Escape(tooltip) + "</title>";
+  return tooltip.empty() ? std::string() : "<title>" + XmlEscape(tooltip) + "</title>";
 }
 
 }  // namespace
 
-std::string Escape(std::string_view text) {
+std::string XmlEscape(std::string_view text) {
   std::string out;
   out.reserve(text.size());
   for (const char c : text) {
@@ -45,7 +45,7 @@ std::string Escape(std::string_view text) {
   return out;
 }
 
-std::string Num(double v, int decimals) {
+std::string SvgNumber(double v, int decimals) {
   if (!std::isfinite(v)) return "-";
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", std::clamp(decimals, 0, 12), v);
@@ -108,8 +108,9 @@ Canvas::Canvas(double width, double height, std::string_view label)
 
 void Canvas::Line(double x1, double y1, double x2, double y2, std::string_view stroke,
                   double stroke_width, std::string_view dash) {
-  body_ += "<line x1=\"" + Num(x1) + "\" y1=\"" + Num(y1) + "\" x2=\"" + Num(x2) + "\" y2=\"" +
-           Num(y2) + "\"" + Attr("stroke", stroke) + Attr("stroke-width", Num(stroke_width, 2)) +
+  body_ += "<line x1=\"" + SvgNumber(x1) + "\" y1=\"" + SvgNumber(y1) + "\" x2=\"" + SvgNumber(x2) +
+           "\" y2=\"" + SvgNumber(y2) + "\"" + Attr("stroke", stroke) +
+           Attr("stroke-width", SvgNumber(stroke_width, 2)) +
            (dash.empty() ? std::string() : Attr("stroke-dasharray", dash)) + "/>";
 }
 
@@ -118,56 +119,58 @@ void Canvas::Polyline(const std::vector<std::pair<double, double>>& points, std:
                       std::string_view fill) {
   if (points.empty()) return;
   std::string p;
-  for (const auto& [x, y] : points) p += Num(x) + "," + Num(y) + " ";
+  for (const auto& [x, y] : points) p += SvgNumber(x) + "," + SvgNumber(y) + " ";
   p.pop_back();
   body_ += std::string(closed ? "<polygon" : "<polyline") + " points=\"" + p + "\"" +
            Attr("fill", fill) + Attr("stroke", stroke) +
-           Attr("stroke-width", Num(stroke_width, 2)) +
+           Attr("stroke-width", SvgNumber(stroke_width, 2)) +
            (dash.empty() ? std::string() : Attr("stroke-dasharray", dash)) + "/>";
 }
 
 void Canvas::Rect(double x, double y, double w, double h, std::string_view fill,
                   std::string_view stroke, std::string_view tooltip) {
-  body_ += "<rect x=\"" + Num(x) + "\" y=\"" + Num(y) + "\" width=\"" + Num(w) + "\" height=\"" +
-           Num(h) + "\"" + Attr("fill", fill) +
+  body_ += "<rect x=\"" + SvgNumber(x) + "\" y=\"" + SvgNumber(y) + "\" width=\"" + SvgNumber(w) +
+           "\" height=\"" + SvgNumber(h) + "\"" + Attr("fill", fill) +
            (stroke == "none" ? std::string() : Attr("stroke", stroke)) +
            (tooltip.empty() ? "/>" : ">" + Tooltip(tooltip) + "</rect>");
 }
 
 void Canvas::Circle(double cx, double cy, double r, std::string_view fill, std::string_view stroke,
                     std::string_view tooltip) {
-  body_ += "<circle cx=\"" + Num(cx) + "\" cy=\"" + Num(cy) + "\" r=\"" + Num(r) + "\"" +
-           Attr("fill", fill) + (stroke == "none" ? std::string() : Attr("stroke", stroke)) +
+  body_ += "<circle cx=\"" + SvgNumber(cx) + "\" cy=\"" + SvgNumber(cy) + "\" r=\"" + SvgNumber(r) +
+           "\"" + Attr("fill", fill) + (stroke == "none" ? std::string() : Attr("stroke", stroke)) +
            (tooltip.empty() ? "/>" : ">" + Tooltip(tooltip) + "</circle>");
 }
 
 void Canvas::Text(double x, double y, std::string_view text, double size, std::string_view anchor,
                   double rotate, std::string_view fill) {
-  body_ += "<text x=\"" + Num(x) + "\" y=\"" + Num(y) + "\"" + Attr("font-size", Num(size)) +
+  body_ += "<text x=\"" + SvgNumber(x) + "\" y=\"" + SvgNumber(y) + "\"" +
+           Attr("font-size", SvgNumber(size)) +
            (anchor == "start" ? std::string() : Attr("text-anchor", anchor)) +
            (fill == "#222" ? std::string() : Attr("fill", fill)) +
-           (rotate == 0.0
-                ? std::string()
-                : Attr("transform", "rotate(" + Num(rotate) + " " + Num(x) + " " + Num(y) + ")")) +
-           ">" + Escape(text) + "</text>";
+           (rotate == 0.0 ? std::string()
+                          : Attr("transform", "rotate(" + SvgNumber(rotate) + " " + SvgNumber(x) +
+                                                  " " + SvgNumber(y) + ")")) +
+           ">" + XmlEscape(text) + "</text>";
 }
 
 void Canvas::Path(const std::string& d, std::string_view stroke, double stroke_width,
                   std::string_view fill) {
   if (d.empty()) return;
   body_ += "<path" + Attr("d", d) + Attr("fill", fill) + Attr("stroke", stroke) +
-           Attr("stroke-width", Num(stroke_width, 2)) + "/>";
+           Attr("stroke-width", SvgNumber(stroke_width, 2)) + "/>";
 }
 
 std::string Canvas::Finish() const {
-  return "<svg viewBox=\"0 0 " + Num(width_) + " " + Num(height_) + "\" width=\"" + Num(width_) +
-         "\" height=\"" + Num(height_) + "\" role=\"img\"" + Attr("aria-label", label_) +
-         " font-family=\"sans-serif\"><title>" + Escape(label_) + "</title>" + body_ + "</svg>";
+  return "<svg viewBox=\"0 0 " + SvgNumber(width_) + " " + SvgNumber(height_) + "\" width=\"" +
+         SvgNumber(width_) + "\" height=\"" + SvgNumber(height_) + "\" role=\"img\"" +
+         Attr("aria-label", label_) + " font-family=\"sans-serif\"><title>" + XmlEscape(label_) +
+         "</title>" + body_ + "</svg>";
 }
 
 void ArrowPath::Add(double x, double y, double dx, double dy) {
   if (!std::isfinite(x + y + dx + dy)) return;
-  d_ += "M" + Num(x) + " " + Num(y) + "l" + Num(dx) + " " + Num(dy);
+  d_ += "M" + SvgNumber(x) + " " + SvgNumber(y) + "l" + SvgNumber(dx) + " " + SvgNumber(dy);
   const double len = std::hypot(dx, dy);
   if (len <= 2.0 * head_) return;
   // Two barbs at ±25° back from the tip, drawn from the tip.
@@ -175,8 +178,8 @@ void ArrowPath::Add(double x, double y, double dx, double dy) {
   const double c = std::cos(0.436), s = std::sin(0.436);
   const double ax = -head_ * (ux * c - uy * s), ay = -head_ * (uy * c + ux * s);
   const double bx = -head_ * (ux * c + uy * s), by = -head_ * (uy * c - ux * s);
-  d_ += "l" + Num(ax) + " " + Num(ay) + "m" + Num(-ax) + " " + Num(-ay) + "l" + Num(bx) + " " +
-        Num(by);
+  d_ += "l" + SvgNumber(ax) + " " + SvgNumber(ay) + "m" + SvgNumber(-ax) + " " + SvgNumber(-ay) +
+        "l" + SvgNumber(bx) + " " + SvgNumber(by);
 }
 
 Plot::Plot(Canvas* canvas, Box area, double x_lo, double x_hi, double y_lo, double y_hi,
@@ -204,13 +207,13 @@ void Plot::Axes(std::string_view x_label, std::string_view y_label, bool grid) {
     const double x = X(t);
     if (grid) canvas_->Line(x, a.y, x, a.y + a.height, "#e4e4e4", 0.7);
     canvas_->Line(x, a.y + a.height, x, a.y + a.height + 4, "#444");
-    canvas_->Text(x, a.y + a.height + 15, Num(t, 4), 10, "middle");
+    canvas_->Text(x, a.y + a.height + 15, SvgNumber(t, 4), 10, "middle");
   }
   for (const double t : NiceTicks(y_lo_, y_hi_, std::max(2, static_cast<int>(a.height / 50)))) {
     const double y = Y(t);
     if (grid) canvas_->Line(a.x, y, a.x + a.width, y, "#e4e4e4", 0.7);
     canvas_->Line(a.x - 4, y, a.x, y, "#444");
-    canvas_->Text(a.x - 6, y + 3.5, Num(t, 4), 10, "end");
+    canvas_->Text(a.x - 6, y + 3.5, SvgNumber(t, 4), 10, "end");
   }
   canvas_->Rect(a.x, a.y, a.width, a.height, "none", "#444");
   if (!x_label.empty())
@@ -247,10 +250,10 @@ void ColourBar(Canvas* canvas, Box area, double lo, double hi, std::string_view 
     for (const double t : NiceTicks(lo, hi, 4)) {
       const double y = area.y + area.height - (t - lo) / (hi - lo) * area.height;
       canvas->Line(area.x + area.width, y, area.x + area.width + 3, y, "#444");
-      canvas->Text(area.x + area.width + 5, y + 3.5, Num(t, 4), 9.5);
+      canvas->Text(area.x + area.width + 5, y + 3.5, SvgNumber(t, 4), 9.5);
     }
   }
   canvas->Text(area.x + area.width / 2, area.y - 6, label, 10, "middle");
 }
 
-}  // namespace rigcal::svg
+}  // namespace rigcal

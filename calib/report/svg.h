@@ -14,14 +14,14 @@
 #include <string_view>
 #include <vector>
 
-namespace rigcal::svg {
+namespace rigcal {
 
 // XML/HTML text and attribute escaping: & < > " '.
-std::string Escape(std::string_view text);
+std::string XmlEscape(std::string_view text);
 
 // A number for a coordinate or label: at most `decimals` decimals, trailing
 // zeros dropped, "-0" written as "0"; NaN/inf as "-".
-std::string Num(double v, int decimals = 1);
+std::string SvgNumber(double v, int decimals = 1);
 
 struct Rgb {
   uint8_t r = 0, g = 0, b = 0;
@@ -121,4 +121,4 @@ void EqualAspect(const Box& area, double* x_lo, double* x_hi, double* y_lo, doub
 // with ticks and a label.
 void ColourBar(Canvas* canvas, Box area, double lo, double hi, std::string_view label);
 
-}  // namespace rigcal::svg
+}  // namespace rigcal

@@ -274,7 +274,7 @@ Status WriteCalibrationResult(const std::filesystem::path& path, const Calibrati
 
 Expected<CalibrationResult> ReadCalibrationResult(const std::filesystem::path& path) {
   const auto text = ReadFile(path);
-  if (!text.ok()) return MakeError(text.error());
+  if (!text.ok()) return text.failure();
   const json root = json::parse(*text, nullptr, /*allow_exceptions=*/false);
   if (root.is_discarded()) return MakeError(path.string() + ": not valid JSON");
   return CalibrationResultFromJson(root, path.string());

@@ -13,7 +13,7 @@
 #include "calib/sim/random.h"
 #include "util/atomic_file.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 using nlohmann::json;
@@ -200,16 +200,16 @@ CameraPoints VisibleBoardCorners(const BoardSceneOptions& options, const SimCame
     }
   }
   std::sort(corners.begin(), corners.end(),
-            [](const ImagePoint& p, const ImagePoint& q) { return p.code < q.code; });
+            [](const TrueImagePoint& p, const TrueImagePoint& q) { return p.code < q.code; });
   return corners;
 }
 
 Expected<BoardScene> MakeBoardScene(const BoardSceneOptions& options) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
   BoardScene scene;
   scene.options = options;
   auto rig = MakeRig(options.rig, options.seed);
-  if (!rig.ok()) return MakeError(rig.error());
+  if (!rig.ok()) return rig.failure();
   scene.rig = std::move(rig).value();
   const size_t m = scene.rig.cameras.size();
   const BoardOptions& b = options.board;
@@ -310,7 +310,7 @@ Expected<BoardScene> MakeBoardScene(const BoardSceneOptions& options) {
 Expected<cv::Mat> RenderBoardImage(const BoardOptions& board, const SimCamera& camera,
                                    const Rigid3d& world_from_cam, const Rigid3d& world_from_board,
                                    const RenderOptions& options, uint64_t seed) {
-  if (const Status s = board.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = board.Validate(); !s.ok()) return s.failure();
   const BoardSampler sampler(board, camera, world_from_cam, world_from_board, options);
   return RenderReflectance(
       camera.geometry, options, seed,
@@ -336,7 +336,7 @@ std::string FormatBoardTruthJson(const BoardScene& scene, const DatasetOptions& 
       json images = json::array();
       for (size_t c = 0; c < scene.rig.cameras.size(); ++c) {
         json corners = json::array();
-        for (const ImagePoint& p : scene.corners[bi][e][c]) {
+        for (const TrueImagePoint& p : scene.corners[bi][e][c]) {
           corners.push_back(
               {{"code", FormatExternalCode(p.code)}, {"col", p.pixel.x()}, {"row", p.pixel.y()}});
         }
@@ -359,8 +359,8 @@ std::string FormatBoardTruthJson(const BoardScene& scene, const DatasetOptions& 
 Expected<DatasetSummary> WriteBoardDataset(const BoardScene& scene,
                                            const std::filesystem::path& dir,
                                            const DatasetOptions& options) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
-  if (const Status s = PrepareDatasetDirectory(dir); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
+  if (const Status s = PrepareDatasetDirectory(dir); !s.ok()) return s.failure();
   DatasetSummary summary;
   summary.dir = dir;
   summary.sessions = scene.batches.size();
@@ -385,16 +385,16 @@ Expected<DatasetSummary> WriteBoardDataset(const BoardScene& scene,
                                     scene.WorldFromCam(c), board, options.render,
                                     FrameSeed(scene.options.seed, bi, e, c));
           });
-      if (!s.ok()) return MakeError(s.error());
+      if (!s.ok()) return s.failure();
       summary.images += m;
     }
   }
   if (const Status s =
           WriteFileAtomically(dir / "truth.json", FormatBoardTruthJson(scene, options));
       !s.ok()) {
-    return MakeError(s.error());
+    return s.failure();
   }
   return summary;
 }
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

@@ -35,7 +35,7 @@
 #include "calib/sim/scene.h"
 #include "util/expected.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 
 struct BoardOptions {
   int columns = 9;  // inner corners
@@ -76,7 +76,7 @@ struct BoardScene {
   // by code, or empty when the camera does not see the whole board.
   Observations corners;
 
-  Rigid3d WorldFromCam(size_t camera) const { return rig.cameras[camera].rig_from_cam; }
+  Rigid3d WorldFromCam(size_t camera) const { return rig.cameras[camera].master_from_cam; }
   size_t NumImagePoints() const;
 };
 
@@ -101,4 +101,4 @@ Expected<DatasetSummary> WriteBoardDataset(const BoardScene& scene,
                                            const std::filesystem::path& dir,
                                            const DatasetOptions& options);
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

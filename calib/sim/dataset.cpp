@@ -10,7 +10,7 @@
 #include "calib/model/rotation.h"
 #include "util/atomic_file.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 namespace fs = std::filesystem;
@@ -58,12 +58,12 @@ json TruthCameras(const SimRig& rig) {
                        {"height", cam.geometry.height},
                        {"pixel_size_mm", cam.geometry.pixel_size_mm},
                        {"interior", Interior(cam.interior)},
-                       // rig_from_cam = master_from_cam: R_i, T_i of camera-model.md.
+                       // master_from_cam = master_from_cam: R_i, T_i of camera-model.md.
                        {"relative",
-                        {{"R", Matrix(cam.rig_from_cam.rotation)},
-                         {"T_mm", Vector(cam.rig_from_cam.translation)},
+                        {{"R", Matrix(cam.master_from_cam.rotation)},
+                         {"T_mm", Vector(cam.master_from_cam.translation)},
                          {"phi_omega_kappa_deg",
-                          Vector(PhiOmegaKappaDegFromRotation(cam.rig_from_cam.rotation))}}},
+                          Vector(PhiOmegaKappaDegFromRotation(cam.master_from_cam.rotation))}}},
                        {"mount",
                         {{"position_mm", Vector(cam.nominal.position_mm)},
                          {"heading_deg", cam.nominal.heading_deg},
@@ -113,7 +113,7 @@ std::string FormatTruthJson(const SyntheticScene& scene, const DatasetOptions& o
       json images = json::array();
       for (size_t c = 0; c < scene.rig.cameras.size(); ++c) {
         json markers = json::array();
-        for (const ImagePoint& p : scene.observations[b][e][c]) {
+        for (const TrueImagePoint& p : scene.observations[b][e][c]) {
           json m = {{"code", FormatExternalCode(p.code)},
                     {"kind", MarkerKindName(p.kind)},
                     {"col", p.pixel.x()},
@@ -130,7 +130,7 @@ std::string FormatTruthJson(const SyntheticScene& scene, const DatasetOptions& o
       epochs.push_back({{"id", epoch.id},
                         {"station", epoch.station},
                         {"heading", epoch.heading},
-                        {"world_from_rig", Exterior(epoch.world_from_rig)},
+                        {"world_from_master", Exterior(epoch.world_from_master)},
                         {"images", images}});
     }
     doc["sessions"].push_back({{"name", batch.name}, {"epochs", epochs}});
@@ -203,13 +203,13 @@ Status PrepareDatasetDirectory(const fs::path& dir) {
 
 Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const fs::path& dir,
                                       const DatasetOptions& options) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
-  if (const Status s = PrepareDatasetDirectory(dir); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
+  if (const Status s = PrepareDatasetDirectory(dir); !s.ok()) return s.failure();
   if (const Status s = WriteFieldFile(dir / "field.csv", scene.field.surveyed); !s.ok()) {
-    return MakeError(s.error());
+    return s.failure();
   }
   if (const Status s = WriteFieldFile(dir / "field_truth.csv", scene.field.truth); !s.ok()) {
-    return MakeError(s.error());
+    return s.failure();
   }
 
   DatasetSummary summary;
@@ -242,16 +242,16 @@ Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const fs::pat
               return RenderImage(scene.field, scene.rig.cameras[c], scene.WorldFromCam(b, e, c),
                                  options.render, FrameSeed(scene.options.seed, b, e, c));
             });
-        if (!s.ok()) return MakeError(s.error());
+        if (!s.ok()) return s.failure();
         summary.images += m;
       }
     }
   }
   if (const Status s = WriteFileAtomically(dir / "truth.json", FormatTruthJson(scene, options));
       !s.ok()) {
-    return MakeError(s.error());
+    return s.failure();
   }
   return summary;
 }
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

@@ -22,7 +22,7 @@
 #include "calib/sim/scene.h"
 #include "util/expected.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 
 inline constexpr std::string_view kTruthFormat = "rigcal.sim-truth/1";
 
@@ -52,7 +52,7 @@ struct DatasetSummary {
 std::string FormatTruthJson(const SyntheticScene& scene, const DatasetOptions& options);
 
 // The "cameras" array of truth.json: each camera's size, interior, relative
-// orientation (rig_from_cam: R_i, T_i) and nominal mount.
+// orientation (master_from_cam: R_i, T_i) and nominal mount.
 nlohmann::json TruthCameras(const SimRig& rig);
 // An exterior orientation world_from_cam in truth.json: R, Xs_mm, angles.
 nlohmann::json TruthExterior(const Rigid3d& world_from_cam);
@@ -75,4 +75,4 @@ Status PrepareDatasetDirectory(const std::filesystem::path& dir);
 Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const std::filesystem::path& dir,
                                       const DatasetOptions& options);
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

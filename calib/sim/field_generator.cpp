@@ -14,7 +14,7 @@
 #include "calib/sim/random.h"
 #include "calib/target/marker_geometry.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
@@ -120,7 +120,7 @@ bool FieldPlane::SurfaceContains(const Eigen::Vector2d& ab) const {
 }
 
 Expected<SimField> MakeField(const FieldOptions& options, uint64_t seed) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
   const FieldOptions& o = options;
   SimField sim;
   sim.options = o;
@@ -274,4 +274,4 @@ Expected<SimField> MakeField(const FieldOptions& options, uint64_t seed) {
   return sim;
 }
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

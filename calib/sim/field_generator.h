@@ -23,7 +23,7 @@
 #include "calib/field/field.h"
 #include "util/expected.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 
 struct WallSpec {
   int columns = 0;
@@ -115,4 +115,4 @@ struct SimField {
 // point sampling), the internal code of each and the survey noise.
 Expected<SimField> MakeField(const FieldOptions& options, uint64_t seed);
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

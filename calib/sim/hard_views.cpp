@@ -12,7 +12,7 @@
 #include "calib/sim/random.h"
 #include "calib/sim/scene.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
@@ -180,7 +180,8 @@ int ReadableCodedMarkers(const SimField& field, const HardView& view,
   VisibilityOptions full;
   full.max_incidence_deg = max_incidence_deg;
   int n = 0;
-  for (const ImagePoint& p : VisibleImagePoints(field, view.camera, view.world_from_cam, full)) {
+  for (const TrueImagePoint& p :
+       VisibleImagePoints(field, view.camera, view.world_from_cam, full)) {
     if (p.kind != MarkerKind::kCoded ||
         std::find(except.begin(), except.end(), p.code) != except.end()) {
       continue;
@@ -242,13 +243,13 @@ std::string_view HardViewKindName(HardViewKind kind) {
 }
 
 Expected<HardViewsScene> MakeHardViews(const HardViewsOptions& options, uint64_t seed) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
   HardViewsScene scene;
   scene.options = options;
   Random random(MixSeed(seed, 20));
   const FieldOptions field_options = RoomField(options, random);
   auto field = MakeField(field_options, MixSeed(seed, 21));
-  if (!field.ok()) return MakeError(field.error());
+  if (!field.ok()) return field.failure();
   scene.field = std::move(field).value();
   SimField& sim = scene.field;
 
@@ -363,10 +364,10 @@ Expected<cv::Mat> RenderHardView(const HardViewsScene& scene, size_t view) {
   auto image = RenderImage(scene.field, v.camera, v.world_from_cam, v.render, v.render_seed);
   if (!image.ok() || scene.options.jpeg_quality == 0) return image;
   const auto jpeg = EncodeImage(*image, ImageFormat::kJpeg, scene.options.jpeg_quality);
-  if (!jpeg.ok()) return MakeError(jpeg.error());
+  if (!jpeg.ok()) return jpeg.failure();
   cv::Mat decoded = cv::imdecode(*jpeg, cv::IMREAD_GRAYSCALE);
   if (decoded.empty()) return MakeError("hard views: the JPEG round trip failed");
   return decoded;
 }
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

@@ -16,9 +16,9 @@
 // planes, some at plane folds (two or three planes in one image), some from
 // close by (one to three coded markers in view), some at each gross error.
 //
-//   auto scene = rigcal::sim::MakeHardViews({}, /*seed=*/3);
+//   auto scene = rigcal::MakeHardViews({}, /*seed=*/3);
 //   for (size_t i = 0; i < scene->views.size(); ++i) {
-//     auto image = rigcal::sim::RenderHardView(*scene, i);   // 8-bit grey
+//     auto image = rigcal::RenderHardView(*scene, i);   // 8-bit grey
 //     ... DetectMarkers(*image, scene->field_file) ...
 //   }
 //
@@ -39,7 +39,7 @@
 #include "calib/sim/rig_generator.h"
 #include "util/expected.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 
 struct HardViewsOptions {
   int num_views = 40;
@@ -104,4 +104,4 @@ bool MarkerReadable(const HardView& view, const FieldMarker& marker, double code
 // The view's image, CV_8UC1, after the JPEG round trip. Deterministic.
 Expected<cv::Mat> RenderHardView(const HardViewsScene& scene, size_t view);
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

@@ -8,7 +8,7 @@
 
 #include "calib/sim/random.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 }  // namespace
@@ -29,7 +29,7 @@ Status NetworkOptions::Validate() const {
 
 Expected<std::vector<SimBatch>> MakeNetwork(const NetworkOptions& options, const SimRig& rig,
                                             uint64_t seed) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
   Random random(MixSeed(seed, 3));
   std::vector<SimBatch> batches;
   for (int b = 0; b < options.num_batches; ++b) {
@@ -63,7 +63,7 @@ Expected<std::vector<SimBatch>> MakeNetwork(const NetworkOptions& options, const
                               Eigen::Vector3d::UnitY())
                 .toRotationMatrix();
         e.world_from_body = {r_body, station};
-        e.world_from_rig = e.world_from_body * rig.body_from_rig;
+        e.world_from_master = e.world_from_body * rig.body_from_master;
         batch.epochs.push_back(e);
       }
     }
@@ -72,4 +72,4 @@ Expected<std::vector<SimBatch>> MakeNetwork(const NetworkOptions& options, const
   return batches;
 }
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

@@ -13,7 +13,7 @@
 #include "calib/sim/rig_generator.h"
 #include "util/expected.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 
 struct NetworkOptions {
   int num_batches = 2;
@@ -37,7 +37,7 @@ struct SimEpoch {
   int station = 0;
   int heading = 0;
   Rigid3d world_from_body;
-  Rigid3d world_from_rig;  // the master's exterior orientation
+  Rigid3d world_from_master;  // the master's exterior orientation
 };
 
 struct SimBatch {
@@ -48,4 +48,4 @@ struct SimBatch {
 Expected<std::vector<SimBatch>> MakeNetwork(const NetworkOptions& options, const SimRig& rig,
                                             uint64_t seed);
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <numbers>
 
-namespace rigcal::sim {
+namespace rigcal {
 
 // Mixes a seed with a stream number: independent streams for the field, the
 // rig, the network and every rendered frame, all from one user seed.
@@ -59,4 +59,4 @@ class Random {
   bool has_spare_ = false;
 };
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

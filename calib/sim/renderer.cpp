@@ -13,7 +13,7 @@
 #include "calib/sim/random.h"
 #include "calib/target/marker_geometry.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 // A pixel is supersampled when an outline comes within this many pixel
@@ -176,7 +176,7 @@ Status RenderOptions::Validate() const {
 
 Expected<cv::Mat> RenderReflectance(const ImageGeometry& geometry, const RenderOptions& options,
                                     uint64_t seed, const ReflectanceSampler& sample) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
   const int width = geometry.width, height = geometry.height;
   if (width < 1 || height < 1) return MakeError("render: the camera has no image size");
   Random random(MixSeed(seed, 5));
@@ -233,7 +233,7 @@ Expected<cv::Mat> RenderReflectance(const ImageGeometry& geometry, const RenderO
 Expected<cv::Mat> RenderImage(const SimField& field, const SimCamera& camera,
                               const Rigid3d& world_from_cam, const RenderOptions& options,
                               uint64_t seed) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
   const FrameSampler sampler(field, camera, world_from_cam, options);
   return RenderReflectance(
       camera.geometry, options, seed,
@@ -269,4 +269,4 @@ Expected<std::vector<unsigned char>> EncodeImage(const cv::Mat& image, ImageForm
   return bytes;
 }
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

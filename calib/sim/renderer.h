@@ -24,7 +24,7 @@
 #include "calib/sim/rig_generator.h"
 #include "util/expected.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 
 struct RenderOptions {
   int supersampling = 4;  // n x n samples in a pixel near an outline
@@ -74,4 +74,4 @@ std::string ImageFormatExtension(ImageFormat format);
 Expected<std::vector<unsigned char>> EncodeImage(const cv::Mat& image, ImageFormat format,
                                                  int jpeg_quality = 92);
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

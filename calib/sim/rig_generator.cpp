@@ -12,7 +12,7 @@
 #include "calib/sim/random.h"
 #include "util/atomic_file.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
@@ -145,7 +145,7 @@ Expected<std::vector<CameraMount>> ParseLayout(std::string_view text, const std:
     const char* names[] = {"x_mm", "y_mm", "z_mm", "heading_deg", "tilt_deg", "roll_deg"};
     for (size_t i = 0; i < 6; ++i) {
       const Expected<double> v = value(names[i], 0.0);
-      if (!v.ok()) return MakeError(v.error());
+      if (!v.ok()) return v.failure();
       *targets[i] = *v;
     }
     mounts.push_back(m);
@@ -157,12 +157,12 @@ Expected<std::vector<CameraMount>> ParseLayout(std::string_view text, const std:
 
 Expected<std::vector<CameraMount>> ReadLayoutFile(const std::filesystem::path& path) {
   const Expected<std::string> text = ReadFile(path);
-  if (!text.ok()) return MakeError(text.error());
+  if (!text.ok()) return text.failure();
   return ParseLayout(*text, path.string());
 }
 
 Expected<SimRig> MakeRig(const RigOptions& options, uint64_t seed) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
   const std::vector<CameraMount> mounts =
       options.layout.empty()
           ? RingLayout(options.num_cameras, options.ring_radius_mm, options.ring_tilt_deg)
@@ -197,16 +197,16 @@ Expected<SimRig> MakeRig(const RigOptions& options, uint64_t seed) {
                                             random.Normal(options.mounting_sigma_mm));
     rig.cameras.push_back(cam);
   }
-  rig.body_from_rig = rig.cameras[static_cast<size_t>(rig.master)].body_from_cam;
-  const Rigid3d rig_from_body = rig.body_from_rig.Inverse();
+  rig.body_from_master = rig.cameras[static_cast<size_t>(rig.master)].body_from_cam;
+  const Rigid3d master_from_body = rig.body_from_master.Inverse();
   for (SimCamera& cam : rig.cameras) {
-    cam.rig_from_cam = rig_from_body * cam.body_from_cam;
-    cam.cam_from_rig = cam.rig_from_cam.Inverse();
+    cam.master_from_cam = master_from_body * cam.body_from_cam;
+    cam.cam_from_master = cam.master_from_cam.Inverse();
   }
   // The master's own transform is the identity exactly, not to rounding.
-  rig.cameras[static_cast<size_t>(rig.master)].rig_from_cam = Rigid3d();
-  rig.cameras[static_cast<size_t>(rig.master)].cam_from_rig = Rigid3d();
+  rig.cameras[static_cast<size_t>(rig.master)].master_from_cam = Rigid3d();
+  rig.cameras[static_cast<size_t>(rig.master)].cam_from_master = Rigid3d();
   return rig;
 }
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

@@ -7,8 +7,8 @@
 // by its projection centre (mm) and its viewing direction (heading about Z,
 // from +X towards +Y, and tilt above the horizon, degrees) and a roll about
 // its axis. The rig frame of camera-model.md is the master's image space, so
-// rig_from_cam of the master is the identity and T_i, R_i of the slaves are
-// rig_from_cam[i].translation, .rotation.
+// master_from_cam of the master is the identity and T_i, R_i of the slaves are
+// master_from_cam[i].translation, .rotation.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -20,7 +20,7 @@
 #include "calib/model/rigid3.h"
 #include "util/expected.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 
 // A camera's nominal mounting in the rig body frame.
 struct CameraMount {
@@ -60,14 +60,14 @@ struct SimCamera {
   ImageGeometry geometry;
   CameraInterior interior;
   CameraMount nominal;
-  Rigid3d body_from_cam;  // mounting with its errors
-  Rigid3d rig_from_cam;   // rig = master image space
-  Rigid3d cam_from_rig;
+  Rigid3d body_from_cam;    // mounting with its errors
+  Rigid3d master_from_cam;  // rig = master image space
+  Rigid3d cam_from_master;
 };
 
 struct SimRig {
   int master = 0;
-  Rigid3d body_from_rig;  // = body_from_cam of the master
+  Rigid3d body_from_master;  // = body_from_cam of the master
   std::vector<SimCamera> cameras;
 };
 
@@ -86,4 +86,4 @@ Expected<std::vector<CameraMount>> ParseLayout(std::string_view text, const std:
 
 Expected<SimRig> MakeRig(const RigOptions& options, uint64_t seed);
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

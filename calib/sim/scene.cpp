@@ -6,7 +6,7 @@
 
 #include "calib/model/rig.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
@@ -79,7 +79,7 @@ Status SceneOptions::Validate() const {
 }
 
 Rigid3d SyntheticScene::WorldFromCam(size_t batch, size_t epoch, size_t camera) const {
-  return batches[batch].epochs[epoch].world_from_rig * rig.cameras[camera].rig_from_cam;
+  return batches[batch].epochs[epoch].world_from_master * rig.cameras[camera].master_from_cam;
 }
 
 size_t SyntheticScene::NumImagePoints() const {
@@ -126,22 +126,22 @@ CameraPoints VisibleImagePoints(const SimField& field, const SimCamera& camera,
     points.push_back({m.code, m.kind, m.internal, static_cast<int>(i), pixel});
   }
   std::sort(points.begin(), points.end(),
-            [](const ImagePoint& a, const ImagePoint& b) { return a.code < b.code; });
+            [](const TrueImagePoint& a, const TrueImagePoint& b) { return a.code < b.code; });
   return points;
 }
 
 Expected<SyntheticScene> MakeSyntheticScene(const SceneOptions& options) {
-  if (const Status s = options.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
   SyntheticScene scene;
   scene.options = options;
   auto field = MakeField(options.field, options.seed);
-  if (!field.ok()) return MakeError(field.error());
+  if (!field.ok()) return field.failure();
   scene.field = std::move(field).value();
   auto rig = MakeRig(options.rig, options.seed);
-  if (!rig.ok()) return MakeError(rig.error());
+  if (!rig.ok()) return rig.failure();
   scene.rig = std::move(rig).value();
   auto batches = MakeNetwork(options.network, scene.rig, options.seed);
-  if (!batches.ok()) return MakeError(batches.error());
+  if (!batches.ok()) return batches.failure();
   scene.batches = std::move(batches).value();
 
   scene.observations.resize(scene.batches.size());
@@ -164,7 +164,7 @@ Observations NoisyObservations(const SyntheticScene& scene, double sigma_px, uin
   for (auto& batch : noisy) {
     for (EpochPoints& epoch : batch) {
       for (CameraPoints& cam : epoch) {
-        for (ImagePoint& p : cam) {
+        for (TrueImagePoint& p : cam) {
           p.pixel += Eigen::Vector2d(random.Normal(sigma_px), random.Normal(sigma_px));
         }
       }
@@ -173,4 +173,4 @@ Observations NoisyObservations(const SyntheticScene& scene, double sigma_px, uin
   return noisy;
 }
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

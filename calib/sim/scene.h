@@ -4,14 +4,14 @@
 // parameter and every camera's true image points per epoch. The calibration
 // and decoding tests are built on it:
 //
-//   rigcal::sim::SceneOptions options;           // defaults: paper-like setup
+//   rigcal::SceneOptions options;           // defaults: paper-like setup
 //   options.network.num_batches = 1;
-//   auto scene = rigcal::sim::MakeSyntheticScene(options);
-//   auto noisy = rigcal::sim::NoisyObservations(*scene, 0.3, /*seed=*/7);
+//   auto scene = rigcal::MakeSyntheticScene(options);
+//   auto noisy = rigcal::NoisyObservations(*scene, 0.3, /*seed=*/7);
 //
 // Frames and units: object frame of field_generator.h (mm); transforms
-// world_from_rig (the master camera's exterior orientation per epoch),
-// rig_from_cam (T_i, R_i of camera-model.md); pixels as camera-model.md.
+// world_from_master (the master camera's exterior orientation per epoch),
+// master_from_cam (T_i, R_i of camera-model.md); pixels as camera-model.md.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -26,7 +26,7 @@
 #include "calib/sim/rig_generator.h"
 #include "util/expected.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 
 struct VisibilityOptions {
   // Every point of the marker's outline must lie this far inside the image.
@@ -40,7 +40,7 @@ struct VisibilityOptions {
 };
 
 // One marker's image in one camera.
-struct ImagePoint {
+struct TrueImagePoint {
   uint16_t code = 0;  // external code
   MarkerKind kind = MarkerKind::kCommon;
   int internal = -1;                                // coded markers: 0-63
@@ -49,7 +49,7 @@ struct ImagePoint {
 };
 
 // observations[batch][epoch][camera] -> image points.
-using CameraPoints = std::vector<ImagePoint>;
+using CameraPoints = std::vector<TrueImagePoint>;
 using EpochPoints = std::vector<CameraPoints>;
 using Observations = std::vector<std::vector<EpochPoints>>;
 
@@ -87,4 +87,4 @@ CameraPoints VisibleImagePoints(const SimField& field, const SimCamera& camera,
 // col and row; deterministic from `seed`.
 Observations NoisyObservations(const SyntheticScene& scene, double sigma_px, uint64_t seed);
 
-}  // namespace rigcal::sim
+}  // namespace rigcal

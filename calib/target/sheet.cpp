@@ -82,7 +82,7 @@ Status MarkerSheetOptions::Validate() const {
 }
 
 Expected<Sheet> MakeMarkerSheet(const MarkerSheetOptions& in) {
-  if (const Status s = in.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = in.Validate(); !s.ok()) return s.failure();
   MarkerSheetOptions o = in;
   if (o.field) {
     if (o.field->coded_radius_mm) o.coded_radius_mm = *o.field->coded_radius_mm;
@@ -243,7 +243,7 @@ Eigen::Vector2d ChessboardSheetSize(const ChessboardSheetOptions& o) {
 }
 
 Expected<Sheet> MakeChessboardSheet(const ChessboardSheetOptions& o) {
-  if (const Status s = o.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = o.Validate(); !s.ok()) return s.failure();
   const Eigen::Vector2d need = ChessboardSheetSize(o);
   SheetPage page;
   page.width_mm = o.page_width_mm > 0.0 ? o.page_width_mm : need.x();
@@ -438,7 +438,7 @@ Expected<std::vector<WrittenFile>> WriteSheet(const Sheet& sheet, const std::fil
     }
     const std::string text = i < svg_files ? FormatSvg(sheet.pages[i]) : FormatPdf(sheet);
     if (const Status s = WriteFileAtomically(files[i].path, text); !s.ok()) {
-      return MakeError(s.error());
+      return s.failure();
     }
   }
   return files;

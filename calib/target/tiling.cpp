@@ -63,7 +63,7 @@ Eigen::Vector2d ShapeHalfExtent(const PrintedShape& s) {
 std::string RowName(int row) {
   std::string name;
   for (int r = row + 1; r > 0; r = (r - 1) / 26)
-    name.insert(name.begin(), char('A' + (r - 1) % 26));
+    name.insert(name.begin(), static_cast<char>('A' + (r - 1) % 26));
   return name;
 }
 
@@ -98,7 +98,7 @@ std::string TileGrid::Name(int column, int row) const {
 }
 
 Expected<TileGrid> PlanTiles(const Eigen::Vector2d& size, const TileOptions& o) {
-  if (const Status s = o.Validate(); !s.ok()) return MakeError(s.error());
+  if (const Status s = o.Validate(); !s.ok()) return s.failure();
   if (!(size.x() > 0.0) || !(size.y() > 0.0)) return MakeError("tiling: the sheet is empty");
   const double m = o.margin_mm;
   std::vector<TileGrid> choices;
@@ -142,7 +142,7 @@ Expected<Sheet> TileSheet(const Sheet& sheet, const TileOptions& o, TileGrid* gr
   if (source.clipped) return MakeError("tiling: the sheet is a tile already");
   const Eigen::Vector2d size(source.width_mm, source.height_mm);
   auto planned = PlanTiles(size, o);
-  if (!planned.ok()) return MakeError(planned.error());
+  if (!planned.ok()) return planned.failure();
   const TileGrid g = *planned;
   if (grid_out) *grid_out = g;
   const double m = o.margin_mm;

@@ -92,7 +92,7 @@ struct LibcameraGrabber::Impl {
   };
 
   explicit Impl(std::vector<CameraConfig> configs, GrabberOptions o)
-      : options(std::move(o)), assembler(int(configs.size())) {
+      : options(std::move(o)), assembler(static_cast<int>(configs.size())) {
     for (CameraConfig& c : configs) {
       auto cam = std::make_unique<Cam>();
       cam->log = PrefixedLog(c.id);
@@ -105,13 +105,13 @@ struct LibcameraGrabber::Impl {
   // Called on libcamera's thread: hand over and return at once.
   void OnRequestCompleted(lc::Request* request) {
     std::lock_guard lock(mutex);
-    done.push_back({int(request->cookie()), request});
+    done.push_back({static_cast<int>(request->cookie()), request});
     cv.notify_one();
   }
   void OnCameraRemoved(std::shared_ptr<lc::Camera> camera) {
     std::lock_guard lock(mutex);
     for (size_t i = 0; i < cams.size(); ++i) {
-      if (cams[i]->camera == camera) done.push_back({int(i), nullptr});
+      if (cams[i]->camera == camera) done.push_back({static_cast<int>(i), nullptr});
     }
     cv.notify_one();
   }
@@ -133,7 +133,7 @@ struct LibcameraGrabber::Impl {
 };
 
 Status LibcameraGrabber::Impl::StartCamera(int index) {
-  Cam& cam = *cams[size_t(index)];
+  Cam& cam = *cams[static_cast<size_t>(index)];
   const CameraConfig& cfg = cam.config;
   auto fail = [&cfg](const std::string& what) { return Status(MakeError(cfg.id + ": " + what)); };
   cam.camera = manager->get(cfg.id);
@@ -166,7 +166,7 @@ Status LibcameraGrabber::Impl::StartCamera(int index) {
     void* address = mmap(nullptr, length, PROT_READ, MAP_SHARED, plane.fd.get(), 0);
     if (address == MAP_FAILED) return fail(std::string("mmap: ") + std::strerror(errno));
     cam.mappings[buffer.get()] = {address, length};
-    auto request = cam.camera->createRequest(uint64_t(index));
+    auto request = cam.camera->createRequest(static_cast<uint64_t>(index));
     if (!request || request->addBuffer(stream.stream(), buffer.get()) < 0) {
       return fail("cannot create a request");
     }
@@ -180,7 +180,7 @@ Status LibcameraGrabber::Impl::StartCamera(int index) {
 
   lc::ControlList controls(cam.camera->controls());
   const auto& info = cam.camera->controls();
-  const int64_t frame_us = int64_t(cfg.interval.Seconds() * 1e6);
+  const int64_t frame_us = static_cast<int64_t>(cfg.interval.Seconds() * 1e6);
   if (info.count(&lc::controls::FrameDurationLimits)) {
     const int64_t limits[2] = {frame_us, frame_us};
     controls.set(lc::controls::FrameDurationLimits, lc::Span<const int64_t, 2>(limits));
@@ -229,7 +229,7 @@ void LibcameraGrabber::Impl::StopCamera(Cam& cam) {
 }
 
 void LibcameraGrabber::Impl::Handle(const Completion& c) {
-  Cam& cam = *cams[size_t(c.camera)];
+  Cam& cam = *cams[static_cast<size_t>(c.camera)];
   if (!c.request) {
     if (!cam.streaming) return;
     ++cam.stats.lost;
@@ -252,7 +252,7 @@ void LibcameraGrabber::Impl::Handle(const Completion& c) {
   if (meta.status != lc::FrameMetadata::FrameSuccess) {
     ++cam.stats.error_frames;
   } else {
-    const int64_t ts = int64_t(meta.timestamp);
+    const int64_t ts = static_cast<int64_t>(meta.timestamp);
     if (cam.stats.frames == 0) cam.stats.first_timestamp_ns = ts;
     ++cam.stats.frames;
     cam.stats.last_timestamp_ns = ts;
@@ -278,8 +278,8 @@ LibcameraGrabber::LibcameraGrabber(std::vector<CameraConfig> cameras, GrabberOpt
 LibcameraGrabber::~LibcameraGrabber() { Stop(); }
 
 Status LibcameraGrabber::Start() {
-  if (const std::string problem = impl_->options.Validate(); !problem.empty()) {
-    return MakeError("grabber options: " + problem);
+  if (const Status problem = impl_->options.Validate(); !problem.ok()) {
+    return MakeError("grabber options: " + problem.error());
   }
   int error = 0;
   impl_->manager = StartManager(&error);
@@ -292,7 +292,7 @@ Status LibcameraGrabber::Start() {
   if (impl_->cams.empty()) return MakeError("no cameras to grab from");
   impl_->manager->cameraRemoved.connect(impl_.get(), &Impl::OnCameraRemoved);
   std::string errors;
-  for (int i = 0; i < int(impl_->cams.size()); ++i) {
+  for (int i = 0; i < static_cast<int>(impl_->cams.size()); ++i) {
     if (Status s = impl_->StartCamera(i); !s.ok())
       errors += (errors.empty() ? "" : "\n") + s.error();
   }
@@ -301,14 +301,15 @@ Status LibcameraGrabber::Start() {
     return MakeError(errors);
   }
   for (const auto& cam : impl_->cams) {
-    impl_->period_ns = std::max(impl_->period_ns, int64_t(cam->config.interval.Seconds() * 1e9));
+    impl_->period_ns =
+        std::max(impl_->period_ns, static_cast<int64_t>(cam->config.interval.Seconds() * 1e9));
   }
   impl_->tolerance_ns =
       impl_->options.tolerance_ns > 0 ? impl_->options.tolerance_ns : impl_->period_ns / 2;
   return OkStatus();
 }
 
-int LibcameraGrabber::GrabEpoch(Epoch* epoch, int64_t timeout_ns) {
+int LibcameraGrabber::GrabEpoch(GrabbedEpoch* epoch, int64_t timeout_ns) {
   Impl& d = *impl_;
   const int64_t start = MonotonicNs();
   d.assembler.Trigger(start, d.tolerance_ns, d.period_ns);
@@ -356,7 +357,7 @@ void LibcameraGrabber::Stop() {
 
 int64_t LibcameraGrabber::tolerance_ns() const { return impl_->tolerance_ns; }
 
-int LibcameraGrabber::camera_count() const { return int(impl_->cams.size()); }
+int LibcameraGrabber::camera_count() const { return static_cast<int>(impl_->cams.size()); }
 
 std::vector<CameraStats> LibcameraGrabber::Stats() const {
   std::vector<CameraStats> out;

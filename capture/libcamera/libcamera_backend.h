@@ -37,7 +37,7 @@ class LibcameraGrabber final : public MultiCamera {
 
   // Fails with "libcamera: no camera found" when libcamera sees none.
   Status Start() override;
-  int GrabEpoch(Epoch* epoch, int64_t timeout_ns) override;
+  int GrabEpoch(GrabbedEpoch* epoch, int64_t timeout_ns) override;
   // Requeues completed requests (libcamera completes them on its own thread).
   void Service(int timeout_ms) override;
   void Stop() override;

@@ -52,7 +52,7 @@ std::map<uint32_t, MockControl> DefaultControls() {
                   uint64_t step, int64_t def,
                   std::vector<std::pair<int64_t, std::string>> menu = {}) {
     ControlInfo info{id, type, name, min, max, step, def, 0, std::move(menu)};
-    c[id] = MockControl{std::move(info), int32_t(def)};
+    c[id] = MockControl{std::move(info), static_cast<int32_t>(def)};
   };
   add(V4L2_CID_BRIGHTNESS, V4L2_CTRL_TYPE_INTEGER, "Brightness", -64, 64, 1, 0);
   add(V4L2_CID_AUTO_WHITE_BALANCE, V4L2_CTRL_TYPE_BOOLEAN, "White Balance, Automatic", 0, 1, 1, 1);
@@ -145,13 +145,13 @@ int MockV4l2Io::AddCamera(const std::string& path, MockCameraSpec spec) {
   camera->path = path;
   camera->spec = std::move(spec);
   cameras_.push_back(std::move(camera));
-  const int index = int(cameras_.size()) - 1;
+  const int index = static_cast<int>(cameras_.size()) - 1;
   cameras_.back()->node = MakeNode(index);
   return index;
 }
 
 std::shared_ptr<MockV4l2Io::Node> MockV4l2Io::MakeNode(int camera) {
-  const MockCameraSpec& spec = cameras_[size_t(camera)]->spec;
+  const MockCameraSpec& spec = cameras_[static_cast<size_t>(camera)]->spec;
   auto node = std::make_shared<Node>();
   node->camera = camera;
   node->format = MakeFormat(spec.formats.at(0), spec.sizes.at(0));
@@ -160,10 +160,12 @@ std::shared_ptr<MockV4l2Io::Node> MockV4l2Io::MakeNode(int camera) {
   return node;
 }
 
-const std::string& MockV4l2Io::path(int camera) const { return cameras_.at(size_t(camera))->path; }
+const std::string& MockV4l2Io::path(int camera) const {
+  return cameras_.at(static_cast<size_t>(camera))->path;
+}
 
 void MockV4l2Io::Unplug(int camera) {
-  Camera& c = *cameras_.at(size_t(camera));
+  Camera& c = *cameras_.at(static_cast<size_t>(camera));
   if (!c.node) return;
   c.node->alive = false;
   c.node->streaming = false;
@@ -171,32 +173,34 @@ void MockV4l2Io::Unplug(int camera) {
 }
 
 void MockV4l2Io::Replug(int camera, const std::string& path) {
-  Camera& c = *cameras_.at(size_t(camera));
+  Camera& c = *cameras_.at(static_cast<size_t>(camera));
   Unplug(camera);
   if (!path.empty()) c.path = path;
   c.node = MakeNode(camera);
 }
 
 void MockV4l2Io::FailIoctl(int camera, unsigned long request, int error, int times) {
-  if (auto& n = cameras_.at(size_t(camera))->node) n->ioctl_faults[request] = {error, times};
+  if (auto& n = cameras_.at(static_cast<size_t>(camera))->node)
+    n->ioctl_faults[request] = {error, times};
 }
 void MockV4l2Io::InjectQueueError(int camera) {
-  if (auto& n = cameras_.at(size_t(camera))->node; n && n->streaming) n->queue_error = true;
+  if (auto& n = cameras_.at(static_cast<size_t>(camera))->node; n && n->streaming)
+    n->queue_error = true;
 }
 void MockV4l2Io::FlagErrorFrames(int camera, int count) {
-  if (auto& n = cameras_.at(size_t(camera))->node) n->error_frames += count;
+  if (auto& n = cameras_.at(static_cast<size_t>(camera))->node) n->error_frames += count;
 }
 void MockV4l2Io::DropFrames(int camera, int count) {
-  if (auto& n = cameras_.at(size_t(camera))->node) n->drop_frames += count;
+  if (auto& n = cameras_.at(static_cast<size_t>(camera))->node) n->drop_frames += count;
 }
 void MockV4l2Io::TruncateFrames(int camera, int count, size_t keep_bytes) {
-  if (auto& n = cameras_.at(size_t(camera))->node) {
+  if (auto& n = cameras_.at(static_cast<size_t>(camera))->node) {
     n->truncate_frames += count;
     n->truncate_keep = keep_bytes;
   }
 }
 void MockV4l2Io::JumpTimestamps(int camera, int64_t delta_ns) {
-  if (auto& n = cameras_.at(size_t(camera))->node) n->timestamp_offset_ns += delta_ns;
+  if (auto& n = cameras_.at(static_cast<size_t>(camera))->node) n->timestamp_offset_ns += delta_ns;
 }
 
 void MockV4l2Io::AdvanceTime(int64_t ns) {
@@ -204,11 +208,11 @@ void MockV4l2Io::AdvanceTime(int64_t ns) {
 }
 
 uint64_t MockV4l2Io::frames_produced(int camera) const {
-  return cameras_.at(size_t(camera))->frames_produced;
+  return cameras_.at(static_cast<size_t>(camera))->frames_produced;
 }
 
 int32_t MockV4l2Io::control_value(int camera, uint32_t id) const {
-  const auto& n = cameras_.at(size_t(camera))->node;
+  const auto& n = cameras_.at(static_cast<size_t>(camera))->node;
   if (!n) return 0;
   const auto it = n->controls.find(id);
   return it == n->controls.end() ? 0 : it->second.value;
@@ -222,11 +226,11 @@ int64_t MockV4l2Io::MonotonicNowNs() {
 // lands in the oldest queued buffer, or is lost when none is queued (its
 // sequence number is still used up, so the client sees the gap).
 void MockV4l2Io::Produce(Node& node, int64_t now_ns) {
-  Camera& camera = *cameras_[size_t(node.camera)];
+  Camera& camera = *cameras_[static_cast<size_t>(node.camera)];
   const double period = camera.period_ns(node);
   while (node.alive && node.streaming && !node.queue_error && node.next_frame_ns <= now_ns) {
     const int64_t frame_ns = node.next_frame_ns;
-    node.next_frame_ns = frame_ns + int64_t(period);
+    node.next_frame_ns = frame_ns + static_cast<int64_t>(period);
     const uint32_t sequence = node.sequence++;
     ++camera.frames_produced;
     if (node.drop_frames > 0) {
@@ -241,7 +245,7 @@ void MockV4l2Io::Produce(Node& node, int64_t now_ns) {
     FrameRequest request{node.camera, sequence, timestamp, node.format};
     const int64_t bytes = generator_->Generate(request, {b.storage.get(), b.length});
     b.flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
-    b.bytes_used = bytes > 0 ? uint32_t(bytes) : 0;
+    b.bytes_used = bytes > 0 ? static_cast<uint32_t>(bytes) : 0;
     if (bytes < 0) b.flags |= V4L2_BUF_FLAG_ERROR;
     if (node.error_frames > 0) {
       --node.error_frames;
@@ -249,7 +253,7 @@ void MockV4l2Io::Produce(Node& node, int64_t now_ns) {
     }
     if (node.truncate_frames > 0) {
       --node.truncate_frames;
-      b.bytes_used = uint32_t(std::min<size_t>(b.bytes_used, node.truncate_keep));
+      b.bytes_used = static_cast<uint32_t>(std::min<size_t>(b.bytes_used, node.truncate_keep));
     }
     b.sequence = sequence;
     b.timestamp_ns = timestamp;
@@ -299,7 +303,7 @@ int MockV4l2Io::Mmap(int fd, size_t length, off_t offset, void** address) {
   Node& node = *it->second.node;
   if (!node.alive) return -ENODEV;
   for (uint32_t i = 0; i < node.buffers.size(); ++i) {
-    if (off_t(BufferOffset(i)) != offset) continue;
+    if (static_cast<off_t>(BufferOffset(i)) != offset) continue;
     Node::Buffer& b = node.buffers[i];
     if (length == 0 || length > b.length) return -EINVAL;
     if (mappings_.count(b.storage.get())) return -EINVAL;  // one mapping per buffer here
@@ -344,7 +348,7 @@ int MockV4l2Io::Ioctl(int fd, unsigned long request, void* arg) {
 }
 
 int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg) {
-  const Camera& camera = *cameras_[size_t(node.camera)];
+  const Camera& camera = *cameras_[static_cast<size_t>(node.camera)];
   const MockCameraSpec& spec = camera.spec;
   using State = Node::Buffer::State;
   auto has_format = [&spec](FourCc f) {
@@ -409,8 +413,8 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
         FrameSize best = spec.sizes[0];
         int64_t best_cost = INT64_MAX;
         for (const FrameSize& s : spec.sizes) {
-          const int64_t cost = std::abs(int64_t(s.width) - f->fmt.pix.width) +
-                               std::abs(int64_t(s.height) - f->fmt.pix.height);
+          const int64_t cost = std::abs(static_cast<int64_t>(s.width) - f->fmt.pix.width) +
+                               std::abs(static_cast<int64_t>(s.height) - f->fmt.pix.height);
           if (cost < best_cost) best = s, best_cost = cost;
         }
         const Format chosen = MakeFormat(pf, best);
@@ -445,7 +449,8 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
       if (request == VIDIOC_S_PARM) {
         if (node.streaming) return -EBUSY;
         const auto& want = p->parm.capture.timeperframe;
-        const double want_s = want.denominator ? double(want.numerator) / want.denominator : 0.0;
+        const double want_s =
+            want.denominator ? static_cast<double>(want.numerator) / want.denominator : 0.0;
         Fraction best = spec.intervals[0];
         for (const Fraction& i : spec.intervals) {
           if (std::abs(i.Seconds() - want_s) < std::abs(best.Seconds() - want_s)) best = i;
@@ -470,10 +475,10 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
       q->id = info.id;
       q->type = info.type;
       CopyName(q->name, info.name);
-      q->minimum = int32_t(info.minimum);
-      q->maximum = int32_t(info.maximum);
-      q->step = int32_t(info.step);
-      q->default_value = int32_t(info.default_value);
+      q->minimum = static_cast<int32_t>(info.minimum);
+      q->maximum = static_cast<int32_t>(info.maximum);
+      q->step = static_cast<int32_t>(info.step);
+      q->default_value = static_cast<int32_t>(info.default_value);
       // Like uvcvideo: the manual value is inactive while its automatic mode is on.
       auto value_of = [&node](uint32_t cid) { return node.controls.at(cid).value; };
       if ((info.id == V4L2_CID_EXPOSURE_ABSOLUTE &&
@@ -490,7 +495,7 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
       const auto c = node.controls.find(m->id);
       if (c == node.controls.end()) return -EINVAL;
       for (const auto& [index, name] : c->second.info.menu) {
-        if (index == int64_t(m->index)) {
+        if (index == static_cast<int64_t>(m->index)) {
           uint8_t text[sizeof(m->name)];
           CopyName(text, name);
           std::memcpy(m->name, text, sizeof(text));
@@ -522,11 +527,11 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
         if (!present) return -EINVAL;
       } else {
         v = std::clamp(v, info.minimum, info.maximum);
-        const int64_t step = int64_t(std::max<uint64_t>(info.step, 1));
+        const int64_t step = static_cast<int64_t>(std::max<uint64_t>(info.step, 1));
         v = info.minimum + (v - info.minimum + step / 2) / step * step;
         if (v > info.maximum) v -= step;
       }
-      control.value = int32_t(v);
+      control.value = static_cast<int32_t>(v);
       ctl->value = control.value;
       return 0;
     }
@@ -580,13 +585,13 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
       b->index = index;
       b->type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
       b->memory = V4L2_MEMORY_MMAP;
-      b->length = uint32_t(buffer.length);
+      b->length = static_cast<uint32_t>(buffer.length);
       b->m.offset = BufferOffset(index);
       b->bytesused = buffer.bytes_used;
       b->sequence = buffer.sequence;
       b->field = V4L2_FIELD_NONE;
-      b->flags = buffer.flags &
-                 ~uint32_t(V4L2_BUF_FLAG_QUEUED | V4L2_BUF_FLAG_DONE | V4L2_BUF_FLAG_MAPPED);
+      b->flags = buffer.flags & ~static_cast<uint32_t>(V4L2_BUF_FLAG_QUEUED | V4L2_BUF_FLAG_DONE |
+                                                       V4L2_BUF_FLAG_MAPPED);
       if (buffer.state == State::kQueued) b->flags |= V4L2_BUF_FLAG_QUEUED;
       if (buffer.state == State::kDone) b->flags |= V4L2_BUF_FLAG_DONE;
       if (mappings_.count(buffer.storage.get())) b->flags |= V4L2_BUF_FLAG_MAPPED;
@@ -605,7 +610,7 @@ int MockV4l2Io::DeviceIoctl(int fd, Node& node, unsigned long request, void* arg
         node.queue_error = false;
         node.sequence = 0;
         node.next_frame_ns = MonotonicNowNs() +
-                             int64_t(cameras_[size_t(node.camera)]->period_ns(node)) +
+                             static_cast<int64_t>(cameras_[size_t(node.camera)]->period_ns(node)) +
                              spec.phase_ns;
         return 0;
       }

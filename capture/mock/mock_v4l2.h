@@ -50,7 +50,7 @@ class MockV4l2Io final : public V4l2Io {
 
   // Registers a camera whose node appears at `path`; returns its index.
   int AddCamera(const std::string& path, MockCameraSpec spec = {});
-  int camera_count() const { return int(cameras_.size()); }
+  int camera_count() const { return static_cast<int>(cameras_.size()); }
   const std::string& path(int camera) const;
 
   // --- faults -----------------------------------------------------------
@@ -80,8 +80,8 @@ class MockV4l2Io final : public V4l2Io {
   void AdvanceTime(int64_t ns);
 
   // --- inspection (for tests) ------------------------------------------
-  int open_fd_count() const { return int(fds_.size()); }
-  int mapping_count() const { return int(mappings_.size()); }
+  int open_fd_count() const { return static_cast<int>(fds_.size()); }
+  int mapping_count() const { return static_cast<int>(mappings_.size()); }
   uint64_t frames_produced(int camera) const;
   int32_t control_value(int camera, uint32_t id) const;
 

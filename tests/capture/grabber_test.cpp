@@ -60,13 +60,13 @@ class GrabberTest : public ::testing::Test {
     }
     return sizes;
   }
-  CameraStats StatsOf(V4l2Grabber& g, int camera) { return g.Stats()[size_t(camera)]; }
+  CameraStats StatsOf(V4l2Grabber& g, int camera) { return g.Stats()[static_cast<size_t>(camera)]; }
 
   MockV4l2Io io_{std::make_shared<TestPatternGenerator>()};
   std::vector<CameraConfig> configs_;
   std::map<std::string, std::string> paths_;
   GrabberOptions options_;
-  Epoch epoch_;
+  GrabbedEpoch epoch_;
 };
 
 TEST_F(GrabberTest, EightCamerasGiveEpochsOfEightFramesWithinTolerance) {
@@ -79,7 +79,7 @@ TEST_F(GrabberTest, EightCamerasGiveEpochsOfEightFramesWithinTolerance) {
     ASSERT_EQ(grabber->GrabEpoch(&epoch_, 2 * kSecond), 0);
     ASSERT_EQ(epoch_.frames.size(), 8u);
     EXPECT_TRUE(epoch_.missing.empty());
-    EXPECT_EQ(epoch_.index, uint64_t(i));
+    EXPECT_EQ(epoch_.index, static_cast<uint64_t>(i));
     // A camera whose crystal runs slow now and then has no frame in a
     // one-period window; the next window has one.
     EXPECT_LE(epoch_.attempts, 2);
@@ -89,10 +89,10 @@ TEST_F(GrabberTest, EightCamerasGiveEpochsOfEightFramesWithinTolerance) {
     EXPECT_LE(epoch_.spread_ns, kPeriod);
     for (size_t c = 0; c < 8; ++c) {
       const EpochFrame& f = epoch_.frames[c];
-      EXPECT_EQ(f.camera, int(c));
+      EXPECT_EQ(f.camera, static_cast<int>(c));
       EXPECT_LE(std::abs(f.timestamp_ns - epoch_.reference_ns), kPeriod / 2);
       ASSERT_TRUE(decoder.Decode(f.format, f.data, &luma).ok());
-      EXPECT_NEAR(luma.at(100, 60), TestPatternLuma(int(c), 0, 100, 60), 4);
+      EXPECT_NEAR(luma.at(100, 60), TestPatternLuma(static_cast<int>(c), 0, 100, 60), 4);
     }
   }
   for (const CameraStats& s : grabber->Stats()) {
@@ -263,7 +263,7 @@ TEST(EpochAssembler, ACameraThatMissesTheWindowMovesItOnePeriod) {
   EXPECT_FALSE(a.Offer(0, 2, 1090, f, data));  // camera 0 already has one
   EXPECT_TRUE(a.Offer(1, 7, 1150, f, data));   // camera 1 missed [1000, 1100]
   EXPECT_EQ(a.reference_ns(), 1150);
-  Epoch e;
+  GrabbedEpoch e;
   EXPECT_FALSE(a.TryComplete({true, true}, &e));  // camera 0's frame was in the old window
   EXPECT_TRUE(a.Offer(0, 2, 1120, f, data));
   ASSERT_TRUE(a.TryComplete({true, true}, &e));
@@ -279,7 +279,7 @@ TEST(EpochAssembler, CamerasNotStreamingAreListedAsMissing) {
   EpochAssembler a(3);
   a.Trigger(0, 50, 100);
   EXPECT_TRUE(a.Offer(2, 0, 40, {}, {}));
-  Epoch e;
+  GrabbedEpoch e;
   ASSERT_TRUE(a.TryComplete({false, false, true}, &e));
   EXPECT_EQ(e.missing, (std::vector<int>{0, 1}));
   EXPECT_EQ(e.frames.size(), 1u);

@@ -14,9 +14,10 @@ constexpr FourCc kGrey = MakeFourCc('G', 'R', 'E', 'Y');
 constexpr FourCc kYuyv = MakeFourCc('Y', 'U', 'Y', 'V');
 
 std::vector<uint8_t> Pattern(uint32_t w, uint32_t h) {
-  std::vector<uint8_t> p(size_t(w) * h);
+  std::vector<uint8_t> p(static_cast<size_t>(w) * h);
   for (uint32_t y = 0; y < h; ++y)
-    for (uint32_t x = 0; x < w; ++x) p[size_t(y) * w + x] = TestPatternLuma(1, 0, x, y);
+    for (uint32_t x = 0; x < w; ++x)
+      p[static_cast<size_t>(y) * w + x] = TestPatternLuma(1, 0, x, y);
   return p;
 }
 
@@ -65,8 +66,8 @@ TEST(LumaDecoder, MjpegDecodesToTheLumaOfTheColourJpeg) {
     ASSERT_TRUE(decoder.Decode({kMjpg, w, h, 0, 0}, *jpeg, &image).ok());
     double worst = 0;
     for (size_t i = 0; i < pixels.size(); ++i)
-      worst = std::max(worst, std::abs(double(image.pixels[i]) - pixels[i]));
-    EXPECT_LT(worst, 12) << int(layout);
+      worst = std::max(worst, std::abs(static_cast<double>(image.pixels[i]) - pixels[i]));
+    EXPECT_LT(worst, 12) << static_cast<int>(layout);
     // Zero padding after EOI, as some webcams send, is fine.
     std::vector<uint8_t> padded = *jpeg;
     padded.resize(padded.size() + 100, 0);
@@ -77,8 +78,9 @@ TEST(LumaDecoder, MjpegDecodesToTheLumaOfTheColourJpeg) {
 TEST(LumaDecoder, RejectsDamagedMjpeg) {
   // Big and busy enough that half the file is entropy-coded data, not headers.
   const uint32_t w = 320, h = 240;
-  std::vector<uint8_t> noise(size_t(w) * h);
-  for (size_t i = 0; i < noise.size(); ++i) noise[i] = uint8_t((i * 2654435761u) >> 13);
+  std::vector<uint8_t> noise(static_cast<size_t>(w) * h);
+  for (size_t i = 0; i < noise.size(); ++i)
+    noise[i] = static_cast<uint8_t>((i * 2654435761u) >> 13);
   auto jpeg = EncodeGreyJpeg(noise, w, h, 90, JpegLayout::kYcbcr422);
   ASSERT_TRUE(jpeg.ok());
   LumaDecoder decoder;
@@ -95,7 +97,7 @@ TEST(LumaDecoder, RejectsDamagedMjpeg) {
   EXPECT_NE(garbage.error().find("SOI"), std::string::npos) << garbage.error();
 
   // Cut in the middle but ending in EOI: libjpeg warns about premature end of data.
-  std::vector<uint8_t> cut(jpeg->begin(), jpeg->begin() + long(jpeg->size() / 2));
+  std::vector<uint8_t> cut(jpeg->begin(), jpeg->begin() + static_cast<long>(jpeg->size() / 2));
   cut.push_back(0xff);
   cut.push_back(0xd9);
   const auto warned = decoder.Decode(format, cut, &image);

@@ -124,7 +124,7 @@ TEST_F(V4l2DeviceTest, StreamsWithSequenceNumbersAndMonotonicTimestamps) {
     EXPECT_TRUE(frame.monotonic);
     EXPECT_FALSE(frame.error);
     if (i > 0) {
-      EXPECT_NEAR(double(frame.timestamp_ns - last_ts), 1e9 / 30, 1e3);
+      EXPECT_NEAR(static_cast<double>(frame.timestamp_ns - last_ts), 1e9 / 30, 1e3);
     }
     last_ts = frame.timestamp_ns;
     ASSERT_TRUE(decoder.Decode(f, frame.data, &luma).ok());

@@ -33,11 +33,11 @@ endfunction()
 add_library(rigcal_fuzz_detections STATIC ${PROJECT_SOURCE_DIR}/calib/decode/detections.cpp)
 target_link_libraries(rigcal_fuzz_detections PUBLIC rigcal_field nlohmann_json::nlohmann_json)
 rigcal_target_defaults(rigcal_fuzz_detections)
-# config.h carries the live-status options (tools/daemon/live_status.h) and
+# config.h carries the live-status options (engine/live_status.h) and
 # the export formats (calib/export/export.h): their headers, not their code;
 # of the exports only the format names (export_format.cpp), not the fitting.
 add_library(rigcal_fuzz_daemon_parsers STATIC
-  ${PROJECT_SOURCE_DIR}/tools/daemon/config.cpp ${PROJECT_SOURCE_DIR}/tools/daemon/control_socket.cpp
+  ${PROJECT_SOURCE_DIR}/engine/config.cpp ${PROJECT_SOURCE_DIR}/engine/control_socket.cpp
   ${PROJECT_SOURCE_DIR}/calib/export/export_format.cpp)
 target_include_directories(rigcal_fuzz_daemon_parsers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rigcal_fuzz_daemon_parsers PUBLIC rigcal_util rigcal_result

@@ -83,7 +83,7 @@ class HeadlessChromium {
     }
     auto browser = std::unique_ptr<HeadlessChromium>(
         new HeadlessChromium(pid, to_browser[1], from_browser[0]));
-    if (Status st = browser->OpenPage(width, height); !st.ok()) return MakeError(st.error());
+    if (Status st = browser->OpenPage(width, height); !st.ok()) return st.failure();
     return browser;
   }
 
@@ -97,7 +97,7 @@ class HeadlessChromium {
   // Loads `url` and waits for its document to be complete.
   Status Navigate(const std::string& url, int timeout_ms = 60000) {
     auto r = Call("Page.navigate", {{"url", url}}, timeout_ms);
-    if (!r.ok()) return MakeError(r.error());
+    if (!r.ok()) return r.failure();
     if (!WaitFor("document.readyState === 'complete'", timeout_ms)) {
       return MakeError(url + " did not load");
     }
@@ -130,7 +130,7 @@ class HeadlessChromium {
   // The page as PNG bytes.
   Expected<std::string> Screenshot(int timeout_ms = 60000) {
     auto r = Call("Page.captureScreenshot", {{"format", "png"}}, timeout_ms);
-    if (!r.ok()) return MakeError(r.error());
+    if (!r.ok()) return r.failure();
     return Base64Decode(r->value("data", std::string()));
   }
 

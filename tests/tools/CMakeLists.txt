@@ -1,6 +1,2 @@
-add_subdirectory(daemon)
-add_subdirectory(web)
-add_subdirectory(virtual_rig)
-add_subdirectory(demo)
 add_subdirectory(rigcald)
 add_subdirectory(rigcal)

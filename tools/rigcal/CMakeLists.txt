@@ -3,13 +3,10 @@ rigcal_library(rigcal_cli
     demo_command.cpp live_view.cpp web_command.cpp
     field_capture_command.cpp field_command.cpp sim_commands.cpp target_command.cpp
   PUBLIC_LINKS rigcal_field
-  PRIVATE_LINKS rigcal_sim rigcal_target rigcal_board rigcal_result rigcal_capture_mock rigcal_daemon
+  PRIVATE_LINKS rigcal_sim rigcal_target rigcal_board rigcal_result rigcal_capture_mock rigcal_capture_backends rigcal_engine
     rigcal_virtual_rig rigcal_demo
     rigcal_decode rigcal_image rigcal_web CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)
 target_compile_definitions(rigcal_cli PRIVATE RIGCAL_VERSION="${PROJECT_VERSION}")
-if(TARGET rigcal_capture_libcamera)
-  target_link_libraries(rigcal_cli PRIVATE rigcal_capture_libcamera)
-endif()
 
 add_executable(rigcal main.cpp)
 target_link_libraries(rigcal PRIVATE rigcal_cli)
@@ -17,7 +14,7 @@ rigcal_target_defaults(rigcal)
 
 # rigcal calibrate.
 target_sources(rigcal_cli PRIVATE calibrate_command.cpp)
-target_link_libraries(rigcal_cli PRIVATE rigcal_ingest rigcal_decode)
+target_link_libraries(rigcal_cli PRIVATE rigcal_chain rigcal_ingest rigcal_decode)
 
 # rigcal export.
 target_sources(rigcal_cli PRIVATE export_command.cpp)

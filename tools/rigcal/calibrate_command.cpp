@@ -7,25 +7,21 @@
 #include <ostream>
 #include <sstream>
 
-#include "calib/adjust/calibrate.h"
 #include "calib/board/board.h"
+#include "calib/chain/calibration_chain.h"
 #include "calib/decode/detect.h"
 #include "calib/field/field.h"
 #include "calib/ingest/ingest.h"
 #include "calib/ingest/session_folders.h"
-#include "calib/report/report.h"
-#include "calib/result/result.h"
 #include "tools/rigcal/command.h"
 #include "tools/rigcal/report_options.h"
-#include "util/atomic_file.h"
 #include "util/checked_file.h"
 
 namespace rigcal::cli {
 namespace {
 
 // "--fix b1,b2" holds b1 and b2 of every camera; "--fix 3:k2,p1" of camera 3.
-bool ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* options,
-              std::string* error) {
+Status ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* options) {
   std::string list = text;
   int camera = -1;
   if (const size_t colon = text.find(':'); colon != std::string::npos) {
@@ -34,13 +30,12 @@ bool ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* optio
       camera = std::stoi(text.substr(0, colon), &used);
       if (used != colon) throw std::invalid_argument("camera");
     } catch (const std::exception&) {
-      *error = "--fix " + text + ": '" + text.substr(0, colon) + "' is not a camera number";
-      return false;
+      return MakeError("--fix " + text + ": '" + text.substr(0, colon) +
+                       "' is not a camera number");
     }
     if (camera < 0 || camera >= num_cameras) {
-      *error = "--fix " + text + ": camera " + std::to_string(camera) + " is not one of the " +
-               std::to_string(num_cameras) + " cameras";
-      return false;
+      return MakeError("--fix " + text + ": camera " + std::to_string(camera) +
+                       " is not one of the " + std::to_string(num_cameras) + " cameras");
     }
     list = text.substr(colon + 1);
   }
@@ -52,8 +47,8 @@ bool ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* optio
       if (kInteriorParamNames[static_cast<size_t>(k)] == name) param = k;
     }
     if (param < 0) {
-      *error = "--fix " + text + ": '" + name + "' is not one of x0 y0 f k1 k2 p1 p2 b1 b2";
-      return false;
+      return MakeError("--fix " + text + ": '" + name +
+                       "' is not one of x0 y0 f k1 k2 p1 p2 b1 b2");
     }
     if (camera < 0) {
       options->fixed_for_all[static_cast<size_t>(param)] = true;
@@ -62,16 +57,12 @@ bool ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* optio
       options->fixed_per_camera[static_cast<size_t>(camera)][static_cast<size_t>(param)] = true;
     }
   }
-  return true;
+  return OkStatus();
 }
 
 }  // namespace
 
 int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
-  // `rigcal calibrate --daemon`: a running rigcald calibrates its own epochs.
-  if (std::find(args.begin(), args.end(), "--daemon") != args.end()) {
-    return RunDaemonCalibrateCommand(args, io);
-  }
   CLI::App app(
       "Calibrates a multi-camera rig from epoch sessions (one batch each): method B (rig, with "
       "implicit constraints) or method A (single cameras). Image points come from the detections "
@@ -135,6 +126,13 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--report", report_path,
                  "also write the HTML report (rigcal report) here (default: none)");
   AddReportOptions(app, &report_options);
+  std::vector<std::string> export_names;
+  app.add_option("--export", export_names,
+                 std::string("also write the calibration for another tool beside --out, as "
+                             "rigcal export names it (") +
+                     std::string(kExportFormatNames) + "); repeatable (default: none)");
+  // Listed for --help; the command table runs the --daemon variant
+  // (daemon_commands.cpp) when the flag is given.
   bool daemon_flag = false;
   std::string socket;
   app.add_flag("--daemon", daemon_flag,
@@ -148,19 +146,27 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
     io.err << "rigcal calibrate: give --field FILE or --target BOARD\n";
     return kExitUsage;
   }
-  // Before the solve, not after it: a missing or read-only folder is said
-  // at once, and what a killed run left beside the result goes.
+  CalibrationChainOptions chain;
+  for (const std::string& name : export_names) {
+    const auto format = ParseExportFormat(name);
+    if (!format.ok()) {
+      io.err << "rigcal calibrate: --export " << format.error() << '\n';
+      return kExitUsage;
+    }
+    chain.exports.push_back(*format);
+  }
+
+  // Said in the option's words before anything is read (the chain checks
+  // it again, for callers without a command line).
   if (const Status s = CheckWritable(out_path); !s.ok()) {
     io.err << "rigcal calibrate: --out " << s.error() << '\n';
     return kExitFailed;
   }
-  RemoveStaleTemporariesOf(out_path);
 
   const ImageLimits limits{max_image_pixels};
-  IngestOptions ingest;
+  IngestOptions& ingest = chain.ingest;
   std::unordered_map<uint16_t, ControlPoint> control;
   std::unique_ptr<ImagePointSource> source;
-  bool planar = false;
   if (!target.empty()) {
     const auto board = ParseBoardSpec(target);
     if (!board.ok()) {
@@ -169,7 +175,7 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
     }
     control = BoardControlPoints(*board);
     source = std::make_unique<ChessboardSource>(*board, limits);
-    planar = true;
+    chain.planar_target = true;
   } else {
     const auto field = ReadFieldFile(field_path);
     if (!field.ok()) {
@@ -192,7 +198,7 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
         [field = *field](const cv::Mat& gray,
                          const std::string&) -> Expected<std::vector<ImagePoint>> {
           auto detections = DetectMarkers(gray, field);
-          if (!detections.ok()) return MakeError(detections.error());
+          if (!detections.ok()) return detections.failure();
           std::vector<ImagePoint> points;
           for (const MarkerDetection& m : detections->markers) {
             if (m.code) points.push_back({*m.code, m.pixel});
@@ -228,15 +234,8 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
     ingest.sessions.insert(ingest.sessions.end(), found->sessions.begin(), found->sessions.end());
   }
   if (pixel_size > 0.0) ingest.pixel_size_mm = pixel_size;
-  std::vector<std::string> warnings;
-  auto data = IngestSessions(ingest, *source, std::move(control), &warnings);
-  if (!data.ok()) {
-    io.err << "rigcal calibrate: " << data.error() << '\n';
-    return kExitFailed;
-  }
-  data->planar_target = planar;
 
-  CalibrateOptions options;
+  CalibrateOptions& options = chain.calibrate;
   options.adjustment.method = method == "rig" ? Method::kRig : Method::kSingle;
   options.adjustment.master = master;
   options.adjustment.variance_components = !no_variance;
@@ -246,38 +245,26 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   options.check_mode =
       check_mode == "pairs" ? CheckPointMode::kStereoPairs : CheckPointMode::kAllImages;
   options.batch_stability = !no_batches;
-  for (const std::string& f : fixes) {
-    std::string error;
-    if (!ParseFix(f, data->num_cameras(), &options.adjustment, &error)) {
-      io.err << "rigcal calibrate: " << error << '\n';
-      return kExitUsage;
+  // Which cameras there are is known once the sessions are read.
+  chain.fit_options = [&fixes](const CalibrationData& data, CalibrateOptions* fitted) -> Status {
+    for (const std::string& f : fixes) {
+      if (Status s = ParseFix(f, data.num_cameras(), &fitted->adjustment); !s.ok()) return s;
     }
-  }
-  if (const Status s = options.Validate(data->num_cameras()); !s.ok()) {
-    io.err << "rigcal calibrate: " << s.error() << '\n';
-    return kExitUsage;
-  }
+    return OkStatus();
+  };
+  chain.result_path = out_path;
+  chain.report_path = report_path;
+  chain.report = report_options;
 
-  const auto report = Calibrate(*data, options);
-  if (!report.ok()) {
-    io.err << "rigcal calibrate: " << report.error() << '\n';
-    return kExitFailed;
+  const auto run = RunCalibrationChain(chain, *source, std::move(control));
+  if (!run.ok()) {
+    io.err << "rigcal calibrate: " << run.error() << '\n';
+    return run.error_code() == kErrorInvalidOptions ? kExitUsage : kExitFailed;
   }
-  CalibrationReport full = *report;
-  full.warnings.insert(full.warnings.begin(), warnings.begin(), warnings.end());
-  const CalibrationResult result = MakeCalibrationResult(*data, full);
-  if (const Status s = WriteCalibrationResult(out_path, result); !s.ok()) {
-    io.err << "rigcal calibrate: " << s.error() << '\n';
-    return kExitFailed;
+  for (const std::string& warning : run->export_warnings) {
+    io.err << "rigcal calibrate: warning: export " << warning << '\n';
   }
-  // Beside the result, what the report needs; and the report when asked.
-  if (const Status s =
-          WriteResidualsAndReport(*data, full, result, out_path, report_path, report_options);
-      !s.ok()) {
-    io.err << "rigcal calibrate: " << s.error() << '\n';
-    return kExitFailed;
-  }
-  io.out << FormatSummary(*data, full) << "result written to " << out_path << '\n';
+  io.out << run->summary << "result written to " << out_path << '\n';
   if (!report_path.empty()) io.out << "report written to " << report_path << '\n';
   return kExitOk;
 }

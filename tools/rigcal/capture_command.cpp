@@ -16,13 +16,11 @@
 #include <map>
 #include <ostream>
 
+#include "capture/backends/backends.h"
 #include "capture/discovery.h"
 #include "capture/grabber.h"
 #include "capture/luma.h"
 #include "capture/mock/mock_v4l2.h"
-#ifdef RIGCAL_HAVE_LIBCAMERA
-#include "capture/libcamera/libcamera_backend.h"
-#endif
 #include "tools/rigcal/command.h"
 #include "util/log.h"
 
@@ -148,7 +146,7 @@ std::string Normalised(const std::string& name) {
   for (char ch : name) {
     const unsigned char c = static_cast<unsigned char>(ch);
     if (std::isalnum(c)) {
-      out += char(std::tolower(c));
+      out += static_cast<char>(std::tolower(c));
     } else if (!out.empty() && out.back() != '_') {
       out += '_';
     }
@@ -159,7 +157,8 @@ std::string Normalised(const std::string& name) {
 
 // "Gain", "gain", "exposure_time_absolute" or "0x00980913" -> the control's id; 0 if none.
 uint32_t FindControl(V4l2Device& device, const std::string& name) {
-  if (name.rfind("0x", 0) == 0) return uint32_t(std::strtoul(name.c_str(), nullptr, 16));
+  if (name.rfind("0x", 0) == 0)
+    return static_cast<uint32_t>(std::strtoul(name.c_str(), nullptr, 16));
   std::vector<ControlInfo> controls;
   if (device.EnumerateControls(&controls) < 0) return 0;
   for (const ControlInfo& c : controls) {
@@ -170,7 +169,7 @@ uint32_t FindControl(V4l2Device& device, const std::string& name) {
 
 std::string FpsText(Fraction f) {
   if (!f.numerator) return "?";
-  return fmt::format("{:g}", double(f.denominator) / f.numerator);
+  return fmt::format("{:g}", static_cast<double>(f.denominator) / f.numerator);
 }
 
 void PrintFormats(V4l2Device& device, std::ostream& out) {
@@ -214,8 +213,7 @@ void PrintControls(V4l2Device& device, std::ostream& out) {
 }
 
 int ListLibcamera(Io io) {
-#ifdef RIGCAL_HAVE_LIBCAMERA
-  const auto cameras = ListLibcameraCameras();
+  const auto cameras = ListLibcameraBackendCameras();
   if (!cameras.ok()) {
     io.err << "rigcal: " << cameras.error() << '\n';
     return kExitFailed;
@@ -224,14 +222,10 @@ int ListLibcamera(Io io) {
     io.err << "rigcal: libcamera: no camera found\n";
     return kExitFailed;
   }
-  for (const LibcameraCamera& c : *cameras) {
+  for (const LibcameraCameraInfo& c : *cameras) {
     io.out << c.id << "  " << (c.model.empty() ? "(no model)" : c.model) << " (libcamera)\n";
   }
   return kExitOk;
-#else
-  io.err << "rigcal: this rigcal was built without libcamera (install libcamera-dev and rebuild)\n";
-  return kExitFailed;
-#endif
 }
 
 }  // namespace
@@ -283,7 +277,7 @@ int RunCamerasCommand(const std::vector<std::string>& args, Io io) {
         failed = true;
         continue;
       }
-      int32_t value = int32_t(std::strtol(set.c_str() + eq + 1, nullptr, 0));
+      int32_t value = static_cast<int32_t>(std::strtol(set.c_str() + eq + 1, nullptr, 0));
       const int32_t requested = value;
       if (const int r = device.SetControl(id, &value); r < 0) {
         io.err << fmt::format("rigcal: {}: setting {} to {}: {}\n", c.id, info.name, requested,
@@ -372,40 +366,40 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
     config.pixel_format = pixel_format;
     config.width = width;
     config.height = height;
-    config.interval = fps == double(int(fps)) ? Fraction{1, uint32_t(fps)}
-                                              : Fraction{1000, uint32_t(fps * 1000 + 0.5)};
+    config.interval = fps == static_cast<double>(int(fps))
+                          ? Fraction{1, static_cast<uint32_t>(fps)}
+                          : Fraction{1000, static_cast<uint32_t>(fps * 1000 + 0.5)};
     config.buffers = buffers;
     config.controls = controls;
     return config;
   };
   GrabberOptions options;
-  options.tolerance_ns = int64_t(tolerance_ms * 1e6);
-  options.reopen_interval_ns = int64_t(reopen_ms * 1e6);
+  options.tolerance_ns = static_cast<int64_t>(tolerance_ms * 1e6);
+  options.reopen_interval_ns = static_cast<int64_t>(reopen_ms * 1e6);
   std::vector<CameraConfig> configs;
   Rig rig;  // outlives the grabber, which uses its seam
   std::unique_ptr<MultiCamera> grabber;
   if (sel.backend == "libcamera") {
-#ifdef RIGCAL_HAVE_LIBCAMERA
     std::vector<std::string> ids = sel.cameras;
     if (ids.empty()) {
-      const auto found = ListLibcameraCameras();
+      const auto found = ListLibcameraBackendCameras();
       if (!found.ok()) {
         io.err << "rigcal grab: " << found.error() << '\n';
         return kExitFailed;
       }
-      for (const LibcameraCamera& c : *found) ids.push_back(c.id);
+      for (const LibcameraCameraInfo& c : *found) ids.push_back(c.id);
     }
     if (ids.empty()) {
       io.err << "rigcal grab: libcamera: no camera found\n";
       return kExitFailed;
     }
     for (const std::string& id : ids) configs.push_back(make_config(id, ""));
-    grabber = std::make_unique<LibcameraGrabber>(configs, options);
-#else
-    io.err << "rigcal grab: this rigcal was built without libcamera (install libcamera-dev and "
-              "rebuild)\n";
-    return kExitFailed;
-#endif
+    auto made = MakeLibcameraGrabber(configs, options);
+    if (!made.ok()) {
+      io.err << "rigcal grab: " << made.error() << '\n';
+      return kExitFailed;
+    }
+    grabber = std::move(*made);
   } else {
     rig = OpenRig(sel);
     if (rig.cameras.empty()) {
@@ -429,7 +423,7 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
     return kExitFailed;
   }
 
-  Epoch epoch;
+  GrabbedEpoch epoch;
   LumaDecoder decoder;
   LumaImage luma;
   std::vector<uint64_t> decode_failures(configs.size(), 0);
@@ -438,7 +432,7 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
   int64_t first_ns = 0, last_ns = 0;
   int result = kExitOk;
   for (int i = 0; i < epochs; ++i) {
-    const int r = grabber->GrabEpoch(&epoch, int64_t(timeout_s * 1e9));
+    const int r = grabber->GrabEpoch(&epoch, static_cast<int64_t>(timeout_s * 1e9));
     if (r < 0) {
       io.err << fmt::format("rigcal grab: epoch {}: {}\n", i,
                             r == -ENODEV ? "no camera is streaming"
@@ -455,8 +449,9 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
     if (decode) {
       for (const EpochFrame& f : epoch.frames) {
         if (Status s = decoder.Decode(f.format, f.data, &luma); !s.ok()) {
-          ++decode_failures[size_t(f.camera)];
-          PrefixedLog(configs[size_t(f.camera)].id)->warn("frame {}: {}", f.sequence, s.error());
+          ++decode_failures[static_cast<size_t>(f.camera)];
+          PrefixedLog(configs[static_cast<size_t>(f.camera)].id)
+              ->warn("frame {}: {}", f.sequence, s.error());
         }
       }
     }

@@ -16,6 +16,8 @@ constexpr std::array kCommands = {
             &RunCamerasCommand},
     Command{"grab", "stream epochs from all cameras; report rates, drops, faults", &RunGrabCommand},
     Command{"calibrate", "calibrate a rig from epoch sessions (result.json)", &RunCalibrateCommand},
+    Command{"calibrate", "ask a running rigcald to calibrate its stored epochs",
+            &RunDaemonCalibrateCommand, "--daemon"},
     Command{"capture", "capture epochs in the field: live per-camera lines, decoding, storage",
             &RunFieldCaptureCommand},
     Command{"status", "show the state of a running rigcald", &RunStatusCommand},
@@ -40,7 +42,9 @@ void PrintUsage(std::ostream& out) {
       << " - calibration of multi-camera rigs\n\n"
          "usage: rigcal [--version] [--help] COMMAND [ARGS...]\n\ncommands:\n";
   for (const Command& c : kCommands) {
-    out << "  " << c.name << std::string(12 - std::min<size_t>(c.name.size(), 11), ' ') << c.summary
+    const std::string name =
+        std::string(c.name) + (c.flag.empty() ? "" : " " + std::string(c.flag));
+    out << "  " << name << std::string(12 - std::min<size_t>(name.size(), 11), ' ') << c.summary
         << '\n';
   }
   out << "\n'rigcal COMMAND --help' describes a command.\n";
@@ -133,11 +137,18 @@ int RunRigcal(const std::vector<std::string>& args, Io io) {
     io.out << "rigcal " << RIGCAL_VERSION << '\n';
     return kExitOk;
   }
+  const std::vector<std::string> rest(args.begin() + 1, args.end());
+  const Command* chosen = nullptr;
   for (const Command& c : kCommands) {
-    if (args[0] == c.name) {
-      return c.run(std::vector<std::string>(args.begin() + 1, args.end()), io);
+    if (args[0] != c.name) continue;
+    if (c.flag.empty()) {
+      if (chosen == nullptr) chosen = &c;
+    } else if (std::find(rest.begin(), rest.end(), c.flag) != rest.end()) {
+      chosen = &c;
+      break;
     }
   }
+  if (chosen != nullptr) return chosen->run(rest, io);
   io.err << "rigcal: unknown command '" << args[0] << "' (see 'rigcal --help')\n";
   return kExitUsage;
 }

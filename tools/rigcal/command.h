@@ -1,7 +1,9 @@
 #pragma once
 // The rigcal command line: every subcommand is a plain function registered in
-// one table (commands.cpp), so tests call them directly with an argument list
-// and capture what they print.
+// one table (command.cpp, Commands()), so tests call them directly with an
+// argument list and capture what they print. A command may have variants
+// selected by a flag (`rigcal calibrate --daemon`): each is a table entry of
+// its own.
 //
 // Exit status: 0 success, 1 failed (bad input, a device or solver error: one
 // line on `err` says what and where), 2 usage error.
@@ -32,6 +34,9 @@ struct Command {
   std::string_view name;
   std::string_view summary;
   CommandFn run;
+  // A variant: runs instead of the plain command when this flag is among
+  // the arguments. Empty for the plain command.
+  std::string_view flag = {};
 };
 
 std::span<const Command> Commands();

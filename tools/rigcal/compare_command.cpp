@@ -16,13 +16,13 @@ Expected<std::string> CompareResultWithTruthFile(const std::filesystem::path& re
                                                  const std::filesystem::path& truth_path,
                                                  double max_z, bool* beyond) {
   const auto result = ReadCalibrationResult(result_path);
-  if (!result.ok()) return MakeError(result.error());
+  if (!result.ok()) return result.failure();
   const auto text = ReadFile(truth_path);
-  if (!text.ok()) return MakeError(text.error());
+  if (!text.ok()) return text.failure();
   const auto truth = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
   if (truth.is_discarded()) return MakeError(truth_path.string() + ": is not JSON");
   const auto comparison = CompareWithTruth(*result, truth, truth_path.string());
-  if (!comparison.ok()) return MakeError(comparison.error());
+  if (!comparison.ok()) return comparison.failure();
   const ParameterError* worst = comparison->Largest();
   if (beyond) *beyond = max_z > 0.0 && worst && std::abs(worst->z()) > max_z;
   return FormatTruthComparison(*comparison);

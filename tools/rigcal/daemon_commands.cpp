@@ -9,7 +9,7 @@
 #include <ostream>
 #include <thread>
 
-#include "tools/daemon/control_socket.h"
+#include "engine/control_socket.h"
 #include "tools/rigcal/command.h"
 #include "util/atomic_file.h"
 
@@ -20,7 +20,7 @@ constexpr const char* kDefaultSocket = "/run/rigcal/control.sock";
 
 // Sends `command`; on success returns the parsed reply, else prints one line.
 bool Ask(const std::string& socket, const std::string& command, Io io, nlohmann::json* reply) {
-  const auto line = daemon::SendControlCommand(socket, command);
+  const auto line = engine::SendControlCommand(socket, command);
   if (!line.ok()) {
     io.err << "rigcal: " << line.error() << '\n';
     return false;

@@ -1,5 +1,5 @@
 // `rigcal demo`: the embedded default, rigcald end to end on the virtual rig
-// (tools/demo/demo.h).
+// (engine/demo/demo.h).
 
 #include <signal.h>
 #include <stdlib.h>
@@ -8,10 +8,10 @@
 #include <filesystem>
 #include <ostream>
 
-#include "tools/demo/demo.h"
+#include "engine/demo/demo.h"
 #include "tools/rigcal/command.h"
 #include "tools/rigcal/web_command.h"
-#include "tools/web/command_source.h"
+#include "web/command_source.h"
 
 namespace rigcal::cli {
 
@@ -48,7 +48,7 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
 
-  demo::DemoOptions options;
+  engine::DemoOptions options;
   if (out.empty()) {
     std::string pattern = (std::filesystem::temp_directory_path() / "rigcal-demo-XXXXXX").string();
     if (::mkdtemp(pattern.data()) == nullptr) {
@@ -59,7 +59,7 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
     out = pattern;
   }
   options.dir = out;
-  options.rig = virtual_rig::ScaledVirtualRig(cameras, width, height, poses, seed);
+  options.rig = engine::ScaledVirtualRig(cameras, width, height, poses, seed);
   std::unique_ptr<web::CommandFieldSource> source;
   std::unique_ptr<web::FieldWebServer> page;
   sigset_t stop_signals;
@@ -70,7 +70,7 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
   if (!web_address.empty()) {
     // Taken by sigwait below: blocked before the demo's threads start.
     pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-    options.attach = [&](daemon::RigDaemon& rigcald, bool finished) {
+    options.attach = [&](engine::RigEngine& rigcald, bool finished) {
       if (!finished) {
         source = std::make_unique<web::CommandFieldSource>(
             [&rigcald](const std::string& command) -> Expected<std::string> {
@@ -91,7 +91,7 @@ int RunDemoCommand(const std::vector<std::string>& args, Io io) {
       }
     };
   }
-  const auto report = demo::RunDemo(options, io.out);
+  const auto report = engine::RunDemo(options, io.out);
   if (!web_error.empty()) io.err << "rigcal demo: " << web_error << '\n';
   if (!report.ok()) {
     io.err << "rigcal demo: " << report.error() << '\n';

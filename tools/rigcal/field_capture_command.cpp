@@ -16,15 +16,15 @@
 
 #include "calib/export/export.h"
 #include "capture/v4l2_io.h"
-#include "tools/daemon/camera_setup.h"
-#include "tools/daemon/onboard_calibrator.h"
-#include "tools/daemon/rig_daemon.h"
+#include "engine/camera_setup.h"
+#include "engine/onboard_calibrator.h"
+#include "engine/rig_engine.h"
+#include "engine/virtual_rig/virtual_rig.h"
 #include "tools/rigcal/command.h"
 #include "tools/rigcal/live_view.h"
 #include "tools/rigcal/web_command.h"
-#include "tools/virtual_rig/virtual_rig.h"
-#include "tools/web/command_source.h"
 #include "util/log.h"
+#include "web/command_source.h"
 
 namespace rigcal::cli {
 namespace {
@@ -84,7 +84,7 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
                  "with --calibrate: FORMAT[,FORMAT] written beside result.json (opencv, ros, "
                  "kalibr, colmap, mrcal; formats.md, Exports; default: the config's [calibration] "
                  "exports, else none)");
-  daemon::LiveOptions live;
+  engine::LiveOptions live;
   app.add_option("--preview-hz", live.preview_hz, "previews decoded per second (0: none)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 30.0));
@@ -129,14 +129,14 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
     export_formats = std::move(*formats);
   }
 
-  daemon::DaemonConfig config;
+  engine::DaemonConfig config;
   std::unique_ptr<capture::MultiCamera> cameras;
-  std::shared_ptr<virtual_rig::SimulatedRigGenerator> generator;
+  std::shared_ptr<engine::SimulatedRigGenerator> generator;
   Field field;
   if (use_virtual) {
     if (out_dir.empty()) out_dir = "rigcal-capture";
-    auto rig = virtual_rig::MakeVirtualRig(
-        virtual_rig::ScaledVirtualRig(virtual_cameras, virtual_width, virtual_height, epochs, 1));
+    auto rig = engine::MakeVirtualRig(
+        engine::ScaledVirtualRig(virtual_cameras, virtual_width, virtual_height, epochs, 1));
     if (!rig.ok()) {
       io.err << "rigcal capture: " << rig.error() << '\n';
       return kExitFailed;
@@ -152,14 +152,14 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
       io.err << "rigcal capture: " << st.error() << '\n';
       return kExitFailed;
     }
-    config.trigger = daemon::TriggerMode::kStill;
+    config.trigger = engine::TriggerMode::kStill;
     config.still_s = 0.4;
     config.pixel_size_mm = rig->scene->rig.cameras.front().geometry.pixel_size_mm;
     field = rig->field;
     generator = rig->generator;
-    cameras = virtual_rig::MakeVirtualGrabber(*rig);
+    cameras = engine::MakeVirtualGrabber(*rig);
   } else {
-    auto read = daemon::ReadDaemonConfig(config_path);
+    auto read = engine::ReadDaemonConfig(config_path);
     if (!read.ok()) {
       io.err << "rigcal capture: " << read.error() << '\n';
       return kExitFailed;
@@ -175,15 +175,15 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
       return kExitFailed;
     }
     field = std::move(*f);
-    cameras = daemon::MakeGrabber(config, capture::KernelIo());
+    cameras = engine::MakeGrabber(config, capture::KernelIo());
   }
   if (!out_dir.empty()) config.output = std::filesystem::path(out_dir) / "sessions";
   config.calibration = config.output.parent_path() / "calibration";
   // No daemon owns the system socket here: ours lives beside the sessions.
   config.socket = config.output.parent_path() / ".rigcal-capture.sock";
-  if (trigger == "manual") config.trigger = daemon::TriggerMode::kManual;
-  if (trigger == "interval") config.trigger = daemon::TriggerMode::kInterval;
-  if (trigger == "still") config.trigger = daemon::TriggerMode::kStill;
+  if (trigger == "manual") config.trigger = engine::TriggerMode::kManual;
+  if (trigger == "interval") config.trigger = engine::TriggerMode::kInterval;
+  if (trigger == "still") config.trigger = engine::TriggerMode::kStill;
   if (interval_s > 0) config.interval_s = interval_s;
   if (still_s > 0) config.still_s = still_s;
   config.calibrate_after = 0;  // the command decides when to calibrate
@@ -203,19 +203,22 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   std::optional<RouteLogsTo> route;
   if (tty && ::isatty(STDERR_FILENO)) route.emplace(&view);
 
-  daemon::RigDaemon rig(config, std::move(field), std::move(cameras),
-                        daemon::MakeOnBoardCalibrator(config));
-  rig.name = "rigcal capture";
+  engine::RigEngineOptions engine_options;
+  engine_options.name = "rigcal capture";
   // Exactly `epochs` are taken; the command ends when the last of them is
   // stored or has failed.
-  rig.epoch_limit = epochs;
+  engine_options.epoch_limit = epochs;
+  engine::RigEngine rig(config, std::move(field), std::move(cameras),
+                        engine::MakeOnBoardCalibrator(config), engine_options);
+  engine::RigEngineCallbacks callbacks;
+  rig.AddObserver(&callbacks);
   if (Status st = rig.Start(); !st.ok()) {
     io.err << "rigcal capture: " << st.error() << '\n';
     return kExitFailed;
   }
   view.Print(fmt::format("capturing {} epochs into {} (trigger {}{})", epochs,
                          rig.store()->session_dir().string(), TriggerModeName(config.trigger),
-                         config.trigger == daemon::TriggerMode::kManual ? ": press Enter" : ""));
+                         config.trigger == engine::TriggerMode::kManual ? ": press Enter" : ""));
   web::CommandFieldSource source([&rig](const std::string& command) -> Expected<std::string> {
     return rig.HandleCommand(command);
   });
@@ -236,7 +239,7 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   auto check_done = [&] {
     if (rig.epochs_captured() >= epochs && rig.epochs_in_flight() == 0) stop = true;
   };
-  rig.on_epoch = [&](const std::string& id) {
+  callbacks.epoch_stored = [&](const std::string& id) {
     const auto status = nlohmann::json::parse(rig.StatusJson());
     int cams = 0, labelled = 0;
     for (const auto& cam : status["cameras"]) {
@@ -250,7 +253,7 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
     if (generator) generator->MoveToNextPose();
     check_done();
   };
-  rig.on_tick = [&] {
+  callbacks.tick = [&] {
     if (tty || SteadyNowNs() - last_plain_ns >= kPlainIntervalNs) {
       draw();
       last_plain_ns = SteadyNowNs();
@@ -258,7 +261,7 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
     check_done();  // also when the last epoch failed to be stored
   };
   std::thread keys;
-  if (config.trigger == daemon::TriggerMode::kManual) {
+  if (config.trigger == engine::TriggerMode::kManual) {
     keys = std::thread([&] {
       std::string line;
       while (!stop && std::getline(std::cin, line)) rig.HandleCommand("trigger");

@@ -21,15 +21,15 @@ namespace fs = std::filesystem;
 
 struct SimulateArgs {
   std::string out;
-  sim::SceneOptions scene;
-  sim::DatasetOptions dataset;
+  SceneOptions scene;
+  DatasetOptions dataset;
   std::string format = "png";
   std::string layout_file;
   double hfov_deg = 60.0;
 };
 
 void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
-  sim::SceneOptions& s = a.scene;
+  SceneOptions& s = a.scene;
   app.add_option("--seed", s.seed, "seed of everything random")->capture_default_str();
   app.add_option("--cameras", s.rig.num_cameras, "cameras in the ring (any m >= 1)")
       ->capture_default_str();
@@ -76,34 +76,34 @@ void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
 // Finishes the options from the parsed arguments; false with one line on err.
 bool ResolveOptions(SimulateArgs& a, Io io, const std::string& command) {
   if (!a.layout_file.empty()) {
-    auto layout = sim::ReadLayoutFile(a.layout_file);
+    auto layout = ReadLayoutFile(a.layout_file);
     if (!layout.ok()) {
       io.err << "rigcal " << command << ": " << layout.error() << '\n';
       return false;
     }
     a.scene.rig.layout = std::move(layout).value();
   }
-  a.dataset.format = a.format == "jpg"   ? sim::ImageFormat::kJpeg
-                     : a.format == "pgm" ? sim::ImageFormat::kPgm
-                                         : sim::ImageFormat::kPng;
+  a.dataset.format = a.format == "jpg"   ? ImageFormat::kJpeg
+                     : a.format == "pgm" ? ImageFormat::kPgm
+                                         : ImageFormat::kPng;
   return true;
 }
 
 int RunSimulation(SimulateArgs& a, Io io, const std::string& command) {
   const auto start = std::chrono::steady_clock::now();
-  auto scene = sim::MakeSyntheticScene(a.scene);
+  auto scene = MakeSyntheticScene(a.scene);
   if (!scene.ok()) {
     io.err << "rigcal " << command << ": " << scene.error() << '\n';
     return kExitFailed;
   }
-  auto summary = sim::WriteDataset(*scene, a.out, a.dataset);
+  auto summary = WriteDataset(*scene, a.out, a.dataset);
   if (!summary.ok()) {
     io.err << "rigcal " << command << ": " << summary.error() << '\n';
     return kExitFailed;
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const sim::DatasetSummary& s = *summary;
+  const DatasetSummary& s = *summary;
   io.out << fmt::format(
       "{}: {} sessions, {} epochs, {} images ({}x{}, {}), field of {} markers ({} coded) on {} "
       "planes\n",
@@ -124,26 +124,26 @@ int RunSimulation(SimulateArgs& a, Io io, const std::string& command) {
 }
 
 // `rigcal simulate --target chessboard:...`: the rig stands, the board moves.
-int RunBoardSimulation(SimulateArgs& a, const sim::BoardSceneOptions& board_options,
+int RunBoardSimulation(SimulateArgs& a, const BoardSceneOptions& board_options,
                        const std::string& target, Io io) {
   const auto start = std::chrono::steady_clock::now();
-  sim::BoardSceneOptions o = board_options;
+  BoardSceneOptions o = board_options;
   o.rig = a.scene.rig;
   o.seed = a.scene.seed;
   o.batches = a.scene.network.num_batches;
-  auto scene = sim::MakeBoardScene(o);
+  auto scene = MakeBoardScene(o);
   if (!scene.ok()) {
     io.err << "rigcal simulate: " << scene.error() << '\n';
     return kExitFailed;
   }
-  auto summary = sim::WriteBoardDataset(*scene, a.out, a.dataset);
+  auto summary = WriteBoardDataset(*scene, a.out, a.dataset);
   if (!summary.ok()) {
     io.err << "rigcal simulate: " << summary.error() << '\n';
     return kExitFailed;
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const sim::DatasetSummary& s = *summary;
+  const DatasetSummary& s = *summary;
   io.out << fmt::format(
       "{}: {} moved before a fixed rig of {} cameras: {} sessions, {} epochs, {} images ({}x{}, "
       "{})\n",
@@ -178,7 +178,7 @@ int RunSimulateCommand(const std::vector<std::string>& args, Io io) {
       "simulate");
   SimulateArgs a;
   std::string target;
-  sim::BoardSceneOptions board;
+  BoardSceneOptions board;
   app.add_option("--out", a.out, "output directory (new or empty)")->required();
   app.add_option("--target", target,
                  "chessboard:COLSxROWS:SQUARE_MM: board epochs instead of the field (default: the "

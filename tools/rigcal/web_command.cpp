@@ -9,9 +9,9 @@
 #include <CLI/CLI.hpp>
 #include <ostream>
 
-#include "tools/daemon/control_socket.h"
+#include "engine/control_socket.h"
 #include "tools/rigcal/command.h"
-#include "tools/web/command_source.h"
+#include "web/command_source.h"
 
 namespace rigcal::cli {
 
@@ -19,7 +19,7 @@ Expected<std::unique_ptr<web::FieldWebServer>> ServeFieldPage(const std::string&
                                                               const std::string& token,
                                                               web::FieldSource* source) {
   auto options = web::ParseWebAddress(address);
-  if (!options.ok()) return MakeError(options.error());
+  if (!options.ok()) return options.failure();
   options->token = token;
   return web::FieldWebServer::Start(*options, source);
 }
@@ -48,7 +48,7 @@ int RunWebCommand(const std::vector<std::string>& args, Io io) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   web::CommandFieldSource source(
-      [socket](const std::string& command) { return daemon::SendControlCommand(socket, command); });
+      [socket](const std::string& command) { return engine::SendControlCommand(socket, command); });
   auto server = ServeFieldPage(address, token, &source);
   if (!server.ok()) {
     io.err << "rigcal web: " << server.error() << '\n';

@@ -4,7 +4,7 @@
 #include <memory>
 #include <string>
 
-#include "tools/web/field_web_server.h"
+#include "web/field_web_server.h"
 
 namespace rigcal::cli {
 

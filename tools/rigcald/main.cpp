@@ -1,4 +1,4 @@
-// rigcald: the rig computer's daemon (see tools/daemon/rig_daemon.h).
+// rigcald: the rig computer's daemon (see engine/rig_engine.h).
 //
 //   rigcald --config /etc/rigcal/rigcald.conf    # the service (systemd/rigcald.service)
 //
@@ -13,11 +13,12 @@
 
 #include "calib/field/field.h"
 #include "capture/v4l2_io.h"
-#include "tools/daemon/camera_setup.h"
-#include "tools/daemon/config.h"
-#include "tools/daemon/onboard_calibrator.h"
-#include "tools/daemon/rig_daemon.h"
-#include "tools/virtual_rig/virtual_rig.h"
+#include "engine/camera_setup.h"
+#include "engine/config.h"
+#include "engine/onboard_calibrator.h"
+#include "engine/rig_engine.h"
+#include "engine/virtual_rig/virtual_rig.h"
+#include "tools/rigcald/systemd_notify.h"
 #include "util/log.h"
 
 namespace {
@@ -53,20 +54,20 @@ int main(int argc, char** argv) {
   }
 
   try {
-    auto config = rigcal::daemon::ReadDaemonConfig(config_path);
+    auto config = rigcal::engine::ReadDaemonConfig(config_path);
     if (!config.ok()) {
       std::cerr << "rigcald: " << config.error() << '\n';
       return 1;
     }
     std::unique_ptr<rigcal::capture::MultiCamera> grabber;
-    std::shared_ptr<rigcal::virtual_rig::SimulatedRigGenerator> virtual_rig;
+    std::shared_ptr<rigcal::engine::SimulatedRigGenerator> virtual_rig;
     rigcal::Field field;
     if (config->virtual_rig) {
       // The embedded virtual rig: its generated field is the one to use.
-      const rigcal::daemon::VirtualRigConfig& v = *config->virtual_rig;
+      const rigcal::engine::VirtualRigConfig& v = *config->virtual_rig;
       auto options =
-          rigcal::virtual_rig::ScaledVirtualRig(v.cameras, v.width, v.height, v.poses, v.seed);
-      auto rig = rigcal::virtual_rig::MakeVirtualRig(options);
+          rigcal::engine::ScaledVirtualRig(v.cameras, v.width, v.height, v.poses, v.seed);
+      auto rig = rigcal::engine::MakeVirtualRig(options);
       if (!rig.ok()) {
         std::cerr << "rigcald: " << rig.error() << '\n';
         return 1;
@@ -84,7 +85,7 @@ int main(int argc, char** argv) {
       }
       field = rig->field;
       virtual_rig = rig->generator;
-      grabber = rigcal::virtual_rig::MakeVirtualGrabber(*rig);
+      grabber = rigcal::engine::MakeVirtualGrabber(*rig);
     } else {
       auto read = rigcal::ReadFieldFile(config->field);
       if (!read.ok()) {
@@ -92,17 +93,23 @@ int main(int argc, char** argv) {
         return 1;
       }
       field = std::move(*read);
-      grabber = rigcal::daemon::MakeGrabber(*config, rigcal::capture::KernelIo());
+      grabber = rigcal::engine::MakeGrabber(*config, rigcal::capture::KernelIo());
     }
-    rigcal::daemon::RigDaemon daemon(*config, std::move(field), std::move(grabber),
-                                     rigcal::daemon::MakeOnBoardCalibrator(*config), config_path);
+    rigcal::engine::RigEngineOptions options;
+    options.config_path = config_path;
+    rigcal::engine::RigEngine daemon(*config, std::move(field), std::move(grabber),
+                                     rigcal::engine::MakeOnBoardCalibrator(*config), options);
+    rigcal::rigcald::SystemdObserver systemd;
+    daemon.AddObserver(&systemd);
+    rigcal::engine::RigEngineCallbacks carry_on;
+    if (virtual_rig) {
+      // The operator carries the virtual rig on after every epoch.
+      carry_on.epoch_stored = [virtual_rig](const std::string&) { virtual_rig->MoveToNextPose(); };
+      daemon.AddObserver(&carry_on);
+    }
     if (auto st = daemon.Start(); !st.ok()) {
       std::cerr << "rigcald: " << st.error() << '\n';
       return 1;
-    }
-    if (virtual_rig) {
-      // The operator carries the virtual rig on after every epoch.
-      daemon.on_epoch = [virtual_rig](const std::string&) { virtual_rig->MoveToNextPose(); };
     }
     struct sigaction sa {};
     sa.sa_handler = OnSignal;

@@ -30,10 +30,10 @@ TEST(Accuracy, EveryParameterWithinThreeSigmaOfTruthOver20Seeds) {
   double sigma0_sum = 0.0;
   const uint64_t seeds = testing::kSanitizedBuild ? 2 : 20;
   for (uint64_t seed = 1; seed <= seeds; ++seed) {
-    const auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(seed));
+    const auto scene = MakeSyntheticScene(testing::SmallSceneOptions(seed));
     ASSERT_TRUE(scene.ok()) << scene.error();
     const CalibrationData data =
-        testing::CalibrationDataFromScene(*scene, sim::NoisyObservations(*scene, 0.1, seed + 100));
+        testing::CalibrationDataFromScene(*scene, NoisyObservations(*scene, 0.1, seed + 100));
     const auto start = Initialise(data, scene->rig.master);
     ASSERT_TRUE(start.ok()) << start.error();
     AdjustmentOptions options;
@@ -43,7 +43,7 @@ TEST(Accuracy, EveryParameterWithinThreeSigmaOfTruthOver20Seeds) {
     ASSERT_TRUE(result->covariance_ok);
     sigma0_sum += result->sigma0_px;
     for (size_t cam = 0; cam < scene->rig.cameras.size(); ++cam) {
-      const sim::SimCamera& truth = scene->rig.cameras[cam];
+      const SimCamera& truth = scene->rig.cameras[cam];
       const CameraAdjustment& c = result->cameras[cam];
       for (int k = 0; k < kNumInteriorParams; ++k) {
         tally.Add(c.interior[k], truth.interior[k], c.interior_sigma[static_cast<size_t>(k)]);
@@ -51,11 +51,12 @@ TEST(Accuracy, EveryParameterWithinThreeSigmaOfTruthOver20Seeds) {
       if (static_cast<int>(cam) == scene->rig.master) continue;
       ASSERT_TRUE(c.master_from_cam);
       for (int k = 0; k < 3; ++k) {
-        tally.Add(c.master_from_cam->translation(k), truth.rig_from_cam.translation(k),
+        tally.Add(c.master_from_cam->translation(k), truth.master_from_cam.translation(k),
                   c.relative_sigma(k));
       }
       const Eigen::Vector3d angles = PhiOmegaKappaDegFromRotation(c.master_from_cam->rotation);
-      const Eigen::Vector3d true_angles = PhiOmegaKappaDegFromRotation(truth.rig_from_cam.rotation);
+      const Eigen::Vector3d true_angles =
+          PhiOmegaKappaDegFromRotation(truth.master_from_cam.rotation);
       for (int k = 0; k < 3; ++k) {
         tally.Add(std::remainder(angles(k) - true_angles(k), 360.0), 0.0, c.relative_sigma(3 + k));
       }
@@ -81,11 +82,11 @@ namespace {
 TEST(Accuracy, MethodBRelativeOrientationVariesLessOverBatchesThanMethodA) {
   for (uint64_t seed : {3, 4}) {
     if (testing::kSanitizedBuild && seed > 3) break;
-    const auto scene = sim::MakeSyntheticScene(
+    const auto scene = MakeSyntheticScene(
         testing::SmallSceneOptions(seed, /*batches=*/testing::kSanitizedBuild ? 2 : 3));
     ASSERT_TRUE(scene.ok()) << scene.error();
     const CalibrationData data =
-        testing::CalibrationDataFromScene(*scene, sim::NoisyObservations(*scene, 0.1, seed));
+        testing::CalibrationDataFromScene(*scene, NoisyObservations(*scene, 0.1, seed));
     AdjustmentOptions options;
     options.master = scene->rig.master;
     const auto batches = AnalyseBatches(data, options);

@@ -9,6 +9,8 @@
 
 #include "calib/adjust/calibrate.h"
 #include "calib/adjust/check_points.h"
+#include "calib/present/calibration_result.h"
+#include "calib/present/summary.h"
 #include "calib/result/result.h"
 #include "calib/sim/random.h"
 #include "tests/calib/adjust/fixture.h"
@@ -32,7 +34,7 @@ struct RayFixture {
   }
 
   // The rays of `x`, with Gaussian noise of sigma_px on the pixels.
-  std::vector<Ray> Rays(const Eigen::Vector3d& x, double sigma_px, sim::Random* random) const {
+  std::vector<Ray> Rays(const Eigen::Vector3d& x, double sigma_px, Random* random) const {
     std::vector<Ray> rays;
     for (const Rigid3d& pose : poses) {
       Eigen::Vector2d px;
@@ -88,7 +90,7 @@ TEST(ForwardIntersection, TwoRaysThatDisagreeAreNotGuessedBetween) {
 
 TEST(ForwardIntersection, DataSnoopingRemovesTheOneWrongRay) {
   const RayFixture f(6);
-  sim::Random random(3);
+  Random random(3);
   const Eigen::Vector3d x(-60.0, 40.0, 100.0);
   for (int wrong = 0; wrong < 6; ++wrong) {
     std::vector<Ray> rays = f.Rays(x, 0.1, &random);
@@ -110,7 +112,7 @@ TEST(ForwardIntersection, DataSnoopingRemovesTheOneWrongRay) {
 // about alpha = 0.1 % of them fail.
 TEST(ForwardIntersection, NormalisedResidualsOfGoodRaysHaveTheirDistribution) {
   const RayFixture f(4);
-  sim::Random random(17);
+  Random random(17);
   double sum_w2 = 0.0;
   int tested = 0, rejected = 0, intersected = 0;
   const int points = testing::kSanitizedBuild ? 200 : 2000;
@@ -142,12 +144,12 @@ class WrongCheckLabel : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     // Five cameras, as the rig of the issue.
-    sim::SceneOptions scene_options = testing::SmallSceneOptions(5, 1, 3);
+    SceneOptions scene_options = testing::SmallSceneOptions(5, 1, 3);
     scene_options.rig.num_cameras = 5;
-    auto scene = sim::MakeSyntheticScene(scene_options);
+    auto scene = MakeSyntheticScene(scene_options);
     ASSERT_TRUE(scene.ok()) << scene.error();
     data_ = new CalibrationData(
-        testing::CalibrationDataFromScene(*scene, sim::NoisyObservations(*scene, 0.1, 11)));
+        testing::CalibrationDataFromScene(*scene, NoisyObservations(*scene, 0.1, 11)));
     CalibrateOptions options;
     options.check_points = 12;
     options.adjustment.master = scene->rig.master;

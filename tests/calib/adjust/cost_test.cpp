@@ -36,20 +36,20 @@ TEST(Cost, PointInPoseFrameIsCamFromWorldOfTheRigidTransform) {
 TEST(Cost, SlaveResidualFollowsEquation3) {
   const CameraInterior interior = testing::WebcamInterior(4.2);
   const Rigid3d world_from_master = Pose(0.1, 0.05, -0.3, {0.0, 0.0, 1300.0});
-  const Rigid3d master_from_slave = Pose(0.785, 0.01, 0.02, {80.0, 3.0, -40.0});
-  const Rigid3d world_from_slave = WorldFromSlave(world_from_master, master_from_slave);
+  const Rigid3d master_from_cam = Pose(0.785, 0.01, 0.02, {80.0, 3.0, -40.0});
+  const Rigid3d world_from_cam = WorldFromCam(world_from_master, master_from_cam);
   // An object point in front of the slave: 2 m along its viewing axis, off-axis.
-  Eigen::Vector3d x = world_from_slave.translation +
-                      world_from_slave.rotation * Eigen::Vector3d(150.0, -90.0, -2000.0);
+  Eigen::Vector3d x =
+      world_from_cam.translation + world_from_cam.rotation * Eigen::Vector3d(150.0, -90.0, -2000.0);
   const Eigen::Vector2d observed(0.31, -0.18);
   const double scale = 1.0 / 0.003;
   std::array<double, kPoseSize> master, relative;
   PoseFromRigid(world_from_master, master.data());
-  PoseFromRigid(master_from_slave, relative.data());
+  PoseFromRigid(master_from_cam, relative.data());
 
   double expected[2], slave[2], fixed[2];
   const CollinearityResidual residual{observed, scale};
-  ASSERT_TRUE(residual(interior.data(), world_from_slave, x, expected));
+  ASSERT_TRUE(residual(interior.data(), world_from_cam, x, expected));
   ASSERT_TRUE(
       (SlaveCost{residual})(interior.data(), master.data(), relative.data(), x.data(), slave));
   ASSERT_TRUE(

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "calib/adjust/observations.h"
+#include "calib/observations/observations.h"
 #include "calib/sim/scene.h"
 
 namespace rigcal::testing {
@@ -13,10 +13,10 @@ namespace rigcal::testing {
 // Control points from the surveyed field (the truth when survey_sigma_mm = 0),
 // common and coded markers' image points as labelled points; one batch per
 // simulator batch.
-inline CalibrationData CalibrationDataFromScene(const sim::SyntheticScene& scene,
-                                                const sim::Observations& observations) {
+inline CalibrationData CalibrationDataFromScene(const SyntheticScene& scene,
+                                                const Observations& observations) {
   CalibrationData data;
-  for (const sim::SimCamera& c : scene.rig.cameras) data.cameras.push_back(c.geometry);
+  for (const SimCamera& c : scene.rig.cameras) data.cameras.push_back(c.geometry);
   data.control = ControlPointsFromField(scene.field.surveyed);
   for (size_t b = 0; b < scene.batches.size(); ++b) {
     data.batch_names.push_back(scene.batches[b].name);
@@ -27,7 +27,7 @@ inline CalibrationData CalibrationDataFromScene(const sim::SyntheticScene& scene
       for (size_t cam = 0; cam < observations[b][e].size(); ++cam) {
         Shot shot;
         shot.camera = static_cast<int>(cam);
-        for (const sim::ImagePoint& p : observations[b][e][cam]) {
+        for (const TrueImagePoint& p : observations[b][e][cam]) {
           shot.points.push_back({p.code, p.pixel});
         }
         if (!shot.points.empty()) epoch.shots.push_back(std::move(shot));
@@ -39,8 +39,8 @@ inline CalibrationData CalibrationDataFromScene(const sim::SyntheticScene& scene
 }
 
 // A scene small enough for tests run many times: one batch of a few stations.
-inline sim::SceneOptions SmallSceneOptions(uint64_t seed, int batches = 1, int stations = 3) {
-  sim::SceneOptions options;
+inline SceneOptions SmallSceneOptions(uint64_t seed, int batches = 1, int stations = 3) {
+  SceneOptions options;
   options.seed = seed;
   options.field.survey_sigma_mm = 0.0;
   options.network.num_batches = batches;
@@ -54,7 +54,7 @@ inline sim::SceneOptions SmallSceneOptions(uint64_t seed, int batches = 1, int s
 // `epochs` epochs (stations of 4 headings, the last one cut short), 0.1 px
 // noise on the true image points.
 inline CalibrationData DenseRoomData(int epochs, uint64_t seed = 7) {
-  sim::SceneOptions options = SmallSceneOptions(seed, 1, (epochs + 3) / 4);
+  SceneOptions options = SmallSceneOptions(seed, 1, (epochs + 3) / 4);
   options.network.station_radius_mm = 600.0;
   options.field.pitch_mm = 170.0;
   options.field.sheet_side_mm = 150.0;
@@ -63,9 +63,9 @@ inline CalibrationData DenseRoomData(int epochs, uint64_t seed = 7) {
   options.field.walls = {{18, 90.0}, {24, 90.0}, {18, 90.0}};
   options.field.wall_rows = 13;
   options.field.floor_rows = 6;
-  auto scene = sim::MakeSyntheticScene(options);
+  auto scene = MakeSyntheticScene(options);
   if (!scene.ok()) throw std::runtime_error(scene.error());
-  CalibrationData data = CalibrationDataFromScene(*scene, sim::NoisyObservations(*scene, 0.1, 3));
+  CalibrationData data = CalibrationDataFromScene(*scene, NoisyObservations(*scene, 0.1, 3));
   data.epochs.resize(std::min(data.epochs.size(), static_cast<size_t>(epochs)));
   return data;
 }

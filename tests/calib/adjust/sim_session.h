@@ -12,7 +12,7 @@
 
 namespace rigcal::testing {
 
-inline void WriteSimSession(const sim::SyntheticScene& scene, const sim::Observations& observations,
+inline void WriteSimSession(const SyntheticScene& scene, const Observations& observations,
                             size_t batch, const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
   fs::create_directories(dir);
@@ -25,7 +25,7 @@ inline void WriteSimSession(const sim::SyntheticScene& scene, const sim::Observa
       const std::string image = "cam" + std::to_string(cam) + ".png";
       std::ofstream(epoch_dir / image) << "placeholder";
       nlohmann::json markers = nlohmann::json::array();
-      for (const sim::ImagePoint& p : observations[batch][e][cam]) {
+      for (const TrueImagePoint& p : observations[batch][e][cam]) {
         markers.push_back({{"code", FormatExternalCode(p.code)},
                            {"kind", std::string(MarkerKindName(p.kind))},
                            {"col", p.pixel.x()},

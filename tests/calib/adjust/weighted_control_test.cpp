@@ -10,6 +10,8 @@
 #include "calib/adjust/adjustment.h"
 #include "calib/adjust/calibrate.h"
 #include "calib/adjust/initialise.h"
+#include "calib/present/calibration_result.h"
+#include "calib/present/summary.h"
 #include "tests/calib/adjust/sim_data.h"
 
 namespace rigcal {
@@ -18,19 +20,18 @@ namespace {
 constexpr double kSurveySigmaMm = 0.5;
 
 struct SurveyedScene {
-  sim::SyntheticScene scene;
+  SyntheticScene scene;
   CalibrationData data;
 };
 
 // Sanitizer builds run the adjustments some 30 times slower: fewer stations.
 SurveyedScene MakeSurveyedScene(uint64_t seed) {
-  sim::SceneOptions options = testing::SmallSceneOptions(seed, 1, testing::kSanitizedBuild ? 2 : 3);
+  SceneOptions options = testing::SmallSceneOptions(seed, 1, testing::kSanitizedBuild ? 2 : 3);
   options.field.survey_sigma_mm = kSurveySigmaMm;
-  auto scene = sim::MakeSyntheticScene(options);
+  auto scene = MakeSyntheticScene(options);
   if (!scene.ok()) throw std::runtime_error(scene.error());
   SurveyedScene s{std::move(*scene), {}};
-  s.data =
-      testing::CalibrationDataFromScene(s.scene, sim::NoisyObservations(s.scene, 0.1, seed + 50));
+  s.data = testing::CalibrationDataFromScene(s.scene, NoisyObservations(s.scene, 0.1, seed + 50));
   return s;
 }
 

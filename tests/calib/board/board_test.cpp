@@ -40,7 +40,7 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
   const BoardSpec& board = rig.board;
   const ImageGeometry& g = rig.geometry;
   const std::vector<CameraInterior>& interiors = rig.interiors;
-  const Rigid3d& master_from_slave = rig.master_from_slave;
+  const Rigid3d& master_from_cam = rig.master_from_cam;
 
   CalibrationData data;
   data.cameras = {g, g};
@@ -60,7 +60,7 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
     std::array<std::optional<bool>, 2> labels_turned;
     for (int cam = 0; cam < 2; ++cam) {
       const Rigid3d board_from_cam =
-          cam == 0 ? board_from_master : board_from_master * master_from_slave;
+          cam == 0 ? board_from_master : board_from_master * master_from_cam;
       const cv::Mat image =
           testing::RenderBoard(board, interiors[static_cast<size_t>(cam)], g, board_from_cam, 3);
       const auto corners = DetectChessboard(image, board);
@@ -106,8 +106,7 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
                 interiors[static_cast<size_t>(cam)][kF], 0.02);
   }
   ASSERT_TRUE(a.cameras[1].master_from_cam);
-  EXPECT_LT((a.cameras[1].master_from_cam->translation - master_from_slave.translation).norm(),
-            2.0);
+  EXPECT_LT((a.cameras[1].master_from_cam->translation - master_from_cam.translation).norm(), 2.0);
 }
 
 }  // namespace

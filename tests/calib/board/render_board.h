@@ -58,7 +58,7 @@ struct BoardRig {
   BoardSpec board{9, 6, 30.0};
   ImageGeometry geometry{640, 480, 0.006};
   std::vector<CameraInterior> interiors;
-  Rigid3d master_from_slave;
+  Rigid3d master_from_cam;
   std::vector<Eigen::Vector3d> eyes;
   Eigen::Vector3d target;
 };
@@ -72,8 +72,8 @@ inline BoardRig TwoCameraBoardRig() {
   interior[kK1] = -0.004;
   rig.interiors = {interior, interior};
   rig.interiors[1][kF] = 4.1;
-  rig.master_from_slave.rotation = RotationFromPhiOmegaKappa(0.05, 0.01, 0.02);
-  rig.master_from_slave.translation = {70.0, 5.0, 10.0};
+  rig.master_from_cam.rotation = RotationFromPhiOmegaKappa(0.05, 0.01, 0.02);
+  rig.master_from_cam.translation = {70.0, 5.0, 10.0};
   rig.eyes = {{-100, 0, -700},  {250, -150, -650}, {100, 300, -600}, {-250, 200, -750},
               {350, 250, -700}, {0, -200, -550},   {200, 50, -800},  {-150, -100, -600}};
   rig.target = Eigen::Vector3d(4 * 30.0, 2.5 * 30.0, 0.0) + Eigen::Vector3d(35.0, 0.0, 0.0);

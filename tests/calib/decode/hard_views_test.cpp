@@ -90,7 +90,7 @@ struct Tally {
 
 double Rms(double sq, int n) { return n ? std::sqrt(sq / n) : 0.0; }
 
-double IncidenceDeg(const sim::HardView& view, const FieldMarker& m) {
+double IncidenceDeg(const HardView& view, const FieldMarker& m) {
   const Eigen::Vector3d to_camera = (view.world_from_cam.translation - *m.position).normalized();
   return std::acos(std::clamp(m.normal->dot(to_camera), -1.0, 1.0)) * 180.0 / M_PI;
 }
@@ -107,9 +107,9 @@ void Record(Outcome* o, const MarkerDetection* labelled, uint16_t code, bool rej
   }
 }
 
-void DecodeView(const sim::HardViewsScene& scene, size_t index, Tally* t, const std::string& dump) {
-  const sim::HardView& view = scene.views[index];
-  const auto image = sim::RenderHardView(scene, index);
+void DecodeView(const HardViewsScene& scene, size_t index, Tally* t, const std::string& dump) {
+  const HardView& view = scene.views[index];
+  const auto image = RenderHardView(scene, index);
   ASSERT_TRUE(image.ok()) << image.error();
   const auto d = DetectMarkers(*image, scene.field_file);
   ASSERT_TRUE(d.ok()) << d.error();
@@ -117,17 +117,15 @@ void DecodeView(const sim::HardViewsScene& scene, size_t index, Tally* t, const 
   if (!dump.empty()) {
     cv::imwrite(dump + "_view" + std::to_string(index) + ".png", DrawDetections(*image, *d));
   }
-  const sim::SimField& field = scene.field;
-  sim::VisibilityOptions any;  // every printed marker in the image, for lookups
+  const SimField& field = scene.field;
+  VisibilityOptions any;  // every printed marker in the image, for lookups
   any.margin_px = 0.0;
   any.min_radius_px = 0.0;
   any.max_incidence_deg = 89.0;
-  const sim::CameraPoints printed =
-      sim::VisibleImagePoints(field, view.camera, view.world_from_cam, any);
-  sim::VisibilityOptions full;
+  const CameraPoints printed = VisibleImagePoints(field, view.camera, view.world_from_cam, any);
+  VisibilityOptions full;
   full.max_incidence_deg = 70.0;
-  const sim::CameraPoints visible =
-      sim::VisibleImagePoints(field, view.camera, view.world_from_cam, full);
+  const CameraPoints visible = VisibleImagePoints(field, view.camera, view.world_from_cam, full);
 
   auto near = [](const std::vector<MarkerDetection>& list, const Eigen::Vector2d& p) {
     const MarkerDetection* best = nullptr;
@@ -141,23 +139,23 @@ void DecodeView(const sim::HardViewsScene& scene, size_t index, Tally* t, const 
   };
   for (const MarkerDetection& m : d->markers) {
     ++t->labelled;
-    const sim::ImagePoint* at = nullptr;
-    for (const sim::ImagePoint& p : printed) {
+    const TrueImagePoint* at = nullptr;
+    for (const TrueImagePoint& p : printed) {
       if ((p.pixel - m.pixel).norm() < 1.5) at = &p;
     }
     if (at == nullptr || at->code != *m.code) {
       ++t->wrong;
-      std::cout << "  view " << index << " (" << sim::HardViewKindName(view.kind)
-                << "): wrong label " << FormatExternalCode(*m.code) << " at (" << m.pixel.x()
-                << ", " << m.pixel.y() << ")"
-                << (at ? " on the printed " + FormatExternalCode(at->code) : std::string()) << "\n";
+      std::cout << "  view " << index << " (" << HardViewKindName(view.kind) << "): wrong label "
+                << FormatExternalCode(*m.code) << " at (" << m.pixel.x() << ", " << m.pixel.y()
+                << ")" << (at ? " on the printed " + FormatExternalCode(at->code) : std::string())
+                << "\n";
     }
   }
   if (std::getenv("RIGCAL_HARD_VIEWS_ONLY") != nullptr) {
     auto list = [&](const char* what, const std::vector<MarkerDetection>& l) {
       for (const MarkerDetection& m : l) {
-        const sim::ImagePoint* at = nullptr;
-        for (const sim::ImagePoint& p : printed) {
+        const TrueImagePoint* at = nullptr;
+        for (const TrueImagePoint& p : printed) {
           if ((p.pixel - m.pixel).norm() < 1.5) at = &p;
         }
         std::cout << "    " << what << (m.kind == MarkerKind::kCoded ? " coded #" : " common #")
@@ -173,12 +171,11 @@ void DecodeView(const sim::HardViewsScene& scene, size_t index, Tally* t, const 
   t->unlabelled += static_cast<int>(d->unlabelled.size());
   t->rejected += static_cast<int>(d->rejected.size());
 
-  const sim::HardViewsErrors& e = scene.errors;
+  const HardViewsErrors& e = scene.errors;
   int view_eligible = 0, view_right = 0;
-  for (const sim::ImagePoint& p : visible) {
+  for (const TrueImagePoint& p : visible) {
     const FieldMarker& m = field.truth.markers[static_cast<size_t>(p.marker)];
-    if (!sim::MarkerReadable(view, m, scene.options.coded_radius_mm,
-                             scene.options.common_side_mm)) {
+    if (!MarkerReadable(view, m, scene.options.coded_radius_mm, scene.options.common_side_mm)) {
       continue;
     }
     const MarkerDetection* labelled = near(d->markers, p.pixel);
@@ -221,7 +218,7 @@ void DecodeView(const sim::HardViewsScene& scene, size_t index, Tally* t, const 
     }
   }
   if (view_right < view_eligible) {
-    std::cout << "  view " << index << " (" << sim::HardViewKindName(view.kind) << ", "
+    std::cout << "  view " << index << " (" << HardViewKindName(view.kind) << ", "
               << view.target_plane << ", incidence " << view.incidence_deg << ", "
               << view.distance_mm << " mm, " << view.hfov_deg << " deg): " << view_right << " of "
               << view_eligible << " labelled right\n";
@@ -256,7 +253,7 @@ void Print(const std::string& title, const Tally& t) {
 
 Tally DecodeSeed(uint64_t seed) {
   Tally t;
-  const auto scene = sim::MakeHardViews({}, seed);
+  const auto scene = MakeHardViews({}, seed);
   EXPECT_TRUE(scene.ok()) << scene.error();
   if (!scene.ok()) return t;
   const char* dir = std::getenv("RIGCAL_HARD_VIEWS_DUMP");
@@ -273,7 +270,7 @@ Tally DecodeSeed(uint64_t seed) {
 }
 
 TEST(DetectOnHardViews, SceneIsDeterministicAndHoldsItsErrors) {
-  const auto a = sim::MakeHardViews({}, 5), b = sim::MakeHardViews({}, 5);
+  const auto a = MakeHardViews({}, 5), b = MakeHardViews({}, 5);
   ASSERT_TRUE(a.ok() && b.ok());
   ASSERT_EQ(a->views.size(), 40u);
   for (size_t v = 0; v < a->views.size(); ++v) {
@@ -284,7 +281,7 @@ TEST(DetectOnHardViews, SceneIsDeterministicAndHoldsItsErrors) {
     EXPECT_GE(a->views[v].hfov_deg, 60.0);
     EXPECT_LE(a->views[v].hfov_deg, 100.0);
   }
-  const sim::HardViewsErrors& e = a->errors;
+  const HardViewsErrors& e = a->errors;
   const Field& file = a->field_file;
   const Field& printed = a->field.truth;
   EXPECT_EQ(file.FindByCode(e.unlisted), nullptr);

@@ -57,17 +57,17 @@ struct Table {
   }
 };
 
-const sim::SimField& Wall() {
-  static const sim::SimField field = [] {
-    sim::FieldOptions options;
+const SimField& Wall() {
+  static const SimField field = [] {
+    FieldOptions options;
     options.walls = {{16, 180.0}};
     options.reference_wall = 0;
     options.wall_rows = 9;
     options.floor_rows = 0;
     options.survey_sigma_mm = 0.0;
-    auto f = sim::MakeField(options, 3);
+    auto f = MakeField(options, 3);
     EXPECT_TRUE(f.ok()) << f.error();
-    return f.ok() ? *f : sim::SimField{};
+    return f.ok() ? *f : SimField{};
   }();
   return field;
 }
@@ -76,13 +76,13 @@ const sim::SimField& Wall() {
 // across, looking at the wall's centre from 2.6 m, turned `yaw_deg` about
 // the vertical.
 struct View {
-  sim::SimCamera camera;
+  SimCamera camera;
   Rigid3d world_from_cam;
 };
 
 View MakeView(double coded_px, double yaw_deg) {
-  const sim::SimField& field = Wall();
-  const sim::FieldPlane& wall = field.planes.front();
+  const SimField& field = Wall();
+  const FieldPlane& wall = field.planes.front();
   const Eigen::Vector3d centre =
       wall.origin + 0.5 * wall.width_mm * wall.u + 0.5 * wall.height_mm * wall.v;
   View view;
@@ -104,7 +104,7 @@ View MakeView(double coded_px, double yaw_deg) {
 
 // The marker's outline in the image: the longest distance across a coded
 // marker's disk, the longest side of a common marker's square (px).
-double ImageSizePx(const View& view, const FieldMarker& m, const sim::FieldOptions& options) {
+double ImageSizePx(const View& view, const FieldMarker& m, const FieldOptions& options) {
   const Eigen::Vector3d u = *m.u_axis, v = u.cross(*m.normal);
   std::vector<Eigen::Vector2d> outline;
   const bool coded = m.kind == MarkerKind::kCoded;
@@ -133,12 +133,12 @@ double ImageSizePx(const View& view, const FieldMarker& m, const sim::FieldOptio
 // Renders, decodes and tallies one view into `table`, each marker in the
 // bin of its own image size.
 void Tally(double coded_px, double yaw_deg, Table* table) {
-  const sim::SimField& field = Wall();
+  const SimField& field = Wall();
   const View view = MakeView(coded_px, yaw_deg);
-  sim::RenderOptions render;
+  RenderOptions render;
   render.blur_sigma_px = 0.7;
   render.noise_sigma = 2.0;
-  const auto image = sim::RenderImage(field, view.camera, view.world_from_cam, render, 7);
+  const auto image = RenderImage(field, view.camera, view.world_from_cam, render, 7);
   ASSERT_TRUE(image.ok()) << image.error();
   const auto found = DetectMarkers(*image, field.surveyed);
   ASSERT_TRUE(found.ok()) << found.error();
@@ -282,9 +282,9 @@ TEST(MarkerSize, SmallestMarkersDetectedReadAndMeasured) {
 // and kept through the JSON.
 TEST(MarkerSize, TooSmallMarkersAreReportedAndWritten) {
   const View view = MakeView(16.0, 0.0);
-  sim::RenderOptions render;
+  RenderOptions render;
   render.blur_sigma_px = 0.7;
-  const auto image = sim::RenderImage(Wall(), view.camera, view.world_from_cam, render, 9);
+  const auto image = RenderImage(Wall(), view.camera, view.world_from_cam, render, 9);
   ASSERT_TRUE(image.ok()) << image.error();
   auto found = DetectMarkers(*image, Wall().surveyed);
   ASSERT_TRUE(found.ok()) << found.error();

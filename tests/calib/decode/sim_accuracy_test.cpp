@@ -41,8 +41,8 @@ struct Tally {
 };
 
 // Smallest image diameter of a code dot (radius 0.09 R) at the marker.
-double CodeDotDiameterPx(const sim::SimCamera& cam, const Rigid3d& world_from_cam,
-                         const FieldMarker& m, double radius_mm) {
+double CodeDotDiameterPx(const SimCamera& cam, const Rigid3d& world_from_cam, const FieldMarker& m,
+                         double radius_mm) {
   const Eigen::Vector3d v = m.u_axis->cross(*m.normal);
   double smallest = 1e9;
   for (int k = 0; k < 8; ++k) {
@@ -63,25 +63,25 @@ double CodeDotDiameterPx(const sim::SimCamera& cam, const Rigid3d& world_from_ca
 // Renders up to `max_images` images (two epochs of every camera) of the scene,
 // decodes them and tallies the outcome against the truth; prints the figures
 // under `title`.
-Tally DecodeRenders(const sim::SceneOptions& options, size_t max_images, const std::string& title) {
-  const auto scene = sim::MakeSyntheticScene(options);
+Tally DecodeRenders(const SceneOptions& options, size_t max_images, const std::string& title) {
+  const auto scene = MakeSyntheticScene(options);
   EXPECT_TRUE(scene.ok()) << scene.error();
   Tally t;
   if (!scene.ok()) return t;
-  sim::RenderOptions render;
+  RenderOptions render;
   render.blur_sigma_px = 0.7;
   render.noise_sigma = 2.0;
 
-  const sim::SimField& field = scene->field;
+  const SimField& field = scene->field;
   const double radius = field.options.coded_radius_mm;
   int images = 0;
   const auto& epochs = scene->observations[0];
   // Two epochs (headings) of all cameras: 16 images.
   for (size_t e = 0; e < std::min<size_t>(2, epochs.size()); ++e) {
     for (size_t c = 0; c < epochs[e].size() && static_cast<size_t>(images) < max_images; ++c) {
-      const sim::SimCamera& cam = scene->rig.cameras[c];
+      const SimCamera& cam = scene->rig.cameras[c];
       const Rigid3d world_from_cam = scene->WorldFromCam(0, e, c);
-      const auto image = sim::RenderImage(field, cam, world_from_cam, render, 100 + 10 * e + c);
+      const auto image = RenderImage(field, cam, world_from_cam, render, 100 + 10 * e + c);
       EXPECT_TRUE(image.ok()) << image.error();
       if (!image.ok()) return t;
       const auto d = DetectMarkers(*image, field.surveyed);
@@ -90,7 +90,7 @@ Tally DecodeRenders(const sim::SceneOptions& options, size_t max_images, const s
       ++images;
       std::map<uint16_t, Eigen::Vector2d> truth;
       std::map<uint16_t, bool> eligible;
-      for (const sim::ImagePoint& p : epochs[e][c]) {
+      for (const TrueImagePoint& p : epochs[e][c]) {
         truth[p.code] = p.pixel;
         const FieldMarker& m = field.truth.markers[static_cast<size_t>(p.marker)];
         eligible[p.code] = CodeDotDiameterPx(cam, world_from_cam, m, radius) >= 5.0;
@@ -145,8 +145,8 @@ Tally DecodeRenders(const sim::SceneOptions& options, size_t max_images, const s
   return t;
 }
 
-sim::SceneOptions RenderScene() {
-  sim::SceneOptions options;
+SceneOptions RenderScene() {
+  SceneOptions options;
   options.network.num_batches = 1;
   options.network.min_stations = options.network.max_stations = 1;
   options.seed = 11;
@@ -167,7 +167,7 @@ TEST(DetectOnSimulatorRenders, RecallLabelsAndCentreAccuracy) {
 // gave six markers the codes of their neighbours; the resection check takes
 // such a group out and guided matching labels it again.
 TEST(DetectOnSimulatorRenders, WideAngleWebcamsGetNoWrongLabels) {
-  sim::SceneOptions options = RenderScene();
+  SceneOptions options = RenderScene();
   options.rig.interior.hfov_deg = 80.0;
   options.rig.interior.k1_mm2 = -1e-2;
   options.rig.interior.k2_mm4 = 3e-4;

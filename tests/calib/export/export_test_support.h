@@ -17,18 +17,18 @@ namespace rigcal::testing {
 // The truth of `rigcal simulate`'s default ring (8 cameras, seed 1) as
 // result.json would hold it.
 inline CalibrationResult DefaultRingResult() {
-  const sim::SceneOptions defaults;
-  const auto rig = sim::MakeRig(defaults.rig, defaults.seed);
+  const SceneOptions defaults;
+  const auto rig = MakeRig(defaults.rig, defaults.seed);
   CalibrationResult result;
   result.master = rig->master;
   for (size_t i = 0; i < rig->cameras.size(); ++i) {
-    const sim::SimCamera& sc = rig->cameras[i];
+    const SimCamera& sc = rig->cameras[i];
     ResultCamera c;
     c.index = static_cast<int>(i);
     c.geometry = sc.geometry;
     c.interior = sc.interior;
-    c.r = sc.rig_from_cam.rotation;
-    c.t_mm = sc.rig_from_cam.translation;
+    c.r = sc.master_from_cam.rotation;
+    c.t_mm = sc.master_from_cam.translation;
     result.cameras.push_back(c);
   }
   return result;

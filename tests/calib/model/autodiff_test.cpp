@@ -36,9 +36,9 @@ struct RigProjectionFunctor {
                   const T* slave_t, T* residual) const {
     const Rigid3T<T> world_from_master{RotationFromAngleAxis(master_aa),
                                        Eigen::Map<const Eigen::Matrix<T, 3, 1>>(master_centre)};
-    const Rigid3T<T> master_from_slave{RotationFromAngleAxis(slave_aa),
-                                       Eigen::Map<const Eigen::Matrix<T, 3, 1>>(slave_t)};
-    return ProjectToMeasured(interior, WorldFromSlave(world_from_master, master_from_slave),
+    const Rigid3T<T> master_from_cam{RotationFromAngleAxis(slave_aa),
+                                     Eigen::Map<const Eigen::Matrix<T, 3, 1>>(slave_t)};
+    return ProjectToMeasured(interior, WorldFromCam(world_from_master, master_from_cam),
                              point.cast<T>().eval(), &residual[0], &residual[1]);
   }
 };

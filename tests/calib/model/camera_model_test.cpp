@@ -117,7 +117,7 @@ TEST(Newton, RoundTripOverTheWholeImageUnderStrongDistortion) {
   for (int row = 0; row < g.height; row += 4) {
     for (int col = 0; col < g.width; col += 4) {
       double x, y, xc, yc, x2, y2;
-      ImagePlaneFromPixel(g, double(col), double(row), &x, &y);
+      ImagePlaneFromPixel(g, static_cast<double>(col), static_cast<double>(row), &x, &y);
       CorrectedFromMeasured(c.data(), x, y, &xc, &yc);
       ASSERT_TRUE(MeasuredFromCorrected(c.data(), xc, yc, &x2, &y2)) << col << "," << row;
       worst = std::max({worst, std::abs(x2 - x), std::abs(y2 - y)});

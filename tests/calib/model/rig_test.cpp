@@ -13,14 +13,14 @@ Rigid3d Pose(double phi, double omega, double kappa, const Eigen::Vector3d& cent
 
 TEST(Rig, SlaveOrientationIsEquationThree) {
   const Rigid3d world_from_master = Pose(0.3, -0.1, 1.2, {1200.0, -300.0, 1500.0});
-  const Rigid3d master_from_slave = Pose(0.785, 0.02, -0.01, {-60.0, 3.0, -25.0});
-  const Rigid3d world_from_slave = WorldFromSlave(world_from_master, master_from_slave);
+  const Rigid3d master_from_cam = Pose(0.785, 0.02, -0.01, {-60.0, 3.0, -25.0});
+  const Rigid3d world_from_cam = WorldFromCam(world_from_master, master_from_cam);
   // Xs_ik = R_0k T_i + Xs_0k, R_ik = R_0k R_i.
   const Eigen::Vector3d xs =
-      world_from_master.rotation * master_from_slave.translation + world_from_master.translation;
-  EXPECT_TRUE(world_from_slave.translation.isApprox(xs, 1e-14));
-  EXPECT_TRUE(world_from_slave.rotation.isApprox(
-      world_from_master.rotation * master_from_slave.rotation, 1e-14));
+      world_from_master.rotation * master_from_cam.translation + world_from_master.translation;
+  EXPECT_TRUE(world_from_cam.translation.isApprox(xs, 1e-14));
+  EXPECT_TRUE(world_from_cam.rotation.isApprox(
+      world_from_master.rotation * master_from_cam.rotation, 1e-14));
 }
 
 TEST(Rig, RelativeOrientationIsEquationFour) {
@@ -34,13 +34,13 @@ TEST(Rig, RelativeOrientationIsEquationFour) {
 }
 
 TEST(Rig, RelativeOrientationRecoversTheConstantOne) {
-  const Rigid3d master_from_slave = Pose(-0.785, 0.01, 0.03, {45.0, -2.0, -30.0});
+  const Rigid3d master_from_cam = Pose(-0.785, 0.01, 0.03, {45.0, -2.0, -30.0});
   for (int k = 0; k < 5; ++k) {
     const Rigid3d world_from_master = Pose(0.2 * k, 0.05 * k, -0.1 * k, {10.0 * k, 5.0, -3.0 * k});
-    const Rigid3d world_from_slave = WorldFromSlave(world_from_master, master_from_slave);
-    const Rigid3d back = RelativeOrientation(world_from_slave, world_from_master);
-    EXPECT_TRUE(back.rotation.isApprox(master_from_slave.rotation, 1e-13));
-    EXPECT_TRUE(back.translation.isApprox(master_from_slave.translation, 1e-12));
+    const Rigid3d world_from_cam = WorldFromCam(world_from_master, master_from_cam);
+    const Rigid3d back = RelativeOrientation(world_from_cam, world_from_master);
+    EXPECT_TRUE(back.rotation.isApprox(master_from_cam.rotation, 1e-13));
+    EXPECT_TRUE(back.translation.isApprox(master_from_cam.translation, 1e-12));
   }
 }
 

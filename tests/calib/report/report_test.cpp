@@ -14,6 +14,7 @@
 
 #include "calib/field/field.h"
 #include "calib/model/rig.h"
+#include "calib/present/calibration_result.h"
 #include "calib/report/figures.h"
 #include "calib/report/residuals.h"
 #include "tests/calib/adjust/sim_data.h"
@@ -45,10 +46,10 @@ Calibrated Calibrate(CalibrationData data, int check_points) {
 
 const Calibrated& Ring() {
   static const Calibrated ring = [] {
-    auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(4, 2, 3));
+    auto scene = MakeSyntheticScene(testing::SmallSceneOptions(4, 2, 3));
     if (!scene.ok()) throw std::runtime_error(scene.error());
-    return Calibrate(
-        testing::CalibrationDataFromScene(*scene, sim::NoisyObservations(*scene, 0.1, 9)), 10);
+    return Calibrate(testing::CalibrationDataFromScene(*scene, NoisyObservations(*scene, 0.1, 9)),
+                     10);
   }();
   return ring;
 }

@@ -7,11 +7,11 @@
 
 #include <cmath>
 
-namespace rigcal::svg {
+namespace rigcal {
 namespace {
 
 TEST(Svg, EscapesTextAndAttributes) {
-  EXPECT_EQ(Escape("a<b & \"c\" 'd'>"), "a&lt;b &amp; &quot;c&quot; &#39;d&#39;&gt;");
+  EXPECT_EQ(XmlEscape("a<b & \"c\" 'd'>"), "a&lt;b &amp; &quot;c&quot; &#39;d&#39;&gt;");
   Canvas canvas(100, 50, "label \"<x>\"");
   canvas.Text(1, 2, "</svg><script>alert(1)</script>");
   canvas.Rect(0, 0, 1, 1, "#fff", "none", "tip & <b>");
@@ -25,11 +25,11 @@ TEST(Svg, EscapesTextAndAttributes) {
 }
 
 TEST(Svg, NumbersAreShortAndFinite) {
-  EXPECT_EQ(Num(1.26, 1), "1.3");
-  EXPECT_EQ(Num(2.0, 3), "2");
-  EXPECT_EQ(Num(-0.01, 1), "0");
-  EXPECT_EQ(Num(-12.5, 2), "-12.5");
-  EXPECT_EQ(Num(std::nan(""), 2), "-");
+  EXPECT_EQ(SvgNumber(1.26, 1), "1.3");
+  EXPECT_EQ(SvgNumber(2.0, 3), "2");
+  EXPECT_EQ(SvgNumber(-0.01, 1), "0");
+  EXPECT_EQ(SvgNumber(-12.5, 2), "-12.5");
+  EXPECT_EQ(SvgNumber(std::nan(""), 2), "-");
 }
 
 TEST(Svg, NiceTicksAreRoundAndInside) {
@@ -91,4 +91,4 @@ TEST(Svg, ColourBarLabelsItsRange) {
 }
 
 }  // namespace
-}  // namespace rigcal::svg
+}  // namespace rigcal

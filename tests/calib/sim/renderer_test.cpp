@@ -14,7 +14,7 @@
 #include "calib/model/rig.h"
 #include "calib/sim/scene.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 // A quarter-size camera (480x270) with the default field of view: the pixel
@@ -105,7 +105,7 @@ TEST_F(RendererTest, CodedDiskCentroidMatchesItsProjectedOutline) {
   const double paper = options.gain * options.paper, ink = options.gain * options.ink;
   const double radius = scene_.field.options.coded_radius_mm;
   int checked = 0;
-  for (const ImagePoint& p : Points()) {
+  for (const TrueImagePoint& p : Points()) {
     if (p.kind != MarkerKind::kCoded) continue;
     const FieldMarker& m = scene_.field.truth.markers[static_cast<size_t>(p.marker)];
     // Projected outline polygon and its area centroid (shoelace).
@@ -180,7 +180,7 @@ TEST_F(RendererTest, CommonCrossMatchesTheProjectedSurveyPoint) {
   const double side = scene_.field.options.common_side_mm;
   int checked = 0;
   double worst = 0.0, sum2 = 0.0;
-  for (const ImagePoint& p : Points()) {
+  for (const TrueImagePoint& p : Points()) {
     if (p.kind != MarkerKind::kCommon) continue;
     const FieldMarker& m = scene_.field.truth.markers[static_cast<size_t>(p.marker)];
     if ((Project(m, 0.1 * side, 0) - p.pixel).norm() < 4.0) continue;  // too small to measure
@@ -257,7 +257,7 @@ TEST_F(RendererTest, InkOnlyWhereMarkersProjectAndEveryVisibleMarkerShows) {
     cv::Mat ink = *image < 22;
     cv::Mat stray = ink & ~allowed;
     EXPECT_EQ(cv::countNonZero(stray), 0) << "camera " << c;
-    for (const ImagePoint& p : scene_.observations[0][view_.epoch][c]) {
+    for (const TrueImagePoint& p : scene_.observations[0][view_.epoch][c]) {
       // The outline is at least min_radius_px = 4 from the centre.
       const cv::Rect box(static_cast<int>(p.pixel.x()) - 6, static_cast<int>(p.pixel.y()) - 6, 13,
                          13);
@@ -317,4 +317,4 @@ TEST(RenderOptions, AreValidated) {
 }
 
 }  // namespace
-}  // namespace rigcal::sim
+}  // namespace rigcal

@@ -9,7 +9,7 @@
 #include "calib/model/rig.h"
 #include "calib/model/rotation.h"
 
-namespace rigcal::sim {
+namespace rigcal {
 namespace {
 
 SceneOptions SmallSceneOptions() {
@@ -162,8 +162,8 @@ TEST(RigGenerator, DefaultRingHasEightCamerasFortyFiveDegreesApart) {
   const auto rig = MakeRig(RigOptions{}, 4);
   ASSERT_TRUE(rig.ok()) << rig.error();
   ASSERT_EQ(rig->cameras.size(), 8u);
-  EXPECT_TRUE(rig->cameras[0].rig_from_cam.rotation.isIdentity(0.0));
-  EXPECT_TRUE(rig->cameras[0].rig_from_cam.translation.isZero(0.0));
+  EXPECT_TRUE(rig->cameras[0].master_from_cam.rotation.isIdentity(0.0));
+  EXPECT_TRUE(rig->cameras[0].master_from_cam.translation.isZero(0.0));
   for (size_t i = 0; i < 8; ++i) {
     const SimCamera& c = rig->cameras[i];
     EXPECT_EQ(c.geometry.width, 1920);
@@ -172,7 +172,7 @@ TEST(RigGenerator, DefaultRingHasEightCamerasFortyFiveDegreesApart) {
     const double hfov = 2.0 * std::atan(0.5 * 1920 * 0.0025 / c.interior[kF]) * 180.0 / M_PI;
     EXPECT_NEAR(hfov, 60.0, 2.0);
     EXPECT_LT(c.interior[kK1], 0.0);  // barrel
-    EXPECT_TRUE((c.rig_from_cam * c.cam_from_rig).rotation.isIdentity(1e-12));
+    EXPECT_TRUE((c.master_from_cam * c.cam_from_master).rotation.isIdentity(1e-12));
     // Viewing directions (-z) of neighbours 45° apart, up to mounting error.
     const SimCamera& next = rig->cameras[(i + 1) % 8];
     const Eigen::Vector3d a = -c.body_from_cam.rotation.col(2);
@@ -198,9 +198,9 @@ TEST(RigGenerator, LayoutFromAFile) {
   ASSERT_EQ(rig->cameras.size(), 2u);
   // Both look along +Y with x to the right (+X): the slave sits 200 mm along
   // the master's x axis.
-  EXPECT_NEAR((rig->cameras[1].rig_from_cam.translation - Eigen::Vector3d(200, 0, 0)).norm(), 0.0,
-              1e-9);
-  EXPECT_TRUE(rig->cameras[1].rig_from_cam.rotation.isIdentity(1e-12));
+  EXPECT_NEAR((rig->cameras[1].master_from_cam.translation - Eigen::Vector3d(200, 0, 0)).norm(),
+              0.0, 1e-9);
+  EXPECT_TRUE(rig->cameras[1].master_from_cam.rotation.isIdentity(1e-12));
 
   const auto bad = ParseLayout("x_mm,y_mm,z_mm,heading_deg,tilt_deg\n0,0,zero,0,0\n", "rig.csv");
   ASSERT_FALSE(bad.ok());
@@ -221,7 +221,7 @@ TEST(NetworkGenerator, BatchesOfStationsWithFourHeadings) {
     EXPECT_EQ(b.epochs.size() % 4, 0u);
     for (size_t e = 0; e < b.epochs.size(); ++e) {
       EXPECT_EQ(b.epochs[e].heading, static_cast<int>(e % 4));
-      const double distance = 2600.0 - b.epochs[e].world_from_rig.translation.y();
+      const double distance = 2600.0 - b.epochs[e].world_from_master.translation.y();
       EXPECT_GT(distance, 1900.0);
       EXPECT_LT(distance, 3300.0);
     }
@@ -238,11 +238,11 @@ TEST(SyntheticScene, ObservationsAreTheProjectionsOfVisibleMarkers) {
       for (size_t c = 0; c < scene->rig.cameras.size(); ++c) {
         const SimCamera& cam = scene->rig.cameras[c];
         const Rigid3d world_from_cam = scene->WorldFromCam(b, e, c);
-        // eq. 3 of the spec: world_from_slave = world_from_master * master_from_slave.
+        // eq. 3 of the spec: world_from_cam = world_from_master * master_from_cam.
         const Rigid3d expected =
-            WorldFromSlave(scene->batches[b].epochs[e].world_from_rig, cam.rig_from_cam);
+            WorldFromCam(scene->batches[b].epochs[e].world_from_master, cam.master_from_cam);
         EXPECT_NEAR((expected.translation - world_from_cam.translation).norm(), 0.0, 1e-9);
-        for (const ImagePoint& p : scene->observations[b][e][c]) {
+        for (const TrueImagePoint& p : scene->observations[b][e][c]) {
           const FieldMarker& m = scene->field.truth.markers[static_cast<size_t>(p.marker)];
           EXPECT_EQ(m.code, p.code);
           EXPECT_EQ(m.internal, p.internal);
@@ -318,4 +318,4 @@ TEST(SyntheticScene, AnyNumberOfCamerasFromTwo) {
 }
 
 }  // namespace
-}  // namespace rigcal::sim
+}  // namespace rigcal

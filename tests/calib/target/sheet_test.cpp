@@ -113,7 +113,7 @@ TEST(MarkerSheet, CommonMarkerGeometryReadsBackFromTheSvg) {
 }
 
 TEST(MarkerSheet, AllSixtyFourCodesFillSeveralPagesWithTheirExternalCodes) {
-  const auto field = sim::MakeField(sim::FieldOptions{}, 3);
+  const auto field = MakeField(FieldOptions{}, 3);
   ASSERT_TRUE(field.ok());
   MarkerSheetOptions o;
   for (int i = 0; i < 64; ++i) o.coded.push_back(i);
@@ -147,9 +147,9 @@ TEST(MarkerSheet, AllSixtyFourCodesFillSeveralPagesWithTheirExternalCodes) {
 }
 
 TEST(PlaneSheet, MarkersSitAtTheirSurveyedPlanePositions) {
-  sim::FieldOptions fo;
+  FieldOptions fo;
   fo.survey_sigma_mm = 0.0;
-  const auto field = sim::MakeField(fo, 3);
+  const auto field = MakeField(fo, 3);
   ASSERT_TRUE(field.ok());
   const std::vector<FieldPlaneLayout> planes = FieldPlanes(field->surveyed);
   ASSERT_EQ(planes.size(), 4u);

@@ -19,7 +19,7 @@ namespace {
 // The plane sheet of the simulator's main wall: 2952 x 2212 mm... whatever
 // the generator makes; the tests take the size from the sheet.
 Sheet WallSheet() {
-  const auto field = sim::MakeField(sim::FieldOptions{}, 3);
+  const auto field = MakeField(FieldOptions{}, 3);
   EXPECT_TRUE(field.ok());
   auto sheet = MakePlaneSheet(field->surveyed, 1);
   EXPECT_TRUE(sheet.ok()) << sheet.error();

@@ -17,7 +17,7 @@ TEST(LibcameraBackend, NoCameraIsReportedCleanly) {
   const Status s = grabber.Start();
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.error(), "libcamera: no camera found");
-  Epoch epoch;
+  GrabbedEpoch epoch;
   EXPECT_EQ(grabber.GrabEpoch(&epoch, 1'000'000), -ENODEV);
   grabber.Stop();
 }

@@ -96,13 +96,14 @@ TEST_F(MockV4l2Test, DqbufIsEagainUntilAFrameIsDue) {
   ASSERT_EQ(Buffer(VIDIOC_DQBUF, 0, &b), 0);
   EXPECT_EQ(b.sequence, 0u);
   EXPECT_GT(b.bytesused, 0u);
-  EXPECT_EQ(b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK, uint32_t(V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC));
+  EXPECT_EQ(b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK,
+            static_cast<uint32_t>(V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC));
   EXPECT_EQ(Buffer(VIDIOC_DQBUF, 0), -EAGAIN);
 }
 
 TEST_F(MockV4l2Test, FramesWithNoQueuedBufferAreLostAndTheSequenceShowsIt) {
   Start(2);
-  io_.AdvanceTime(int64_t(1e9 / 30 * 4.5));  // frames 0..3 are due; only two buffers
+  io_.AdvanceTime(static_cast<int64_t>(1e9 / 30 * 4.5));  // frames 0..3 are due; only two buffers
   v4l2_buffer b{};
   ASSERT_EQ(Buffer(VIDIOC_DQBUF, 0, &b), 0);
   EXPECT_EQ(b.sequence, 0u);
@@ -118,7 +119,7 @@ TEST_F(MockV4l2Test, FramesWithNoQueuedBufferAreLostAndTheSequenceShowsIt) {
 
 TEST_F(MockV4l2Test, StreamoffReturnsEveryBuffer) {
   Start(4);
-  io_.AdvanceTime(int64_t(1e9));
+  io_.AdvanceTime(static_cast<int64_t>(1e9));
   ASSERT_EQ(Stream(VIDIOC_STREAMOFF), 0);
   EXPECT_EQ(PollOnce(0), POLLERR);
   for (uint32_t i = 0; i < 4; ++i) EXPECT_EQ(Buffer(VIDIOC_QBUF, i), 0) << i;
@@ -162,7 +163,8 @@ TEST_F(MockV4l2Test, InjectedFrameFaults) {
   io_.DropFrames(camera_, 0);
   io_.TruncateFrames(camera_, 1, 10);
   io_.JumpTimestamps(camera_, 0);
-  io_.AdvanceTime(int64_t(1e9 / 30 * 2.5));  // frames 0 and 1 (the first comes after a period)
+  io_.AdvanceTime(
+      static_cast<int64_t>(1e9 / 30 * 2.5));  // frames 0 and 1 (the first comes after a period)
   v4l2_buffer b{};
   ASSERT_EQ(Buffer(VIDIOC_DQBUF, 0, &b), 0);
   EXPECT_TRUE(b.flags & V4L2_BUF_FLAG_ERROR);
@@ -170,14 +172,14 @@ TEST_F(MockV4l2Test, InjectedFrameFaults) {
   const int64_t t0 = int64_t{b.timestamp.tv_sec} * 1000000 + b.timestamp.tv_usec;
   io_.DropFrames(camera_, 2);
   io_.JumpTimestamps(camera_, 500'000'000);
-  io_.AdvanceTime(int64_t(1e9 / 30 * 3));  // frames 2, 3 (dropped), 4
+  io_.AdvanceTime(static_cast<int64_t>(1e9 / 30 * 3));  // frames 2, 3 (dropped), 4
   ASSERT_EQ(Buffer(VIDIOC_DQBUF, 0, &b), 0);
   EXPECT_EQ(b.sequence, 1u);
   EXPECT_FALSE(b.flags & V4L2_BUF_FLAG_ERROR);
   ASSERT_EQ(Buffer(VIDIOC_DQBUF, 0, &b), 0);
   EXPECT_EQ(b.sequence, 4u);
   const int64_t t4 = int64_t{b.timestamp.tv_sec} * 1000000 + b.timestamp.tv_usec;
-  EXPECT_NEAR(double(t4 - t0), 4e6 / 30 + 5e5, 2);
+  EXPECT_NEAR(static_cast<double>(t4 - t0), 4e6 / 30 + 5e5, 2);
 }
 
 TEST_F(MockV4l2Test, InjectedIoctlFailureCountsDown) {

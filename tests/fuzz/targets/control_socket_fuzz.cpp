@@ -1,4 +1,4 @@
-// The control socket's protocol (tools/daemon/control_socket.h): a client
+// The control socket's protocol (engine/control_socket.h): a client
 // sends any bytes; the server answers one line of JSON and closes, and the
 // handler sees a command without control bytes or newline. One server runs
 // for the whole fuzzing session; each input is one client.
@@ -15,15 +15,15 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "tools/daemon/control_socket.h"
+#include "engine/control_socket.h"
 
 namespace {
 
-rigcal::daemon::ControlServer* Server() {
+rigcal::engine::ControlServer* Server() {
   static const std::filesystem::path path = std::filesystem::temp_directory_path() /
                                             ("rigcal_fuzz_" + std::to_string(::getpid()) + ".sock");
-  static std::unique_ptr<rigcal::daemon::ControlServer> server = [] {
-    auto s = rigcal::daemon::ControlServer::Listen(path, [](const std::string& command) {
+  static std::unique_ptr<rigcal::engine::ControlServer> server = [] {
+    auto s = rigcal::engine::ControlServer::Listen(path, [](const std::string& command) {
       for (const char c : command) {
         if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) std::abort();
       }
@@ -39,7 +39,7 @@ rigcal::daemon::ControlServer* Server() {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  rigcal::daemon::ControlServer* server = Server();
+  rigcal::engine::ControlServer* server = Server();
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   std::strncpy(addr.sun_path, server->path().c_str(), sizeof(addr.sun_path) - 1);

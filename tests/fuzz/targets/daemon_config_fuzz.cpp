@@ -4,11 +4,11 @@
 #include <cstdlib>
 #include <string>
 
-#include "tools/daemon/config.h"
+#include "engine/config.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  const auto config = rigcal::daemon::ParseDaemonConfig(text, "rigcald.conf");
+  const auto config = rigcal::engine::ParseDaemonConfig(text, "rigcald.conf");
   if (!config.ok()) {
     if (config.error().rfind("rigcald.conf", 0) != 0) std::abort();
     if (config.error().find('\n') != std::string::npos) std::abort();

@@ -17,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   if (image->type() != CV_8U || image->empty() ||
-      uint64_t(image->cols) * uint64_t(image->rows) > limits.max_pixels) {
+      static_cast<uint64_t>(image->cols) * static_cast<uint64_t>(image->rows) > limits.max_pixels) {
     std::abort();
   }
   return 0;

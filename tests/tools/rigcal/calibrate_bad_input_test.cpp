@@ -34,10 +34,10 @@ class CalibrateBadInput : public ::testing::Test {
             std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    auto scene = sim::MakeSyntheticScene(testing::SmallSceneOptions(5, /*batches=*/1, 3));
+    auto scene = MakeSyntheticScene(testing::SmallSceneOptions(5, /*batches=*/1, 3));
     ASSERT_TRUE(scene.ok()) << scene.error();
     scene_ = std::move(*scene);
-    observations_ = sim::NoisyObservations(scene_, 0.1, 11);
+    observations_ = NoisyObservations(scene_, 0.1, 11);
     ASSERT_TRUE(WriteFieldFile(dir_ / "field.csv", scene_.field.surveyed).ok());
     testing::WriteSimSession(scene_, observations_, 0, dir_ / "s1");
   }
@@ -84,8 +84,8 @@ class CalibrateBadInput : public ::testing::Test {
   }
 
   fs::path dir_;
-  sim::SyntheticScene scene_;
-  sim::Observations observations_;
+  SyntheticScene scene_;
+  Observations observations_;
   std::ostringstream out_, err_;
 };
 
@@ -197,7 +197,7 @@ TEST_F(CalibrateBadInput, WithoutAPitchTheStandardDeviationsAreKept) {
   ASSERT_EQ(result.cameras.size(), 8u);
   EXPECT_EQ(result.adjustment.extra.value("covariance", false), true);
   for (const ResultCamera& c : result.cameras) {
-    const sim::SimCamera& truth = scene_.rig.cameras[static_cast<size_t>(c.index)];
+    const SimCamera& truth = scene_.rig.cameras[static_cast<size_t>(c.index)];
     EXPECT_EQ(c.geometry.pixel_size_mm, 1.0);
     EXPECT_NEAR(c.interior[kF], truth.interior[kF] / truth.geometry.pixel_size_mm,
                 0.005 * c.interior[kF]);

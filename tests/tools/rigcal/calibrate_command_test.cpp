@@ -27,11 +27,10 @@ class CalibrateCommand : public ::testing::Test {
            ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    auto scene =
-        sim::MakeSyntheticScene(testing::SmallSceneOptions(5, /*batches=*/2, /*stations=*/3));
+    auto scene = MakeSyntheticScene(testing::SmallSceneOptions(5, /*batches=*/2, /*stations=*/3));
     ASSERT_TRUE(scene.ok()) << scene.error();
     scene_ = std::move(*scene);
-    observations_ = sim::NoisyObservations(scene_, 0.1, 11);
+    observations_ = NoisyObservations(scene_, 0.1, 11);
     ASSERT_TRUE(WriteFieldFile(dir_ / "field.csv", scene_.field.surveyed).ok());
   }
 
@@ -49,8 +48,8 @@ class CalibrateCommand : public ::testing::Test {
   }
 
   fs::path dir_;
-  sim::SyntheticScene scene_;
-  sim::Observations observations_;
+  SyntheticScene scene_;
+  Observations observations_;
   std::ostringstream out_, err_;
 };
 
@@ -81,7 +80,8 @@ TEST_F(CalibrateCommand, CalibratesTwoBatchesAndWritesTheResult) {
     EXPECT_LT(c.rms_xy_px, 0.2);
     EXPECT_GT(c.interior_sigma[kF], 0.0);
     EXPECT_LT(
-        (c.t_mm - scene_.rig.cameras[static_cast<size_t>(c.index)].rig_from_cam.translation).norm(),
+        (c.t_mm - scene_.rig.cameras[static_cast<size_t>(c.index)].master_from_cam.translation)
+            .norm(),
         2.0);
   }
   if (!testing::kSanitizedBuild) {

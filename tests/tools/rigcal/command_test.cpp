@@ -36,6 +36,19 @@ TEST(Rigcal, EveryCommandHasHelp) {
   }
 }
 
+// A variant is a table entry of its own, chosen by its flag: listed in the
+// usage, its own --help, and the plain command without the flag.
+TEST(Rigcal, AVariantIsChosenByItsFlag) {
+  const CliRun usage = Rigcal({"--help"});
+  EXPECT_NE(usage.out.find("  calibrate --daemon"), std::string::npos) << usage.out;
+  const CliRun daemon = Rigcal({"calibrate", "--daemon", "--help"});
+  EXPECT_EQ(daemon.status, 0);
+  EXPECT_NE(daemon.out.find("calibrate --daemon"), std::string::npos) << daemon.out;
+  EXPECT_EQ(daemon.out.find("--field"), std::string::npos) << daemon.out;
+  const CliRun plain = Rigcal({"calibrate", "--help"});
+  EXPECT_NE(plain.out.find("--field"), std::string::npos) << plain.out;
+}
+
 TEST(Rigcal, UnknownCommandIsAUsageError) {
   const CliRun r = Rigcal({"frobnicate"});
   EXPECT_EQ(r.status, kExitUsage);
@@ -70,7 +83,7 @@ TEST(FieldCommand, SummarisesAGoodFileAndRejectsABadOne) {
 }  // namespace
 }  // namespace rigcal::cli
 
-#include "tools/daemon/control_socket.h"
+#include "engine/control_socket.h"
 
 namespace rigcal::cli {
 namespace {
@@ -82,7 +95,7 @@ TEST(DaemonCommands, StatusAndTriggerTalkToTheSocket) {
   const auto daemon_result = std::filesystem::temp_directory_path() /
                              ("rigcal_cli_daemon_result_" + std::to_string(::getpid()) + ".json");
   std::ofstream(daemon_result) << "{\"format\": \"rigcal.calibration/1\"}";
-  auto server = daemon::ControlServer::Listen(path, [&](const std::string& command) {
+  auto server = engine::ControlServer::Listen(path, [&](const std::string& command) {
     if (command == "status" && calibrated) {
       return R"({"ok":true,"state":"capturing","calibration":{"state":"done","sigma0_px":0.1,)"
              R"("result":")" +

@@ -198,7 +198,7 @@ TEST_F(FieldCaptureCommand, CalibrateWritesTheExportsBesideTheResult) {
   for (const auto* consumer : {&opencv, &kalibr}) {
     ASSERT_EQ(consumer->size(), result->cameras.size());
     for (const testing::CameraErrors& e : testing::Measure(*result, *consumer)) {
-      EXPECT_LT(e.max_px, 0.5);  // the fits' own bounds: tests/tools/daemon, tests/calib/export
+      EXPECT_LT(e.max_px, 0.5);  // the fits' own bounds: tests/engine, tests/calib/export
       EXPECT_LE(e.max_mm, 1e-6);
     }
   }

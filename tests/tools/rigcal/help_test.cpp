@@ -43,8 +43,13 @@ std::vector<HelpEntry> Entries(const std::string& help) {
 
 TEST(Help, EveryOptionOfEveryCommandHasTextAndSaysItsDefault) {
   std::vector<std::vector<std::string>> helps;
-  for (const Command& c : Commands()) helps.push_back({std::string(c.name), "--help"});
-  helps.push_back({"calibrate", "--daemon", "--help"});
+  for (const Command& c : Commands()) {
+    if (c.flag.empty()) {
+      helps.push_back({std::string(c.name), "--help"});
+    } else {
+      helps.push_back({std::string(c.name), std::string(c.flag), "--help"});
+    }
+  }
   for (const std::vector<std::string>& args : helps) {
     const std::string command = args[0] + (args.size() > 2 ? " " + args[1] : "");
     const CliRun r = Rigcal(args);

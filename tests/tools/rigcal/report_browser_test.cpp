@@ -195,12 +195,12 @@ int Rigcal(std::vector<std::string> args, std::string* out_text) {
 TEST(ReportBrowser, DefaultSimulatedRing) {
   if (!HaveChromium()) GTEST_SKIP() << "chromium is not installed (scripts/install-deps.sh)";
   const fs::path dir = TestDir("ReportBrowserRing");
-  sim::SceneOptions options;  // the default ring: 8 cameras, 2 batches of 3-6 stations
+  SceneOptions options;  // the default ring: 8 cameras, 2 batches of 3-6 stations
   options.seed = 14;
   options.field.survey_sigma_mm = 0.0;
-  auto scene = sim::MakeSyntheticScene(options);
+  auto scene = MakeSyntheticScene(options);
   ASSERT_TRUE(scene.ok()) << scene.error();
-  const sim::Observations observations = sim::NoisyObservations(*scene, 0.1, 5);
+  const Observations observations = NoisyObservations(*scene, 0.1, 5);
   ASSERT_TRUE(WriteFieldFile(dir / "field.csv", scene->field.surveyed).ok());
   std::vector<std::string> args = {"calibrate", "--field", (dir / "field.csv").string()};
   for (size_t b = 0; b < scene->batches.size(); ++b) {
@@ -250,7 +250,7 @@ TEST(ReportBrowser, ChessboardCalibration) {
     nlohmann::json cams = nlohmann::json::array();
     for (int cam = 0; cam < 2; ++cam) {
       const Rigid3d board_from_cam =
-          cam == 0 ? board_from_master : board_from_master * rig.master_from_slave;
+          cam == 0 ? board_from_master : board_from_master * rig.master_from_cam;
       const std::string image = "cam" + std::to_string(cam) + ".png";
       ASSERT_TRUE(
           cv::imwrite((session / name / image).string(),

@@ -1,0 +1,92 @@
+#include "calib/chain/calibration_chain.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "calib/present/calibration_result.h"
+#include "calib/present/summary.h"
+#include "util/checked_file.h"
+
+namespace rigcal {
+namespace {
+
+// "export kalibr: /var/lib/rigcal/calibration/camchain.yaml, fit RMS <= 0.040 px,
+// max <= 0.127 px (cam1)": the worst camera's figures.
+std::string FormatExportFitLine(const PreparedExport& e, const std::filesystem::path& path) {
+  double rms = 0.0, max = 0.0;
+  int worst = 0;
+  for (const ExportCamera& camera : e.rig.cameras) {
+    rms = std::max(rms, camera.fit.rms_px);
+    if (camera.fit.max_px >= max) {
+      max = camera.fit.max_px;
+      worst = camera.index;
+    }
+  }
+  return fmt::format("export {}: {}, fit RMS <= {:.3f} px, max <= {:.3f} px (cam{})\n",
+                     ExportFormatName(e.format), path.string(), rms, max, worst);
+}
+
+}  // namespace
+
+Expected<CalibrationChainOutcome> RunCalibrationChain(
+    const CalibrationChainOptions& options, ImagePointSource& source,
+    std::unordered_map<uint16_t, ControlPoint> control) {
+  // Before the solve, not after it: a missing or read-only folder is said at
+  // once, and what a killed run left beside the result goes.
+  if (const Status s = CheckWritable(options.result_path); !s.ok()) return s.failure();
+  RemoveStaleTemporariesOf(options.result_path);
+
+  CalibrationChainOutcome out;
+  std::vector<std::string> ingest_warnings;
+  auto data = IngestSessions(options.ingest, source, std::move(control), &ingest_warnings);
+  if (!data.ok()) return data.failure();
+  out.data = std::move(*data);
+  out.data.planar_target = options.planar_target;
+
+  CalibrateOptions calibrate = options.calibrate;
+  if (options.fit_options) {
+    if (const Status s = options.fit_options(out.data, &calibrate); !s.ok()) {
+      return MakeError(s.error(), kErrorInvalidOptions);
+    }
+  }
+  if (const Status s = calibrate.Validate(out.data.num_cameras()); !s.ok()) {
+    return MakeError(s.error(), kErrorInvalidOptions);
+  }
+
+  auto report = Calibrate(out.data, calibrate);
+  if (!report.ok()) return report.failure();
+  out.report = std::move(*report);
+  out.report.warnings.insert(out.report.warnings.begin(), ingest_warnings.begin(),
+                             ingest_warnings.end());
+  out.result = MakeCalibrationResult(out.data, out.report);
+
+  auto prepared = PrepareExports(out.result, options.exports);
+  if (!prepared.ok()) return prepared.failure();
+  if (options.on_write) options.on_write("writing", options.result_path);
+  auto exports = WriteExportsBeside(options.result_path, *prepared);
+  if (!exports.ok()) return exports.failure();
+  out.exports = std::move(*exports);
+  if (const Status s = WriteCalibrationResult(options.result_path, out.result); !s.ok()) {
+    return s.failure();
+  }
+  if (options.on_write) options.on_write("replaced", options.result_path);
+  if (const Status s =
+          WriteResidualsAndReport(out.data, out.report, out.result, options.result_path,
+                                  options.report_path, options.report);
+      !s.ok()) {
+    return s.failure();
+  }
+
+  out.summary = FormatSummary(out.data, out.report);
+  for (size_t i = 0; i < prepared->size(); ++i) {
+    const PreparedExport& e = (*prepared)[i];
+    out.summary += FormatExportFitLine(e, out.exports[i]);
+    for (const std::string& warning : ExportFitWarnings(e.rig, e.format)) {
+      out.export_warnings.push_back(std::string(ExportFormatName(e.format)) + ": " + warning);
+    }
+  }
+  return out;
+}
+
+}  // namespace rigcal

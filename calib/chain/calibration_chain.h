@@ -1,0 +1,74 @@
+#pragma once
+// The one calibration chain, from epoch sessions to files on disk, that
+// `rigcal calibrate`, `rigcal capture --calibrate` and rigcald's on-board
+// calibrator all run:
+//
+//   check that result.json can be written (and remove what a killed run left
+//   beside it) -> ingest the sessions -> fit the options to the data ->
+//   calibrate -> result.json's content -> fit and format the exports ->
+//   write the exports -> write result.json -> write the residuals sidecar
+//   and the report -> the summary
+//
+// Everything that can fail on the calibration itself (an export whose fit
+// diverges) is done before any file is replaced, so a failed run leaves the
+// previous calibration whole; the exports are written before result.json,
+// so a new result.json always has its exports beside it. Every file is
+// written atomically (util/atomic_file.h). Nothing is logged: the caller
+// reports the outcome, and errors are one line naming the session, epoch,
+// camera or file.
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "calib/adjust/calibrate.h"
+#include "calib/export/export.h"
+#include "calib/ingest/ingest.h"
+#include "calib/observations/observations.h"
+#include "calib/report/report.h"
+#include "calib/result/result.h"
+#include "util/expected.h"
+
+namespace rigcal {
+
+struct CalibrationChainOptions {
+  IngestOptions ingest;        // the sessions (one batch each), pixel size, limits
+  bool planar_target = false;  // a board: object space is the board frame of each epoch
+  CalibrateOptions calibrate;  // method, master, check points, threads, ...
+  // Options that depend on the ingested data (parameters held fixed for
+  // camera N), set once the data is in; its error is an option error.
+  std::function<Status(const CalibrationData& data, CalibrateOptions* options)> fit_options;
+  std::filesystem::path result_path;  // result.json
+  std::vector<ExportFormat> exports;  // written beside result.json (DefaultExportName)
+  std::filesystem::path report_path;  // the HTML report; empty: none (the sidecar always)
+  ReportOptions report;
+  // Told when the files beside result.json start to be replaced ("writing")
+  // and when result.json is ("replaced"), with result_path: the window a
+  // power cut must not break (the power-cut test times its cuts by it).
+  std::function<void(std::string_view stage, const std::filesystem::path& result_path)> on_write;
+};
+
+struct CalibrationChainOutcome {
+  CalibrationData data;
+  CalibrationReport report;                    // its warnings start with the ingest's
+  CalibrationResult result;                    // as written to result_path
+  std::vector<std::filesystem::path> exports;  // written, in the order asked
+  std::vector<std::string> export_warnings;    // fits worth a look (ExportFitWarnings)
+  // FormatSummary (the paper's Tables 3 and 4 layout), then one line per
+  // export with its fit figures.
+  std::string summary;
+};
+
+// Runs the chain. `source` gives every image's points (stored detections, a
+// decoder, a chessboard); `control` becomes data.control. Options that do not
+// fit the ingested data (a master or a camera with fixed parameters that is
+// not one of the cameras) fail with kErrorInvalidOptions, which a command
+// line answers as a usage error.
+Expected<CalibrationChainOutcome> RunCalibrationChain(
+    const CalibrationChainOptions& options, ImagePointSource& source,
+    std::unordered_map<uint16_t, ControlPoint> control);
+
+}  // namespace rigcal

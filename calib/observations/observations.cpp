@@ -1,0 +1,63 @@
+#include "calib/observations/observations.h"
+
+#include <algorithm>
+#include <unordered_set>
+
+namespace rigcal {
+
+const Shot* ObservedEpoch::FindShot(int camera) const {
+  for (const Shot& s : shots) {
+    if (s.camera == camera) return &s;
+  }
+  return nullptr;
+}
+
+const ControlPoint* CalibrationData::FindControl(uint16_t code) const {
+  const auto it = control.find(code);
+  return it == control.end() ? nullptr : &it->second;
+}
+
+std::unordered_map<uint16_t, ControlPoint> ControlPointsFromField(const Field& field) {
+  std::unordered_map<uint16_t, ControlPoint> control;
+  for (const FieldMarker& m : field.markers) {
+    if (m.kind != MarkerKind::kCommon || !m.position) continue;
+    control[m.code] = ControlPoint{m.code, *m.position, m.sigma_mm};
+  }
+  return control;
+}
+
+std::string ShotName(const CalibrationData& data, const ObservedEpoch& epoch, const Shot& shot) {
+  std::string name;
+  if (epoch.batch >= 0 && static_cast<size_t>(epoch.batch) < data.batch_names.size()) {
+    name = data.batch_names[static_cast<size_t>(epoch.batch)] + "/";
+  }
+  return name + epoch.id + "/cam" + std::to_string(shot.camera);
+}
+
+CalibrationData WithoutMarkers(const CalibrationData& data, const std::vector<uint16_t>& codes) {
+  const std::unordered_set<uint16_t> withheld(codes.begin(), codes.end());
+  CalibrationData out = data;
+  for (ObservedEpoch& e : out.epochs) {
+    for (Shot& s : e.shots) {
+      std::erase_if(s.points, [&](const ImagePoint& p) { return withheld.count(p.code) > 0; });
+    }
+  }
+  for (uint16_t code : codes) out.control.erase(code);
+  return out;
+}
+
+CalibrationData OnlyBatch(const CalibrationData& data, int batch) {
+  CalibrationData out;
+  out.cameras = data.cameras;
+  out.control = data.control;
+  out.planar_target = data.planar_target;
+  out.batch_names = {data.batch_names.at(static_cast<size_t>(batch))};
+  for (const ObservedEpoch& e : data.epochs) {
+    if (e.batch != batch) continue;
+    out.epochs.push_back(e);
+    out.epochs.back().batch = 0;
+  }
+  return out;
+}
+
+}  // namespace rigcal

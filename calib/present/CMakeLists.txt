@@ -1,0 +1,6 @@
+# Presentation of a calibration: result.json's content and the text summary,
+# built from what the adjustment computed.
+rigcal_library(rigcal_present
+  SOURCES calibration_result.cpp summary.cpp
+  PUBLIC_LINKS rigcal_adjust rigcal_result
+  PRIVATE_LINKS nlohmann_json::nlohmann_json)

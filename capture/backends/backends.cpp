@@ -1,0 +1,49 @@
+#include "capture/backends/backends.h"
+
+// The one place that knows whether libcamera was built in.
+#if RIGCAL_HAVE_LIBCAMERA
+#include "capture/libcamera/libcamera_backend.h"
+#endif
+
+namespace rigcal::capture {
+
+#if RIGCAL_HAVE_LIBCAMERA
+
+bool HaveLibcameraBackend() { return true; }
+
+Expected<std::vector<LibcameraCameraInfo>> ListLibcameraBackendCameras() {
+  auto cameras = ListLibcameraCameras();
+  if (!cameras.ok()) return cameras.failure();
+  std::vector<LibcameraCameraInfo> out;
+  for (const LibcameraCamera& c : *cameras) out.push_back({c.id, c.model});
+  return out;
+}
+
+Expected<std::unique_ptr<MultiCamera>> MakeLibcameraGrabber(std::vector<CameraConfig> cameras,
+                                                            GrabberOptions options) {
+  return std::unique_ptr<MultiCamera>(
+      std::make_unique<LibcameraGrabber>(std::move(cameras), std::move(options)));
+}
+
+#else
+
+namespace {
+
+Error NoLibcamera() {
+  return MakeError("this rigcal was built without libcamera (install libcamera-dev and rebuild)");
+}
+
+}  // namespace
+
+bool HaveLibcameraBackend() { return false; }
+
+Expected<std::vector<LibcameraCameraInfo>> ListLibcameraBackendCameras() { return NoLibcamera(); }
+
+Expected<std::unique_ptr<MultiCamera>> MakeLibcameraGrabber(std::vector<CameraConfig>,
+                                                            GrabberOptions) {
+  return NoLibcamera();
+}
+
+#endif
+
+}  // namespace rigcal::capture

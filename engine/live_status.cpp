@@ -1,0 +1,210 @@
+#include "engine/live_status.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "calib/decode/detect.h"
+
+namespace rigcal::engine {
+namespace {
+
+using json = nlohmann::json;
+
+constexpr int kClipStep = 4;
+
+// The detections moved onto an image scaled by `s`.
+ImageDetections Scaled(const ImageDetections& d, double s) {
+  ImageDetections out = d;
+  auto scale = [s](std::vector<MarkerDetection>& markers) {
+    for (MarkerDetection& m : markers) {
+      m.pixel *= s;
+      m.outline.ellipse_centre *= s;
+      m.outline.semi_axis_a *= s;
+      m.outline.semi_axis_b *= s;
+      for (Eigen::Vector2d& c : m.outline.corners) c *= s;
+    }
+  };
+  scale(out.markers);
+  scale(out.unlabelled);
+  scale(out.rejected);
+  for (TooSmallMarker& m : out.too_small) {
+    m.pixel *= s;
+    m.size_px *= s;
+  }
+  return out;
+}
+
+}  // namespace
+
+Status LiveOptions::Validate() const {
+  if (!(preview_hz >= 0.0 && preview_hz <= 30.0))
+    return MakeError("preview_hz must be within 0..30");
+  if (grid_cols < 1 || grid_rows < 1 || grid_cols > 64 || grid_rows > 64) {
+    return MakeError("the coverage grid must have 1..64 columns and rows");
+  }
+  if (points_needed < 1) return MakeError("points_needed must be at least 1");
+  if (enough_epochs < 1) return MakeError("enough_epochs must be at least 1");
+  if (!(enough_coverage >= 0.0 && enough_coverage <= 1.0))
+    return MakeError("enough_coverage must be 0..1");
+  if (clip_dark < 0 || clip_bright > 255 || clip_dark >= clip_bright) {
+    return MakeError("clip_dark < clip_bright, within 0..255");
+  }
+  if (thumbnail_width < 32) return MakeError("thumbnail_width must be at least 32");
+  return OkStatus();
+}
+
+CoverageGrid::CoverageGrid(int cols, int rows)
+    : cols_(std::max(1, cols)),
+      rows_(std::max(1, rows)),
+      counts_(static_cast<size_t>(cols_ * rows_), 0) {}
+
+void CoverageGrid::Add(double col, double row, int width, int height) {
+  if (width <= 0 || height <= 0) return;
+  // Pixel centres run from 0 to width - 1 (camera-model.md).
+  const int c = static_cast<int>(std::floor((col + 0.5) / width * cols_));
+  const int r = static_cast<int>(std::floor((row + 0.5) / height * rows_));
+  if (c < 0 || c >= cols_ || r < 0 || r >= rows_) return;
+  ++counts_[static_cast<size_t>(r * cols_ + c)];
+}
+
+double CoverageGrid::Fraction() const {
+  const auto covered = std::count_if(counts_.begin(), counts_.end(), [](int n) { return n > 0; });
+  return static_cast<double>(covered) / static_cast<double>(counts_.size());
+}
+
+void MeasureClipping(const capture::LumaImage& luma, int dark, int bright, double* over,
+                     double* under) {
+  size_t n = 0, high = 0, low = 0;
+  for (uint32_t y = 0; y < luma.height; y += kClipStep) {
+    const uint8_t* row = luma.pixels.data() + static_cast<size_t>(y) * luma.width;
+    for (uint32_t x = 0; x < luma.width; x += kClipStep) {
+      high += row[x] >= bright;
+      low += row[x] <= dark;
+      ++n;
+    }
+  }
+  *over = n ? static_cast<double>(high) / static_cast<double>(n) : 0.0;
+  *under = n ? static_cast<double>(low) / static_cast<double>(n) : 0.0;
+}
+
+CameraPreview MakePreview(const capture::LumaImage& luma, const ImageDetections& detections,
+                          const LiveOptions& options) {
+  CameraPreview p;
+  p.width = static_cast<int>(luma.width);
+  p.height = static_cast<int>(luma.height);
+  p.labelled = static_cast<int>(detections.markers.size());
+  for (const MarkerDetection& m : detections.markers) p.coded += m.kind == MarkerKind::kCoded;
+  p.unlabelled = static_cast<int>(detections.unlabelled.size());
+  p.rejected = static_cast<int>(detections.rejected.size());
+  p.too_small = static_cast<int>(detections.too_small.size());
+  MeasureClipping(luma, options.clip_dark, options.clip_bright, &p.clipped_over, &p.clipped_under);
+  auto mark = [&](const std::vector<MarkerDetection>& markers, char kind) {
+    for (const MarkerDetection& m : markers) {
+      p.marks.push_back({static_cast<float>(m.pixel.x()), static_cast<float>(m.pixel.y()), kind});
+    }
+  };
+  mark(detections.markers, 'l');
+  mark(detections.unlabelled, 'u');
+  mark(detections.rejected, 'r');
+  for (const TooSmallMarker& m : detections.too_small) {
+    p.marks.push_back({static_cast<float>(m.pixel.x()), static_cast<float>(m.pixel.y()), 's'});
+  }
+  if (luma.width == 0 || luma.height == 0) return p;
+
+  const cv::Mat gray(static_cast<int>(luma.height), static_cast<int>(luma.width), CV_8UC1,
+                     const_cast<uint8_t*>(luma.pixels.data()));
+  const double s = std::min(1.0, static_cast<double>(options.thumbnail_width) / luma.width);
+  cv::Mat small;
+  cv::resize(gray, small, cv::Size(), s, s, cv::INTER_AREA);
+  const cv::Mat drawn = DrawDetections(small, Scaled(detections, s));
+  std::vector<uchar> jpeg;
+  if (cv::imencode(".jpg", drawn, jpeg, {cv::IMWRITE_JPEG_QUALITY, 80})) {
+    p.jpeg = std::make_shared<const std::string>(jpeg.begin(), jpeg.end());
+  }
+  return p;
+}
+
+CameraLive::CameraLive(const LiveOptions& options)
+    : options_(options), grid_(options.grid_cols, options.grid_rows) {}
+
+void CameraLive::AddStored(const ImageDetections& detections, int width, int height) {
+  for (const MarkerDetection& m : detections.markers) {
+    grid_.Add(m.pixel.x(), m.pixel.y(), width, height);
+  }
+  const int labelled = static_cast<int>(detections.markers.size());
+  usable_epochs_ += labelled >= options_.points_needed;
+  stored_labelled_ = labelled;
+  stored_too_small_ = static_cast<int>(detections.too_small.size());
+  stored_coded_ = 0;
+  for (const MarkerDetection& m : detections.markers) stored_coded_ += m.kind == MarkerKind::kCoded;
+}
+
+std::string CameraLive::Verdict() const {
+  if (usable_epochs_ >= options_.enough_epochs && grid_.Fraction() >= options_.enough_coverage) {
+    return "enough";
+  }
+  const int in_view = preview_ ? preview_->labelled : stored_labelled_.value_or(0);
+  return in_view >= options_.points_needed ? "ok" : "aim";
+}
+
+json CameraLive::ToJson() const {
+  json j;
+  if (preview_) {
+    const CameraPreview& p = *preview_;
+    j["labelled"] = p.labelled;
+    j["coded"] = p.coded;
+    j["unlabelled"] = p.unlabelled;
+    j["rejected"] = p.rejected;
+    j["too_small"] = p.too_small;
+    j["clipped_over"] = p.clipped_over;
+    j["clipped_under"] = p.clipped_under;
+    json marks = json::array();
+    for (const PreviewMark& m : p.marks) {
+      marks.push_back(
+          {std::round(m.col * 10) / 10, std::round(m.row * 10) / 10, std::string(1, m.kind)});
+    }
+    j["preview"] = {{"seq", p.seq}, {"width", p.width}, {"height", p.height}, {"markers", marks}};
+  } else {
+    // Before any preview: what the last stored epoch saw.
+    j["labelled"] = stored_labelled_.value_or(0);
+    j["coded"] = stored_coded_;
+    j["unlabelled"] = 0;
+    j["rejected"] = 0;
+    j["too_small"] = stored_too_small_;
+    j["clipped_over"] = 0.0;
+    j["clipped_under"] = 0.0;
+  }
+  j["coverage"] = grid_.Fraction();
+  j["coverage_grid"] = {{"cols", grid_.cols()}, {"rows", grid_.rows()}, {"counts", grid_.counts()}};
+  j["usable_epochs"] = usable_epochs_;
+  j["stored_labelled"] = stored_labelled_.value_or(0);
+  j["stored_coded"] = stored_coded_;
+  j["stored_too_small"] = stored_too_small_;
+  j["verdict"] = Verdict();
+  return j;
+}
+
+std::string RigVerdict(const std::vector<std::string>& verdicts) {
+  if (verdicts.empty()) return "aim";
+  if (std::all_of(verdicts.begin(), verdicts.end(), [](const auto& v) { return v == "enough"; })) {
+    return "enough";
+  }
+  if (std::any_of(verdicts.begin(), verdicts.end(), [](const auto& v) { return v == "aim"; })) {
+    return "aim";
+  }
+  return "ok";
+}
+
+json ThresholdsJson(const LiveOptions& o) {
+  return {{"points", o.points_needed},
+          {"epochs", o.enough_epochs},
+          {"coverage", o.enough_coverage},
+          {"grid", {o.grid_cols, o.grid_rows}},
+          {"preview_hz", o.preview_hz}};
+}
+
+}  // namespace rigcal::engine

@@ -1,0 +1,125 @@
+#pragma once
+// What tells the operator in the field whether a camera is done: per camera,
+// from the latest preview (a recent frame decoded at a low rate while the rig
+// streams) and from the stored epochs, and a verdict for the rig.
+//
+// Verdicts, with the defaults of LiveOptions:
+//   enough  the camera saw at least `points_needed` (6) labelled control
+//           points in at least `enough_epochs` (5) stored epochs, and its
+//           stored observations cover at least `enough_coverage` (50 %) of
+//           the `grid_cols` x `grid_rows` (8 x 6) cells of the image;
+//   ok      not enough yet, but what it sees now (the latest preview, or the
+//           last stored epoch before any preview) has >= 6 labelled points:
+//           it is aimed; keep taking epochs, moving the rig or the field;
+//   aim     otherwise: fewer than 6 labelled points in view, so an epoch
+//           now would give this camera nothing (aim it, light it, focus it).
+// The rig is `enough` when every camera is, `aim` when any camera is, else
+// `ok`. Six points: a camera's pose and focal length (7 unknowns) are
+// resected from 12 image coordinates with some to spare for checks.
+//
+// Clipped pixels: the share of luma at or below `clip_dark` (under-exposed)
+// and at or above `clip_bright` (over-exposed), on every 4th pixel of every
+// 4th row.
+
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calib/decode/detections.h"
+#include "capture/luma.h"
+
+namespace rigcal::engine {
+
+struct LiveOptions {
+  double preview_hz = 2.0;  // previews decoded per second; 0: none
+  int grid_cols = 8;
+  int grid_rows = 6;
+  int points_needed = 6;
+  int enough_epochs = 5;
+  double enough_coverage = 0.5;
+  int clip_dark = 5;
+  int clip_bright = 250;
+  int thumbnail_width = 640;  // px of the preview JPEG
+
+  // Empty when usable; otherwise what is wrong.
+  Status Validate() const;
+};
+
+// Counts of observations per cell of a grid over the image.
+class CoverageGrid {
+ public:
+  CoverageGrid(int cols, int rows);
+  // A point at pixel (col, row) of a `width` x `height` image.
+  void Add(double col, double row, int width, int height);
+  double Fraction() const;  // cells with at least one observation, 0..1
+  int cols() const { return cols_; }
+  int rows() const { return rows_; }
+  const std::vector<int>& counts() const { return counts_; }
+
+ private:
+  int cols_, rows_;
+  std::vector<int> counts_;
+};
+
+// Where a preview's markers lie, for the heat map's overlay.
+struct PreviewMark {
+  float col = 0, row = 0;
+  char kind = 'l';  // 'l' labelled, 'u' unlabelled, 'r' rejected, 's' too small
+};
+
+// One camera's latest preview.
+struct CameraPreview {
+  uint64_t seq = 0;  // counts previews, from 1
+  int width = 0, height = 0;
+  int labelled = 0, coded = 0, unlabelled = 0, rejected = 0, too_small = 0;
+  double clipped_over = 0.0, clipped_under = 0.0;
+  std::vector<PreviewMark> marks;
+  std::shared_ptr<const std::string> jpeg;  // thumbnail with detections drawn
+};
+
+// Builds a preview from a decoded frame: counts, clipping, marks and the
+// JPEG thumbnail (DrawDetections on a copy scaled to thumbnail_width).
+CameraPreview MakePreview(const capture::LumaImage& luma, const ImageDetections& detections,
+                          const LiveOptions& options);
+
+// Shares of clipped pixels (see above), 0..1 each.
+void MeasureClipping(const capture::LumaImage& luma, int dark, int bright, double* over,
+                     double* under);
+
+// One camera's live figures: the stored epochs' coverage, and the latest
+// preview. Not thread-safe (the daemon holds its lock).
+class CameraLive {
+ public:
+  explicit CameraLive(const LiveOptions& options);
+  // A stored epoch's detections for this camera.
+  void AddStored(const ImageDetections& detections, int width, int height);
+  void SetPreview(CameraPreview preview) { preview_ = std::move(preview); }
+  const std::optional<CameraPreview>& preview() const { return preview_; }
+  std::string Verdict() const;
+  // The camera's live fields of the status JSON: labelled, coded,
+  // unlabelled, rejected, too_small, clipped_over, clipped_under, coverage,
+  // coverage_grid {cols, rows, counts}, usable_epochs, stored_labelled,
+  // stored_coded, stored_too_small (of the last stored epoch),
+  // verdict, preview {seq, width, height, markers: [[col, row, kind]...]}.
+  nlohmann::json ToJson() const;
+
+ private:
+  LiveOptions options_;
+  CoverageGrid grid_;
+  int usable_epochs_ = 0;
+  std::optional<int> stored_labelled_;  // in the last stored epoch
+  int stored_coded_ = 0;
+  int stored_too_small_ = 0;  // markers seen but too small to read, last stored epoch
+  std::optional<CameraPreview> preview_;
+};
+
+// "enough" when every camera is, "aim" when any is, else "ok"; "aim" for none.
+std::string RigVerdict(const std::vector<std::string>& camera_verdicts);
+
+// The thresholds as the status JSON states them.
+nlohmann::json ThresholdsJson(const LiveOptions& options);
+
+}  // namespace rigcal::engine

@@ -1,0 +1,55 @@
+#include "engine/onboard_calibrator.h"
+
+#include "calib/chain/calibration_chain.h"
+#include "calib/field/field.h"
+#include "util/log.h"
+
+namespace rigcal::engine {
+
+Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
+  const std::filesystem::path field_path = config.field;
+  const int master = config.master;
+  const double pixel_size_mm = config.pixel_size_mm;
+  const std::vector<ExportFormat> exports = config.exports;
+  return [field_path, master, pixel_size_mm, exports](
+             const std::vector<std::filesystem::path>& sessions,
+             const std::filesystem::path& result_path) -> Expected<CalibrationOutcome> {
+    // Re-read the field: a reload may have changed it, and the calibration
+    // must use the survey the detections were labelled against.
+    auto field = ReadFieldFile(field_path);
+    if (!field.ok()) return field.failure();
+    CalibrationChainOptions chain;
+    chain.ingest.sessions = sessions;
+    if (pixel_size_mm > 0) chain.ingest.pixel_size_mm = pixel_size_mm;
+    chain.ingest.field_codes.emplace();
+    for (const FieldMarker& m : field->markers) chain.ingest.field_codes->insert(m.code);
+    chain.calibrate.adjustment.method = Method::kRig;
+    chain.calibrate.adjustment.master = master;
+    chain.calibrate.adjustment.num_threads = 1;  // the capture loop keeps the other core
+    chain.result_path = result_path;
+    chain.exports = exports;
+    // report.html beside each new result.json: a reader sees the previous
+    // page until the new one is whole.
+    chain.report_path = result_path.parent_path() / "report.html";
+    chain.on_write = [](std::string_view stage, const std::filesystem::path& path) {
+      if (stage == "writing") {
+        Log()->debug("calibration: writing {} and the files beside it", path.string());
+      } else {
+        Log()->debug("calibration: {} replaced", path.string());
+      }
+    };
+    StoredDetections stored;
+    auto run = RunCalibrationChain(chain, stored, ControlPointsFromField(*field));
+    if (!run.ok()) return run.failure();
+    for (const std::string& warning : run->export_warnings) Log()->warn("export {}", warning);
+    CalibrationOutcome outcome;
+    outcome.result = result_path;
+    outcome.report = chain.report_path;
+    outcome.sigma0_px = run->report.adjustment.sigma0_px;
+    outcome.summary = std::move(run->summary);
+    outcome.exports = std::move(run->exports);
+    return outcome;
+  };
+}
+
+}  // namespace rigcal::engine

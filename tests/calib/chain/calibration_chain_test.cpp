@@ -1,0 +1,122 @@
+// The calibration chain that every caller runs: what it writes, in which
+// order, and that options which do not fit the data fail as option errors
+// before anything is written.
+
+#include "calib/chain/calibration_chain.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "calib/report/residuals.h"
+#include "calib/result/result.h"
+#include "tests/calib/adjust/sim_data.h"
+#include "tests/calib/adjust/sim_session.h"
+#include "tests/testing/test_directory.h"
+
+namespace rigcal {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CalibrationChain : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto scene = MakeSyntheticScene(testing::SmallSceneOptions(3, /*batches=*/1, /*stations=*/3));
+    ASSERT_TRUE(scene.ok()) << scene.error();
+    scene_ = std::move(*scene);
+    observations_ = NoisyObservations(scene_, 0.1, 5);
+    testing::WriteSimSession(scene_, observations_, 0, dir_.path() / "s1");
+    options_.ingest.sessions = {dir_.path() / "s1"};
+    options_.calibrate.batch_stability = false;
+    options_.result_path = dir_.path() / "calibration" / "result.json";
+    fs::create_directories(options_.result_path.parent_path());
+  }
+
+  Expected<CalibrationChainOutcome> Run() {
+    StoredDetections stored;
+    return RunCalibrationChain(options_, stored, ControlPointsFromField(scene_.field.surveyed));
+  }
+
+  testing::TestDirectory dir_{"chain"};
+  SyntheticScene scene_;
+  Observations observations_;
+  CalibrationChainOptions options_;
+};
+
+TEST_F(CalibrationChain, WritesExportsThenResultThenSidecarAndReport) {
+  options_.exports = {ExportFormat::kOpenCv, ExportFormat::kKalibr};
+  options_.report_path = options_.result_path.parent_path() / "report.html";
+  std::vector<std::string> stages;
+  options_.on_write = [&](std::string_view stage, const fs::path& path) {
+    // When result.json is said to be replaced, the exports are there already.
+    if (stage == "replaced") {
+      EXPECT_TRUE(fs::exists(path.parent_path() / "opencv.yaml"));
+      EXPECT_TRUE(fs::exists(path.parent_path() / "camchain.yaml"));
+      EXPECT_TRUE(fs::exists(path));
+    } else {
+      EXPECT_FALSE(fs::exists(path));
+    }
+    stages.emplace_back(stage);
+  };
+  const auto run = Run();
+  ASSERT_TRUE(run.ok()) << run.error();
+  EXPECT_EQ(stages, (std::vector<std::string>{"writing", "replaced"}));
+  ASSERT_EQ(run->exports.size(), 2u);
+  EXPECT_EQ(run->exports[0].filename(), "opencv.yaml");
+  EXPECT_TRUE(fs::exists(options_.report_path));
+  EXPECT_TRUE(fs::exists(ResidualsPathFor(options_.result_path)));
+  const auto back = ReadCalibrationResult(options_.result_path);
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ(back->cameras.size(), scene_.rig.cameras.size());
+  EXPECT_NEAR(back->adjustment.sigma0_px, run->report.adjustment.sigma0_px, 1e-9);
+  // The summary ends with one line per export.
+  EXPECT_NE(run->summary.find("export opencv: " + run->exports[0].string() + ", fit RMS"),
+            std::string::npos)
+      << run->summary;
+  EXPECT_NE(run->summary.find("export kalibr: "), std::string::npos);
+}
+
+TEST_F(CalibrationChain, OptionsThatDoNotFitTheDataFailAsOptionErrorsAndWriteNothing) {
+  options_.calibrate.adjustment.master = 9;  // eight cameras
+  const auto run = Run();
+  ASSERT_FALSE(run.ok());
+  EXPECT_EQ(run.error_code(), kErrorInvalidOptions) << run.error();
+  EXPECT_FALSE(fs::exists(options_.result_path));
+
+  options_.calibrate.adjustment.master = 0;
+  options_.fit_options = [](const CalibrationData& data, CalibrateOptions* o) -> Status {
+    if (data.num_cameras() != 8) return MakeError("expected eight cameras");
+    o->adjustment.master = 1;
+    return MakeError("camera 9 is not one of the 8 cameras");
+  };
+  const auto refused = Run();
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error_code(), kErrorInvalidOptions);
+  EXPECT_EQ(refused.error(), "camera 9 is not one of the 8 cameras");
+  EXPECT_FALSE(fs::exists(options_.result_path));
+}
+
+TEST_F(CalibrationChain, TheIngestsWarningsComeFirstInTheReport) {
+  // A session given twice is read once, with a warning.
+  options_.ingest.sessions.push_back(dir_.path() / "." / "s1");
+  const auto run = Run();
+  ASSERT_TRUE(run.ok()) << run.error();
+  ASSERT_FALSE(run->report.warnings.empty());
+  EXPECT_NE(run->report.warnings.front().find("s1"), std::string::npos)
+      << run->report.warnings.front();
+}
+
+TEST_F(CalibrationChain, AnUnwritableResultFolderFailsBeforeTheSessionsAreRead) {
+  options_.result_path = dir_.path() / "missing" / "result.json";
+  options_.ingest.sessions = {dir_.path() / "no-such-session"};
+  const auto run = Run();
+  ASSERT_FALSE(run.ok());
+  EXPECT_NE(run.error().find("missing"), std::string::npos) << run.error();
+  EXPECT_EQ(run.error().find("no-such-session"), std::string::npos) << run.error();
+}
+
+}  // namespace
+}  // namespace rigcal

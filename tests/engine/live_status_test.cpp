@@ -1,0 +1,199 @@
+#include "engine/live_status.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace rigcal::engine {
+namespace {
+
+MarkerDetection At(double col, double row, MarkerKind kind = MarkerKind::kCommon) {
+  MarkerDetection m;
+  m.kind = kind;
+  m.code = 1;
+  m.pixel = {col, row};
+  return m;
+}
+
+// `n` labelled markers spread along the diagonal of a 800x600 image.
+ImageDetections Labelled(int n) {
+  ImageDetections d;
+  for (int i = 0; i < n; ++i) {
+    d.markers.push_back(At(800.0 * (i + 0.5) / n, 600.0 * (i + 0.5) / n,
+                           i % 2 ? MarkerKind::kCoded : MarkerKind::kCommon));
+  }
+  return d;
+}
+
+capture::LumaImage Gray(uint32_t w, uint32_t h, uint8_t value) {
+  capture::LumaImage luma;
+  luma.width = w;
+  luma.height = h;
+  luma.pixels.assign(static_cast<size_t>(w) * h, value);
+  return luma;
+}
+
+TEST(CoverageGridTest, CountsPerCellAndTheCoveredShare) {
+  CoverageGrid grid(8, 6);
+  EXPECT_EQ(grid.Fraction(), 0.0);
+  grid.Add(0, 0, 800, 600);
+  grid.Add(1, 1, 800, 600);
+  grid.Add(799, 599, 800, 600);
+  grid.Add(-5, 10, 800, 600);  // outside: ignored
+  grid.Add(900, 10, 800, 600);
+  EXPECT_EQ(grid.counts()[0], 2);
+  EXPECT_EQ(grid.counts()[47], 1);
+  EXPECT_DOUBLE_EQ(grid.Fraction(), 2.0 / 48.0);
+}
+
+TEST(MeasureClippingTest, SharesOfDarkAndBrightPixels) {
+  capture::LumaImage luma = Gray(64, 64, 128);
+  for (uint32_t y = 0; y < 16; ++y) {  // the top quarter blown out
+    for (uint32_t x = 0; x < 64; ++x) luma.pixels[y * 64 + x] = 255;
+  }
+  for (uint32_t y = 56; y < 64; ++y) {  // the bottom eighth black
+    for (uint32_t x = 0; x < 64; ++x) luma.pixels[y * 64 + x] = 0;
+  }
+  double over = 0, under = 0;
+  MeasureClipping(luma, 5, 250, &over, &under);
+  EXPECT_DOUBLE_EQ(over, 0.25);
+  EXPECT_DOUBLE_EQ(under, 0.125);
+}
+
+TEST(CameraLiveTest, VerdictGoesFromAimThroughOkToEnough) {
+  LiveOptions options;  // 6 points, 5 epochs, 50 % of 8x6
+  CameraLive cam(options);
+  EXPECT_EQ(cam.Verdict(), "aim");
+  // A preview with 5 labelled points: still aim; with 6: ok.
+  cam.SetPreview(MakePreview(Gray(800, 600, 100), Labelled(5), options));
+  EXPECT_EQ(cam.Verdict(), "aim");
+  cam.SetPreview(MakePreview(Gray(800, 600, 100), Labelled(6), options));
+  EXPECT_EQ(cam.Verdict(), "ok");
+  // Five usable epochs on the diagonal: enough epochs, too little coverage.
+  for (int i = 0; i < 5; ++i) cam.AddStored(Labelled(8), 800, 600);
+  EXPECT_LT(cam.ToJson()["coverage"].get<double>(), 0.5);
+  EXPECT_EQ(cam.Verdict(), "ok");
+  // Observations over every cell.
+  ImageDetections everywhere;
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 8; ++c) everywhere.markers.push_back(At(c * 100 + 50, r * 100 + 50));
+  }
+  cam.AddStored(everywhere, 800, 600);
+  EXPECT_EQ(cam.Verdict(), "enough");
+  const auto j = cam.ToJson();
+  EXPECT_EQ(j["usable_epochs"], 6);
+  EXPECT_DOUBLE_EQ(j["coverage"].get<double>(), 1.0);
+  EXPECT_EQ(j["coverage_grid"]["counts"].size(), 48u);
+  EXPECT_EQ(j["labelled"], 6);  // the preview's
+  EXPECT_EQ(j["preview"]["markers"].size(), 6u);
+}
+
+TEST(CameraLiveTest, EpochsWithTooFewPointsDoNotCount) {
+  LiveOptions options;
+  options.enough_epochs = 2;
+  options.enough_coverage = 0.0;
+  CameraLive cam(options);
+  for (int i = 0; i < 4; ++i) cam.AddStored(Labelled(5), 800, 600);
+  EXPECT_EQ(cam.ToJson()["usable_epochs"], 0);
+  EXPECT_EQ(cam.Verdict(), "aim");  // no preview: the last stored epoch's 5 points
+  cam.AddStored(Labelled(6), 800, 600);
+  cam.AddStored(Labelled(7), 800, 600);
+  EXPECT_EQ(cam.Verdict(), "enough");
+}
+
+TEST(MakePreviewTest, ThumbnailIsAJpegOfTheAskedWidthWithDetectionsDrawn) {
+  LiveOptions options;
+  options.thumbnail_width = 400;
+  ImageDetections d = Labelled(3);
+  d.unlabelled.push_back(At(100, 500));
+  d.rejected.push_back(At(700, 100));
+  const CameraPreview p = MakePreview(Gray(800, 600, 128), d, options);
+  EXPECT_EQ(p.labelled, 3);
+  EXPECT_EQ(p.coded, 1);
+  EXPECT_EQ(p.unlabelled, 1);
+  EXPECT_EQ(p.rejected, 1);
+  ASSERT_TRUE(p.jpeg);
+  const std::vector<uchar> bytes(p.jpeg->begin(), p.jpeg->end());
+  const cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  ASSERT_EQ(image.cols, 400);
+  ASSERT_EQ(image.rows, 300);
+  // Something coloured was drawn on the gray image (JPEG keeps gray gray).
+  int coloured = 0;
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const cv::Vec3b px = image.at<cv::Vec3b>(y, x);
+      coloured += std::abs(px[1] - px[2]) > 60;
+    }
+  }
+  EXPECT_GT(coloured, 20);
+}
+
+TEST(RigVerdictTest, EnoughOnlyWhenEveryCameraIs) {
+  EXPECT_EQ(RigVerdict({"enough", "enough"}), "enough");
+  EXPECT_EQ(RigVerdict({"enough", "ok"}), "ok");
+  EXPECT_EQ(RigVerdict({"enough", "ok", "aim"}), "aim");
+  EXPECT_EQ(RigVerdict({}), "aim");
+}
+
+TEST(LiveOptionsTest, Validate) {
+  EXPECT_TRUE(LiveOptions{}.Validate().ok());
+  LiveOptions bad;
+  bad.enough_coverage = 1.5;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = LiveOptions{};
+  bad.grid_cols = 0;
+  EXPECT_FALSE(bad.Validate().ok());
+}
+
+// Markers the decoder saw but could not read (calib/decode/too_small.h) are
+// counted, drawn and listed as 's' marks; before any preview, the last
+// stored epoch's count stands. Such a camera labels nothing: it is `aim`.
+TEST(MakePreviewTest, MarkersTooSmallToReadAreCountedAndMarked) {
+  LiveOptions options;
+  options.thumbnail_width = 400;
+  ImageDetections d;
+  for (int i = 0; i < 5; ++i) {
+    d.too_small.push_back({MarkerKind::kCoded, {100.0 + 120 * i, 300.0}, 17.0});
+  }
+  const CameraPreview p = MakePreview(Gray(800, 600, 128), d, options);
+  EXPECT_EQ(p.too_small, 5);
+  EXPECT_EQ(p.labelled, 0);
+  ASSERT_EQ(p.marks.size(), 5u);
+  for (const PreviewMark& m : p.marks) EXPECT_EQ(m.kind, 's');
+  ASSERT_TRUE(p.jpeg);
+  const std::vector<uchar> bytes(p.jpeg->begin(), p.jpeg->end());
+  const cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  int magenta = 0;
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const cv::Vec3b px = image.at<cv::Vec3b>(y, x);  // BGR
+      magenta += px[0] - px[1] > 60 && px[2] - px[1] > 60;
+    }
+  }
+  EXPECT_GT(magenta, 20);
+
+  CameraLive cam(options);
+  cam.AddStored(d, 800, 600);
+  nlohmann::json j = cam.ToJson();
+  EXPECT_EQ(j["too_small"], 5);  // no preview yet: the stored epoch's
+  EXPECT_EQ(j["stored_too_small"], 5);
+  EXPECT_EQ(j["labelled"], 0);
+  EXPECT_EQ(j["verdict"], "aim");
+  cam.SetPreview(p);
+  j = cam.ToJson();
+  EXPECT_EQ(j["too_small"], 5);
+  ASSERT_EQ(j["preview"]["markers"].size(), 5u);
+  EXPECT_EQ(j["preview"]["markers"][0][2], "s");
+  EXPECT_EQ(j["verdict"], "aim");
+  // However many such epochs are stored, and with no coverage asked for.
+  LiveOptions lax = options;
+  lax.enough_epochs = 1;
+  lax.enough_coverage = 0.0;
+  CameraLive far(lax);
+  for (int i = 0; i < 10; ++i) far.AddStored(d, 800, 600);
+  EXPECT_EQ(far.ToJson()["usable_epochs"], 0);
+  EXPECT_EQ(far.Verdict(), "aim");
+}
+
+}  // namespace
+}  // namespace rigcal::engine

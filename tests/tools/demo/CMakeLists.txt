@@ -1,1 +1,0 @@
-rigcal_test(tools_demo_test SOURCES demo_test.cpp LINKS rigcal_demo rigcal_result)

@@ -1,1 +1,0 @@
-rigcal_test(tools_virtual_rig_test SOURCES virtual_rig_test.cpp LINKS rigcal_virtual_rig rigcal_capture)
