@@ -31,8 +31,9 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
     // report.html beside each new result.json: a reader sees the previous
     // page until the new one is whole.
     chain.report_path = result_path.parent_path() / "report.html";
-    chain.on_write = [](std::string_view stage, const std::filesystem::path& path) {
-      if (stage == "writing") {
+    chain.on_write = [](CalibrationChainOptions::WriteStage stage,
+                        const std::filesystem::path& path) {
+      if (stage == CalibrationChainOptions::WriteStage::kReplacing) {
         Log()->debug("calibration: writing {} and the files beside it", path.string());
       } else {
         Log()->debug("calibration: {} replaced", path.string());

@@ -63,14 +63,16 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
 
   auto prepared = PrepareExports(out.result, options.exports);
   if (!prepared.ok()) return prepared.failure();
-  if (options.on_write) options.on_write("writing", options.result_path);
+  if (options.on_write)
+    options.on_write(CalibrationChainOptions::WriteStage::kReplacing, options.result_path);
   auto exports = WriteExportsBeside(options.result_path, *prepared);
   if (!exports.ok()) return exports.failure();
   out.exports = std::move(*exports);
   if (const Status s = WriteCalibrationResult(options.result_path, out.result); !s.ok()) {
     return s.failure();
   }
-  if (options.on_write) options.on_write("replaced", options.result_path);
+  if (options.on_write)
+    options.on_write(CalibrationChainOptions::WriteStage::kReplaced, options.result_path);
   if (const Status s =
           WriteResidualsAndReport(out.data, out.report, out.result, options.result_path,
                                   options.report_path, options.report);

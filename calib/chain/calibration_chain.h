@@ -20,7 +20,6 @@
 #include <filesystem>
 #include <functional>
 #include <string>
-#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -45,10 +44,11 @@ struct CalibrationChainOptions {
   std::vector<ExportFormat> exports;  // written beside result.json (DefaultExportName)
   std::filesystem::path report_path;  // the HTML report; empty: none (the sidecar always)
   ReportOptions report;
-  // Told when the files beside result.json start to be replaced ("writing")
-  // and when result.json is ("replaced"), with result_path: the window a
-  // power cut must not break (the power-cut test times its cuts by it).
-  std::function<void(std::string_view stage, const std::filesystem::path& result_path)> on_write;
+  // Told when the files beside result.json start to be replaced and when
+  // result.json is, with result_path: the window a power cut must not break
+  // (the power-cut test times its cuts by it).
+  enum class WriteStage { kReplacing, kReplaced };
+  std::function<void(WriteStage stage, const std::filesystem::path& result_path)> on_write;
 };
 
 struct CalibrationChainOutcome {

@@ -1,9 +1,6 @@
 #include "capture/backends/backends.h"
 
 // The one place that knows whether libcamera was built in.
-#if RIGCAL_HAVE_LIBCAMERA
-#include "capture/libcamera/libcamera_backend.h"
-#endif
 
 namespace rigcal::capture {
 
@@ -11,12 +8,8 @@ namespace rigcal::capture {
 
 bool HaveLibcameraBackend() { return true; }
 
-Expected<std::vector<LibcameraCameraInfo>> ListLibcameraBackendCameras() {
-  auto cameras = ListLibcameraCameras();
-  if (!cameras.ok()) return cameras.failure();
-  std::vector<LibcameraCameraInfo> out;
-  for (const LibcameraCamera& c : *cameras) out.push_back({c.id, c.model});
-  return out;
+Expected<std::vector<LibcameraCamera>> ListLibcameraBackendCameras() {
+  return ListLibcameraCameras();
 }
 
 Expected<std::unique_ptr<MultiCamera>> MakeLibcameraGrabber(std::vector<CameraConfig> cameras,
@@ -37,7 +30,7 @@ Error NoLibcamera() {
 
 bool HaveLibcameraBackend() { return false; }
 
-Expected<std::vector<LibcameraCameraInfo>> ListLibcameraBackendCameras() { return NoLibcamera(); }
+Expected<std::vector<LibcameraCamera>> ListLibcameraBackendCameras() { return NoLibcamera(); }
 
 Expected<std::unique_ptr<MultiCamera>> MakeLibcameraGrabber(std::vector<CameraConfig>,
                                                             GrabberOptions) {

@@ -10,22 +10,17 @@
 #include <vector>
 
 #include "capture/grabber.h"
+#include "capture/libcamera/libcamera_backend.h"  // LibcameraCamera; no libcamera header
 #include "util/expected.h"
 
 namespace rigcal::capture {
-
-// A camera as libcamera names it.
-struct LibcameraCameraInfo {
-  std::string id;
-  std::string model;  // empty when the pipeline does not say
-};
 
 // Whether this build has the libcamera backend.
 bool HaveLibcameraBackend();
 
 // libcamera's cameras (empty: none). Fails when the backend is missing or
 // its camera manager cannot start.
-Expected<std::vector<LibcameraCameraInfo>> ListLibcameraBackendCameras();
+Expected<std::vector<LibcameraCamera>> ListLibcameraBackendCameras();
 
 // A grabber over libcamera cameras (CameraConfig::id is the libcamera id).
 // Fails when the backend is missing.

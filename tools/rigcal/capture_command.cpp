@@ -222,7 +222,7 @@ int ListLibcamera(Io io) {
     io.err << "rigcal: libcamera: no camera found\n";
     return kExitFailed;
   }
-  for (const LibcameraCameraInfo& c : *cameras) {
+  for (const LibcameraCamera& c : *cameras) {
     io.out << c.id << "  " << (c.model.empty() ? "(no model)" : c.model) << " (libcamera)\n";
   }
   return kExitOk;
@@ -387,7 +387,7 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
         io.err << "rigcal grab: " << found.error() << '\n';
         return kExitFailed;
       }
-      for (const LibcameraCameraInfo& c : *found) ids.push_back(c.id);
+      for (const LibcameraCamera& c : *found) ids.push_back(c.id);
     }
     if (ids.empty()) {
       io.err << "rigcal grab: libcamera: no camera found\n";

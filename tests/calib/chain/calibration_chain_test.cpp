@@ -50,16 +50,17 @@ TEST_F(CalibrationChain, WritesExportsThenResultThenSidecarAndReport) {
   options_.exports = {ExportFormat::kOpenCv, ExportFormat::kKalibr};
   options_.report_path = options_.result_path.parent_path() / "report.html";
   std::vector<std::string> stages;
-  options_.on_write = [&](std::string_view stage, const fs::path& path) {
+  options_.on_write = [&](CalibrationChainOptions::WriteStage stage, const fs::path& path) {
     // When result.json is said to be replaced, the exports are there already.
-    if (stage == "replaced") {
+    if (stage == CalibrationChainOptions::WriteStage::kReplaced) {
       EXPECT_TRUE(fs::exists(path.parent_path() / "opencv.yaml"));
       EXPECT_TRUE(fs::exists(path.parent_path() / "camchain.yaml"));
       EXPECT_TRUE(fs::exists(path));
     } else {
       EXPECT_FALSE(fs::exists(path));
     }
-    stages.emplace_back(stage);
+    stages.emplace_back(stage == CalibrationChainOptions::WriteStage::kReplaced ? "replaced"
+                                                                                : "writing");
   };
   const auto run = Run();
   ASSERT_TRUE(run.ok()) << run.error();
