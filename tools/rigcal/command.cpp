@@ -41,11 +41,14 @@ void PrintUsage(std::ostream& out) {
   out << "rigcal " << RIGCAL_VERSION
       << " - calibration of multi-camera rigs\n\n"
          "usage: rigcal [--version] [--help] COMMAND [ARGS...]\n\ncommands:\n";
+  auto name_of = [](const Command& c) {
+    return std::string(c.name) + (c.flag.empty() ? "" : " " + std::string(c.flag));
+  };
+  size_t width = 0;
+  for (const Command& c : kCommands) width = std::max(width, name_of(c).size());
   for (const Command& c : kCommands) {
-    const std::string name =
-        std::string(c.name) + (c.flag.empty() ? "" : " " + std::string(c.flag));
-    out << "  " << name << std::string(12 - std::min<size_t>(name.size(), 11), ' ') << c.summary
-        << '\n';
+    const std::string name = name_of(c);
+    out << "  " << name << std::string(width + 2 - name.size(), ' ') << c.summary << '\n';
   }
   out << "\n'rigcal COMMAND --help' describes a command.\n";
 }
