@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <opencv2/calib3d.hpp>
+#include <string>
 
 #include "calib/adjust/adjustment.h"
 #include "tests/calib/adjust/sim_data.h"
@@ -99,7 +100,42 @@ void BM_Initialise(benchmark::State& state) {
   }
   SetCounters(state, d);
 }
-BENCHMARK(BM_Initialise)->Arg(40)->ArgName("epochs")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Initialise)
+    ->Arg(10)
+    ->Arg(40)
+    ->Arg(200)
+    ->ArgName("epochs")
+    ->Unit(benchmark::kMillisecond);
+
+// The adjustment alone from the initialisation's start (not timed): the part
+// of BM_MethodB after the start, with (cov 1) and without the covariance.
+void BM_Adjust(benchmark::State& state) {
+  const BenchData& d = Data(static_cast<int>(state.range(0)));
+  const auto start = Initialise(d.data, 0);
+  if (!start.ok()) {
+    state.SkipWithError(start.error().c_str());
+    return;
+  }
+  AdjustmentOptions options;
+  options.compute_covariance = state.range(1) != 0;
+  int iterations = 0, solves = 0;
+  for (auto _ : state) {
+    const auto result = Adjust(d.data, *start, options);
+    if (!result.ok()) {
+      state.SkipWithError(result.error().c_str());
+      break;
+    }
+    iterations = result->iterations;
+    solves = result->solves;
+  }
+  SetCounters(state, d);
+  state.counters["solves"] = solves;
+  state.counters["iterations"] = iterations;
+}
+BENCHMARK(BM_Adjust)
+    ->ArgsProduct({{10, 40, 200}, {0, 1}})
+    ->ArgNames({"epochs", "cov"})
+    ->Unit(benchmark::kMillisecond);
 
 // OpenCV's calibrateCamera on the same observations, the 8 cameras one by
 // one (it has no rig model). A non-planar target needs a start for K: the
@@ -200,7 +236,9 @@ void BM_OpenCvCalibrateCamera(benchmark::State& state) {
 }
 BENCHMARK(BM_OpenCvCalibrateCamera)
     ->Arg(10)
+    ->Arg(20)
     ->Arg(40)
+    ->Arg(100)
     ->Arg(200)
     ->ArgName("epochs")
     ->Unit(benchmark::kMillisecond);
@@ -208,7 +246,8 @@ BENCHMARK(BM_OpenCvCalibrateCamera)
 // OpenCV at its best: only the views whose start it gets right. An untimed
 // first run finds the views left above 1 px; the timed runs leave them out,
 // as a user would after looking at the per-view errors. Counter `views_out`:
-// views left out over the 8 cameras.
+// views left out over the 8 cameras. Where a camera keeps no view, the
+// benchmark says so and is skipped.
 void BM_OpenCvCalibrateCameraStartableViews(benchmark::State& state) {
   const BenchData& d = Data(static_cast<int>(state.range(0)));
   const auto start = Initialise(d.data, 0);
@@ -228,6 +267,13 @@ void BM_OpenCvCalibrateCameraStartableViews(benchmark::State& state) {
       kept.image.push_back(std::move(cameras[cam].image[v]));
     }
     views_out += static_cast<int>(view_rms_px.size() - kept.object.size());
+    if (kept.object.empty()) {
+      // From 100 epochs on OpenCV fits no view of some camera below 1 px.
+      const std::string why = "camera " + std::to_string(cam) + ": no view of its " +
+                              std::to_string(view_rms_px.size()) + " comes below 1 px";
+      state.SkipWithError(why.c_str());
+      return;
+    }
     cameras[cam] = std::move(kept);
   }
   TimeOpenCv(state, d, *start, cameras);
@@ -235,7 +281,10 @@ void BM_OpenCvCalibrateCameraStartableViews(benchmark::State& state) {
 }
 BENCHMARK(BM_OpenCvCalibrateCameraStartableViews)
     ->Arg(10)
+    ->Arg(20)
     ->Arg(40)
+    ->Arg(100)
+    ->Arg(200)
     ->ArgName("epochs")
     ->Unit(benchmark::kMillisecond);
 

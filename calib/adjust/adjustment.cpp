@@ -3,11 +3,13 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -33,6 +35,10 @@ constexpr double kPoorCondition = 1e5;
 // adjustment was not solved, whatever the solver says: a gross error the
 // robust weighting could not isolate, or a start in the wrong place.
 constexpr double kMaxPlausibleRmsPx = 10.0;
+// Initial trust region radii of the first solve and of the later, warm
+// started ones (Run).
+constexpr double kFirstTrustRegionRadius = 1e6;
+constexpr double kWarmTrustRegionRadius = 1e8;
 
 // One image point taking part in the adjustment.
 struct Observation {
@@ -74,6 +80,112 @@ Eigen::Matrix3d AnglesJacobian(const Eigen::Vector3d& aa) {
   return j;
 }
 
+// The covariance of the interior and relative orientations (the "camera"
+// blocks) by the Schur complement: the exterior orientations (one pose
+// block in every residual) are eliminated from the normal matrix N = JᵀJ,
+// S = N_cc - N_cp N_pp⁻¹ N_pc, and S⁻¹ is the camera block of N⁻¹. A small
+// dense matrix instead of the sparse QR of the whole Jacobian, many times
+// faster; as accurate while S is well conditioned (columns scaled to unit
+// diagonal, reciprocal condition above kMinReciprocalCondition). Compute
+// declines otherwise, and where other unknowns take part (a residual with
+// no pose or two, a block of another size): the caller then falls back to
+// Ceres's sparse QR.
+class ReducedCovariance {
+ public:
+  static constexpr double kMinReciprocalCondition = 1e-9;
+
+  bool Compute(ceres::Problem* problem, const std::vector<double*>& poses,
+               const std::vector<double*>& cameras, int num_threads);
+  // The block of blocks a and b (cameras), tangent space, row-major.
+  void Get(const double* a, const double* b, double* out) const;
+
+ private:
+  std::map<const double*, std::pair<int, int>> offset_;  // camera block: column, tangent size
+  Eigen::MatrixXd q_;
+};
+
+bool ReducedCovariance::Compute(ceres::Problem* problem, const std::vector<double*>& poses,
+                                const std::vector<double*>& cameras, int num_threads) {
+  // Column of the Jacobian -> (pose index, its column) or (-1, camera column).
+  std::vector<int> col_pose, col_local;
+  for (size_t k = 0; k < poses.size(); ++k) {
+    if (problem->ParameterBlockTangentSize(poses[k]) != kPoseSize) return false;
+    for (int j = 0; j < kPoseSize; ++j) {
+      col_pose.push_back(static_cast<int>(k));
+      col_local.push_back(j);
+    }
+  }
+  int nc = 0;
+  for (double* c : cameras) {
+    const int t = problem->ParameterBlockTangentSize(c);
+    offset_[c] = {nc, t};
+    for (int j = 0; j < t; ++j) {
+      col_pose.push_back(-1);
+      col_local.push_back(nc + j);
+    }
+    nc += t;
+  }
+  std::vector<double*> blocks = poses;
+  blocks.insert(blocks.end(), cameras.begin(), cameras.end());
+  ceres::Problem::EvaluateOptions evaluate;
+  evaluate.parameter_blocks = blocks;
+  evaluate.num_threads = num_threads;
+  ceres::CRSMatrix jacobian;
+  if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) return false;
+  if (jacobian.num_cols != static_cast<int>(col_pose.size())) return false;
+
+  using Matrix6d = Eigen::Matrix<double, kPoseSize, kPoseSize>;
+  using Vector6d = Eigen::Matrix<double, kPoseSize, 1>;
+  std::vector<Matrix6d> npp(poses.size(), Matrix6d::Zero());
+  std::vector<Eigen::Matrix<double, kPoseSize, Eigen::Dynamic>> npc(
+      poses.size(), Eigen::Matrix<double, kPoseSize, Eigen::Dynamic>::Zero(kPoseSize, nc));
+  Eigen::MatrixXd ncc = Eigen::MatrixXd::Zero(nc, nc);
+  std::vector<std::pair<int, double>> row_c;
+  for (int r = 0; r < jacobian.num_rows; ++r) {
+    Vector6d row_p = Vector6d::Zero();
+    int pose = -1;
+    row_c.clear();
+    for (int k = jacobian.rows[static_cast<size_t>(r)];
+         k < jacobian.rows[static_cast<size_t>(r) + 1]; ++k) {
+      const auto col = static_cast<size_t>(jacobian.cols[static_cast<size_t>(k)]);
+      const double v = jacobian.values[static_cast<size_t>(k)];
+      if (col_pose[col] >= 0) {
+        if (pose >= 0 && pose != col_pose[col]) return false;
+        pose = col_pose[col];
+        row_p(col_local[col]) = v;
+      } else {
+        row_c.emplace_back(col_local[col], v);
+      }
+    }
+    if (pose < 0) return false;
+    for (const auto& [a, va] : row_c) {
+      for (const auto& [b, vb] : row_c) ncc(a, b) += va * vb;
+    }
+    npp[static_cast<size_t>(pose)] += row_p * row_p.transpose();
+    for (const auto& [a, va] : row_c) npc[static_cast<size_t>(pose)].col(a) += row_p * va;
+  }
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const Eigen::LLT<Matrix6d> llt(npp[k]);
+    if (llt.info() != Eigen::Success) return false;
+    ncc -= npc[k].transpose() * llt.solve(npc[k]);
+  }
+  const Eigen::VectorXd diagonal = ncc.diagonal();
+  if (!(diagonal.minCoeff() > 0.0)) return false;
+  const Eigen::VectorXd scale = diagonal.cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd scaled = scale.asDiagonal() * ncc * scale.asDiagonal();
+  const Eigen::LLT<Eigen::MatrixXd> llt(scaled);
+  if (llt.info() != Eigen::Success || !(llt.rcond() > kMinReciprocalCondition)) return false;
+  q_ = scale.asDiagonal() * llt.solve(Eigen::MatrixXd::Identity(nc, nc)) * scale.asDiagonal();
+  return true;
+}
+
+void ReducedCovariance::Get(const double* a, const double* b, double* out) const {
+  const auto [ra, ta] = offset_.at(a);
+  const auto [rb, tb] = offset_.at(b);
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(out, ta, tb) =
+      q_.block(ra, rb, ta, tb);
+}
+
 class Adjuster {
  public:
   Adjuster(const CalibrationData& data, const InitialState& start, const AdjustmentOptions& options)
@@ -85,7 +197,9 @@ class Adjuster {
   bool rig() const { return options_.method == Method::kRig; }
   Status Setup();
   double* PoseOf(const Observation& o);
-  std::unique_ptr<ceres::Problem> Build(bool robust_loss);
+  // A problem of the current weights, with `loss` (or none) on every image
+  // point; the problem does not own it.
+  std::unique_ptr<ceres::Problem> Build(ceres::LossFunction* loss);
   Status CheckDetermined(ceres::Problem* problem, std::vector<std::string>* warnings);
   void ComputeResiduals();
   bool Reweight(const std::vector<double>& sigma_before);
@@ -108,6 +222,9 @@ class Adjuster {
   std::vector<std::vector<ceres::ResidualBlockId>> camera_blocks_;
   std::vector<int> camera_equations_;
   std::vector<int> images_;
+  // The rotations of the pose blocks at the point being evaluated, shared
+  // by the image points' costs (cost.h); it outlives the problems.
+  PoseFrames frames_;
 };
 
 Status Adjuster::Setup() {
@@ -171,8 +288,11 @@ double* Adjuster::PoseOf(const Observation& o) {
   return x_.shot_poses[static_cast<size_t>(o.epoch)][static_cast<size_t>(o.camera)].data();
 }
 
-std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
-  auto problem = std::make_unique<ceres::Problem>();
+std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.evaluation_callback = &frames_;
+  auto problem = std::make_unique<ceres::Problem>(problem_options);
   std::map<uint16_t, bool> point_added;
   int weighted_points = 0;
   equations_ = 0;
@@ -183,7 +303,6 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
     const auto cam = static_cast<size_t>(o.camera);
     const double p = (sigma_ref_ / sigma_[cam]) * (sigma_ref_ / sigma_[cam]) * o.robust_weight;
     const double scale = std::sqrt(p) / data_.cameras[cam].pixel_size_mm;
-    ceres::LossFunction* loss = robust_loss ? new ceres::HuberLoss(2.0) : nullptr;
     const ControlPoint* cp = data_.FindControl(o.code);
     const bool weighted = cp->sigma_mm && *cp->sigma_mm > 0.0;
     const bool slave = rig() && o.camera != options_.master;
@@ -206,11 +325,14 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(bool robust_loss) {
         ++weighted_points;
       }
     } else if (slave) {
-      id = problem->AddResidualBlock(FixedPointSlaveCost::Create(o.mm, scale, cp->position), loss,
-                                     interior, PoseOf(o), x_.relative[cam].data());
+      id = problem->AddResidualBlock(
+          new FixedPointSlaveFrameCost(o.mm, scale, cp->position, frames_.Of(PoseOf(o)),
+                                       frames_.Of(x_.relative[cam].data())),
+          loss, interior, PoseOf(o), x_.relative[cam].data());
     } else {
-      id = problem->AddResidualBlock(FixedPointShotCost::Create(o.mm, scale, cp->position), loss,
-                                     interior, PoseOf(o));
+      id = problem->AddResidualBlock(
+          new FixedPointShotFrameCost(o.mm, scale, cp->position, frames_.Of(PoseOf(o))), loss,
+          interior, PoseOf(o));
     }
     equations_ += 2;
     camera_blocks_[cam].push_back(id);
@@ -290,6 +412,7 @@ Status Adjuster::CheckDetermined(ceres::Problem* problem, std::vector<std::strin
     evaluate.parameter_blocks = blocks;
     evaluate.residual_blocks = camera_blocks_[cam];
     evaluate.apply_loss_function = false;
+    evaluate.num_threads = options_.num_threads;
     ceres::CRSMatrix crs;
     if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &crs)) continue;
     std::vector<Eigen::Triplet<double>> triplets;
@@ -507,29 +630,60 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
   }
 
   if (!options_.compute_covariance || redundancy_ <= 0) return;
+  // Q's blocks (tangent space, row-major): by the Schur complement where
+  // the poses are the only other unknowns, else (or where it declines) by
+  // Ceres's sparse QR of the Jacobian.
+  std::function<void(const double*, const double*, double*)> block;
+  ReducedCovariance reduced;
+  std::vector<double*> poses, cameras;
+  for (size_t e = 0; e < data_.epochs.size(); ++e) {
+    if (rig()) {
+      if (problem->HasParameterBlock(x_.master_poses[e].data()))
+        poses.push_back(x_.master_poses[e].data());
+    } else {
+      for (int i = 0; i < m_; ++i) {
+        double* pose = x_.shot_poses[e][static_cast<size_t>(i)].data();
+        if (problem->HasParameterBlock(pose)) poses.push_back(pose);
+      }
+    }
+  }
+  for (int i = 0; i < m_; ++i) {
+    double* interior = x_.interiors[static_cast<size_t>(i)].data();
+    if (!problem->IsParameterBlockConstant(interior)) cameras.push_back(interior);
+    if (rig() && i != options_.master)
+      cameras.push_back(x_.relative[static_cast<size_t>(i)].data());
+  }
   ceres::Covariance::Options cov_options;
   cov_options.num_threads = options_.num_threads;
   cov_options.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance covariance(cov_options);
-  std::vector<std::pair<const double*, const double*>> blocks;
-  for (int i = 0; i < m_; ++i) {
-    const double* interior = x_.interiors[static_cast<size_t>(i)].data();
-    const bool free_interior = !problem->IsParameterBlockConstant(interior);
-    if (free_interior) blocks.emplace_back(interior, interior);
-    if (rig() && i != options_.master) {
-      const double* rel = x_.relative[static_cast<size_t>(i)].data();
-      blocks.emplace_back(rel, rel);
-      if (free_interior) blocks.emplace_back(interior, rel);
+  if (result->adjusted_control.empty() &&
+      reduced.Compute(problem, poses, cameras, options_.num_threads)) {
+    block = [&](const double* a, const double* b, double* out) { reduced.Get(a, b, out); };
+  } else {
+    std::vector<std::pair<const double*, const double*>> blocks;
+    for (int i = 0; i < m_; ++i) {
+      const double* interior = x_.interiors[static_cast<size_t>(i)].data();
+      const bool free_interior = !problem->IsParameterBlockConstant(interior);
+      if (free_interior) blocks.emplace_back(interior, interior);
+      if (rig() && i != options_.master) {
+        const double* rel = x_.relative[static_cast<size_t>(i)].data();
+        blocks.emplace_back(rel, rel);
+        if (free_interior) blocks.emplace_back(interior, rel);
+      }
     }
-  }
-  for (const AdjustedControlPoint& a : result->adjusted_control) {
-    const double* point = x_.points.at(a.code).data();
-    blocks.emplace_back(point, point);
-  }
-  if (!covariance.Compute(blocks, problem)) {
-    result->warnings.push_back(
-        "the normal matrix is rank deficient (degenerate geometry): no standard deviations");
-    return;
+    for (const AdjustedControlPoint& a : result->adjusted_control) {
+      const double* point = x_.points.at(a.code).data();
+      blocks.emplace_back(point, point);
+    }
+    if (!covariance.Compute(blocks, problem)) {
+      result->warnings.push_back(
+          "the normal matrix is rank deficient (degenerate geometry): no standard deviations");
+      return;
+    }
+    block = [&](const double* a, const double* b, double* out) {
+      covariance.GetCovarianceBlockInTangentSpace(a, b, out);
+    };
   }
   result->covariance_ok = true;
   const double s0sq = result->sigma0_px * result->sigma0_px;
@@ -550,7 +704,7 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
       }
       const auto nf = static_cast<Eigen::Index>(free.size());
       Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> qt(nf, nf);
-      covariance.GetCovarianceBlockInTangentSpace(interior, interior, qt.data());
+      block(interior, interior, qt.data());
       Eigen::Matrix<double, 9, 9, Eigen::RowMajor> q =
           Eigen::Matrix<double, 9, 9, Eigen::RowMajor>::Zero();
       for (Eigen::Index a = 0; a < nf; ++a) {
@@ -571,12 +725,12 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
     if (rig() && i != options_.master) {
       const double* rel = x_.relative[static_cast<size_t>(i)].data();
       Eigen::Matrix<double, 6, 6, Eigen::RowMajor> q;
-      covariance.GetCovarianceBlock(rel, rel, q.data());
+      block(rel, rel, q.data());
       c.covariance.bottomRightCorner<6, 6>() = q * s0sq;
       if (!free.empty()) {
         const auto nf = static_cast<Eigen::Index>(free.size());
         Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cross(nf, 6);
-        covariance.GetCovarianceBlockInTangentSpace(interior, rel, cross.data());
+        block(interior, rel, cross.data());
         for (Eigen::Index a = 0; a < nf; ++a) {
           for (int b = 0; b < 6; ++b) {
             const double v = cross(a, b) * s0sq;
@@ -596,7 +750,7 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
   for (AdjustedControlPoint& a : result->adjusted_control) {
     const double* point = x_.points.at(a.code).data();
     Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q;
-    covariance.GetCovarianceBlock(point, point, q.data());
+    block(point, point, q.data());
     for (int k = 0; k < 3; ++k) a.sigma_mm(k) = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
   }
 }
@@ -612,22 +766,20 @@ Expected<AdjustmentResult> Adjuster::Run() {
   solver.linear_solver_type = ceres::SPARSE_SCHUR;
   solver.num_threads = options_.num_threads;
   solver.max_num_iterations = options_.max_solver_iterations;
-  solver.function_tolerance = 1e-10;
-  solver.parameter_tolerance = 1e-10;
-  solver.gradient_tolerance = 1e-12;
+  solver.function_tolerance = options_.function_tolerance;
+  solver.parameter_tolerance = options_.parameter_tolerance;
+  solver.gradient_tolerance = options_.gradient_tolerance;
 
   AdjustmentResult result;
+  // One loss object for every image point of the first solve; it outlives
+  // the problems (declared before them).
+  const std::unique_ptr<ceres::LossFunction> loss =
+      MakeLossFunction(options_.loss, options_.loss_scale);
   std::unique_ptr<ceres::Problem> problem;
-  const int outer = std::max(options_.max_reweighting, 2);
-  for (int it = 0; it < outer; ++it) {
-    // The first solve starts from the closed forms and may meet gross
-    // errors: a Huber loss keeps them from pulling it; later solves are
-    // plain least squares with the estimated weights.
-    problem = Build(/*robust_loss=*/it == 0);
-    if (redundancy_ <= 0) {
-      return MakeError("too few image points: " + std::to_string(equations_) +
-                       " observation equations for " + std::to_string(unknowns_) + " unknowns");
-    }
+  std::string first_not_converged;  // "solve k: TYPE: message"
+  // Solves the current `problem`; the outcome of the last solve is the
+  // result's.
+  const auto solve = [&]() -> Status {
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     bool weighted_points = false;
     for (const auto& [code, point] : x_.points) {
@@ -657,27 +809,70 @@ Expected<AdjustmentResult> Adjuster::Run() {
           ordering->AddElementToGroup(x_.relative[static_cast<size_t>(i)].data(), 1);
       }
       solver.linear_solver_ordering = ordering;
+      // The reduced system of the interior and relative orientations is
+      // small and dense (every camera shares every epoch's pose): dense
+      // Cholesky beats a sparse one's analysis and factorisation.
+      solver.linear_solver_type = ceres::DENSE_SCHUR;
     } else {
       solver.linear_solver_ordering = nullptr;
+      solver.linear_solver_type = ceres::SPARSE_SCHUR;
     }
     ceres::Solver::Summary summary;
     ceres::Solve(solver, problem.get(), &summary);
+    frames_.UpdateAll();  // the solution, not the last point tried
     result.iterations += static_cast<int>(summary.iterations.size());
-    result.reweightings = it + 1;
+    ++result.solves;
     if (!summary.IsSolutionUsable() || summary.termination_type == ceres::FAILURE) {
       return MakeError("the adjustment did not converge: " + summary.message);
     }
+    result.termination = ceres::TerminationTypeToString(summary.termination_type);
+    result.termination_message =
+        summary.termination_type == ceres::CONVERGENCE ? std::string() : summary.message;
+    if (summary.termination_type != ceres::CONVERGENCE && result.solves_not_converged++ == 0) {
+      first_not_converged = fmt::format("solve {}: {}", result.solves, result.TerminationText());
+    }
+    return OkStatus();
+  };
+  const int outer = std::max(options_.max_reweighting, 2);
+  for (int it = 0; it < outer; ++it) {
+    // The first solve starts from the closed forms and may meet gross
+    // errors: a robust loss keeps them from pulling it; later solves are
+    // plain least squares with the estimated weights.
+    // The first solve starts from the closed forms, every later one from the
+    // last solution with weights that moved a little: Gauss-Newton steps from
+    // the first iteration on (a wide trust region; a step that fails still
+    // narrows it). Ceres's default radius of 1e4 damps the weakly determined
+    // directions (distortion against f) so that they converge a digit per
+    // iteration: 8 and 5 iterations instead of 5 and 2 on 10 epochs.
+    solver.initial_trust_region_radius = it == 0 ? kFirstTrustRegionRadius : kWarmTrustRegionRadius;
+    problem = Build(it == 0 ? loss.get() : nullptr);
+    if (redundancy_ <= 0) {
+      return MakeError("too few image points: " + std::to_string(equations_) +
+                       " observation equations for " + std::to_string(unknowns_) + " unknowns");
+    }
+    if (const Status s = solve(); !s.ok()) return s.failure();
+    result.reweightings = it + 1;
     ComputeResiduals();
     const std::vector<double> before = sigma_;
     const bool settled = Reweight(before);
     if (it > 0 && settled) break;
     if (it + 1 == outer) {
       // The weights moved after the last solve: one more with them.
-      problem = Build(false);
-      ceres::Solve(solver, problem.get(), &summary);
-      result.iterations += static_cast<int>(summary.iterations.size());
+      problem = Build(nullptr);
+      if (const Status s = solve(); !s.ok()) return s.failure();
       ComputeResiduals();
     }
+  }
+  if (!result.converged()) {
+    result.warnings.push_back(fmt::format(
+        "the adjustment's final solve stopped before convergence ({}): its values may not be "
+        "the least-squares solution",
+        result.TerminationText()));
+  } else if (result.solves_not_converged > 0) {
+    result.warnings.push_back(fmt::format(
+        "{} of the adjustment's {} solves stopped before convergence (first, {}); the final "
+        "solve converged",
+        result.solves_not_converged, result.solves, first_not_converged));
   }
   if (const Status s = CheckDetermined(problem.get(), &result.warnings); !s.ok()) {
     return s.failure();
@@ -721,7 +916,9 @@ Status AdjustmentOptions::Validate(int num_cameras) const {
   if (max_reweighting < 1 || max_solver_iterations < 1 || num_threads < 1) {
     return MakeError("iteration counts and thread count must be positive");
   }
-  return OkStatus();
+  if (const Status s = ValidateLoss(loss, loss_scale, "adjustment"); !s.ok()) return s;
+  return ValidateTolerances(function_tolerance, gradient_tolerance, parameter_tolerance,
+                            "adjustment");
 }
 
 AdjustmentResult::Correlation AdjustmentResult::LargestInteriorCorrelation() const {
@@ -745,11 +942,17 @@ Eigen::Vector3d AdjustmentResult::ControlCorrectionRms() const {
   return (sq / static_cast<double>(adjusted_control.size())).cwiseSqrt();
 }
 
+std::string AdjustmentResult::TerminationText() const {
+  if (converged() || termination_message.empty()) return termination;
+  return termination + ": " + termination_message;
+}
+
 std::string AdjustmentResult::Summary() const {
   std::ostringstream s;
   s << "method " << MethodName(method) << ": n=" << observations << " h=" << unknowns
     << " T=" << dof << " sigma0=" << sigma0_px << " px, " << reweightings << " reweightings, "
-    << iterations << " iterations, " << rejected.size() << " rejected";
+    << iterations << " iterations, " << rejected.size() << " rejected, solver "
+    << TerminationText();
   if (!adjusted_control.empty()) {
     const Eigen::Vector3d rms = ControlCorrectionRms();
     s << ", " << adjusted_control.size() << " weighted control points (RMS correction X " << rms.x()

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "calib/adjust/initialise.h"
+#include "calib/adjust/solver_options.h"
 #include "calib/model/rigid3.h"
 #include "calib/observations/observations.h"
 #include "util/expected.h"
@@ -41,6 +42,16 @@ struct AdjustmentOptions {
   double reject_above = 4.0;        // standardised residual rejected as a gross error
   int max_reweighting = 8;          // outer iterations (Ceres solves)
   int max_solver_iterations = 100;  // per solve
+  // The robust loss of the first solve (solver_options.h), on each image
+  // point's weighted residual (px): it starts from the closed forms and may
+  // meet gross errors before any are rejected. Later solves are plain least
+  // squares with the estimated weights.
+  LossKind loss = LossKind::kHuber;
+  double loss_scale = 2.0;  // px
+  // Ceres's convergence tolerances of every solve.
+  double function_tolerance = 1e-10;
+  double gradient_tolerance = 1e-12;
+  double parameter_tolerance = 1e-10;
   int num_threads = 2;
   bool compute_covariance = true;
 
@@ -125,6 +136,15 @@ struct AdjustmentResult {
   double sigma0_px = 0.0;
   int iterations = 0;    // Ceres iterations over all solves
   int reweightings = 0;  // outer iterations
+  // The solver's outcome: Ceres's termination type of the final solve, whose
+  // solution this is ("CONVERGENCE", or "NO_CONVERGENCE" when it stopped at
+  // max_solver_iterations), and Ceres's message where it is not CONVERGENCE.
+  // Every solve that stopped short of convergence is counted, and said in
+  // `warnings`.
+  std::string termination = "CONVERGENCE";
+  std::string termination_message;
+  int solves = 0;                // Ceres solves
+  int solves_not_converged = 0;  // of them, ended other than CONVERGENCE
   bool covariance_ok = false;
   std::vector<RejectedPoint> rejected;
   std::vector<ObservationResidual> residuals;          // every image point, rejected ones included
@@ -140,12 +160,18 @@ struct AdjustmentResult {
   Correlation LargestInteriorCorrelation() const;
   // RMS of adjusted - surveyed over the weighted control points (mm).
   Eigen::Vector3d ControlCorrectionRms() const;
+  // result.json's `termination`: the type, then ": " and the message where
+  // it is not CONVERGENCE.
+  std::string TerminationText() const;
+  bool converged() const { return termination == "CONVERGENCE"; }
   std::string Summary() const;
 };
 
 // Runs the adjustment from `start` (initialise.h). Fails, naming the camera,
 // on data it cannot adjust (a camera with no image, a slave never seen with
-// the rest of the rig in method B, a solve that does not converge).
+// the rest of the rig in method B, a solve that fails or leaves no usable
+// solution). A solve that stops at its iteration limit is not a failure: the
+// result says so (termination, warnings).
 Expected<AdjustmentResult> Adjust(const CalibrationData& data, const InitialState& start,
                                   const AdjustmentOptions& options);
 

@@ -35,13 +35,15 @@ RelativeElements ElementsFromRigid(const Rigid3d& master_from_cam) {
 }
 
 Status CalibrateOptions::Validate(int num_cameras) const {
+  if (const Status s = resection.Validate(); !s.ok()) return s;
   if (const Status s = adjustment.Validate(num_cameras); !s.ok()) return s;
   if (check_points < 0) return MakeError("the number of check points must not be negative");
   return OkStatus();
 }
 
 Expected<BatchStability> AnalyseBatches(const CalibrationData& data,
-                                        const AdjustmentOptions& options) {
+                                        const AdjustmentOptions& options,
+                                        const ResectionOptions& resection) {
   BatchStability stability;
   stability.batches = data.batch_names;
   const int m = data.num_cameras();
@@ -49,7 +51,7 @@ Expected<BatchStability> AnalyseBatches(const CalibrationData& data,
     BatchStability::PerMethod& out = method == Method::kRig ? stability.rig : stability.single;
     for (size_t b = 0; b < data.batch_names.size(); ++b) {
       const CalibrationData batch = OnlyBatch(data, static_cast<int>(b));
-      const auto start = Initialise(batch, options.master);
+      const auto start = Initialise(batch, options.master, resection);
       if (!start.ok()) return MakeError("batch " + data.batch_names[b] + ": " + start.error());
       AdjustmentOptions o = options;
       o.method = method;
@@ -81,7 +83,7 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data,
   CalibrationReport report;
   if (options.check_points > 0) {
     // The full data's starting orientations tell which markers intersect well.
-    const auto full_start = Initialise(data, options.adjustment.master);
+    const auto full_start = Initialise(data, options.adjustment.master, options.resection);
     if (!full_start.ok()) return full_start.failure();
     report.check_codes = ChooseCheckPoints(data, *full_start, options.check_points);
     if (static_cast<int>(report.check_codes.size()) < options.check_points) {
@@ -92,7 +94,7 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data,
     }
   }
   const CalibrationData adjusted = WithoutMarkers(data, report.check_codes);
-  const auto start = Initialise(adjusted, options.adjustment.master);
+  const auto start = Initialise(adjusted, options.adjustment.master, options.resection);
   if (!start.ok()) return start.failure();
   report.warnings = start->warnings;
   auto result = Adjust(adjusted, *start, options.adjustment);
@@ -104,7 +106,7 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data,
         EvaluateCheckPoints(data, report.adjustment, report.check_codes, options.check_mode);
   }
   if (options.batch_stability && data.batch_names.size() > 1) {
-    auto batches = AnalyseBatches(adjusted, options.adjustment);
+    auto batches = AnalyseBatches(adjusted, options.adjustment, options.resection);
     if (!batches.ok()) return batches.failure();
     report.batches = std::move(*batches);
   }

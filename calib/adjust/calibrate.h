@@ -17,6 +17,7 @@
 namespace rigcal {
 
 struct CalibrateOptions {
+  ResectionOptions resection;  // the initialisation's resections
   AdjustmentOptions adjustment;
   int check_points = 0;  // K common markers withheld
   CheckPointMode check_mode = CheckPointMode::kAllImages;
@@ -53,6 +54,7 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data, const Calibra
 
 // The same per-batch analysis on its own (Calibrate calls it).
 Expected<BatchStability> AnalyseBatches(const CalibrationData& data,
-                                        const AdjustmentOptions& options);
+                                        const AdjustmentOptions& options,
+                                        const ResectionOptions& resection = {});
 
 }  // namespace rigcal

@@ -18,9 +18,15 @@
 //             fixed points live in the functor (the FixedPoint costs).
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/evaluation_callback.h>
+#include <ceres/jet.h>
 #include <ceres/rotation.h>
+#include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
+#include <array>
+#include <map>
+#include <optional>
 
 #include "calib/model/camera_model.h"
 #include "calib/model/rig.h"
@@ -160,6 +166,302 @@ struct FixedPointSlaveCost {
                                            kPoseSize>(
         new FixedPointSlaveCost{{observed_mm, scale}, point});
   }
+};
+
+// The fixed-point costs with their Jacobians by the chain rule through the
+// frames of the point: the pose transforms differentiated automatically in
+// their own few dual components (6 and 9), the collinearity residual in
+// closed form, instead of all 15 or 21 parameters at once. The residuals and
+// Jacobians of FixedPointShotCost and FixedPointSlaveCost under
+// AutoDiffCostFunction to rounding, in a fraction of the time: the
+// Jacobians are most of the adjustment's time.
+namespace chain_rule {
+
+// Columns offset .. offset + N - 1 of the dual parts of a point of Jets.
+template <int N, int M>
+Eigen::Matrix<double, 3, N> Derivatives(const Eigen::Matrix<ceres::Jet<double, M>, 3, 1>& p,
+                                        int offset) {
+  Eigen::Matrix<double, 3, N> d;
+  for (int i = 0; i < 3; ++i) d.row(i) = p(i).v.template segment<N>(offset).transpose();
+  return d;
+}
+
+template <int M>
+Eigen::Vector3d Values(const Eigen::Matrix<ceres::Jet<double, M>, 3, 1>& p) {
+  return {p(0).a, p(1).a, p(2).a};
+}
+
+// The residual at the camera-frame point p_cam, its Jacobian with respect
+// to the interior (2 x 9 row-major; when null, the interior is not
+// differentiated) and to p_cam. The derivatives in closed form (the
+// distortion's polynomial, the projection's quotient; cost_test holds them
+// to automatic differentiation's).
+inline bool Residual(const CollinearityResidual& residual, const double* interior,
+                     const Eigen::Vector3d& p_cam, double* r, double* interior_jacobian,
+                     Eigen::Matrix<double, 2, 3>* dr_dp) {
+  if (!residual(interior, p_cam, r)) return false;
+  const double s = residual.scale;
+  const double f = interior[kF];
+  const double iz = 1.0 / p_cam.z();
+  const double u = p_cam.x() * iz, v = p_cam.y() * iz;  // proj = -f (u, v)
+  *dr_dp << s * f * iz, 0.0, -s * f * u * iz, 0.0, s * f * iz, -s * f * v * iz;
+  if (!interior_jacobian) return true;
+  // obs = (x̄ - Δx, ȳ - Δy) with x̄ = x - x0, ȳ = y - y0.
+  const double xb = residual.observed_mm.x() - interior[kX0];
+  const double yb = residual.observed_mm.y() - interior[kY0];
+  double jd[4];
+  DistortionJacobian(interior, xb, yb, jd);
+  const double r2 = xb * xb + yb * yb;
+  double* jx = interior_jacobian;
+  double* jy = interior_jacobian + kNumInteriorParams;
+  jx[kX0] = s * (jd[0] - 1.0);
+  jy[kX0] = s * jd[2];
+  jx[kY0] = s * jd[1];
+  jy[kY0] = s * (jd[3] - 1.0);
+  jx[kF] = s * u;
+  jy[kF] = s * v;
+  jx[kK1] = -s * xb * r2;
+  jy[kK1] = -s * yb * r2;
+  jx[kK2] = -s * xb * r2 * r2;
+  jy[kK2] = -s * yb * r2 * r2;
+  jx[kP1] = -s * (r2 + 2.0 * xb * xb);
+  jy[kP1] = -s * 2.0 * xb * yb;
+  jx[kP2] = -s * 2.0 * xb * yb;
+  jy[kP2] = -s * (r2 + 2.0 * yb * yb);
+  jx[kB1] = -s * xb;
+  jy[kB1] = 0.0;
+  jx[kB2] = -s * yb;
+  jy[kB2] = 0.0;
+  return true;
+}
+
+// The point in the frame of `pose` with its derivatives with respect to the
+// pose (dual components 0-5).
+template <typename Point>
+Eigen::Matrix<ceres::Jet<double, kPoseSize>, 3, 1> InPoseFrame(const double* pose, const Point& x) {
+  using J = ceres::Jet<double, kPoseSize>;
+  J p[kPoseSize];
+  for (int k = 0; k < kPoseSize; ++k) p[k] = J(pose[k], k);
+  return PointInPoseFrame(p, x.template cast<J>().eval());
+}
+
+}  // namespace chain_rule
+
+// FixedPointShotCost. Blocks: interior, pose.
+class FixedPointShotChainCost final
+    : public ceres::SizedCostFunction<2, kNumInteriorParams, kPoseSize> {
+ public:
+  FixedPointShotChainCost(const Eigen::Vector2d& observed_mm, double scale,
+                          const Eigen::Vector3d& point)
+      : cost_{{observed_mm, scale}, point} {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    if (!jacobians) return cost_(parameters[0], parameters[1], residuals);
+    const auto p_cam = chain_rule::InPoseFrame(parameters[1], cost_.point);
+    Eigen::Matrix<double, 2, 3> dr_dp;
+    if (!chain_rule::Residual(cost_.residual, parameters[0], chain_rule::Values(p_cam), residuals,
+                              jacobians[0], &dr_dp)) {
+      return false;
+    }
+    if (jacobians[1]) {
+      Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>> jacobian(jacobians[1]);
+      jacobian = dr_dp * chain_rule::Derivatives<kPoseSize>(p_cam, 0);
+    }
+    return true;
+  }
+
+ private:
+  FixedPointShotCost cost_;
+};
+
+// FixedPointSlaveCost. Blocks: interior, master pose, relative orientation.
+class FixedPointSlaveChainCost final
+    : public ceres::SizedCostFunction<2, kNumInteriorParams, kPoseSize, kPoseSize> {
+ public:
+  FixedPointSlaveChainCost(const Eigen::Vector2d& observed_mm, double scale,
+                           const Eigen::Vector3d& point)
+      : cost_{{observed_mm, scale}, point} {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    if (!jacobians) return cost_(parameters[0], parameters[1], parameters[2], residuals);
+    // p_master(master pose), then p_slave(relative orientation, p_master).
+    const auto p_master = chain_rule::InPoseFrame(parameters[1], cost_.point);
+    using J = ceres::Jet<double, kPoseSize + 3>;
+    J relative[kPoseSize];
+    for (int k = 0; k < kPoseSize; ++k) relative[k] = J(parameters[2][k], k);
+    Eigen::Matrix<J, 3, 1> in_master;
+    for (int i = 0; i < 3; ++i) in_master(i) = J(p_master(i).a, kPoseSize + i);
+    const Eigen::Matrix<J, 3, 1> p_slave = PointInPoseFrame(relative, in_master);
+    Eigen::Matrix<double, 2, 3> dr_dp;
+    if (!chain_rule::Residual(cost_.residual, parameters[0], chain_rule::Values(p_slave), residuals,
+                              jacobians[0], &dr_dp)) {
+      return false;
+    }
+    if (jacobians[2]) {
+      Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>> jacobian(jacobians[2]);
+      jacobian = dr_dp * chain_rule::Derivatives<kPoseSize>(p_slave, 0);
+    }
+    if (jacobians[1]) {
+      Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>> jacobian(jacobians[1]);
+      jacobian = (dr_dp * chain_rule::Derivatives<3>(p_slave, kPoseSize)) *
+                 chain_rule::Derivatives<kPoseSize>(p_master, 0);
+    }
+    return true;
+  }
+
+ private:
+  FixedPointSlaveCost cost_;
+};
+
+// A pose block's rotation with its derivatives, computed once per
+// evaluation point for all the residuals that share the pose (PoseFrames
+// below, a Ceres EvaluationCallback, keeps them current): the point x in
+// the pose's frame is p = M (x - t) with M = R(aa)ᵀ = R(-aa), so
+// dp/dt = -M and dp/daa_k = (dM/daa_k) (x - t).
+class PoseFrame {
+ public:
+  explicit PoseFrame(const double* pose) : pose_(pose) { Update(); }
+
+  void Update() {
+    using J = ceres::Jet<double, 3>;
+    J negated[3];
+    for (int k = 0; k < 3; ++k) {
+      negated[k] = -J(pose_[k], k);
+      values_[static_cast<size_t>(k)] = pose_[k];
+      values_[static_cast<size_t>(k) + 3] = pose_[k + 3];
+      t_(k) = pose_[k + 3];
+    }
+    J r[9];
+    ceres::AngleAxisToRotationMatrix(negated, ceres::ColumnMajorAdapter3x3(r));
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        const J& e = r[i + 3 * j];
+        m_(i, j) = e.a;
+        for (int k = 0; k < 3; ++k) dm_[static_cast<size_t>(k)](i, j) = e.v[k];
+      }
+    }
+  }
+
+  // Whether it was computed from these pose values.
+  bool Holds(const double* pose) const {
+    for (int k = 0; k < kPoseSize; ++k) {
+      if (values_[static_cast<size_t>(k)] != pose[k]) return false;
+    }
+    return true;
+  }
+
+  const Eigen::Matrix3d& m() const { return m_; }
+  Eigen::Vector3d Apply(const Eigen::Vector3d& x) const { return m_ * (x - t_); }
+  // d(Apply(x))/d(pose): angle-axis, then translation.
+  Eigen::Matrix<double, 3, kPoseSize> Derivatives(const Eigen::Vector3d& x) const {
+    const Eigen::Vector3d d = x - t_;
+    Eigen::Matrix<double, 3, kPoseSize> j;
+    for (int k = 0; k < 3; ++k) j.col(k) = dm_[static_cast<size_t>(k)] * d;
+    j.rightCols<3>() = -m_;
+    return j;
+  }
+
+ private:
+  const double* pose_;
+  std::array<double, kPoseSize> values_{};
+  Eigen::Vector3d t_;
+  Eigen::Matrix3d m_;
+  std::array<Eigen::Matrix3d, 3> dm_;
+};
+
+// The frames of a problem's pose blocks, brought to every new evaluation
+// point before Ceres evaluates the residuals (Problem::Options::
+// evaluation_callback; the problem does not own it).
+class PoseFrames final : public ceres::EvaluationCallback {
+ public:
+  // The frame of a pose block, made on first use; the address stays.
+  const PoseFrame* Of(const double* pose) { return &frames_.try_emplace(pose, pose).first->second; }
+  void UpdateAll() {
+    for (auto& [pose, frame] : frames_) frame.Update();
+  }
+  void PrepareForEvaluation(bool /*evaluate_jacobians*/, bool new_evaluation_point) override {
+    if (new_evaluation_point) UpdateAll();
+  }
+
+ private:
+  std::map<const double*, PoseFrame> frames_;
+};
+
+// FixedPointShotCost and FixedPointSlaveCost with the poses' rotations from
+// their PoseFrames: the residual's chain rule only (chain_rule::Residual)
+// and a few 3 x 3 products per image point. Where a frame does not hold the
+// pose values Ceres evaluates at (evaluated outside the callback's care), it
+// is made on the spot.
+class FixedPointShotFrameCost final
+    : public ceres::SizedCostFunction<2, kNumInteriorParams, kPoseSize> {
+ public:
+  FixedPointShotFrameCost(const Eigen::Vector2d& observed_mm, double scale,
+                          const Eigen::Vector3d& point, const PoseFrame* frame)
+      : residual_{observed_mm, scale}, point_(point), frame_(frame) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const std::optional<PoseFrame> local =
+        frame_->Holds(parameters[1]) ? std::nullopt : std::optional<PoseFrame>(parameters[1]);
+    const PoseFrame& frame = local ? *local : *frame_;
+    const Eigen::Vector3d p_cam = frame.Apply(point_);
+    if (!jacobians) return residual_(parameters[0], p_cam, residuals);
+    Eigen::Matrix<double, 2, 3> dr_dp;
+    if (!chain_rule::Residual(residual_, parameters[0], p_cam, residuals, jacobians[0], &dr_dp))
+      return false;
+    if (jacobians[1]) {
+      Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>> jacobian(jacobians[1]);
+      jacobian = dr_dp * frame.Derivatives(point_);
+    }
+    return true;
+  }
+
+ private:
+  CollinearityResidual residual_;
+  Eigen::Vector3d point_;
+  const PoseFrame* frame_;
+};
+
+class FixedPointSlaveFrameCost final
+    : public ceres::SizedCostFunction<2, kNumInteriorParams, kPoseSize, kPoseSize> {
+ public:
+  FixedPointSlaveFrameCost(const Eigen::Vector2d& observed_mm, double scale,
+                           const Eigen::Vector3d& point, const PoseFrame* master,
+                           const PoseFrame* relative)
+      : residual_{observed_mm, scale}, point_(point), master_(master), relative_(relative) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const std::optional<PoseFrame> local_master =
+        master_->Holds(parameters[1]) ? std::nullopt : std::optional<PoseFrame>(parameters[1]);
+    const std::optional<PoseFrame> local_relative =
+        relative_->Holds(parameters[2]) ? std::nullopt : std::optional<PoseFrame>(parameters[2]);
+    const PoseFrame& master = local_master ? *local_master : *master_;
+    const PoseFrame& relative = local_relative ? *local_relative : *relative_;
+    const Eigen::Vector3d p_master = master.Apply(point_);
+    const Eigen::Vector3d p_slave = relative.Apply(p_master);
+    if (!jacobians) return residual_(parameters[0], p_slave, residuals);
+    Eigen::Matrix<double, 2, 3> dr_dp;
+    if (!chain_rule::Residual(residual_, parameters[0], p_slave, residuals, jacobians[0], &dr_dp))
+      return false;
+    if (jacobians[2]) {
+      Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>> jacobian(jacobians[2]);
+      jacobian = dr_dp * relative.Derivatives(p_master);
+    }
+    if (jacobians[1]) {
+      Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>> jacobian(jacobians[1]);
+      jacobian = (dr_dp * relative.m()) * master.Derivatives(point_);
+    }
+    return true;
+  }
+
+ private:
+  CollinearityResidual residual_;
+  Eigen::Vector3d point_;
+  const PoseFrame* master_;
+  const PoseFrame* relative_;
 };
 
 // A surveyed control point with a-priori standard deviation sigma_mm, as a

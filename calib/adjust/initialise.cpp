@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <optional>
@@ -153,24 +154,41 @@ Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
   return *best;
 }
 
+Status ResectionOptions::Validate() const {
+  if (const Status s = ValidateLoss(loss, loss_scale, "resection"); !s.ok()) return s;
+  if (max_num_iterations < 1) return MakeError("resection: the iteration count must be positive");
+  return ValidateTolerances(function_tolerance, gradient_tolerance, parameter_tolerance,
+                            "resection");
+}
+
 Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry& geometry,
-                             const ShotCorrespondences& c, const Rigid3d& start, double* rms_px) {
+                             const ShotCorrespondences& c, const Rigid3d& start, double* rms_px,
+                             const ResectionOptions& options) {
+  if (const Status s = options.Validate(); !s.ok()) return s.failure();
   QuietCeresLogging();
   double pose[kPoseSize];
   PoseFromRigid(start, pose);
   CameraInterior fixed = interior;
-  ceres::Problem problem;
+  // One loss object for every residual block; it outlives the problem.
+  const std::unique_ptr<ceres::LossFunction> loss =
+      MakeLossFunction(options.loss, options.loss_scale);
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
   for (size_t k = 0; k < c.world.size(); ++k) {
     problem.AddResidualBlock(
-        FixedPointShotCost::Create(c.image_mm[k], 1.0 / geometry.pixel_size_mm, c.world[k]),
-        new ceres::HuberLoss(2.0), fixed.data(), pose);
+        new FixedPointShotChainCost(c.image_mm[k], 1.0 / geometry.pixel_size_mm, c.world[k]),
+        loss.get(), fixed.data(), pose);
   }
   problem.SetParameterBlockConstant(fixed.data());
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = 50;
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = options.max_num_iterations;
+  solver.function_tolerance = options.function_tolerance;
+  solver.gradient_tolerance = options.gradient_tolerance;
+  solver.parameter_tolerance = options.parameter_tolerance;
   ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  ceres::Solve(solver, &problem, &summary);
   if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable()) {
     return MakeError("resection did not converge: " + summary.message);
   }
@@ -188,7 +206,9 @@ Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry
   return result;
 }
 
-Expected<InitialState> Initialise(const CalibrationData& data, int master) {
+Expected<InitialState> Initialise(const CalibrationData& data, int master,
+                                  const ResectionOptions& resection) {
+  if (const Status s = resection.Validate(); !s.ok()) return s.failure();
   const int m = data.num_cameras();
   if (m < 1) return MakeError("no camera to calibrate");
   if (master < 0 || master >= m) {
@@ -317,8 +337,9 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master) {
       const auto cam = static_cast<size_t>(data.epochs[e].shots[s].camera);
       auto start = PoseFromCorrespondences(state.interiors[cam], c);
       poses[static_cast<size_t>(k)] =
-          start.ok() ? ResectShot(state.interiors[cam], data.cameras[cam], c, *start, nullptr)
-                     : Expected<Rigid3d>(start.failure());
+          start.ok()
+              ? ResectShot(state.interiors[cam], data.cameras[cam], c, *start, nullptr, resection)
+              : Expected<Rigid3d>(start.failure());
     }
   });
   std::vector<int> resected(static_cast<size_t>(m), 0);

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/adjust/solver_options.h"
 #include "calib/model/rigid3.h"
 #include "calib/observations/observations.h"
 #include "util/expected.h"
@@ -23,6 +24,19 @@
 namespace rigcal {
 
 inline constexpr int kMinPointsPerShot = 6;
+
+// The least-squares resection of step 3 (solver_options.h): a robust loss on
+// each image point's residual (px), Ceres's default tolerances.
+struct ResectionOptions {
+  LossKind loss = LossKind::kHuber;
+  double loss_scale = 2.0;  // px
+  int max_num_iterations = 50;
+  double function_tolerance = 1e-6;
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-8;
+
+  Status Validate() const;
+};
 
 struct InitialState {
   std::vector<CameraInterior> interiors;                            // per camera
@@ -42,9 +56,11 @@ struct ShotCorrespondences {
 ShotCorrespondences Correspondences(const CalibrationData& data, const Shot& shot);
 
 // Exterior orientation of one image with the interior held, from a start;
-// least squares with a Huber loss of 2 px. *rms_px gets the RMS residual.
+// robust least squares (by default a Huber loss of 2 px). *rms_px gets the
+// RMS residual. Fails on options that do not validate.
 Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry& geometry,
-                             const ShotCorrespondences& c, const Rigid3d& start, double* rms_px);
+                             const ShotCorrespondences& c, const Rigid3d& start, double* rms_px,
+                             const ResectionOptions& options = {});
 
 // A start for the exterior orientation of an image from the
 // distortion-corrected points: the candidate of SQPnP, EPnP and (for points
@@ -54,7 +70,9 @@ Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
                                           const ShotCorrespondences& c);
 
 // Fails with a message naming the camera (and epoch) when a camera never sees
-// enough of the field, or its images cannot start an interior orientation.
-Expected<InitialState> Initialise(const CalibrationData& data, int master);
+// enough of the field, or its images cannot start an interior orientation;
+// and on resection options that do not validate.
+Expected<InitialState> Initialise(const CalibrationData& data, int master,
+                                  const ResectionOptions& resection = {});
 
 }  // namespace rigcal

@@ -77,6 +77,7 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data,
   out.adjustment.sigma0_px = a.sigma0_px;
   out.adjustment.iterations = a.iterations;
   out.adjustment.rejected = static_cast<int>(a.rejected.size());
+  out.adjustment.extra["termination"] = a.TerminationText();
   out.adjustment.extra["reweightings"] = a.reweightings;
   out.adjustment.extra["covariance"] = a.covariance_ok;
   const auto corr = a.LargestInteriorCorrelation();

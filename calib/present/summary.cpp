@@ -144,6 +144,7 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
   s << "\nAdjustment: n = " << a.observations << ", h = " << a.unknowns << ", T = " << a.dof
     << ", sigma0 = " << Fmt("%.4f", a.sigma0_px) << " px,\n  " << a.iterations << " iterations in "
     << a.reweightings << " reweightings, " << a.rejected.size() << " rejected\n";
+  s << "Solver: " << a.TerminationText() << '\n';
   const auto corr = a.LargestInteriorCorrelation();
   if (a.covariance_ok) {
     s << "Largest interior correlation: camera " << corr.camera << ", "

@@ -50,6 +50,8 @@ struct ResultAdjustment {
   double sigma0_px = 0.0;
   int iterations = 0;
   int rejected = 0;
+  // Among them `termination`, the solver's outcome: a string, checked on
+  // reading when present ("CONVERGENCE", or Ceres's type and message).
   nlohmann::json extra = nlohmann::json::object();
 };
 

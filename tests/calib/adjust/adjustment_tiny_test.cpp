@@ -1,11 +1,16 @@
 // Methods A and B on the hand-made box fixture: noise-free data must be
-// reproduced exactly, gross errors rejected, fixed parameters kept.
+// reproduced exactly, gross errors rejected, fixed parameters kept; the
+// solver's outcome recorded, and its settings validated.
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "calib/adjust/adjustment.h"
+#include "calib/adjust/calibrate.h"
+#include "calib/result/result.h"
 #include "tests/calib/adjust/fixture.h"
 
 namespace rigcal {
@@ -136,6 +141,185 @@ TEST(AdjustTiny, HeldParametersStayAtTheirStart) {
   EXPECT_NE(result->cameras[0].interior[kK2], 0.0);
   EXPECT_EQ(result->cameras[1].interior_sigma[kK2], 0.0);
   EXPECT_EQ(result->unknowns, 9 * 2 - 5 + 6 * 12 + 6);
+}
+
+int CountContaining(const std::vector<std::string>& lines, const std::string& what) {
+  int n = 0;
+  for (const std::string& line : lines) n += line.find(what) != std::string::npos;
+  return n;
+}
+
+TEST(AdjustTiny, RecordsTheSolversConvergence) {
+  const TinyRig rig = MakeTinyRig(0.1, 4);
+  const auto start = Initialise(rig.data, 0);
+  ASSERT_TRUE(start.ok()) << start.error();
+  for (Method method : {Method::kRig, Method::kSingle}) {
+    AdjustmentOptions options;
+    options.method = method;
+    const auto result = Adjust(rig.data, *start, options);
+    ASSERT_TRUE(result.ok()) << result.error();
+    EXPECT_EQ(result->termination, "CONVERGENCE") << MethodName(method);
+    EXPECT_TRUE(result->termination_message.empty()) << result->termination_message;
+    EXPECT_EQ(result->TerminationText(), "CONVERGENCE");
+    EXPECT_TRUE(result->converged());
+    EXPECT_EQ(result->solves_not_converged, 0);
+    EXPECT_GE(result->solves, result->reweightings);
+    EXPECT_EQ(CountContaining(result->warnings, "convergence"), 0);
+  }
+}
+
+// One Ceres iteration per solve cannot converge from the closed-form start:
+// the result says so, in the termination and in a warning, and the report
+// and result.json carry it.
+TEST(AdjustTiny, OneIterationPerSolveIsNoConvergenceAndAWarning) {
+  const TinyRig rig = MakeTinyRig(0.1, 4);
+  const auto start = Initialise(rig.data, 0);
+  ASSERT_TRUE(start.ok()) << start.error();
+  AdjustmentOptions options;
+  options.max_solver_iterations = 1;
+  options.max_reweighting = 2;
+  const auto result = Adjust(rig.data, *start, options);
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_EQ(result->termination, "NO_CONVERGENCE");
+  EXPECT_FALSE(result->converged());
+  EXPECT_NE(result->termination_message.find("iterations"), std::string::npos)
+      << result->termination_message;
+  EXPECT_EQ(result->TerminationText(), "NO_CONVERGENCE: " + result->termination_message);
+  EXPECT_EQ(result->solves_not_converged, result->solves);
+  EXPECT_EQ(CountContaining(result->warnings, "stopped before convergence (NO_CONVERGENCE: "), 1);
+
+  CalibrateOptions calibrate;
+  calibrate.adjustment = options;
+  const auto report = Calibrate(rig.data, calibrate);
+  ASSERT_TRUE(report.ok()) << report.error();
+  EXPECT_EQ(CountContaining(report->warnings, "stopped before convergence"), 1);
+  const CalibrationResult out = MakeCalibrationResult(rig.data, *report);
+  EXPECT_EQ(out.adjustment.extra.value("termination", std::string()),
+            report->adjustment.TerminationText());
+  EXPECT_EQ(CountContaining(out.adjustment.extra.at("warnings").get<std::vector<std::string>>(),
+                            "stopped before convergence"),
+            1);
+  EXPECT_NE(FormatSummary(rig.data, *report).find("Solver: NO_CONVERGENCE: "), std::string::npos);
+}
+
+// result.json's `termination` is written by MakeCalibrationResult and read
+// back as written.
+TEST(AdjustTiny, TerminationRoundTripsThroughResultJson) {
+  const TinyRig rig = MakeTinyRig(0.1, 5);
+  for (const int iterations : {100, 1}) {
+    CalibrateOptions options;
+    options.adjustment.max_solver_iterations = iterations;
+    options.adjustment.max_reweighting = 2;
+    const auto report = Calibrate(rig.data, options);
+    ASSERT_TRUE(report.ok()) << report.error();
+    const std::string expected =
+        iterations == 1 ? report->adjustment.TerminationText() : std::string("CONVERGENCE");
+    EXPECT_EQ(expected.rfind(iterations == 1 ? "NO_CONVERGENCE: " : "CONVERGENCE", 0), 0u)
+        << expected;
+    const nlohmann::json written =
+        CalibrationResultToJson(MakeCalibrationResult(rig.data, *report));
+    EXPECT_EQ(written.at("adjustment").at("termination"), expected);
+    const auto back =
+        CalibrationResultFromJson(nlohmann::json::parse(written.dump(2)), "result.json");
+    ASSERT_TRUE(back.ok()) << back.error();
+    EXPECT_EQ(back->adjustment.extra.value("termination", std::string()), expected);
+    EXPECT_EQ(CalibrationResultToJson(*back), written);
+    if (iterations == 100) {
+      EXPECT_NE(FormatSummary(rig.data, *report).find("Solver: CONVERGENCE\n"), std::string::npos);
+    }
+  }
+}
+
+TEST(AdjustTiny, EveryLossKindRejectsTheGrossErrors) {
+  TinyRig rig = MakeTinyRig(0.1, 2);
+  rig.data.epochs[1].shots[1].points[3].pixel.x() += 5.0;
+  rig.data.epochs[4].shots[1].points[7].pixel.y() -= 6.0;
+  rig.data.epochs[7].shots[1].points[2].pixel += Eigen::Vector2d(4.0, 4.0);
+  const auto start = Initialise(rig.data, 0);
+  ASSERT_TRUE(start.ok()) << start.error();
+  for (LossKind kind :
+       {LossKind::kTrivial, LossKind::kHuber, LossKind::kSoftL1, LossKind::kCauchy}) {
+    AdjustmentOptions options;
+    options.loss = kind;
+    options.loss_scale = 1.5;
+    const auto result = Adjust(rig.data, *start, options);
+    ASSERT_TRUE(result.ok()) << LossKindName(kind) << ": " << result.error();
+    EXPECT_TRUE(result->converged()) << LossKindName(kind);
+    EXPECT_NEAR(result->sigma0_px, 0.1, 0.02) << LossKindName(kind);
+    EXPECT_GE(result->rejected.size(), 3u) << LossKindName(kind);
+  }
+}
+
+TEST(AdjustmentOptions, ValidateRejectsABadLossScaleOrTolerance) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(AdjustmentOptions().Validate(2).ok());
+  for (const double scale : {0.0, -2.0, kNaN, kInf}) {
+    AdjustmentOptions options;
+    options.loss_scale = scale;
+    const Status s = options.Validate(2);
+    ASSERT_FALSE(s.ok()) << scale;
+    EXPECT_NE(s.error().find("loss scale"), std::string::npos) << s.error();
+  }
+  AdjustmentOptions unknown;
+  unknown.loss = static_cast<LossKind>(17);
+  EXPECT_FALSE(unknown.Validate(2).ok());
+  for (const double bad : {-1e-6, kNaN, kInf, 1.0}) {
+    for (int which = 0; which < 3; ++which) {
+      AdjustmentOptions options;
+      (which == 0   ? options.function_tolerance
+       : which == 1 ? options.gradient_tolerance
+                    : options.parameter_tolerance) = bad;
+      const Status s = options.Validate(2);
+      ASSERT_FALSE(s.ok()) << which << " " << bad;
+      EXPECT_NE(s.error().find(which == 0   ? "function tolerance"
+                               : which == 1 ? "gradient tolerance"
+                                            : "parameter tolerance"),
+                std::string::npos)
+          << s.error();
+    }
+  }
+  AdjustmentOptions zero;
+  zero.function_tolerance = zero.gradient_tolerance = zero.parameter_tolerance = 0.0;
+  zero.loss = LossKind::kTrivial;
+  EXPECT_TRUE(zero.Validate(2).ok());
+
+  // Adjust and Calibrate refuse them with the message.
+  const TinyRig rig = MakeTinyRig(0.1, 6);
+  const auto start = Initialise(rig.data, 0);
+  ASSERT_TRUE(start.ok()) << start.error();
+  AdjustmentOptions bad;
+  bad.loss_scale = -1.0;
+  const auto result = Adjust(rig.data, *start, bad);
+  ASSERT_FALSE(result.ok());
+  EXPECT_NE(result.error().find("loss scale"), std::string::npos) << result.error();
+}
+
+TEST(ResectionOptions, ValidateRejectsABadLossScaleOrTolerance) {
+  EXPECT_TRUE(ResectionOptions().Validate().ok());
+  ResectionOptions scale;
+  scale.loss_scale = 0.0;
+  EXPECT_FALSE(scale.Validate().ok());
+  ResectionOptions tolerance;
+  tolerance.function_tolerance = -1.0;
+  EXPECT_FALSE(tolerance.Validate().ok());
+  ResectionOptions iterations;
+  iterations.max_num_iterations = 0;
+  EXPECT_FALSE(iterations.Validate().ok());
+  const TinyRig rig = MakeTinyRig(0.1, 6);
+  const auto start = Initialise(rig.data, 0, scale);
+  ASSERT_FALSE(start.ok());
+  EXPECT_NE(start.error().find("resection: the loss scale"), std::string::npos) << start.error();
+  CalibrateOptions calibrate;
+  calibrate.resection = tolerance;
+  EXPECT_FALSE(calibrate.Validate(2).ok());
+  // Another loss for the resections still starts the adjustment.
+  ResectionOptions cauchy;
+  cauchy.loss = LossKind::kCauchy;
+  cauchy.loss_scale = 1.0;
+  const auto other = Initialise(rig.data, 0, cauchy);
+  ASSERT_TRUE(other.ok()) << other.error();
+  EXPECT_TRUE(Adjust(rig.data, *other, AdjustmentOptions()).ok());
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <vector>
 
 #include "tests/calib/adjust/fixture.h"
 
@@ -78,6 +79,121 @@ TEST(Cost, SlaveResidualFollowsEquation3) {
     EXPECT_NEAR(jm4[k], jm3[k], 1e-9 * (1.0 + std::abs(jm4[k])));
   for (size_t k = 0; k < jr4.size(); ++k)
     EXPECT_NEAR(jr4[k], jr3[k], 1e-9 * (1.0 + std::abs(jr4[k])));
+}
+
+// The chain-rule forms give the residuals and Jacobians of the automatic
+// ones to rounding (the same residuals with and without Jacobians), and fail
+// where they fail.
+TEST(Cost, ChainRuleCostsMatchAutomaticDifferentiation) {
+  CameraInterior interior = testing::WebcamInterior(4.2);
+  interior[kX0] = 0.012;
+  interior[kP1] = 2e-4;
+  interior[kB1] = 1e-4;
+  const Rigid3d world_from_master = Pose(0.1, 0.05, -0.3, {10.0, -20.0, 1300.0});
+  const Rigid3d master_from_slave = Pose(0.785, 0.01, 0.02, {80.0, 3.0, -40.0});
+  const Rigid3d world_from_slave = WorldFromSlave(world_from_master, master_from_slave);
+  const Eigen::Vector3d x = world_from_slave.translation +
+                            world_from_slave.rotation * Eigen::Vector3d(150.0, -90.0, -2000.0);
+  const Eigen::Vector3d y = world_from_master.translation +
+                            world_from_master.rotation * Eigen::Vector3d(-300.0, 200.0, -1800.0);
+  const Eigen::Vector2d observed(0.31, -0.18);
+  const double scale = 0.7 / 0.003;
+  std::array<double, kPoseSize> master, relative;
+  PoseFromRigid(world_from_master, master.data());
+  PoseFromRigid(master_from_slave, relative.data());
+  const auto expect_same = [](ceres::CostFunction& a, ceres::CostFunction& b,
+                              const std::vector<const double*>& params,
+                              const std::vector<int>& sizes) {
+    std::vector<std::vector<double>> ja, jb;
+    std::vector<double*> pa, pb;
+    for (int n : sizes) {
+      ja.emplace_back(2 * static_cast<size_t>(n));
+      jb.emplace_back(2 * static_cast<size_t>(n));
+      pa.push_back(ja.back().data());
+      pb.push_back(jb.back().data());
+    }
+    double ra[2], rb[2], plain[2];
+    ASSERT_TRUE(a.Evaluate(params.data(), ra, pa.data()));
+    ASSERT_TRUE(b.Evaluate(params.data(), rb, pb.data()));
+    ASSERT_TRUE(b.Evaluate(params.data(), plain, nullptr));
+    for (int k = 0; k < 2; ++k) {
+      // The chain-rule costs evaluate in doubles, which round unlike Jets.
+      EXPECT_NEAR(rb[k], ra[k], 1e-12 * (1.0 + std::abs(ra[k])));
+      EXPECT_EQ(plain[k], rb[k]);
+    }
+    for (size_t i = 0; i < sizes.size(); ++i) {
+      for (size_t k = 0; k < ja[i].size(); ++k)
+        EXPECT_NEAR(jb[i][k], ja[i][k], 1e-12 * (1.0 + std::abs(ja[i][k]))) << i << " " << k;
+    }
+    // A constant block's Jacobian is not asked for.
+    pb[0] = nullptr;
+    ASSERT_TRUE(b.Evaluate(params.data(), rb, pb.data()));
+    for (size_t k = 0; k < ja.back().size(); ++k)
+      EXPECT_NEAR(jb.back()[k], ja.back()[k], 1e-12 * (1.0 + std::abs(ja.back()[k])));
+  };
+  {
+    std::unique_ptr<ceres::CostFunction> automatic(FixedPointSlaveCost::Create(observed, scale, x));
+    FixedPointSlaveChainCost chain(observed, scale, x);
+    expect_same(*automatic, chain, {interior.data(), master.data(), relative.data()}, {9, 6, 6});
+  }
+  {
+    std::unique_ptr<ceres::CostFunction> automatic(FixedPointShotCost::Create(observed, scale, y));
+    FixedPointShotChainCost chain(observed, scale, y);
+    expect_same(*automatic, chain, {interior.data(), master.data()}, {9, 6});
+  }
+  // The frame costs: the same to rounding (the rotation by its matrix, not
+  // the angle-axis formula), with frames that hold the poses and with
+  // frames of other values (made on the spot then).
+  const auto expect_close = [](ceres::CostFunction& a, ceres::CostFunction& b,
+                               const std::vector<const double*>& params,
+                               const std::vector<int>& sizes) {
+    std::vector<std::vector<double>> ja, jb;
+    std::vector<double*> pa, pb;
+    for (int n : sizes) {
+      ja.emplace_back(2 * static_cast<size_t>(n));
+      jb.emplace_back(2 * static_cast<size_t>(n));
+      pa.push_back(ja.back().data());
+      pb.push_back(jb.back().data());
+    }
+    double ra[2], rb[2], plain[2];
+    ASSERT_TRUE(a.Evaluate(params.data(), ra, pa.data()));
+    ASSERT_TRUE(b.Evaluate(params.data(), rb, pb.data()));
+    ASSERT_TRUE(b.Evaluate(params.data(), plain, nullptr));
+    for (int k = 0; k < 2; ++k) {
+      EXPECT_NEAR(rb[k], ra[k], 1e-10 * (1.0 + std::abs(ra[k])));
+      EXPECT_EQ(plain[k], rb[k]);
+    }
+    for (size_t i = 0; i < sizes.size(); ++i) {
+      for (size_t k = 0; k < ja[i].size(); ++k)
+        EXPECT_NEAR(jb[i][k], ja[i][k], 1e-10 * (1.0 + std::abs(ja[i][k]))) << i << " " << k;
+    }
+  };
+  std::array<double, kPoseSize> other_master = master, other_relative = relative;
+  other_master[1] += 0.1;
+  other_relative[5] -= 3.0;
+  for (const bool current : {true, false}) {
+    const PoseFrame master_frame(current ? master.data() : other_master.data());
+    const PoseFrame relative_frame(current ? relative.data() : other_relative.data());
+    EXPECT_EQ(master_frame.Holds(master.data()), current);
+    std::unique_ptr<ceres::CostFunction> slave(FixedPointSlaveCost::Create(observed, scale, x));
+    FixedPointSlaveFrameCost slave_frame(observed, scale, x, &master_frame, &relative_frame);
+    expect_close(*slave, slave_frame, {interior.data(), master.data(), relative.data()}, {9, 6, 6});
+    std::unique_ptr<ceres::CostFunction> shot(FixedPointShotCost::Create(observed, scale, y));
+    FixedPointShotFrameCost shot_frame(observed, scale, y, &master_frame);
+    expect_close(*shot, shot_frame, {interior.data(), master.data()}, {9, 6});
+  }
+
+  // Behind the camera both fail.
+  const Eigen::Vector3d behind =
+      world_from_master.translation + world_from_master.rotation * Eigen::Vector3d(0, 0, 500.0);
+  FixedPointShotChainCost chain(observed, scale, behind);
+  std::array<double, 18> ji;
+  std::array<double, 12> jp;
+  double* jac[] = {ji.data(), jp.data()};
+  const double* params[] = {interior.data(), master.data()};
+  double r[2];
+  EXPECT_FALSE(chain.Evaluate(params, r, jac));
+  EXPECT_FALSE(chain.Evaluate(params, r, nullptr));
 }
 
 TEST(Cost, PointBehindTheCameraFailsTheResidual) {

@@ -36,6 +36,7 @@ CalibrationResult Example() {
     r.cameras.push_back(c);
   }
   r.adjustment = {402, 30, 372, 0.101, 17, 2, nlohmann::json::object()};
+  r.adjustment.extra["termination"] = "CONVERGENCE";
   r.check_points.count = 12;
   r.check_points.rms_mm = {0.3, 0.2, 0.9};
   r.extra["batches"] = {{"names", {"s1", "s2"}}};
@@ -63,6 +64,8 @@ TEST(Result, RoundTripsEveryKeyOfFormatsMd) {
   EXPECT_EQ(back->cameras[1].t_mm, Eigen::Vector3d(1.5, -2.0, 3.25));
   EXPECT_EQ(back->cameras[0].spread->epochs, 7);
   EXPECT_EQ(back->adjustment.dof, 372);
+  EXPECT_EQ(json["adjustment"]["termination"], "CONVERGENCE");
+  EXPECT_EQ(back->adjustment.extra.value("termination", std::string()), "CONVERGENCE");
   EXPECT_EQ(back->check_points.count, 12);
   EXPECT_DOUBLE_EQ(back->cameras[0].extra["sigma_px"].get<double>(), 0.11);
   EXPECT_EQ(back->extra["batches"]["names"][1], "s2");
@@ -84,6 +87,19 @@ TEST(Result, RejectsBrokenFilesNamingTheKey) {
   r = ReadCalibrationResult(path);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("method"), std::string::npos) << r.error();
+
+  // The solver's outcome is a string (report.cpp reads it as one).
+  json = CalibrationResultToJson(Example());
+  json["adjustment"]["termination"] = 3;
+  ASSERT_TRUE(WriteFileAtomically(path, json.dump()).ok());
+  r = ReadCalibrationResult(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("adjustment.termination: is not a string"), std::string::npos)
+      << r.error();
+  json = CalibrationResultToJson(Example());
+  json["adjustment"].erase("termination");  // files before it
+  ASSERT_TRUE(WriteFileAtomically(path, json.dump()).ok());
+  EXPECT_TRUE(ReadCalibrationResult(path).ok());
 
   ASSERT_TRUE(WriteFileAtomically(path, "{ not json").ok());
   r = ReadCalibrationResult(path);
