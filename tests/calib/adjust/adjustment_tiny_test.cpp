@@ -10,6 +10,8 @@
 
 #include "calib/adjust/adjustment.h"
 #include "calib/adjust/calibrate.h"
+#include "calib/present/calibration_result.h"
+#include "calib/present/summary.h"
 #include "calib/result/result.h"
 #include "tests/calib/adjust/fixture.h"
 

@@ -90,17 +90,17 @@ TEST(Cost, ChainRuleCostsMatchAutomaticDifferentiation) {
   interior[kP1] = 2e-4;
   interior[kB1] = 1e-4;
   const Rigid3d world_from_master = Pose(0.1, 0.05, -0.3, {10.0, -20.0, 1300.0});
-  const Rigid3d master_from_slave = Pose(0.785, 0.01, 0.02, {80.0, 3.0, -40.0});
-  const Rigid3d world_from_slave = WorldFromSlave(world_from_master, master_from_slave);
-  const Eigen::Vector3d x = world_from_slave.translation +
-                            world_from_slave.rotation * Eigen::Vector3d(150.0, -90.0, -2000.0);
+  const Rigid3d master_from_cam = Pose(0.785, 0.01, 0.02, {80.0, 3.0, -40.0});
+  const Rigid3d world_from_cam = WorldFromCam(world_from_master, master_from_cam);
+  const Eigen::Vector3d x =
+      world_from_cam.translation + world_from_cam.rotation * Eigen::Vector3d(150.0, -90.0, -2000.0);
   const Eigen::Vector3d y = world_from_master.translation +
                             world_from_master.rotation * Eigen::Vector3d(-300.0, 200.0, -1800.0);
   const Eigen::Vector2d observed(0.31, -0.18);
   const double scale = 0.7 / 0.003;
   std::array<double, kPoseSize> master, relative;
   PoseFromRigid(world_from_master, master.data());
-  PoseFromRigid(master_from_slave, relative.data());
+  PoseFromRigid(master_from_cam, relative.data());
   const auto expect_same = [](ceres::CostFunction& a, ceres::CostFunction& b,
                               const std::vector<const double*>& params,
                               const std::vector<int>& sizes) {
