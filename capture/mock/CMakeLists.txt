@@ -1,4 +1,4 @@
 # The mock V4L2 kernel: tests, benchmarks and `rigcal grab --mock`.
 rigcal_library(rigcal_capture_mock
-  SOURCES mock_v4l2.cpp
+  SOURCES mock_v4l2.cpp mock_v4l2_ioctl.cpp
   PUBLIC_LINKS rigcal_capture)

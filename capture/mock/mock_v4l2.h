@@ -108,6 +108,21 @@ class MockV4l2Io final : public V4l2Io {
 
   std::shared_ptr<Node> MakeNode(int camera);
   int DeviceIoctl(int fd, Node& node, unsigned long request, void* arg);
+  // One handler per ioctl family (mock_v4l2_ioctl.cpp): each answers the
+  // requests of its family as the kernel would for `node` opened as `fd`.
+  int QueryCapIoctl(const Node& node, void* arg) const;
+  int EnumFormatIoctl(const Node& node, void* arg) const;
+  int EnumFrameSizesIoctl(const Node& node, void* arg) const;
+  int EnumFrameIntervalsIoctl(const Node& node, void* arg) const;
+  int FormatIoctl(Node& node, unsigned long request, void* arg);
+  int ParmIoctl(Node& node, unsigned long request, void* arg);
+  int QueryCtrlIoctl(const Node& node, void* arg) const;
+  int QueryMenuIoctl(const Node& node, void* arg) const;
+  int CtrlIoctl(Node& node, unsigned long request, void* arg);
+  int ReqBufsIoctl(int fd, Node& node, void* arg);
+  int BufferIoctl(int fd, Node& node, unsigned long request, void* arg);
+  int StreamIoctl(int fd, Node& node, unsigned long request, void* arg);
+  const MockCameraSpec& SpecOf(const Node& node) const;
   void Produce(Node& node, int64_t now_ns);
   void CatchUp(int64_t now_ns);
   int64_t NextFrameNs() const;
