@@ -206,6 +206,260 @@ Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry
   return result;
 }
 
+namespace {
+
+// What stages 1-2 gather from the images, per camera (and per image).
+struct ShotStarts {
+  ShotStarts(size_t ne, size_t m)
+      : corr(ne), f_dlt(m), x0_dlt(m), y0_dlt(m), homographies(m), usable(m, 0), few_points(m) {}
+
+  std::vector<std::vector<ShotCorrespondences>> corr;  // [epoch][shot]; empty: not used
+  std::vector<std::vector<double>> f_dlt, x0_dlt, y0_dlt;
+  std::vector<std::vector<Eigen::Matrix3d>> homographies;
+  std::vector<int> usable;
+  std::vector<std::string> few_points;  // the images left out, for the error message
+};
+
+// Whether an image has enough labelled control points, not all on one line,
+// to start from; an image that has not is left out with a warning.
+bool ShotUsable(const CalibrationData& data, const ObservedEpoch& epoch, const Shot& shot,
+                const ShotCorrespondences& c, size_t cam, InitialState* state, ShotStarts* starts) {
+  if (static_cast<int>(c.world.size()) < kMinPointsPerShot) {
+    state->warnings.push_back(ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size()) +
+                              " labelled control points, fewer than " +
+                              std::to_string(kMinPointsPerShot) + "; image not used");
+    if (!starts->few_points[cam].empty()) starts->few_points[cam] += ", ";
+    starts->few_points[cam] += ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size());
+    return false;
+  }
+  if (NonCollinearity(c.world) < kCollinearBelow) {
+    // One column or row of markers at the edge of the view: the rotation
+    // about that line is free.
+    state->warnings.push_back(ShotName(data, epoch, shot) + ": the " +
+                              std::to_string(c.world.size()) +
+                              " labelled control points lie on one line; image not used");
+    if (!starts->few_points[cam].empty()) starts->few_points[cam] += ", ";
+    starts->few_points[cam] +=
+        ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size()) + " on one line";
+    return false;
+  }
+  return true;
+}
+
+// Stage 1 for one usable image: its DLT, or its plane's homography.
+void AddShotStart(const ShotCorrespondences& c, size_t cam, ShotStarts* starts) {
+  if (NonCoplanarity(c.world) >= kCoplanarBelow) {
+    const auto dlt = SolveDlt(c.world, c.image_mm);
+    if (dlt.ok()) {
+      starts->f_dlt[cam].push_back(dlt->f);
+      starts->x0_dlt[cam].push_back(dlt->x0);
+      starts->y0_dlt[cam].push_back(dlt->y0);
+    }
+  } else {
+    const PlaneFrame plane = FitPlane(c.world);
+    std::vector<Eigen::Vector2d> uv;
+    for (const auto& p : c.world)
+      uv.push_back((plane.axes.transpose() * (p - plane.origin)).head<2>());
+    const auto h = SolveHomography(uv, c.image_mm);
+    if (h.ok()) starts->homographies[cam].push_back(*h);
+  }
+}
+
+// Stage 1: per image DLT or homography.
+Status GatherShotStarts(const CalibrationData& data, int m, InitialState* state,
+                        ShotStarts* starts) {
+  for (size_t e = 0; e < data.epochs.size(); ++e) {
+    const ObservedEpoch& epoch = data.epochs[e];
+    starts->corr[e].resize(epoch.shots.size());
+    for (size_t s = 0; s < epoch.shots.size(); ++s) {
+      const Shot& shot = epoch.shots[s];
+      if (shot.camera < 0 || shot.camera >= m) {
+        return MakeError(ShotName(data, epoch, shot) + ": camera " + std::to_string(shot.camera) +
+                         " is not one of the " + std::to_string(m) + " cameras");
+      }
+      ShotCorrespondences c = Correspondences(data, shot);
+      const auto cam = static_cast<size_t>(shot.camera);
+      if (c.world.empty()) continue;  // looking away from the field
+      if (!ShotUsable(data, epoch, shot, c, cam, state, starts)) continue;
+      ++starts->usable[cam];
+      AddShotStart(c, cam, starts);
+      starts->corr[e][s] = std::move(c);
+    }
+  }
+  return OkStatus();
+}
+
+// Stage 2: each camera's interior from its DLTs, or Zhang's closed form.
+Status StartInteriors(const CalibrationData& data, int m, const ShotStarts& starts,
+                      InitialState* state) {
+  for (int i = 0; i < m; ++i) {
+    const auto cam = static_cast<size_t>(i);
+    if (starts.usable[cam] == 0) {
+      return MakeError("camera " + std::to_string(i) +
+                       " never sees the field: no image with at least " +
+                       std::to_string(kMinPointsPerShot) + " labelled control points" +
+                       (starts.few_points[cam].empty()
+                            ? std::string(" (no control point in any image)")
+                            : " (labelled control points: " + starts.few_points[cam] + ")"));
+    }
+    CameraInterior& interior = state->interiors[cam];
+    if (!starts.f_dlt[cam].empty()) {
+      interior[kF] = Median(starts.f_dlt[cam]);
+      // A single DLT's principal point is poor; many agree on the median.
+      if (starts.f_dlt[cam].size() >= 3) {
+        interior[kX0] = Median(starts.x0_dlt[cam]);
+        interior[kY0] = Median(starts.y0_dlt[cam]);
+      }
+    } else {
+      const auto zhang = InteriorFromHomographies(starts.homographies[cam]);
+      if (!zhang.ok()) {
+        return MakeError("camera " + std::to_string(i) + ": degenerate geometry: " + zhang.error());
+      }
+      interior = *zhang;
+    }
+    const ImageGeometry& g = data.cameras[cam];
+    const double half_diag = 0.5 * std::hypot(g.width, g.height) * g.pixel_size_mm;
+    if (!(interior[kF] > 0.05 * half_diag && interior[kF] < 50.0 * half_diag)) {
+      return MakeError("camera " + std::to_string(i) +
+                       ": degenerate geometry: the start of its principal distance (" +
+                       std::to_string(interior[kF] / g.pixel_size_mm) + " px) is implausible");
+    }
+    if (std::abs(interior[kX0]) > half_diag || std::abs(interior[kY0]) > half_diag) {
+      interior[kX0] = interior[kY0] = 0.0;
+    }
+  }
+  return OkStatus();
+}
+
+struct ShotIndex {
+  size_t epoch, shot;
+};
+
+// Stage 3's resections. The images are independent, so they are resected in
+// parallel (a third of the initialisation's time on one thread); the
+// outcomes come back in image order, so the warnings and the start do not
+// depend on the threads.
+std::vector<Expected<Rigid3d>> ResectInParallel(
+    const CalibrationData& data, const std::vector<std::vector<ShotCorrespondences>>& corr,
+    const std::vector<ShotIndex>& to_resect, const ResectionOptions& resection,
+    const InitialState& state) {
+  std::vector<Expected<Rigid3d>> poses(to_resect.size(), MakeError("not resected"));
+  cv::parallel_for_(cv::Range(0, static_cast<int>(to_resect.size())), [&](const cv::Range& range) {
+    for (int k = range.start; k < range.end; ++k) {
+      const auto [e, s] = to_resect[static_cast<size_t>(k)];
+      const ShotCorrespondences& c = corr[e][s];
+      const auto cam = static_cast<size_t>(data.epochs[e].shots[s].camera);
+      auto start = PoseFromCorrespondences(state.interiors[cam], c);
+      poses[static_cast<size_t>(k)] =
+          start.ok()
+              ? ResectShot(state.interiors[cam], data.cameras[cam], c, *start, nullptr, resection)
+              : Expected<Rigid3d>(start.failure());
+    }
+  });
+  return poses;
+}
+
+// Stage 3: resection of every usable image.
+Status ResectShots(const CalibrationData& data, int m,
+                   const std::vector<std::vector<ShotCorrespondences>>& corr,
+                   const ResectionOptions& resection, InitialState* state) {
+  std::vector<ShotIndex> to_resect;
+  for (size_t e = 0; e < data.epochs.size(); ++e) {
+    for (size_t s = 0; s < corr[e].size(); ++s) {
+      if (!corr[e][s].world.empty()) to_resect.push_back({e, s});
+    }
+  }
+  const std::vector<Expected<Rigid3d>> poses =
+      ResectInParallel(data, corr, to_resect, resection, *state);
+  std::vector<int> resected(static_cast<size_t>(m), 0);
+  std::vector<std::string> resection_failures(static_cast<size_t>(m));
+  for (size_t k = 0; k < to_resect.size(); ++k) {
+    const ObservedEpoch& epoch = data.epochs[to_resect[k].epoch];
+    const Shot& shot = epoch.shots[to_resect[k].shot];
+    const auto cam = static_cast<size_t>(shot.camera);
+    const Expected<Rigid3d>& pose = poses[k];
+    // One image that cannot be resected is left out with a warning; only a
+    // camera left with no image fails the initialisation.
+    if (!pose.ok()) {
+      state->warnings.push_back(ShotName(data, epoch, shot) + ": " + pose.error() +
+                                "; image not used");
+      resection_failures[cam] += (resection_failures[cam].empty() ? "" : "; ") +
+                                 ShotName(data, epoch, shot) + ": " + pose.error();
+      continue;
+    }
+    state->world_from_cam[to_resect[k].epoch][cam] = *pose;
+    ++resected[cam];
+  }
+  for (int i = 0; i < m; ++i) {
+    if (resected[static_cast<size_t>(i)] == 0) {
+      return MakeError("camera " + std::to_string(i) + ": no image could be resected (" +
+                       resection_failures[static_cast<size_t>(i)] + ")");
+    }
+  }
+  return OkStatus();
+}
+
+using PairRelatives = std::map<std::pair<int, int>, std::vector<Rigid3d>>;  // (u, v): v_from_u
+
+// Stage 4's relative orientations between every pair of cameras seen together.
+PairRelatives RelativeOrientations(int m, const InitialState& state) {
+  PairRelatives pair_relatives;
+  for (size_t e = 0; e < state.world_from_cam.size(); ++e) {
+    for (int u = 0; u < m; ++u) {
+      const auto& wu = state.world_from_cam[e][static_cast<size_t>(u)];
+      if (!wu) continue;
+      for (int v = 0; v < m; ++v) {
+        const auto& wv = state.world_from_cam[e][static_cast<size_t>(v)];
+        if (u == v || !wv) continue;
+        pair_relatives[{u, v}].push_back(RelativeOrientation(*wu, *wv));
+      }
+    }
+  }
+  return pair_relatives;
+}
+
+// Stage 4: a spanning tree from the master through the best-linked pairs.
+void PlaceCameras(int m, int master, PairRelatives& pair_relatives, InitialState* state) {
+  std::vector<bool> placed(static_cast<size_t>(m), false);
+  placed[static_cast<size_t>(master)] = true;
+  state->master_from_cam[static_cast<size_t>(master)] = Rigid3d();
+  for (int round = 1; round < m; ++round) {
+    // The unplaced camera with the most epochs shared with a placed one.
+    int best_u = -1, best_v = -1;
+    size_t best_count = 0;
+    for (const auto& [key, rel] : pair_relatives) {
+      const auto [u, v] = key;
+      if (!placed[static_cast<size_t>(u)] && placed[static_cast<size_t>(v)] &&
+          rel.size() > best_count) {
+        best_u = u;
+        best_v = v;
+        best_count = rel.size();
+      }
+    }
+    if (best_u < 0) break;
+    // master_from_u = master_from_v * v_from_u.
+    state->master_from_cam[static_cast<size_t>(best_u)] =
+        *state->master_from_cam[static_cast<size_t>(best_v)] *
+        AverageRigid(pair_relatives[{best_u, best_v}]);
+    placed[static_cast<size_t>(best_u)] = true;
+  }
+}
+
+// Stage 4: each epoch's master orientation from whichever cameras saw the field.
+void PlaceMasterPerEpoch(int m, InitialState* state) {
+  for (size_t e = 0; e < state->world_from_master.size(); ++e) {
+    std::vector<Rigid3d> candidates;
+    for (int i = 0; i < m; ++i) {
+      const auto& w = state->world_from_cam[e][static_cast<size_t>(i)];
+      const auto& rel = state->master_from_cam[static_cast<size_t>(i)];
+      if (w && rel) candidates.push_back(*w * rel->Inverse());
+    }
+    if (!candidates.empty()) state->world_from_master[e] = AverageRigid(candidates);
+  }
+}
+
+}  // namespace
+
 Expected<InitialState> Initialise(const CalibrationData& data, int master,
                                   const ResectionOptions& resection) {
   if (const Status s = resection.Validate(); !s.ok()) return s.failure();
@@ -223,198 +477,18 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master,
   state.world_from_master.resize(ne);
 
   // 1-2: per image DLT or homography, then each camera's interior.
-  std::vector<std::vector<ShotCorrespondences>> corr(ne);
-  std::vector<std::vector<double>> f_dlt(static_cast<size_t>(m)), x0_dlt(static_cast<size_t>(m)),
-      y0_dlt(static_cast<size_t>(m));
-  std::vector<std::vector<Eigen::Matrix3d>> homographies(static_cast<size_t>(m));
-  std::vector<int> usable(static_cast<size_t>(m), 0);
-  std::vector<std::string> few_points(static_cast<size_t>(m));
-  for (size_t e = 0; e < ne; ++e) {
-    const ObservedEpoch& epoch = data.epochs[e];
-    corr[e].resize(epoch.shots.size());
-    for (size_t s = 0; s < epoch.shots.size(); ++s) {
-      const Shot& shot = epoch.shots[s];
-      if (shot.camera < 0 || shot.camera >= m) {
-        return MakeError(ShotName(data, epoch, shot) + ": camera " + std::to_string(shot.camera) +
-                         " is not one of the " + std::to_string(m) + " cameras");
-      }
-      ShotCorrespondences c = Correspondences(data, shot);
-      const auto cam = static_cast<size_t>(shot.camera);
-      if (c.world.empty()) continue;  // looking away from the field
-      if (static_cast<int>(c.world.size()) < kMinPointsPerShot) {
-        state.warnings.push_back(ShotName(data, epoch, shot) + ": " +
-                                 std::to_string(c.world.size()) +
-                                 " labelled control points, fewer than " +
-                                 std::to_string(kMinPointsPerShot) + "; image not used");
-        if (!few_points[cam].empty()) few_points[cam] += ", ";
-        few_points[cam] += ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size());
-        continue;
-      }
-      if (NonCollinearity(c.world) < kCollinearBelow) {
-        // One column or row of markers at the edge of the view: the rotation
-        // about that line is free.
-        state.warnings.push_back(ShotName(data, epoch, shot) + ": the " +
-                                 std::to_string(c.world.size()) +
-                                 " labelled control points lie on one line; image not used");
-        if (!few_points[cam].empty()) few_points[cam] += ", ";
-        few_points[cam] +=
-            ShotName(data, epoch, shot) + ": " + std::to_string(c.world.size()) + " on one line";
-        continue;
-      }
-      ++usable[cam];
-      if (NonCoplanarity(c.world) >= kCoplanarBelow) {
-        const auto dlt = SolveDlt(c.world, c.image_mm);
-        if (dlt.ok()) {
-          f_dlt[cam].push_back(dlt->f);
-          x0_dlt[cam].push_back(dlt->x0);
-          y0_dlt[cam].push_back(dlt->y0);
-        }
-      } else {
-        const PlaneFrame plane = FitPlane(c.world);
-        std::vector<Eigen::Vector2d> uv;
-        for (const auto& p : c.world)
-          uv.push_back((plane.axes.transpose() * (p - plane.origin)).head<2>());
-        const auto h = SolveHomography(uv, c.image_mm);
-        if (h.ok()) homographies[cam].push_back(*h);
-      }
-      corr[e][s] = std::move(c);
-    }
+  ShotStarts starts(ne, static_cast<size_t>(m));
+  if (const Status s = GatherShotStarts(data, m, &state, &starts); !s.ok()) return s.failure();
+  if (const Status s = StartInteriors(data, m, starts, &state); !s.ok()) return s.failure();
+  // 3: resection of every usable image.
+  if (const Status s = ResectShots(data, m, starts.corr, resection, &state); !s.ok()) {
+    return s.failure();
   }
-  for (int i = 0; i < m; ++i) {
-    const auto cam = static_cast<size_t>(i);
-    if (usable[cam] == 0) {
-      return MakeError(
-          "camera " + std::to_string(i) + " never sees the field: no image with at least " +
-          std::to_string(kMinPointsPerShot) + " labelled control points" +
-          (few_points[cam].empty() ? std::string(" (no control point in any image)")
-                                   : " (labelled control points: " + few_points[cam] + ")"));
-    }
-    CameraInterior& interior = state.interiors[cam];
-    if (!f_dlt[cam].empty()) {
-      interior[kF] = Median(f_dlt[cam]);
-      // A single DLT's principal point is poor; many agree on the median.
-      if (f_dlt[cam].size() >= 3) {
-        interior[kX0] = Median(x0_dlt[cam]);
-        interior[kY0] = Median(y0_dlt[cam]);
-      }
-    } else {
-      const auto zhang = InteriorFromHomographies(homographies[cam]);
-      if (!zhang.ok()) {
-        return MakeError("camera " + std::to_string(i) + ": degenerate geometry: " + zhang.error());
-      }
-      interior = *zhang;
-    }
-    const ImageGeometry& g = data.cameras[cam];
-    const double half_diag = 0.5 * std::hypot(g.width, g.height) * g.pixel_size_mm;
-    if (!(interior[kF] > 0.05 * half_diag && interior[kF] < 50.0 * half_diag)) {
-      return MakeError("camera " + std::to_string(i) +
-                       ": degenerate geometry: the start of its principal distance (" +
-                       std::to_string(interior[kF] / g.pixel_size_mm) + " px) is implausible");
-    }
-    if (std::abs(interior[kX0]) > half_diag || std::abs(interior[kY0]) > half_diag) {
-      interior[kX0] = interior[kY0] = 0.0;
-    }
-  }
-
-  // 3: resection of every usable image. The images are independent, so they
-  // are resected in parallel (a third of the initialisation's time on one
-  // thread); the outcomes are gathered in image order, so the warnings and
-  // the start do not depend on the threads.
-  struct ShotIndex {
-    size_t epoch, shot;
-  };
-  std::vector<ShotIndex> to_resect;
-  for (size_t e = 0; e < ne; ++e) {
-    for (size_t s = 0; s < corr[e].size(); ++s) {
-      if (!corr[e][s].world.empty()) to_resect.push_back({e, s});
-    }
-  }
-  std::vector<Expected<Rigid3d>> poses(to_resect.size(), MakeError("not resected"));
-  cv::parallel_for_(cv::Range(0, static_cast<int>(to_resect.size())), [&](const cv::Range& range) {
-    for (int k = range.start; k < range.end; ++k) {
-      const auto [e, s] = to_resect[static_cast<size_t>(k)];
-      const ShotCorrespondences& c = corr[e][s];
-      const auto cam = static_cast<size_t>(data.epochs[e].shots[s].camera);
-      auto start = PoseFromCorrespondences(state.interiors[cam], c);
-      poses[static_cast<size_t>(k)] =
-          start.ok()
-              ? ResectShot(state.interiors[cam], data.cameras[cam], c, *start, nullptr, resection)
-              : Expected<Rigid3d>(start.failure());
-    }
-  });
-  std::vector<int> resected(static_cast<size_t>(m), 0);
-  std::vector<std::string> resection_failures(static_cast<size_t>(m));
-  for (size_t k = 0; k < to_resect.size(); ++k) {
-    const ObservedEpoch& epoch = data.epochs[to_resect[k].epoch];
-    const Shot& shot = epoch.shots[to_resect[k].shot];
-    const auto cam = static_cast<size_t>(shot.camera);
-    const Expected<Rigid3d>& pose = poses[k];
-    // One image that cannot be resected is left out with a warning; only a
-    // camera left with no image fails the initialisation.
-    if (!pose.ok()) {
-      state.warnings.push_back(ShotName(data, epoch, shot) + ": " + pose.error() +
-                               "; image not used");
-      resection_failures[cam] += (resection_failures[cam].empty() ? "" : "; ") +
-                                 ShotName(data, epoch, shot) + ": " + pose.error();
-      continue;
-    }
-    state.world_from_cam[to_resect[k].epoch][cam] = *pose;
-    ++resected[cam];
-  }
-
-  for (int i = 0; i < m; ++i) {
-    if (resected[static_cast<size_t>(i)] == 0) {
-      return MakeError("camera " + std::to_string(i) + ": no image could be resected (" +
-                       resection_failures[static_cast<size_t>(i)] + ")");
-    }
-  }
-
   // 4: relative orientations between every pair of cameras seen together,
   // then a spanning tree from the master through the best-linked pairs.
-  std::map<std::pair<int, int>, std::vector<Rigid3d>> pair_relatives;  // (u, v): v_from_u
-  for (size_t e = 0; e < ne; ++e) {
-    for (int u = 0; u < m; ++u) {
-      const auto& wu = state.world_from_cam[e][static_cast<size_t>(u)];
-      if (!wu) continue;
-      for (int v = 0; v < m; ++v) {
-        const auto& wv = state.world_from_cam[e][static_cast<size_t>(v)];
-        if (u == v || !wv) continue;
-        pair_relatives[{u, v}].push_back(RelativeOrientation(*wu, *wv));
-      }
-    }
-  }
-  std::vector<bool> placed(static_cast<size_t>(m), false);
-  placed[static_cast<size_t>(master)] = true;
-  state.master_from_cam[static_cast<size_t>(master)] = Rigid3d();
-  for (int round = 1; round < m; ++round) {
-    // The unplaced camera with the most epochs shared with a placed one.
-    int best_u = -1, best_v = -1;
-    size_t best_count = 0;
-    for (const auto& [key, rel] : pair_relatives) {
-      const auto [u, v] = key;
-      if (!placed[static_cast<size_t>(u)] && placed[static_cast<size_t>(v)] &&
-          rel.size() > best_count) {
-        best_u = u;
-        best_v = v;
-        best_count = rel.size();
-      }
-    }
-    if (best_u < 0) break;
-    // master_from_u = master_from_v * v_from_u.
-    state.master_from_cam[static_cast<size_t>(best_u)] =
-        *state.master_from_cam[static_cast<size_t>(best_v)] *
-        AverageRigid(pair_relatives[{best_u, best_v}]);
-    placed[static_cast<size_t>(best_u)] = true;
-  }
-  for (size_t e = 0; e < ne; ++e) {
-    std::vector<Rigid3d> candidates;
-    for (int i = 0; i < m; ++i) {
-      const auto& w = state.world_from_cam[e][static_cast<size_t>(i)];
-      const auto& rel = state.master_from_cam[static_cast<size_t>(i)];
-      if (w && rel) candidates.push_back(*w * rel->Inverse());
-    }
-    if (!candidates.empty()) state.world_from_master[e] = AverageRigid(candidates);
-  }
+  PairRelatives pair_relatives = RelativeOrientations(m, state);
+  PlaceCameras(m, master, pair_relatives, &state);
+  PlaceMasterPerEpoch(m, &state);
   return state;
 }
 
