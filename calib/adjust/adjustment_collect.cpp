@@ -1,0 +1,418 @@
+// The adjustment's result: the adjusted poses, σ0, each camera's interior,
+// relative orientation and residual tallies, and the precision of every
+// interior and relative parameter and adjusted control point.
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Cholesky>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+
+#include "calib/adjust/adjuster.h"
+#include "calib/adjust/cost.h"
+#include "calib/model/rotation.h"
+
+namespace rigcal::adjust_internal {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+Eigen::Vector3d PhiOmegaKappaDegFromAngleAxis(const Eigen::Vector3d& aa) {
+  return PhiOmegaKappaDegFromRotation(RotationFromAngleAxis(aa.data()));
+}
+
+// d(φ, ω, κ in deg)/d(angle-axis), central differences; the angles are a
+// report format, the solver's rotation is the angle-axis.
+Eigen::Matrix3d AnglesJacobian(const Eigen::Vector3d& aa) {
+  Eigen::Matrix3d j;
+  const double h = 1e-7;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d a = aa, b = aa;
+    a(k) += h;
+    b(k) -= h;
+    Eigen::Vector3d d = PhiOmegaKappaDegFromAngleAxis(a) - PhiOmegaKappaDegFromAngleAxis(b);
+    for (int c = 0; c < 3; ++c) d(c) = std::remainder(d(c), 360.0);
+    j.col(k) = d / (2.0 * h);
+  }
+  return j;
+}
+
+// The covariance of the interior and relative orientations (the "camera"
+// blocks) by the Schur complement: the exterior orientations (one pose
+// block in every residual) are eliminated from the normal matrix N = JᵀJ,
+// S = N_cc - N_cp N_pp⁻¹ N_pc, and S⁻¹ is the camera block of N⁻¹. A small
+// dense matrix instead of the sparse QR of the whole Jacobian, many times
+// faster; as accurate while S is well conditioned (columns scaled to unit
+// diagonal, reciprocal condition above kMinReciprocalCondition). Compute
+// declines otherwise, and where other unknowns take part (a residual with
+// no pose or two, a block of another size): the caller then falls back to
+// Ceres's sparse QR.
+class ReducedCovariance {
+ public:
+  static constexpr double kMinReciprocalCondition = 1e-9;
+
+  bool Compute(ceres::Problem* problem, const std::vector<double*>& poses,
+               const std::vector<double*>& cameras, int num_threads);
+  // The block of blocks a and b (cameras), tangent space, row-major.
+  void Get(const double* a, const double* b, double* out) const;
+
+ private:
+  std::map<const double*, std::pair<int, int>> offset_;  // camera block: column, tangent size
+  Eigen::MatrixXd q_;
+};
+
+bool ReducedCovariance::Compute(ceres::Problem* problem, const std::vector<double*>& poses,
+                                const std::vector<double*>& cameras, int num_threads) {
+  // Column of the Jacobian -> (pose index, its column) or (-1, camera column).
+  std::vector<int> col_pose, col_local;
+  for (size_t k = 0; k < poses.size(); ++k) {
+    if (problem->ParameterBlockTangentSize(poses[k]) != kPoseSize) return false;
+    for (int j = 0; j < kPoseSize; ++j) {
+      col_pose.push_back(static_cast<int>(k));
+      col_local.push_back(j);
+    }
+  }
+  int nc = 0;
+  for (double* c : cameras) {
+    const int t = problem->ParameterBlockTangentSize(c);
+    offset_[c] = {nc, t};
+    for (int j = 0; j < t; ++j) {
+      col_pose.push_back(-1);
+      col_local.push_back(nc + j);
+    }
+    nc += t;
+  }
+  std::vector<double*> blocks = poses;
+  blocks.insert(blocks.end(), cameras.begin(), cameras.end());
+  ceres::Problem::EvaluateOptions evaluate;
+  evaluate.parameter_blocks = blocks;
+  evaluate.num_threads = num_threads;
+  ceres::CRSMatrix jacobian;
+  if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) return false;
+  if (jacobian.num_cols != static_cast<int>(col_pose.size())) return false;
+
+  using Matrix6d = Eigen::Matrix<double, kPoseSize, kPoseSize>;
+  using Vector6d = Eigen::Matrix<double, kPoseSize, 1>;
+  std::vector<Matrix6d> npp(poses.size(), Matrix6d::Zero());
+  std::vector<Eigen::Matrix<double, kPoseSize, Eigen::Dynamic>> npc(
+      poses.size(), Eigen::Matrix<double, kPoseSize, Eigen::Dynamic>::Zero(kPoseSize, nc));
+  Eigen::MatrixXd ncc = Eigen::MatrixXd::Zero(nc, nc);
+  std::vector<std::pair<int, double>> row_c;
+  for (int r = 0; r < jacobian.num_rows; ++r) {
+    Vector6d row_p = Vector6d::Zero();
+    int pose = -1;
+    row_c.clear();
+    for (int k = jacobian.rows[static_cast<size_t>(r)];
+         k < jacobian.rows[static_cast<size_t>(r) + 1]; ++k) {
+      const auto col = static_cast<size_t>(jacobian.cols[static_cast<size_t>(k)]);
+      const double v = jacobian.values[static_cast<size_t>(k)];
+      if (col_pose[col] >= 0) {
+        if (pose >= 0 && pose != col_pose[col]) return false;
+        pose = col_pose[col];
+        row_p(col_local[col]) = v;
+      } else {
+        row_c.emplace_back(col_local[col], v);
+      }
+    }
+    if (pose < 0) return false;
+    for (const auto& [a, va] : row_c) {
+      for (const auto& [b, vb] : row_c) ncc(a, b) += va * vb;
+    }
+    npp[static_cast<size_t>(pose)] += row_p * row_p.transpose();
+    for (const auto& [a, va] : row_c) npc[static_cast<size_t>(pose)].col(a) += row_p * va;
+  }
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const Eigen::LLT<Matrix6d> llt(npp[k]);
+    if (llt.info() != Eigen::Success) return false;
+    ncc -= npc[k].transpose() * llt.solve(npc[k]);
+  }
+  const Eigen::VectorXd diagonal = ncc.diagonal();
+  if (!(diagonal.minCoeff() > 0.0)) return false;
+  const Eigen::VectorXd scale = diagonal.cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd scaled = scale.asDiagonal() * ncc * scale.asDiagonal();
+  const Eigen::LLT<Eigen::MatrixXd> llt(scaled);
+  if (llt.info() != Eigen::Success || !(llt.rcond() > kMinReciprocalCondition)) return false;
+  q_ = scale.asDiagonal() * llt.solve(Eigen::MatrixXd::Identity(nc, nc)) * scale.asDiagonal();
+  return true;
+}
+
+void ReducedCovariance::Get(const double* a, const double* b, double* out) const {
+  const auto [ra, ta] = offset_.at(a);
+  const auto [rb, tb] = offset_.at(b);
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(out, ta, tb) =
+      q_.block(ra, rb, ta, tb);
+}
+
+}  // namespace
+
+void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
+  result->method = options_.method;
+  result->master = options_.master;
+  result->observations = equations_;
+  result->unknowns = unknowns_;
+  result->dof = redundancy_;
+  CollectPoses(result);
+  CollectSigma0(problem, result);
+  CollectCameras(result);
+  CollectResiduals(result);
+  if (!options_.compute_covariance || redundancy_ <= 0) return;
+  CollectCovariance(problem, result);
+}
+
+void Adjuster::CollectPoses(AdjustmentResult* result) const {
+  const size_t ne = data_.epochs.size();
+  result->world_from_cam.assign(ne, std::vector<std::optional<Rigid3d>>(static_cast<size_t>(m_)));
+  result->world_from_master.assign(ne, std::nullopt);
+  for (size_t e = 0; e < ne; ++e) {
+    if (rig() && epoch_used_[e])
+      result->world_from_master[e] = RigidFromPose(x_.master_poses[e].data());
+    for (int i = 0; i < m_; ++i) {
+      const auto cam = static_cast<size_t>(i);
+      if (!shot_used_[e][cam]) continue;
+      if (rig()) {
+        result->world_from_cam[e][cam] =
+            *result->world_from_master[e] * RigidFromPose(x_.relative[cam].data());
+      } else {
+        result->world_from_cam[e][cam] = RigidFromPose(x_.shot_poses[e][cam].data());
+      }
+    }
+  }
+}
+
+// σ0 from VᵀPV over the final weights, priors included.
+void Adjuster::CollectSigma0(ceres::Problem* problem, AdjustmentResult* result) const {
+  double vtpv = 0.0;
+  for (const Observation& o : obs_) {
+    if (o.robust_weight <= 0.0) continue;
+    const double s = sigma_ref_ / sigma_[static_cast<size_t>(o.camera)];
+    vtpv += s * s * o.robust_weight * o.residual_px.squaredNorm();
+  }
+  for (const auto& [code, point] : x_.points) {
+    const ControlPoint* cp = data_.FindControl(code);
+    // A point whose every image point was rejected is not in the problem.
+    if (cp->sigma_mm && *cp->sigma_mm > 0.0 && problem->HasParameterBlock(point.data())) {
+      vtpv += ((point - cp->position) * sigma_ref_ / *cp->sigma_mm).squaredNorm();
+      AdjustedControlPoint a;
+      a.code = code;
+      a.surveyed_mm = cp->position;
+      a.adjusted_mm = point;
+      a.sigma_apriori_mm = *cp->sigma_mm;
+      result->adjusted_control.push_back(a);
+    }
+  }
+  result->sigma0_px = redundancy_ > 0 ? std::sqrt(vtpv / redundancy_) : kNaN;
+}
+
+void Adjuster::CollectCameras(AdjustmentResult* result) const {
+  result->cameras.resize(static_cast<size_t>(m_));
+  for (int i = 0; i < m_; ++i) {
+    CameraAdjustment& c = result->cameras[static_cast<size_t>(i)];
+    c.index = i;
+    c.interior = x_.interiors[static_cast<size_t>(i)];
+    c.sigma_px = sigma_[static_cast<size_t>(i)];
+    c.images = images_[static_cast<size_t>(i)];
+    c.interior_sigma.fill(kNaN);
+    c.relative_sigma.fill(kNaN);
+    if (rig()) {
+      c.master_from_cam = RigidFromPose(x_.relative[static_cast<size_t>(i)].data());
+      if (i == options_.master) {
+        c.master_from_cam = Rigid3d();
+        c.relative_sigma.setZero();
+      }
+    } else if (i == options_.master) {
+      c.master_from_cam = Rigid3d();
+    } else if (auto mean = MeanRelativeOrientation(result->world_from_cam, i, options_.master)) {
+      c.master_from_cam = mean->first;
+      c.spread = mean->second;
+    }
+  }
+}
+
+// Back-projection RMS in measured pixel coordinates, and the tallies.
+void Adjuster::CollectResiduals(AdjustmentResult* result) const {
+  std::vector<Eigen::Vector2d> sum(static_cast<size_t>(m_), Eigen::Vector2d::Zero());
+  result->residuals.reserve(obs_.size());
+  for (const Observation& o : obs_) {
+    CameraAdjustment& c = result->cameras[static_cast<size_t>(o.camera)];
+    Eigen::Vector2d pixel;
+    const auto& wfc =
+        result->world_from_cam[static_cast<size_t>(o.epoch)][static_cast<size_t>(o.camera)];
+    const bool projects = ProjectToPixel(c.interior, data_.cameras[static_cast<size_t>(o.camera)],
+                                         *wfc, x_.points.at(o.code), &pixel);
+    result->residuals.push_back(
+        {o.epoch, o.camera, o.code, o.pixel,
+         projects ? Eigen::Vector2d(pixel - o.pixel) : Eigen::Vector2d::Constant(kNaN),
+         o.robust_weight});
+    if (o.robust_weight <= 0.0) {
+      ++c.rejected;
+      result->rejected.push_back({o.epoch, o.camera, o.code, o.residual_px});
+      continue;
+    }
+    if (o.robust_weight < 1.0) ++c.downweighted;
+    ++c.observations;
+    const Eigen::Vector2d v = projects ? Eigen::Vector2d(pixel - o.pixel) : o.residual_px;
+    sum[static_cast<size_t>(o.camera)] += v.cwiseAbs2();
+  }
+  for (CameraAdjustment& c : result->cameras) {
+    if (c.observations == 0) continue;
+    const Eigen::Vector2d ms = sum[static_cast<size_t>(c.index)] / c.observations;
+    c.rms_x_px = std::sqrt(ms.x());
+    c.rms_y_px = std::sqrt(ms.y());
+    c.rms_xy_px = std::sqrt(ms.x() + ms.y());
+  }
+}
+
+// Q's blocks (tangent space, row-major): by the Schur complement where
+// the poses are the only other unknowns, else (or where it declines) by
+// Ceres's sparse QR of the Jacobian.
+void Adjuster::CollectCovariance(ceres::Problem* problem, AdjustmentResult* result) {
+  CovarianceBlock block;
+  ReducedCovariance reduced;
+  std::vector<double*> poses, cameras;
+  CovarianceUnknowns(problem, &poses, &cameras);
+  ceres::Covariance::Options cov_options;
+  cov_options.num_threads = options_.num_threads;
+  cov_options.algorithm_type = ceres::SPARSE_QR;
+  ceres::Covariance covariance(cov_options);
+  if (result->adjusted_control.empty() &&
+      reduced.Compute(problem, poses, cameras, options_.num_threads)) {
+    block = [&](const double* a, const double* b, double* out) { reduced.Get(a, b, out); };
+  } else {
+    if (!ComputeSparseCovariance(problem, *result, &covariance)) {
+      result->warnings.push_back(
+          "the normal matrix is rank deficient (degenerate geometry): no standard deviations");
+      return;
+    }
+    block = [&](const double* a, const double* b, double* out) {
+      covariance.GetCovarianceBlockInTangentSpace(a, b, out);
+    };
+  }
+  result->covariance_ok = true;
+  const double s0sq = result->sigma0_px * result->sigma0_px;
+  for (int i = 0; i < m_; ++i) {
+    CameraAdjustment& c = result->cameras[static_cast<size_t>(i)];
+    c.covariance.setZero();
+    std::vector<int> free;
+    InteriorCovariance(problem, i, block, s0sq, &c, &free);
+    if (rig() && i != options_.master) RelativeCovariance(i, block, s0sq, free, &c);
+  }
+  for (AdjustedControlPoint& a : result->adjusted_control) {
+    const double* point = x_.points.at(a.code).data();
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q;
+    block(point, point, q.data());
+    for (int k = 0; k < 3; ++k) a.sigma_mm(k) = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
+  }
+}
+
+// The exterior orientations in the problem, and the camera blocks (free
+// interiors, relative orientations) whose covariance is wanted.
+void Adjuster::CovarianceUnknowns(ceres::Problem* problem, std::vector<double*>* poses,
+                                  std::vector<double*>* cameras) {
+  for (size_t e = 0; e < data_.epochs.size(); ++e) {
+    if (rig()) {
+      if (problem->HasParameterBlock(x_.master_poses[e].data()))
+        poses->push_back(x_.master_poses[e].data());
+    } else {
+      for (int i = 0; i < m_; ++i) {
+        double* pose = x_.shot_poses[e][static_cast<size_t>(i)].data();
+        if (problem->HasParameterBlock(pose)) poses->push_back(pose);
+      }
+    }
+  }
+  for (int i = 0; i < m_; ++i) {
+    double* interior = x_.interiors[static_cast<size_t>(i)].data();
+    if (!problem->IsParameterBlockConstant(interior)) cameras->push_back(interior);
+    if (rig() && i != options_.master)
+      cameras->push_back(x_.relative[static_cast<size_t>(i)].data());
+  }
+}
+
+// Ceres's sparse QR of the blocks the result reports; false when the normal
+// matrix is rank deficient.
+bool Adjuster::ComputeSparseCovariance(ceres::Problem* problem, const AdjustmentResult& result,
+                                       ceres::Covariance* covariance) {
+  std::vector<std::pair<const double*, const double*>> blocks;
+  for (int i = 0; i < m_; ++i) {
+    const double* interior = x_.interiors[static_cast<size_t>(i)].data();
+    const bool free_interior = !problem->IsParameterBlockConstant(interior);
+    if (free_interior) blocks.emplace_back(interior, interior);
+    if (rig() && i != options_.master) {
+      const double* rel = x_.relative[static_cast<size_t>(i)].data();
+      blocks.emplace_back(rel, rel);
+      if (free_interior) blocks.emplace_back(interior, rel);
+    }
+  }
+  for (const AdjustedControlPoint& a : result.adjusted_control) {
+    const double* point = x_.points.at(a.code).data();
+    blocks.emplace_back(point, point);
+  }
+  return covariance->Compute(blocks, problem);
+}
+
+void Adjuster::InteriorCovariance(ceres::Problem* problem, int i, const CovarianceBlock& block,
+                                  double s0sq, CameraAdjustment* c, std::vector<int>* free) {
+  const double* interior = x_.interiors[static_cast<size_t>(i)].data();
+  if (problem->IsParameterBlockConstant(interior)) {
+    c->interior_sigma.fill(0.0);
+    return;
+  }
+  // With parameters held fixed, the tangent space is the free ones; the
+  // covariance is read there and scattered into 9x9 (zeros for fixed).
+  // (Reading it in ambient space would multiply by the manifold's
+  // Jacobian inside Ceres.)
+  for (int k = 0; k < kNumInteriorParams; ++k) {
+    if (!options_.IsFixed(i, k)) free->push_back(k);
+  }
+  const auto nf = static_cast<Eigen::Index>(free->size());
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> qt(nf, nf);
+  block(interior, interior, qt.data());
+  Eigen::Matrix<double, 9, 9, Eigen::RowMajor> q =
+      Eigen::Matrix<double, 9, 9, Eigen::RowMajor>::Zero();
+  for (Eigen::Index a = 0; a < nf; ++a) {
+    for (Eigen::Index b = 0; b < nf; ++b)
+      q((*free)[static_cast<size_t>(a)], (*free)[static_cast<size_t>(b)]) = qt(a, b);
+  }
+  for (int k = 0; k < kNumInteriorParams; ++k) {
+    c->interior_sigma[static_cast<size_t>(k)] = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
+  }
+  c->covariance.topLeftCorner<9, 9>() = q * s0sq;
+  for (int a = 0; a < 9; ++a) {
+    for (int b = 0; b < 9; ++b) {
+      const double d = std::sqrt(q(a, a) * q(b, b));
+      c->interior_correlation(a, b) = a == b ? 1.0 : (d > 0.0 ? q(a, b) / d : 0.0);
+    }
+  }
+}
+
+void Adjuster::RelativeCovariance(int i, const CovarianceBlock& block, double s0sq,
+                                  const std::vector<int>& free, CameraAdjustment* c) {
+  const double* interior = x_.interiors[static_cast<size_t>(i)].data();
+  const double* rel = x_.relative[static_cast<size_t>(i)].data();
+  Eigen::Matrix<double, 6, 6, Eigen::RowMajor> q;
+  block(rel, rel, q.data());
+  c->covariance.bottomRightCorner<6, 6>() = q * s0sq;
+  if (!free.empty()) {
+    const auto nf = static_cast<Eigen::Index>(free.size());
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cross(nf, 6);
+    block(interior, rel, cross.data());
+    for (Eigen::Index a = 0; a < nf; ++a) {
+      for (int b = 0; b < 6; ++b) {
+        const double v = cross(a, b) * s0sq;
+        c->covariance(free[static_cast<size_t>(a)], 9 + b) = v;
+        c->covariance(9 + b, free[static_cast<size_t>(a)]) = v;
+      }
+    }
+  }
+  const Eigen::Matrix3d j = AnglesJacobian(Eigen::Vector3d(rel[0], rel[1], rel[2]));
+  const Eigen::Matrix3d angles = j * q.topLeftCorner<3, 3>() * j.transpose();
+  for (int k = 0; k < 3; ++k) {
+    c->relative_sigma(k) = std::sqrt(std::max(q(3 + k, 3 + k), 0.0) * s0sq);
+    c->relative_sigma(3 + k) = std::sqrt(std::max(angles(k, k), 0.0) * s0sq);
+  }
+}
+
+}  // namespace rigcal::adjust_internal
