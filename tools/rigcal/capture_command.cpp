@@ -228,6 +228,217 @@ int ListLibcamera(Io io) {
   return kExitOk;
 }
 
+// The options of `rigcal grab` beyond the device selection.
+struct GrabFlags {
+  int epochs = 100;
+  std::string format = "MJPG", size = "1920x1080";
+  double fps = 30, tolerance_ms = 0, timeout_s = 5, reopen_ms = 1000;
+  uint32_t buffers = 4;
+  bool decode = false;
+  std::optional<int32_t> exposure, focus, white_balance, power_line, gain;
+  std::string log_level = "info";
+
+  void AddOptions(CLI::App& app) {
+    app.add_option("--epochs", epochs, "epochs to grab")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--format", format, "pixel format (MJPG, YUYV, GREY, RGB3, BGR3)")
+        ->capture_default_str();
+    app.add_option("--size", size, "frame size WxH")->capture_default_str();
+    app.add_option("--fps", fps, "frame rate")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--buffers", buffers, "MMAP buffers per camera")
+        ->check(CLI::Range(4, 32))
+        ->capture_default_str();
+    app.add_option("--tolerance-ms", tolerance_ms,
+                   "epoch tolerance (default: half a frame period)");
+    app.add_option("--timeout-s", timeout_s, "longest wait for one epoch")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--reopen-ms", reopen_ms, "how often a lost camera is looked for")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_flag("--decode", decode, "decode every frame to luma and count the frames that fail");
+    app.add_option("--exposure", exposure,
+                   "manual exposure, 100 us units (default: the camera's automatic)");
+    app.add_option("--focus", focus,
+                   "manual focus, driver units (default: the camera's automatic)");
+    app.add_option("--white-balance", white_balance,
+                   "manual white balance, kelvin (default: the camera's automatic)");
+    app.add_option("--power-line", power_line,
+                   "power line frequency: 0 off, 1 50 Hz, 2 60 Hz (default: as set)");
+    app.add_option("--gain", gain, "manual gain, driver units (default: as set)");
+    app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
+        ->capture_default_str();
+  }
+};
+
+// What the flags ask of every camera.
+struct GrabSettings {
+  FourCc pixel_format = 0;
+  unsigned width = 0, height = 0;
+  CameraControls controls;
+};
+
+// The log level set and the flags checked: kExitOk, or kExitUsage with the
+// message written.
+int ApplyGrabFlags(const GrabFlags& flags, Io io, GrabSettings* settings) {
+  settings->controls.exposure_auto_priority_off = true;
+  if (!SetLogLevel(flags.log_level)) {
+    io.err << "rigcal grab: unknown log level '" << flags.log_level << "'\n";
+    return kExitUsage;
+  }
+  settings->pixel_format = FourCcFromString(flags.format);
+  if (settings->pixel_format == 0 ||
+      std::sscanf(flags.size.c_str(), "%ux%u", &settings->width, &settings->height) != 2 ||
+      !settings->width || !settings->height) {
+    io.err << "rigcal grab: --format wants four characters and --size WxH\n";
+    return kExitUsage;
+  }
+  settings->controls.exposure_100us = flags.exposure;
+  settings->controls.focus = flags.focus;
+  settings->controls.white_balance_kelvin = flags.white_balance;
+  settings->controls.power_line_frequency = flags.power_line;
+  settings->controls.gain = flags.gain;
+  return kExitOk;
+}
+
+CameraConfig MakeCameraConfig(const GrabFlags& flags, const GrabSettings& settings,
+                              const std::string& id, const std::string& path) {
+  CameraConfig config;
+  config.id = id;
+  config.path = path;
+  config.pixel_format = settings.pixel_format;
+  config.width = settings.width;
+  config.height = settings.height;
+  config.interval = flags.fps == static_cast<double>(int(flags.fps))
+                        ? Fraction{1, static_cast<uint32_t>(flags.fps)}
+                        : Fraction{1000, static_cast<uint32_t>(flags.fps * 1000 + 0.5)};
+  config.buffers = flags.buffers;
+  config.controls = settings.controls;
+  return config;
+}
+
+// The libcamera grabber of the cameras asked for (default: all libcamera
+// lists): kExitOk, or kExitFailed with the message written.
+int MakeLibcameraGrabberOf(const DeviceSelection& sel, const GrabFlags& flags,
+                           const GrabSettings& settings, const GrabberOptions& options, Io io,
+                           std::vector<CameraConfig>* configs,
+                           std::unique_ptr<MultiCamera>* grabber) {
+  std::vector<std::string> ids = sel.cameras;
+  if (ids.empty()) {
+    const auto found = ListLibcameraBackendCameras();
+    if (!found.ok()) {
+      io.err << "rigcal grab: " << found.error() << '\n';
+      return kExitFailed;
+    }
+    for (const LibcameraCamera& c : *found) ids.push_back(c.id);
+  }
+  if (ids.empty()) {
+    io.err << "rigcal grab: libcamera: no camera found\n";
+    return kExitFailed;
+  }
+  for (const std::string& id : ids) configs->push_back(MakeCameraConfig(flags, settings, id, ""));
+  auto made = MakeLibcameraGrabber(*configs, options);
+  if (!made.ok()) {
+    io.err << "rigcal grab: " << made.error() << '\n';
+    return kExitFailed;
+  }
+  *grabber = std::move(*made);
+  return kExitOk;
+}
+
+// The V4L2 grabber of the selected cameras, which uses *rig's seam (*rig
+// must outlive it): kExitOk, or kExitFailed with the message written.
+int MakeV4l2GrabberOf(const DeviceSelection& sel, const GrabFlags& flags,
+                      const GrabSettings& settings, GrabberOptions options, Io io, Rig* rig,
+                      std::vector<CameraConfig>* configs, std::unique_ptr<MultiCamera>* grabber) {
+  *rig = OpenRig(sel);
+  if (rig->cameras.empty()) {
+    io.err << NoCameraMessage(sel) << '\n';
+    return kExitFailed;
+  }
+  for (const DiscoveredCamera& c : rig->cameras)
+    configs->push_back(MakeCameraConfig(flags, settings, c.id, c.path));
+  if (rig->mock) {
+    std::map<std::string, std::string> mock_paths;
+    for (const auto& c : rig->cameras) mock_paths[c.id] = c.path;
+    options.resolve_path = [mock_paths](const std::string& id) { return mock_paths.at(id); };
+  } else {
+    options.resolve_path = [io_ptr = rig->io, discovery = rig->discovery](const std::string& id) {
+      return FindCameraPath(*io_ptr, discovery, id);
+    };
+  }
+  *grabber = std::make_unique<V4l2Grabber>(*rig->io, *configs, options);
+  return kExitOk;
+}
+
+// What the epochs grabbed add up to.
+struct GrabTally {
+  std::vector<uint64_t> decode_failures;  // per camera
+  int grabbed = 0, partial = 0;
+  double spread_sum_ms = 0, spread_max_ms = 0;
+  int64_t first_ns = 0, last_ns = 0;
+};
+
+// Grabs up to --epochs epochs (the first that does not come ends it, as a
+// failure), decoding every frame with --decode.
+int GrabEpochs(MultiCamera& grabber, const GrabFlags& flags,
+               const std::vector<CameraConfig>& configs, Io io, GrabTally* tally) {
+  GrabbedEpoch epoch;
+  LumaDecoder decoder;
+  LumaImage luma;
+  tally->decode_failures.assign(configs.size(), 0);
+  for (int i = 0; i < flags.epochs; ++i) {
+    const int r = grabber.GrabEpoch(&epoch, static_cast<int64_t>(flags.timeout_s * 1e9));
+    if (r < 0) {
+      io.err << fmt::format("rigcal grab: epoch {}: {}\n", i,
+                            r == -ENODEV
+                                ? "no camera is streaming"
+                                : fmt::format("no complete epoch within {} s", flags.timeout_s));
+      return kExitFailed;
+    }
+    if (tally->grabbed == 0) tally->first_ns = epoch.reference_ns;
+    tally->last_ns = epoch.reference_ns;
+    ++tally->grabbed;
+    tally->partial += !epoch.missing.empty();
+    tally->spread_sum_ms += epoch.spread_ns / 1e6;
+    tally->spread_max_ms = std::max(tally->spread_max_ms, epoch.spread_ns / 1e6);
+    if (flags.decode) {
+      for (const EpochFrame& f : epoch.frames) {
+        if (Status s = decoder.Decode(f.format, f.data, &luma); !s.ok()) {
+          ++tally->decode_failures[static_cast<size_t>(f.camera)];
+          PrefixedLog(configs[static_cast<size_t>(f.camera)].id)
+              ->warn("frame {}: {}", f.sequence, s.error());
+        }
+      }
+    }
+  }
+  return kExitOk;
+}
+
+void PrintGrabReport(const MultiCamera& grabber, const GrabFlags& flags, const GrabTally& tally,
+                     size_t cameras, Io io) {
+  const int grabbed = tally.grabbed;
+  const double seconds = (tally.last_ns - tally.first_ns) / 1e9;
+  io.out << fmt::format(
+      "grabbed {} epochs from {} cameras in {:.2f} s ({:.2f} epochs/s); {} with a camera missing; "
+      "spread mean {:.2f} ms, max {:.2f} ms, tolerance {:.2f} ms\n",
+      grabbed, cameras, seconds, grabbed > 1 ? (grabbed - 1) / seconds : 0.0, tally.partial,
+      grabbed ? tally.spread_sum_ms / grabbed : 0.0, tally.spread_max_ms,
+      grabber.tolerance_ns() / 1e6);
+  const auto stats = grabber.Stats();
+  for (size_t c = 0; c < stats.size(); ++c) {
+    const CameraStats& s = stats[c];
+    io.out << fmt::format(
+        "camera {}: {} frames {:.2f} fps, dropped {}, error frames {}, io errors {}, timestamp "
+        "jumps {}, stalls {}, restarts {}, lost {}, reopened {}{}{}\n",
+        s.id, s.frames, s.MeasuredFps(), s.dropped, s.error_frames, s.io_errors, s.timestamp_jumps,
+        s.stalls, s.stream_restarts, s.lost, s.reopened,
+        flags.decode ? fmt::format(", decode failures {}", tally.decode_failures[c]) : "",
+        s.streaming ? "" : ", NOT STREAMING");
+  }
+}
+
 }  // namespace
 
 int RunCamerasCommand(const std::vector<std::string>& args, Io io) {
@@ -303,176 +514,32 @@ int RunGrabCommand(const std::vector<std::string>& args, Io io) {
       "grab");
   DeviceSelection sel;
   sel.AddOptions(app);
-  int epochs = 100;
-  std::string format = "MJPG", size = "1920x1080";
-  double fps = 30, tolerance_ms = 0, timeout_s = 5, reopen_ms = 1000;
-  uint32_t buffers = 4;
-  bool decode = false;
-  CameraControls controls;
-  controls.exposure_auto_priority_off = true;
-  std::optional<int32_t> exposure, focus, white_balance, power_line, gain;
-  std::string log_level = "info";
-  app.add_option("--epochs", epochs, "epochs to grab")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  app.add_option("--format", format, "pixel format (MJPG, YUYV, GREY, RGB3, BGR3)")
-      ->capture_default_str();
-  app.add_option("--size", size, "frame size WxH")->capture_default_str();
-  app.add_option("--fps", fps, "frame rate")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--buffers", buffers, "MMAP buffers per camera")
-      ->check(CLI::Range(4, 32))
-      ->capture_default_str();
-  app.add_option("--tolerance-ms", tolerance_ms, "epoch tolerance (default: half a frame period)");
-  app.add_option("--timeout-s", timeout_s, "longest wait for one epoch")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  app.add_option("--reopen-ms", reopen_ms, "how often a lost camera is looked for")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  app.add_flag("--decode", decode, "decode every frame to luma and count the frames that fail");
-  app.add_option("--exposure", exposure,
-                 "manual exposure, 100 us units (default: the camera's automatic)");
-  app.add_option("--focus", focus, "manual focus, driver units (default: the camera's automatic)");
-  app.add_option("--white-balance", white_balance,
-                 "manual white balance, kelvin (default: the camera's automatic)");
-  app.add_option("--power-line", power_line,
-                 "power line frequency: 0 off, 1 50 Hz, 2 60 Hz (default: as set)");
-  app.add_option("--gain", gain, "manual gain, driver units (default: as set)");
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
-      ->capture_default_str();
+  GrabFlags flags;
+  flags.AddOptions(app);
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
-  if (!SetLogLevel(log_level)) {
-    io.err << "rigcal grab: unknown log level '" << log_level << "'\n";
-    return kExitUsage;
-  }
-  const FourCc pixel_format = FourCcFromString(format);
-  unsigned width = 0, height = 0;
-  if (pixel_format == 0 || std::sscanf(size.c_str(), "%ux%u", &width, &height) != 2 || !width ||
-      !height) {
-    io.err << "rigcal grab: --format wants four characters and --size WxH\n";
-    return kExitUsage;
-  }
-  controls.exposure_100us = exposure;
-  controls.focus = focus;
-  controls.white_balance_kelvin = white_balance;
-  controls.power_line_frequency = power_line;
-  controls.gain = gain;
+  GrabSettings settings;
+  if (const int r = ApplyGrabFlags(flags, io, &settings); r != kExitOk) return r;
 
-  auto make_config = [&](const std::string& id, const std::string& path) {
-    CameraConfig config;
-    config.id = id;
-    config.path = path;
-    config.pixel_format = pixel_format;
-    config.width = width;
-    config.height = height;
-    config.interval = fps == static_cast<double>(int(fps))
-                          ? Fraction{1, static_cast<uint32_t>(fps)}
-                          : Fraction{1000, static_cast<uint32_t>(fps * 1000 + 0.5)};
-    config.buffers = buffers;
-    config.controls = controls;
-    return config;
-  };
   GrabberOptions options;
-  options.tolerance_ns = static_cast<int64_t>(tolerance_ms * 1e6);
-  options.reopen_interval_ns = static_cast<int64_t>(reopen_ms * 1e6);
+  options.tolerance_ns = static_cast<int64_t>(flags.tolerance_ms * 1e6);
+  options.reopen_interval_ns = static_cast<int64_t>(flags.reopen_ms * 1e6);
   std::vector<CameraConfig> configs;
   Rig rig;  // outlives the grabber, which uses its seam
   std::unique_ptr<MultiCamera> grabber;
-  if (sel.backend == "libcamera") {
-    std::vector<std::string> ids = sel.cameras;
-    if (ids.empty()) {
-      const auto found = ListLibcameraBackendCameras();
-      if (!found.ok()) {
-        io.err << "rigcal grab: " << found.error() << '\n';
-        return kExitFailed;
-      }
-      for (const LibcameraCamera& c : *found) ids.push_back(c.id);
-    }
-    if (ids.empty()) {
-      io.err << "rigcal grab: libcamera: no camera found\n";
-      return kExitFailed;
-    }
-    for (const std::string& id : ids) configs.push_back(make_config(id, ""));
-    auto made = MakeLibcameraGrabber(configs, options);
-    if (!made.ok()) {
-      io.err << "rigcal grab: " << made.error() << '\n';
-      return kExitFailed;
-    }
-    grabber = std::move(*made);
-  } else {
-    rig = OpenRig(sel);
-    if (rig.cameras.empty()) {
-      io.err << NoCameraMessage(sel) << '\n';
-      return kExitFailed;
-    }
-    for (const DiscoveredCamera& c : rig.cameras) configs.push_back(make_config(c.id, c.path));
-    if (rig.mock) {
-      std::map<std::string, std::string> mock_paths;
-      for (const auto& c : rig.cameras) mock_paths[c.id] = c.path;
-      options.resolve_path = [mock_paths](const std::string& id) { return mock_paths.at(id); };
-    } else {
-      options.resolve_path = [io_ptr = rig.io, discovery = rig.discovery](const std::string& id) {
-        return FindCameraPath(*io_ptr, discovery, id);
-      };
-    }
-    grabber = std::make_unique<V4l2Grabber>(*rig.io, configs, options);
-  }
+  const int made =
+      sel.backend == "libcamera"
+          ? MakeLibcameraGrabberOf(sel, flags, settings, options, io, &configs, &grabber)
+          : MakeV4l2GrabberOf(sel, flags, settings, options, io, &rig, &configs, &grabber);
+  if (made != kExitOk) return made;
   if (Status s = grabber->Start(); !s.ok()) {
     io.err << "rigcal grab: " << s.error() << '\n';
     return kExitFailed;
   }
 
-  GrabbedEpoch epoch;
-  LumaDecoder decoder;
-  LumaImage luma;
-  std::vector<uint64_t> decode_failures(configs.size(), 0);
-  int grabbed = 0, partial = 0;
-  double spread_sum_ms = 0, spread_max_ms = 0;
-  int64_t first_ns = 0, last_ns = 0;
-  int result = kExitOk;
-  for (int i = 0; i < epochs; ++i) {
-    const int r = grabber->GrabEpoch(&epoch, static_cast<int64_t>(timeout_s * 1e9));
-    if (r < 0) {
-      io.err << fmt::format("rigcal grab: epoch {}: {}\n", i,
-                            r == -ENODEV ? "no camera is streaming"
-                                         : fmt::format("no complete epoch within {} s", timeout_s));
-      result = kExitFailed;
-      break;
-    }
-    if (grabbed == 0) first_ns = epoch.reference_ns;
-    last_ns = epoch.reference_ns;
-    ++grabbed;
-    partial += !epoch.missing.empty();
-    spread_sum_ms += epoch.spread_ns / 1e6;
-    spread_max_ms = std::max(spread_max_ms, epoch.spread_ns / 1e6);
-    if (decode) {
-      for (const EpochFrame& f : epoch.frames) {
-        if (Status s = decoder.Decode(f.format, f.data, &luma); !s.ok()) {
-          ++decode_failures[static_cast<size_t>(f.camera)];
-          PrefixedLog(configs[static_cast<size_t>(f.camera)].id)
-              ->warn("frame {}: {}", f.sequence, s.error());
-        }
-      }
-    }
-  }
-  const double seconds = (last_ns - first_ns) / 1e9;
-  io.out << fmt::format(
-      "grabbed {} epochs from {} cameras in {:.2f} s ({:.2f} epochs/s); {} with a camera missing; "
-      "spread mean {:.2f} ms, max {:.2f} ms, tolerance {:.2f} ms\n",
-      grabbed, configs.size(), seconds, grabbed > 1 ? (grabbed - 1) / seconds : 0.0, partial,
-      grabbed ? spread_sum_ms / grabbed : 0.0, spread_max_ms, grabber->tolerance_ns() / 1e6);
-  const auto stats = grabber->Stats();
-  for (size_t c = 0; c < stats.size(); ++c) {
-    const CameraStats& s = stats[c];
-    io.out << fmt::format(
-        "camera {}: {} frames {:.2f} fps, dropped {}, error frames {}, io errors {}, timestamp "
-        "jumps {}, stalls {}, restarts {}, lost {}, reopened {}{}{}\n",
-        s.id, s.frames, s.MeasuredFps(), s.dropped, s.error_frames, s.io_errors, s.timestamp_jumps,
-        s.stalls, s.stream_restarts, s.lost, s.reopened,
-        decode ? fmt::format(", decode failures {}", decode_failures[c]) : "",
-        s.streaming ? "" : ", NOT STREAMING");
-  }
+  GrabTally tally;
+  const int result = GrabEpochs(*grabber, flags, configs, io, &tally);
+  PrintGrabReport(*grabber, flags, tally, configs.size(), io);
   return result;
 }
 
