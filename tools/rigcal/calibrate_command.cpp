@@ -60,156 +60,165 @@ Status ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* opt
   return OkStatus();
 }
 
-}  // namespace
-
-int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
-  CLI::App app(
-      "Calibrates a multi-camera rig from epoch sessions (one batch each): method B (rig, with "
-      "implicit constraints) or method A (single cameras). Image points come from the detections "
-      "stored in epoch.json, or the images are decoded on the fly as by rigcal decode; a planar "
-      "chessboard is found with OpenCV.",
-      "calibrate");
+// The flags of `rigcal calibrate`.
+struct CalibrateFlags {
   std::string field_path, target, out_path, method = "rig", check_mode = "all";
   std::vector<std::string> sessions, fixes;
   int master = 0, check_points = 0, threads = 2;
   double pixel_size = 0.0;
   uint64_t max_image_pixels = kDefaultMaxImagePixels;
   bool no_variance = false, no_robust = false, no_batches = false, fixed_control = false;
-  auto* field_opt = app.add_option(
-      "--field", field_path, "surveyed field file, field.csv (default: none; this or --target)");
-  auto* target_opt = app.add_option("--target", target,
-                                    "planar board: chessboard:COLSxROWS:SQUARE_MM (default: none)");
-  field_opt->excludes(target_opt);
-  app.add_option("--sessions,--epochs", sessions,
-                 "a session folder (its epoch folders are one batch), or a folder of sessions "
-                 "(each sub-folder one batch, as rigcal capture and rigcald lay them out); "
-                 "repeatable. --epochs is the spec's spelling")
-      ->required();
-  app.add_option("--method", method, "rig (method B) or single (method A)")
-      ->check(CLI::IsMember({"rig", "single"}))
-      ->capture_default_str();
-  app.add_option("--master", master, "master camera index")->capture_default_str();
-  app.add_option("--pixel-size-mm", pixel_size,
-                 "pixel pitch when epoch.json does not give it (default: epoch.json's, else 1: "
-                 "pixels)");
-  app.add_option("--max-image-pixels", max_image_pixels,
-                 "refuse images whose header declares more pixels (checked before decoding)")
-      ->default_val(kDefaultMaxImagePixels)
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  app.add_option("--check-points", check_points, "withhold K common markers as check points")
-      ->capture_default_str();
-  app.add_option("--check-mode", check_mode,
-                 "all: intersect from every image; pairs: stereo pairs of one camera")
-      ->check(CLI::IsMember({"all", "pairs"}))
-      ->capture_default_str();
-  app.add_option("--fix", fixes,
-                 "hold interior parameters fixed: b1,b2 (all cameras) or 3:k2 (camera 3); "
-                 "repeatable (default: none fixed)");
-  app.add_flag(
-      "--fixed-control", fixed_control,
-      "hold every control point at its surveyed coordinates, even where field.csv gives sigma_mm "
-      "(by default those are weighted observations, adjusted with the rest)");
-  app.add_flag("--no-variance-components", no_variance,
-               "one common weight instead of one per camera");
-  app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
-  app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
-  app.add_option("--threads", threads, "solver threads")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  app.add_option("--out", out_path,
-                 "result.json to write (and beside it RESULT.residuals.json, what rigcal report "
-                 "needs)")
-      ->required();
   std::string report_path;
   ReportOptions report_options;
-  app.add_option("--report", report_path,
-                 "also write the HTML report (rigcal report) here (default: none)");
-  AddReportOptions(app, &report_options);
   std::vector<std::string> export_names;
-  app.add_option("--export", export_names,
-                 std::string("also write the calibration for another tool beside --out, as "
-                             "rigcal export names it (") +
-                     std::string(kExportFormatNames) + "); repeatable (default: none)");
   // Listed for --help; the command table runs the --daemon variant
   // (daemon_commands.cpp) when the flag is given.
   bool daemon_flag = false;
   std::string socket;
-  app.add_flag("--daemon", daemon_flag,
-               "ask a running rigcald to calibrate its stored epochs instead (see 'rigcal "
-               "calibrate --daemon --help')");
-  app.add_option("--socket", socket,
-                 "--daemon: rigcald's control socket (default: /run/rigcal/control.sock)");
-  int code = 0;
-  if (!ParseCommandLine(app, args, io, &code)) return code;
-  if (field_path.empty() && target.empty()) {
+
+  void AddOptions(CLI::App& app) {
+    auto* field_opt = app.add_option(
+        "--field", field_path, "surveyed field file, field.csv (default: none; this or --target)");
+    auto* target_opt = app.add_option(
+        "--target", target, "planar board: chessboard:COLSxROWS:SQUARE_MM (default: none)");
+    field_opt->excludes(target_opt);
+    app.add_option("--sessions,--epochs", sessions,
+                   "a session folder (its epoch folders are one batch), or a folder of sessions "
+                   "(each sub-folder one batch, as rigcal capture and rigcald lay them out); "
+                   "repeatable. --epochs is the spec's spelling")
+        ->required();
+    app.add_option("--method", method, "rig (method B) or single (method A)")
+        ->check(CLI::IsMember({"rig", "single"}))
+        ->capture_default_str();
+    app.add_option("--master", master, "master camera index")->capture_default_str();
+    app.add_option("--pixel-size-mm", pixel_size,
+                   "pixel pitch when epoch.json does not give it (default: epoch.json's, else 1: "
+                   "pixels)");
+    app.add_option("--max-image-pixels", max_image_pixels,
+                   "refuse images whose header declares more pixels (checked before decoding)")
+        ->default_val(kDefaultMaxImagePixels)
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    app.add_option("--check-points", check_points, "withhold K common markers as check points")
+        ->capture_default_str();
+    app.add_option("--check-mode", check_mode,
+                   "all: intersect from every image; pairs: stereo pairs of one camera")
+        ->check(CLI::IsMember({"all", "pairs"}))
+        ->capture_default_str();
+    app.add_option("--fix", fixes,
+                   "hold interior parameters fixed: b1,b2 (all cameras) or 3:k2 (camera 3); "
+                   "repeatable (default: none fixed)");
+    app.add_flag("--fixed-control", fixed_control,
+                 "hold every control point at its surveyed coordinates, even where field.csv gives "
+                 "sigma_mm (by default those are weighted observations, adjusted with the rest)");
+    app.add_flag("--no-variance-components", no_variance,
+                 "one common weight instead of one per camera");
+    app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
+    app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
+    app.add_option("--threads", threads, "solver threads")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--out", out_path,
+                   "result.json to write (and beside it RESULT.residuals.json, what rigcal report "
+                   "needs)")
+        ->required();
+    app.add_option("--report", report_path,
+                   "also write the HTML report (rigcal report) here (default: none)");
+    AddReportOptions(app, &report_options);
+    app.add_option("--export", export_names,
+                   std::string("also write the calibration for another tool beside --out, as "
+                               "rigcal export names it (") +
+                       std::string(kExportFormatNames) + "); repeatable (default: none)");
+    app.add_flag("--daemon", daemon_flag,
+                 "ask a running rigcald to calibrate its stored epochs instead (see 'rigcal "
+                 "calibrate --daemon --help')");
+    app.add_option("--socket", socket,
+                   "--daemon: rigcald's control socket (default: /run/rigcal/control.sock)");
+  }
+};
+
+// The flags checked that the parser cannot, and --export's formats read
+// into the chain: kExitOk, or kExitUsage or kExitFailed with the message
+// written.
+int CheckCalibrateFlags(const CalibrateFlags& flags, Io io, CalibrationChainOptions* chain) {
+  if (flags.field_path.empty() && flags.target.empty()) {
     io.err << "rigcal calibrate: give --field FILE or --target BOARD\n";
     return kExitUsage;
   }
-  CalibrationChainOptions chain;
-  for (const std::string& name : export_names) {
+  for (const std::string& name : flags.export_names) {
     const auto format = ParseExportFormat(name);
     if (!format.ok()) {
       io.err << "rigcal calibrate: --export " << format.error() << '\n';
       return kExitUsage;
     }
-    chain.exports.push_back(*format);
+    chain->exports.push_back(*format);
   }
-
   // Said in the option's words before anything is read (the chain checks
   // it again, for callers without a command line).
-  if (const Status s = CheckWritable(out_path); !s.ok()) {
+  if (const Status s = CheckWritable(flags.out_path); !s.ok()) {
     io.err << "rigcal calibrate: --out " << s.error() << '\n';
     return kExitFailed;
   }
+  return kExitOk;
+}
 
-  const ImageLimits limits{max_image_pixels};
-  IngestOptions& ingest = chain.ingest;
-  std::unordered_map<uint16_t, ControlPoint> control;
-  std::unique_ptr<ImagePointSource> source;
-  if (!target.empty()) {
-    const auto board = ParseBoardSpec(target);
-    if (!board.ok()) {
-      io.err << "rigcal calibrate: " << board.error() << '\n';
-      return kExitUsage;
-    }
-    control = BoardControlPoints(*board);
-    source = std::make_unique<ChessboardSource>(*board, limits);
-    chain.planar_target = true;
-  } else {
-    const auto field = ReadFieldFile(field_path);
-    if (!field.ok()) {
-      io.err << field.error() << '\n';
-      return kExitFailed;
-    }
-    control = ControlPointsFromField(*field);
-    ingest.field_codes.emplace();
-    for (const FieldMarker& m : field->markers) ingest.field_codes->insert(m.code);
-    if (fixed_control) {
-      for (auto& entry : control) entry.second.sigma_mm.reset();
-    }
-    if (control.empty()) {
-      io.err << field_path << ": no common marker with surveyed coordinates\n";
-      return kExitFailed;
-    }
-    // Images without stored detections are decoded on the fly, as rigcal
-    // decode does.
-    source = std::make_unique<StoredOrDecoded>(
-        [field = *field](const cv::Mat& gray,
-                         const std::string&) -> Expected<std::vector<ImagePoint>> {
-          auto detections = DetectMarkers(gray, field);
-          if (!detections.ok()) return detections.failure();
-          std::vector<ImagePoint> points;
-          for (const MarkerDetection& m : detections->markers) {
-            if (m.code) points.push_back({*m.code, m.pixel});
-          }
-          return points;
-        },
-        limits);
+// --target: the board's corners, found with OpenCV.
+int BoardControlAndSource(const CalibrateFlags& flags, const ImageLimits& limits, Io io,
+                          CalibrationChainOptions* chain,
+                          std::unordered_map<uint16_t, ControlPoint>* control,
+                          std::unique_ptr<ImagePointSource>* source) {
+  const auto board = ParseBoardSpec(flags.target);
+  if (!board.ok()) {
+    io.err << "rigcal calibrate: " << board.error() << '\n';
+    return kExitUsage;
   }
+  *control = BoardControlPoints(*board);
+  *source = std::make_unique<ChessboardSource>(*board, limits);
+  chain->planar_target = true;
+  return kExitOk;
+}
 
-  ingest.image_limits = limits;
-  for (const std::string& s : sessions) {
+// --field: its surveyed markers, from the stored detections or decoded.
+int FieldControlAndSource(const CalibrateFlags& flags, const ImageLimits& limits, Io io,
+                          CalibrationChainOptions* chain,
+                          std::unordered_map<uint16_t, ControlPoint>* control,
+                          std::unique_ptr<ImagePointSource>* source) {
+  IngestOptions& ingest = chain->ingest;
+  const auto field = ReadFieldFile(flags.field_path);
+  if (!field.ok()) {
+    io.err << field.error() << '\n';
+    return kExitFailed;
+  }
+  *control = ControlPointsFromField(*field);
+  ingest.field_codes.emplace();
+  for (const FieldMarker& m : field->markers) ingest.field_codes->insert(m.code);
+  if (flags.fixed_control) {
+    for (auto& entry : *control) entry.second.sigma_mm.reset();
+  }
+  if (control->empty()) {
+    io.err << flags.field_path << ": no common marker with surveyed coordinates\n";
+    return kExitFailed;
+  }
+  // Images without stored detections are decoded on the fly, as rigcal
+  // decode does.
+  *source = std::make_unique<StoredOrDecoded>(
+      [field = *field](const cv::Mat& gray,
+                       const std::string&) -> Expected<std::vector<ImagePoint>> {
+        auto detections = DetectMarkers(gray, field);
+        if (!detections.ok()) return detections.failure();
+        std::vector<ImagePoint> points;
+        for (const MarkerDetection& m : detections->markers) {
+          if (m.code) points.push_back({*m.code, m.pixel});
+        }
+        return points;
+      },
+      limits);
+  return kExitOk;
+}
+
+// The sessions of every --sessions folder, a folder of sessions said so.
+int AddSessions(const CalibrateFlags& flags, Io io, IngestOptions* ingest) {
+  for (const std::string& s : flags.sessions) {
     const auto found = FindSessions(s);
     if (!found.ok()) {
       io.err << "rigcal calibrate: " << found.error() << '\n';
@@ -231,32 +240,39 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
       }
       io.out << '\n';
     }
-    ingest.sessions.insert(ingest.sessions.end(), found->sessions.begin(), found->sessions.end());
+    ingest->sessions.insert(ingest->sessions.end(), found->sessions.begin(), found->sessions.end());
   }
-  if (pixel_size > 0.0) ingest.pixel_size_mm = pixel_size;
+  return kExitOk;
+}
 
-  CalibrateOptions& options = chain.calibrate;
-  options.adjustment.method = method == "rig" ? Method::kRig : Method::kSingle;
-  options.adjustment.master = master;
-  options.adjustment.variance_components = !no_variance;
-  options.adjustment.robust = !no_robust;
-  options.adjustment.num_threads = threads;
-  options.check_points = check_points;
+// The adjustment's options and the outputs; `flags` outlives the chain.
+void SetChainOptions(const CalibrateFlags& flags, CalibrationChainOptions* chain) {
+  CalibrateOptions& options = chain->calibrate;
+  options.adjustment.method = flags.method == "rig" ? Method::kRig : Method::kSingle;
+  options.adjustment.master = flags.master;
+  options.adjustment.variance_components = !flags.no_variance;
+  options.adjustment.robust = !flags.no_robust;
+  options.adjustment.num_threads = flags.threads;
+  options.check_points = flags.check_points;
   options.check_mode =
-      check_mode == "pairs" ? CheckPointMode::kStereoPairs : CheckPointMode::kAllImages;
-  options.batch_stability = !no_batches;
+      flags.check_mode == "pairs" ? CheckPointMode::kStereoPairs : CheckPointMode::kAllImages;
+  options.batch_stability = !flags.no_batches;
   // Which cameras there are is known once the sessions are read.
-  chain.fit_options = [&fixes](const CalibrationData& data, CalibrateOptions* fitted) -> Status {
+  chain->fit_options = [&fixes = flags.fixes](const CalibrationData& data,
+                                              CalibrateOptions* fitted) -> Status {
     for (const std::string& f : fixes) {
       if (Status s = ParseFix(f, data.num_cameras(), &fitted->adjustment); !s.ok()) return s;
     }
     return OkStatus();
   };
-  chain.result_path = out_path;
-  chain.report_path = report_path;
-  chain.report = report_options;
+  chain->result_path = flags.out_path;
+  chain->report_path = flags.report_path;
+  chain->report = flags.report_options;
+}
 
-  const auto run = RunCalibrationChain(chain, *source, std::move(control));
+int RunChain(const CalibrateFlags& flags, const CalibrationChainOptions& chain,
+             ImagePointSource& source, std::unordered_map<uint16_t, ControlPoint> control, Io io) {
+  const auto run = RunCalibrationChain(chain, source, std::move(control));
   if (!run.ok()) {
     io.err << "rigcal calibrate: " << run.error() << '\n';
     return run.error_code() == kErrorInvalidOptions ? kExitUsage : kExitFailed;
@@ -264,9 +280,39 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   for (const std::string& warning : run->export_warnings) {
     io.err << "rigcal calibrate: warning: export " << warning << '\n';
   }
-  io.out << run->summary << "result written to " << out_path << '\n';
-  if (!report_path.empty()) io.out << "report written to " << report_path << '\n';
+  io.out << run->summary << "result written to " << flags.out_path << '\n';
+  if (!flags.report_path.empty()) io.out << "report written to " << flags.report_path << '\n';
   return kExitOk;
+}
+
+}  // namespace
+
+int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Calibrates a multi-camera rig from epoch sessions (one batch each): method B (rig, with "
+      "implicit constraints) or method A (single cameras). Image points come from the detections "
+      "stored in epoch.json, or the images are decoded on the fly as by rigcal decode; a planar "
+      "chessboard is found with OpenCV.",
+      "calibrate");
+  CalibrateFlags flags;
+  flags.AddOptions(app);
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  CalibrationChainOptions chain;
+  if (const int r = CheckCalibrateFlags(flags, io, &chain); r != kExitOk) return r;
+
+  const ImageLimits limits{flags.max_image_pixels};
+  std::unordered_map<uint16_t, ControlPoint> control;
+  std::unique_ptr<ImagePointSource> source;
+  const int read = !flags.target.empty()
+                       ? BoardControlAndSource(flags, limits, io, &chain, &control, &source)
+                       : FieldControlAndSource(flags, limits, io, &chain, &control, &source);
+  if (read != kExitOk) return read;
+  chain.ingest.image_limits = limits;
+  if (const int r = AddSessions(flags, io, &chain.ingest); r != kExitOk) return r;
+  if (flags.pixel_size > 0.0) chain.ingest.pixel_size_mm = flags.pixel_size;
+  SetChainOptions(flags, &chain);
+  return RunChain(flags, chain, *source, std::move(control), io);
 }
 
 }  // namespace rigcal::cli
