@@ -306,6 +306,185 @@ bool BarProfileCentre(const cv::Mat& gray, const Eigen::Vector2d& from, const Ei
   return true;
 }
 
+// MeasureCommonMarker's figures, in marker units (the square of side S = 1
+// about the origin: a white disk of radius 0.30, a black cross of bars 0.40
+// long and 0.05 wide; marker_geometry.h) unless they say otherwise.
+// The white level: on a circle between the arms' ends (0.20) and the disk's
+// rim (0.30), at this many points.
+constexpr double kWhiteRadius = 0.25;
+constexpr int kWhiteSamples = 16;
+// The black level: on the square outside the disk, on the axes and on the
+// diagonals.
+constexpr double kBlackOnAxis = 0.4;
+constexpr double kBlackOnDiagonal = 0.38;
+// The cross test: each arm is probed this far out, at this many steps of
+// this size either side across it; between the arms the disk is probed on
+// the diagonals at (kBetweenArms, kBetweenArms).
+constexpr double kArmProbe = 0.12;
+constexpr int kArmProbeSteps = 3;
+constexpr double kArmProbeStep = 0.02;
+constexpr double kBetweenArms = 0.12;
+// In a bar's profile, pixels lighter than this share of the contrast below
+// the white weigh nothing.
+constexpr double kFloorBelowWhite = 0.2;
+// The profiles across each arm: from kStationStart out over kStationSpan,
+// one per kStationSpacingPx pixels of the side (at least kMinStations per
+// arm), each reaching kHalfAcross either side of the bar.
+constexpr double kStationStart = 0.08;
+constexpr double kStationSpan = 0.1;
+constexpr double kStationSpacingPx = 0.6;
+constexpr int kMinStations = 4;
+constexpr double kHalfAcross = 0.09;
+// A profile whose dark mass (~ the bar's width in px) is under this share
+// of the printed bar width holds no bar.
+constexpr double kMinBarMass = 0.3;
+constexpr double kBarWidth = 0.05;
+// Bar centres farther from the fitted line than this many median residuals
+// (and than kMinOutlierPx pixels) are left out of the second fit.
+constexpr double kOutlierMedians = 3.0;
+constexpr double kMinOutlierPx = 0.15;
+// The bars must cross at least this far from parallel (20°)...
+constexpr double kMinBarAngle = M_PI / 9;
+// ...and no farther from the square's projected centre than this share of
+// its side (px).
+constexpr double kMaxCentreShift = 0.12;
+
+// The image at marker point (u, v) under `h` (marker -> image).
+bool SampleMarker(const cv::Mat& gray, const Eigen::Matrix3d& h, double u, double v, double* out) {
+  const Eigen::Vector2d q = Apply(h, Eigen::Vector2d(u, v));
+  return SampleBilinear(gray, q.x(), q.y(), out);
+}
+
+// Levels: white of the disk between the cross and its rim, black of the
+// square outside the disk. False where a sample leaves the image.
+bool CommonMarkerLevels(const cv::Mat& gray, const Eigen::Matrix3d& h, double* white,
+                        double* black) {
+  std::vector<double> whites, blacks;
+  for (int k = 0; k < kWhiteSamples; ++k) {
+    const double t = 2.0 * M_PI * (k + 0.5) / kWhiteSamples;
+    double v = 0.0;
+    if (!SampleMarker(gray, h, kWhiteRadius * std::cos(t), kWhiteRadius * std::sin(t), &v))
+      return false;
+    whites.push_back(v);
+  }
+  for (const auto& [u, v] : {std::pair{kBlackOnAxis, 0.0},
+                             {-kBlackOnAxis, 0.0},
+                             {0.0, kBlackOnAxis},
+                             {0.0, -kBlackOnAxis},
+                             {kBlackOnDiagonal, kBlackOnDiagonal},
+                             {-kBlackOnDiagonal, kBlackOnDiagonal},
+                             {kBlackOnDiagonal, -kBlackOnDiagonal},
+                             {-kBlackOnDiagonal, -kBlackOnDiagonal}}) {
+    double s = 0.0;
+    if (!SampleMarker(gray, h, u, v, &s)) return false;
+    blacks.push_back(s);
+  }
+  *white = Median(whites);
+  *black = Median(blacks);
+  return true;
+}
+
+// A cross, not a blank disk or a ring target: dark on the bars, white
+// between them.
+// (The darkest of a few samples across each arm: a bar foreshortened to
+// a pixel or two is easy to miss with one sample.)
+bool LooksLikeCross(const cv::Mat& gray, const Eigen::Matrix3d& h, double mid) {
+  for (const auto& [u, v] :
+       {std::pair{kArmProbe, 0.0}, {-kArmProbe, 0.0}, {0.0, kArmProbe}, {0.0, -kArmProbe}}) {
+    double darkest = 255.0;
+    for (int k = -kArmProbeSteps; k <= kArmProbeSteps; ++k) {
+      double s = 0.0;
+      const double across = kArmProbeStep * k;
+      if (!SampleMarker(gray, h, u + (u == 0.0 ? across : 0.0), v + (v == 0.0 ? across : 0.0),
+                        &s)) {
+        return false;
+      }
+      darkest = std::min(darkest, s);
+    }
+    if (darkest > mid) return false;
+  }
+  for (const auto& [u, v] : {std::pair{kBetweenArms, kBetweenArms},
+                             {-kBetweenArms, kBetweenArms},
+                             {kBetweenArms, -kBetweenArms},
+                             {-kBetweenArms, -kBetweenArms}}) {
+    double s = 0.0;
+    if (!SampleMarker(gray, h, u, v, &s) || s < mid) return false;
+  }
+  return true;
+}
+
+// The side of the square in the image (px): the root of its outline's area.
+double QuadSidePx(const std::array<Eigen::Vector2d, 4>& corners) {
+  double quad_area = 0.0;
+  for (size_t k = 0; k < 4; ++k) {
+    const Eigen::Vector2d& p = corners[k];
+    const Eigen::Vector2d& q = corners[(k + 1) % 4];
+    quad_area += 0.5 * (p.x() * q.y() - q.x() * p.y());
+  }
+  return std::sqrt(std::abs(quad_area));
+}
+
+// The ends of the profiles across bar `bar` (0 along u, v = 0; 1 along v),
+// per_arm on either arm, in the image.
+std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> BarStations(const Eigen::Matrix3d& h,
+                                                                     int bar, int per_arm) {
+  auto marker_point = [bar](double along, double across) {
+    return bar == 0 ? Eigen::Vector2d(along, across) : Eigen::Vector2d(across, along);
+  };
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> stations;  // profile ends
+  for (int side = -1; side <= 1; side += 2) {
+    for (int k = 0; k < per_arm; ++k) {
+      const double along = side * (kStationStart + kStationSpan * k / std::max(1, per_arm - 1));
+      stations.emplace_back(Apply(h, marker_point(along, -kHalfAcross)),
+                            Apply(h, marker_point(along, kHalfAcross)));
+    }
+  }
+  return stations;
+}
+
+// A bar's centre line through its profiles' centres, fitted twice (the
+// profiles re-centred on the first fit, the centres far off it left out);
+// none when too few profiles hold the bar.
+std::optional<Line2> FitBarLine(const cv::Mat& gray, const Eigen::Matrix3d& h, int bar, int per_arm,
+                                double white, double floor, double side_px) {
+  const auto stations = BarStations(h, bar, per_arm);
+  std::optional<Line2> line;
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<Eigen::Vector2d> centres;
+    for (auto [from, to] : stations) {
+      if (line) {  // re-centre the profile on the fitted line
+        Line2 across;
+        across.point = from;
+        across.direction = (to - from).normalized();
+        const auto c = Intersect(across, *line);
+        if (!c) return std::nullopt;
+        const Eigen::Vector2d half = 0.5 * (to - from);
+        from = *c - half;
+        to = *c + half;
+      }
+      Eigen::Vector2d c;
+      double mass;
+      if (!BarProfileCentre(gray, from, to, white, floor, &c, &mass)) return std::nullopt;
+      if (mass < kMinBarMass * kBarWidth * side_px) continue;  // no bar here
+      centres.push_back(c);
+    }
+    if (centres.size() < static_cast<size_t>(per_arm)) return std::nullopt;
+    line = FitLine(centres);
+    if (!line) return std::nullopt;
+    std::vector<double> residual;
+    for (const auto& c : centres) residual.push_back(line->Distance(c));
+    const double limit = std::max(kMinOutlierPx, kOutlierMedians * Median(residual));
+    std::vector<Eigen::Vector2d> kept;
+    for (size_t i = 0; i < centres.size(); ++i) {
+      if (residual[i] <= limit) kept.push_back(centres[i]);
+    }
+    if (kept.size() < static_cast<size_t>(per_arm)) return std::nullopt;
+    line = FitLine(kept);
+    if (!line) return std::nullopt;
+  }
+  return line;
+}
+
 }  // namespace
 
 std::optional<MeasuredMarker> MeasureCommonMarker(const cv::Mat& gray,
@@ -316,123 +495,29 @@ std::optional<MeasuredMarker> MeasureCommonMarker(const cv::Mat& gray,
       Eigen::Vector2d(-0.5, 0.5)};
   const auto h = FitHomography(square, corners);
   if (!h) return std::nullopt;
-  auto sample = [&](double u, double v, double* out) {
-    const Eigen::Vector2d q = Apply(*h, Eigen::Vector2d(u, v));
-    return SampleBilinear(gray, q.x(), q.y(), out);
-  };
-  // Levels: white of the disk between the cross and its rim, black of the
-  // square outside the disk.
-  std::vector<double> whites, blacks;
-  for (int k = 0; k < 16; ++k) {
-    const double t = 2.0 * M_PI * (k + 0.5) / 16;
-    double v = 0.0;
-    if (!sample(0.25 * std::cos(t), 0.25 * std::sin(t), &v)) return std::nullopt;
-    whites.push_back(v);
-  }
-  for (const auto& [u, v] : {std::pair{0.4, 0.0},
-                             {-0.4, 0.0},
-                             {0.0, 0.4},
-                             {0.0, -0.4},
-                             {0.38, 0.38},
-                             {-0.38, 0.38},
-                             {0.38, -0.38},
-                             {-0.38, -0.38}}) {
-    double s = 0.0;
-    if (!sample(u, v, &s)) return std::nullopt;
-    blacks.push_back(s);
-  }
-  const double white = Median(whites);
-  const double black = Median(blacks);
+  double white = 0.0, black = 0.0;
+  if (!CommonMarkerLevels(gray, *h, &white, &black)) return std::nullopt;
   if (white - black < options.min_contrast) return std::nullopt;
   const double mid = 0.5 * (white + black);
-  // A cross, not a blank disk or a ring target: dark on the bars, white
-  // between them.
-  // (The darkest of a few samples across each arm: a bar foreshortened to
-  // a pixel or two is easy to miss with one sample.)
-  for (const auto& [u, v] : {std::pair{0.12, 0.0}, {-0.12, 0.0}, {0.0, 0.12}, {0.0, -0.12}}) {
-    double darkest = 255.0;
-    for (int k = -3; k <= 3; ++k) {
-      double s = 0.0;
-      const double across = 0.02 * k;
-      if (!sample(u + (u == 0.0 ? across : 0.0), v + (v == 0.0 ? across : 0.0), &s)) {
-        return std::nullopt;
-      }
-      darkest = std::min(darkest, s);
-    }
-    if (darkest > mid) return std::nullopt;
-  }
-  for (const auto& [u, v] : {std::pair{0.12, 0.12}, {-0.12, 0.12}, {0.12, -0.12}, {-0.12, -0.12}}) {
-    double s = 0.0;
-    if (!sample(u, v, &s) || s < mid) return std::nullopt;
-  }
+  if (!LooksLikeCross(gray, *h, mid)) return std::nullopt;
 
-  double quad_area = 0.0;
-  for (size_t k = 0; k < 4; ++k) {
-    const Eigen::Vector2d& p = corners[k];
-    const Eigen::Vector2d& q = corners[(k + 1) % 4];
-    quad_area += 0.5 * (p.x() * q.y() - q.x() * p.y());
-  }
-  const double side_px = std::sqrt(std::abs(quad_area));
-  const double floor = white - 0.2 * (white - black);
-  const int per_arm = std::max(4, static_cast<int>(0.1 * side_px / 0.6));
-  const double half_across = 0.09;
-
+  const double side_px = QuadSidePx(corners);
+  const double floor = white - kFloorBelowWhite * (white - black);
+  const int per_arm =
+      std::max(kMinStations, static_cast<int>(kStationSpan * side_px / kStationSpacingPx));
   // The two bars' centre lines: bar 0 along u (v = 0), bar 1 along v.
   std::array<Line2, 2> lines;
   for (int bar = 0; bar < 2; ++bar) {
-    auto marker_point = [bar](double along, double across) {
-      return bar == 0 ? Eigen::Vector2d(along, across) : Eigen::Vector2d(across, along);
-    };
-    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> stations;  // profile ends
-    for (int side = -1; side <= 1; side += 2) {
-      for (int k = 0; k < per_arm; ++k) {
-        const double along = side * (0.08 + 0.1 * k / std::max(1, per_arm - 1));
-        stations.emplace_back(Apply(*h, marker_point(along, -half_across)),
-                              Apply(*h, marker_point(along, half_across)));
-      }
-    }
-    std::optional<Line2> line;
-    for (int pass = 0; pass < 2; ++pass) {
-      std::vector<Eigen::Vector2d> centres;
-      for (auto [from, to] : stations) {
-        if (line) {  // re-centre the profile on the fitted line
-          Line2 across;
-          across.point = from;
-          across.direction = (to - from).normalized();
-          const auto c = Intersect(across, *line);
-          if (!c) return std::nullopt;
-          const Eigen::Vector2d half = 0.5 * (to - from);
-          from = *c - half;
-          to = *c + half;
-        }
-        Eigen::Vector2d c;
-        double mass;
-        if (!BarProfileCentre(gray, from, to, white, floor, &c, &mass)) return std::nullopt;
-        if (mass < 0.3 * 0.05 * side_px) continue;  // no bar here
-        centres.push_back(c);
-      }
-      if (centres.size() < static_cast<size_t>(per_arm)) return std::nullopt;
-      line = FitLine(centres);
-      if (!line) return std::nullopt;
-      std::vector<double> residual;
-      for (const auto& c : centres) residual.push_back(line->Distance(c));
-      const double limit = std::max(0.15, 3.0 * Median(residual));
-      std::vector<Eigen::Vector2d> kept;
-      for (size_t i = 0; i < centres.size(); ++i) {
-        if (residual[i] <= limit) kept.push_back(centres[i]);
-      }
-      if (kept.size() < static_cast<size_t>(per_arm)) return std::nullopt;
-      line = FitLine(kept);
-      if (!line) return std::nullopt;
-    }
+    const auto line = FitBarLine(gray, *h, bar, per_arm, white, floor, side_px);
+    if (!line) return std::nullopt;
     lines[static_cast<size_t>(bar)] = *line;
   }
   const auto cross = Intersect(lines[0], lines[1]);
   if (!cross) return std::nullopt;
   const double angle = std::abs(lines[0].direction.dot(lines[1].direction));
-  if (angle > std::cos(M_PI / 9)) return std::nullopt;  // bars under 20° apart
+  if (angle > std::cos(kMinBarAngle)) return std::nullopt;  // bars under 20° apart
   const Eigen::Vector2d predicted = Apply(*h, Eigen::Vector2d::Zero());
-  if ((*cross - predicted).norm() > 0.12 * side_px) return std::nullopt;
+  if ((*cross - predicted).norm() > kMaxCentreShift * side_px) return std::nullopt;
 
   MeasuredMarker m;
   m.kind = MarkerKind::kCommon;
