@@ -100,6 +100,165 @@ struct Grid {
   }
 };
 
+// Pairwise verdicts between coded markers' grids. doubt[a][b]: grid b
+// gives a's seed another code, or reached it where the field has another
+// marker; with b accepted, a's code was misread. Any other clash says only
+// that one of the two grids grew wrong (a long step under strong
+// perspective, a fold the field's normals do not show).
+struct GridVerdicts {
+  std::vector<std::vector<int>> agree, disagree, doubt;
+};
+
+// The verdicts between every two of `grids`, over `n` detections.
+GridVerdicts CompareGrids(const std::vector<Grid>& grids, size_t n) {
+  const size_t m = grids.size();
+  std::vector<std::vector<int>> agree(m, std::vector<int>(m, 0)), disagree = agree, doubt = agree;
+  auto doubts = [&](const Grid& by, const Grid& of) {
+    const auto seed = static_cast<size_t>(of.seed);
+    if (by.labels[seed] && *by.labels[seed] != *of.labels[seed]) return true;
+    return std::find(by.contradicted.begin(), by.contradicted.end(), of.seed) !=
+           by.contradicted.end();
+  };
+  for (size_t a = 0; a < m; ++a) {
+    for (size_t b = a + 1; b < m; ++b) {
+      int same = 0, differ = 0;
+      for (size_t i = 0; i < n; ++i) {
+        if (grids[a].labels[i] && grids[b].labels[i]) {
+          (*grids[a].labels[i] == *grids[b].labels[i] ? same : differ) += 1;
+        }
+      }
+      for (const int c : grids[a].contradicted) differ += c == grids[b].seed;
+      for (const int c : grids[b].contradicted) differ += c == grids[a].seed;
+      agree[a][b] = agree[b][a] = differ == 0 && same > 0;
+      disagree[a][b] = disagree[b][a] = differ > 0;
+      doubt[a][b] = doubts(grids[b], grids[a]);
+      doubt[b][a] = doubts(grids[a], grids[b]);
+    }
+  }
+  return {std::move(agree), std::move(disagree), std::move(doubt)};
+}
+
+// Greedy consensus: the best-supported grids first; a grid whose seed an
+// accepted grid doubts is a coding gross error. One that clashes with an
+// accepted grid otherwise adds nothing but its seed's own code, which the
+// resection checks like every other label.
+std::vector<size_t> ConsensusOrder(const std::vector<Grid>& grids, const GridVerdicts& v) {
+  const size_t m = grids.size();
+  const auto& agree = v.agree;
+  const auto& disagree = v.disagree;
+  const auto& doubt = v.doubt;
+  std::vector<size_t> order(m);
+  for (size_t a = 0; a < m; ++a) order[a] = a;
+  auto support = [&](size_t a) {
+    int s = 0;
+    for (size_t b = 0; b < m; ++b) s += agree[a][b] - disagree[a][b];
+    return s;
+  };
+  // How many other grids find this one's seed where the field has another
+  // coded marker: a grid that explains another's seed as a gross error,
+  // and is not itself explained so, goes first.
+  auto doubted = [&](size_t a) {
+    int k = 0;
+    for (size_t b = 0; b < m; ++b) k += doubt[a][b];
+    return k;
+  };
+  std::sort(order.begin(), order.end(), [&](size_t l, size_t r) {
+    if (grids[l].kind_clashes != grids[r].kind_clashes) {
+      return grids[l].kind_clashes < grids[r].kind_clashes;
+    }
+    if (doubted(l) != doubted(r)) return doubted(l) < doubted(r);
+    const int sl = support(l), sr = support(r);
+    if (sl != sr) return sl > sr;
+    const int el = grids[l].field_mismatches + static_cast<int>(grids[l].contradicted.size());
+    const int er = grids[r].field_mismatches + static_cast<int>(grids[r].contradicted.size());
+    if (el != er) return el < er;
+    return grids[l].size() > grids[r].size();
+  });
+  return order;
+}
+
+// The grids in consensus order: accepted, kept for their seed's code only,
+// or their seed rejected (why).
+void AcceptGrids(const std::vector<Grid>& grids, const GridVerdicts& v,
+                 const std::vector<size_t>& order, std::vector<std::string>* why_out,
+                 std::vector<size_t>* accepted, std::vector<size_t>* seed_only) {
+  std::vector<std::string>& why = *why_out;
+  for (const size_t a : order) {
+    int against = 0, grown_against = 0;
+    for (const size_t b : *accepted) {
+      against += v.doubt[a][b];
+      grown_against += v.disagree[a][b] && !v.doubt[a][b];
+    }
+    const auto seed = static_cast<size_t>(grids[a].seed);
+    const int errors = grids[a].Errors();
+    if (against > 0) {
+      why[seed] = "disagrees with " + std::to_string(against) + " other coded marker" +
+                  (against == 1 ? "" : "s");
+      continue;
+    }
+    if (grown_against > 0) {
+      seed_only->push_back(a);
+      continue;
+    }
+    if (errors > 0 && errors * 2 > static_cast<int>(grids[a].size())) {
+      why[seed] = "its grid contradicts the field at " + std::to_string(errors) + " markers";
+      continue;
+    }
+    accepted->push_back(a);
+  }
+}
+
+// A grid that no other coded marker's grid confirms stands on its seed's
+// code alone; when it puts a marker where the field has one of the other
+// kind, the code is contradicted by the geometry (a misprint, a swap, a
+// misread) and the seed is rejected, even when it is the only one in the
+// image. Markers that are themselves rejected coded markers (one printed
+// where the field has a common marker clashes with every grid) do not
+// count. A confirmed grid's clash is a step that went wrong; the
+// resection check deals with it.
+void DropUnconfirmed(const std::vector<Grid>& grids, const GridVerdicts& v,
+                     std::vector<std::string>* why_out, std::vector<size_t>* accepted,
+                     std::vector<size_t>* seed_only) {
+  std::vector<std::string>& why = *why_out;
+  const size_t m = grids.size();
+  const auto& agree = v.agree;
+  auto confirmed = [&](size_t a) {
+    for (size_t b = 0; b < m; ++b) {
+      if (b != a && agree[a][b] && why[static_cast<size_t>(grids[b].seed)].empty()) return true;
+    }
+    return false;
+  };
+  auto contradicted_by_field = [&](size_t a) {
+    if (confirmed(a)) return false;
+    int k = 0;
+    for (const int j : grids[a].clash_detections) k += why[static_cast<size_t>(j)].empty();
+    if (k == 0) return false;
+    why[static_cast<size_t>(grids[a].seed)] =
+        "its grid, which no other coded marker confirms, puts " + std::to_string(k) +
+        " marker(s) where the field has one of the other kind";
+    return true;
+  };
+  std::erase_if(*accepted, contradicted_by_field);
+  std::erase_if(*seed_only, contradicted_by_field);
+}
+
+// The accepted grids' labels, then the seed-only grids' seeds, where no
+// label is yet.
+void MergeGridLabels(const std::vector<Grid>& grids, const std::vector<size_t>& accepted,
+                     const std::vector<size_t>& seed_only,
+                     std::vector<std::optional<uint16_t>>* labels_out) {
+  std::vector<std::optional<uint16_t>>& labels = *labels_out;
+  for (const size_t a : accepted) {
+    for (size_t i = 0; i < labels.size(); ++i) {
+      if (grids[a].labels[i] && !labels[i]) labels[i] = grids[a].labels[i];
+    }
+  }
+  for (const size_t a : seed_only) {
+    const auto seed = static_cast<size_t>(grids[a].seed);
+    if (!labels[seed]) labels[seed] = grids[a].labels[seed];
+  }
+}
+
 class Labeller {
  public:
   Labeller(const std::vector<MeasuredMarker>& found, const Field& field,
@@ -166,6 +325,16 @@ class Labeller {
                          std::vector<std::string>* why) const;
   bool Propagate(std::vector<std::optional<uint16_t>>* labels,
                  const std::vector<std::string>& why) const;
+  // Run's stages, in its order.
+  std::vector<int> FindSeeds(std::vector<std::string>* why) const;
+  void LabelTwoStep(const std::vector<int>& seeds, std::vector<std::optional<uint16_t>>* labels,
+                    std::vector<std::string>* why) const;
+  void LabelByGrids(const std::vector<int>& seeds, std::vector<std::optional<uint16_t>>* labels,
+                    std::vector<std::string>* why) const;
+  void ResectAndCheck(std::vector<std::optional<uint16_t>>* labels,
+                      std::vector<std::string>* why) const;
+  ImageDetections AssembleDetections(const std::vector<std::optional<uint16_t>>& labels,
+                                     const std::vector<std::string>& why) const;
 
   const std::vector<MeasuredMarker>& found_;
   FieldGrid grid_;
@@ -965,13 +1134,25 @@ bool Labeller::CheckAgainstField(const Resection& model,
 }
 
 ImageDetections Labeller::Run() {
-  const Field& field = grid_.field();
   const size_t n = found_.size();
   std::vector<std::optional<uint16_t>> labels(n);
   std::vector<std::string> why(n);
+  const std::vector<int> seeds = FindSeeds(&why);
+  if (options_.label_mode == LabelMode::kTwoStep) {
+    LabelTwoStep(seeds, &labels, &why);
+  } else {
+    LabelByGrids(seeds, &labels, &why);
+  }
+  return AssembleDetections(labels, why);
+}
 
+// The coded detections whose internal code the field has: the grids'
+// seeds. The others are rejected (why).
+std::vector<int> Labeller::FindSeeds(std::vector<std::string>* why_out) const {
+  const Field& field = grid_.field();
+  std::vector<std::string>& why = *why_out;
   std::vector<int> seeds;
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; i < found_.size(); ++i) {
     if (found_[i].kind != MarkerKind::kCoded) continue;
     if (field.FindByInternal(found_[i].internal) == nullptr) {
       why[i] = "internal code " + std::to_string(found_[i].internal) + " is not in the field";
@@ -979,173 +1160,83 @@ ImageDetections Labeller::Run() {
       seeds.push_back(static_cast<int>(i));
     }
   }
+  return seeds;
+}
 
-  if (options_.label_mode == LabelMode::kTwoStep) {
-    const Grid g = TwoStep();
-    for (size_t i = 0; i < n; ++i) labels[i] = g.labels[i];
-    for (const int c : g.contradicted) {
-      const auto uc = static_cast<size_t>(c);
-      labels[uc].reset();
-      why[uc] =
-          "disagrees with the two-step coding from the coded marker at (" +
-          std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.x())) + ", " +
-          std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.y())) + ")";
-    }
-    // The other coded markers keep the code of their internal code.
-    for (const int s : seeds) {
-      const auto us = static_cast<size_t>(s);
-      if (why[us].empty() && !labels[us])
-        labels[us] = field.FindByInternal(found_[us].internal)->code;
-    }
-  } else {
-    std::vector<Grid> grids;
-    for (const int s : seeds) grids.push_back(GrowFrom(s));
-    const size_t m = grids.size();
-    // Pairwise verdicts between coded markers' grids. doubt[a][b]: grid b
-    // gives a's seed another code, or reached it where the field has another
-    // marker; with b accepted, a's code was misread. Any other clash says only
-    // that one of the two grids grew wrong (a long step under strong
-    // perspective, a fold the field's normals do not show).
-    std::vector<std::vector<int>> agree(m, std::vector<int>(m, 0)), disagree = agree, doubt = agree;
-    auto doubts = [&](const Grid& by, const Grid& of) {
-      const auto seed = static_cast<size_t>(of.seed);
-      if (by.labels[seed] && *by.labels[seed] != *of.labels[seed]) return true;
-      return std::find(by.contradicted.begin(), by.contradicted.end(), of.seed) !=
-             by.contradicted.end();
-    };
-    for (size_t a = 0; a < m; ++a) {
-      for (size_t b = a + 1; b < m; ++b) {
-        int same = 0, differ = 0;
-        for (size_t i = 0; i < n; ++i) {
-          if (grids[a].labels[i] && grids[b].labels[i]) {
-            (*grids[a].labels[i] == *grids[b].labels[i] ? same : differ) += 1;
-          }
-        }
-        for (const int c : grids[a].contradicted) differ += c == grids[b].seed;
-        for (const int c : grids[b].contradicted) differ += c == grids[a].seed;
-        agree[a][b] = agree[b][a] = differ == 0 && same > 0;
-        disagree[a][b] = disagree[b][a] = differ > 0;
-        doubt[a][b] = doubts(grids[b], grids[a]);
-        doubt[b][a] = doubts(grids[a], grids[b]);
-      }
-    }
-    // Greedy consensus: the best-supported grids first; a grid whose seed an
-    // accepted grid doubts is a coding gross error. One that clashes with an
-    // accepted grid otherwise adds nothing but its seed's own code, which the
-    // resection checks like every other label.
-    std::vector<size_t> order(m);
-    for (size_t a = 0; a < m; ++a) order[a] = a;
-    auto support = [&](size_t a) {
-      int s = 0;
-      for (size_t b = 0; b < m; ++b) s += agree[a][b] - disagree[a][b];
-      return s;
-    };
-    // How many other grids find this one's seed where the field has another
-    // coded marker: a grid that explains another's seed as a gross error,
-    // and is not itself explained so, goes first.
-    auto doubted = [&](size_t a) {
-      int k = 0;
-      for (size_t b = 0; b < m; ++b) k += doubt[a][b];
-      return k;
-    };
-    std::sort(order.begin(), order.end(), [&](size_t l, size_t r) {
-      if (grids[l].kind_clashes != grids[r].kind_clashes) {
-        return grids[l].kind_clashes < grids[r].kind_clashes;
-      }
-      if (doubted(l) != doubted(r)) return doubted(l) < doubted(r);
-      const int sl = support(l), sr = support(r);
-      if (sl != sr) return sl > sr;
-      const int el = grids[l].field_mismatches + static_cast<int>(grids[l].contradicted.size());
-      const int er = grids[r].field_mismatches + static_cast<int>(grids[r].contradicted.size());
-      if (el != er) return el < er;
-      return grids[l].size() > grids[r].size();
-    });
-    std::vector<size_t> accepted, seed_only;
-    for (const size_t a : order) {
-      int against = 0, grown_against = 0;
-      for (const size_t b : accepted) {
-        against += doubt[a][b];
-        grown_against += disagree[a][b] && !doubt[a][b];
-      }
-      const auto seed = static_cast<size_t>(grids[a].seed);
-      const int errors = grids[a].Errors();
-      if (against > 0) {
-        why[seed] = "disagrees with " + std::to_string(against) + " other coded marker" +
-                    (against == 1 ? "" : "s");
-        continue;
-      }
-      if (grown_against > 0) {
-        seed_only.push_back(a);
-        continue;
-      }
-      if (errors > 0 && errors * 2 > static_cast<int>(grids[a].size())) {
-        why[seed] = "its grid contradicts the field at " + std::to_string(errors) + " markers";
-        continue;
-      }
-      accepted.push_back(a);
-    }
-    // A grid that no other coded marker's grid confirms stands on its seed's
-    // code alone; when it puts a marker where the field has one of the other
-    // kind, the code is contradicted by the geometry (a misprint, a swap, a
-    // misread) and the seed is rejected, even when it is the only one in the
-    // image. Markers that are themselves rejected coded markers (one printed
-    // where the field has a common marker clashes with every grid) do not
-    // count. A confirmed grid's clash is a step that went wrong; the
-    // resection check deals with it.
-    auto confirmed = [&](size_t a) {
-      for (size_t b = 0; b < m; ++b) {
-        if (b != a && agree[a][b] && why[static_cast<size_t>(grids[b].seed)].empty()) return true;
-      }
-      return false;
-    };
-    auto contradicted_by_field = [&](size_t a) {
-      if (confirmed(a)) return false;
-      int k = 0;
-      for (const int j : grids[a].clash_detections) k += why[static_cast<size_t>(j)].empty();
-      if (k == 0) return false;
-      why[static_cast<size_t>(grids[a].seed)] =
-          "its grid, which no other coded marker confirms, puts " + std::to_string(k) +
-          " marker(s) where the field has one of the other kind";
-      return true;
-    };
-    std::erase_if(accepted, contradicted_by_field);
-    std::erase_if(seed_only, contradicted_by_field);
-    for (const size_t a : accepted) {
-      for (size_t i = 0; i < n; ++i) {
-        if (grids[a].labels[i] && !labels[i]) labels[i] = grids[a].labels[i];
-      }
-    }
-    for (const size_t a : seed_only) {
-      const auto seed = static_cast<size_t>(grids[a].seed);
-      if (!labels[seed]) labels[seed] = grids[a].labels[seed];
-    }
-    const auto model = Resect(&labels, &why);
-    // The labels the planes gave are checked like the others. When they do
-    // not stand (one propagated label on the wrong marker, or a resection
-    // through a fold that no single camera model fits, would withdraw the
-    // whole image), the image keeps the labels it had before propagation,
-    // checked on their own.
-    const auto unpropagated_labels = labels;
-    const auto unpropagated_why = why;
-    bool checked = false;
-    if (Propagate(&labels, why)) {
-      if (const auto again = Resect(&labels, &why)) {
-        checked = CheckAgainstField(*again, &labels, &why);
-      }
-      if (!checked) {
-        labels = unpropagated_labels;
-        why = unpropagated_why;
-      }
-    }
-    if (!checked && model) CheckAgainstField(*model, &labels, &why);
+void Labeller::LabelTwoStep(const std::vector<int>& seeds,
+                            std::vector<std::optional<uint16_t>>* labels_out,
+                            std::vector<std::string>* why_out) const {
+  const Field& field = grid_.field();
+  std::vector<std::optional<uint16_t>>& labels = *labels_out;
+  std::vector<std::string>& why = *why_out;
+  const Grid g = TwoStep();
+  for (size_t i = 0; i < found_.size(); ++i) labels[i] = g.labels[i];
+  for (const int c : g.contradicted) {
+    const auto uc = static_cast<size_t>(c);
+    labels[uc].reset();
+    why[uc] = "disagrees with the two-step coding from the coded marker at (" +
+              std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.x())) +
+              ", " +
+              std::to_string(static_cast<int>(found_[static_cast<size_t>(g.seed)].pixel.y())) + ")";
   }
+  // The other coded markers keep the code of their internal code.
+  for (const int s : seeds) {
+    const auto us = static_cast<size_t>(s);
+    if (why[us].empty() && !labels[us])
+      labels[us] = field.FindByInternal(found_[us].internal)->code;
+  }
+}
 
-  // Assemble; every label must be a code of the field of the detection's kind.
+// A grid grown from every seed, the grids' consensus, then the resection,
+// the propagation plane by plane and the field's check.
+void Labeller::LabelByGrids(const std::vector<int>& seeds,
+                            std::vector<std::optional<uint16_t>>* labels,
+                            std::vector<std::string>* why) const {
+  std::vector<Grid> grids;
+  for (const int s : seeds) grids.push_back(GrowFrom(s));
+  const GridVerdicts verdicts = CompareGrids(grids, found_.size());
+  const std::vector<size_t> order = ConsensusOrder(grids, verdicts);
+  std::vector<size_t> accepted, seed_only;
+  AcceptGrids(grids, verdicts, order, why, &accepted, &seed_only);
+  DropUnconfirmed(grids, verdicts, why, &accepted, &seed_only);
+  MergeGridLabels(grids, accepted, seed_only, labels);
+  ResectAndCheck(labels, why);
+}
+
+void Labeller::ResectAndCheck(std::vector<std::optional<uint16_t>>* labels_out,
+                              std::vector<std::string>* why_out) const {
+  std::vector<std::optional<uint16_t>>& labels = *labels_out;
+  std::vector<std::string>& why = *why_out;
+  const auto model = Resect(&labels, &why);
+  // The labels the planes gave are checked like the others. When they do
+  // not stand (one propagated label on the wrong marker, or a resection
+  // through a fold that no single camera model fits, would withdraw the
+  // whole image), the image keeps the labels it had before propagation,
+  // checked on their own.
+  const auto unpropagated_labels = labels;
+  const auto unpropagated_why = why;
+  bool checked = false;
+  if (Propagate(&labels, why)) {
+    if (const auto again = Resect(&labels, &why)) {
+      checked = CheckAgainstField(*again, &labels, &why);
+    }
+    if (!checked) {
+      labels = unpropagated_labels;
+      why = unpropagated_why;
+    }
+  }
+  if (!checked && model) CheckAgainstField(*model, &labels, &why);
+}
+
+// Assemble; every label must be a code of the field of the detection's kind.
+ImageDetections Labeller::AssembleDetections(const std::vector<std::optional<uint16_t>>& labels,
+                                             const std::vector<std::string>& why) const {
+  const Field& field = grid_.field();
   ImageDetections out;
   out.width = image_size_.width;
   out.height = image_size_.height;
   std::vector<bool> code_taken(65536, false);
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; i < found_.size(); ++i) {
     MarkerDetection d;
     d.kind = found_[i].kind;
     d.internal = found_[i].internal;
