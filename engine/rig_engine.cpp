@@ -626,6 +626,8 @@ std::string RigEngine::StatusJson() const {
     cal["result"] = status_.calibration->result.string();
     cal["report"] = status_.calibration->report.string();
     cal["sigma0_px"] = status_.calibration->sigma0_px;
+    if (status_.calibration->peak_memory_mb > 0)
+      cal["peak_memory_mb"] = status_.calibration->peak_memory_mb;
     json exports = json::array();
     for (const auto& path : status_.calibration->exports) exports.push_back(path.string());
     cal["exports"] = exports;

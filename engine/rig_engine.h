@@ -59,6 +59,9 @@ struct CalibrationOutcome {
   std::string summary;           // the human summary (Tables 3 and 4 layout)
   std::filesystem::path report;  // report.html written beside result.json (rigcal report)
   std::vector<std::filesystem::path> exports;  // [calibration] exports written beside result.json
+  // The peak resident memory of the process that calibrated, MB; 0 where the
+  // calibration ran in the daemon's own (tests' calibrators).
+  double peak_memory_mb = 0.0;
 };
 
 // Runs an adjustment over stored sessions and writes `result` atomically.

@@ -115,6 +115,7 @@ failed_calibrations = 0
 last_cal_state = None
 samples = []           # (rss, fds) while no calibration runs, after warm-up
 status = None
+peak_calibration_mb = 0.0  # the calibration process's own, not counted in rigcald's RSS
 while time.time() < end:
     if not alive():
         fail("rigcald died; see " + os.path.join(root, "rigcald.log"))
@@ -123,6 +124,8 @@ while time.time() < end:
     except (OSError, ValueError) as e:
         fail(f"status failed: {e}")
     cal = status.get("calibration", {}).get("state")
+    peak_calibration_mb = max(peak_calibration_mb,
+                              status.get("calibration", {}).get("peak_memory_mb", 0.0))
     if last_cal_state == "running" and cal == "done":
         calibrations += 1
     if last_cal_state == "running" and cal == "failed":
@@ -185,7 +188,8 @@ print(f"soak: {stored} epochs stored, {lost} lost, {partial} partial, "
 print(f"soak: {minutes:g} min, {calibrations} calibrations ({failed_calibrations} failed), "
       f"{captured} captured, "
       f"{final.get('epochs_skipped_busy', 0)} triggers skipped while busy, "
-      f"calibration {final.get('calibration', {}).get('state')}", file=sys.stderr)
+      f"calibration {final.get('calibration', {}).get('state')}, "
+      f"calibration process peak {peak_calibration_mb:.0f} MB", file=sys.stderr)
 if rss_growth > 0.10:
     print(f"soak: RSS grew {100 * rss_growth:.0f} % after warm-up", file=sys.stderr)
     ok = False

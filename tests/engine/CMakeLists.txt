@@ -1,6 +1,7 @@
 rigcal_test(engine_test
-  SOURCES config_test.cpp control_socket_test.cpp epoch_pipeline_test.cpp epoch_store_test.cpp
-    epoch_store_crash_test.cpp live_status_test.cpp still_detector_test.cpp worker_pool_test.cpp
+  SOURCES calibration_process_test.cpp config_test.cpp control_socket_test.cpp
+    epoch_pipeline_test.cpp epoch_store_test.cpp epoch_store_crash_test.cpp live_status_test.cpp
+    still_detector_test.cpp worker_pool_test.cpp
   LINKS rigcal_engine rigcal_epoch opencv_imgcodecs nlohmann_json::nlohmann_json Threads::Threads)
 # The exports beside the on-board result are read with the export tests' readers.
 find_package(yaml-cpp REQUIRED)

@@ -11,8 +11,10 @@
 #include <atomic>
 #include <iostream>
 
+#include "calib/export/export.h"
 #include "calib/field/field.h"
 #include "capture/v4l2_io.h"
+#include "engine/calibration_process.h"
 #include "engine/camera_setup.h"
 #include "engine/config.h"
 #include "engine/onboard_calibrator.h"
@@ -34,6 +36,48 @@ extern "C" void OnSignal(int signal) {
   }
 }
 
+// The on-board calibration's child process (engine/calibration_process.h):
+// the daemon's effective settings, as run by RunCalibrationChild.
+std::vector<std::string> CalibrationChildArgs(const rigcal::engine::DaemonConfig& config,
+                                              const std::string& log_level) {
+  std::string exports;
+  for (const rigcal::ExportFormat f : config.exports) {
+    if (!exports.empty()) exports += ',';
+    exports += rigcal::ExportFormatName(f);
+  }
+  return {"--calibration-child",
+          "--log-level",
+          log_level,
+          "--field",
+          config.field.string(),
+          "--master",
+          std::to_string(config.master),
+          "--pixel-size-mm",
+          fmt::format("{}", config.pixel_size_mm),
+          "--exports",
+          exports};
+}
+
+int RunCalibrationChild(const std::string& field, int master, double pixel_size_mm,
+                        const std::string& exports, const std::string& result,
+                        const std::vector<std::string>& sessions) {
+  rigcal::engine::DaemonConfig config;
+  config.field = field;
+  config.master = master;
+  config.pixel_size_mm = pixel_size_mm;
+  auto formats = rigcal::ParseExportFormatList(exports);
+  if (!formats.ok()) return rigcal::engine::WriteCalibrationAnswer(formats.failure(), 1);
+  config.exports = std::move(*formats);
+  const std::vector<std::filesystem::path> paths(sessions.begin(), sessions.end());
+  rigcal::Expected<rigcal::engine::CalibrationOutcome> outcome = rigcal::MakeError("not run");
+  try {
+    outcome = rigcal::engine::MakeOnBoardCalibrator(config)(paths, result);
+  } catch (const std::exception& e) {
+    outcome = rigcal::MakeError(std::string("calibration failed: ") + e.what());
+  }
+  return rigcal::engine::WriteCalibrationAnswer(outcome, 1);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -46,11 +90,28 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_path, "configuration file")->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->capture_default_str();
+  // The on-board calibration's child (not for people: rigcald starts it).
+  bool calibration_child = false;
+  std::string child_field, child_exports, child_result;
+  int child_master = 0;
+  double child_pixel_size_mm = 0.0;
+  std::vector<std::string> child_sessions;
+  app.add_flag("--calibration-child", calibration_child)->group("");
+  app.add_option("--field", child_field)->group("");
+  app.add_option("--master", child_master)->group("");
+  app.add_option("--pixel-size-mm", child_pixel_size_mm)->group("");
+  app.add_option("--exports", child_exports)->group("");
+  app.add_option("--result", child_result)->group("");
+  app.add_option("sessions", child_sessions)->group("");
   app.set_version_flag("--version", std::string("rigcald ") + RIGCAL_VERSION);
   CLI11_PARSE(app, argc, argv);
   if (!rigcal::SetLogLevel(log_level)) {
     std::cerr << "rigcald: unknown log level '" << log_level << "'\n";
     return 2;
+  }
+  if (calibration_child) {
+    return RunCalibrationChild(child_field, child_master, child_pixel_size_mm, child_exports,
+                               child_result, child_sessions);
   }
 
   try {
@@ -97,8 +158,13 @@ int main(int argc, char** argv) {
     }
     rigcal::engine::RigEngineOptions options;
     options.config_path = config_path;
+    // The calibration runs in a child process of this executable: its memory
+    // goes back when it ends, and a crash or an exhausted heap in it leaves
+    // the cameras running.
+    rigcal::engine::CalibrationProcess calibration("/proc/self/exe", "rigcald",
+                                                   CalibrationChildArgs(*config, log_level));
     rigcal::engine::RigEngine daemon(*config, std::move(field), std::move(grabber),
-                                     rigcal::engine::MakeOnBoardCalibrator(*config), options);
+                                     calibration.AsCalibrator(), options);
     rigcal::rigcald::SystemdObserver systemd;
     daemon.AddObserver(&systemd);
     rigcal::engine::RigEngineCallbacks carry_on;
@@ -126,6 +192,9 @@ int main(int argc, char** argv) {
     });
     const int stored = daemon.Run(g_stop);
     reload_watch.join();
+    // A calibration in progress is abandoned, not waited for: the previous
+    // result stays in force, and the next start calibrates again.
+    calibration.Cancel();
     daemon.Shutdown();
     rigcal::Log()->info("stopped after {} epochs", stored);
     return 0;
