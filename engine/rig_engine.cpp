@@ -560,12 +560,14 @@ void RigEngine::RunCalibration(std::vector<std::filesystem::path> sessions, uint
     std::lock_guard lock(mutex_);
     if (outcome.ok()) {
       status_.calibration_state = "done";
+      ++status_.calibrations_done;
       status_.calibration = *outcome;
       status_.calibration_message.clear();
       Log()->info("calibration written to {} (sigma0 {:.3f} px), report {}",
                   outcome->result.string(), outcome->sigma0_px, outcome->report.string());
     } else {
       status_.calibration_state = "failed";
+      ++status_.calibrations_failed;
       status_.calibration_message = outcome.error();
       Log()->warn("calibration failed: {}", outcome.error());
     }
@@ -620,7 +622,9 @@ std::string RigEngine::StatusJson() const {
       {"calibration_dir", config_.calibration.string()},
       {"target_epochs", options_.epoch_limit > 0 ? options_.epoch_limit : config_.calibrate_after},
       {"thresholds", ThresholdsJson(config_.live)}};
-  json cal = {{"state", status_.calibration_state}};
+  json cal = {{"state", status_.calibration_state},
+              {"done", status_.calibrations_done},
+              {"failed", status_.calibrations_failed}};
   if (!status_.calibration_message.empty()) cal["message"] = status_.calibration_message;
   if (status_.calibration) {
     cal["result"] = status_.calibration->result.string();

@@ -88,6 +88,8 @@ struct DaemonStatus {
   int epochs = 0;
   std::string calibration_state = "idle";  // idle | running | done | failed
   std::string calibration_message;
+  int calibrations_done = 0;    // since start
+  int calibrations_failed = 0;  // since start
   std::optional<CalibrationOutcome> calibration;
 };
 

@@ -112,7 +112,6 @@ end = start + 60 * minutes
 warm = None            # (rss, fds) once warmed up
 calibrations = 0
 failed_calibrations = 0
-last_cal_state = None
 samples = []           # (rss, fds) while no calibration runs, after warm-up
 status = None
 peak_calibration_mb = 0.0  # the calibration process's own, not counted in rigcald's RSS
@@ -126,11 +125,10 @@ while time.time() < end:
     cal = status.get("calibration", {}).get("state")
     peak_calibration_mb = max(peak_calibration_mb,
                               status.get("calibration", {}).get("peak_memory_mb", 0.0))
-    if last_cal_state == "running" and cal == "done":
-        calibrations += 1
-    if last_cal_state == "running" and cal == "failed":
-        failed_calibrations += 1
-    last_cal_state = cal
+    # The daemon counts them: one that ends and the next that starts between
+    # two samples would not show as a change of state.
+    calibrations = status.get("calibration", {}).get("done", 0)
+    failed_calibrations = status.get("calibration", {}).get("failed", 0)
     idle = cal != "running"
     warmed = calibrations >= 1 or time.time() - start > (end - start) / 3
     if warmed and idle:

@@ -308,6 +308,10 @@ TEST_F(RigEngineTest, CapturesDecodesStoresAndCalibratesOnBoard) {
   EXPECT_LT(status.calibration->sigma0_px, 0.3);
   EXPECT_NE(status.calibration->summary.find("sigma0"), std::string::npos);
   ExpectExportsBeside(dir_ / "calibration", *status.calibration);
+  const json cal = json::parse(daemon->StatusJson())["calibration"];
+  EXPECT_EQ(cal["done"], 1) << cal.dump();
+  EXPECT_EQ(cal["failed"], 0) << cal.dump();
+  EXPECT_FALSE(cal.contains("peak_memory_mb")) << "an in-process calibrator has no peak of its own";
 }
 
 TEST_F(RigEngineTest, ControlSocketTriggersAndReports) {
