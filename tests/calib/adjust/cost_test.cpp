@@ -101,9 +101,13 @@ TEST(Cost, ChainRuleCostsMatchAutomaticDifferentiation) {
   std::array<double, kPoseSize> master, relative;
   PoseFromRigid(world_from_master, master.data());
   PoseFromRigid(master_from_cam, relative.data());
+  // `b`'s residuals and Jacobians are `a`'s to `tolerance` (relative), with
+  // and without Jacobians asked for; with `constant_first`, also when the
+  // first block is constant (its Jacobian not asked for).
   const auto expect_same = [](ceres::CostFunction& a, ceres::CostFunction& b,
                               const std::vector<const double*>& params,
-                              const std::vector<int>& sizes) {
+                              const std::vector<int>& sizes, double tolerance,
+                              bool constant_first) {
     std::vector<std::vector<double>> ja, jb;
     std::vector<double*> pa, pb;
     for (int n : sizes) {
@@ -117,57 +121,34 @@ TEST(Cost, ChainRuleCostsMatchAutomaticDifferentiation) {
     ASSERT_TRUE(b.Evaluate(params.data(), rb, pb.data()));
     ASSERT_TRUE(b.Evaluate(params.data(), plain, nullptr));
     for (int k = 0; k < 2; ++k) {
-      // The chain-rule costs evaluate in doubles, which round unlike Jets.
-      EXPECT_NEAR(rb[k], ra[k], 1e-12 * (1.0 + std::abs(ra[k])));
+      EXPECT_NEAR(rb[k], ra[k], tolerance * (1.0 + std::abs(ra[k])));
       EXPECT_EQ(plain[k], rb[k]);
     }
     for (size_t i = 0; i < sizes.size(); ++i) {
       for (size_t k = 0; k < ja[i].size(); ++k)
-        EXPECT_NEAR(jb[i][k], ja[i][k], 1e-12 * (1.0 + std::abs(ja[i][k]))) << i << " " << k;
+        EXPECT_NEAR(jb[i][k], ja[i][k], tolerance * (1.0 + std::abs(ja[i][k]))) << i << " " << k;
     }
-    // A constant block's Jacobian is not asked for.
+    if (!constant_first) return;
     pb[0] = nullptr;
     ASSERT_TRUE(b.Evaluate(params.data(), rb, pb.data()));
     for (size_t k = 0; k < ja.back().size(); ++k)
-      EXPECT_NEAR(jb.back()[k], ja.back()[k], 1e-12 * (1.0 + std::abs(ja.back()[k])));
+      EXPECT_NEAR(jb.back()[k], ja.back()[k], tolerance * (1.0 + std::abs(ja.back()[k])));
   };
   {
     std::unique_ptr<ceres::CostFunction> automatic(FixedPointSlaveCost::Create(observed, scale, x));
     FixedPointSlaveChainCost chain(observed, scale, x);
-    expect_same(*automatic, chain, {interior.data(), master.data(), relative.data()}, {9, 6, 6});
+    // The chain-rule costs evaluate in doubles, which round unlike Jets.
+    expect_same(*automatic, chain, {interior.data(), master.data(), relative.data()}, {9, 6, 6},
+                1e-12, true);
   }
   {
     std::unique_ptr<ceres::CostFunction> automatic(FixedPointShotCost::Create(observed, scale, y));
     FixedPointShotChainCost chain(observed, scale, y);
-    expect_same(*automatic, chain, {interior.data(), master.data()}, {9, 6});
+    expect_same(*automatic, chain, {interior.data(), master.data()}, {9, 6}, 1e-12, true);
   }
   // The frame costs: the same to rounding (the rotation by its matrix, not
   // the angle-axis formula), with frames that hold the poses and with
   // frames of other values (made on the spot then).
-  const auto expect_close = [](ceres::CostFunction& a, ceres::CostFunction& b,
-                               const std::vector<const double*>& params,
-                               const std::vector<int>& sizes) {
-    std::vector<std::vector<double>> ja, jb;
-    std::vector<double*> pa, pb;
-    for (int n : sizes) {
-      ja.emplace_back(2 * static_cast<size_t>(n));
-      jb.emplace_back(2 * static_cast<size_t>(n));
-      pa.push_back(ja.back().data());
-      pb.push_back(jb.back().data());
-    }
-    double ra[2], rb[2], plain[2];
-    ASSERT_TRUE(a.Evaluate(params.data(), ra, pa.data()));
-    ASSERT_TRUE(b.Evaluate(params.data(), rb, pb.data()));
-    ASSERT_TRUE(b.Evaluate(params.data(), plain, nullptr));
-    for (int k = 0; k < 2; ++k) {
-      EXPECT_NEAR(rb[k], ra[k], 1e-10 * (1.0 + std::abs(ra[k])));
-      EXPECT_EQ(plain[k], rb[k]);
-    }
-    for (size_t i = 0; i < sizes.size(); ++i) {
-      for (size_t k = 0; k < ja[i].size(); ++k)
-        EXPECT_NEAR(jb[i][k], ja[i][k], 1e-10 * (1.0 + std::abs(ja[i][k]))) << i << " " << k;
-    }
-  };
   std::array<double, kPoseSize> other_master = master, other_relative = relative;
   other_master[1] += 0.1;
   other_relative[5] -= 3.0;
@@ -177,10 +158,11 @@ TEST(Cost, ChainRuleCostsMatchAutomaticDifferentiation) {
     EXPECT_EQ(master_frame.Holds(master.data()), current);
     std::unique_ptr<ceres::CostFunction> slave(FixedPointSlaveCost::Create(observed, scale, x));
     FixedPointSlaveFrameCost slave_frame(observed, scale, x, &master_frame, &relative_frame);
-    expect_close(*slave, slave_frame, {interior.data(), master.data(), relative.data()}, {9, 6, 6});
+    expect_same(*slave, slave_frame, {interior.data(), master.data(), relative.data()}, {9, 6, 6},
+                1e-10, false);
     std::unique_ptr<ceres::CostFunction> shot(FixedPointShotCost::Create(observed, scale, y));
     FixedPointShotFrameCost shot_frame(observed, scale, y, &master_frame);
-    expect_close(*shot, shot_frame, {interior.data(), master.data()}, {9, 6});
+    expect_same(*shot, shot_frame, {interior.data(), master.data()}, {9, 6}, 1e-10, false);
   }
 
   // Behind the camera both fail.
