@@ -228,6 +228,19 @@ std::optional<MeasuredMarker> MeasureCodedMarker(const cv::Mat& gray, const Elli
   image.push_back(e.centre);
   auto h = FitHomography(lattice, image);
   if (!h) return std::nullopt;
+  // The code positions from the rim and the orientation dots together: the
+  // homography that carries the rim onto the outline and the three dots
+  // onto their blobs (outline_homography.h). The four points alone (the
+  // dots and the ellipse centre, all on rows v <= 0) leave the perspective
+  // loose, and extrapolated to the row v = +1 a dot's predicted place can
+  // be off by half a pitch.
+  {
+    std::vector<DotSighting> orientation;
+    for (size_t k = 0; k < 3; ++k) {
+      orientation.push_back({lattice[k], kOrientationDotRadius, image[k]});
+    }
+    if (const auto framed = FitOutlineHomography(e, orientation, *h)) h = framed;
+  }
 
   // Code dots: every remaining blob must sit on a code position.
   int internal = 63;
