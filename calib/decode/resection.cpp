@@ -106,8 +106,10 @@ std::optional<Resection> Resection::Fit(const std::vector<Eigen::Vector3d>& worl
     if (!h) return std::nullopt;
     r.h_ = *h;
     // Points off the plane (too few, or too close to it, for the DLT) are
-    // still placed by a physical camera.
-    if (physical && off > 0) {
+    // still placed by a physical camera, and so, with every point on the
+    // plane, is the rest of the field: a plane seen in perspective fixes the
+    // focal length and the pose (PredictionSigma says how well).
+    if (physical) {
       Resection refined = r;
       refined.planar_ = false;
       if (refined.RefinePhysical(world, undistorted)) return refined;
