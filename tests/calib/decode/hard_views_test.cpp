@@ -329,11 +329,11 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
   EXPECT_EQ(all.unlisted_labelled, 0);
   // Labelling: no wrong label in any view; the share labelled is today's
   // figure held (the issue asks for >= 99 %; not reached yet: see the
-  // printed per-view misses).
+  // printed per-view misses, most of them common markers beyond 50°).
   EXPECT_EQ(all.wrong, 0);
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
-    EXPECT_GE(all.recall(), 0.855);  // 86.0 % measured
+    EXPECT_GE(all.recall(), 0.96);  // 96.5 % measured
   }
 }
 
