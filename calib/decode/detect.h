@@ -4,7 +4,8 @@
 //  1. regions: coded markers by their elliptic outline, common markers by
 //     their quadrilateral outline, found on a downscaled, locally thresholded
 //     copy and then measured at full resolution; a marker whose outline or
-//     sampling area leaves the image is dropped;
+//     sampling area leaves the image is dropped (a coded marker's outline is
+//     refined on the rays across its rim that stay inside the image);
 //  2. common markers: the intersection of the two bars' sub-pixel centre
 //     lines;
 //  3. coded markers: orientation dots by the distance rule (in the frame in

@@ -61,7 +61,10 @@ std::optional<Outline> RefineOutline(const cv::Mat& gray, Ellipse e, double min_
         inside = SampleBilinear(gray, q.x(), q.y(), &v);
         profile.push_back(v);
       }
-      if (!inside) return std::nullopt;  // the marker reaches the image border
+      // A ray that leaves the image (a marker near the border) is left out
+      // like one without contrast; the rest of the rim still fixes the
+      // outline, and a marker cut by the border loses too many.
+      if (!inside) continue;
       const double in = 0.5 * (profile[0] + profile[1]);
       const double outer = 0.5 * (profile[profile.size() - 1] + profile[profile.size() - 2]);
       if (outer - in < min_contrast) continue;
