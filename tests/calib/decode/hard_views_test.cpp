@@ -333,7 +333,7 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
   EXPECT_EQ(all.wrong, 0);
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
-    EXPECT_GE(all.recall(), 0.96);  // 96.5 % measured
+    EXPECT_GE(all.recall(), 0.965);  // 97.2 % measured
   }
 }
 
