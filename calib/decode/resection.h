@@ -21,12 +21,14 @@ namespace rigcal::decode {
 class Resection {
  public:
   // Fits with the radial coefficient `k` given. nullopt with fewer than four
-  // points or a degenerate set. With `physical`, a projection that spans
-  // space is then refined as a camera with square pixels, no skew and its
-  // principal point at the image centre (7 parameters: pose and focal
-  // length; robust, Huber-weighted): the DLT's 11 can absorb a group of
-  // wrong labels on a second plane, such a camera cannot. It stays the DLT
-  // when the refinement fails.
+  // points or a degenerate set. With `physical`, the DLT (or, for points
+  // on one plane, the plane's homography) is then refined as a camera with
+  // square pixels, no skew and its principal point at the image centre (7
+  // parameters: pose and focal length; robust, Huber-weighted): the DLT's 11
+  // can absorb a group of wrong labels on a second plane, such a camera
+  // cannot, and from one plane it still predicts the others, as well as
+  // PredictionSigma says. It stays the DLT (the homography) when the
+  // refinement fails.
   static std::optional<Resection> Fit(const std::vector<Eigen::Vector3d>& world,
                                       const std::vector<Eigen::Vector2d>& image, cv::Size size,
                                       double k, bool physical = false);
