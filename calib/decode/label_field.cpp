@@ -27,7 +27,8 @@ namespace rigcal::decode::label_internal {
 // nearest of a projected field marker of its kind, within the match
 // tolerance of the local projected pitch, takes that code. Rounds repeat
 // while they add labels. Labelled markers the resection cannot place within
-// a few pixels lose their label (coded ones are rejected).
+// a few pixels lose their label (coded ones are rejected); when half of the
+// labels or more would go, none stand (nullopt).
 std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
                                           std::vector<std::string>* why) const {
   const Field& field = grid_.field();
@@ -49,6 +50,9 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
     // stride); then the physical camera, whose check a group of labels on a
     // second plane that the DLT absorbed does not pass.
     bool physical = false;
+    // The labels this round's check starts from, and how many it took away.
+    size_t given = 0;
+    size_t taken_away = 0;
     while (true) {
       std::vector<Eigen::Vector3d> world;
       std::vector<Eigen::Vector2d> image;
@@ -67,6 +71,7 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
         radial = Resection::EstimateRadial(world, image, image_size_);
         radial_estimated = true;
       }
+      if (given == 0) given = dets.size();
       model = Resection::Fit(world, image, image_size_, radial, physical);
       if (!model) return std::nullopt;
       std::vector<double> residual(dets.size(), std::numeric_limits<double>::infinity());
@@ -108,6 +113,22 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
         continue;
       }
       const size_t i = dets[worst];
+      // A check may take away a minority of wrong labels; when it has to
+      // take away half of them or more, the labels it would keep are no
+      // more evidence than those it refused (a fit through a wrong majority
+      // keeps the wrong ones): nothing decides the image's labels, and all
+      // are withdrawn.
+      if (2 * (taken_away + 1) >= given) {
+        const std::string reason = "the resection refuses " + std::to_string(taken_away + 1) +
+                                   " of the image's " + std::to_string(given) +
+                                   " labels: they do not decide the labelling";
+        for (size_t j = 0; j < found_.size(); ++j) {
+          (*labels)[j].reset();
+          if (found_[j].kind == MarkerKind::kCoded && (*why)[j].empty()) (*why)[j] = reason;
+        }
+        return std::nullopt;
+      }
+      ++taken_away;
       refused.emplace_back(i, *(*labels)[i]);
       (*labels)[i].reset();
       if (found_[i].kind == MarkerKind::kCoded) {
