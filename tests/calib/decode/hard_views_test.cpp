@@ -19,9 +19,11 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <initializer_list>
 #include <iostream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
@@ -294,9 +296,10 @@ TEST(DetectOnHardViews, SceneIsDeterministicAndHoldsItsErrors) {
   EXPECT_EQ(printed.FindByCode(e.misprinted)->internal, e.misprinted_as);
 }
 
-TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
+// The tallies of `seeds`, summed.
+Tally DecodeSeeds(std::initializer_list<uint64_t> seeds) {
   Tally all;
-  for (const uint64_t seed : {1u, 2u, 3u}) {
+  for (const uint64_t seed : seeds) {
     const Tally t = DecodeSeed(seed);
     for (size_t b = 0; b < all.bands.size(); ++b) {
       Band& to = all.bands[b];
@@ -316,6 +319,11 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
     }
     all.unlisted_labelled += t.unlisted_labelled;
   }
+  return all;
+}
+
+TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
+  const Tally all = DecodeSeeds({1u, 2u, 3u});
   Print("hard views, all seeds", all);
   // Centres: coded markers flat with incidence, every band; common markers.
   for (size_t b = 0; b < all.bands.size(); ++b) {
@@ -335,6 +343,30 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
     EXPECT_GE(all.recall(), 0.965);  // 97.2 % measured
   }
+}
+
+// More renders of the same contract (seeds 4-9, 240 views): the gross
+// errors are never used, the wrong labels do not grow and the share
+// labelled holds. Its time is printed.
+TEST(DetectOnHardViews, HardViewsMoreSeeds) {
+  if (!kAllViews) GTEST_SKIP() << "only with every view";
+  const auto start = std::chrono::steady_clock::now();
+  const Tally all = DecodeSeeds({4u, 5u, 6u, 7u, 8u, 9u});
+  Print("hard views, seeds 4-9", all);
+  std::cout << "seeds 4-9 decoded in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+            << " s\n";
+  EXPECT_EQ(all.swapped.wrong, 0);
+  EXPECT_EQ(all.misprinted.wrong, 0);
+  EXPECT_EQ(all.unlisted_labelled, 0);
+  // Not yet 0 (issue 11): seed 5 view 38 labels three floor markers one
+  // column off (a grid that jumped a column, which the resection's worst-
+  // first refits keep), seed 6 view 5 one wall marker from a camera that the
+  // labels fix wrongly (16 m away). Held at that figure so that it only
+  // falls.
+  EXPECT_LE(all.wrong, 4);
+  EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
+  EXPECT_GE(all.recall(), 0.965);  // 97.2 % measured
 }
 
 }  // namespace
