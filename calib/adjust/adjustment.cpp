@@ -27,6 +27,9 @@ constexpr double kMaxPlausibleRmsPx = 10.0;
 // started ones (Run).
 constexpr double kFirstTrustRegionRadius = 1e6;
 constexpr double kWarmTrustRegionRadius = 1e8;
+// Steps that cannot be evaluated, one after the other, before a solve fails
+// (Ceres's default: 5, for its default radius of 1e4).
+constexpr int kMaxConsecutiveInvalidSteps = 10;
 
 }  // namespace
 
@@ -189,6 +192,11 @@ Expected<AdjustmentResult> Adjuster::Run() {
     // directions (distortion against f) so that they converge a digit per
     // iteration: 8 and 5 iterations instead of 5 and 2 on 10 epochs.
     solver.initial_trust_region_radius = it == 0 ? kFirstTrustRegionRadius : kWarmTrustRegionRadius;
+    // A step that cannot be evaluated (a point behind a camera) halves the
+    // radius, then quarters it, and so on; from a wide radius that takes more
+    // steps than Ceres's 5 to reach the default radius's reach (7 from 1e6,
+    // 8 from 1e8): a small data set whose first steps overshoot failed.
+    solver.max_num_consecutive_invalid_steps = kMaxConsecutiveInvalidSteps;
     problem = Build(it == 0 ? loss.get() : nullptr);
     if (redundancy_ <= 0) {
       return MakeError("too few image points: " + std::to_string(equations_) +
