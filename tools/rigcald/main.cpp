@@ -96,13 +96,13 @@ int main(int argc, char** argv) {
   int child_master = 0;
   double child_pixel_size_mm = 0.0;
   std::vector<std::string> child_sessions;
-  app.add_flag("--calibration-child", calibration_child)->group("");
-  app.add_option("--field", child_field)->group("");
-  app.add_option("--master", child_master)->group("");
-  app.add_option("--pixel-size-mm", child_pixel_size_mm)->group("");
-  app.add_option("--exports", child_exports)->group("");
-  app.add_option("--result", child_result)->group("");
-  app.add_option("sessions", child_sessions)->group("");
+  CLI::Option* child = app.add_flag("--calibration-child", calibration_child)->group("");
+  app.add_option("--field", child_field)->group("")->needs(child);
+  app.add_option("--master", child_master)->group("")->needs(child);
+  app.add_option("--pixel-size-mm", child_pixel_size_mm)->group("")->needs(child);
+  app.add_option("--exports", child_exports)->group("")->needs(child);
+  app.add_option("--result", child_result)->group("")->needs(child);
+  app.add_option("sessions", child_sessions)->group("")->needs(child);
   app.set_version_flag("--version", std::string("rigcald ") + RIGCAL_VERSION);
   CLI11_PARSE(app, argc, argv);
   if (!rigcal::SetLogLevel(log_level)) {

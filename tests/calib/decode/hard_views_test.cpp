@@ -347,9 +347,9 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
 
 // More renders of the same contract (seeds 4-9, 240 views): the gross
 // errors are never used, the wrong labels do not grow and the share
-// labelled holds. Its time is printed.
+// labelled holds (with every view; the sanitizers' stride decodes too few
+// for a share). Its time is printed.
 TEST(DetectOnHardViews, HardViewsMoreSeeds) {
-  if (!kAllViews) GTEST_SKIP() << "only with every view";
   const auto start = std::chrono::steady_clock::now();
   const Tally all = DecodeSeeds({4u, 5u, 6u, 7u, 8u, 9u});
   Print("hard views, seeds 4-9", all);
@@ -365,8 +365,10 @@ TEST(DetectOnHardViews, HardViewsMoreSeeds) {
   // labels fix wrongly (16 m away). Held at that figure so that it only
   // falls.
   EXPECT_LE(all.wrong, 4);
-  EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
-  EXPECT_GE(all.recall(), 0.965);  // 97.2 % measured
+  if (kAllViews) {
+    EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
+    EXPECT_GE(all.recall(), 0.965);  // 97.2 % measured
+  }
 }
 
 }  // namespace
