@@ -271,6 +271,7 @@ Grid Labeller::GrowFrom(int seed) const {
         if (!frame) break;
         const double own_pitch = (Apply(*frame, offset / step) - m.pixel).norm();
         if (own_pitch < 0.5 * pitch || own_pitch > 2.0 * pitch) break;
+        if (step > 1 && !StepAgreesWithLattice(g, col, row, dir, step, ui, m.pixel)) break;
         g.labels[uj] = target->code;
         frames[uj] = *frame;
         queue.push_back(j);
@@ -296,6 +297,27 @@ Grid Labeller::GrowFrom(int seed) const {
     if (c != seed) g.labels[static_cast<size_t>(c)].reset();
   }
   return g;
+}
+
+// A step over unseen positions rests on the frame's scale, and a common
+// marker's frame is good to only a few tens of per cent in scale: three
+// predicted steps can land on the marker two steps away. Where the grid
+// already holds the neighbour one step behind, the image spacing measured
+// from it says how many steps the match really is; the step stands when the
+// two agree within a quarter (the confusions are k against k - 1 steps, a
+// third or more apart for k <= 3; perspective changes the spacing by less
+// over so few steps). Without that neighbour the frame's word stands.
+bool Labeller::StepAgreesWithLattice(const Grid& g, int col, int row, const int dir[2], int step,
+                                     size_t from, const Eigen::Vector2d& to) const {
+  const FieldMarker* behind = grid_.At(col - dir[0], row - dir[1]);
+  if (behind == nullptr) return true;
+  for (size_t k = 0; k < found_.size(); ++k) {
+    if (!g.labels[k] || *g.labels[k] != behind->code) continue;
+    const double spacing = (found_[from].pixel - found_[k].pixel).norm();
+    const double ratio = (to - found_[from].pixel).norm() / (step * spacing);
+    return ratio > 0.8 && ratio < 1.25;
+  }
+  return true;
 }
 
 // The paper's two-step rule (section 3.3): in the frame of the first coded

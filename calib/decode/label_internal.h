@@ -167,6 +167,11 @@ class Labeller {
 
   std::optional<Eigen::Matrix3d> FrameOf(int det, const Eigen::Vector2d* along_col) const;
   Grid GrowFrom(int seed) const;
+  // Whether a step of `step` positions from detection `from` (field column
+  // and row `col`, `row`, direction `dir`) to the image point `to` agrees
+  // with the spacing to the neighbour behind, where `g` has labelled it.
+  bool StepAgreesWithLattice(const Grid& g, int col, int row, const int dir[2], int step,
+                             size_t from, const Eigen::Vector2d& to) const;
   Grid TwoStep() const;
   std::optional<Resection> Resect(std::vector<std::optional<uint16_t>>* labels,
                                   std::vector<std::string>* why) const;

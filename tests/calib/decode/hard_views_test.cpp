@@ -13,8 +13,9 @@
 //
 // RIGCAL_HARD_VIEWS_DUMP=DIR writes each view with its detections drawn.
 // RIGCAL_HARD_VIEWS_ONLY=SEED:VIEW decodes that one view and lists every
-// detection with its label, the printed code there and any reason (for
-// debugging; the figures' assertions then fail).
+// detection with its label, the printed code there and any reason, and
+// every eligible marker it missed (for debugging; the figures' assertions
+// then fail).
 
 #include <gtest/gtest.h>
 
@@ -208,7 +209,20 @@ void DecodeView(const HardViewsScene& scene, size_t index, Tally* t, const std::
         ++band.not_found;
       }
     }
-    if (labelled == nullptr || *labelled->code != p.code) continue;
+    if (labelled == nullptr || *labelled->code != p.code) {
+      if (std::getenv("RIGCAL_HARD_VIEWS_ONLY") != nullptr) {
+        const MarkerDetection* seen = near(d->unlabelled, p.pixel);
+        if (seen == nullptr) seen = near(d->rejected, p.pixel);
+        std::cout << "    missed " << (m.kind == MarkerKind::kCoded ? "coded " : "common ")
+                  << FormatExternalCode(p.code) << " at (" << p.pixel.x() << ", " << p.pixel.y()
+                  << "), incidence " << IncidenceDeg(view, m) << ": "
+                  << (seen == nullptr     ? "not found"
+                      : seen->why.empty() ? "unlabelled"
+                                          : seen->why)
+                  << "\n";
+      }
+      continue;
+    }
     ++band.right;
     const double sq = (labelled->pixel - p.pixel).squaredNorm();
     if (m.kind == MarkerKind::kCoded) {
@@ -359,12 +373,10 @@ TEST(DetectOnHardViews, HardViewsMoreSeeds) {
   EXPECT_EQ(all.swapped.wrong, 0);
   EXPECT_EQ(all.misprinted.wrong, 0);
   EXPECT_EQ(all.unlisted_labelled, 0);
-  // Not yet 0 (issue 11): seed 5 view 38 labels three floor markers one
-  // column off (a grid that jumped a column, which the resection's worst-
-  // first refits keep), seed 6 view 5 one wall marker from a camera that the
-  // labels fix wrongly (16 m away). Held at that figure so that it only
-  // falls.
-  EXPECT_LE(all.wrong, 4);
+  // Not yet 0 (issue 11): seed 6 view 5 labels one wall marker from a
+  // camera that the labels fix wrongly (16 m away). Held at that figure so
+  // that it only falls.
+  EXPECT_LE(all.wrong, 1);
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
     EXPECT_GE(all.recall(), 0.965);  // 97.2 % measured
