@@ -80,7 +80,17 @@ std::vector<size_t> ConsensusOrder(const std::vector<Grid>& grids, const GridVer
     for (size_t b = 0; b < m; ++b) k += doubt[a][b];
     return k;
   };
+  // A grid that another coded marker's grid confirms goes before one that
+  // none does: a misprinted, swapped or misread code grows a grid that
+  // clashes with nothing, only because nothing else reached its place.
+  auto confirmed = [&](size_t a) {
+    for (size_t b = 0; b < m; ++b) {
+      if (agree[a][b]) return true;
+    }
+    return false;
+  };
   std::sort(order.begin(), order.end(), [&](size_t l, size_t r) {
+    if (confirmed(l) != confirmed(r)) return confirmed(l);
     if (grids[l].kind_clashes != grids[r].kind_clashes) {
       return grids[l].kind_clashes < grids[r].kind_clashes;
     }
@@ -161,19 +171,39 @@ void DropUnconfirmed(const std::vector<Grid>& grids, const GridVerdicts& v,
 }
 
 // The accepted grids' labels, then the seed-only grids' seeds, where no
-// label is yet.
-void MergeGridLabels(const std::vector<Grid>& grids, const std::vector<size_t>& accepted,
-                     const std::vector<size_t>& seed_only,
-                     std::vector<std::optional<uint16_t>>* labels_out) {
+// label is yet; and each label's group: the grid that gave it, grids that
+// agree with each other being one group (a seed-only seed is one of its own).
+void MergeGridLabels(const std::vector<Grid>& grids, const GridVerdicts& v,
+                     const std::vector<size_t>& accepted, const std::vector<size_t>& seed_only,
+                     std::vector<std::optional<uint16_t>>* labels_out,
+                     std::vector<int>* group_out) {
   std::vector<std::optional<uint16_t>>& labels = *labels_out;
+  std::vector<int>& group = *group_out;
+  group.assign(labels.size(), -1);
+  std::vector<size_t> root(grids.size());
+  for (size_t a = 0; a < grids.size(); ++a) root[a] = a;
+  std::function<size_t(size_t)> find = [&](size_t a) {
+    return root[a] == a ? a : root[a] = find(root[a]);
+  };
+  for (size_t a = 0; a < grids.size(); ++a) {
+    for (size_t b = a + 1; b < grids.size(); ++b) {
+      if (v.agree[a][b]) root[find(b)] = find(a);
+    }
+  }
   for (const size_t a : accepted) {
     for (size_t i = 0; i < labels.size(); ++i) {
-      if (grids[a].labels[i] && !labels[i]) labels[i] = grids[a].labels[i];
+      if (grids[a].labels[i] && !labels[i]) {
+        labels[i] = grids[a].labels[i];
+        group[i] = static_cast<int>(find(a));
+      }
     }
   }
   for (const size_t a : seed_only) {
     const auto seed = static_cast<size_t>(grids[a].seed);
-    if (!labels[seed]) labels[seed] = grids[a].labels[seed];
+    if (!labels[seed]) {
+      labels[seed] = grids[a].labels[seed];
+      group[seed] = static_cast<int>(grids.size() + a);  // a group of its own
+    }
   }
 }
 
@@ -459,15 +489,17 @@ void Labeller::LabelByGrids(const std::vector<int>& seeds,
   std::vector<size_t> accepted, seed_only;
   AcceptGrids(grids, verdicts, order, why, &accepted, &seed_only);
   DropUnconfirmed(grids, verdicts, why, &accepted, &seed_only);
-  MergeGridLabels(grids, accepted, seed_only, labels);
-  ResectAndCheck(labels, why);
+  std::vector<int> group;
+  MergeGridLabels(grids, verdicts, accepted, seed_only, labels, &group);
+  ResectAndCheck(labels, why, group);
 }
 
 void Labeller::ResectAndCheck(std::vector<std::optional<uint16_t>>* labels_out,
-                              std::vector<std::string>* why_out) const {
+                              std::vector<std::string>* why_out,
+                              const std::vector<int>& group) const {
   std::vector<std::optional<uint16_t>>& labels = *labels_out;
   std::vector<std::string>& why = *why_out;
-  const auto model = Resect(&labels, &why);
+  const auto model = Resect(&labels, &why, &group);
   // The labels the planes gave are checked like the others. When they do
   // not stand (one propagated label on the wrong marker, or a resection
   // through a fold that no single camera model fits, would withdraw the

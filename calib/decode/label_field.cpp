@@ -30,8 +30,10 @@ namespace rigcal::decode::label_internal {
 // a few pixels lose their label (coded ones are rejected); when half of the
 // labels or more would go, none stand (nullopt).
 std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* labels,
-                                          std::vector<std::string>* why) const {
+                                          std::vector<std::string>* why,
+                                          const std::vector<int>* group) const {
   const Field& field = grid_.field();
+  if (group != nullptr) DropInconsistentGroups(labels, why, *group);
   constexpr int kRounds = 6;
   // Labels the check took away are not given again by the matching.
   std::vector<std::pair<size_t, uint16_t>> refused;
@@ -210,6 +212,177 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
     if (!added) return model;
   }
   return std::nullopt;
+}
+
+// The labels come in groups, one per grid that gave them (grids that agree
+// are one group), and a wrong group is wrong as a whole: a misprinted,
+// swapped or misread coded marker grows a self-consistent grid at another
+// place of the field. A least-squares fit through every label bends
+// towards such a group, and the worst-first check that follows then takes
+// away right labels with the wrong ones. So each group large enough to fix
+// a camera on its own (six labels) is a hypothesis, and so is the fit
+// through all of them: the camera it gives (its own radial term, the
+// physical camera where its points fix one) is scored by the field's
+// irregularities it explains (see `explains`), and judges every label: right
+// within a third of its distance to the nearest other label (a wrong label
+// is about a pitch off), not judged off its plane or where it predicts with
+// a standard deviation beyond a quarter of that. The best-scoring camera
+// withdraws the groups it places wrongly at more than half of the labels it
+// judges, and those it does not place at all (they rest on their own seed's
+// code, which nothing else confirms). When another camera that judges the
+// groups otherwise scores within one coded marker of the best, the groups
+// it finds wrong go too: nothing in the image decides them. A withdrawn
+// group's coded markers are rejected with the reason. Single wrong labels
+// inside a right group are left to the worst-first check.
+void Labeller::DropInconsistentGroups(std::vector<std::optional<uint16_t>>* labels,
+                                      std::vector<std::string>* why,
+                                      const std::vector<int>& group) const {
+  const Field& field = grid_.field();
+  std::vector<Eigen::Vector3d> world;
+  std::vector<Eigen::Vector2d> image;
+  std::vector<size_t> dets;
+  std::map<int, std::vector<size_t>> members;  // group -> indices into dets
+  for (size_t i = 0; i < found_.size(); ++i) {
+    if (!(*labels)[i] || group[i] < 0) continue;
+    const FieldMarker* f = field.FindByCode(*(*labels)[i]);
+    if (f == nullptr || !f->position) continue;
+    members[group[i]].push_back(dets.size());
+    world.push_back(*f->position);
+    image.push_back(found_[i].pixel);
+    dets.push_back(i);
+  }
+  if (members.size() < 2 || dets.size() < 8) return;
+  constexpr size_t kMinHypothesis = 6;
+  std::vector<double> tolerance(dets.size(), std::numeric_limits<double>::infinity());
+  for (size_t k = 0; k < dets.size(); ++k) {
+    for (size_t l = 0; l < dets.size(); ++l) {
+      if (l != k) tolerance[k] = std::min(tolerance[k], (image[l] - image[k]).norm());
+    }
+    tolerance[k] = std::max(3.0, tolerance[k] / 3.0);
+  }
+  // Per label: +1 placed right, -1 placed wrong, 0 not fixed.
+  auto judge = [&](const Resection& model) {
+    std::vector<int> verdict(dets.size(), 0);
+    for (size_t k = 0; k < dets.size(); ++k) {
+      const auto p = model.Project(world[k]);
+      if (!p) continue;
+      if (model.physical() && 4.0 * model.PredictionSigma(world[k]) > tolerance[k]) continue;
+      verdict[k] = (*p - image[k]).norm() <= tolerance[k] ? 1 : -1;
+    }
+    return verdict;
+  };
+  auto fit = [&](const std::vector<size_t>& use) -> std::optional<Resection> {
+    std::vector<Eigen::Vector3d> w;
+    std::vector<Eigen::Vector2d> m;
+    for (const size_t k : use) w.push_back(world[k]), m.push_back(image[k]);
+    return Resection::Fit(w, m, image_size_, Resection::EstimateRadial(w, m, image_size_), true);
+  };
+  // How well a camera explains the detections against the whole field.
+  // Every lattice explains common markers at common positions, shifted or
+  // not, so they are no evidence; the field's irregularities are: a coded
+  // detection at the image of a field marker with its internal code counts
+  // one, a detection at a marker of the other kind or a coded one of
+  // another code minus one. Only where the camera fixes the image to a
+  // third of the local pitch.
+  auto explains = [&](const Resection& model) {
+    const auto centre = model.CameraCentre();
+    std::vector<std::pair<const FieldMarker*, Eigen::Vector2d>> predicted;
+    for (const FieldMarker& f : field.markers) {
+      if (!f.position) continue;
+      if (centre && f.normal && f.normal->dot(*centre - *f.position) <= 0.0) continue;
+      const auto p = model.Project(*f.position);
+      if (!p || p->x() < 0 || p->y() < 0 || p->x() > image_size_.width - 1 ||
+          p->y() > image_size_.height - 1) {
+        continue;
+      }
+      predicted.emplace_back(&f, *p);
+    }
+    int score = 0;
+    for (size_t i = 0; i < found_.size(); ++i) {
+      const std::pair<const FieldMarker*, Eigen::Vector2d>* best = nullptr;
+      double d1 = std::numeric_limits<double>::infinity();
+      for (const auto& q : predicted) {
+        const double d = (q.second - found_[i].pixel).norm();
+        if (d < d1) d1 = d, best = &q;
+      }
+      if (best == nullptr) continue;
+      double pitch = std::numeric_limits<double>::infinity();
+      for (const auto& q : predicted) {
+        if (q.first != best->first) pitch = std::min(pitch, (q.second - best->second).norm());
+      }
+      if (!std::isfinite(pitch) || d1 > pitch / 3.0) continue;
+      if (model.physical() && 4.0 * model.PredictionSigma(*best->first->position) > pitch / 3.0)
+        continue;
+      if (!KindMatches(found_[i], *best->first)) {
+        score -= 1;
+      } else if (found_[i].kind == MarkerKind::kCoded) {
+        score += 1;
+      }
+    }
+    return score;
+  };
+  // Per hypothesis: its score, how many labels it places right, and the
+  // groups it finds wrong.
+  struct Verdict {
+    int score = 0, placed = 0;
+    std::vector<int> wrong_groups, unjudged_groups;
+  };
+  std::vector<Verdict> verdicts;
+  auto consider = [&](const std::vector<size_t>& use) {
+    const auto model = fit(use);
+    if (!model) return;
+    Verdict v;
+    v.score = explains(*model);
+    const std::vector<int> per_label = judge(*model);
+    v.placed = static_cast<int>(std::count(per_label.begin(), per_label.end(), 1));
+    for (const auto& [g, members_of_g] : members) {
+      int judged = 0, wrong = 0;
+      for (const size_t k : members_of_g) {
+        judged += per_label[k] != 0;
+        wrong += per_label[k] < 0;
+      }
+      if (judged > 0 && 2 * wrong > judged) v.wrong_groups.push_back(g);
+      if (judged == 0) v.unjudged_groups.push_back(g);
+    }
+    verdicts.push_back(std::move(v));
+  };
+  std::vector<size_t> all(dets.size());
+  for (size_t k = 0; k < dets.size(); ++k) all[k] = k;
+  consider(all);
+  for (const auto& [g, use] : members) {
+    if (use.size() >= kMinHypothesis && use.size() < dets.size()) consider(use);
+  }
+  if (verdicts.empty()) return;
+  // The best explanation decides when no other that judges the groups
+  // otherwise comes within one coded marker of it; else the groups they
+  // dispute are withdrawn, for nothing in the image decides them.
+  std::stable_sort(verdicts.begin(), verdicts.end(), [](const Verdict& l, const Verdict& r) {
+    return l.score != r.score ? l.score > r.score : l.placed > r.placed;
+  });
+  // A group that the best camera does not place at all rests on its own
+  // seed's code alone, which the others cannot confirm: withdrawn too.
+  std::vector<int> withdrawn = verdicts[0].wrong_groups;
+  withdrawn.insert(withdrawn.end(), verdicts[0].unjudged_groups.begin(),
+                   verdicts[0].unjudged_groups.end());
+  for (size_t h = 1; h < verdicts.size(); ++h) {
+    if (verdicts[h].wrong_groups == verdicts[0].wrong_groups) continue;
+    if (verdicts[0].score - verdicts[h].score >= 2) continue;
+    withdrawn.insert(withdrawn.end(), verdicts[h].wrong_groups.begin(),
+                     verdicts[h].wrong_groups.end());
+  }
+  for (const auto& [g, use] : members) {
+    if (std::find(withdrawn.begin(), withdrawn.end(), g) == withdrawn.end()) continue;
+    const std::string reason = "its grid (" + std::to_string(use.size()) +
+                               " labels) is where the resection of " +
+                               std::to_string(verdicts[0].placed) +
+                               " other labelled markers does not put it, or the field does not "
+                               "decide between them";
+    for (const size_t k : use) {
+      const size_t i = dets[k];
+      (*labels)[i].reset();
+      if (found_[i].kind == MarkerKind::kCoded && (*why)[i].empty()) (*why)[i] = reason;
+    }
+  }
 }
 
 // Plane by plane, from the labels the resection kept: each field marker of a

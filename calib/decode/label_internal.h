@@ -174,7 +174,10 @@ class Labeller {
                              size_t from, const Eigen::Vector2d& to) const;
   Grid TwoStep() const;
   std::optional<Resection> Resect(std::vector<std::optional<uint16_t>>* labels,
-                                  std::vector<std::string>* why) const;
+                                  std::vector<std::string>* why,
+                                  const std::vector<int>* group = nullptr) const;
+  void DropInconsistentGroups(std::vector<std::optional<uint16_t>>* labels,
+                              std::vector<std::string>* why, const std::vector<int>& group) const;
   bool CheckAgainstField(const Resection& model, std::vector<std::optional<uint16_t>>* labels,
                          std::vector<std::string>* why) const;
   bool Propagate(std::vector<std::optional<uint16_t>>* labels,
@@ -185,8 +188,8 @@ class Labeller {
                     std::vector<std::string>* why) const;
   void LabelByGrids(const std::vector<int>& seeds, std::vector<std::optional<uint16_t>>* labels,
                     std::vector<std::string>* why) const;
-  void ResectAndCheck(std::vector<std::optional<uint16_t>>* labels,
-                      std::vector<std::string>* why) const;
+  void ResectAndCheck(std::vector<std::optional<uint16_t>>* labels, std::vector<std::string>* why,
+                      const std::vector<int>& group) const;
   ImageDetections AssembleDetections(const std::vector<std::optional<uint16_t>>& labels,
                                      const std::vector<std::string>& why) const;
 

@@ -355,14 +355,13 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
   EXPECT_EQ(all.wrong, 0);
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
-    EXPECT_GE(all.recall(), 0.965);  // 97.2 % measured
+    EXPECT_GE(all.recall(), 0.97);  // 97.4 % measured
   }
 }
 
 // More renders of the same contract (seeds 4-9, 240 views): the gross
-// errors are never used, the wrong labels do not grow and the share
-// labelled holds (with every view; the sanitizers' stride decodes too few
-// for a share). Its time is printed.
+// errors are never used, no label is wrong and the share labelled holds (with every view; the
+// sanitizers' stride decodes too few for a share). Its time is printed.
 TEST(DetectOnHardViews, HardViewsMoreSeeds) {
   const auto start = std::chrono::steady_clock::now();
   const Tally all = DecodeSeeds({4u, 5u, 6u, 7u, 8u, 9u});
@@ -373,13 +372,10 @@ TEST(DetectOnHardViews, HardViewsMoreSeeds) {
   EXPECT_EQ(all.swapped.wrong, 0);
   EXPECT_EQ(all.misprinted.wrong, 0);
   EXPECT_EQ(all.unlisted_labelled, 0);
-  // Not yet 0 (issue 11): seed 6 view 5 labels one wall marker from a
-  // camera that the labels fix wrongly (16 m away). Held at that figure so
-  // that it only falls.
-  EXPECT_LE(all.wrong, 1);
+  EXPECT_EQ(all.wrong, 0);
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
-    EXPECT_GE(all.recall(), 0.965);  // 97.2 % measured
+    EXPECT_GE(all.recall(), 0.975);  // 97.9 % measured
   }
 }
 
