@@ -143,15 +143,25 @@ class Labeller {
   }
 
   // Nearest and second-nearest detection to grid offset `offset` of `frame`
-  // (grid offsets -> image), in grid units; only detections on the frame's
-  // side of its vanishing line count.
+  // (grid offsets -> image), in grid units, of those within three grid
+  // steps in the image; only detections on the frame's side of its
+  // vanishing line count.
   void NearestInFrame(const Eigen::Matrix3d& frame, const Eigen::Vector2d& offset, int* best,
                       double* best_d, double* second_d) const {
     const Eigen::Matrix3d inverse = frame.inverse();
-    const double side = (inverse * Apply(frame, offset).homogeneous()).z();
+    const Eigen::Vector2d at = Apply(frame, offset);
+    const double side = (inverse * at.homogeneous()).z();
+    // Only detections within three grid steps of the prediction in the
+    // image can be within the half step that matters (the nearest within
+    // the match tolerance, a second one within half a step); farther ones
+    // are not transformed at all.
+    const double step_px = std::max((Apply(frame, offset + Eigen::Vector2d(1, 0)) - at).norm(),
+                                    (Apply(frame, offset + Eigen::Vector2d(0, 1)) - at).norm());
+    const double reach_sq = 9.0 * step_px * step_px;
     *best = -1;
     *best_d = *second_d = std::numeric_limits<double>::infinity();
     for (size_t j = 0; j < found_.size(); ++j) {
+      if (!((found_[j].pixel - at).squaredNorm() <= reach_sq)) continue;
       const Eigen::Vector3d q = inverse * found_[j].pixel.homogeneous();
       if (!(q.z() * side > 0.0)) continue;
       const double d = (q.hnormalized() - offset).norm();

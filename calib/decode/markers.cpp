@@ -299,13 +299,17 @@ std::optional<MeasuredMarker> MeasureCodedMarker(const cv::Mat& gray, const Elli
 
 namespace {
 
+// The profile's sample spacing (px): bilinear samples closer than about
+// half a pixel add no information to a darkness-weighted centre.
+constexpr double kProfileSamplePx = 0.4;
+
 // Darkness-weighted centre of a profile across a bar between image points
 // `from` and `to`. Pixels lighter than `floor` (just below the white) weigh
 // nothing, so noise on the white does not pull the centre to the middle.
 bool BarProfileCentre(const cv::Mat& gray, const Eigen::Vector2d& from, const Eigen::Vector2d& to,
                       double white, double floor, Eigen::Vector2d* centre, double* mass) {
   const double length = (to - from).norm();
-  const int samples = std::clamp(static_cast<int>(length / 0.25), 8, 96);
+  const int samples = std::clamp(static_cast<int>(length / kProfileSamplePx), 8, 96);
   double sum_w = 0.0;
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   for (int i = 0; i <= samples; ++i) {
