@@ -184,17 +184,21 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
         pitch = std::min(pitch, (q.pixel - pred.pixel).norm());
       }
       // Within the tolerance of the local pitch, and no farther than the
-      // check would let a label stand: a prediction off by more is the fit
-      // extrapolating (off the plane of its points, beyond them), not a
-      // match.
-      if (!std::isfinite(pitch) || d1 > std::min(options_.match_tolerance * pitch, limit)) continue;
-      if (d2 < 0.5 * pitch) continue;
-      // Only where the labelled points fix the camera to well within the
-      // tolerance.
-      if (model->physical() &&
-          4.0 * model->PredictionSigma(*pred.marker->position) > options_.match_tolerance * pitch) {
+      // check would let a label stand, more the prediction's own
+      // uncertainty (three standard deviations of the physical camera's
+      // image of the marker): a prediction off by more is the fit
+      // extrapolating beyond what its points fix, not a match. Where the
+      // points fix the camera to an eighth of the pitch (a marker a pitch
+      // away is then eight deviations off), a prediction across a fold
+      // from one plane's labels is good enough, and the next round's check
+      // then rests on both planes.
+      const double sigma = model->PredictionSigma(*pred.marker->position);
+      if (!std::isfinite(pitch) ||
+          d1 > std::min(options_.match_tolerance * pitch, limit + 3.0 * sigma)) {
         continue;
       }
+      if (d2 < 0.5 * pitch) continue;
+      if (model->physical() && 2.0 * sigma > options_.match_tolerance * pitch) continue;
       if (used_code[pred.marker->code] || !KindMatches(found_[i], *pred.marker)) continue;
       if (std::find(refused.begin(), refused.end(), std::make_pair(i, pred.marker->code)) !=
           refused.end()) {

@@ -349,13 +349,12 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
   EXPECT_EQ(all.swapped.wrong, 0);
   EXPECT_EQ(all.misprinted.wrong, 0);
   EXPECT_EQ(all.unlisted_labelled, 0);
-  // Labelling: no wrong label in any view; the share labelled is today's
-  // figure held (the issue asks for >= 99 %; not reached yet: see the
-  // printed per-view misses, most of them common markers beyond 50°).
+  // Labelling: no wrong label in any view, and at least 99 % of the
+  // eligible markers labelled (the printed per-view misses say which).
   EXPECT_EQ(all.wrong, 0);
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
-    EXPECT_GE(all.recall(), 0.97);  // 97.4 % measured
+    EXPECT_GE(all.recall(), 0.99);  // 99.2 % measured
   }
 }
 
@@ -375,7 +374,7 @@ TEST(DetectOnHardViews, HardViewsMoreSeeds) {
   EXPECT_EQ(all.wrong, 0);
   if (kAllViews) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
-    EXPECT_GE(all.recall(), 0.975);  // 97.9 % measured
+    EXPECT_GE(all.recall(), 0.985);  // 98.7 % measured
   }
 }
 
