@@ -11,6 +11,8 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <utility>
+#include <vector>
 
 #include "calib/adjust/adjuster.h"
 #include "calib/adjust/cost.h"
@@ -41,94 +43,129 @@ Eigen::Matrix3d AnglesJacobian(const Eigen::Vector3d& aa) {
   return j;
 }
 
-// The covariance of the interior and relative orientations (the "camera"
-// blocks) by the Schur complement: the exterior orientations (one pose
-// block in every residual) are eliminated from the normal matrix N = JᵀJ,
-// S = N_cc - N_cp N_pp⁻¹ N_pc, and S⁻¹ is the camera block of N⁻¹. A small
-// dense matrix instead of the sparse QR of the whole Jacobian, many times
-// faster; as accurate while S is well conditioned (columns scaled to unit
-// diagonal, reciprocal condition above kMinReciprocalCondition). Compute
-// declines otherwise, and where other unknowns take part (a residual with
-// no pose or two, a block of another size): the caller then falls back to
+// The covariance of the interior and relative orientations and the adjusted
+// control points (the "kept" blocks) by the Schur complement: the exterior
+// orientations (at most one pose block in every residual) are eliminated
+// from the normal matrix N = JᵀJ, S = N_kk - Σ N_kp N_pp⁻¹ N_pk, and S⁻¹ is
+// the kept block of N⁻¹. A small dense matrix (its size set by the cameras
+// and the field, not by the epochs) instead of the sparse QR of the whole
+// Jacobian, many times faster and smaller: that QR's last front stacks
+// every pose's rows against the kept columns, some 4 MB per epoch of 8
+// cameras with 217 weighted control points (1.8 GB for 448 epochs). The
+// Jacobian is evaluated one pose's residuals at a time (then those without
+// a pose, the control points' priors), so that no more than one pose's rows
+// are held either. As accurate while S is well conditioned (columns scaled
+// to unit diagonal, reciprocal condition above kMinReciprocalCondition).
+// Compute declines otherwise (a pose's block or S not positive definite,
+// S ill conditioned), and where other unknowns take part (a residual with
+// two poses, a block of another size): the caller then falls back to
 // Ceres's sparse QR.
 class ReducedCovariance {
  public:
   static constexpr double kMinReciprocalCondition = 1e-9;
 
   bool Compute(ceres::Problem* problem, const std::vector<double*>& poses,
-               const std::vector<double*>& cameras, int num_threads);
-  // The block of blocks a and b (cameras), tangent space, row-major.
+               const std::vector<double*>& kept, int num_threads);
+  // The block of blocks a and b (kept), tangent space, row-major.
   void Get(const double* a, const double* b, double* out) const;
 
  private:
-  std::map<const double*, std::pair<int, int>> offset_;  // camera block: column, tangent size
+  std::map<const double*, std::pair<int, int>> offset_;  // kept block: column, tangent size
   Eigen::MatrixXd q_;
 };
 
 bool ReducedCovariance::Compute(ceres::Problem* problem, const std::vector<double*>& poses,
-                                const std::vector<double*>& cameras, int num_threads) {
-  // Column of the Jacobian -> (pose index, its column) or (-1, camera column).
-  std::vector<int> col_pose, col_local;
+                                const std::vector<double*>& kept, int num_threads) {
+  // Each residual block by the pose it holds (the last list: none).
+  std::map<const double*, size_t> pose_index;
   for (size_t k = 0; k < poses.size(); ++k) {
     if (problem->ParameterBlockTangentSize(poses[k]) != kPoseSize) return false;
+    pose_index[poses[k]] = k;
+  }
+  std::vector<std::vector<ceres::ResidualBlockId>> residuals_of(poses.size() + 1);
+  {
+    std::vector<ceres::ResidualBlockId> all;
+    problem->GetResidualBlocks(&all);
+    std::vector<double*> blocks;
+    for (ceres::ResidualBlockId id : all) {
+      problem->GetParameterBlocksForResidualBlock(id, &blocks);
+      size_t pose = poses.size();
+      for (double* b : blocks) {
+        const auto it = pose_index.find(b);
+        if (it == pose_index.end()) continue;
+        if (pose != poses.size()) return false;
+        pose = it->second;
+      }
+      residuals_of[pose].push_back(id);
+    }
+  }
+  // Column of the Jacobian -> whether a pose's, and its column in the pose
+  // or in S.
+  std::vector<bool> col_is_pose;
+  std::vector<int> col_local;
+  for (size_t k = 0; k < poses.size(); ++k) {
     for (int j = 0; j < kPoseSize; ++j) {
-      col_pose.push_back(static_cast<int>(k));
+      col_is_pose.push_back(true);
       col_local.push_back(j);
     }
   }
   int nc = 0;
-  for (double* c : cameras) {
+  for (double* c : kept) {
     const int t = problem->ParameterBlockTangentSize(c);
     offset_[c] = {nc, t};
     for (int j = 0; j < t; ++j) {
-      col_pose.push_back(-1);
+      col_is_pose.push_back(false);
       col_local.push_back(nc + j);
     }
     nc += t;
   }
-  std::vector<double*> blocks = poses;
-  blocks.insert(blocks.end(), cameras.begin(), cameras.end());
   ceres::Problem::EvaluateOptions evaluate;
-  evaluate.parameter_blocks = blocks;
+  evaluate.parameter_blocks = poses;
+  evaluate.parameter_blocks.insert(evaluate.parameter_blocks.end(), kept.begin(), kept.end());
   evaluate.num_threads = num_threads;
-  ceres::CRSMatrix jacobian;
-  if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) return false;
-  if (jacobian.num_cols != static_cast<int>(col_pose.size())) return false;
 
   using Matrix6d = Eigen::Matrix<double, kPoseSize, kPoseSize>;
   using Vector6d = Eigen::Matrix<double, kPoseSize, 1>;
-  std::vector<Matrix6d> npp(poses.size(), Matrix6d::Zero());
-  std::vector<Eigen::Matrix<double, kPoseSize, Eigen::Dynamic>> npc(
-      poses.size(), Eigen::Matrix<double, kPoseSize, Eigen::Dynamic>::Zero(kPoseSize, nc));
   Eigen::MatrixXd ncc = Eigen::MatrixXd::Zero(nc, nc);
+  Matrix6d npp;
+  Eigen::Matrix<double, kPoseSize, Eigen::Dynamic> npc(kPoseSize, nc);
+  ceres::CRSMatrix jacobian;
   std::vector<std::pair<int, double>> row_c;
-  for (int r = 0; r < jacobian.num_rows; ++r) {
-    Vector6d row_p = Vector6d::Zero();
-    int pose = -1;
-    row_c.clear();
-    for (int k = jacobian.rows[static_cast<size_t>(r)];
-         k < jacobian.rows[static_cast<size_t>(r) + 1]; ++k) {
-      const auto col = static_cast<size_t>(jacobian.cols[static_cast<size_t>(k)]);
-      const double v = jacobian.values[static_cast<size_t>(k)];
-      if (col_pose[col] >= 0) {
-        if (pose >= 0 && pose != col_pose[col]) return false;
-        pose = col_pose[col];
-        row_p(col_local[col]) = v;
-      } else {
-        row_c.emplace_back(col_local[col], v);
+  for (size_t pose = 0; pose <= poses.size(); ++pose) {
+    const bool has_pose = pose < poses.size();
+    if (residuals_of[pose].empty()) {
+      if (has_pose) return false;  // not in the problem's residuals: N_pp singular
+      continue;
+    }
+    evaluate.residual_blocks = residuals_of[pose];
+    if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) return false;
+    if (jacobian.num_cols != static_cast<int>(col_local.size())) return false;
+    npp.setZero();
+    npc.setZero();
+    for (int r = 0; r < jacobian.num_rows; ++r) {
+      Vector6d row_p = Vector6d::Zero();
+      row_c.clear();
+      for (int k = jacobian.rows[static_cast<size_t>(r)];
+           k < jacobian.rows[static_cast<size_t>(r) + 1]; ++k) {
+        const auto col = static_cast<size_t>(jacobian.cols[static_cast<size_t>(k)]);
+        const double v = jacobian.values[static_cast<size_t>(k)];
+        if (col_is_pose[col]) {
+          row_p(col_local[col]) = v;
+        } else {
+          row_c.emplace_back(col_local[col], v);
+        }
       }
+      for (const auto& [a, va] : row_c) {
+        for (const auto& [b, vb] : row_c) ncc(a, b) += va * vb;
+      }
+      if (!has_pose) continue;
+      npp += row_p * row_p.transpose();
+      for (const auto& [a, va] : row_c) npc.col(a) += row_p * va;
     }
-    if (pose < 0) return false;
-    for (const auto& [a, va] : row_c) {
-      for (const auto& [b, vb] : row_c) ncc(a, b) += va * vb;
-    }
-    npp[static_cast<size_t>(pose)] += row_p * row_p.transpose();
-    for (const auto& [a, va] : row_c) npc[static_cast<size_t>(pose)].col(a) += row_p * va;
-  }
-  for (size_t k = 0; k < poses.size(); ++k) {
-    const Eigen::LLT<Matrix6d> llt(npp[k]);
+    if (!has_pose) continue;
+    const Eigen::LLT<Matrix6d> llt(npp);
     if (llt.info() != Eigen::Success) return false;
-    ncc -= npc[k].transpose() * llt.solve(npc[k]);
+    ncc -= npc.transpose() * llt.solve(npc);
   }
   const Eigen::VectorXd diagonal = ncc.diagonal();
   if (!(diagonal.minCoeff() > 0.0)) return false;
@@ -266,20 +303,21 @@ void Adjuster::CollectResiduals(AdjustmentResult* result) const {
   }
 }
 
-// Q's blocks (tangent space, row-major): by the Schur complement where
-// the poses are the only other unknowns, else (or where it declines) by
-// Ceres's sparse QR of the Jacobian.
+// Q's blocks (tangent space, row-major): by the Schur complement that
+// eliminates the poses, else (where it declines) by Ceres's sparse QR of the
+// Jacobian.
 void Adjuster::CollectCovariance(ceres::Problem* problem, AdjustmentResult* result) {
   CovarianceBlock block;
   ReducedCovariance reduced;
-  std::vector<double*> poses, cameras;
-  CovarianceUnknowns(problem, &poses, &cameras);
+  std::vector<double*> poses, kept;
+  CovarianceUnknowns(problem, &poses, &kept);
+  for (const AdjustedControlPoint& a : result->adjusted_control)
+    kept.push_back(x_.points.at(a.code).data());
   ceres::Covariance::Options cov_options;
   cov_options.num_threads = options_.num_threads;
   cov_options.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance covariance(cov_options);
-  if (result->adjusted_control.empty() &&
-      reduced.Compute(problem, poses, cameras, options_.num_threads)) {
+  if (reduced.Compute(problem, poses, kept, options_.num_threads)) {
     block = [&](const double* a, const double* b, double* out) { reduced.Get(a, b, out); };
   } else {
     if (!ComputeSparseCovariance(problem, *result, &covariance)) {
