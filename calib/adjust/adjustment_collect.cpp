@@ -59,13 +59,17 @@ Eigen::Matrix3d AnglesJacobian(const Eigen::Vector3d& aa) {
 // Compute declines otherwise (a pose's block or S not positive definite,
 // S ill conditioned), and where other unknowns take part (a residual with
 // two poses, a block of another size): the caller then falls back to
-// Ceres's sparse QR.
+// Ceres's sparse QR. A pose with fewer equations than its six unknowns
+// (an epoch left with one image point after the rejections) makes N
+// singular whatever the values; Compute says so without the sparse QR,
+// which would reach the same verdict at the same cost in memory.
 class ReducedCovariance {
  public:
   static constexpr double kMinReciprocalCondition = 1e-9;
 
-  bool Compute(ceres::Problem* problem, const std::vector<double*>& poses,
-               const std::vector<double*>& kept, int num_threads);
+  enum class Outcome { kDone, kSingular, kDeclined };
+  Outcome Compute(ceres::Problem* problem, const std::vector<double*>& poses,
+                  const std::vector<double*>& kept, int num_threads);
   // The block of blocks a and b (kept), tangent space, row-major.
   void Get(const double* a, const double* b, double* out) const;
 
@@ -74,12 +78,14 @@ class ReducedCovariance {
   Eigen::MatrixXd q_;
 };
 
-bool ReducedCovariance::Compute(ceres::Problem* problem, const std::vector<double*>& poses,
-                                const std::vector<double*>& kept, int num_threads) {
+ReducedCovariance::Outcome ReducedCovariance::Compute(ceres::Problem* problem,
+                                                      const std::vector<double*>& poses,
+                                                      const std::vector<double*>& kept,
+                                                      int num_threads) {
   // Each residual block by the pose it holds (the last list: none).
   std::map<const double*, size_t> pose_index;
   for (size_t k = 0; k < poses.size(); ++k) {
-    if (problem->ParameterBlockTangentSize(poses[k]) != kPoseSize) return false;
+    if (problem->ParameterBlockTangentSize(poses[k]) != kPoseSize) return Outcome::kDeclined;
     pose_index[poses[k]] = k;
   }
   std::vector<std::vector<ceres::ResidualBlockId>> residuals_of(poses.size() + 1);
@@ -93,11 +99,17 @@ bool ReducedCovariance::Compute(ceres::Problem* problem, const std::vector<doubl
       for (double* b : blocks) {
         const auto it = pose_index.find(b);
         if (it == pose_index.end()) continue;
-        if (pose != poses.size()) return false;
+        if (pose != poses.size()) return Outcome::kDeclined;
         pose = it->second;
       }
       residuals_of[pose].push_back(id);
     }
+  }
+  for (size_t pose = 0; pose < poses.size(); ++pose) {
+    int equations = 0;
+    for (ceres::ResidualBlockId id : residuals_of[pose])
+      equations += problem->GetCostFunctionForResidualBlock(id)->num_residuals();
+    if (equations < kPoseSize) return Outcome::kSingular;
   }
   // Column of the Jacobian -> whether a pose's, and its column in the pose
   // or in S.
@@ -134,12 +146,13 @@ bool ReducedCovariance::Compute(ceres::Problem* problem, const std::vector<doubl
   for (size_t pose = 0; pose <= poses.size(); ++pose) {
     const bool has_pose = pose < poses.size();
     if (residuals_of[pose].empty()) {
-      if (has_pose) return false;  // not in the problem's residuals: N_pp singular
+      if (has_pose) return Outcome::kDeclined;  // not in the problem's residuals: N_pp singular
       continue;
     }
     evaluate.residual_blocks = residuals_of[pose];
-    if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian)) return false;
-    if (jacobian.num_cols != static_cast<int>(col_local.size())) return false;
+    if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian))
+      return Outcome::kDeclined;
+    if (jacobian.num_cols != static_cast<int>(col_local.size())) return Outcome::kDeclined;
     npp.setZero();
     npc.setZero();
     for (int r = 0; r < jacobian.num_rows; ++r) {
@@ -164,17 +177,18 @@ bool ReducedCovariance::Compute(ceres::Problem* problem, const std::vector<doubl
     }
     if (!has_pose) continue;
     const Eigen::LLT<Matrix6d> llt(npp);
-    if (llt.info() != Eigen::Success) return false;
+    if (llt.info() != Eigen::Success) return Outcome::kDeclined;
     ncc -= npc.transpose() * llt.solve(npc);
   }
   const Eigen::VectorXd diagonal = ncc.diagonal();
-  if (!(diagonal.minCoeff() > 0.0)) return false;
+  if (!(diagonal.minCoeff() > 0.0)) return Outcome::kDeclined;
   const Eigen::VectorXd scale = diagonal.cwiseSqrt().cwiseInverse();
   const Eigen::MatrixXd scaled = scale.asDiagonal() * ncc * scale.asDiagonal();
   const Eigen::LLT<Eigen::MatrixXd> llt(scaled);
-  if (llt.info() != Eigen::Success || !(llt.rcond() > kMinReciprocalCondition)) return false;
+  if (llt.info() != Eigen::Success || !(llt.rcond() > kMinReciprocalCondition))
+    return Outcome::kDeclined;
   q_ = scale.asDiagonal() * llt.solve(Eigen::MatrixXd::Identity(nc, nc)) * scale.asDiagonal();
-  return true;
+  return Outcome::kDone;
 }
 
 void ReducedCovariance::Get(const double* a, const double* b, double* out) const {
@@ -317,10 +331,13 @@ void Adjuster::CollectCovariance(ceres::Problem* problem, AdjustmentResult* resu
   cov_options.num_threads = options_.num_threads;
   cov_options.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance covariance(cov_options);
-  if (reduced.Compute(problem, poses, kept, options_.num_threads)) {
+  const ReducedCovariance::Outcome outcome =
+      reduced.Compute(problem, poses, kept, options_.num_threads);
+  if (outcome == ReducedCovariance::Outcome::kDone) {
     block = [&](const double* a, const double* b, double* out) { reduced.Get(a, b, out); };
   } else {
-    if (!ComputeSparseCovariance(problem, *result, &covariance)) {
+    if (outcome == ReducedCovariance::Outcome::kSingular ||
+        !ComputeSparseCovariance(problem, *result, &covariance)) {
       result->warnings.push_back(
           "the normal matrix is rank deficient (degenerate geometry): no standard deviations");
       return;
