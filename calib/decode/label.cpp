@@ -128,8 +128,11 @@ void AcceptGrids(const std::vector<Grid>& grids, const GridVerdicts& v,
       seed_only->push_back(a);
       continue;
     }
+    // A grid that contradicts the field at most of its markers grew wrong
+    // (a long step under strong perspective) or from a wrong code; which of
+    // the two, its seed's label alone, checked by the resection, tells.
     if (errors > 0 && errors * 2 > static_cast<int>(grids[a].size())) {
-      why[seed] = "its grid contradicts the field at " + std::to_string(errors) + " markers";
+      seed_only->push_back(a);
       continue;
     }
     accepted->push_back(a);

@@ -22,13 +22,14 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <initializer_list>
 #include <iostream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
+#include <vector>
 
 #include "calib/decode/detect.h"
 #include "calib/model/rig.h"
@@ -311,7 +312,7 @@ TEST(DetectOnHardViews, SceneIsDeterministicAndHoldsItsErrors) {
 }
 
 // The tallies of `seeds`, summed.
-Tally DecodeSeeds(std::initializer_list<uint64_t> seeds) {
+Tally DecodeSeeds(const std::vector<uint64_t>& seeds) {
   Tally all;
   for (const uint64_t seed : seeds) {
     const Tally t = DecodeSeed(seed);
@@ -363,9 +364,20 @@ TEST(DetectOnHardViews, LabelsNeverLieAndCentresStayFlatWithIncidence) {
 // sanitizers' stride decodes too few for a share). Its time is printed.
 TEST(DetectOnHardViews, HardViewsMoreSeeds) {
   const auto start = std::chrono::steady_clock::now();
-  const Tally all = DecodeSeeds({4u, 5u, 6u, 7u, 8u, 9u});
-  Print("hard views, seeds 4-9", all);
-  std::cout << "seeds 4-9 decoded in "
+  // RIGCAL_HARD_VIEWS_SEEDS=FIRST-LAST decodes those seeds instead (other
+  // renders of the contract, for a check beyond the ones held here).
+  std::vector<uint64_t> seeds = {4u, 5u, 6u, 7u, 8u, 9u};
+  if (const char* range = std::getenv("RIGCAL_HARD_VIEWS_SEEDS")) {
+    unsigned first = 0, last = 0;
+    if (std::sscanf(range, "%u-%u", &first, &last) == 2 && first <= last) {
+      seeds.clear();
+      for (unsigned s = first; s <= last; ++s) seeds.push_back(s);
+    }
+  }
+  const Tally all = DecodeSeeds(seeds);
+  Print("hard views, seeds " + std::to_string(seeds.front()) + "-" + std::to_string(seeds.back()),
+        all);
+  std::cout << "seeds decoded in "
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
             << " s\n";
   EXPECT_EQ(all.swapped.wrong, 0);
