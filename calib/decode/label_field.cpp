@@ -37,6 +37,7 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
   constexpr int kRounds = 6;
   // Labels the check took away are not given again by the matching.
   std::vector<std::pair<size_t, uint16_t>> refused;
+  std::optional<double> previous_radial;  // the round before's estimate
   for (int round = 0; round < kRounds; ++round) {
     // The labelled markers are checked against the resection, the worst one
     // at a time with a refit after each. A label goes when its residual is
@@ -70,8 +71,9 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
       // The lens's radial distortion, once per round (from the median
       // residual, which a minority of wrong labels does not move).
       if (!radial_estimated) {
-        radial = Resection::EstimateRadial(world, image, image_size_);
+        radial = Resection::EstimateRadial(world, image, image_size_, previous_radial);
         radial_estimated = true;
+        previous_radial = radial;
       }
       if (given == 0) given = dets.size();
       model = Resection::Fit(world, image, image_size_, radial, physical);

@@ -381,11 +381,14 @@ double Resection::PredictionSigma(const Eigen::Vector3d& world) const {
 }
 
 double Resection::EstimateRadial(const std::vector<Eigen::Vector3d>& world,
-                                 const std::vector<Eigen::Vector2d>& image, cv::Size size) {
-  // A coarse scan, then golden-section refinement about the best.
+                                 const std::vector<Eigen::Vector2d>& image, cv::Size size,
+                                 std::optional<double> about) {
+  // A coarse scan, then golden-section refinement about the best. From an
+  // estimate on a subset (the labels of the round before) the coarse scan
+  // is skipped: more labels move the estimate by far less than a step.
   constexpr double kLow = -0.3, kHigh = 0.5, kStep = 0.05;
-  double best_k = 0.0, best = MedianResidual(world, image, size, 0.0);
-  for (double k = kLow; k <= kHigh + 1e-9; k += kStep) {
+  double best_k = about.value_or(0.0), best = MedianResidual(world, image, size, best_k);
+  for (double k = kLow; !about && k <= kHigh + 1e-9; k += kStep) {
     const double m = MedianResidual(world, image, size, k);
     if (m < best) best = m, best_k = k;
   }

@@ -35,9 +35,11 @@ class Resection {
 
   // The radial coefficient that minimises the median reprojection residual
   // (robust to a minority of wrong labels), searched over [-0.3, 0.5]; 0
-  // when the points leave it undetermined.
+  // when the points leave it undetermined. With `about` (the estimate from
+  // a subset of these points), only within 0.05 of it.
   static double EstimateRadial(const std::vector<Eigen::Vector3d>& world,
-                               const std::vector<Eigen::Vector2d>& image, cv::Size size);
+                               const std::vector<Eigen::Vector2d>& image, cv::Size size,
+                               std::optional<double> about = std::nullopt);
 
   // Image (measured, px) of a field point; nullopt behind the camera or,
   // for a plane model, off its plane.
