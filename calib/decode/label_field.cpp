@@ -220,6 +220,41 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
   return std::nullopt;
 }
 
+// The field markers `model` puts inside the image, without those whose back
+// it sees (where it fixes its centre).
+std::vector<ProjectedMarker> Labeller::ProjectField(const Resection& model) const {
+  const auto centre = model.CameraCentre();
+  std::vector<ProjectedMarker> projected;
+  for (const FieldMarker& f : grid_.field().markers) {
+    if (!f.position) continue;
+    if (centre && f.normal && f.normal->dot(*centre - *f.position) <= 0.0) continue;  // its back
+    const auto p = model.Project(*f.position);
+    if (!p || p->x() < 0 || p->y() < 0 || p->x() > image_size_.width - 1 ||
+        p->y() > image_size_.height - 1) {
+      continue;
+    }
+    projected.push_back({&f, *p});
+  }
+  return projected;
+}
+
+// The projected marker nearest `p`, its distance `d` and the local
+// projected pitch (from it to the nearest other); nullptr when none.
+const ProjectedMarker* NearestProjected(const std::vector<ProjectedMarker>& projected,
+                                        const Eigen::Vector2d& p, double* d, double* pitch) {
+  const ProjectedMarker* best = nullptr;
+  *d = *pitch = std::numeric_limits<double>::infinity();
+  for (const ProjectedMarker& q : projected) {
+    const double dq = (q.pixel - p).norm();
+    if (dq < *d) *d = dq, best = &q;
+  }
+  if (best == nullptr) return nullptr;
+  for (const ProjectedMarker& q : projected) {
+    if (q.marker != best->marker) *pitch = std::min(*pitch, (q.pixel - best->pixel).norm());
+  }
+  return best;
+}
+
 // The labels come in groups, one per grid that gave them (grids that agree
 // are one group), and a wrong group is wrong as a whole: a misprinted,
 // swapped or misread coded marker grows a self-consistent grid at another
@@ -291,35 +326,16 @@ void Labeller::DropInconsistentGroups(std::vector<std::optional<uint16_t>>* labe
   // another code minus one. Only where the camera fixes the image to a
   // third of the local pitch.
   auto explains = [&](const Resection& model) {
-    const auto centre = model.CameraCentre();
-    std::vector<std::pair<const FieldMarker*, Eigen::Vector2d>> predicted;
-    for (const FieldMarker& f : field.markers) {
-      if (!f.position) continue;
-      if (centre && f.normal && f.normal->dot(*centre - *f.position) <= 0.0) continue;
-      const auto p = model.Project(*f.position);
-      if (!p || p->x() < 0 || p->y() < 0 || p->x() > image_size_.width - 1 ||
-          p->y() > image_size_.height - 1) {
-        continue;
-      }
-      predicted.emplace_back(&f, *p);
-    }
+    const std::vector<ProjectedMarker> predicted = ProjectField(model);
     int score = 0;
     for (size_t i = 0; i < found_.size(); ++i) {
-      const std::pair<const FieldMarker*, Eigen::Vector2d>* best = nullptr;
-      double d1 = std::numeric_limits<double>::infinity();
-      for (const auto& q : predicted) {
-        const double d = (q.second - found_[i].pixel).norm();
-        if (d < d1) d1 = d, best = &q;
-      }
+      double d1 = 0.0, pitch = 0.0;
+      const ProjectedMarker* best = NearestProjected(predicted, found_[i].pixel, &d1, &pitch);
       if (best == nullptr) continue;
-      double pitch = std::numeric_limits<double>::infinity();
-      for (const auto& q : predicted) {
-        if (q.first != best->first) pitch = std::min(pitch, (q.second - best->second).norm());
-      }
       if (!std::isfinite(pitch) || d1 > pitch / 3.0) continue;
-      if (model.physical() && 4.0 * model.PredictionSigma(*best->first->position) > pitch / 3.0)
+      if (model.physical() && 4.0 * model.PredictionSigma(*best->marker->position) > pitch / 3.0)
         continue;
-      if (!KindMatches(found_[i], *best->first)) {
+      if (!KindMatches(found_[i], *best->marker)) {
         score -= 1;
       } else if (found_[i].kind == MarkerKind::kCoded) {
         score += 1;
@@ -768,36 +784,13 @@ bool Labeller::Propagate(std::vector<std::optional<uint16_t>>* labels,
 bool Labeller::CheckAgainstField(const Resection& model,
                                  std::vector<std::optional<uint16_t>>* labels,
                                  std::vector<std::string>* why) const {
-  const auto centre = model.CameraCentre();
-  struct Prediction {
-    const FieldMarker* marker;
-    Eigen::Vector2d pixel;
-  };
-  std::vector<Prediction> predictions;
-  for (const FieldMarker& f : grid_.field().markers) {
-    if (!f.position) continue;
-    if (centre && f.normal && f.normal->dot(*centre - *f.position) <= 0.0) continue;  // its back
-    const auto p = model.Project(*f.position);
-    if (!p || p->x() < 0 || p->y() < 0 || p->x() > image_size_.width - 1 ||
-        p->y() > image_size_.height - 1) {
-      continue;
-    }
-    predictions.push_back({&f, *p});
-  }
+  const std::vector<ProjectedMarker> predictions = ProjectField(model);
   int clashes = 0;
   for (size_t i = 0; i < found_.size(); ++i) {
     if (!(*why)[i].empty()) continue;
-    const Prediction* best = nullptr;
-    double d1 = std::numeric_limits<double>::infinity();
-    for (const Prediction& q : predictions) {
-      const double d = (q.pixel - found_[i].pixel).norm();
-      if (d < d1) d1 = d, best = &q;
-    }
+    double d1 = 0.0, pitch = 0.0;
+    const ProjectedMarker* best = NearestProjected(predictions, found_[i].pixel, &d1, &pitch);
     if (best == nullptr) continue;
-    double pitch = std::numeric_limits<double>::infinity();
-    for (const Prediction& q : predictions) {
-      if (q.marker != best->marker) pitch = std::min(pitch, (q.pixel - best->pixel).norm());
-    }
     if (!std::isfinite(pitch) || d1 > options_.match_tolerance * pitch) continue;
     // Only next to the labels, where the resection does not extrapolate.
     double to_label = std::numeric_limits<double>::infinity();

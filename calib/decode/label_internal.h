@@ -108,6 +108,15 @@ struct Grid {
   }
 };
 
+// A field marker and its image under a resection.
+struct ProjectedMarker {
+  const FieldMarker* marker;
+  Eigen::Vector2d pixel;
+};
+
+const ProjectedMarker* NearestProjected(const std::vector<ProjectedMarker>& projected,
+                                        const Eigen::Vector2d& p, double* d, double* pitch);
+
 class Labeller {
  public:
   Labeller(const std::vector<MeasuredMarker>& found, const Field& field,
@@ -188,6 +197,7 @@ class Labeller {
                                   const std::vector<int>* group = nullptr) const;
   void DropInconsistentGroups(std::vector<std::optional<uint16_t>>* labels,
                               std::vector<std::string>* why, const std::vector<int>& group) const;
+  std::vector<ProjectedMarker> ProjectField(const Resection& model) const;
   bool CheckAgainstField(const Resection& model, std::vector<std::optional<uint16_t>>* labels,
                          std::vector<std::string>* why) const;
   bool Propagate(std::vector<std::optional<uint16_t>>* labels,
