@@ -83,7 +83,8 @@ class Adjuster {
   const int m_;
   std::vector<Observation> obs_;
   Unknowns x_;
-  std::vector<double> sigma_;  // per camera, px
+  std::vector<double> sigma_;           // per camera, px, as weighted (not below min_sigma_px)
+  std::vector<double> sigma_estimate_;  // per camera, px, the last estimate (Reweight)
   double sigma_ref_ = 1.0;
   int redundancy_ = 0;  // T
   int equations_ = 0;   // n

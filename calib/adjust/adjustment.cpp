@@ -72,12 +72,15 @@ bool Adjuster::Reweight(const std::vector<double>& sigma_before) {
     pooled_count += count[static_cast<size_t>(i)];
   }
   const double pooled = std::sqrt(pooled_sum / std::max(pooled_count * share, 1.0));
+  // Estimates below min_sigma_px are not believed (adjustment.h): they are
+  // the reweighting feeding on itself, not the detector's precision.
   for (int i = 0; i < m_; ++i) {
     const auto cam = static_cast<size_t>(i);
     const double s = count[cam] > 0 ? std::sqrt(sum[cam] / (count[cam] * share)) : pooled;
-    sigma_[cam] = std::max(options_.variance_components ? s : pooled, 1e-6);
+    sigma_estimate_[cam] = options_.variance_components ? s : pooled;
+    sigma_[cam] = std::max(sigma_estimate_[cam], options_.min_sigma_px);
   }
-  sigma_ref_ = std::max(pooled, 1e-6);
+  sigma_ref_ = std::max(pooled, options_.min_sigma_px);
 
   bool changed = false;
   if (options_.robust) {
@@ -215,6 +218,18 @@ Expected<AdjustmentResult> Adjuster::Run() {
       ComputeResiduals();
     }
   }
+  for (int i = 0; i < m_; ++i) {
+    const double estimate = sigma_estimate_[static_cast<size_t>(i)];
+    if (estimate < options_.min_sigma_px) {
+      result.warnings.push_back(
+          fmt::format("{}: its image points fit to {:.2g} px (a-posteriori sigma), closer than any "
+                      "detector measures (noise-free or repeated identical images?): weighted as "
+                      "{:.2g} px (min_sigma_px)",
+                      options_.variance_components ? fmt::format("camera {}", i) : "every camera",
+                      estimate, options_.min_sigma_px));
+      if (!options_.variance_components) break;
+    }
+  }
   if (!result.converged()) {
     result.warnings.push_back(fmt::format(
         "the adjustment's final solve stopped before convergence ({}): its values may not be "
@@ -269,6 +284,9 @@ Status AdjustmentOptions::Validate(int num_cameras) const {
   }
   if (max_reweighting < 1 || max_solver_iterations < 1 || num_threads < 1) {
     return MakeError("iteration counts and thread count must be positive");
+  }
+  if (!(std::isfinite(min_sigma_px) && min_sigma_px > 0.0)) {
+    return MakeError(fmt::format("min_sigma_px must be finite and positive ({})", min_sigma_px));
   }
   if (const Status s = ValidateLoss(loss, loss_scale, "adjustment"); !s.ok()) return s;
   return ValidateTolerances(function_tolerance, gradient_tolerance, parameter_tolerance,

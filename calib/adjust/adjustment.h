@@ -41,6 +41,21 @@ struct AdjustmentOptions {
   double downweight_above = 2.5;    // standardised residual where Huber weights start
   double reject_above = 4.0;        // standardised residual rejected as a gross error
   int max_reweighting = 8;          // outer iterations (Ceres solves)
+  // The smallest σ of an image coordinate (px) a camera is weighted with, and
+  // that its residuals are standardised by: each reweighting estimates every
+  // camera's σ (and the pooled one) from its residuals, and takes the larger
+  // of that and min_sigma_px. Finite and positive. No detector locates a
+  // marker better than a hundredth of a pixel; the estimate, which takes a
+  // camera's redundancy as its share of the total (r_i = n_i T / n), falls
+  // below the truth for a camera whose weight dominates the solution: it then
+  // fits its own points more closely, its σ falls further, and so on. On
+  // noise-free or repeated identical images (a virtual rig's soak: 8 cameras,
+  // 448 epochs of 24 poses) that ran six cameras' σ down to 1e-6 px against
+  // 0.06 px for the other two, weights 1e9 apart: 8284 of 181 855 image
+  // points rejected, the solves stopped at their iteration limit. A camera
+  // whose estimate falls below min_sigma_px is named in the result's
+  // warnings; its sigma_px is min_sigma_px.
+  double min_sigma_px = 0.01;
   int max_solver_iterations = 100;  // per solve
   // The robust loss of the first solve (solver_options.h), on each image
   // point's weighted residual (px): it starts from the closed forms and may
@@ -83,7 +98,9 @@ struct CameraAdjustment {
   int images = 0;                                          // images used
   int downweighted = 0;                                    // image points with weight < 1
   int rejected = 0;                                        // image points rejected as gross errors
-  double sigma_px = 1.0;  // a-posteriori σ of an image coordinate (variance component)
+  // A-posteriori σ of an image coordinate (variance component), as the
+  // camera is weighted: not below AdjustmentOptions::min_sigma_px.
+  double sigma_px = 1.0;
   // σ0²·Q of the camera's 15 parameters: the interior (9, camera_model.h's
   // order, zero rows for parameters held fixed), then the relative
   // orientation master_from_cam (angle-axis 3 in rad, T 3 in mm; method B's

@@ -81,6 +81,7 @@ Status Adjuster::Setup() {
     }
   }
   sigma_.assign(static_cast<size_t>(m_), 1.0);
+  sigma_estimate_.assign(static_cast<size_t>(m_), 1.0);
   return OkStatus();
 }
 

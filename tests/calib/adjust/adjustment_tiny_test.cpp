@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 
 #include "calib/adjust/adjustment.h"
 #include "calib/adjust/calibrate.h"
@@ -250,6 +251,75 @@ TEST(AdjustTiny, EveryLossKindRejectsTheGrossErrors) {
     EXPECT_NEAR(result->sigma0_px, 0.1, 0.02) << LossKindName(kind);
     EXPECT_GE(result->rejected.size(), 3u) << LossKindName(kind);
   }
+}
+
+// Noise-free image points fit to round-off: the reweighting's estimate of
+// each camera's σ falls towards zero (it stopped at 1e-6 px, and weights that
+// far apart stalled the soak's solves). It is floored at min_sigma_px, the
+// camera named in a warning, and nothing is rejected.
+TEST(AdjustTiny, NoiseFreeSigmasStopAtTheFloor) {
+  const TinyRig rig = MakeTinyRig(0.0, 1);
+  const auto start = Initialise(rig.data, 0);
+  ASSERT_TRUE(start.ok()) << start.error();
+  for (Method method : {Method::kRig, Method::kSingle}) {
+    AdjustmentOptions options;
+    options.method = method;
+    const auto result = Adjust(rig.data, *start, options);
+    ASSERT_TRUE(result.ok()) << result.error();
+    EXPECT_TRUE(result->converged()) << result->TerminationText();
+    EXPECT_TRUE(result->covariance_ok) << MethodName(method);
+    EXPECT_TRUE(result->rejected.empty()) << result->rejected.size();
+    for (const CameraAdjustment& c : result->cameras) {
+      EXPECT_EQ(c.sigma_px, options.min_sigma_px) << MethodName(method) << " camera " << c.index;
+      EXPECT_EQ(c.downweighted, 0);
+      EXPECT_LT(c.rms_xy_px, 1e-5);
+      EXPECT_EQ(CountContaining(result->warnings,
+                                "camera " + std::to_string(c.index) + ": its image points fit to"),
+                1);
+      EXPECT_NEAR(c.interior[kF], rig.interiors[static_cast<size_t>(c.index)][kF], 1e-6);
+    }
+    // The reported precision follows the residuals, not the floor.
+    EXPECT_LT(result->sigma0_px, 1e-4);
+  }
+}
+
+// One camera noise-free, the other with 0.1 px: the noise-free one is
+// weighted with the floor, not with a σ a hundred thousand times below the
+// other's, and the noisy one's σ is still estimated.
+TEST(AdjustTiny, ANoiseFreeCameraDoesNotSwampANoisyOne) {
+  TinyRig rig = MakeTinyRig(0.0, 7);
+  const TinyRig noisy = MakeTinyRig(0.1, 7);
+  for (size_t e = 0; e < rig.data.epochs.size(); ++e)
+    rig.data.epochs[e].shots[1] = noisy.data.epochs[e].shots[1];
+  const auto start = Initialise(rig.data, 0);
+  ASSERT_TRUE(start.ok()) << start.error();
+  AdjustmentOptions options;
+  const auto result = Adjust(rig.data, *start, options);
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_TRUE(result->converged()) << result->TerminationText();
+  EXPECT_TRUE(result->covariance_ok);
+  EXPECT_EQ(result->cameras[0].sigma_px, options.min_sigma_px);
+  EXPECT_NEAR(result->cameras[1].sigma_px, 0.1, 0.02);
+  EXPECT_LE(result->rejected.size(), 2u);
+  EXPECT_EQ(CountContaining(result->warnings, "camera 0: its image points fit to"), 1);
+  EXPECT_EQ(CountContaining(result->warnings, "camera 1: its image points fit to"), 0);
+  EXPECT_NEAR(result->cameras[1].interior[kF], rig.interiors[1][kF],
+              5.0 * result->cameras[1].interior_sigma[kF]);
+}
+
+TEST(AdjustmentOptions, ValidateRejectsABadSigmaFloor) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  for (const double bad : {0.0, -0.01, kNaN, kInf}) {
+    AdjustmentOptions options;
+    options.min_sigma_px = bad;
+    const Status s = options.Validate(2);
+    ASSERT_FALSE(s.ok()) << bad;
+    EXPECT_NE(s.error().find("min_sigma_px"), std::string::npos) << s.error();
+  }
+  AdjustmentOptions small;
+  small.min_sigma_px = 1e-6;
+  EXPECT_TRUE(small.Validate(2).ok());
 }
 
 TEST(AdjustmentOptions, ValidateRejectsABadLossScaleOrTolerance) {
