@@ -51,6 +51,11 @@ class Adjuster {
   bool rig() const { return options_.method == Method::kRig; }
   Status Setup();
   double* PoseOf(const Observation& o);
+  // Takes out of the adjustment every pose left with fewer than
+  // min_pose_points image points in use, with its image points (adjustment.h),
+  // warning about each; *dropped says whether any was. Fails when a camera
+  // loses its every image so.
+  Status DropUndeterminedPoses(std::vector<std::string>* warnings, bool* dropped);
   // A problem of the current weights, with `loss` (or none) on every image
   // point; the problem does not own it.
   std::unique_ptr<ceres::Problem> Build(ceres::LossFunction* loss);

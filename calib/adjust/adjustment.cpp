@@ -200,6 +200,11 @@ Expected<AdjustmentResult> Adjuster::Run() {
     // steps than Ceres's 5 to reach the default radius's reach (7 from 1e6,
     // 8 from 1e8): a small data set whose first steps overshoot failed.
     solver.max_num_consecutive_invalid_steps = kMaxConsecutiveInvalidSteps;
+    // Poses the last rejections (or the data) left too few image points to
+    // fix go before the solve (adjustment.h, min_pose_points).
+    bool dropped = false;
+    if (const Status s = DropUndeterminedPoses(&result.warnings, &dropped); !s.ok())
+      return s.failure();
     problem = Build(it == 0 ? loss.get() : nullptr);
     if (redundancy_ <= 0) {
       return MakeError("too few image points: " + std::to_string(equations_) +
@@ -213,6 +218,8 @@ Expected<AdjustmentResult> Adjuster::Run() {
     if (it > 0 && settled) break;
     if (it + 1 == outer) {
       // The weights moved after the last solve: one more with them.
+      if (const Status s = DropUndeterminedPoses(&result.warnings, &dropped); !s.ok())
+        return s.failure();
       problem = Build(nullptr);
       if (const Status s = solve(); !s.ok()) return s.failure();
       ComputeResiduals();
@@ -284,6 +291,11 @@ Status AdjustmentOptions::Validate(int num_cameras) const {
   }
   if (max_reweighting < 1 || max_solver_iterations < 1 || num_threads < 1) {
     return MakeError("iteration counts and thread count must be positive");
+  }
+  if (min_pose_points < 3) {
+    return MakeError(fmt::format(
+        "min_pose_points must be at least 3, the fewest image points that fix a pose ({})",
+        min_pose_points));
   }
   if (!(std::isfinite(min_sigma_px) && min_sigma_px > 0.0)) {
     return MakeError(fmt::format("min_sigma_px must be finite and positive ({})", min_sigma_px));

@@ -56,6 +56,23 @@ struct AdjustmentOptions {
   // whose estimate falls below min_sigma_px is named in the result's
   // warnings; its sigma_px is min_sigma_px.
   double min_sigma_px = 0.01;
+  // The fewest image points an exterior orientation keeps in the adjustment:
+  // method B's epoch pose counts those of every camera of the epoch, method
+  // A's pose those of its one image; rejected ones do not count. A pose left
+  // with fewer (by the data, or by the rejections of a reweighting) is taken
+  // out of the adjustment with all its image points, before the next solve,
+  // and named in the result's warnings (epoch, camera in method A); its
+  // world_from_master / world_from_cam is then empty and its image points
+  // are neither observations nor residuals, as for an image the
+  // initialisation left out. Fewer than 3 points (6 equations for the pose's
+  // 6 unknowns) leave the pose undetermined and the normal matrix singular:
+  // no standard deviations, and solves that wander along the free
+  // directions. Exactly 3 fix it without redundancy: it fits them exactly
+  // and they add nothing to the other unknowns at given weights (only
+  // their zero residuals to the σ estimates), but leave the covariance's
+  // Schur complement to round-off; the default of 4 takes such a pose out
+  // too. At least 3.
+  int min_pose_points = 4;
   int max_solver_iterations = 100;  // per solve
   // The robust loss of the first solve (solver_options.h), on each image
   // point's weighted residual (px): it starts from the closed forms and may

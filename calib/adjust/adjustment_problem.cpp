@@ -12,6 +12,8 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "calib/adjust/adjuster.h"
 #include "calib/adjust/cost.h"
@@ -88,6 +90,68 @@ Status Adjuster::Setup() {
 double* Adjuster::PoseOf(const Observation& o) {
   if (rig()) return x_.master_poses[static_cast<size_t>(o.epoch)].data();
   return x_.shot_poses[static_cast<size_t>(o.epoch)][static_cast<size_t>(o.camera)].data();
+}
+
+Status Adjuster::DropUndeterminedPoses(std::vector<std::string>* warnings, bool* dropped) {
+  *dropped = false;
+  const size_t ne = data_.epochs.size();
+  const size_t per_epoch = rig() ? 1 : static_cast<size_t>(m_);
+  const auto pose_of = [&](const Observation& o) {
+    return rig() ? size_t{0} : static_cast<size_t>(o.camera);
+  };
+  // Image points per pose: all, and in use (not rejected).
+  std::vector<std::vector<int>> all(ne, std::vector<int>(per_epoch, 0));
+  std::vector<std::vector<int>> used = all;
+  for (const Observation& o : obs_) {
+    const auto e = static_cast<size_t>(o.epoch);
+    ++all[e][pose_of(o)];
+    if (o.robust_weight > 0.0) ++used[e][pose_of(o)];
+  }
+  std::vector<std::vector<bool>> drop(ne, std::vector<bool>(per_epoch, false));
+  for (size_t e = 0; e < ne; ++e) {
+    for (size_t k = 0; k < per_epoch; ++k) {
+      if (all[e][k] == 0 || used[e][k] >= options_.min_pose_points) continue;
+      drop[e][k] = true;
+      *dropped = true;
+      std::string cameras;
+      for (int i = 0; i < m_; ++i) {
+        if (shot_used_[e][static_cast<size_t>(i)] && (rig() || static_cast<size_t>(i) == k))
+          cameras += (cameras.empty() ? "" : ", ") + std::to_string(i);
+      }
+      const int u = used[e][k];
+      warnings->push_back(fmt::format(
+          "epoch {}{}: pose taken out of the adjustment with its {} image points: {} left{} "
+          "({} equations for its {} unknowns, {}; min_pose_points {})",
+          data_.epochs[e].id, rig() ? "" : fmt::format(", camera {}", k), all[e][k], u,
+          u < all[e][k] ? " after the rejections" : "", 2 * u, kPoseSize,
+          2 * u < kPoseSize ? "undetermined" : "no redundancy", options_.min_pose_points));
+      if (rig()) warnings->back() += " (cameras " + cameras + ")";
+    }
+  }
+  if (!*dropped) return OkStatus();
+  std::erase_if(
+      obs_, [&](const Observation& o) { return drop[static_cast<size_t>(o.epoch)][pose_of(o)]; });
+  for (size_t e = 0; e < ne; ++e) {
+    bool any = false;
+    for (int i = 0; i < m_; ++i) {
+      const auto cam = static_cast<size_t>(i);
+      if (shot_used_[e][cam] && drop[e][rig() ? 0 : cam]) {
+        shot_used_[e][cam] = false;
+        --images_[cam];
+      }
+      any = any || shot_used_[e][cam];
+    }
+    epoch_used_[e] = any;
+  }
+  for (int i = 0; i < m_; ++i) {
+    if (images_[static_cast<size_t>(i)] == 0) {
+      return MakeError(fmt::format(
+          "camera {}: no image left in the adjustment (every pose it was seen in kept fewer "
+          "than {} image points)",
+          i, options_.min_pose_points));
+    }
+  }
+  return OkStatus();
 }
 
 std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {

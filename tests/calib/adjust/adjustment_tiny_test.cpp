@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include "calib/adjust/adjustment.h"
@@ -305,6 +306,113 @@ TEST(AdjustTiny, ANoiseFreeCameraDoesNotSwampANoisyOne) {
   EXPECT_EQ(CountContaining(result->warnings, "camera 1: its image points fit to"), 0);
   EXPECT_NEAR(result->cameras[1].interior[kF], rig.interiors[1][kF],
               5.0 * result->cameras[1].interior_sigma[kF]);
+}
+
+// The tiny rig's data with epoch 5 cut down to `points` image points of
+// camera 0 (method B: camera 1's image dropped; method A: camera 1 keeps its
+// image), adjusted from the full data's start: Initialise would leave such
+// an image out itself.
+struct CutEpoch {
+  TinyRig rig;
+  InitialState start;
+};
+CutEpoch CutEpochFive(int points, bool keep_camera_1) {
+  CutEpoch cut{MakeTinyRig(0.1, 8), {}};
+  auto start = Initialise(cut.rig.data, 0);
+  if (!start.ok()) throw std::runtime_error(start.error());
+  cut.start = *start;
+  ObservedEpoch& epoch = cut.rig.data.epochs[5];
+  epoch.shots[0].points.resize(static_cast<size_t>(points));
+  if (!keep_camera_1) epoch.shots.pop_back();
+  return cut;
+}
+
+// A pose with 1 or 2 image points (2 or 4 equations for 6 unknowns) is
+// undetermined: before, it stayed in, and the covariance found the normal
+// matrix rank deficient (the soak's e0015 after its rejections). It is taken
+// out with a warning naming it, and the rest is the adjustment without it.
+TEST(AdjustTiny, APoseWithTooFewImagePointsIsTakenOut) {
+  for (Method method : {Method::kRig, Method::kSingle}) {
+    for (int points : {1, 2, 3}) {
+      const CutEpoch cut = CutEpochFive(points, method == Method::kSingle);
+      AdjustmentOptions options;
+      options.method = method;
+      const auto result = Adjust(cut.rig.data, cut.start, options);
+      ASSERT_TRUE(result.ok()) << result.error();
+      const std::string what = std::string(MethodName(method)) + " " + std::to_string(points);
+      EXPECT_TRUE(result->converged()) << what;
+      EXPECT_TRUE(result->covariance_ok) << what;
+      const std::string named =
+          method == Method::kRig ? "epoch e5: pose taken out of the adjustment with its "
+                                 : "epoch e5, camera 0: pose taken out of the adjustment with its ";
+      EXPECT_EQ(CountContaining(result->warnings, named + std::to_string(points) + " image points"),
+                1)
+          << what << ": " << (result->warnings.empty() ? "" : result->warnings.front());
+      EXPECT_EQ(CountContaining(result->warnings, "pose taken out"), 1) << what;
+      EXPECT_FALSE(result->world_from_cam[5][0].has_value()) << what;
+      if (method == Method::kRig) {
+        EXPECT_FALSE(result->world_from_master[5].has_value());
+      } else {
+        EXPECT_TRUE(result->world_from_cam[5][1].has_value());
+      }
+      for (const ObservationResidual& r : result->residuals)
+        EXPECT_FALSE(r.epoch == 5 && r.camera == 0) << what;
+
+      // The same as the data without that image.
+      TinyRig without = cut.rig;
+      auto& shots = without.data.epochs[5].shots;
+      shots.erase(shots.begin());
+      const auto reference = Adjust(without.data, cut.start, options);
+      ASSERT_TRUE(reference.ok()) << reference.error();
+      EXPECT_EQ(result->observations, reference->observations) << what;
+      EXPECT_EQ(result->unknowns, reference->unknowns) << what;
+      EXPECT_EQ(result->rejected.size(), reference->rejected.size()) << what;
+      for (int cam = 0; cam < 2; ++cam) {
+        const auto& a = result->cameras[static_cast<size_t>(cam)];
+        const auto& b = reference->cameras[static_cast<size_t>(cam)];
+        EXPECT_NEAR(a.interior[kF], b.interior[kF], 1e-9) << what;
+        EXPECT_NEAR(a.sigma_px, b.sigma_px, 1e-9) << what;
+      }
+    }
+  }
+}
+
+// Three image points fix a pose exactly, and add nothing to the rest at given
+// weights: kept (min_pose_points 3), the solution differs from that without
+// them only by their zero residuals in the σ estimates (0.1 %, f by 0.005 σ).
+TEST(AdjustTiny, AThreePointPoseAddsNothingToTheRest) {
+  const CutEpoch cut = CutEpochFive(3, false);
+  AdjustmentOptions keep;
+  keep.min_pose_points = 3;
+  const auto kept = Adjust(cut.rig.data, cut.start, keep);
+  ASSERT_TRUE(kept.ok()) << kept.error();
+  EXPECT_EQ(CountContaining(kept->warnings, "pose taken out"), 0);
+  EXPECT_TRUE(kept->world_from_master[5].has_value());
+  const auto dropped = Adjust(cut.rig.data, cut.start, AdjustmentOptions());
+  ASSERT_TRUE(dropped.ok()) << dropped.error();
+  EXPECT_EQ(kept->dof, dropped->dof);
+  // Kept, the pose's zero redundancy left the covariance to round-off (it
+  // failed on some runs); taken out, it is there.
+  EXPECT_TRUE(dropped->covariance_ok);
+  for (int cam = 0; cam < 2; ++cam) {
+    const auto& a = kept->cameras[static_cast<size_t>(cam)];
+    const auto& b = dropped->cameras[static_cast<size_t>(cam)];
+    EXPECT_NEAR(a.interior[kF], b.interior[kF], 0.02 * b.interior_sigma[kF]);
+    EXPECT_NEAR(a.sigma_px, b.sigma_px, 3e-3 * a.sigma_px);
+  }
+}
+
+TEST(AdjustmentOptions, ValidateRejectsTooFewPosePoints) {
+  for (const int bad : {2, 0, -1}) {
+    AdjustmentOptions options;
+    options.min_pose_points = bad;
+    const Status s = options.Validate(2);
+    ASSERT_FALSE(s.ok()) << bad;
+    EXPECT_NE(s.error().find("min_pose_points"), std::string::npos) << s.error();
+  }
+  AdjustmentOptions three;
+  three.min_pose_points = 3;
+  EXPECT_TRUE(three.Validate(2).ok());
 }
 
 TEST(AdjustmentOptions, ValidateRejectsABadSigmaFloor) {
