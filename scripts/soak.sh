@@ -92,7 +92,14 @@ def rss_mb():
     return 0.0
 
 def fds():
-    return len(os.listdir(f"/proc/{pid}/fd"))
+    # The fewest over a second: the control socket's connection for the
+    # status just asked may still be open on the daemon's side (+1 for a
+    # moment); a leaked descriptor stays.
+    counts = []
+    for _ in range(5):
+        counts.append(len(os.listdir(f"/proc/{pid}/fd")))
+        time.sleep(0.2)
+    return min(counts)
 
 def fail(why):
     print(f"soak: {why}", file=sys.stderr)
