@@ -470,8 +470,13 @@ std::optional<Line2> FitBarLine(const cv::Mat& gray, const Eigen::Matrix3d& h, i
   const auto stations = BarStations(h, bar, per_arm);
   std::optional<Line2> line;
   for (int pass = 0; pass < 2; ++pass) {
+    // The first pass only places the line the second re-centres its
+    // profiles on: every other profile does.
+    const size_t stride = pass == 0 ? 2 : 1;
+    const auto needed = static_cast<size_t>(pass == 0 ? (per_arm + 1) / 2 : per_arm);
     std::vector<Eigen::Vector2d> centres;
-    for (auto [from, to] : stations) {
+    for (size_t k = 0; k < stations.size(); k += stride) {
+      auto [from, to] = stations[k];
       if (line) {  // re-centre the profile on the fitted line
         Line2 across;
         across.point = from;
@@ -488,7 +493,7 @@ std::optional<Line2> FitBarLine(const cv::Mat& gray, const Eigen::Matrix3d& h, i
       if (mass < kMinBarMass * kBarWidth * side_px) continue;  // no bar here
       centres.push_back(c);
     }
-    if (centres.size() < static_cast<size_t>(per_arm)) return std::nullopt;
+    if (centres.size() < needed) return std::nullopt;
     line = FitLine(centres);
     if (!line) return std::nullopt;
     std::vector<double> residual;
@@ -498,7 +503,7 @@ std::optional<Line2> FitBarLine(const cv::Mat& gray, const Eigen::Matrix3d& h, i
     for (size_t i = 0; i < centres.size(); ++i) {
       if (residual[i] <= limit) kept.push_back(centres[i]);
     }
-    if (kept.size() < static_cast<size_t>(per_arm)) return std::nullopt;
+    if (kept.size() < needed) return std::nullopt;
     line = FitLine(kept);
     if (!line) return std::nullopt;
   }
