@@ -9,6 +9,8 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "calib/adjust/adjustment.h"
 #include "calib/adjust/calibrate.h"
@@ -77,6 +79,23 @@ TinyRig MakeTinyRig(double noise_px, unsigned seed) {
   return rig;
 }
 
+// The adjustment of `rig` from its closed-form start by each method, with
+// `options` otherwise; the failures are reported and left out.
+std::vector<std::pair<Method, Expected<AdjustmentResult>>> AdjustByEachMethod(
+    const TinyRig& rig, AdjustmentOptions options = {}) {
+  std::vector<std::pair<Method, Expected<AdjustmentResult>>> results;
+  const auto start = Initialise(rig.data, 0);
+  EXPECT_TRUE(start.ok()) << start.error();
+  if (!start.ok()) return results;
+  for (Method method : {Method::kRig, Method::kSingle}) {
+    options.method = method;
+    auto result = Adjust(rig.data, *start, options);
+    EXPECT_TRUE(result.ok()) << MethodName(method) << ": " << result.error();
+    if (result.ok()) results.emplace_back(method, std::move(result));
+  }
+  return results;
+}
+
 TEST(AdjustTiny, MethodBReproducesNoiseFreeData) {
   const TinyRig rig = MakeTinyRig(0.0, 1);
   const auto start = Initialise(rig.data, 0);
@@ -107,13 +126,9 @@ TEST(AdjustTiny, BothMethodsGiveSigmasAndRejectGrossErrors) {
   rig.data.epochs[1].shots[1].points[3].pixel.x() += 5.0;
   rig.data.epochs[4].shots[1].points[7].pixel.y() -= 6.0;
   rig.data.epochs[7].shots[1].points[2].pixel += Eigen::Vector2d(4.0, 4.0);
-  const auto start = Initialise(rig.data, 0);
-  ASSERT_TRUE(start.ok()) << start.error();
-  for (Method method : {Method::kRig, Method::kSingle}) {
-    AdjustmentOptions options;
-    options.method = method;
-    const auto result = Adjust(rig.data, *start, options);
-    ASSERT_TRUE(result.ok()) << result.error();
+  const auto results = AdjustByEachMethod(rig);
+  ASSERT_EQ(results.size(), 2u);
+  for (const auto& [method, result] : results) {
     EXPECT_TRUE(result->covariance_ok);
     EXPECT_NEAR(result->sigma0_px, 0.1, 0.02) << MethodName(method);
     EXPECT_GE(result->rejected.size(), 3u) << MethodName(method);
@@ -155,13 +170,9 @@ int CountContaining(const std::vector<std::string>& lines, const std::string& wh
 
 TEST(AdjustTiny, RecordsTheSolversConvergence) {
   const TinyRig rig = MakeTinyRig(0.1, 4);
-  const auto start = Initialise(rig.data, 0);
-  ASSERT_TRUE(start.ok()) << start.error();
-  for (Method method : {Method::kRig, Method::kSingle}) {
-    AdjustmentOptions options;
-    options.method = method;
-    const auto result = Adjust(rig.data, *start, options);
-    ASSERT_TRUE(result.ok()) << result.error();
+  const auto results = AdjustByEachMethod(rig);
+  ASSERT_EQ(results.size(), 2u);
+  for (const auto& [method, result] : results) {
     EXPECT_EQ(result->termination, "CONVERGENCE") << MethodName(method);
     EXPECT_TRUE(result->termination_message.empty()) << result->termination_message;
     EXPECT_EQ(result->TerminationText(), "CONVERGENCE");
@@ -260,13 +271,10 @@ TEST(AdjustTiny, EveryLossKindRejectsTheGrossErrors) {
 // camera named in a warning, and nothing is rejected.
 TEST(AdjustTiny, NoiseFreeSigmasStopAtTheFloor) {
   const TinyRig rig = MakeTinyRig(0.0, 1);
-  const auto start = Initialise(rig.data, 0);
-  ASSERT_TRUE(start.ok()) << start.error();
-  for (Method method : {Method::kRig, Method::kSingle}) {
-    AdjustmentOptions options;
-    options.method = method;
-    const auto result = Adjust(rig.data, *start, options);
-    ASSERT_TRUE(result.ok()) << result.error();
+  const AdjustmentOptions options;
+  const auto results = AdjustByEachMethod(rig, options);
+  ASSERT_EQ(results.size(), 2u);
+  for (const auto& [method, result] : results) {
     EXPECT_TRUE(result->converged()) << result->TerminationText();
     EXPECT_TRUE(result->covariance_ok) << MethodName(method);
     EXPECT_TRUE(result->rejected.empty()) << result->rejected.size();
