@@ -83,14 +83,12 @@ std::vector<size_t> ConsensusOrder(const std::vector<Grid>& grids, const GridVer
   // A grid that another coded marker's grid confirms goes before one that
   // none does: a misprinted, swapped or misread code grows a grid that
   // clashes with nothing, only because nothing else reached its place.
-  auto confirmed = [&](size_t a) {
-    for (size_t b = 0; b < m; ++b) {
-      if (agree[a][b]) return true;
-    }
-    return false;
-  };
+  std::vector<bool> confirmed(m, false);
+  for (size_t a = 0; a < m; ++a) {
+    confirmed[a] = std::any_of(agree[a].begin(), agree[a].end(), [](int x) { return x != 0; });
+  }
   std::sort(order.begin(), order.end(), [&](size_t l, size_t r) {
-    if (confirmed(l) != confirmed(r)) return confirmed(l);
+    if (confirmed[l] != confirmed[r]) return static_cast<bool>(confirmed[l]);
     if (grids[l].kind_clashes != grids[r].kind_clashes) {
       return grids[l].kind_clashes < grids[r].kind_clashes;
     }
@@ -185,8 +183,9 @@ void MergeGridLabels(const std::vector<Grid>& grids, const GridVerdicts& v,
   group.assign(labels.size(), -1);
   std::vector<size_t> root(grids.size());
   for (size_t a = 0; a < grids.size(); ++a) root[a] = a;
-  std::function<size_t(size_t)> find = [&](size_t a) {
-    return root[a] == a ? a : root[a] = find(root[a]);
+  auto find = [&root](size_t a) {
+    while (root[a] != a) a = root[a];
+    return a;
   };
   for (size_t a = 0; a < grids.size(); ++a) {
     for (size_t b = a + 1; b < grids.size(); ++b) {
