@@ -10,7 +10,9 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <sstream>
 
+#include "calib/model/lens_models.h"
 #include "util/atomic_file.h"
 
 namespace rigcal::engine {
@@ -350,6 +352,23 @@ class ConfigParser {
         return Fail(line, fmt::format("[calibration] exports = '{}': {}", value, formats.error()));
       }
       config_.exports = std::move(*formats);
+      return OkStatus();
+    }
+    if (key == "model") {
+      std::vector<std::string> choices;
+      std::stringstream ss(value);
+      std::string choice;
+      while (std::getline(ss, choice, ',')) {
+        choice = Trim(choice);
+        const size_t colon = choice.find(':');
+        const std::string name = colon == std::string::npos ? choice : choice.substr(colon + 1);
+        if (!ParseLensModel(name)) {
+          return Fail(line, fmt::format("[calibration] model = '{}': '{}' is not a lens model ({})",
+                                        value, name, LensModelNames()));
+        }
+        choices.push_back(choice);
+      }
+      config_.lens_models = std::move(choices);
       return OkStatus();
     }
     return Fail(line, fmt::format("unknown key '{}' in [calibration]", key));

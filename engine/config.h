@@ -35,6 +35,8 @@
 //
 //   [calibration]
 //   exports = opencv, kalibr   # any of opencv, ros, kalibr, colmap, mrcal; empty = none
+//   model = kannala-brandt, 3:double-sphere   # lens models as `rigcal calibrate --model`
+//                                             # (all cameras, or N:model); default fraser
 //
 // Instead of [camera N] sections, a [virtual] section runs the daemon on the
 // embedded virtual rig (mock V4L2 webcams serving renders of the simulated
@@ -108,6 +110,10 @@ struct DaemonConfig {
   std::optional<VirtualRigConfig> virtual_rig;  // [virtual]: cameras is empty
   // [calibration] exports: written beside each new result.json, in order.
   std::vector<ExportFormat> exports;
+  // [calibration] model: each a `rigcal calibrate --model` choice, in order
+  // (calib/adjust/camera_options.h); the names checked here, the camera
+  // numbers against the cameras calibrated.
+  std::vector<std::string> lens_models;
   // Previews and verdicts: preview_hz, enough_epochs, enough_coverage.
   LiveOptions live;
 };

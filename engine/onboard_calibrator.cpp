@@ -1,5 +1,6 @@
 #include "engine/onboard_calibrator.h"
 
+#include "calib/adjust/camera_options.h"
 #include "calib/chain/calibration_chain.h"
 #include "calib/field/field.h"
 #include "util/log.h"
@@ -11,7 +12,8 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
   const int master = config.master;
   const double pixel_size_mm = config.pixel_size_mm;
   const std::vector<ExportFormat> exports = config.exports;
-  return [field_path, master, pixel_size_mm, exports](
+  const std::vector<std::string> lens_models = config.lens_models;
+  return [field_path, master, pixel_size_mm, exports, lens_models](
              const std::vector<std::filesystem::path>& sessions,
              const std::filesystem::path& result_path) -> Expected<CalibrationOutcome> {
     // Re-read the field: a reload may have changed it, and the calibration
@@ -26,6 +28,13 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
     chain.calibrate.adjustment.method = Method::kRig;
     chain.calibrate.adjustment.master = master;
     chain.calibrate.adjustment.num_threads = 1;  // the capture loop keeps the other core
+    chain.fit_options = [&lens_models](const CalibrationData& data,
+                                       CalibrateOptions* fitted) -> Status {
+      for (const std::string& choice : lens_models) {
+        if (Status s = ParseLensModelChoice(choice, data.num_cameras(), fitted); !s.ok()) return s;
+      }
+      return OkStatus();
+    };
     chain.result_path = result_path;
     chain.exports = exports;
     // report.html beside each new result.json: a reader sees the previous

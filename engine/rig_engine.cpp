@@ -495,7 +495,8 @@ std::string RigEngine::Reload() {
   if (!field.ok()) return ErrorReply("reload: " + field.error() + "; keeping the old settings");
   const bool restart_needed =
       config->cameras.size() != config_.cameras.size() || config->output != config_.output ||
-      config->socket != config_.socket || config->exports != config_.exports;
+      config->socket != config_.socket || config->exports != config_.exports ||
+      config->lens_models != config_.lens_models;
   {
     std::lock_guard lock(mutex_);  // StatusJson reads the config on the socket's thread
     config_.trigger = config->trigger;
@@ -512,7 +513,7 @@ std::string RigEngine::Reload() {
   still_ = StillDetector(cameras_->camera_count(), StillOptions{config_.still_s, 1.5});
   json reply = {{"ok", true}, {"trigger", TriggerModeName(config_.trigger)}};
   if (restart_needed)
-    reply["note"] = "camera, output, socket and exports changes take effect on restart";
+    reply["note"] = "camera, output, socket, exports and model changes take effect on restart";
   return reply.dump();
 }
 

@@ -1,3 +1,7 @@
 add_executable(adjust_bench adjust_bench.cpp)
 target_link_libraries(adjust_bench PRIVATE rigcal_adjust rigcal_sim opencv_calib3d benchmark::benchmark)
 rigcal_target_defaults(adjust_bench)
+
+add_executable(lens_models_bench lens_models_bench.cpp)
+target_link_libraries(lens_models_bench PRIVATE rigcal_adjust rigcal_sim benchmark::benchmark)
+rigcal_target_defaults(lens_models_bench)

@@ -26,9 +26,10 @@ struct Observation {
   int camera = 0;
   uint16_t code = 0;
   Eigen::Vector2d pixel;
-  Eigen::Vector2d mm;
+  Eigen::Vector2d measured;  // in the camera's lens model's coordinates (MeasuredFromPixel)
   double robust_weight = 1.0;  // 0 = rejected
   Eigen::Vector2d residual_px = Eigen::Vector2d::Zero();
+  bool projects = true;  // whether the model held the point at the last ComputeResiduals
 };
 
 // The unknowns, in the blocks cost.h describes.

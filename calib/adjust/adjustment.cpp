@@ -38,13 +38,19 @@ namespace adjust_internal {
 void Adjuster::ComputeResiduals() {
   for (Observation& o : obs_) {
     const auto cam = static_cast<size_t>(o.camera);
-    const CollinearityResidual res{o.mm, 1.0 / data_.cameras[cam].pixel_size_mm};
+    const CameraInterior& interior = x_.interiors[cam];
     Rigid3d world_from_cam = RigidFromPose(PoseOf(o));
     if (rig() && o.camera != options_.master) {
       world_from_cam = world_from_cam * RigidFromPose(x_.relative[cam].data());
     }
     double r[2];
-    if (res(x_.interiors[cam].data(), world_from_cam, x_.points.at(o.code), r)) {
+    const bool projects = VisitLensModel(interior.model, [&]<typename Lens>(LensTag<Lens>) {
+      const LensResidual<Lens> res{o.measured,
+                                   PixelsPerMeasuredUnit(interior.model, data_.cameras[cam])};
+      return res(interior.data(), world_from_cam, x_.points.at(o.code), r);
+    });
+    o.projects = projects;
+    if (projects) {
       o.residual_px = {r[0], r[1]};
     } else {
       o.residual_px = {1e6, 1e6};
@@ -183,6 +189,27 @@ Expected<AdjustmentResult> Adjuster::Run() {
     }
     return OkStatus();
   };
+  // A point that the start's lens does not hold (beyond the fold of a
+  // polynomial fitted to the camera's other images, behind a wide lens's
+  // domain) would fail the first evaluation of the whole problem; it sits out
+  // the first solve and comes back with the reweighting if the solution
+  // holds it.
+  ComputeResiduals();
+  {
+    std::vector<int> outside(static_cast<size_t>(m_), 0);
+    for (Observation& o : obs_) {
+      if (o.projects || o.robust_weight <= 0.0) continue;
+      o.robust_weight = 0.0;
+      ++outside[static_cast<size_t>(o.camera)];
+    }
+    for (int i = 0; i < m_; ++i) {
+      if (outside[static_cast<size_t>(i)] == 0) continue;
+      result.warnings.push_back(fmt::format(
+          "camera {}: {} image points outside its lens model's domain at the start; left out of "
+          "the first solve",
+          i, outside[static_cast<size_t>(i)]));
+    }
+  }
   const int outer = std::max(options_.max_reweighting, 2);
   for (int it = 0; it < outer; ++it) {
     // The first solve starts from the closed forms and may meet gross
@@ -308,10 +335,11 @@ Status AdjustmentOptions::Validate(int num_cameras) const {
 AdjustmentResult::Correlation AdjustmentResult::LargestInteriorCorrelation() const {
   Correlation best;
   for (const CameraAdjustment& c : cameras) {
-    for (int a = 0; a < 9; ++a) {
-      for (int b = a + 1; b < 9; ++b) {
+    const int n = c.interior.size();
+    for (int a = 0; a < n; ++a) {
+      for (int b = a + 1; b < n; ++b) {
         const double v = c.interior_correlation(a, b);
-        if (std::abs(v) > std::abs(best.value)) best = {c.index, a, b, v};
+        if (std::abs(v) > std::abs(best.value)) best = {c.index, c.interior.model, a, b, v};
       }
     }
   }
@@ -357,13 +385,16 @@ constexpr double kLargestPhysicalPitchMm = 0.05;
 constexpr double kWorkingPitchMm = 0.005;
 
 // Interior orientation from image-plane units of one pitch to another that
-// is `q` times smaller (x_to = q x_from): x0, y0, f scale with q, k1 with
-// q^-2, k2 with q^-4, p1, p2 with q^-1; b1, b2 are ratios. σ alike.
+// is `q` times smaller (x_to = q x_from), by each parameter's power of the
+// unit (lens_models.h; fraser: x0, y0, f scale with q, k1 with q^-2, k2 with
+// q^-4, p1, p2 with q^-1; b1, b2 are ratios; nothing for the pixel models).
+// σ alike.
 template <typename Values>
-void RescaleInterior(double q, Values* v) {
-  static constexpr std::array<double, kNumInteriorParams> kPower = {1, 1, 1, -2, -4, -1, -1, 0, 0};
-  for (int k = 0; k < kNumInteriorParams; ++k)
-    (*v)[k] *= std::pow(q, kPower[static_cast<size_t>(k)]);
+void RescaleInterior(double q, LensModelId model, Values* v) {
+  VisitLensModel(model, [&]<typename Lens>(LensTag<Lens>) {
+    for (int k = 0; k < Lens::kNumParams; ++k)
+      (*v)[k] *= std::pow(q, Lens::kPitchPower[static_cast<size_t>(k)]);
+  });
 }
 
 }  // namespace
@@ -390,14 +421,14 @@ Expected<AdjustmentResult> Adjust(const CalibrationData& data, const InitialStat
   InitialState working_start = start;
   for (size_t i = 0; i < data.cameras.size(); ++i) {
     working.cameras[i].pixel_size_mm *= q[i];
-    RescaleInterior(q[i], &working_start.interiors[i]);
+    RescaleInterior(q[i], working_start.interiors[i].model, &working_start.interiors[i]);
   }
   auto result = Adjuster(working, working_start, options).Run();
   if (!result.ok()) return result;
   for (CameraAdjustment& c : result->cameras) {
     const double back = 1.0 / q[static_cast<size_t>(c.index)];
-    RescaleInterior(back, &c.interior);
-    RescaleInterior(back, &c.interior_sigma);
+    RescaleInterior(back, c.interior.model, &c.interior);
+    RescaleInterior(back, c.interior.model, &c.interior_sigma);
   }
   return result;
 }

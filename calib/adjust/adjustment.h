@@ -24,10 +24,13 @@
 
 namespace rigcal {
 
+using InteriorMatrix = Eigen::Matrix<double, kMaxInteriorParams, kMaxInteriorParams>;
+
 enum class Method { kRig, kSingle };         // method B, method A
 std::string_view MethodName(Method method);  // "rig", "single"
 
-using InteriorMask = std::array<bool, kNumInteriorParams>;  // true = held fixed
+// Per interior parameter, in the camera's lens model's order: true = held fixed.
+using InteriorMask = std::array<bool, kMaxInteriorParams>;
 
 struct AdjustmentOptions {
   Method method = Method::kRig;
@@ -102,9 +105,10 @@ struct RelativeSpread {
 struct CameraAdjustment {
   int index = 0;
   CameraInterior interior;
-  // σ of each interior parameter (0 when held fixed, NaN when unavailable).
-  std::array<double, kNumInteriorParams> interior_sigma{};
-  Eigen::Matrix<double, 9, 9> interior_correlation = Eigen::Matrix<double, 9, 9>::Identity();
+  // σ of each interior parameter (0 when held fixed, NaN when unavailable),
+  // in the lens model's order; the first interior.size() are used.
+  std::array<double, kMaxInteriorParams> interior_sigma{};
+  InteriorMatrix interior_correlation = InteriorMatrix::Identity();
   std::optional<Rigid3d> master_from_cam;  // none when never seen with the master
   // σ of T_x, T_y, T_z (mm) and φ, ω, κ (deg) of the relative orientation
   // (method B; NaN for method A, which reports a spread instead).
@@ -118,13 +122,16 @@ struct CameraAdjustment {
   // A-posteriori σ of an image coordinate (variance component), as the
   // camera is weighted: not below AdjustmentOptions::min_sigma_px.
   double sigma_px = 1.0;
-  // σ0²·Q of the camera's 15 parameters: the interior (9, camera_model.h's
-  // order, zero rows for parameters held fixed), then the relative
-  // orientation master_from_cam (angle-axis 3 in rad, T 3 in mm; method B's
-  // slaves only, zero otherwise), with their cross terms. NaN without the
-  // covariance.
-  Eigen::Matrix<double, 15, 15> covariance =
-      Eigen::Matrix<double, 15, 15>::Constant(std::numeric_limits<double>::quiet_NaN());
+  // σ0²·Q of the camera's interior and relative parameters: the interior
+  // (kMaxInteriorParams rows, the lens model's order, the first
+  // interior.size() used, zero rows for parameters held fixed), then the
+  // relative orientation master_from_cam (angle-axis 3 in rad, T 3 in mm;
+  // method B's slaves only, zero otherwise), with their cross terms. NaN
+  // without the covariance.
+  static constexpr int kCovarianceSize = kMaxInteriorParams + 6;
+  Eigen::Matrix<double, kCovarianceSize, kCovarianceSize> covariance =
+      Eigen::Matrix<double, kCovarianceSize, kCovarianceSize>::Constant(
+          std::numeric_limits<double>::quiet_NaN());
 };
 
 // One image point of the adjustment after the last solve: the residual is
@@ -188,6 +195,7 @@ struct AdjustmentResult {
   // Largest |correlation| between two interior parameters of a camera.
   struct Correlation {
     int camera = 0;
+    LensModelId model = LensModelId::kFraser;  // the camera's: a and b index its parameters
     int a = 0, b = 0;
     double value = 0.0;
   };

@@ -242,6 +242,14 @@ void Adjuster::CollectSigma0(ceres::Problem* problem, AdjustmentResult* result) 
     const double s = sigma_ref_ / sigma_[static_cast<size_t>(o.camera)];
     vtpv += s * s * o.robust_weight * o.residual_px.squaredNorm();
   }
+  for (const CameraInterior& interior : x_.interiors) {
+    VisitLensModel(interior.model, [&]<typename Lens>(LensTag<Lens>) {
+      for (int k = 0; k < Lens::kNumParams; ++k) {
+        if (Lens::PriorSigma(k) > 0.0)
+          vtpv += std::pow(interior[k] * sigma_ref_ / Lens::PriorSigma(k), 2);
+      }
+    });
+  }
   for (const auto& [code, point] : x_.points) {
     const ControlPoint* cp = data_.FindControl(code);
     // A point whose every image point was rejected is not in the problem.
@@ -416,27 +424,27 @@ void Adjuster::InteriorCovariance(ceres::Problem* problem, int i, const Covarian
     return;
   }
   // With parameters held fixed, the tangent space is the free ones; the
-  // covariance is read there and scattered into 9x9 (zeros for fixed).
-  // (Reading it in ambient space would multiply by the manifold's
-  // Jacobian inside Ceres.)
-  for (int k = 0; k < kNumInteriorParams; ++k) {
+  // covariance is read there and scattered into the model's n x n (zeros
+  // for fixed). (Reading it in ambient space would multiply by the
+  // manifold's Jacobian inside Ceres.)
+  const int n = x_.interiors[static_cast<size_t>(i)].size();
+  for (int k = 0; k < n; ++k) {
     if (!options_.IsFixed(i, k)) free->push_back(k);
   }
   const auto nf = static_cast<Eigen::Index>(free->size());
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> qt(nf, nf);
   block(interior, interior, qt.data());
-  Eigen::Matrix<double, 9, 9, Eigen::RowMajor> q =
-      Eigen::Matrix<double, 9, 9, Eigen::RowMajor>::Zero();
+  InteriorMatrix q = InteriorMatrix::Zero();
   for (Eigen::Index a = 0; a < nf; ++a) {
     for (Eigen::Index b = 0; b < nf; ++b)
       q((*free)[static_cast<size_t>(a)], (*free)[static_cast<size_t>(b)]) = qt(a, b);
   }
-  for (int k = 0; k < kNumInteriorParams; ++k) {
+  for (int k = 0; k < n; ++k) {
     c->interior_sigma[static_cast<size_t>(k)] = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
   }
-  c->covariance.topLeftCorner<9, 9>() = q * s0sq;
-  for (int a = 0; a < 9; ++a) {
-    for (int b = 0; b < 9; ++b) {
+  c->covariance.topLeftCorner<kMaxInteriorParams, kMaxInteriorParams>() = q * s0sq;
+  for (int a = 0; a < n; ++a) {
+    for (int b = 0; b < n; ++b) {
       const double d = std::sqrt(q(a, a) * q(b, b));
       c->interior_correlation(a, b) = a == b ? 1.0 : (d > 0.0 ? q(a, b) / d : 0.0);
     }
@@ -457,8 +465,8 @@ void Adjuster::RelativeCovariance(int i, const CovarianceBlock& block, double s0
     for (Eigen::Index a = 0; a < nf; ++a) {
       for (int b = 0; b < 6; ++b) {
         const double v = cross(a, b) * s0sq;
-        c->covariance(free[static_cast<size_t>(a)], 9 + b) = v;
-        c->covariance(9 + b, free[static_cast<size_t>(a)]) = v;
+        c->covariance(free[static_cast<size_t>(a)], kMaxInteriorParams + b) = v;
+        c->covariance(kMaxInteriorParams + b, free[static_cast<size_t>(a)]) = v;
       }
     }
   }

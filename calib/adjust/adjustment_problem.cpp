@@ -60,7 +60,7 @@ Status Adjuster::Setup() {
         o.camera = shot.camera;
         o.code = p.code;
         o.pixel = p.pixel;
-        ImagePlaneFromPixel(g, p.pixel.x(), p.pixel.y(), &o.mm.x(), &o.mm.y());
+        o.measured = MeasuredFromPixel(x_.interiors[cam].model, g, p.pixel);
         obs_.push_back(o);
         x_.points.emplace(p.code, cp->position);
       }
@@ -168,7 +168,9 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
     if (o.robust_weight <= 0.0) continue;
     const auto cam = static_cast<size_t>(o.camera);
     const double p = (sigma_ref_ / sigma_[cam]) * (sigma_ref_ / sigma_[cam]) * o.robust_weight;
-    const double scale = std::sqrt(p) / data_.cameras[cam].pixel_size_mm;
+    const CameraInterior& camera_interior = x_.interiors[cam];
+    const double scale =
+        std::sqrt(p) * PixelsPerMeasuredUnit(camera_interior.model, data_.cameras[cam]);
     const ControlPoint* cp = data_.FindControl(o.code);
     const bool weighted = cp->sigma_mm && *cp->sigma_mm > 0.0;
     const bool slave = rig() && o.camera != options_.master;
@@ -176,13 +178,14 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
     ceres::ResidualBlockId id = nullptr;
     if (weighted) {
       double* point = x_.points.at(o.code).data();
-      if (slave) {
-        id = problem->AddResidualBlock(SlaveCost::Create(o.mm, scale), loss, interior, PoseOf(o),
-                                       x_.relative[cam].data(), point);
-      } else {
-        id = problem->AddResidualBlock(ShotCost::Create(o.mm, scale), loss, interior, PoseOf(o),
-                                       point);
-      }
+      id = VisitLensModel(camera_interior.model, [&]<typename Lens>(LensTag<Lens>) {
+        if (slave) {
+          return problem->AddResidualBlock(SlaveCostT<Lens>::Create(o.measured, scale), loss,
+                                           interior, PoseOf(o), x_.relative[cam].data(), point);
+        }
+        return problem->AddResidualBlock(ShotCostT<Lens>::Create(o.measured, scale), loss,
+                                         interior, PoseOf(o), point);
+      });
       if (!point_added[o.code]) {
         point_added[o.code] = true;
         problem->AddResidualBlock(
@@ -190,34 +193,63 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
         equations_ += 3;
         ++weighted_points;
       }
-    } else if (slave) {
-      id = problem->AddResidualBlock(
-          new FixedPointSlaveFrameCost(o.mm, scale, cp->position, frames_.Of(PoseOf(o)),
-                                       frames_.Of(x_.relative[cam].data())),
-          loss, interior, PoseOf(o), x_.relative[cam].data());
     } else {
-      id = problem->AddResidualBlock(
-          new FixedPointShotFrameCost(o.mm, scale, cp->position, frames_.Of(PoseOf(o))), loss,
-          interior, PoseOf(o));
+      id = VisitLensModel(camera_interior.model, [&]<typename Lens>(LensTag<Lens>) {
+        if (slave) {
+          return problem->AddResidualBlock(
+              new FixedPointSlaveFrameCostT<Lens>(o.measured, scale, cp->position,
+                                                  frames_.Of(PoseOf(o)),
+                                                  frames_.Of(x_.relative[cam].data())),
+              loss, interior, PoseOf(o), x_.relative[cam].data());
+        }
+        return problem->AddResidualBlock(
+            new FixedPointShotFrameCostT<Lens>(o.measured, scale, cp->position,
+                                               frames_.Of(PoseOf(o))),
+            loss, interior, PoseOf(o));
+      });
     }
     equations_ += 2;
     camera_blocks_[cam].push_back(id);
     camera_equations_[cam] += 2;
   }
+  for (int i = 0; i < m_; ++i) {
+    const auto cam = static_cast<size_t>(i);
+    if (camera_blocks_[cam].empty()) continue;
+    VisitLensModel(x_.interiors[cam].model, [&]<typename Lens>(LensTag<Lens>) {
+      constexpr int priors = InteriorPriorT<Lens>::NumPriors();
+      if constexpr (priors > 0) {
+        camera_blocks_[cam].push_back(problem->AddResidualBlock(
+            InteriorPriorT<Lens>::Create(sigma_ref_), nullptr, x_.interiors[cam].data()));
+        equations_ += priors;  // not the camera's: its counts are of image points
+      }
+    });
+  }
   int free_interior = 0;
   for (int i = 0; i < m_; ++i) {
+    const CameraInterior& camera_interior = x_.interiors[static_cast<size_t>(i)];
     double* block = x_.interiors[static_cast<size_t>(i)].data();
     if (!problem->HasParameterBlock(block)) continue;
+    const int n = camera_interior.size();
     std::vector<int> fixed;
-    for (int k = 0; k < kNumInteriorParams; ++k) {
+    for (int k = 0; k < n; ++k) {
       if (options_.IsFixed(i, k)) fixed.push_back(k);
     }
-    free_interior += kNumInteriorParams - static_cast<int>(fixed.size());
-    if (static_cast<int>(fixed.size()) == kNumInteriorParams) {
+    free_interior += n - static_cast<int>(fixed.size());
+    if (static_cast<int>(fixed.size()) == n) {
       problem->SetParameterBlockConstant(block);
     } else if (!fixed.empty()) {
-      problem->SetManifold(block, new ceres::SubsetManifold(kNumInteriorParams, fixed));
+      problem->SetManifold(block, new ceres::SubsetManifold(n, fixed));
     }
+    // The model's bounds (the double sphere's xi and alpha), on the free ones.
+    VisitLensModel(camera_interior.model, [&]<typename Lens>(LensTag<Lens>) {
+      for (int k = 0; k < n; ++k) {
+        if (options_.IsFixed(i, k)) continue;
+        if (std::isfinite(Lens::kLower[static_cast<size_t>(k)]))
+          problem->SetParameterLowerBound(block, k, Lens::kLower[static_cast<size_t>(k)]);
+        if (std::isfinite(Lens::kUpper[static_cast<size_t>(k)]))
+          problem->SetParameterUpperBound(block, k, Lens::kUpper[static_cast<size_t>(k)]);
+      }
+    });
   }
   int poses = 0;
   for (size_t e = 0; e < data_.epochs.size(); ++e) {
@@ -250,7 +282,7 @@ Status Adjuster::CheckDetermined(ceres::Problem* problem, std::vector<std::strin
     if (!problem->HasParameterBlock(interior) || problem->IsParameterBlockConstant(interior))
       continue;
     int free = 0;
-    for (int k = 0; k < kNumInteriorParams; ++k) free += !options_.IsFixed(i, k);
+    for (int k = 0; k < x_.interiors[cam].size(); ++k) free += !options_.IsFixed(i, k);
     std::vector<double*> blocks = {interior};
     if (rig()) {
       if (i != options_.master) blocks.push_back(x_.relative[cam].data());

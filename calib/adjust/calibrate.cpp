@@ -38,12 +38,17 @@ Status CalibrateOptions::Validate(int num_cameras) const {
   if (const Status s = resection.Validate(); !s.ok()) return s;
   if (const Status s = adjustment.Validate(num_cameras); !s.ok()) return s;
   if (check_points < 0) return MakeError("the number of check points must not be negative");
+  if (static_cast<int>(lens_models.size()) > num_cameras) {
+    return MakeError("lens models are given for " + std::to_string(lens_models.size()) +
+                     " cameras, more than the " + std::to_string(num_cameras) + " there are");
+  }
   return OkStatus();
 }
 
 Expected<BatchStability> AnalyseBatches(const CalibrationData& data,
                                         const AdjustmentOptions& options,
-                                        const ResectionOptions& resection) {
+                                        const ResectionOptions& resection,
+                                        const std::vector<LensModelId>& lens_models) {
   BatchStability stability;
   stability.batches = data.batch_names;
   const int m = data.num_cameras();
@@ -51,7 +56,7 @@ Expected<BatchStability> AnalyseBatches(const CalibrationData& data,
     BatchStability::PerMethod& out = method == Method::kRig ? stability.rig : stability.single;
     for (size_t b = 0; b < data.batch_names.size(); ++b) {
       const CalibrationData batch = OnlyBatch(data, static_cast<int>(b));
-      const auto start = Initialise(batch, options.master, resection);
+      const auto start = Initialise(batch, options.master, resection, lens_models);
       if (!start.ok()) return MakeError("batch " + data.batch_names[b] + ": " + start.error());
       AdjustmentOptions o = options;
       o.method = method;
@@ -83,7 +88,8 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data,
   CalibrationReport report;
   if (options.check_points > 0) {
     // The full data's starting orientations tell which markers intersect well.
-    const auto full_start = Initialise(data, options.adjustment.master, options.resection);
+    const auto full_start =
+        Initialise(data, options.adjustment.master, options.resection, options.lens_models);
     if (!full_start.ok()) return full_start.failure();
     report.check_codes = ChooseCheckPoints(data, *full_start, options.check_points);
     if (static_cast<int>(report.check_codes.size()) < options.check_points) {
@@ -94,7 +100,8 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data,
     }
   }
   const CalibrationData adjusted = WithoutMarkers(data, report.check_codes);
-  const auto start = Initialise(adjusted, options.adjustment.master, options.resection);
+  const auto start =
+      Initialise(adjusted, options.adjustment.master, options.resection, options.lens_models);
   if (!start.ok()) return start.failure();
   report.warnings = start->warnings;
   auto result = Adjust(adjusted, *start, options.adjustment);
@@ -106,7 +113,8 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data,
         EvaluateCheckPoints(data, report.adjustment, report.check_codes, options.check_mode);
   }
   if (options.batch_stability && data.batch_names.size() > 1) {
-    auto batches = AnalyseBatches(adjusted, options.adjustment, options.resection);
+    auto batches =
+        AnalyseBatches(adjusted, options.adjustment, options.resection, options.lens_models);
     if (!batches.ok()) return batches.failure();
     report.batches = std::move(*batches);
   }

@@ -19,6 +19,9 @@ namespace rigcal {
 struct CalibrateOptions {
   ResectionOptions resection;  // the initialisation's resections
   AdjustmentOptions adjustment;
+  // Each camera's lens model (lens_models.h), by index; cameras beyond the
+  // list carry the default, fraser.
+  std::vector<LensModelId> lens_models;
   int check_points = 0;  // K common markers withheld
   CheckPointMode check_mode = CheckPointMode::kAllImages;
   bool batch_stability = true;  // with more than one batch
@@ -55,6 +58,7 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data, const Calibra
 // The same per-batch analysis on its own (Calibrate calls it).
 Expected<BatchStability> AnalyseBatches(const CalibrationData& data,
                                         const AdjustmentOptions& options,
-                                        const ResectionOptions& resection = {});
+                                        const ResectionOptions& resection = {},
+                                        const std::vector<LensModelId>& lens_models = {});
 
 }  // namespace rigcal

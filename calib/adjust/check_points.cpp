@@ -77,12 +77,14 @@ using PointJacobian = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;  // Ceres' l
 // respect to the point.
 bool Linearise(const Ray& r, const Eigen::Vector3d& x, Eigen::Vector2d* residual,
                PointJacobian* jacobian) {
-  Eigen::Vector2d mm;
-  ImagePlaneFromPixel(*r.geometry, r.pixel.x(), r.pixel.y(), &mm.x(), &mm.y());
+  const LensModelId model = r.interior->model;
+  const Eigen::Vector2d measured = MeasuredFromPixel(model, *r.geometry, r.pixel);
   std::array<double, kPoseSize> pose;
   PoseFromRigid(r.world_from_cam, pose.data());
   const std::unique_ptr<ceres::CostFunction> cost(
-      ShotCost::Create(mm, 1.0 / r.geometry->pixel_size_mm));
+      VisitLensModel(model, [&]<typename Lens>(LensTag<Lens>) {
+        return ShotCostT<Lens>::Create(measured, PixelsPerMeasuredUnit(model, *r.geometry));
+      }));
   const double* params[] = {r.interior->data(), pose.data(), x.data()};
   double* jacobians[] = {nullptr, nullptr, jacobian->data()};
   return cost->Evaluate(params, residual->data(), jacobians);
@@ -111,9 +113,10 @@ std::string FitRays(const std::vector<Ray>& rays, const std::vector<size_t>& use
   std::vector<Eigen::Vector3d> directions;
   for (size_t k : use) {
     const Ray& r = rays[k];
-    double x, y;
-    ImagePlaneFromPixel(*r.geometry, r.pixel.x(), r.pixel.y(), &x, &y);
-    const Eigen::Vector3d d = r.world_from_cam.rotation * RayFromMeasured(r.interior->data(), x, y);
+    Eigen::Vector3d ray;
+    if (!UnprojectPixel(*r.interior, *r.geometry, r.pixel, &ray))
+      return "a ray outside its camera's lens model";
+    const Eigen::Vector3d d = r.world_from_cam.rotation * ray;
     const Eigen::Matrix3d p = Eigen::Matrix3d::Identity() - d * d.transpose();
     a += p;
     b += p * r.world_from_cam.translation;

@@ -1,15 +1,21 @@
 #pragma once
 // Cost functors of the adjustment (camera-model.md, paper eq. 1).
 //
-// The residual is the collinearity equation in corrected coordinates, as the
-// paper writes it: the measured point corrected by the distortion evaluated
-// at the measured point, minus the projection of the object point,
+// The residual of an image point is its lens model's (lens_models.h): for the
+// Fraser models the collinearity equation in corrected coordinates, as the
+// paper writes it, the measured point corrected by the distortion evaluated
+// at the measured point minus the projection of the object point,
 //   r = ((x̄ - Δx) - (-f X_cam/Z_cam), (ȳ - Δy) - (-f Y_cam/Z_cam)) / s,
-// divided by the pixel pitch s so it reads in pixels, and multiplied by the
-// observation's square-root weight.
+// divided by the pixel pitch s so it reads in pixels; for the other models
+// measured minus projected pixel. Either is multiplied by the observation's
+// square-root weight.
+//
+// Each cost is a template on the lens model (LensResidual<Lens>); the names
+// without a suffix are the default model's, fraser, whose fixed-point costs
+// have their derivatives in closed form.
 //
 // Parameter blocks:
-//   interior: 9 doubles in the order of camera_model.h;
+//   interior: the model's parameters in its order (9 for fraser);
 //   pose:     6 doubles, world_from_cam angle-axis (3, radians) then the
 //             projection centre Xs (3, mm) - an exterior orientation, or a
 //             master_from_cam relative orientation (R_i, T_i);
@@ -29,6 +35,7 @@
 #include <optional>
 
 #include "calib/model/camera_model.h"
+#include "calib/model/lens_models.h"
 #include "calib/model/rig.h"
 #include "calib/model/rotation.h"
 
@@ -62,20 +69,20 @@ Eigen::Matrix<T, 3, 1> PointInPoseFrame(const T* pose, const Eigen::Matrix<T, 3,
   return p;
 }
 
-// The weighted collinearity residual of one image point, in pixels, from the
-// object point in camera coordinates.
-struct CollinearityResidual {
-  Eigen::Vector2d observed_mm;  // measured image-plane point
-  double scale = 1.0;           // sqrt(weight) / pixel pitch
+// The weighted residual of one image point, in pixels, from the object point
+// in camera coordinates: `observed` in the model's measured coordinates
+// (MeasuredFromPixel), `scale` the square-root weight times
+// PixelsPerMeasuredUnit.
+template <typename Lens>
+struct LensResidual {
+  Eigen::Vector2d observed;
+  double scale = 1.0;
 
   template <typename T>
   bool operator()(const T* interior, const Eigen::Matrix<T, 3, 1>& p_cam, T* residual) const {
-    T proj_x, proj_y;
-    if (!CorrectedFromCamera(interior, p_cam, &proj_x, &proj_y)) return false;
-    T obs_x, obs_y;
-    CorrectedFromMeasured(interior, T(observed_mm.x()), T(observed_mm.y()), &obs_x, &obs_y);
-    residual[0] = (obs_x - proj_x) * scale;
-    residual[1] = (obs_y - proj_y) * scale;
+    if (!Lens::Residual(interior, observed, p_cam, residual)) return false;
+    residual[0] *= scale;
+    residual[1] *= scale;
     return true;
   }
 
@@ -88,11 +95,14 @@ struct CollinearityResidual {
   }
 };
 
+using CollinearityResidual = LensResidual<FraserLens>;
+
 // An image point of a camera whose own exterior orientation is a block:
 // method A, and the master in method B. Blocks: interior, pose, point (a
 // weighted control point or an intersected check point).
-struct ShotCost {
-  CollinearityResidual residual;
+template <typename Lens>
+struct ShotCostT {
+  LensResidual<Lens> residual;
 
   template <typename T>
   bool operator()(const T* interior, const T* world_from_cam, const T* point, T* r) const {
@@ -103,15 +113,17 @@ struct ShotCost {
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_mm, double scale) {
-    return new ceres::AutoDiffCostFunction<ShotCost, 2, kNumInteriorParams, kPoseSize, 3>(
-        new ShotCost{{observed_mm, scale}});
+    return new ceres::AutoDiffCostFunction<ShotCostT, 2, Lens::kNumParams, kPoseSize, 3>(
+        new ShotCostT{{observed_mm, scale}});
   }
 };
+using ShotCost = ShotCostT<FraserLens>;
 
 // ShotCost of a point held fixed: the point is kept in the functor, so no
 // derivatives are taken with respect to it. Blocks: interior, pose.
-struct FixedPointShotCost {
-  CollinearityResidual residual;
+template <typename Lens>
+struct FixedPointShotCostT {
+  LensResidual<Lens> residual;
   Eigen::Vector3d point;
 
   template <typename T>
@@ -121,16 +133,18 @@ struct FixedPointShotCost {
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_mm, double scale,
                                      const Eigen::Vector3d& point) {
-    return new ceres::AutoDiffCostFunction<FixedPointShotCost, 2, kNumInteriorParams, kPoseSize>(
-        new FixedPointShotCost{{observed_mm, scale}, point});
+    return new ceres::AutoDiffCostFunction<FixedPointShotCostT, 2, Lens::kNumParams, kPoseSize>(
+        new FixedPointShotCostT{{observed_mm, scale}, point});
   }
 };
+using FixedPointShotCost = FixedPointShotCostT<FraserLens>;
 
 // An image point of a slave in method B (eq. 3): its exterior orientation is
 // world_from_master_k * master_from_cam_i. Blocks: interior, master pose of
 // the epoch, relative orientation of the slave, point.
-struct SlaveCost {
-  CollinearityResidual residual;
+template <typename Lens>
+struct SlaveCostT {
+  LensResidual<Lens> residual;
 
   template <typename T>
   bool operator()(const T* interior, const T* world_from_master, const T* master_from_cam,
@@ -141,15 +155,17 @@ struct SlaveCost {
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_mm, double scale) {
-    return new ceres::AutoDiffCostFunction<SlaveCost, 2, kNumInteriorParams, kPoseSize, kPoseSize,
-                                           3>(new SlaveCost{{observed_mm, scale}});
+    return new ceres::AutoDiffCostFunction<SlaveCostT, 2, Lens::kNumParams, kPoseSize, kPoseSize,
+                                           3>(new SlaveCostT{{observed_mm, scale}});
   }
 };
+using SlaveCost = SlaveCostT<FraserLens>;
 
 // SlaveCost of a point held fixed. Blocks: interior, master pose, relative
 // orientation.
-struct FixedPointSlaveCost {
-  CollinearityResidual residual;
+template <typename Lens>
+struct FixedPointSlaveCostT {
+  LensResidual<Lens> residual;
   Eigen::Vector3d point;
 
   template <typename T>
@@ -162,11 +178,12 @@ struct FixedPointSlaveCost {
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed_mm, double scale,
                                      const Eigen::Vector3d& point) {
-    return new ceres::AutoDiffCostFunction<FixedPointSlaveCost, 2, kNumInteriorParams, kPoseSize,
+    return new ceres::AutoDiffCostFunction<FixedPointSlaveCostT, 2, Lens::kNumParams, kPoseSize,
                                            kPoseSize>(
-        new FixedPointSlaveCost{{observed_mm, scale}, point});
+        new FixedPointSlaveCostT{{observed_mm, scale}, point});
   }
 };
+using FixedPointSlaveCost = FixedPointSlaveCostT<FraserLens>;
 
 // The fixed-point costs with their Jacobians by the chain rule through the
 // frames of the point: the pose transforms differentiated automatically in
@@ -192,10 +209,34 @@ Eigen::Vector3d Values(const Eigen::Matrix<ceres::Jet<double, M>, 3, 1>& p) {
 }
 
 // The residual at the camera-frame point p_cam, its Jacobian with respect
-// to the interior (2 x 9 row-major; when null, the interior is not
-// differentiated) and to p_cam. The derivatives in closed form (the
-// distortion's polynomial, the projection's quotient; cost_test holds them
-// to automatic differentiation's).
+// to the interior (2 x N row-major, N the model's parameters; when null, the
+// interior is not differentiated) and to p_cam. For any model by automatic
+// differentiation in N + 3 dual components.
+template <typename Lens>
+bool Residual(const LensResidual<Lens>& residual, const double* interior,
+              const Eigen::Vector3d& p_cam, double* r, double* interior_jacobian,
+              Eigen::Matrix<double, 2, 3>* dr_dp) {
+  constexpr int N = Lens::kNumParams;
+  using J = ceres::Jet<double, N + 3>;
+  J q[N];
+  for (int k = 0; k < N; ++k) q[k] = interior_jacobian ? J(interior[k], k) : J(interior[k]);
+  Eigen::Matrix<J, 3, 1> p;
+  for (int i = 0; i < 3; ++i) p(i) = J(p_cam(i), N + i);
+  J rj[2];
+  if (!residual(q, p, rj)) return false;
+  for (int i = 0; i < 2; ++i) {
+    r[i] = rj[i].a;
+    for (int k = 0; k < 3; ++k) (*dr_dp)(i, k) = rj[i].v[N + k];
+    if (interior_jacobian) {
+      for (int k = 0; k < N; ++k) interior_jacobian[i * N + k] = rj[i].v[k];
+    }
+  }
+  return true;
+}
+
+// The same for fraser, in closed form (the distortion's polynomial, the
+// projection's quotient; cost_test holds them to automatic
+// differentiation's).
 inline bool Residual(const CollinearityResidual& residual, const double* interior,
                      const Eigen::Vector3d& p_cam, double* r, double* interior_jacobian,
                      Eigen::Matrix<double, 2, 3>* dr_dp) {
@@ -207,13 +248,13 @@ inline bool Residual(const CollinearityResidual& residual, const double* interio
   *dr_dp << s * f * iz, 0.0, -s * f * u * iz, 0.0, s * f * iz, -s * f * v * iz;
   if (!interior_jacobian) return true;
   // obs = (x̄ - Δx, ȳ - Δy) with x̄ = x - x0, ȳ = y - y0.
-  const double xb = residual.observed_mm.x() - interior[kX0];
-  const double yb = residual.observed_mm.y() - interior[kY0];
+  const double xb = residual.observed.x() - interior[kX0];
+  const double yb = residual.observed.y() - interior[kY0];
   double jd[4];
   DistortionJacobian(interior, xb, yb, jd);
   const double r2 = xb * xb + yb * yb;
   double* jx = interior_jacobian;
-  double* jy = interior_jacobian + kNumInteriorParams;
+  double* jy = interior_jacobian + FraserLens::kNumParams;
   jx[kX0] = s * (jd[0] - 1.0);
   jy[kX0] = s * jd[2];
   jx[kY0] = s * jd[1];
@@ -248,10 +289,11 @@ Eigen::Matrix<ceres::Jet<double, kPoseSize>, 3, 1> InPoseFrame(const double* pos
 }  // namespace chain_rule
 
 // FixedPointShotCost. Blocks: interior, pose.
-class FixedPointShotChainCost final
-    : public ceres::SizedCostFunction<2, kNumInteriorParams, kPoseSize> {
+template <typename Lens>
+class FixedPointShotChainCostT final
+    : public ceres::SizedCostFunction<2, Lens::kNumParams, kPoseSize> {
  public:
-  FixedPointShotChainCost(const Eigen::Vector2d& observed_mm, double scale,
+  FixedPointShotChainCostT(const Eigen::Vector2d& observed_mm, double scale,
                           const Eigen::Vector3d& point)
       : cost_{{observed_mm, scale}, point} {}
 
@@ -272,14 +314,16 @@ class FixedPointShotChainCost final
   }
 
  private:
-  FixedPointShotCost cost_;
+  FixedPointShotCostT<Lens> cost_;
 };
+using FixedPointShotChainCost = FixedPointShotChainCostT<FraserLens>;
 
 // FixedPointSlaveCost. Blocks: interior, master pose, relative orientation.
-class FixedPointSlaveChainCost final
-    : public ceres::SizedCostFunction<2, kNumInteriorParams, kPoseSize, kPoseSize> {
+template <typename Lens>
+class FixedPointSlaveChainCostT final
+    : public ceres::SizedCostFunction<2, Lens::kNumParams, kPoseSize, kPoseSize> {
  public:
-  FixedPointSlaveChainCost(const Eigen::Vector2d& observed_mm, double scale,
+  FixedPointSlaveChainCostT(const Eigen::Vector2d& observed_mm, double scale,
                            const Eigen::Vector3d& point)
       : cost_{{observed_mm, scale}, point} {}
 
@@ -312,8 +356,9 @@ class FixedPointSlaveChainCost final
   }
 
  private:
-  FixedPointSlaveCost cost_;
+  FixedPointSlaveCostT<Lens> cost_;
 };
+using FixedPointSlaveChainCost = FixedPointSlaveChainCostT<FraserLens>;
 
 // A pose block's rotation with its derivatives, computed once per
 // evaluation point for all the residuals that share the pose (PoseFrames
@@ -394,10 +439,11 @@ class PoseFrames final : public ceres::EvaluationCallback {
 // and a few 3 x 3 products per image point. Where a frame does not hold the
 // pose values Ceres evaluates at (evaluated outside the callback's care), it
 // is made on the spot.
-class FixedPointShotFrameCost final
-    : public ceres::SizedCostFunction<2, kNumInteriorParams, kPoseSize> {
+template <typename Lens>
+class FixedPointShotFrameCostT final
+    : public ceres::SizedCostFunction<2, Lens::kNumParams, kPoseSize> {
  public:
-  FixedPointShotFrameCost(const Eigen::Vector2d& observed_mm, double scale,
+  FixedPointShotFrameCostT(const Eigen::Vector2d& observed_mm, double scale,
                           const Eigen::Vector3d& point, const PoseFrame* frame)
       : residual_{observed_mm, scale}, point_(point), frame_(frame) {}
 
@@ -419,15 +465,17 @@ class FixedPointShotFrameCost final
   }
 
  private:
-  CollinearityResidual residual_;
+  LensResidual<Lens> residual_;
   Eigen::Vector3d point_;
   const PoseFrame* frame_;
 };
+using FixedPointShotFrameCost = FixedPointShotFrameCostT<FraserLens>;
 
-class FixedPointSlaveFrameCost final
-    : public ceres::SizedCostFunction<2, kNumInteriorParams, kPoseSize, kPoseSize> {
+template <typename Lens>
+class FixedPointSlaveFrameCostT final
+    : public ceres::SizedCostFunction<2, Lens::kNumParams, kPoseSize, kPoseSize> {
  public:
-  FixedPointSlaveFrameCost(const Eigen::Vector2d& observed_mm, double scale,
+  FixedPointSlaveFrameCostT(const Eigen::Vector2d& observed_mm, double scale,
                            const Eigen::Vector3d& point, const PoseFrame* master,
                            const PoseFrame* relative)
       : residual_{observed_mm, scale}, point_(point), master_(master), relative_(relative) {}
@@ -458,14 +506,41 @@ class FixedPointSlaveFrameCost final
   }
 
  private:
-  CollinearityResidual residual_;
+  LensResidual<Lens> residual_;
   Eigen::Vector3d point_;
   const PoseFrame* master_;
   const PoseFrame* relative_;
 };
+using FixedPointSlaveFrameCost = FixedPointSlaveFrameCostT<FraserLens>;
 
 // A surveyed control point with a-priori standard deviation sigma_mm, as a
 // weighted observation of the point block: r = (X - X_surveyed) / sigma.
+// The weak priors of a lens model's nearly repeated terms (lens_models.h,
+// PriorSigma): q_k / σ_k times the reference σ, as the control points'.
+template <typename Lens>
+struct InteriorPriorT {
+  double sigma_ref = 1.0;
+
+  template <typename T>
+  bool operator()(const T* interior, T* r) const {
+    for (int k = 0; k < Lens::kNumParams; ++k) {
+      const double sigma = Lens::PriorSigma(k);
+      r[k] = sigma > 0.0 ? interior[k] * (sigma_ref / sigma) : T(0.0);
+    }
+    return true;
+  }
+  static constexpr int NumPriors() {
+    int n = 0;
+    for (int k = 0; k < Lens::kNumParams; ++k) n += Lens::PriorSigma(k) > 0.0;
+    return n;
+  }
+
+  static ceres::CostFunction* Create(double sigma_ref) {
+    return new ceres::AutoDiffCostFunction<InteriorPriorT, Lens::kNumParams, Lens::kNumParams>(
+        new InteriorPriorT{sigma_ref});
+  }
+};
+
 struct ControlPointPrior {
   Eigen::Vector3d surveyed;
   double sigma_mm = 1.0;

@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -57,6 +58,7 @@ PlaneFrame FitPlane(const std::vector<Eigen::Vector3d>& world) {
 ShotCorrespondences Correspondences(const CalibrationData& data, const Shot& shot) {
   ShotCorrespondences c;
   const ImageGeometry& g = data.cameras.at(static_cast<size_t>(shot.camera));
+  c.geometry = g;
   for (const ImagePoint& p : shot.points) {
     const ControlPoint* cp = data.FindControl(p.code);
     if (!cp) continue;
@@ -64,6 +66,7 @@ ShotCorrespondences Correspondences(const CalibrationData& data, const Shot& sho
     ImagePlaneFromPixel(g, p.pixel.x(), p.pixel.y(), &mm.x(), &mm.y());
     c.codes.push_back(p.code);
     c.world.push_back(cp->position);
+    c.pixel.push_back(p.pixel);
     c.image_mm.push_back(mm);
   }
   return c;
@@ -92,23 +95,33 @@ Rigid3d WorldFromCamFromOpenCv(const cv::Mat& rvec, const cv::Mat& tvec) {
 
 Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
                                           const ShotCorrespondences& c) {
-  if (c.world.size() < 4) return MakeError("too few points for a resection");
-  // Normalised OpenCV coordinates of the corrected points: (x_c / f, -y_c / f).
+  // Normalised OpenCV coordinates of the rays, (x / -z, -y / -z): for fraser
+  // the corrected points over f. The error below is in the same terms
+  // times f, the corrected points' (mm for fraser).
+  const double cos_widest = std::cos(85.0 * M_PI / 180.0);
+  const double f = PinholeOf(interior, c.geometry).f;
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> normalised;
   std::vector<Eigen::Vector2d> corrected;
+  std::vector<Eigen::Vector3d> world;
   for (size_t k = 0; k < c.world.size(); ++k) {
-    double xc, yc;
-    CorrectedFromMeasured(interior.data(), c.image_mm[k].x(), c.image_mm[k].y(), &xc, &yc);
+    Eigen::Vector3d ray;
+    if (!UnprojectPixel(interior, c.geometry, c.pixel[k], &ray) || !(-ray.z() > cos_widest))
+      continue;
+    const Eigen::Vector2d n(ray.x() / -ray.z(), -ray.y() / -ray.z());
     object.emplace_back(c.world[k].x(), c.world[k].y(), c.world[k].z());
-    normalised.emplace_back(xc / interior[kF], -yc / interior[kF]);
-    corrected.emplace_back(xc, yc);
+    normalised.emplace_back(n.x(), n.y());
+    corrected.emplace_back(f * n.x(), -f * n.y());
+    world.push_back(c.world[k]);
   }
+  if (world.size() < 4) return MakeError("too few points for a resection");
+  if (NonCollinearity(world) < kCollinearBelow)
+    return MakeError("the points lie on one line: no pose follows from them");
   // SQPnP is the global minimiser of its object-space error, but on a few
   // points of one plane seen obliquely the minimum can be the mirror pose
   // with points behind the camera. The candidates of every solver that
   // applies are checked for cheirality and the best fitting one is kept.
-  const bool planar = NonCoplanarity(c.world) < kCoplanarBelow;
+  const bool planar = NonCoplanarity(world) < kCoplanarBelow;
   std::vector<int> methods = {cv::SOLVEPNP_SQPNP, cv::SOLVEPNP_EPNP};
   if (planar) methods.push_back(cv::SOLVEPNP_IPPE);
   std::optional<Rigid3d> best;
@@ -126,14 +139,13 @@ Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
       const Rigid3d pose = WorldFromCamFromOpenCv(rvecs[s], tvecs[s]);
       int behind = 0;
       double error = 0.0;
-      for (size_t k = 0; k < c.world.size(); ++k) {
-        const Eigen::Vector3d p = pose.rotation.transpose() * (c.world[k] - pose.translation);
+      for (size_t k = 0; k < world.size(); ++k) {
+        const Eigen::Vector3d p = pose.rotation.transpose() * (world[k] - pose.translation);
         if (!(p.z() < 0.0)) {
           ++behind;
           continue;
         }
-        error += (Eigen::Vector2d(-interior[kF] * p.x() / p.z(), -interior[kF] * p.y() / p.z()) -
-                  corrected[k])
+        error += (Eigen::Vector2d(-f * p.x() / p.z(), -f * p.y() / p.z()) - corrected[k])
                      .squaredNorm();
       }
       if (behind > 0) {
@@ -147,7 +159,7 @@ Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
     }
   }
   if (!best) {
-    return MakeError("no resection puts all " + std::to_string(c.world.size()) +
+    return MakeError("no resection puts all " + std::to_string(world.size()) +
                      " points in front of the camera (" + std::to_string(most_behind) +
                      " behind in a candidate)" + (planar ? "; the points lie on one plane" : ""));
   }
@@ -175,11 +187,16 @@ Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
-  for (size_t k = 0; k < c.world.size(); ++k) {
-    problem.AddResidualBlock(
-        new FixedPointShotChainCost(c.image_mm[k], 1.0 / geometry.pixel_size_mm, c.world[k]),
-        loss.get(), fixed.data(), pose);
-  }
+  const double scale = PixelsPerMeasuredUnit(interior.model, geometry);
+  std::vector<Eigen::Vector2d> measured;
+  for (const Eigen::Vector2d& pixel : c.pixel)
+    measured.push_back(MeasuredFromPixel(interior.model, geometry, pixel));
+  VisitLensModel(interior.model, [&]<typename Lens>(LensTag<Lens>) {
+    for (size_t k = 0; k < c.world.size(); ++k) {
+      problem.AddResidualBlock(new FixedPointShotChainCostT<Lens>(measured[k], scale, c.world[k]),
+                               loss.get(), fixed.data(), pose);
+    }
+  });
   problem.SetParameterBlockConstant(fixed.data());
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_QR;
@@ -195,11 +212,12 @@ Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry
   const Rigid3d result = RigidFromPose(pose);
   double sum = 0.0;
   for (size_t k = 0; k < c.world.size(); ++k) {
-    const FixedPointShotCost cost{{c.image_mm[k], 1.0 / geometry.pixel_size_mm}, c.world[k]};
     double r[2];
-    if (!cost(fixed.data(), pose, r)) {
-      return MakeError("resection puts a point behind the camera");
-    }
+    const bool projects = VisitLensModel(interior.model, [&]<typename Lens>(LensTag<Lens>) {
+      const FixedPointShotCostT<Lens> cost{{measured[k], scale}, c.world[k]};
+      return cost(fixed.data(), pose, r);
+    });
+    if (!projects) return MakeError("resection puts a point behind the camera");
     sum += r[0] * r[0] + r[1] * r[1];
   }
   if (rms_px) *rms_px = std::sqrt(sum / static_cast<double>(c.world.size()));
@@ -291,7 +309,7 @@ Status GatherShotStarts(const CalibrationData& data, int m, InitialState* state,
 
 // Stage 2: each camera's interior from its DLTs, or Zhang's closed form.
 Status StartInteriors(const CalibrationData& data, int m, const ShotStarts& starts,
-                      InitialState* state) {
+                      const std::vector<LensModelId>& lens_models, InitialState* state) {
   for (int i = 0; i < m; ++i) {
     const auto cam = static_cast<size_t>(i);
     if (starts.usable[cam] == 0) {
@@ -327,6 +345,8 @@ Status StartInteriors(const CalibrationData& data, int m, const ShotStarts& star
     if (std::abs(interior[kX0]) > half_diag || std::abs(interior[kY0]) > half_diag) {
       interior[kX0] = interior[kY0] = 0.0;
     }
+    if (cam < lens_models.size() && lens_models[cam] != LensModelId::kFraser)
+      interior = InteriorFromPinhole(lens_models[cam], g, PinholeOf(interior, g));
   }
   return OkStatus();
 }
@@ -399,6 +419,184 @@ Status ResectShots(const CalibrationData& data, int m,
   return OkStatus();
 }
 
+// Stage 3b, for every model but the paper's fraser: each camera's interior
+// refined on its own resected images (control points held, the images'
+// poses free). A pinhole start leaves a wide lens's distortion to the rig
+// adjustment, whose first reweighting can reject the wide points that would
+// have pulled the shape right; here the camera's own images settle it
+// before the cameras are tied together. Kannala-Brandt's polynomial in the
+// angle, linear in its terms, descends from the equidistant start to the
+// lens on 60-200 deg lenses alike; every other model starts from the
+// Kannala-Brandt solution: fitted to the rays it gives the camera's own
+// image points (from each of the model's shape starts, lens_models.h, the
+// closest kept), then refined on the images. A camera whose refinement fails
+// keeps its start.
+struct OwnImages {
+  std::vector<size_t> epochs;                      // where the camera was resected
+  std::vector<const ShotCorrespondences*> points;  // its points there
+};
+
+// The camera's own images: least robust cost per point, poses updated.
+template <typename Lens>
+std::optional<double> RefineOnOwnImages(const ImageGeometry& g, const OwnImages& own,
+                                        const ResectionOptions& resection,
+                                        CameraInterior* interior,
+                                        std::vector<std::array<double, kPoseSize>>* poses) {
+  const double scale = PixelsPerMeasuredUnit(Lens::kId, g);
+  const std::unique_ptr<ceres::LossFunction> loss =
+      MakeLossFunction(resection.loss, resection.loss_scale);
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  int points = 0;
+  for (size_t k = 0; k < own.points.size(); ++k) {
+    const ShotCorrespondences& sc = *own.points[k];
+    for (size_t p = 0; p < sc.world.size(); ++p) {
+      const FixedPointShotCostT<Lens> cost{
+          {MeasuredFromPixel(Lens::kId, g, sc.pixel[p]), scale}, sc.world[p]};
+      double r[2];
+      // A point out of the start's domain would fail the first evaluation.
+      if (!cost(interior->data(), (*poses)[k].data(), r)) continue;
+      problem.AddResidualBlock(
+          FixedPointShotCostT<Lens>::Create(cost.residual.observed, scale, sc.world[p]),
+          loss.get(), interior->data(), (*poses)[k].data());
+      ++points;
+    }
+  }
+  if (points < Lens::kNumParams + kPoseSize) return std::nullopt;
+  for (int k = 0; k < Lens::kNumParams; ++k) {
+    if (std::isfinite(Lens::kLower[static_cast<size_t>(k)]))
+      problem.SetParameterLowerBound(interior->data(), k, Lens::kLower[static_cast<size_t>(k)]);
+    if (std::isfinite(Lens::kUpper[static_cast<size_t>(k)]))
+      problem.SetParameterUpperBound(interior->data(), k, Lens::kUpper[static_cast<size_t>(k)]);
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_SCHUR;
+  solver.max_num_iterations = 200;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return std::nullopt;
+  return summary.final_cost / points;
+}
+
+// An image point against a fixed ray of the camera frame.
+template <typename Lens>
+struct RayCost {
+  LensResidual<Lens> residual;
+  Eigen::Vector3d ray;
+
+  template <typename T>
+  bool operator()(const T* interior, T* r) const {
+    return residual(interior, ray.cast<T>().eval(), r);
+  }
+};
+
+// The interior of model Lens closest to `rays` -> `pixels` (pixel error),
+// from each of its shape starts about `start`; the best one.
+template <typename Lens>
+std::optional<CameraInterior> FitToRays(const ImageGeometry& g, const CameraInterior& start,
+                                        const std::vector<Eigen::Vector3d>& rays,
+                                        const std::vector<Eigen::Vector2d>& pixels) {
+  const double scale = PixelsPerMeasuredUnit(Lens::kId, g);
+  std::optional<CameraInterior> best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (int shape = 0; shape < Lens::kNumShapeStarts; ++shape) {
+    CameraInterior interior = start;
+    Lens::ShapeStart(shape, interior.data());
+    ceres::Problem problem;
+    int used = 0;
+    for (size_t k = 0; k < rays.size(); ++k) {
+      const LensResidual<Lens> residual{MeasuredFromPixel(Lens::kId, g, pixels[k]), scale};
+      double r[2];
+      if (!residual(interior.data(), rays[k], r)) continue;
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RayCost<Lens>, 2, Lens::kNumParams>(
+              new RayCost<Lens>{residual, rays[k]}),
+          nullptr, interior.data());
+      ++used;
+    }
+    if (used < Lens::kNumParams) continue;
+    for (int k = 0; k < Lens::kNumParams; ++k) {
+      if (std::isfinite(Lens::kLower[static_cast<size_t>(k)]))
+        problem.SetParameterLowerBound(interior.data(), k, Lens::kLower[static_cast<size_t>(k)]);
+      if (std::isfinite(Lens::kUpper[static_cast<size_t>(k)]))
+        problem.SetParameterUpperBound(interior.data(), k, Lens::kUpper[static_cast<size_t>(k)]);
+    }
+    ceres::Solver::Options solver;
+    solver.linear_solver_type = ceres::DENSE_QR;
+    solver.max_num_iterations = 200;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    if (!summary.IsSolutionUsable()) continue;
+    const double cost = summary.final_cost / used;
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = interior;
+    }
+  }
+  return best;
+}
+
+template <typename Lens>
+void RefineCameraInterior(const CalibrationData& data, int cam,
+                          const std::vector<std::vector<ShotCorrespondences>>& corr,
+                          const ResectionOptions& resection, InitialState* state) {
+  const auto c = static_cast<size_t>(cam);
+  const ImageGeometry& g = data.cameras[c];
+  OwnImages own;
+  for (size_t e = 0; e < data.epochs.size(); ++e) {
+    if (!state->world_from_cam[e][c]) continue;
+    for (size_t s = 0; s < corr[e].size(); ++s) {
+      if (data.epochs[e].shots[s].camera == cam && !corr[e][s].world.empty()) {
+        own.epochs.push_back(e);
+        own.points.push_back(&corr[e][s]);
+      }
+    }
+  }
+  if (own.points.empty()) return;
+  std::vector<std::array<double, kPoseSize>> poses(own.points.size());
+  for (size_t k = 0; k < own.points.size(); ++k)
+    PoseFromRigid(*state->world_from_cam[own.epochs[k]][c], poses[k].data());
+  const PinholeInterior pinhole = PinholeOf(state->interiors[c], g);
+  CameraInterior kb = InteriorFromPinhole(LensModelId::kKannalaBrandt, g, pinhole);
+  if (!RefineOnOwnImages<KannalaBrandtLens>(g, own, resection, &kb, &poses)) return;
+  CameraInterior interior = kb;
+  if constexpr (Lens::kId != LensModelId::kKannalaBrandt) {
+    std::vector<Eigen::Vector3d> rays;
+    std::vector<Eigen::Vector2d> pixels;
+    for (const ShotCorrespondences* sc : own.points) {
+      for (const Eigen::Vector2d& pixel : sc->pixel) {
+        Eigen::Vector3d ray;
+        if (!UnprojectPixel(kb, g, pixel, &ray)) continue;
+        rays.push_back(ray);
+        pixels.push_back(pixel);
+      }
+    }
+    const auto fitted =
+        FitToRays<Lens>(g, InteriorFromPinhole(Lens::kId, g, PinholeOf(kb, g)), rays, pixels);
+    if (!fitted) return;
+    interior = *fitted;
+    if (!RefineOnOwnImages<Lens>(g, own, resection, &interior, &poses)) return;
+  }
+  state->interiors[c] = interior;
+  for (size_t k = 0; k < own.points.size(); ++k)
+    state->world_from_cam[own.epochs[k]][c] = RigidFromPose(poses[k].data());
+}
+
+void RefineInteriors(const CalibrationData& data, int m,
+                     const std::vector<std::vector<ShotCorrespondences>>& corr,
+                     const ResectionOptions& resection, InitialState* state) {
+  cv::parallel_for_(cv::Range(0, m), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      const LensModelId model = state->interiors[static_cast<size_t>(i)].model;
+      if (model == LensModelId::kFraser) continue;
+      VisitLensModel(model, [&]<typename Lens>(LensTag<Lens>) {
+        RefineCameraInterior<Lens>(data, i, corr, resection, state);
+      });
+    }
+  });
+}
+
 using PairRelatives = std::map<std::pair<int, int>, std::vector<Rigid3d>>;  // (u, v): v_from_u
 
 // Stage 4's relative orientations between every pair of cameras seen together.
@@ -461,7 +659,8 @@ void PlaceMasterPerEpoch(int m, InitialState* state) {
 }  // namespace
 
 Expected<InitialState> Initialise(const CalibrationData& data, int master,
-                                  const ResectionOptions& resection) {
+                                  const ResectionOptions& resection,
+                                  const std::vector<LensModelId>& lens_models) {
   if (const Status s = resection.Validate(); !s.ok()) return s.failure();
   const int m = data.num_cameras();
   if (m < 1) return MakeError("no camera to calibrate");
@@ -479,11 +678,13 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master,
   // 1-2: per image DLT or homography, then each camera's interior.
   ShotStarts starts(ne, static_cast<size_t>(m));
   if (const Status s = GatherShotStarts(data, m, &state, &starts); !s.ok()) return s.failure();
-  if (const Status s = StartInteriors(data, m, starts, &state); !s.ok()) return s.failure();
+  if (const Status s = StartInteriors(data, m, starts, lens_models, &state); !s.ok())
+    return s.failure();
   // 3: resection of every usable image.
   if (const Status s = ResectShots(data, m, starts.corr, resection, &state); !s.ok()) {
     return s.failure();
   }
+  RefineInteriors(data, m, starts.corr, resection, &state);
   // 4: relative orientations between every pair of cameras seen together,
   // then a spanning tree from the master through the best-linked pairs.
   PairRelatives pair_relatives = RelativeOrientations(m, state);

@@ -7,7 +7,9 @@
 //  3. every image resected (SQPnP, EPnP or IPPE start, whichever puts all
 //     points in front of the camera and fits best, then a robust
 //     least-squares resection with that interior); an image that cannot be
-//     resected is left out with a warning;
+//     resected is left out with a warning; then, for every lens model but
+//     fraser, each camera's interior refined on its own resected images
+//     (from each of the model's shape starts, the best kept);
 //  4. the rig: master_from_cam of each slave by rotation averaging of the
 //     per-epoch relative orientations (eq. 4), and each epoch's master
 //     orientation from whichever cameras saw the field in it.
@@ -47,10 +49,13 @@ struct InitialState {
   std::vector<std::string> warnings;                                // shots left out, one line each
 };
 
-// Control points and measured image-plane points (mm) of one shot.
+// Control points and measured image points of one shot: pixels, and
+// image-plane points (mm).
 struct ShotCorrespondences {
+  ImageGeometry geometry;
   std::vector<uint16_t> codes;
   std::vector<Eigen::Vector3d> world;
+  std::vector<Eigen::Vector2d> pixel;
   std::vector<Eigen::Vector2d> image_mm;
 };
 ShotCorrespondences Correspondences(const CalibrationData& data, const Shot& shot);
@@ -62,8 +67,9 @@ Expected<Rigid3d> ResectShot(const CameraInterior& interior, const ImageGeometry
                              const ShotCorrespondences& c, const Rigid3d& start, double* rms_px,
                              const ResectionOptions& options = {});
 
-// A start for the exterior orientation of an image from the
-// distortion-corrected points: the candidate of SQPnP, EPnP and (for points
+// A start for the exterior orientation of an image from the rays of its
+// points (any lens model; rays more than 85 deg off the axis are left out,
+// as a pinhole cannot hold them): the candidate of SQPnP, EPnP and (for points
 // on one plane) IPPE with every point in front of the camera and the least
 // image error. Fails when no candidate has all points in front.
 Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
@@ -72,7 +78,10 @@ Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
 // Fails with a message naming the camera (and epoch) when a camera never sees
 // enough of the field, or its images cannot start an interior orientation;
 // and on resection options that do not validate.
+// `lens_models` per camera (missing ones: fraser): each camera's interior
+// starts as that model's undistorted pinhole.
 Expected<InitialState> Initialise(const CalibrationData& data, int master,
-                                  const ResectionOptions& resection = {});
+                                  const ResectionOptions& resection = {},
+                                  const std::vector<LensModelId>& lens_models = {});
 
 }  // namespace rigcal

@@ -3,6 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "calib/model/lens_models.h"
 
 #include "calib/present/calibration_result.h"
 #include "calib/present/summary.h"
@@ -25,6 +29,43 @@ std::string FormatExportFitLine(const PreparedExport& e, const std::filesystem::
   }
   return fmt::format("export {}: {}, fit RMS <= {:.3f} px, max <= {:.3f} px (cam{})\n",
                      ExportFormatName(e.format), path.string(), rms, max, worst);
+}
+
+// result.json's `model_comparison`: per model its σ0 and per camera σ and
+// the RMS by distance band; the pick per camera with its reason.
+nlohmann::json ModelComparisonJson(const ModelComparison& c) {
+  using nlohmann::json;
+  const auto number = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  json fits = json::array();
+  for (const ModelFit& f : c.fits) {
+    json cameras = json::array();
+    for (const CameraModelFit& cam : f.cameras) {
+      json bands = json::array();
+      for (int b = 0; b < kNumRadiusBands; ++b) {
+        bands.push_back({{"rms_px", number(cam.band_rms_px[static_cast<size_t>(b)])},
+                         {"points", cam.band_points[static_cast<size_t>(b)]}});
+      }
+      cameras.push_back({{"sigma_px", number(cam.sigma_px)},
+                         {"rms_px", number(cam.rms_px)},
+                         {"bands", bands}});
+    }
+    json fit = {{"model", std::string(LensModelName(f.model))}, {"ok", f.ok}};
+    if (f.ok) {
+      fit["sigma0_px"] = number(f.sigma0_px);
+      fit["termination"] = f.termination;
+      fit["cameras"] = cameras;
+    } else {
+      fit["error"] = f.error;
+    }
+    fits.push_back(fit);
+  }
+  json chosen = json::array();
+  for (size_t i = 0; i < c.chosen.size(); ++i) {
+    chosen.push_back({{"camera", i},
+                      {"model", std::string(LensModelName(c.chosen[i]))},
+                      {"why", c.reasons[i]}});
+  }
+  return {{"bands", kNumRadiusBands}, {"fits", fits}, {"chosen", chosen}};
 }
 
 }  // namespace
@@ -54,12 +95,18 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
     return MakeError(s.error(), kErrorInvalidOptions);
   }
 
+  if (!options.compare_models.empty()) {
+    auto comparison = CompareLensModels(out.data, calibrate, options.compare_models);
+    if (!comparison.ok()) return comparison.failure();
+    out.model_comparison = std::move(*comparison);
+  }
   auto report = Calibrate(out.data, calibrate);
   if (!report.ok()) return report.failure();
   out.report = std::move(*report);
   out.report.warnings.insert(out.report.warnings.begin(), ingest_warnings.begin(),
                              ingest_warnings.end());
   out.result = MakeCalibrationResult(out.data, out.report);
+  if (out.model_comparison) out.result.extra["model_comparison"] = ModelComparisonJson(*out.model_comparison);
 
   auto prepared = PrepareExports(out.result, options.exports);
   if (!prepared.ok()) return prepared.failure();
@@ -81,6 +128,7 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
   }
 
   out.summary = FormatSummary(out.data, out.report);
+  if (out.model_comparison) out.summary += "\n" + out.model_comparison->Format();
   for (size_t i = 0; i < prepared->size(); ++i) {
     const PreparedExport& e = (*prepared)[i];
     out.summary += FormatExportFitLine(e, out.exports[i]);

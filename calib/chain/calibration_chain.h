@@ -19,11 +19,13 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "calib/adjust/calibrate.h"
+#include "calib/adjust/model_comparison.h"
 #include "calib/export/export.h"
 #include "calib/ingest/ingest.h"
 #include "calib/observations/observations.h"
@@ -40,6 +42,11 @@ struct CalibrationChainOptions {
   // Options that depend on the ingested data (parameters held fixed for
   // camera N), set once the data is in; its error is an option error.
   std::function<Status(const CalibrationData& data, CalibrateOptions* options)> fit_options;
+  // Lens models to compare on the same observations before the calibration
+  // (model_comparison.h); empty: none. The comparison goes into the summary
+  // and result.json's `model_comparison`; the calibration keeps the models
+  // of `calibrate`.
+  std::vector<LensModelId> compare_models;
   std::filesystem::path result_path;  // result.json
   std::vector<ExportFormat> exports;  // written beside result.json (DefaultExportName)
   std::filesystem::path report_path;  // the HTML report; empty: none (the sidecar always)
@@ -54,6 +61,7 @@ struct CalibrationChainOptions {
 struct CalibrationChainOutcome {
   CalibrationData data;
   CalibrationReport report;                    // its warnings start with the ingest's
+  std::optional<ModelComparison> model_comparison;  // with compare_models
   CalibrationResult result;                    // as written to result_path
   std::vector<std::filesystem::path> exports;  // written, in the order asked
   std::vector<std::string> export_warnings;    // fits worth a look (ExportFitWarnings)

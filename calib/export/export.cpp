@@ -11,6 +11,7 @@
 #include <set>
 
 #include "calib/export/frames.h"
+#include "calib/model/lens_models.h"
 #include "util/atomic_directory.h"
 #include "util/atomic_file.h"
 
@@ -44,7 +45,19 @@ Eigen::Matrix3d CameraMatrix(const PinholeCamera& c) {
   return k;
 }
 
+// The distortion coefficients a format writes: the pinhole's, or a
+// kannala-brandt camera's k1-k4 (OpenCV fisheye's, ROS and Kalibr
+// equidistant's, COLMAP OPENCV_FISHEYE's, in that order).
+std::span<const double> Coefficients(const ExportCamera& camera) {
+  if (camera.exact_lens) return std::span<const double>(camera.exact_lens->params).subspan(4, 4);
+  return camera.fit.camera.distortion();
+}
+
 std::string FitLine(const ExportCamera& camera) {
+  if (camera.exact_lens) {
+    return fmt::format("{}: rigcal's {} lens written exactly (no fit, error 0 px)",
+                       CamName(camera.index), LensModelName(camera.exact_lens->model));
+  }
   return fmt::format(
       "{}: OpenCV pinhole ({}) fitted to rigcal's model over the whole image ({} px): RMS "
       "{:.4f} px, max {:.4f} px",
@@ -64,8 +77,9 @@ Expected<std::vector<ExportFile>> FormatOpenCv(const ExportRig& rig) {
         ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     fs.writeComment(
         " rigcal calibration for OpenCV: camera_<i> holds camera i's camera_matrix and\n"
-        " distortion_coefficients (k1 k2 p1 p2 k3 [k4 k5 k6]) and R, T (mm) with\n"
-        " x_i = R x_0 + T from the master's camera frame (stereoCalibrate's R, T).");
+        " distortion_coefficients (k1 k2 p1 p2 k3 [k4 k5 k6]; distortion_model fisheye:\n"
+        " cv::fisheye's k1 k2 k3 k4) and R, T (mm) with x_i = R x_0 + T from the\n"
+        " master's camera frame (stereoCalibrate's R, T).");
     fs << "format"
        << "rigcal.opencv/1";
     fs << "num_cameras" << static_cast<int>(rig.cameras.size());
@@ -81,14 +95,16 @@ Expected<std::vector<ExportFile>> FormatOpenCv(const ExportRig& rig) {
           r.at<double>(i, j) = camera.cam_from_master.rotation(i, j);
         }
       }
-      const std::span<const double> d = p.distortion();
+      const std::span<const double> d = Coefficients(camera);
       cv::Mat dist(1, static_cast<int>(d.size()), CV_64F);
       std::copy(d.begin(), d.end(), dist.ptr<double>());
       fs << fmt::format("camera_{}", camera.index) << "{";
       fs << "image_width" << camera.width << "image_height" << camera.height;
       fs << "camera_matrix" << k << "distortion_coefficients" << dist;
       fs << "distortion_model"
-         << (p.model == DistortionModel::kRational8 ? "rational_polynomial" : "plumb_bob");
+         << (camera.exact_lens ? "fisheye"
+             : p.model == DistortionModel::kRational8 ? "rational_polynomial"
+                                                      : "plumb_bob");
       fs << "R" << r << "T" << t;
       fs << "fit_rms_px" << camera.fit.rms_px << "fit_max_px" << camera.fit.max_px;
       fs << "}";
@@ -113,8 +129,10 @@ Expected<std::vector<ExportFile>> FormatRos(const ExportRig& rig) {
     text += fmt::format("image_width: {}\nimage_height: {}\ncamera_name: {}\n", camera.width,
                         camera.height, CamName(camera.index));
     text += "camera_matrix:\n" + YamlMatrix(CameraMatrix(p), "  ");
-    text += "distortion_model: plumb_bob\n";
-    const std::span<const double> d = p.distortion();
+    text += camera.exact_lens ? "distortion_model: equidistant\n"
+            : p.model == DistortionModel::kRational8 ? "distortion_model: rational_polynomial\n"
+                                                     : "distortion_model: plumb_bob\n";
+    const std::span<const double> d = Coefficients(camera);
     text += fmt::format("distortion_coefficients:\n  rows: 1\n  cols: {}\n  data: [{}]\n", d.size(),
                         NumList(d));
     text += "rectification_matrix:\n" + YamlMatrix(Eigen::Matrix3d::Identity(), "  ");
@@ -150,10 +168,20 @@ Expected<std::vector<ExportFile>> FormatKalibr(const ExportRig& rig) {
       }
     }
     const double intrinsics[4] = {p.fx(), p.fy(), p.cx(), p.cy()};
-    text += "  camera_model: pinhole\n";
-    text += "  intrinsics: [" + NumList(intrinsics) + "]\n";
-    text += "  distortion_model: radtan\n";
-    text += "  distortion_coeffs: [" + NumList(p.distortion()) + "]\n";
+    if (camera.exact_lens && camera.exact_lens->model == LensModelId::kDoubleSphere) {
+      const CameraInterior& q = *camera.exact_lens;
+      const double ds[6] = {q[4], q[5], q[0], q[1], q[2], q[3]};
+      text += "  camera_model: ds\n";
+      text += "  intrinsics: [" + NumList(ds) + "]\n";
+      text += "  distortion_model: none\n";
+      text += "  distortion_coeffs: []\n";
+    } else {
+      text += "  camera_model: pinhole\n";
+      text += "  intrinsics: [" + NumList(intrinsics) + "]\n";
+      text += camera.exact_lens ? "  distortion_model: equidistant\n"
+                                : "  distortion_model: radtan\n";
+      text += "  distortion_coeffs: [" + NumList(Coefficients(camera)) + "]\n";
+    }
     text += fmt::format("  resolution: [{}, {}]\n", camera.width, camera.height);
     text += fmt::format("  rostopic: /{}/image_raw\n", CamName(camera.index));
   }
@@ -176,9 +204,9 @@ Expected<std::vector<ExportFile>> FormatColmap(const ExportRig& rig) {
       const Eigen::Vector3d t = camera.cam_from_master.translation / 1000.0;
       c["cam_from_rig_translation"] = {t.x(), t.y(), t.z()};
     }
-    c["camera_model_name"] = "OPENCV";
+    c["camera_model_name"] = camera.exact_lens ? "OPENCV_FISHEYE" : "OPENCV";
     // COLMAP's pixel origin is the top-left pixel's corner.
-    const std::span<const double> d = p.distortion();
+    const std::span<const double> d = Coefficients(camera);
     c["camera_params"] = {p.fx(), p.fy(), p.cx() + 0.5, p.cy() + 0.5, d[0], d[1], d[2], d[3]};
     c["fit_rms_px"] = camera.fit.rms_px;
     c["fit_max_px"] = camera.fit.max_px;
@@ -235,8 +263,37 @@ DistortionModel ExportDistortionModel(const ExportOptions& options) {
   return DistortionModel::kPlumbBob5;
 }
 
+bool HoldsLensExactly(ExportFormat format, LensModelId model) {
+  switch (model) {
+    case LensModelId::kKannalaBrandt:
+      return format != ExportFormat::kMrcal;
+    case LensModelId::kDoubleSphere:
+      return format == ExportFormat::kKalibr;
+    default:
+      return false;
+  }
+}
+
+namespace {
+
+// A lens whose image holds rays past 90° off its axis over a tenth of it: no
+// pinhole can carry it.
+constexpr double kMaxUnrepresentableShare = 0.1;
+
+std::string FormatsHolding(LensModelId model) {
+  std::string names;
+  for (const ExportFormat f : {ExportFormat::kOpenCv, ExportFormat::kRos, ExportFormat::kKalibr,
+                               ExportFormat::kColmap, ExportFormat::kMrcal}) {
+    if (HoldsLensExactly(f, model)) names += (names.empty() ? "" : ", ") + std::string(ExportFormatName(f));
+  }
+  return names;
+}
+
+}  // namespace
+
 Expected<ExportRig> MakeExportRig(const CalibrationResult& result, DistortionModel model,
-                                  const PinholeFitOptions& fit) {
+                                  const PinholeFitOptions& fit,
+                                  std::optional<ExportFormat> format) {
   if (result.cameras.empty()) return MakeError("the calibration has no cameras");
   ExportRig rig;
   rig.master = result.master;
@@ -245,14 +302,39 @@ Expected<ExportRig> MakeExportRig(const CalibrationResult& result, DistortionMod
     if (!indices.insert(camera.index).second) {
       return MakeError(fmt::format("camera {} appears twice", camera.index));
     }
+    ExportCamera e;
+    if (format && HoldsLensExactly(*format, camera.interior.model)) {
+      const CameraInterior& q = camera.interior;
+      e.exact_lens = q;
+      e.fit.camera.model = model;
+      for (int k = 0; k < 4; ++k) e.fit.camera.params[static_cast<size_t>(k)] = q[k];
+      e.fit.termination = "EXACT";
+      e.index = camera.index;
+      e.width = camera.geometry.width;
+      e.height = camera.geometry.height;
+      e.cam_from_master = CvCamFromCvMaster(Rigid3d{camera.r, camera.t_mm});
+      rig.cameras.push_back(std::move(e));
+      continue;
+    }
     auto fitted = FitPinhole(camera.interior, camera.geometry, model, fit);
     if (!fitted.ok()) return MakeError(fmt::format("camera {}: {}", camera.index, fitted.error()));
+    const int checked = fitted->points + fitted->folded_points;
+    if (!MeasuresImagePlane(camera.interior.model) && checked > 0 &&
+        fitted->folded_points > kMaxUnrepresentableShare * checked) {
+      const std::string holding = FormatsHolding(camera.interior.model);
+      return MakeError(fmt::format(
+          "camera {}: its {} lens images rays that no pinhole model holds (past 90° off the "
+          "axis) over {:.0f} % of the image; {}",
+          camera.index, LensModelName(camera.interior.model),
+          100.0 * fitted->folded_points / checked,
+          holding.empty() ? std::string("no export format holds it")
+                          : "export it as " + holding + ", which hold the model exactly"));
+    }
     for (double v : fitted->camera.params) {
       if (!std::isfinite(v)) {
         return MakeError(fmt::format("camera {}: the pinhole fit diverged", camera.index));
       }
     }
-    ExportCamera e;
     e.index = camera.index;
     e.width = camera.geometry.width;
     e.height = camera.geometry.height;
@@ -324,7 +406,7 @@ Expected<fs::path> WriteExport(const fs::path& out, ExportFormat format,
 
 Expected<ExportRig> ExportCalibration(const CalibrationResult& result, const ExportOptions& options,
                                       const fs::path& out) {
-  auto rig = MakeExportRig(result, ExportDistortionModel(options), options.fit);
+  auto rig = MakeExportRig(result, ExportDistortionModel(options), options.fit, options.format);
   if (!rig.ok()) return rig;
   auto files = FormatExport(*rig, options.format);
   if (!files.ok()) return files.failure();
@@ -357,7 +439,7 @@ Expected<std::vector<PreparedExport>> PrepareExports(const CalibrationResult& re
   for (const ExportFormat format : formats) {
     ExportOptions options;
     options.format = format;
-    auto rig = MakeExportRig(result, ExportDistortionModel(options), options.fit);
+    auto rig = MakeExportRig(result, ExportDistortionModel(options), options.fit, format);
     if (!rig.ok()) {
       return MakeError(fmt::format("{} export: {}", ExportFormatName(format), rig.error()));
     }

@@ -16,6 +16,7 @@
 // whose conventions they changed and show that the readers notice.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -55,7 +56,12 @@ struct ExportCamera {
   int index = 0;
   int width = 0;
   int height = 0;
+  // The pinhole fit; for a camera the format holds exactly (below), the
+  // camera's own opencv parameters with fit error 0 and termination "EXACT".
   PinholeFit fit;
+  // A kannala-brandt or double-sphere camera that the format writes in its
+  // own fisheye model, exactly (no fit): its interior.
+  std::optional<CameraInterior> exact_lens;
   Rigid3d cam_from_master;  // OpenCV frames, mm: x_i = R x_0 + t
 };
 
@@ -64,8 +70,19 @@ struct ExportRig {
   std::vector<ExportCamera> cameras;  // by index
 };
 
+// Whether `format` holds a camera of lens model `model` exactly in a
+// fisheye model of its own (formats.md, "Exports"): kannala-brandt in
+// opencv (fisheye), ros (equidistant), kalibr (pinhole-equi) and colmap
+// (OPENCV_FISHEYE); double-sphere in kalibr (ds-none).
+bool HoldsLensExactly(ExportFormat format, LensModelId model);
+
+// With `format`, each camera that the format holds exactly (above) is
+// written so; every other camera gets `model`'s pinhole fit. A lens that no
+// pinhole holds (rays past 90° off its axis over a tenth of the image) is
+// refused in one line naming the formats that take it.
 Expected<ExportRig> MakeExportRig(const CalibrationResult& result, DistortionModel model,
-                                  const PinholeFitOptions& fit = {});
+                                  const PinholeFitOptions& fit = {},
+                                  std::optional<ExportFormat> format = std::nullopt);
 
 struct ExportFile {
   std::string name;  // plain file name

@@ -8,6 +8,8 @@
 #include <optional>
 #include <vector>
 
+#include "calib/model/lens_models.h"
+
 namespace rigcal {
 namespace {
 
@@ -93,6 +95,15 @@ Status PinholeFitOptions::Validate() const {
 
 bool CvNormalisedFromPixel(const CameraInterior& interior, const ImageGeometry& geometry,
                            double col, double row, Eigen::Vector2d* normalised) {
+  if (interior.model != LensModelId::kFraser) {
+    // Any other model through its own unprojection; a pinhole holds only
+    // the rays in front of the camera.
+    Eigen::Vector3d ray;
+    if (!UnprojectPixel(interior, geometry, Eigen::Vector2d(col, row), &ray) || !(ray.z() < 0.0))
+      return false;
+    *normalised = {ray.x() / -ray.z(), -ray.y() / -ray.z()};
+    return true;
+  }
   double x, y;
   ImagePlaneFromPixel(geometry, col, row, &x, &y);
   const double xb = x - interior[kX0];
@@ -111,11 +122,26 @@ PinholeCamera InitialPinhole(const CameraInterior& interior, const ImageGeometry
                              DistortionModel model) {
   PinholeCamera camera;
   camera.model = model;
+  const PinholeInterior pinhole = PinholeOf(interior, geometry);
   const double s = geometry.pixel_size_mm;
-  camera.params[kFx] = interior[kF] / s;
-  camera.params[kFy] = interior[kF] / s;
-  camera.params[kCx] = 0.5 * (geometry.width - 1) + interior[kX0] / s;
-  camera.params[kCy] = 0.5 * (geometry.height - 1) - interior[kY0] / s;
+  camera.params[kFx] = pinhole.f / s;
+  camera.params[kFy] = pinhole.f / s;
+  PixelFromImagePlane(geometry, pinhole.x0, pinhole.y0, &camera.params[kCx], &camera.params[kCy]);
+  return camera;
+}
+
+std::optional<PinholeCamera> ExactPinhole(const CameraInterior& interior, DistortionModel model) {
+  const bool rational = interior.model == LensModelId::kOpenCvRational;
+  if (interior.model != LensModelId::kOpenCv && !rational) return std::nullopt;
+  // The opencv models' parameters are fx fy cx cy k1 k2 p1 p2 k3 [k4 k5 k6],
+  // PinholeCamera's order.
+  PinholeCamera camera;
+  camera.model = model;
+  for (int k = 0; k < interior.size(); ++k) camera.params[static_cast<size_t>(k)] = interior[k];
+  // What the target model lacks must be zero for the copy to be exact.
+  for (int k = kDistortion0 + NumDistortionCoefficients(model); k < kNumPinholeParams; ++k) {
+    if (camera.params[static_cast<size_t>(k)] != 0.0) return std::nullopt;
+  }
   return camera;
 }
 
@@ -126,9 +152,14 @@ Expected<PinholeFit> FitPinhole(const CameraInterior& interior, const ImageGeome
     return MakeError(fmt::format("pinhole fit: bad image geometry {}x{} px, pixel {} mm",
                                  geometry.width, geometry.height, geometry.pixel_size_mm));
   }
-  if (!(interior[kF] > 0.0)) {
-    return MakeError(
-        fmt::format("pinhole fit: principal distance f = {} mm is not positive", interior[kF]));
+  if (const auto exact = ExactPinhole(interior, model)) {
+    PinholeFit fit;
+    fit.camera = *exact;
+    fit.termination = "EXACT";
+    return fit;
+  }
+  if (const double f = PinholeOf(interior, geometry).f; !(f > 0.0)) {
+    return MakeError(fmt::format("pinhole fit: principal distance f = {} mm is not positive", f));
   }
 
   PinholeFit fit;

@@ -19,6 +19,7 @@
 // bottom rows, and a 4-coefficient model lacks k3's r⁶.
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 
 #include "calib/export/pinhole.h"
@@ -60,6 +61,13 @@ bool CvNormalisedFromPixel(const CameraInterior& interior, const ImageGeometry& 
 PinholeCamera InitialPinhole(const CameraInterior& interior, const ImageGeometry& geometry,
                              DistortionModel model);
 
+// A camera of the opencv models whose parameters model `model` holds
+// (plumb_bob k3 = 0 for radtan, k4 = k5 = k6 = 0 below rational): the same
+// parameters, no fit; none otherwise.
+std::optional<PinholeCamera> ExactPinhole(const CameraInterior& interior, DistortionModel model);
+
+// A camera of the opencv models is converted by ExactPinhole where it can be
+// (fit error 0, termination "EXACT"); every other one is fitted as above.
 Expected<PinholeFit> FitPinhole(const CameraInterior& interior, const ImageGeometry& geometry,
                                 DistortionModel model, const PinholeFitOptions& options = {});
 

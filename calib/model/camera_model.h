@@ -21,25 +21,34 @@
 // (x̄ - Δx, ȳ - Δy). Collinearity: x̄ - Δx = -f X_cam / Z_cam,
 // ȳ - Δy = -f Y_cam / Z_cam.
 //
-// Every function is templated on the scalar so Ceres autodiff runs this code.
+// Every function is templated on the scalar so Ceres autodiff runs this code,
+// and on K3: with K3 the radial term gains k3 r⁶, k3 (mm⁻⁶) at index kK3
+// after b2 (`fraser-k3` of lens_models.h; the other models live there).
 
 #include <Eigen/Core>
 #include <array>
 #include <string_view>
 
+#include "calib/model/lens_model_id.h"
 #include "calib/model/scalar.h"
 
 namespace rigcal {
 
 enum InteriorParam : int { kX0 = 0, kY0, kF, kK1, kK2, kP1, kP2, kB1, kB2, kNumInteriorParams };
+// fraser-k3's tenth parameter.
+inline constexpr int kK3 = kNumInteriorParams;
 
 inline constexpr std::array<std::string_view, kNumInteriorParams> kInteriorParamNames = {
     "x0", "y0", "f", "k1", "k2", "p1", "p2", "b1", "b2"};
 
-// Interior orientation and distortion of one camera, in the order above.
+// Interior orientation and distortion of one camera: its lens model and that
+// model's parameters in the model's order (lens_models.h; for `fraser` the
+// order above), the rest of `params` zero.
 struct CameraInterior {
-  std::array<double, kNumInteriorParams> params{};
+  LensModelId model = LensModelId::kFraser;
+  std::array<double, kMaxInteriorParams> params{};
 
+  int size() const { return NumInteriorParams(model); }
   double* data() { return params.data(); }
   const double* data() const { return params.data(); }
   double& operator[](int i) { return params[static_cast<size_t>(i)]; }
@@ -73,10 +82,11 @@ void PixelFromImagePlane(const ImageGeometry& g, const T& x, const T& y, T* col,
 }
 
 // Δx, Δy at the point (x̄, ȳ) relative to the principal point.
-template <typename T>
+template <bool K3 = false, typename T>
 void Distortion(const T* interior, const T& xb, const T& yb, T* dx, T* dy) {
   const T r2 = xb * xb + yb * yb;
-  const T radial = interior[kK1] * r2 + interior[kK2] * r2 * r2;
+  T radial = interior[kK1] * r2 + interior[kK2] * r2 * r2;
+  if constexpr (K3) radial += interior[kK3] * r2 * r2 * r2;
   const T& p1 = interior[kP1];
   const T& p2 = interior[kP2];
   *dx = xb * radial + p1 * (r2 + 2.0 * xb * xb) + 2.0 * p2 * xb * yb + interior[kB1] * xb +
@@ -86,15 +96,19 @@ void Distortion(const T* interior, const T& xb, const T& yb, T* dx, T* dy) {
 
 // Jacobian of (Δx, Δy) with respect to (x̄, ȳ), row-major [dΔx/dx̄, dΔx/dȳ,
 // dΔy/dx̄, dΔy/dȳ].
-template <typename T>
+template <bool K3 = false, typename T>
 void DistortionJacobian(const T* interior, const T& xb, const T& yb, T* j) {
   const T r2 = xb * xb + yb * yb;
   const T& k1 = interior[kK1];
   const T& k2 = interior[kK2];
   const T& p1 = interior[kP1];
   const T& p2 = interior[kP2];
-  const T radial = k1 * r2 + k2 * r2 * r2;
-  const T dradial_dr2 = k1 + 2.0 * k2 * r2;  // d(radial)/d(r²)
+  T radial = k1 * r2 + k2 * r2 * r2;
+  T dradial_dr2 = k1 + 2.0 * k2 * r2;  // d(radial)/d(r²)
+  if constexpr (K3) {
+    radial += interior[kK3] * r2 * r2 * r2;
+    dradial_dr2 += 3.0 * interior[kK3] * r2 * r2;
+  }
   j[0] = radial + 2.0 * xb * xb * dradial_dr2 + 6.0 * p1 * xb + 2.0 * p2 * yb + interior[kB1];
   j[1] = 2.0 * xb * yb * dradial_dr2 + 2.0 * p1 * yb + 2.0 * p2 * xb + interior[kB2];
   j[2] = 2.0 * xb * yb * dradial_dr2 + 2.0 * p1 * yb + 2.0 * p2 * xb;
@@ -104,12 +118,12 @@ void DistortionJacobian(const T* interior, const T& xb, const T& yb, T* j) {
 // Measured image-plane point (x, y) -> corrected point (x̄ - Δx, ȳ - Δy),
 // relative to the principal point. Closed form: the spec evaluates the
 // distortion at the measured point.
-template <typename T>
+template <bool K3 = false, typename T>
 void CorrectedFromMeasured(const T* interior, const T& x, const T& y, T* xc, T* yc) {
   const T xb = x - interior[kX0];
   const T yb = y - interior[kY0];
   T dx, dy;
-  Distortion(interior, xb, yb, &dx, &dy);
+  Distortion<K3>(interior, xb, yb, &dx, &dy);
   *xc = xb - dx;
   *yc = yb - dy;
 }
@@ -125,15 +139,15 @@ struct NewtonOptions {
 // lands where the distortion folds the image over (Jacobian determinant <= 0),
 // since such a point cannot be imaged. For a Jet, one step beyond value
 // convergence makes the derivatives those of the implicit function.
-template <typename T>
+template <bool K3 = false, typename T>
 bool MeasuredFromCorrected(const T* interior, const T& xc, const T& yc, T* x, T* y,
                            const NewtonOptions& options = {}) {
   T xb = xc;
   T yb = yc;
   for (int it = 0; it < options.max_iterations; ++it) {
     T dx, dy, j[4];
-    Distortion(interior, xb, yb, &dx, &dy);
-    DistortionJacobian(interior, xb, yb, j);
+    Distortion<K3>(interior, xb, yb, &dx, &dy);
+    DistortionJacobian<K3>(interior, xb, yb, j);
     const T gx = xb - dx - xc;
     const T gy = yb - dy - yc;
     // J_g = I - dΔ/d(x̄, ȳ).
@@ -148,8 +162,8 @@ bool MeasuredFromCorrected(const T* interior, const T& xc, const T& yc, T* x, T*
         std::abs(ScalarValue(step_y)) < options.tolerance_mm) {
       // The residual at the new point must be within tolerance as well, and
       // the point must lie inside the fold.
-      Distortion(interior, xb, yb, &dx, &dy);
-      DistortionJacobian(interior, xb, yb, j);
+      Distortion<K3>(interior, xb, yb, &dx, &dy);
+      DistortionJacobian<K3>(interior, xb, yb, j);
       const T det_end = (1.0 - j[0]) * (1.0 - j[3]) - j[1] * j[2];
       const double rx = ScalarValue(xb - dx - xc);
       const double ry = ScalarValue(yb - dy - yc);
@@ -177,19 +191,19 @@ bool CorrectedFromCamera(const T* interior, const Eigen::Matrix<T, 3, 1>& p_cam,
 }
 
 // Point in camera coordinates -> measured image-plane point (x, y) in mm.
-template <typename T>
+template <bool K3 = false, typename T>
 bool MeasuredFromCamera(const T* interior, const Eigen::Matrix<T, 3, 1>& p_cam, T* x, T* y,
                         const NewtonOptions& options = {}) {
   T xc, yc;
   if (!CorrectedFromCamera(interior, p_cam, &xc, &yc)) return false;
-  return MeasuredFromCorrected(interior, xc, yc, x, y, options);
+  return MeasuredFromCorrected<K3>(interior, xc, yc, x, y, options);
 }
 
 // Measured image-plane point -> unit ray in camera coordinates.
-template <typename T>
+template <bool K3 = false, typename T>
 Eigen::Matrix<T, 3, 1> RayFromMeasured(const T* interior, const T& x, const T& y) {
   T xc, yc;
-  CorrectedFromMeasured(interior, x, y, &xc, &yc);
+  CorrectedFromMeasured<K3>(interior, x, y, &xc, &yc);
   Eigen::Matrix<T, 3, 1> ray(xc, yc, -interior[kF]);
   return ray.normalized();
 }

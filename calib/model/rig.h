@@ -7,6 +7,7 @@
 // vocabulary throughout: a_from_b maps b's coordinates into a's frame).
 
 #include "calib/model/camera_model.h"
+#include "calib/model/lens_models.h"
 #include "calib/model/rigid3.h"
 #include "calib/model/rotation.h"
 
@@ -38,10 +39,16 @@ bool ProjectToMeasured(const T* interior, const Rigid3T<T>& world_from_cam,
   return MeasuredFromCamera(interior, p_cam, x, y, options);
 }
 
-// The same, to pixel coordinates.
+// Object point -> pixel of a camera of any lens model (lens_models.h); for
+// fraser with the given Newton options.
 inline bool ProjectToPixel(const CameraInterior& interior, const ImageGeometry& geometry,
                            const Rigid3d& world_from_cam, const Eigen::Vector3d& x_world,
                            Eigen::Vector2d* pixel, const NewtonOptions& options = {}) {
+  if (interior.model != LensModelId::kFraser) {
+    const Eigen::Vector3d p_cam =
+        world_from_cam.rotation.transpose() * (x_world - world_from_cam.translation);
+    return ProjectCameraPoint(interior, geometry, p_cam, pixel);
+  }
   double x, y;
   if (!ProjectToMeasured(interior.data(), world_from_cam, x_world, &x, &y, options)) return false;
   PixelFromImagePlane(geometry, x, y, &pixel->x(), &pixel->y());

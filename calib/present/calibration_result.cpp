@@ -4,6 +4,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "calib/model/lens_models.h"
 #include "calib/model/rotation.h"
 
 namespace rigcal {
@@ -55,9 +56,10 @@ ResultCamera MakeResultCamera(const CalibrationData& data, const CalibrationRepo
                                   {"phi_omega_kappa_deg", JsonVec3(c.relative_sigma.tail<3>())}};
   }
   json corr = json::array();
-  for (int i = 0; i < 9; ++i) {
+  for (int i = 0; i < c.interior.size(); ++i) {
     json row = json::array();
-    for (int j = 0; j < 9; ++j) row.push_back(FiniteOrNull(c.interior_correlation(i, j)));
+    for (int j = 0; j < c.interior.size(); ++j)
+      row.push_back(FiniteOrNull(c.interior_correlation(i, j)));
     corr.push_back(row);
   }
   rc.extra["interior_correlation"] = corr;
@@ -102,8 +104,8 @@ void FillAdjustment(const CalibrationData& data, const CalibrationReport& report
   const auto corr = a.LargestInteriorCorrelation();
   out->extra["largest_interior_correlation"] = {
       {"camera", corr.camera},
-      {"a", std::string(kInteriorParamNames[static_cast<size_t>(corr.a)])},
-      {"b", std::string(kInteriorParamNames[static_cast<size_t>(corr.b)])},
+      {"a", std::string(InteriorParamNames(corr.model)[static_cast<size_t>(corr.a)])},
+      {"b", std::string(InteriorParamNames(corr.model)[static_cast<size_t>(corr.b)])},
       {"value", FiniteOrNull(corr.value)}};
   out->extra["rejected_points"] = RejectedPointsJson(data, a);
   if (!a.adjusted_control.empty()) {

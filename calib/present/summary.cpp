@@ -1,10 +1,12 @@
 #include "calib/present/summary.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <sstream>
 
+#include "calib/model/lens_models.h"
 #include "calib/model/rotation.h"
 
 namespace rigcal {
@@ -32,45 +34,71 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
     << ", master camera " << a.master << ", " << data.epochs.size() << " epochs in "
     << data.batch_names.size() << " batch(es)\n\n";
   // Tables of at most 100 columns: the nine interior parameters in groups.
-  s << "Interior orientation (mm; k1 mm^-2, k2 mm^-4, p mm^-1) +- sigma\n";
-  for (const std::array<int, 4>& group :
-       {std::array<int, 4>{kF, kX0, kY0, -1}, std::array<int, 4>{kK1, kK2, kP1, kP2},
-        std::array<int, 4>{kB1, kB2, -1, -1}}) {
-    s << "cam";
-    for (const int k : group) {
-      if (k >= 0) s << Pad(std::string(kInteriorParamNames[static_cast<size_t>(k)]), 24);
-    }
-    s << '\n';
-    for (const CameraAdjustment& c : a.cameras) {
-      s << Pad(std::to_string(c.index), 3);
+  const auto fraser = [](const CameraAdjustment& c) {
+    return c.interior.model == LensModelId::kFraser;
+  };
+  const bool any_fraser = std::any_of(a.cameras.begin(), a.cameras.end(), fraser);
+  if (any_fraser) {
+    s << "Interior orientation (mm; k1 mm^-2, k2 mm^-4, p mm^-1) +- sigma\n";
+    for (const std::array<int, 4>& group :
+         {std::array<int, 4>{kF, kX0, kY0, -1}, std::array<int, 4>{kK1, kK2, kP1, kP2},
+          std::array<int, 4>{kB1, kB2, -1, -1}}) {
+      s << "cam";
       for (const int k : group) {
-        if (k < 0) continue;
-        s << Pad(Fmt("%.4e", c.interior[k]) + " +- " +
-                     Fmt("%.1e", c.interior_sigma[static_cast<size_t>(k)]),
-                 24);
+        if (k >= 0) s << Pad(std::string(kInteriorParamNames[static_cast<size_t>(k)]), 24);
       }
       s << '\n';
+      for (const CameraAdjustment& c : a.cameras) {
+        if (!fraser(c)) continue;
+        s << Pad(std::to_string(c.index), 3);
+        for (const int k : group) {
+          if (k < 0) continue;
+          s << Pad(Fmt("%.4e", c.interior[k]) + " +- " +
+                       Fmt("%.1e", c.interior_sigma[static_cast<size_t>(k)]),
+                   24);
+        }
+        s << '\n';
+      }
     }
   }
-  // The same in pixels, as OpenCV's camera matrix (formats.md "Exports"):
-  // (0, 0) the centre of the top-left pixel, y down. The linear part of the
-  // model: the affinity b1 scales x.
-  s << "\nIn pixels (OpenCV camera matrix; fx = f / (s (1 - b1)), fy = f / s, cx = (W - 1) / 2 + "
-       "x0 / "
-       "s,\ncy = (H - 1) / 2 - y0 / s) +- sigma\n";
-  s << "cam" << Pad("fx", 20) << Pad("fy", 20) << Pad("cx", 20) << Pad("cy", 20) << '\n';
+  // Cameras of the other lens models: their own parameters, four a line.
   for (const CameraAdjustment& c : a.cameras) {
-    const ImageGeometry& g = data.cameras[static_cast<size_t>(c.index)];
-    const double px = g.pixel_size_mm;
-    const double fy = c.interior[kF] / px, fx = fy / (1.0 - c.interior[kB1]);
-    const double cx = 0.5 * (g.width - 1) + c.interior[kX0] / px;
-    const double cy = 0.5 * (g.height - 1) - c.interior[kY0] / px;
-    const auto sd = [&](int k) { return c.interior_sigma[static_cast<size_t>(k)] / px; };
-    s << Pad(std::to_string(c.index), 3)
-      << Pad(Fmt("%.2f", fx) + " +- " + Fmt("%.2f", sd(kF) / (1.0 - c.interior[kB1])), 20)
-      << Pad(Fmt("%.2f", fy) + " +- " + Fmt("%.2f", sd(kF)), 20)
-      << Pad(Fmt("%.2f", cx) + " +- " + Fmt("%.2f", sd(kX0)), 20)
-      << Pad(Fmt("%.2f", cy) + " +- " + Fmt("%.2f", sd(kY0)), 20) << '\n';
+    if (fraser(c)) continue;
+    const auto names = InteriorParamNames(c.interior.model);
+    const auto units = InteriorParamUnits(c.interior.model);
+    s << (any_fraser ? "\n" : "") << "Camera " << c.index << ", lens model "
+      << LensModelName(c.interior.model) << " (fx fy cx cy in px) +- sigma\n";
+    for (int k = 0; k < c.interior.size(); ++k) {
+      const auto uk = static_cast<size_t>(k);
+      const std::string unit = uk < units.size() ? std::string(units[uk]) : std::string();
+      s << Pad(std::string(names[uk]), 6)
+        << Pad(Fmt(unit == "px" ? "%.3f" : "%.5e", c.interior[k]) + " +- " +
+                   Fmt("%.1e", c.interior_sigma[uk]),
+               19);
+      if (k % 4 == 3 || k + 1 == c.interior.size()) s << '\n';
+    }
+  }
+  if (any_fraser) {
+    // The same in pixels, as OpenCV's camera matrix (formats.md "Exports"):
+    // (0, 0) the centre of the top-left pixel, y down. The linear part of
+    // the model: the affinity b1 scales x.
+    s << "\nIn pixels (OpenCV camera matrix; fx = f / (s (1 - b1)), fy = f / s, cx = (W - 1) / 2 "
+         "+ x0 / s,\ncy = (H - 1) / 2 - y0 / s) +- sigma\n";
+    s << "cam" << Pad("fx", 20) << Pad("fy", 20) << Pad("cx", 20) << Pad("cy", 20) << '\n';
+    for (const CameraAdjustment& c : a.cameras) {
+      if (!fraser(c)) continue;
+      const ImageGeometry& g = data.cameras[static_cast<size_t>(c.index)];
+      const double px = g.pixel_size_mm;
+      const double fy = c.interior[kF] / px, fx = fy / (1.0 - c.interior[kB1]);
+      const double cx = 0.5 * (g.width - 1) + c.interior[kX0] / px;
+      const double cy = 0.5 * (g.height - 1) - c.interior[kY0] / px;
+      const auto sd = [&](int k) { return c.interior_sigma[static_cast<size_t>(k)] / px; };
+      s << Pad(std::to_string(c.index), 3)
+        << Pad(Fmt("%.2f", fx) + " +- " + Fmt("%.2f", sd(kF) / (1.0 - c.interior[kB1])), 20)
+        << Pad(Fmt("%.2f", fy) + " +- " + Fmt("%.2f", sd(kF)), 20)
+        << Pad(Fmt("%.2f", cx) + " +- " + Fmt("%.2f", sd(kX0)), 20)
+        << Pad(Fmt("%.2f", cy) + " +- " + Fmt("%.2f", sd(kY0)), 20) << '\n';
+    }
   }
 
   s << "\nRelative orientation to the master: T (mm), phi omega kappa (deg), "
@@ -148,8 +176,9 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
   const auto corr = a.LargestInteriorCorrelation();
   if (a.covariance_ok) {
     s << "Largest interior correlation: camera " << corr.camera << ", "
-      << kInteriorParamNames[static_cast<size_t>(corr.a)] << "/"
-      << kInteriorParamNames[static_cast<size_t>(corr.b)] << " = " << Fmt("%.3f", corr.value)
+      << InteriorParamNames(corr.model)[static_cast<size_t>(corr.a)] << "/"
+      << InteriorParamNames(corr.model)[static_cast<size_t>(corr.b)] << " = "
+      << Fmt("%.3f", corr.value)
       << '\n';
   }
   if (!a.adjusted_control.empty()) {

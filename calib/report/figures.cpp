@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "calib/adjust/cost.h"
+#include "calib/model/lens_models.h"
 #include "calib/model/rotation.h"
 
 namespace rigcal {
@@ -16,38 +17,58 @@ std::optional<double> ProjectionSigmaPx(const CameraInterior& interior, const Im
                                         const ParameterCovariance& cov,
                                         const Eigen::Vector2d& pixel, double distance_mm,
                                         bool worst) {
-  using Jet = ceres::Jet<double, 15>;
-  double x = 0, y = 0;
-  ImagePlaneFromPixel(g, pixel.x(), pixel.y(), &x, &y);
-  const Eigen::Vector3d ray = RayFromMeasured(interior.data(), x, y);
+  Eigen::Vector3d ray;
+  if (!UnprojectPixel(interior, g, pixel, &ray)) return std::nullopt;
   const Eigen::Vector3d x_master = master_from_cam * (distance_mm * ray);
-
-  Jet theta[9], pose[kPoseSize];
-  for (int k = 0; k < 9; ++k) theta[k] = Jet(interior[k], k);
-  double pose_value[kPoseSize];
-  PoseFromRigid(master_from_cam, pose_value);
-  for (int k = 0; k < kPoseSize; ++k) pose[k] = Jet(pose_value[k], 9 + k);
-  const Eigen::Matrix<Jet, 3, 1> p_cam = PointInPoseFrame(pose, x_master.cast<Jet>().eval());
-  Jet mx, my, col, row;
-  if (!MeasuredFromCamera(theta, p_cam, &mx, &my)) return std::nullopt;
-  PixelFromImagePlane(g, mx, my, &col, &row);
-  Eigen::Matrix<double, 2, 15> jac;
-  jac.row(0) = col.v.transpose();
-  jac.row(1) = row.v.transpose();
-  const Eigen::Matrix2d s = jac * cov * jac.transpose();
-  if (!worst) return std::sqrt(std::max(s.trace() / 2.0, 0.0));
-  const double mean = s.trace() / 2.0;
-  const double half = (s(0, 0) - s(1, 1)) / 2.0;
-  return std::sqrt(std::max(mean + std::sqrt(half * half + s(0, 1) * s(0, 1)), 0.0));
+  return VisitLensModel(interior.model, [&]<typename Lens>(LensTag<Lens>) -> std::optional<double> {
+    constexpr int n = Lens::kNumParams;
+    if (cov.rows() != n + kPoseSize || cov.cols() != n + kPoseSize) return std::nullopt;
+    using Jet = ceres::Jet<double, n + kPoseSize>;
+    Jet theta[n], pose[kPoseSize];
+    for (int k = 0; k < n; ++k) theta[k] = Jet(interior[k], k);
+    double pose_value[kPoseSize];
+    PoseFromRigid(master_from_cam, pose_value);
+    for (int k = 0; k < kPoseSize; ++k) pose[k] = Jet(pose_value[k], n + k);
+    const Eigen::Matrix<Jet, 3, 1> p_cam = PointInPoseFrame(pose, x_master.cast<Jet>().eval());
+    Jet mx, my, col, row;
+    if (!Lens::Project(theta, p_cam, &mx, &my)) return std::nullopt;
+    if constexpr (Lens::kImagePlane) {
+      PixelFromImagePlane(g, mx, my, &col, &row);
+    } else {
+      col = mx;
+      row = my;
+    }
+    Eigen::Matrix<double, 2, n + kPoseSize> jac;
+    jac.row(0) = col.v.transpose();
+    jac.row(1) = row.v.transpose();
+    const Eigen::Matrix2d s = jac * cov * jac.transpose();
+    if (!worst) return std::sqrt(std::max(s.trace() / 2.0, 0.0));
+    const double mean = s.trace() / 2.0;
+    const double half = (s(0, 0) - s(1, 1)) / 2.0;
+    return std::sqrt(std::max(mean + std::sqrt(half * half + s(0, 1) * s(0, 1)), 0.0));
+  });
 }
 
 Eigen::Vector2d DistortionPx(const CameraInterior& interior, const ImageGeometry& g,
                              const Eigen::Vector2d& pixel) {
-  double x = 0, y = 0, dx = 0, dy = 0;
-  ImagePlaneFromPixel(g, pixel.x(), pixel.y(), &x, &y);
-  Distortion(interior.data(), x - interior[kX0], y - interior[kY0], &dx, &dy);
-  // Image-plane y is up, rows go down.
-  return {dx / g.pixel_size_mm, -dy / g.pixel_size_mm};
+  if (interior.model == LensModelId::kFraser) {
+    double x = 0, y = 0, dx = 0, dy = 0;
+    ImagePlaneFromPixel(g, pixel.x(), pixel.y(), &x, &y);
+    Distortion(interior.data(), x - interior[kX0], y - interior[kY0], &dx, &dy);
+    // Image-plane y is up, rows go down.
+    return {dx / g.pixel_size_mm, -dy / g.pixel_size_mm};
+  }
+  // Any model: the measured pixel minus the image of its ray in the pinhole
+  // of the same principal distance and point.
+  Eigen::Vector3d ray;
+  const PinholeInterior pinhole = PinholeOf(interior, g);
+  if (!UnprojectPixel(interior, g, pixel, &ray) || !(ray.z() < 0.0))
+    return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const CameraInterior ideal = InteriorFromPinhole(LensModelId::kFraser, g, pinhole);
+  Eigen::Vector2d undistorted;
+  if (!ProjectCameraPoint(ideal, g, ray, &undistorted))
+    return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  return pixel - undistorted;
 }
 
 Grid SampleGrid(int width, int height, int cols, int rows,

@@ -20,7 +20,7 @@ namespace rigcal {
 // The standard deviation (px) of the projection of a point that sits at
 // `distance_mm` from the camera along the ray of `pixel`, fixed in the
 // master's frame (the rig frame), when the camera's interior and relative
-// orientation vary with covariance `cov` (residuals.h's 15 parameters): the
+// orientation vary with covariance `cov` (residuals.h: the n interior parameters, then the 6 relative): the
 // mrcal idea of projection uncertainty, for a rig. The relative orientation
 // makes it depend on distance (a slave's T moves near points more); for the
 // master and method A only the interior contributes. `worst` gives the

@@ -8,6 +8,7 @@
 #include <numeric>
 #include <set>
 
+#include "calib/model/lens_models.h"
 #include "calib/model/rotation.h"
 #include "calib/report/figures.h"
 #include "calib/report/svg.h"
@@ -507,21 +508,33 @@ std::string WorstTable(const CameraObservations& obs, const ResidualsData& r, in
 }
 
 std::string InteriorTable(const ResultCamera& c) {
-  static constexpr const char* kUnits[] = {"mm",   "mm",   "mm", "mm⁻²", "mm⁻⁴",
-                                           "mm⁻¹", "mm⁻¹", "",   ""};
+  const auto names = InteriorParamNames(c.interior.model);
+  const auto units = InteriorParamUnits(c.interior.model);
   std::string s =
       "<table class=\"num\"><thead><tr><th>parameter</th><th>value</th><th>σ</th><th>unit</th>"
       "</tr></thead><tbody>";
-  for (int k = 0; k < kNumInteriorParams; ++k) {
-    s += "<tr><td>" + std::string(kInteriorParamNames[static_cast<size_t>(k)]) + "</td><td>" +
-         Sci(c.interior[k], 7) + "</td><td>" + Sci(c.interior_sigma[static_cast<size_t>(k)], 3) +
-         "</td><td>" + kUnits[k] + "</td></tr>";
+  for (int k = 0; k < c.interior.size(); ++k) {
+    const auto uk = static_cast<size_t>(k);
+    std::string unit = uk < units.size() ? std::string(units[uk]) : std::string();
+    for (const auto& [ascii, pretty] :
+         {std::pair<std::string, std::string>{"^-1", "⁻¹"}, {"^-2", "⁻²"}, {"^-4", "⁻⁴"},
+          {"^-6", "⁻⁶"}}) {
+      if (const size_t at = unit.find(ascii); at != std::string::npos)
+        unit.replace(at, ascii.size(), pretty);
+    }
+    s += "<tr><td>" + std::string(names[uk]) + "</td><td>" + Sci(c.interior[k], 7) + "</td><td>" +
+         Sci(c.interior_sigma[uk], 3) + "</td><td>" + unit + "</td></tr>";
+  }
+  if (!MeasuresImagePlane(c.interior.model)) {
+    s += "<tr class=\"derived\"><td>lens model</td><td>" +
+         std::string(LensModelName(c.interior.model)) + "</td><td></td><td></td></tr>";
+    return s + "</tbody></table>\n";
   }
   const double s_mm = c.geometry.pixel_size_mm;
   double pc = 0, pr = 0;
   PixelFromImagePlane(c.geometry, c.interior[kX0], c.interior[kY0], &pc, &pr);
-  s += "<tr class=\"derived\"><td>f / s</td><td>" + Fixed(c.interior[kF] / s_mm, 2) + "</td><td>" +
-       Sci(c.interior_sigma[kF] / s_mm, 3) + "</td><td>px</td></tr>";
+  s += "<tr class=\"derived\"><td>f / s</td><td>" + Fixed(c.interior[kF] / s_mm, 2) +
+       "</td><td>" + Sci(c.interior_sigma[kF] / s_mm, 3) + "</td><td>px</td></tr>";
   s += "<tr class=\"derived\"><td>principal point</td><td>" + Fixed(pc, 2) + ", " + Fixed(pr, 2) +
        "</td><td></td><td>col, row px</td></tr>";
   return s + "</tbody></table>\n";
@@ -531,13 +544,16 @@ std::string CorrelationTable(const ResultCamera& c) {
   if (!c.extra.contains("interior_correlation") || !c.extra["interior_correlation"].is_array())
     return Note("no correlations in the result");
   const json& m = c.extra["interior_correlation"];
+  const auto names = InteriorParamNames(c.interior.model);
+  const int n = c.interior.size();
   struct Pair {
     int a, b;
     double v;
   };
   std::vector<Pair> pairs;
-  for (int a = 0; a < 9 && static_cast<size_t>(a) < m.size(); ++a) {
-    for (int b = a + 1; b < 9 && static_cast<size_t>(b) < m[static_cast<size_t>(a)].size(); ++b) {
+  for (int a = 0; a < n && static_cast<size_t>(a) < m.size(); ++a) {
+    if (!m[static_cast<size_t>(a)].is_array()) continue;
+    for (int b = a + 1; b < n && static_cast<size_t>(b) < m[static_cast<size_t>(a)].size(); ++b) {
       const json& v = m[static_cast<size_t>(a)][static_cast<size_t>(b)];
       if (v.is_number() && c.interior_sigma[static_cast<size_t>(a)] > 0 &&
           c.interior_sigma[static_cast<size_t>(b)] > 0)
@@ -550,8 +566,8 @@ std::string CorrelationTable(const ResultCamera& c) {
   std::string s = "<table class=\"num\"><thead><tr><th>pair</th><th>ρ</th></tr></thead><tbody>";
   for (const Pair& p : pairs) {
     s += std::string("<tr") + (std::abs(p.v) > 0.9 ? " class=\"warn\"" : "") + "><td>" +
-         std::string(kInteriorParamNames[static_cast<size_t>(p.a)]) + " / " +
-         std::string(kInteriorParamNames[static_cast<size_t>(p.b)]) + "</td><td>" + Fixed(p.v, 3) +
+         std::string(names[static_cast<size_t>(p.a)]) + " / " +
+         std::string(names[static_cast<size_t>(p.b)]) + "</td><td>" + Fixed(p.v, 3) +
          "</td></tr>";
   }
   return s + "</tbody></table>\n";

@@ -1,5 +1,7 @@
 #include "calib/report/residuals.h"
 
+#include "calib/model/lens_models.h"
+
 #include <cmath>
 #include <limits>
 
@@ -113,8 +115,14 @@ ResidualsData MakeResiduals(const CalibrationData& data, const CalibrationReport
         {r.epoch, r.camera, FormatExternalCode(r.code), r.pixel, r.residual_px, r.weight});
   }
   for (const CameraAdjustment& c : a.cameras) {
-    if (a.covariance_ok && c.covariance.allFinite()) {
-      out.covariance.emplace_back(c.covariance);
+    const int n = c.interior.size();
+    ParameterCovariance compact(n + 6, n + 6);
+    compact.topLeftCorner(n, n) = c.covariance.topLeftCorner(n, n);
+    compact.topRightCorner(n, 6) = c.covariance.block(0, kMaxInteriorParams, n, 6);
+    compact.bottomLeftCorner(6, n) = c.covariance.block(kMaxInteriorParams, 0, 6, n);
+    compact.bottomRightCorner<6, 6>() = c.covariance.bottomRightCorner<6, 6>();
+    if (a.covariance_ok && compact.allFinite()) {
+      out.covariance.emplace_back(compact);
     } else {
       out.covariance.emplace_back(std::nullopt);
     }
@@ -172,9 +180,10 @@ json ResidualsToJson(const ResidualsData& r) {
     json cov = nullptr;
     if (r.covariance[i]) {
       cov = json::array();
-      for (int a = 0; a < 15; ++a) {
+      const auto size = r.covariance[i]->rows();
+      for (Eigen::Index a = 0; a < size; ++a) {
         json row = json::array();
-        for (int b = 0; b < 15; ++b) {
+        for (Eigen::Index b = 0; b < size; ++b) {
           const double v = (*r.covariance[i])(a, b);
           row.push_back(std::isfinite(v) ? json(v) : json(nullptr));
         }
@@ -275,12 +284,20 @@ Expected<ResidualsData> ResidualsFromJson(const json& j, const std::string& sour
       r.covariance.emplace_back(std::nullopt);
       continue;
     }
-    ParameterCovariance cov;
-    if (!rd.Array(jc["covariance"], where, 15)) return MakeError(rd.error);
-    for (int a = 0; a < 15; ++a) {
+    if (!rd.Array(jc["covariance"], where, 0)) return MakeError(rd.error);
+    // n interior parameters of some lens model, then the 6 relative.
+    const auto size = static_cast<int>(jc["covariance"].size());
+    bool known = false;
+    ForEachLensModel([&]<typename Lens>(LensTag<Lens>) { known |= Lens::kNumParams + 6 == size; });
+    if (!known) {
+      return MakeError(where + ": " + std::to_string(size) +
+                       " rows, not a lens model's parameters and 6 relative ones");
+    }
+    ParameterCovariance cov(size, size);
+    for (int a = 0; a < size; ++a) {
       const json& row = jc["covariance"][static_cast<size_t>(a)];
-      if (!rd.Array(row, where, 15)) return MakeError(rd.error);
-      for (int b = 0; b < 15; ++b) {
+      if (!rd.Array(row, where, static_cast<size_t>(size))) return MakeError(rd.error);
+      for (int b = 0; b < size; ++b) {
         if (!rd.Number(row[static_cast<size_t>(b)], where, &cov(a, b))) return MakeError(rd.error);
       }
     }

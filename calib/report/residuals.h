@@ -13,7 +13,7 @@
 //     "observations": { "columns": ["epoch", "camera", "code", "col", "row",
 //                                   "vx_px", "vy_px", "weight"],
 //                       "rows": [ [0, 3, "0A03", 812.43, 377.91, 0.0123, -0.0051, 1] ] },
-//     "cameras": [ { "index": 0, "covariance": [[15 x 15]] } ],
+//     "cameras": [ { "index": 0, "covariance": [[(n+6) x (n+6)]] } ],
 //     "control_points": [ { "code": "0A03", "mm": [X, Y, Z] } ],
 //     "check_codes": ["0B07"] }
 //
@@ -22,8 +22,9 @@
 // pixel (col, row). `epoch` indexes `epochs`. Poses are world_from_cam
 // (camera-model.md's R and projection centre Xs, object space mm; for a
 // board the board frame of that epoch). `covariance` is σ0²·Q of the
-// camera's interior (9, camera_model.h's order) then its relative
-// orientation master_from_cam (angle-axis rad, T mm), null without it.
+// camera's interior (its lens model's n parameters in their order, 9 for
+// fraser) then its relative orientation master_from_cam (angle-axis rad, T
+// mm), null without it.
 // `result` repeats result.json's adjustment figures, so a reader can tell a
 // sidecar that belongs to another result (BelongsTo).
 
@@ -44,7 +45,8 @@ namespace rigcal {
 
 inline constexpr std::string_view kResidualsFormat = "rigcal.residuals/1";
 
-using ParameterCovariance = Eigen::Matrix<double, 15, 15>;
+// (n + 6) x (n + 6), n the camera's interior parameters.
+using ParameterCovariance = Eigen::MatrixXd;
 
 struct ResidualObservation {
   int epoch = 0;

@@ -1,9 +1,12 @@
 #include "calib/result/result.h"
 
+#include "calib/model/lens_models.h"
+
 #include <cmath>
 #include <limits>
 #include <set>
 
+#include "calib/model/lens_models.h"
 #include "util/atomic_file.h"
 
 namespace rigcal {
@@ -110,12 +113,11 @@ class Reader {
   std::string error_;
 };
 
-json Interior(const std::array<double, kNumInteriorParams>& values) {
+// The parameters of lens model `model` by their names.
+json Interior(LensModelId model, const std::array<double, kMaxInteriorParams>& values) {
   json j = json::object();
-  for (int k = 0; k < kNumInteriorParams; ++k) {
-    j[std::string(kInteriorParamNames[static_cast<size_t>(k)])] =
-        Number(values[static_cast<size_t>(k)]);
-  }
+  const auto names = InteriorParamNames(model);
+  for (size_t k = 0; k < names.size(); ++k) j[std::string(names[k])] = Number(values[k]);
   return j;
 }
 
@@ -133,8 +135,11 @@ nlohmann::json CalibrationResultToJson(const CalibrationResult& result) {
     cam["width"] = c.geometry.width;
     cam["height"] = c.geometry.height;
     cam["pixel_size_mm"] = c.geometry.pixel_size_mm;
-    cam["interior"] = Interior(c.interior.params);
-    cam["interior_sigma"] = Interior(c.interior_sigma);
+    // `model` only where it is not the default, as formats.md says.
+    if (c.interior.model != LensModelId::kFraser)
+      cam["model"] = std::string(LensModelName(c.interior.model));
+    cam["interior"] = Interior(c.interior.model, c.interior.params);
+    cam["interior_sigma"] = Interior(c.interior.model, c.interior_sigma);
     json relative = json::object();
     json r = json::array();
     for (int i = 0; i < 3; ++i) r.push_back(Vector(c.r.row(i).transpose()));
@@ -200,10 +205,21 @@ Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& root
       c.geometry.width = rd.Int(cj, "width", path);
       c.geometry.height = rd.Int(cj, "height", path);
       c.geometry.pixel_size_mm = rd.Double(cj, "pixel_size_mm", path);
+      if (cj.is_object() && cj.contains("model")) {
+        const json& model = cj["model"];
+        const auto id = model.is_string() ? ParseLensModel(model.get<std::string>())
+                                          : std::optional<LensModelId>();
+        if (!id) {
+          rd.Fail(path + ".model", "is not a lens model (" + LensModelNames() + ")");
+        } else {
+          c.interior.model = *id;
+        }
+      }
       const json* interior = rd.Child(cj, "interior", path);
       const json* sigma = rd.Child(cj, "interior_sigma", path);
-      for (int k = 0; k < kNumInteriorParams && interior && sigma; ++k) {
-        const std::string name(kInteriorParamNames[static_cast<size_t>(k)]);
+      const auto names = InteriorParamNames(c.interior.model);
+      for (int k = 0; k < c.interior.size() && interior && sigma && !rd.failed(); ++k) {
+        const std::string name(names[static_cast<size_t>(k)]);
         c.interior[k] = rd.Double(*interior, name, path + ".interior");
         c.interior_sigma[static_cast<size_t>(k)] =
             rd.Double(*sigma, name, path + ".interior_sigma", true);
@@ -235,7 +251,7 @@ Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& root
       }
       c.observations = rd.Int(cj, "observations", path);
       if (cj.is_object()) {
-        c.extra = Extra(cj, {"index", "width", "height", "pixel_size_mm", "interior",
+        c.extra = Extra(cj, {"index", "width", "height", "pixel_size_mm", "model", "interior",
                              "interior_sigma", "relative", "rms_px", "observations"});
       }
       result.cameras.push_back(std::move(c));

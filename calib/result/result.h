@@ -33,7 +33,8 @@ struct ResultCamera {
   int index = 0;
   ImageGeometry geometry;
   CameraInterior interior;
-  std::array<double, kNumInteriorParams> interior_sigma{};  // NaN = unknown (null in JSON)
+  // In the lens model's order (interior.model); NaN = unknown (null in JSON).
+  std::array<double, kMaxInteriorParams> interior_sigma{};
   Eigen::Matrix3d r = Eigen::Matrix3d::Identity();          // master_from_cam rotation R_i
   Eigen::Vector3d t_mm = Eigen::Vector3d::Zero();           // T_i
   Eigen::Vector3d phi_omega_kappa_deg = Eigen::Vector3d::Zero();

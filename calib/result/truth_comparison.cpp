@@ -5,6 +5,8 @@
 #include <array>
 #include <cmath>
 
+#include "calib/model/lens_models.h"
+
 namespace rigcal {
 namespace {
 
@@ -80,8 +82,9 @@ Expected<TruthComparison> CompareWithTruth(const CalibrationResult& result, cons
     const std::string path = fmt::format("cameras[{}]", c.index);
     const auto interior = t.find("interior");
     if (interior == t.end()) return fail(path + ".interior: is missing");
-    for (int k = 0; k < kNumInteriorParams; ++k) {
-      const std::string name(kInteriorParamNames[static_cast<size_t>(k)]);
+    const auto names = InteriorParamNames(c.interior.model);
+    for (int k = 0; k < c.interior.size(); ++k) {
+      const std::string name(names[static_cast<size_t>(k)]);
       const auto value = Number(*interior, name, path + ".interior");
       if (!value.ok()) return fail(value.error());
       const double sigma = c.interior_sigma[static_cast<size_t>(k)];
@@ -149,3 +152,4 @@ std::string FormatTruthComparison(const TruthComparison& c) {
 }
 
 }  // namespace rigcal
+

@@ -67,15 +67,15 @@ class BoardSampler {
     board_from_world_ = world_from_board.Inverse().rotation;
     centre_ = world_from_board.Inverse() * world_from_cam.translation;
     cam_rotation_ = board_from_world_ * world_from_cam.rotation;
-    footprint_per_mm_ = camera.geometry.pixel_size_mm / camera.interior[kF];
+    footprint_per_mm_ =
+        camera.geometry.pixel_size_mm / PinholeOf(camera.interior, camera.geometry).f;
   }
 
   double Sample(double col, double row, bool* edge) const {
-    double x, y, xc, yc;
-    ImagePlaneFromPixel(camera_.geometry, col, row, &x, &y);
-    CorrectedFromMeasured(camera_.interior.data(), x, y, &xc, &yc);
-    const Eigen::Vector3d d = cam_rotation_ * Eigen::Vector3d(xc, yc, -camera_.interior[kF]);
     if (edge) *edge = false;
+    Eigen::Vector3d cam_ray;
+    if (!CameraRay(camera_, col, row, &cam_ray)) return options_.background;
+    const Eigen::Vector3d d = cam_rotation_ * cam_ray;
     if (std::abs(d.z()) < 1e-12) return options_.background;
     const double t = -centre_.z() / d.z();
     if (t <= 0.0) return options_.background;

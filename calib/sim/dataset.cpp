@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "calib/epoch/epoch.h"
+#include "calib/model/lens_models.h"
 #include "calib/model/rotation.h"
 #include "util/atomic_file.h"
 
@@ -26,9 +27,8 @@ json Matrix(const Eigen::Matrix3d& m) {
 
 json Interior(const CameraInterior& interior) {
   json j;
-  for (int i = 0; i < kNumInteriorParams; ++i) {
-    j[std::string(kInteriorParamNames[static_cast<size_t>(i)])] = interior[i];
-  }
+  const auto names = InteriorParamNames(interior.model);
+  for (int i = 0; i < interior.size(); ++i) j[std::string(names[static_cast<size_t>(i)])] = interior[i];
   return j;
 }
 
@@ -57,6 +57,7 @@ json TruthCameras(const SimRig& rig) {
                        {"width", cam.geometry.width},
                        {"height", cam.geometry.height},
                        {"pixel_size_mm", cam.geometry.pixel_size_mm},
+                       {"model", std::string(LensModelName(cam.interior.model))},
                        {"interior", Interior(cam.interior)},
                        // master_from_cam = master_from_cam: R_i, T_i of camera-model.md.
                        {"relative",

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calib/model/camera_model.h"
+#include "calib/model/lens_models.h"
 #include "calib/sim/random.h"
 #include "calib/target/marker_geometry.h"
 
@@ -55,17 +56,19 @@ class FrameSampler {
       f.centre_v = p.v.dot(c - p.origin);
       if (f.centre_n > 0.0) planes_.push_back(f);
     }
-    footprint_per_mm_ = camera.geometry.pixel_size_mm / camera.interior[kF];
+    footprint_per_mm_ =
+        camera.geometry.pixel_size_mm / PinholeOf(camera.interior, camera.geometry).f;
   }
 
   // Reflectance at pixel (col, row); when `edge` is given, also whether an
   // outline comes near enough to need supersampling.
   double Sample(double col, double row, bool* edge) const {
-    double x, y, xc, yc;
-    ImagePlaneFromPixel(camera_.geometry, col, row, &x, &y);
-    CorrectedFromMeasured(camera_.interior.data(), x, y, &xc, &yc);
-    const Eigen::Vector3d ray =
-        world_from_cam_.rotation * Eigen::Vector3d(xc, yc, -camera_.interior[kF]);
+    Eigen::Vector3d cam_ray;
+    if (!CameraRay(camera_, col, row, &cam_ray)) {
+      if (edge) *edge = false;
+      return options_.background;
+    }
+    const Eigen::Vector3d ray = world_from_cam_.rotation * cam_ray;
     double best_t = std::numeric_limits<double>::infinity();
     const PlaneFrame* hit = nullptr;
     double hit_a = 0.0, hit_b = 0.0, hit_denom = 0.0;

@@ -11,6 +11,7 @@
 #include "calib/model/rotation.h"
 #include "calib/sim/random.h"
 #include "util/atomic_file.h"
+#include "calib/model/lens_models.h"
 
 namespace rigcal {
 namespace {
@@ -64,8 +65,16 @@ Status RigOptions::Validate() const {
   if (geometry.width < 2 || geometry.height < 2 || !(geometry.pixel_size_mm > 0.0)) {
     return fail("image geometry needs width, height >= 2 and pixel_size_mm > 0");
   }
-  if (!(interior.hfov_deg > 1.0 && interior.hfov_deg < 170.0)) {
-    return fail("hfov_deg must be in (1, 170)");
+  // Models of a pinhole with distortion cannot see 90 deg off the axis; of
+  // them fraser's polynomial folds first.
+  const double widest = interior.model == LensModelId::kKannalaBrandt ||
+                                interior.model == LensModelId::kDoubleSphere
+                            ? 250.0
+                        : interior.model == LensModelId::kFraser ? 170.0
+                                                                 : 150.0;
+  if (!(interior.hfov_deg > 1.0 && interior.hfov_deg < widest)) {
+    return fail(fmt::format("hfov_deg must be in (1, {:.0f}) for lens model {}", widest,
+                            LensModelName(interior.model)));
   }
   if (!(mounting_sigma_deg >= 0.0) || !(mounting_sigma_mm >= 0.0)) {
     return fail("mounting sigmas must be >= 0");
@@ -161,6 +170,69 @@ Expected<std::vector<CameraMount>> ReadLayoutFile(const std::filesystem::path& p
   return ParseLayout(*text, path.string());
 }
 
+namespace {
+
+// A lens of model prior.model for the simulator: typical distortion of its
+// kind with a little spread, the principal point of `fraser`'s draw, and fx
+// such that the image's half width sees half of hfov_deg.
+CameraInterior OtherLens(const InteriorPrior& prior, const ImageGeometry& g,
+                         const CameraInterior& fraser, Random& random) {
+  const PinholeInterior pinhole = PinholeOf(fraser, g);
+  CameraInterior c = InteriorFromPinhole(prior.model, g, pinhole);
+  if (prior.model == LensModelId::kFraserK3) {
+    c = fraser;
+    c.model = prior.model;
+    c[kK3] = -4e-6 + random.Normal(1e-6);
+    return c;
+  }
+  const auto set = [&](int k, double v) { c[k] = v; };
+  switch (prior.model) {
+    case LensModelId::kOpenCv:
+      set(4, -0.24 + random.Normal(0.02));
+      set(5, 0.06 + random.Normal(0.01));
+      set(6, random.Normal(2e-4));
+      set(7, random.Normal(2e-4));
+      set(8, -0.004 + random.Normal(0.001));
+      break;
+    case LensModelId::kOpenCvRational:
+      set(4, 0.1 + random.Normal(0.01));
+      set(5, 0.002 + random.Normal(3e-4));
+      set(6, random.Normal(2e-4));
+      set(7, random.Normal(2e-4));
+      set(9, 0.4 + random.Normal(0.02));
+      set(10, 0.003 + random.Normal(5e-4));
+      break;
+    case LensModelId::kKannalaBrandt:
+      set(4, 0.02 + random.Normal(0.004));
+      set(5, -0.006 + random.Normal(0.001));
+      set(6, 0.001 + random.Normal(2e-4));
+      set(7, -2e-4 + random.Normal(4e-5));
+      break;
+    case LensModelId::kDoubleSphere:
+      set(4, -0.2 + random.Normal(0.02));
+      set(5, 0.59 + random.Normal(0.01));
+      break;
+    case LensModelId::kFraser:
+    case LensModelId::kFraserK3:
+      break;
+  }
+  // fx from the pixel at half the width that a unit-fx lens puts the ray at
+  // half the field of view; fy alike (square pixels, a little spread).
+  const double half = 0.5 * prior.hfov_deg * kDegToRad;
+  CameraInterior unit = c;
+  unit[0] = unit[1] = 1.0;
+  unit[2] = unit[3] = 0.0;
+  Eigen::Vector2d at;
+  const Eigen::Vector3d ray(std::sin(half), 0.0, -std::cos(half));
+  const double f_scale = 1.0 + random.Normal(prior.f_sigma_rel);
+  if (ProjectCameraPoint(unit, ImageGeometry{g.width, g.height, 1.0}, ray, &at) && at.x() > 0.0) {
+    c[0] = c[1] = 0.5 * (g.width - 1) / at.x() * f_scale;
+  }
+  return c;
+}
+
+}  // namespace
+
 Expected<SimRig> MakeRig(const RigOptions& options, uint64_t seed) {
   if (const Status s = options.Validate(); !s.ok()) return s.failure();
   const std::vector<CameraMount> mounts =
@@ -189,6 +261,7 @@ Expected<SimRig> MakeRig(const RigOptions& options, uint64_t seed) {
     in[kP2] = random.Normal(prior.p_sigma);
     in[kB1] = random.Normal(prior.b_sigma);
     in[kB2] = random.Normal(prior.b_sigma);
+    if (prior.model != LensModelId::kFraser) in = OtherLens(prior, g, in, random);
     cam.body_from_cam.rotation =
         BodyFromCamRotation(mount) * SmallRotation(random, options.mounting_sigma_deg * kDegToRad);
     cam.body_from_cam.translation =
@@ -207,6 +280,16 @@ Expected<SimRig> MakeRig(const RigOptions& options, uint64_t seed) {
   rig.cameras[static_cast<size_t>(rig.master)].master_from_cam = Rigid3d();
   rig.cameras[static_cast<size_t>(rig.master)].cam_from_master = Rigid3d();
   return rig;
+}
+
+bool CameraRay(const SimCamera& camera, double col, double row, Eigen::Vector3d* ray) {
+  if (camera.interior.model != LensModelId::kFraser)
+    return UnprojectPixel(camera.interior, camera.geometry, Eigen::Vector2d(col, row), ray);
+  double x, y, xc, yc;
+  ImagePlaneFromPixel(camera.geometry, col, row, &x, &y);
+  CorrectedFromMeasured(camera.interior.data(), x, y, &xc, &yc);
+  *ray = Eigen::Vector3d(xc, yc, -camera.interior[kF]);
+  return true;
 }
 
 }  // namespace rigcal

@@ -31,6 +31,11 @@ struct CameraMount {
 };
 
 struct InteriorPrior {
+  // The cameras' lens model. fraser draws the parameters below; the other
+  // models a lens of their kind (fraser-k3 adds k3; opencv a wide-angle
+  // webcam's barrel; opencv-rational a 100-130 deg lens; kannala-brandt and
+  // double-sphere fisheyes) whose principal distance gives hfov_deg.
+  LensModelId model = LensModelId::kFraser;
   double hfov_deg = 60.0;     // sets the mean principal distance
   double f_sigma_rel = 0.01;  // relative spread of f
   double principal_point_sigma_px = 8.0;
@@ -64,6 +69,11 @@ struct SimCamera {
   Rigid3d master_from_cam;  // rig = master image space
   Rigid3d cam_from_master;
 };
+
+// The direction in the camera's image space that pixel (col, row) sees, for
+// the renderers: for fraser (x̄ - Δx, ȳ - Δy, -f) in closed form, for the
+// other lens models their unit ray; false outside the model's domain.
+bool CameraRay(const SimCamera& camera, double col, double row, Eigen::Vector3d* ray);
 
 struct SimRig {
   int master = 0;

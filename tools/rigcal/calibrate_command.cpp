@@ -7,12 +7,14 @@
 #include <ostream>
 #include <sstream>
 
+#include "calib/adjust/camera_options.h"
 #include "calib/board/board.h"
 #include "calib/chain/calibration_chain.h"
 #include "calib/decode/detect.h"
 #include "calib/field/field.h"
 #include "calib/ingest/ingest.h"
 #include "calib/ingest/session_folders.h"
+#include "calib/model/lens_models.h"
 #include "tools/rigcal/command.h"
 #include "tools/rigcal/report_options.h"
 #include "util/checked_file.h"
@@ -20,50 +22,11 @@
 namespace rigcal::cli {
 namespace {
 
-// "--fix b1,b2" holds b1 and b2 of every camera; "--fix 3:k2,p1" of camera 3.
-Status ParseFix(const std::string& text, int num_cameras, AdjustmentOptions* options) {
-  std::string list = text;
-  int camera = -1;
-  if (const size_t colon = text.find(':'); colon != std::string::npos) {
-    try {
-      size_t used = 0;
-      camera = std::stoi(text.substr(0, colon), &used);
-      if (used != colon) throw std::invalid_argument("camera");
-    } catch (const std::exception&) {
-      return MakeError("--fix " + text + ": '" + text.substr(0, colon) +
-                       "' is not a camera number");
-    }
-    if (camera < 0 || camera >= num_cameras) {
-      return MakeError("--fix " + text + ": camera " + std::to_string(camera) +
-                       " is not one of the " + std::to_string(num_cameras) + " cameras");
-    }
-    list = text.substr(colon + 1);
-  }
-  std::stringstream ss(list);
-  std::string name;
-  while (std::getline(ss, name, ',')) {
-    int param = -1;
-    for (int k = 0; k < kNumInteriorParams; ++k) {
-      if (kInteriorParamNames[static_cast<size_t>(k)] == name) param = k;
-    }
-    if (param < 0) {
-      return MakeError("--fix " + text + ": '" + name +
-                       "' is not one of x0 y0 f k1 k2 p1 p2 b1 b2");
-    }
-    if (camera < 0) {
-      options->fixed_for_all[static_cast<size_t>(param)] = true;
-    } else {
-      options->fixed_per_camera.resize(static_cast<size_t>(num_cameras), InteriorMask{});
-      options->fixed_per_camera[static_cast<size_t>(camera)][static_cast<size_t>(param)] = true;
-    }
-  }
-  return OkStatus();
-}
-
 // The flags of `rigcal calibrate`.
 struct CalibrateFlags {
   std::string field_path, target, out_path, method = "rig", check_mode = "all";
-  std::vector<std::string> sessions, fixes;
+  std::vector<std::string> sessions, fixes, models;
+  std::string compare_models;
   int master = 0, check_points = 0, threads = 2;
   double pixel_size = 0.0;
   uint64_t max_image_pixels = kDefaultMaxImagePixels;
@@ -105,9 +68,17 @@ struct CalibrateFlags {
                    "all: intersect from every image; pairs: stereo pairs of one camera")
         ->check(CLI::IsMember({"all", "pairs"}))
         ->capture_default_str();
+    app.add_option("--model", models,
+                   "lens model: kannala-brandt (all cameras) or 3:double-sphere (camera 3); "
+                   "repeatable, later ones win; one of " +
+                       LensModelNames() + " (default: fraser; docs/camera-model.md)");
+    app.add_option("--compare-models", compare_models,
+                   "fit each of these lens models on the same observations first (e.g. "
+                   "fraser,opencv,kannala-brandt,double-sphere): per camera sigma and residual "
+                   "RMS by distance from the principal point, and the model it would pick");
     app.add_option("--fix", fixes,
-                   "hold interior parameters fixed: b1,b2 (all cameras) or 3:k2 (camera 3); "
-                   "repeatable (default: none fixed)");
+                   "hold interior parameters fixed, by the names of the camera's lens model: "
+                   "b1,b2 (all cameras) or 3:k2 (camera 3); repeatable (default: none fixed)");
     app.add_flag("--fixed-control", fixed_control,
                  "hold every control point at its surveyed coordinates, even where field.csv gives "
                  "sigma_mm (by default those are weighted observations, adjusted with the rest)");
@@ -258,10 +229,13 @@ void SetChainOptions(const CalibrateFlags& flags, CalibrationChainOptions* chain
       flags.check_mode == "pairs" ? CheckPointMode::kStereoPairs : CheckPointMode::kAllImages;
   options.batch_stability = !flags.no_batches;
   // Which cameras there are is known once the sessions are read.
-  chain->fit_options = [&fixes = flags.fixes](const CalibrationData& data,
-                                              CalibrateOptions* fitted) -> Status {
+  chain->fit_options = [&fixes = flags.fixes, &models = flags.models](
+                           const CalibrationData& data, CalibrateOptions* fitted) -> Status {
+    for (const std::string& m : models) {
+      if (Status s = ParseLensModelChoice(m, data.num_cameras(), fitted); !s.ok()) return s;
+    }
     for (const std::string& f : fixes) {
-      if (Status s = ParseFix(f, data.num_cameras(), &fitted->adjustment); !s.ok()) return s;
+      if (Status s = ParseFixedInterior(f, data.num_cameras(), fitted); !s.ok()) return s;
     }
     return OkStatus();
   };
@@ -312,6 +286,14 @@ int RunCalibrateCommand(const std::vector<std::string>& args, Io io) {
   if (const int r = AddSessions(flags, io, &chain.ingest); r != kExitOk) return r;
   if (flags.pixel_size > 0.0) chain.ingest.pixel_size_mm = flags.pixel_size;
   SetChainOptions(flags, &chain);
+  if (!flags.compare_models.empty()) {
+    auto models = ParseLensModelList(flags.compare_models);
+    if (!models.ok()) {
+      io.err << "rigcal calibrate: " << models.error() << '\n';
+      return kExitUsage;
+    }
+    chain.compare_models = std::move(*models);
+  }
   return RunChain(flags, chain, *source, std::move(control), io);
 }
 

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "calib/board/board.h"
+#include "calib/model/lens_models.h"
 #include "calib/sim/board_scene.h"
 #include "calib/sim/dataset.h"
 #include "calib/sim/scene.h"
@@ -25,6 +26,7 @@ struct SimulateArgs {
   DatasetOptions dataset;
   std::string format = "png";
   std::string layout_file;
+  std::string model = "fraser";
   double hfov_deg = 60.0;
 };
 
@@ -42,7 +44,12 @@ void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
   app.add_option("--height", s.rig.geometry.height, "image height (px)")->capture_default_str();
   app.add_option("--pixel-size-mm", s.rig.geometry.pixel_size_mm, "pixel pitch s")
       ->capture_default_str();
-  app.add_option("--hfov-deg", s.rig.interior.hfov_deg, "horizontal field of view")
+  app.add_option("--hfov-deg,--fov", s.rig.interior.hfov_deg,
+                 "horizontal field of view (deg; up to 250 for kannala-brandt and double-sphere)")
+      ->capture_default_str();
+  app.add_option("--model", a.model,
+                 "the cameras' lens model: " + LensModelNames() +
+                     " (docs/camera-model.md); truth.json names it")
       ->capture_default_str();
   app.add_option("--batches", s.network.num_batches, "sessions (batches), s1, s2, ...")
       ->capture_default_str();
@@ -75,6 +82,13 @@ void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
 
 // Finishes the options from the parsed arguments; false with one line on err.
 bool ResolveOptions(SimulateArgs& a, Io io, const std::string& command) {
+  const auto model = ParseLensModel(a.model);
+  if (!model) {
+    io.err << "rigcal " << command << ": --model " << a.model << ": not a lens model ("
+           << LensModelNames() << ")\n";
+    return false;
+  }
+  a.scene.rig.interior.model = *model;
   if (!a.layout_file.empty()) {
     auto layout = ReadLayoutFile(a.layout_file);
     if (!layout.ok()) {

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <iostream>
+#include <sstream>
 
 #include "calib/export/export.h"
 #include "calib/field/field.h"
@@ -45,6 +46,8 @@ std::vector<std::string> CalibrationChildArgs(const rigcal::engine::DaemonConfig
     if (!exports.empty()) exports += ',';
     exports += rigcal::ExportFormatName(f);
   }
+  std::string models;
+  for (const std::string& m : config.lens_models) models += (models.empty() ? "" : ",") + m;
   return {"--calibration-child",
           "--log-level",
           log_level,
@@ -55,13 +58,17 @@ std::vector<std::string> CalibrationChildArgs(const rigcal::engine::DaemonConfig
           "--pixel-size-mm",
           fmt::format("{}", config.pixel_size_mm),
           "--exports",
-          exports};
+          exports,
+          "--models",
+          models};
 }
 
 int RunCalibrationChild(const std::string& field, int master, double pixel_size_mm,
-                        const std::string& exports, const std::string& result,
-                        const std::vector<std::string>& sessions) {
+                        const std::string& exports, const std::string& models,
+                        const std::string& result, const std::vector<std::string>& sessions) {
   rigcal::engine::DaemonConfig config;
+  std::stringstream model_list(models);
+  for (std::string m; std::getline(model_list, m, ',');) config.lens_models.push_back(m);
   config.field = field;
   config.master = master;
   config.pixel_size_mm = pixel_size_mm;
@@ -92,7 +99,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   // The on-board calibration's child (not for people: rigcald starts it).
   bool calibration_child = false;
-  std::string child_field, child_exports, child_result;
+  std::string child_field, child_exports, child_models, child_result;
   int child_master = 0;
   double child_pixel_size_mm = 0.0;
   std::vector<std::string> child_sessions;
@@ -101,6 +108,7 @@ int main(int argc, char** argv) {
   app.add_option("--master", child_master)->group("")->needs(child);
   app.add_option("--pixel-size-mm", child_pixel_size_mm)->group("")->needs(child);
   app.add_option("--exports", child_exports)->group("")->needs(child);
+  app.add_option("--models", child_models)->group("")->needs(child);
   app.add_option("--result", child_result)->group("")->needs(child);
   app.add_option("sessions", child_sessions)->group("")->needs(child);
   app.set_version_flag("--version", std::string("rigcald ") + RIGCAL_VERSION);
@@ -111,7 +119,7 @@ int main(int argc, char** argv) {
   }
   if (calibration_child) {
     return RunCalibrationChild(child_field, child_master, child_pixel_size_mm, child_exports,
-                               child_result, child_sessions);
+                               child_models, child_result, child_sessions);
   }
 
   try {

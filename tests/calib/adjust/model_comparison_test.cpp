@@ -1,0 +1,70 @@
+// `--compare-models` (model_comparison.h) on the simulator's ring with 120°
+// Kannala-Brandt lenses: fraser visibly fails (σ far above the noise, worst
+// at the edge), the fisheye model reaches the noise and is picked for every
+// camera, with the reason said; the table names every model.
+
+#include "calib/adjust/model_comparison.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "calib/model/lens_models.h"
+#include "tests/calib/adjust/sim_data.h"
+
+namespace rigcal {
+namespace {
+
+CalibrationData WideRingData() {
+  SceneOptions options = testing::SmallSceneOptions(2);
+  options.rig.interior.model = LensModelId::kKannalaBrandt;
+  options.rig.interior.hfov_deg = 120.0;
+  const auto scene = MakeSyntheticScene(options);
+  if (!scene.ok()) throw std::runtime_error(scene.error());
+  return testing::CalibrationDataFromScene(*scene, NoisyObservations(*scene, 0.1, 5));
+}
+
+TEST(ModelComparison, FraserFailsVisiblyOnA120DegreeRingAndTheFisheyeModelIsPicked) {
+  const CalibrationData data = WideRingData();
+  CalibrateOptions options;
+  const auto comparison = CompareLensModels(
+      data, options, {LensModelId::kFraser, LensModelId::kKannalaBrandt});
+  ASSERT_TRUE(comparison.ok()) << comparison.error();
+  ASSERT_EQ(comparison->fits.size(), 2u);
+  const ModelFit& fraser = comparison->fits[0];
+  const ModelFit& kb = comparison->fits[1];
+  ASSERT_TRUE(kb.ok) << kb.error;
+  EXPECT_NEAR(kb.sigma0_px, 0.1, 0.015);
+  // fraser either fails outright or fits far above the noise, worst at the
+  // edge of the image.
+  if (fraser.ok) {
+    EXPECT_GT(fraser.sigma0_px, 3.0 * kb.sigma0_px);
+    for (const CameraModelFit& c : fraser.cameras) {
+      int outer = kNumRadiusBands - 1;
+      while (outer > 0 && c.band_points[static_cast<size_t>(outer)] == 0) --outer;
+      EXPECT_GT(c.band_rms_px[static_cast<size_t>(outer)], c.band_rms_px[0]);
+    }
+  }
+  ASSERT_EQ(comparison->chosen.size(), data.cameras.size());
+  for (size_t cam = 0; cam < data.cameras.size(); ++cam) {
+    EXPECT_EQ(comparison->chosen[cam], LensModelId::kKannalaBrandt) << "camera " << cam;
+    EXPECT_FALSE(comparison->reasons[cam].empty());
+  }
+  const std::string table = comparison->Format();
+  EXPECT_NE(table.find("fraser"), std::string::npos) << table;
+  EXPECT_NE(table.find("kannala-brandt"), std::string::npos) << table;
+  std::printf("%s\n", table.c_str());
+}
+
+TEST(ModelComparison, ParsesAListAndNamesAWrongName) {
+  const auto models = ParseLensModelList("fraser,opencv,kannala-brandt,double-sphere");
+  ASSERT_TRUE(models.ok()) << models.error();
+  EXPECT_EQ(models->size(), 4u);
+  const auto bad = ParseLensModelList("fraser,fisheye");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("fisheye"), std::string::npos) << bad.error();
+}
+
+}  // namespace
+}  // namespace rigcal
