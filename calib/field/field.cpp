@@ -2,10 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
 #include <map>
+#include <tuple>
 
 #include "util/atomic_file.h"
 #include "util/escape.h"
@@ -85,9 +87,17 @@ std::optional<int> ParseInt(std::string_view text) {
   return value;
 }
 
-const std::array<std::string_view, 13> kColumns = {"code", "kind",     "internal", "x_mm", "y_mm",
-                                                   "z_mm", "sigma_mm", "nx",       "ny",   "nz",
-                                                   "ux",   "uy",       "uz"};
+const std::array<std::string_view, 17> kColumns = {
+    "code", "kind", "internal", "x_mm", "y_mm",  "z_mm", "sigma_mm", "nx",        "ny",
+    "nz",   "ux",   "uy",       "uz",   "plane", "u_mm", "v_mm",     "sigma_n_mm"};
+
+// A value quoted from the file, cut short so that one absurd field keeps the
+// message one readable line.
+std::string Shown(std::string_view text) {
+  constexpr size_t kMaxShown = 40;
+  if (text.size() <= kMaxShown) return std::string(text);
+  return std::string(text.substr(0, kMaxShown)) + "...";
+}
 
 class FieldParser {
  public:
@@ -122,6 +132,8 @@ class FieldParser {
       return MakeError(source_ + ": no header line (expected columns code,kind,...)");
     if (field_.markers.empty()) return MakeError(source_ + ": no markers after the header");
     field_.Reindex();
+    if (auto st = CheckDistances(); !st.ok()) return st.failure();
+    if (auto st = CheckSomethingToCalibrateAgainst(); !st.ok()) return st.failure();
     return std::move(field_);
   }
 
@@ -130,12 +142,93 @@ class FieldParser {
     return MakeError(EscapeControlBytes(fmt::format("{}:{}: {}", source_, line, what)));
   }
 
+  // Distances may name markers of rows below them, so their codes are
+  // checked once every row is read.
+  Status CheckDistances() const {
+    for (size_t k = 0; k < field_.distances.size(); ++k) {
+      const FieldDistance& d = field_.distances[k];
+      for (const uint16_t code : {d.a, d.b}) {
+        if (field_.FindByCode(code) == nullptr) {
+          return Fail(distance_lines_[k], fmt::format("distance: marker {} is not in the field",
+                                                      FormatExternalCode(code)));
+        }
+      }
+    }
+    return OkStatus();
+  }
+
+  // Free coded markers alone fix neither a frame nor a shape: the field needs
+  // surveyed coordinates or nominal plane positions somewhere.
+  Status CheckSomethingToCalibrateAgainst() const {
+    for (const FieldMarker& m : field_.markers) {
+      if (m.position || m.on_plane) return OkStatus();
+    }
+    return MakeError(source_ +
+                     ": no surveyed row (x_mm, y_mm, z_mm) and no plane row (plane, u_mm, v_mm): "
+                     "nothing to calibrate against");
+  }
+
+  // "# distance=CODE_A,CODE_B,LENGTH_MM,SIGMA_MM".
+  Status ParseDistance(std::string_view value, int line_number) {
+    std::vector<std::string> parts;
+    if (!SplitCsv(value, &parts) || parts.size() != 4) {
+      return Fail(line_number, fmt::format("distance '{}' is not CODE_A,CODE_B,LENGTH_MM,SIGMA_MM",
+                                           Shown(value)));
+    }
+    FieldDistance d;
+    const auto a = ParseExternalCode(parts[0]), b = ParseExternalCode(parts[1]);
+    for (const auto& [code, text] : {std::pair{a, parts[0]}, std::pair{b, parts[1]}}) {
+      if (!code) {
+        return Fail(line_number,
+                    fmt::format("distance: code '{}' is not four hex digits CCRR", Shown(text)));
+      }
+    }
+    d.a = *a;
+    d.b = *b;
+    if (d.a == d.b) {
+      return Fail(line_number, fmt::format("distance: names marker {} twice (from a marker to "
+                                           "itself)",
+                                           FormatExternalCode(d.a)));
+    }
+    const auto length = ParseDouble(parts[2]);
+    if (!length || *length <= 0) {
+      return Fail(line_number, fmt::format("distance {}-{}: length '{}' is not a positive number",
+                                           parts[0], parts[1], Shown(parts[2])));
+    }
+    d.length_mm = *length;
+    auto sigma = ParseSigma(parts[3], "sigma", fmt::format("distance {}-{}", parts[0], parts[1]),
+                            line_number);
+    if (!sigma.ok()) return sigma.failure();
+    d.sigma_mm = *sigma;
+    field_.distances.push_back(d);
+    distance_lines_.push_back(line_number);
+    return OkStatus();
+  }
+
+  // A standard deviation (mm): a finite positive number in the plausible
+  // range. The weight is 1/σ²: a σ of 1e-300 (or a denormal) overflows it to
+  // infinity, and one of kilometres is no survey.
+  Expected<double> ParseSigma(std::string_view text, std::string_view column,
+                              const std::string& what, int line_number) const {
+    const auto value = ParseDouble(text);
+    if (!value || *value <= 0) {
+      return Fail(line_number,
+                  fmt::format("{}: {} '{}' is not a positive number", what, column, Shown(text)));
+    }
+    if (*value < kMinSigmaMm || *value > kMaxSigmaMm) {
+      return Fail(line_number, fmt::format("{}: {} {} is outside the plausible {:g}-{:g} mm", what,
+                                           column, Shown(text), kMinSigmaMm, kMaxSigmaMm));
+    }
+    return *value;
+  }
+
   Status ParseComment(std::string_view line, int line_number) {
     std::string_view body = Trim(line.substr(1));
     const size_t eq = body.find('=');
     if (eq == std::string_view::npos) return OkStatus();  // a plain comment
     const std::string_view key = Trim(body.substr(0, eq));
     const std::string_view value = Trim(body.substr(eq + 1));
+    if (key == "distance") return ParseDistance(value, line_number);
     std::optional<double>* target = nullptr;
     if (key == "pitch_mm") target = &field_.pitch_mm;
     if (key == "coded_radius_mm") target = &field_.coded_radius_mm;
@@ -203,6 +296,62 @@ class FieldParser {
     return OkStatus();
   }
 
+  // The plane columns of a row: all of plane, u_mm, v_mm or none. On a plane
+  // row sigma_mm is the nominal position's σ within the plane and required
+  // (a weight nobody chose would be a guess); sigma_n_mm defaults to it.
+  Status ParsePlanePosition(const std::vector<std::string>& fields, int line_number,
+                            const std::string& code_name, std::optional<double> sigma,
+                            FieldMarker* marker) {
+    const std::string_view plane = Value(fields, "plane");
+    const std::string_view u = Value(fields, "u_mm"), v = Value(fields, "v_mm");
+    const std::string_view sigma_n = Value(fields, "sigma_n_mm");
+    if (plane.empty() && u.empty() && v.empty()) {
+      if (!sigma_n.empty()) {
+        return Fail(line_number,
+                    fmt::format("marker {}: sigma_n_mm is only for plane rows (plane, u_mm, v_mm)",
+                                code_name));
+      }
+      return OkStatus();
+    }
+    if (plane.empty() || u.empty() || v.empty()) {
+      return Fail(line_number,
+                  fmt::format("marker {}: plane, u_mm, v_mm must be given together", code_name));
+    }
+    if (marker->position) {
+      return Fail(line_number, fmt::format("marker {}: both surveyed (x_mm, y_mm, z_mm) and on "
+                                           "plane '{}' (u_mm, v_mm): give one",
+                                           code_name, Shown(plane)));
+    }
+    PlanePosition at;
+    for (const auto& [text, column, out] :
+         {std::tuple{u, "u_mm", &at.uv_mm.x()}, std::tuple{v, "v_mm", &at.uv_mm.y()}}) {
+      const auto value = ParseDouble(text);
+      if (!value) {
+        return Fail(line_number, fmt::format("marker {}: {} '{}' is not a number", code_name,
+                                             column, Shown(text)));
+      }
+      *out = *value;
+    }
+    if (!sigma) {
+      return Fail(line_number,
+                  fmt::format("marker {}: plane row without sigma_mm (the nominal position's "
+                              "standard deviation within the plane)",
+                              code_name));
+    }
+    at.sigma_mm = *sigma;
+    at.sigma_n_mm = *sigma;
+    if (!sigma_n.empty()) {
+      auto value = ParseSigma(sigma_n, "sigma_n_mm", "marker " + code_name, line_number);
+      if (!value.ok()) return value.failure();
+      at.sigma_n_mm = *value;
+    }
+    const auto known = std::find(field_.planes.begin(), field_.planes.end(), plane);
+    at.plane = static_cast<size_t>(known - field_.planes.begin());
+    if (known == field_.planes.end()) field_.planes.emplace_back(plane);
+    marker->on_plane = at;
+    return OkStatus();
+  }
+
   Status ParseRecord(std::string_view line, int line_number) {
     std::vector<std::string> fields;
     if (!SplitCsv(line, &fields)) return Fail(line_number, "unterminated quote");
@@ -249,25 +398,21 @@ class FieldParser {
         !st.ok()) {
       return st;
     }
-    if (marker.kind == MarkerKind::kCommon && !marker.position) {
-      return Fail(line_number, fmt::format("common marker {} has no x_mm, y_mm, z_mm", code_name));
+    std::optional<double> sigma;
+    if (const std::string_view text = Value(fields, "sigma_mm"); !text.empty()) {
+      auto value = ParseSigma(text, "sigma_mm", "marker " + code_name, line_number);
+      if (!value.ok()) return value.failure();
+      sigma = *value;
     }
-
-    if (const std::string_view sigma = Value(fields, "sigma_mm"); !sigma.empty()) {
-      const auto value = ParseDouble(sigma);
-      if (!value || *value <= 0) {
-        return Fail(line_number, fmt::format("marker {}: sigma_mm '{}' is not a positive number",
-                                             code_name, sigma));
-      }
-      // The weight is 1/σ²: a σ of 1e-300 (or a denormal) overflows it to
-      // infinity, and one of kilometres is no survey.
-      if (*value < kMinSigmaMm || *value > kMaxSigmaMm) {
-        return Fail(line_number,
-                    fmt::format("marker {}: sigma_mm {} is outside the plausible {:g}-{:g} mm",
-                                code_name, sigma, kMinSigmaMm, kMaxSigmaMm));
-      }
-      marker.sigma_mm = *value;
+    if (auto st = ParsePlanePosition(fields, line_number, code_name, sigma, &marker); !st.ok()) {
+      return st;
     }
+    if (marker.kind == MarkerKind::kCommon && !marker.position && !marker.on_plane) {
+      return Fail(line_number, fmt::format("common marker {} has no x_mm, y_mm, z_mm and no plane, "
+                                           "u_mm, v_mm",
+                                           code_name));
+    }
+    if (!marker.on_plane) marker.sigma_mm = sigma;
 
     if (auto st = ParseTriple(fields, line_number, {"nx", "ny", "nz"}, code_name, &marker.normal);
         !st.ok()) {
@@ -312,7 +457,19 @@ class FieldParser {
   std::map<std::string, size_t> index_;
   std::map<uint16_t, int> line_of_code_;
   std::map<int, int> line_of_internal_;
+  std::vector<int> distance_lines_;  // the line of each of field_.distances
 };
+
+// A CSV field as written: quoted when it holds a separator, a quote or
+// surrounding blanks that an unquoted field would lose.
+std::string CsvField(const std::string& text) {
+  const bool plain =
+      text.find_first_of(",\"") == std::string::npos && Trim(text).size() == text.size();
+  if (plain) return text;
+  std::string out = "\"";
+  for (const char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + '"';
+}
 
 }  // namespace
 
@@ -360,6 +517,21 @@ void Field::Reindex() {
   }
 }
 
+bool Field::surveyed() const {
+  return std::all_of(markers.begin(), markers.end(), [](const FieldMarker& m) {
+    return !m.on_plane && (m.kind == MarkerKind::kCoded || m.position);
+  });
+}
+
+Status RequireSurveyed(const Field& field, const std::string& source, std::string_view what) {
+  if (field.surveyed()) return OkStatus();
+  const size_t on_planes = static_cast<size_t>(std::count_if(
+      field.markers.begin(), field.markers.end(), [](const FieldMarker& m) { return m.on_plane; }));
+  return MakeError(EscapeControlBytes(
+      fmt::format("{}: unsurveyed field ({} plane rows on {} {}): {}", source, on_planes,
+                  field.planes.size(), field.planes.size() == 1 ? "plane" : "planes", what)));
+}
+
 Expected<Field> ParseField(std::string_view text, const std::string& source) {
   return FieldParser(source).Parse(text);
 }
@@ -375,15 +547,33 @@ std::string FormatField(const Field& field) {
   if (field.pitch_mm) out += fmt::format("# pitch_mm={}\n", *field.pitch_mm);
   if (field.coded_radius_mm) out += fmt::format("# coded_radius_mm={}\n", *field.coded_radius_mm);
   if (field.common_side_mm) out += fmt::format("# common_side_mm={}\n", *field.common_side_mm);
-  out += "code,kind,internal,x_mm,y_mm,z_mm,sigma_mm,nx,ny,nz,ux,uy,uz\n";
+  for (const FieldDistance& d : field.distances) {
+    out += fmt::format("# distance={},{},{},{}\n", FormatExternalCode(d.a), FormatExternalCode(d.b),
+                       d.length_mm, d.sigma_mm);
+  }
+  // The plane columns only when some row needs them: a surveyed field's file
+  // stays what it always was.
+  const bool plane_columns = std::any_of(field.markers.begin(), field.markers.end(),
+                                         [](const FieldMarker& m) { return m.on_plane; });
+  out += "code,kind,internal,x_mm,y_mm,z_mm,sigma_mm,nx,ny,nz,ux,uy,uz";
+  out += plane_columns ? ",plane,u_mm,v_mm,sigma_n_mm\n" : "\n";
   auto triple = [](const std::optional<Eigen::Vector3d>& v) {
     return v ? fmt::format("{},{},{}", v->x(), v->y(), v->z()) : std::string(",,");
   };
   for (const FieldMarker& m : field.markers) {
-    out += fmt::format("{},{},{},{},{},{},{}\n", FormatExternalCode(m.code), MarkerKindName(m.kind),
+    const std::optional<double> sigma = m.on_plane ? m.on_plane->sigma_mm : m.sigma_mm;
+    out += fmt::format("{},{},{},{},{},{},{}", FormatExternalCode(m.code), MarkerKindName(m.kind),
                        m.kind == MarkerKind::kCoded ? std::to_string(m.internal) : std::string(),
-                       triple(m.position), m.sigma_mm ? fmt::format("{}", *m.sigma_mm) : "",
-                       triple(m.normal), triple(m.u_axis));
+                       triple(m.position), sigma ? fmt::format("{}", *sigma) : "", triple(m.normal),
+                       triple(m.u_axis));
+    if (plane_columns && m.on_plane) {
+      const PlanePosition& p = *m.on_plane;
+      out += fmt::format(",{},{},{},{}", CsvField(field.planes.at(p.plane)), p.uv_mm.x(),
+                         p.uv_mm.y(), p.sigma_n_mm);
+    } else if (plane_columns) {
+      out += ",,,,";
+    }
+    out += '\n';
   }
   return out;
 }

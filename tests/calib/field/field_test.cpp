@@ -103,6 +103,106 @@ TEST(FieldFile, WriteThenReadRoundTrips) {
   std::filesystem::remove_all(dir);
 }
 
+constexpr const char* kPlaneHeader = "code,kind,internal,plane,u_mm,v_mm,sigma_mm,sigma_n_mm\n";
+
+TEST(UnsurveyedField, PlaneRowsFreeCodedMarkersAndDistances) {
+  const std::string text = std::string(
+                               "# pitch_mm=200\n"
+                               "# distance=0101,6401,1000.25,0.05\n") +
+                           kPlaneHeader +
+                           "0101,coded,3,north,0,0,2,1\n"
+                           "0102,common,,north,0,200,2,\n"
+                           "0A01,common,,east,10.5,-3,0.1,0.2\n"
+                           "6401,coded,9,,,,,\n"
+                           "# distance= 0102 , 0A01 , 500 , 1\n";
+  const auto field = ParseField(text, "field.csv");
+  ASSERT_TRUE(field.ok()) << field.error();
+  EXPECT_FALSE(field->surveyed());
+  EXPECT_EQ(field->planes, (std::vector<std::string>{"north", "east"}));
+  const FieldMarker& coded = *field->FindByCode(0x0101);
+  ASSERT_TRUE(coded.on_plane);
+  EXPECT_EQ(coded.on_plane->plane, 0u);
+  EXPECT_EQ(coded.on_plane->uv_mm, Eigen::Vector2d(0, 0));
+  EXPECT_EQ(coded.on_plane->sigma_mm, 2.0);
+  EXPECT_EQ(coded.on_plane->sigma_n_mm, 1.0);
+  EXPECT_FALSE(coded.sigma_mm);  // the survey's sigma: there is none
+  EXPECT_FALSE(coded.position);
+  EXPECT_EQ(field->FindByCode(0x0102)->on_plane->sigma_n_mm, 2.0);  // default: sigma_mm
+  const FieldMarker& east = *field->FindByCode(0x0A01);
+  EXPECT_EQ(east.on_plane->plane, 1u);
+  EXPECT_EQ(east.on_plane->uv_mm, Eigen::Vector2d(10.5, -3));
+  EXPECT_TRUE(field->FindByCode(0x6401)->free());
+  EXPECT_FALSE(east.free());
+  ASSERT_EQ(field->distances.size(), 2u);
+  EXPECT_EQ(field->distances[0].a, 0x0101);
+  EXPECT_EQ(field->distances[0].b, 0x6401);
+  EXPECT_EQ(field->distances[0].length_mm, 1000.25);
+  EXPECT_EQ(field->distances[0].sigma_mm, 0.05);
+  EXPECT_EQ(field->distances[1].a, 0x0102);  // a code of a row above the line
+  const Status refused = RequireSurveyed(*field, "field.csv", "not yet");
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error(), "field.csv: unsurveyed field (3 plane rows on 2 planes): not yet");
+}
+
+TEST(UnsurveyedField, SurveyedAndPlaneRowsMixed) {
+  const auto field = ParseField(
+      "code,kind,internal,x_mm,y_mm,z_mm,sigma_mm,plane,u_mm,v_mm\n"
+      "0101,common,,1,2,3,0.3,,,\n"
+      "0201,common,,,,,3,wall,100,0\n"
+      "0301,coded,4,,,,,,,\n",
+      "mixed.csv");
+  ASSERT_TRUE(field.ok()) << field.error();
+  EXPECT_FALSE(field->surveyed());
+  EXPECT_EQ(field->FindByCode(0x0101)->sigma_mm, 0.3);
+  EXPECT_FALSE(field->FindByCode(0x0101)->on_plane);
+  EXPECT_EQ(field->FindByCode(0x0201)->on_plane->sigma_mm, 3.0);
+}
+
+TEST(UnsurveyedField, SurveyedFieldIsSurveyedAndWrittenAsBefore) {
+  const std::string text = std::string("# rigcal field file (rigcal.field/1)\n") + kHeader +
+                           "0101,coded,17,,,,,0,0,1,1,0,0\n"
+                           "0102,common,,0,100,0,0.05,0,0,1,1,0,0\n";
+  const auto field = ParseField(text, "field.csv");
+  ASSERT_TRUE(field.ok()) << field.error();
+  EXPECT_TRUE(field->surveyed());
+  EXPECT_TRUE(field->planes.empty());
+  EXPECT_TRUE(RequireSurveyed(*field, "field.csv", "x").ok());
+  EXPECT_EQ(FormatField(*field), text);  // byte for byte
+}
+
+TEST(UnsurveyedField, WriteThenReadRoundTrips) {
+  const std::string text =
+      std::string("# coded_radius_mm=25\n# distance=0101,6401,1000.25,0.05\n") +
+      "code,kind,internal,plane,u_mm,v_mm,sigma_mm,sigma_n_mm,x_mm,y_mm,z_mm\n"
+      "0101,coded,3,\"wall, north\",0.1,0.2,2,1,,,\n"
+      "0102,common,,\" floor \",-1e-7,200,0.5,,,,\n"
+      "0103,common,,x,1,2,0.5,,,,\n"
+      "0201,common,,,,,0.3,,7,8,9\n"
+      "6401,coded,9,,,,,,,,\n";
+  const auto field = ParseField(text, "f.csv");
+  ASSERT_TRUE(field.ok()) << field.error();
+  const std::string written = FormatField(*field);
+  const auto back = ParseField(written, "again.csv");
+  ASSERT_TRUE(back.ok()) << back.error() << "\n" << written;
+  EXPECT_EQ(back->planes, (std::vector<std::string>{"wall, north", " floor ", "x"}));
+  ASSERT_EQ(back->markers.size(), field->markers.size());
+  for (size_t i = 0; i < field->markers.size(); ++i) {
+    const FieldMarker &a = field->markers[i], &b = back->markers[i];
+    EXPECT_EQ(a.code, b.code);
+    EXPECT_EQ(a.position, b.position);
+    EXPECT_EQ(a.sigma_mm, b.sigma_mm);
+    ASSERT_EQ(a.on_plane.has_value(), b.on_plane.has_value());
+    if (!a.on_plane) continue;
+    EXPECT_EQ(a.on_plane->plane, b.on_plane->plane);
+    EXPECT_EQ(a.on_plane->uv_mm, b.on_plane->uv_mm);  // exact: shortest round-trip digits
+    EXPECT_EQ(a.on_plane->sigma_mm, b.on_plane->sigma_mm);
+    EXPECT_EQ(a.on_plane->sigma_n_mm, b.on_plane->sigma_n_mm);
+  }
+  ASSERT_EQ(back->distances.size(), 1u);
+  EXPECT_EQ(back->distances[0].length_mm, 1000.25);
+  EXPECT_EQ(FormatField(*back), written);
+}
+
 // Every rule of formats.md: the file is rejected with one line that names
 // the file, the line and the problem.
 struct BadFile {
@@ -122,6 +222,7 @@ TEST_P(FieldFileRule, RejectedWithOneLineNamingFileLineAndProblem) {
   EXPECT_EQ(message.find('\n'), std::string::npos) << message;
   EXPECT_EQ(message.rfind(bad.expected_location, 0), 0u) << message;
   EXPECT_NE(message.find(bad.expected_problem), std::string::npos) << message;
+  EXPECT_LT(message.size(), 200u) << message;
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -202,7 +303,66 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"RadiusNotPositive", std::string("# x\n# coded_radius_mm=-3\n") + kHeader,
                 "bad.csv:2:", "coded_radius_mm '-3'"},
         BadFile{"SideEmpty", std::string("# common_side_mm=\n") + kHeader,
-                "bad.csv:1:", "common_side_mm ''"}),
+                "bad.csv:1:", "common_side_mm ''"},
+        // Unsurveyed fields: plane rows, free coded markers, distances.
+        BadFile{
+            "CommonWithNeitherSurveyNorPlane", std::string(kPlaneHeader) + "0101,common,,,,,,\n",
+            "bad.csv:2:", "common marker 0101 has no x_mm, y_mm, z_mm and no plane, u_mm, v_mm"},
+        BadFile{"PlaneWithoutUV", std::string(kPlaneHeader) + "0101,common,,wall,,,1,\n",
+                "bad.csv:2:", "plane, u_mm, v_mm must be given together"},
+        BadFile{"UVWithoutPlane", std::string(kPlaneHeader) + "0101,common,,,1,2,1,\n",
+                "bad.csv:2:", "plane, u_mm, v_mm must be given together"},
+        BadFile{"PlaneRowWithXyz",
+                "code,kind,x_mm,y_mm,z_mm,plane,u_mm,v_mm,sigma_mm\n0101,common,1,2,3,wall,0,0,1\n",
+                "bad.csv:2:", "both surveyed (x_mm, y_mm, z_mm) and on plane 'wall'"},
+        BadFile{"PlaneUNotANumber", std::string(kPlaneHeader) + "0101,common,,wall,abc,0,1,\n",
+                "bad.csv:2:", "u_mm 'abc' is not a number"},
+        BadFile{"PlaneVNotFinite", std::string(kPlaneHeader) + "0101,common,,wall,0,nan,1,\n",
+                "bad.csv:2:", "v_mm 'nan' is not a number"},
+        BadFile{"PlaneRowWithoutSigma", std::string(kPlaneHeader) + "0101,common,,wall,0,0,,\n",
+                "bad.csv:2:", "plane row without sigma_mm"},
+        BadFile{"PlaneSigmaNotPositive", std::string(kPlaneHeader) + "0101,common,,wall,0,0,-1,\n",
+                "bad.csv:2:", "sigma_mm '-1' is not a positive number"},
+        BadFile{"PlaneSigmaNotFinite", std::string(kPlaneHeader) + "0101,common,,wall,0,0,inf,\n",
+                "bad.csv:2:", "sigma_mm 'inf' is not a positive number"},
+        BadFile{"SigmaNNotPositive", std::string(kPlaneHeader) + "0101,common,,wall,0,0,1,0\n",
+                "bad.csv:2:", "sigma_n_mm '0' is not a positive number"},
+        BadFile{"SigmaNNotFinite", std::string(kPlaneHeader) + "0101,common,,wall,0,0,1,-inf\n",
+                "bad.csv:2:", "sigma_n_mm '-inf'"},
+        BadFile{"SigmaNHuge", std::string(kPlaneHeader) + "0101,common,,wall,0,0,1,1e6\n",
+                "bad.csv:2:", "sigma_n_mm 1e6 is outside"},
+        BadFile{"SigmaNWithoutPlane", "code,kind,x_mm,y_mm,z_mm,sigma_n_mm\n0101,common,1,2,3,1\n",
+                "bad.csv:2:", "sigma_n_mm is only for plane rows"},
+        BadFile{"OnlyFreeCodedMarkers",
+                "# distance=0101,0102,100,0.1\ncode,kind,internal\n0101,coded,1\n0102,coded,2\n",
+                "bad.csv:", "no surveyed row (x_mm, y_mm, z_mm) and no plane row"},
+        BadFile{
+            "DistanceNamesUnknownCode",
+            std::string(kPlaneHeader) + "0101,common,,wall,0,0,1,\n# distance=0101,0B07,100,1\n",
+            "bad.csv:3:", "distance: marker 0B07 is not in the field"},
+        BadFile{"DistanceNamesACodeTwice",
+                std::string("# distance=0101,0101,100,1\n") + kPlaneHeader +
+                    "0101,common,,wall,0,0,1,\n",
+                "bad.csv:1:", "distance: names marker 0101 twice"},
+        BadFile{"DistanceTooFewParts", std::string("# distance=0101,0102,100\n") + kPlaneHeader,
+                "bad.csv:1:", "distance '0101,0102,100' is not CODE_A,CODE_B,LENGTH_MM,SIGMA_MM"},
+        BadFile{"DistanceCodeNotHex", std::string("# distance=01,0102,100,1\n") + kPlaneHeader,
+                "bad.csv:1:", "distance: code '01' is not four hex digits"},
+        BadFile{"DistanceLengthZero", std::string("# distance=0101,0102,0,1\n") + kPlaneHeader,
+                "bad.csv:1:", "distance 0101-0102: length '0' is not a positive number"},
+        BadFile{"DistanceLengthNotFinite",
+                std::string("# distance=0101,0102,inf,1\n") + kPlaneHeader,
+                "bad.csv:1:", "length 'inf'"},
+        BadFile{"DistanceSigmaNegative",
+                std::string("# distance=0101,0102,100,-0.1\n") + kPlaneHeader,
+                "bad.csv:1:", "distance 0101-0102: sigma '-0.1' is not a positive number"},
+        BadFile{"DistanceSigmaTiny",
+                std::string("# distance=0101,0102,100,1e-300\n") + kPlaneHeader,
+                "bad.csv:1:", "sigma 1e-300 is outside the plausible"},
+        BadFile{
+            "LongValuesAreCut",
+            std::string(kPlaneHeader) + "0101,common,,wall," + std::string(5000, '7') + "x,0,1,\n",
+            "bad.csv:2:", "u_mm '7777777777777777777777777777777777777777...' is not"}),
     [](const ::testing::TestParamInfo<BadFile>& param_info) {
       return std::string(param_info.param.name);
     });
