@@ -1,4 +1,2 @@
-rigcal_library(rigcal_field
-  SOURCES field.cpp
-  PUBLIC_LINKS rigcal_util Eigen3::Eigen
-  PRIVATE_LINKS fmt::fmt)
+rigcal_library(rigcal_field SOURCES field.cpp field_layout.cpp PUBLIC_LINKS rigcal_util
+                   Eigen3::Eigen PRIVATE_LINKS fmt::fmt)

@@ -99,6 +99,24 @@ std::string Shown(std::string_view text) {
   return std::string(text.substr(0, kMaxShown)) + "...";
 }
 
+// A standard deviation (mm): a finite positive number in the plausible
+// range. The weight is 1/σ²: a σ of 1e-300 (or a denormal) overflows it to
+// infinity, and one of kilometres is no survey. `what` names the marker or
+// distance in the message.
+Expected<double> CheckedSigma(std::string_view text, std::string_view column,
+                              const std::string& what) {
+  const auto value = ParseDouble(text);
+  if (!value || *value <= 0) {
+    return MakeError(
+        fmt::format("{}: {} '{}' is not a positive number", what, column, Shown(text)));
+  }
+  if (*value < kMinSigmaMm || *value > kMaxSigmaMm) {
+    return MakeError(fmt::format("{}: {} {} is outside the plausible {:g}-{:g} mm", what, column,
+                                 Shown(text), kMinSigmaMm, kMaxSigmaMm));
+  }
+  return *value;
+}
+
 class FieldParser {
  public:
   explicit FieldParser(const std::string& source) : source_(source) {}
@@ -168,58 +186,19 @@ class FieldParser {
                      "nothing to calibrate against");
   }
 
-  // "# distance=CODE_A,CODE_B,LENGTH_MM,SIGMA_MM".
   Status ParseDistance(std::string_view value, int line_number) {
-    std::vector<std::string> parts;
-    if (!SplitCsv(value, &parts) || parts.size() != 4) {
-      return Fail(line_number, fmt::format("distance '{}' is not CODE_A,CODE_B,LENGTH_MM,SIGMA_MM",
-                                           Shown(value)));
-    }
-    FieldDistance d;
-    const auto a = ParseExternalCode(parts[0]), b = ParseExternalCode(parts[1]);
-    for (const auto& [code, text] : {std::pair{a, parts[0]}, std::pair{b, parts[1]}}) {
-      if (!code) {
-        return Fail(line_number,
-                    fmt::format("distance: code '{}' is not four hex digits CCRR", Shown(text)));
-      }
-    }
-    d.a = *a;
-    d.b = *b;
-    if (d.a == d.b) {
-      return Fail(line_number, fmt::format("distance: names marker {} twice (from a marker to "
-                                           "itself)",
-                                           FormatExternalCode(d.a)));
-    }
-    const auto length = ParseDouble(parts[2]);
-    if (!length || *length <= 0) {
-      return Fail(line_number, fmt::format("distance {}-{}: length '{}' is not a positive number",
-                                           parts[0], parts[1], Shown(parts[2])));
-    }
-    d.length_mm = *length;
-    auto sigma = ParseSigma(parts[3], "sigma", fmt::format("distance {}-{}", parts[0], parts[1]),
-                            line_number);
-    if (!sigma.ok()) return sigma.failure();
-    d.sigma_mm = *sigma;
-    field_.distances.push_back(d);
+    auto distance = ParseFieldDistance(value);
+    if (!distance.ok()) return Fail(line_number, distance.error());
+    field_.distances.push_back(*distance);
     distance_lines_.push_back(line_number);
     return OkStatus();
   }
 
-  // A standard deviation (mm): a finite positive number in the plausible
-  // range. The weight is 1/σ²: a σ of 1e-300 (or a denormal) overflows it to
-  // infinity, and one of kilometres is no survey.
   Expected<double> ParseSigma(std::string_view text, std::string_view column,
                               const std::string& what, int line_number) const {
-    const auto value = ParseDouble(text);
-    if (!value || *value <= 0) {
-      return Fail(line_number,
-                  fmt::format("{}: {} '{}' is not a positive number", what, column, Shown(text)));
-    }
-    if (*value < kMinSigmaMm || *value > kMaxSigmaMm) {
-      return Fail(line_number, fmt::format("{}: {} {} is outside the plausible {:g}-{:g} mm", what,
-                                           column, Shown(text), kMinSigmaMm, kMaxSigmaMm));
-    }
-    return *value;
+    auto sigma = CheckedSigma(text, column, what);
+    if (!sigma.ok()) return Fail(line_number, sigma.error());
+    return sigma;
   }
 
   Status ParseComment(std::string_view line, int line_number) {
@@ -473,6 +452,39 @@ std::string CsvField(const std::string& text) {
 
 }  // namespace
 
+Expected<FieldDistance> ParseFieldDistance(std::string_view text) {
+  std::vector<std::string> parts;
+  if (!SplitCsv(text, &parts) || parts.size() != 4) {
+    return MakeError(
+        fmt::format("distance '{}' is not CODE_A,CODE_B,LENGTH_MM,SIGMA_MM", Shown(text)));
+  }
+  FieldDistance d;
+  const auto a = ParseExternalCode(parts[0]), b = ParseExternalCode(parts[1]);
+  for (const auto& [code, part] : {std::pair{a, parts[0]}, std::pair{b, parts[1]}}) {
+    if (!code) {
+      return MakeError(fmt::format("distance: code '{}' is not four hex digits CCRR", Shown(part)));
+    }
+  }
+  d.a = *a;
+  d.b = *b;
+  const std::string name =
+      fmt::format("distance {}-{}", FormatExternalCode(d.a), FormatExternalCode(d.b));
+  if (d.a == d.b) {
+    return MakeError(fmt::format("distance: names marker {} twice (from a marker to itself)",
+                                 FormatExternalCode(d.a)));
+  }
+  const auto length = ParseDouble(parts[2]);
+  if (!length || *length <= 0) {
+    return MakeError(
+        fmt::format("{}: length '{}' is not a positive number", name, Shown(parts[2])));
+  }
+  d.length_mm = *length;
+  auto sigma = CheckedSigma(parts[3], "sigma", name);
+  if (!sigma.ok()) return sigma.failure();
+  d.sigma_mm = *sigma;
+  return d;
+}
+
 std::string_view MarkerKindName(MarkerKind kind) {
   return kind == MarkerKind::kCoded ? "coded" : "common";
 }
@@ -496,6 +508,23 @@ std::optional<uint16_t> ParseExternalCode(std::string_view text) {
     value = value * 16 + digit;
   }
   return static_cast<uint16_t>(value);
+}
+
+Expected<std::vector<uint16_t>> ParseExternalCodeList(std::string_view text) {
+  std::vector<uint16_t> codes;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t comma = std::min(text.find(',', start), text.size());
+    const std::string_view one = text.substr(start, comma - start);
+    const auto code = ParseExternalCode(one);
+    if (!code) {
+      return MakeError(
+          EscapeControlBytes(fmt::format("'{}' is not four hex digits CCRR", Shown(one))));
+    }
+    codes.push_back(*code);
+    start = comma + 1;
+  }
+  return codes;
 }
 
 const FieldMarker* Field::FindByCode(uint16_t code) const {
@@ -540,6 +569,13 @@ Expected<Field> ReadFieldFile(const std::filesystem::path& path) {
   auto text = ReadFile(path);
   if (!text.ok()) return text.failure();
   return ParseField(*text, path.string());
+}
+
+Expected<Field> ReadSurveyedFieldFile(const std::filesystem::path& path, std::string_view what) {
+  auto field = ReadFieldFile(path);
+  if (!field.ok()) return field;
+  if (const Status s = RequireSurveyed(*field, path.string(), what); !s.ok()) return s.failure();
+  return field;
 }
 
 std::string FormatField(const Field& field) {

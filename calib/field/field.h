@@ -42,6 +42,9 @@ inline int ExternalCodeRow(uint16_t code) { return code & 0xff; }
 std::string FormatExternalCode(uint16_t code);
 // Four hex digits (either case); nullopt otherwise.
 std::optional<uint16_t> ParseExternalCode(std::string_view text);
+// "0A03,0B03": comma-separated external codes; the error quotes the first
+// that is not four hex digits.
+Expected<std::vector<uint16_t>> ParseExternalCodeList(std::string_view text);
 
 // Where a marker was meant to be on its plane: the `plane`, `u_mm`, `v_mm`,
 // `sigma_mm`, `sigma_n_mm` columns of a plane row.
@@ -101,6 +104,11 @@ struct Field {
   std::unordered_map<int, size_t> by_internal_;
 };
 
+// The value of a `# distance=` line, "CODE_A,CODE_B,LENGTH_MM,SIGMA_MM"; the
+// error says what is wrong (the caller says where). The codes are not
+// looked up.
+Expected<FieldDistance> ParseFieldDistance(std::string_view text);
+
 // OK for a surveyed field; for an unsurveyed one the refusal of a command that
 // needs object coordinates, one line: "<source>: unsurveyed field (N plane
 // rows on P planes): <what>".
@@ -110,6 +118,9 @@ Status RequireSurveyed(const Field& field, const std::string& source, std::strin
 // read "<source>:<line>: <what is wrong>".
 Expected<Field> ParseField(std::string_view text, const std::string& source);
 Expected<Field> ReadFieldFile(const std::filesystem::path& path);
+// ReadFieldFile, then RequireSurveyed(field, path, what): for the commands
+// that need surveyed object coordinates.
+Expected<Field> ReadSurveyedFieldFile(const std::filesystem::path& path, std::string_view what);
 
 // Field -> field.csv text with every column, numbers written to round-trip;
 // the plane columns (plane, u_mm, v_mm, sigma_n_mm) and distance lines only
