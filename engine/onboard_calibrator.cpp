@@ -16,7 +16,8 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
              const std::filesystem::path& result_path) -> Expected<CalibrationOutcome> {
     // Re-read the field: a reload may have changed it, and the calibration
     // must use the survey the detections were labelled against.
-    auto field = ReadFieldFile(field_path);
+    auto field = ReadSurveyedFieldFile(
+        field_path, "self-calibration is not available yet; give rigcald a surveyed field");
     if (!field.ok()) return field.failure();
     CalibrationChainOptions chain;
     chain.ingest.sessions = sessions;

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "util/atomic_file.h"
 
@@ -143,9 +144,24 @@ Expected<Sheet> MakeMarkerSheet(const MarkerSheetOptions& in) {
 
 std::vector<FieldPlaneLayout> FieldPlanes(const Field& field) {
   std::vector<FieldPlaneLayout> planes;
-  std::vector<double> offsets;
+  std::vector<double> offsets;  // of the surveyed planes; NaN for named ones
+  // Field::planes index -> index into `planes`.
+  std::vector<size_t> named(field.planes.size(), SIZE_MAX);
   for (size_t i = 0; i < field.markers.size(); ++i) {
     const FieldMarker& m = field.markers[i];
+    if (m.on_plane) {
+      // Plane rows say their plane and their (u, v) on it; nothing to infer.
+      size_t& p = named.at(m.on_plane->plane);
+      if (p == SIZE_MAX) {
+        p = planes.size();
+        planes.push_back({});
+        planes.back().name = field.planes[m.on_plane->plane];
+        offsets.push_back(NAN);
+      }
+      planes[p].markers.push_back(i);
+      planes[p].uv_mm.push_back(m.on_plane->uv_mm);
+      continue;
+    }
     if (!m.position || !m.normal || !m.u_axis) continue;
     const Eigen::Vector3d n = m.normal->normalized();
     const double offset = n.dot(*m.position);
@@ -153,7 +169,10 @@ std::vector<FieldPlaneLayout> FieldPlanes(const Field& field) {
     for (; p < planes.size(); ++p) {
       // Same plane: normals within 2.5° and offsets within 20 mm, which
       // survey noise and printed tolerances stay well inside.
-      if (planes[p].normal.dot(n) > 0.999 && std::abs(offsets[p] - offset) < 20.0) break;
+      if (planes[p].name.empty() && planes[p].normal.dot(n) > 0.999 &&
+          std::abs(offsets[p] - offset) < 20.0) {
+        break;
+      }
     }
     if (p == planes.size()) {
       FieldPlaneLayout layout;
@@ -164,6 +183,8 @@ std::vector<FieldPlaneLayout> FieldPlanes(const Field& field) {
       offsets.push_back(offset);
     }
     planes[p].markers.push_back(i);
+    planes[p].uv_mm.emplace_back(m.position->dot(planes[p].u_axis),
+                                 m.position->dot(planes[p].v_axis));
   }
   return planes;
 }
@@ -171,7 +192,9 @@ std::vector<FieldPlaneLayout> FieldPlanes(const Field& field) {
 Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_mm) {
   const std::vector<FieldPlaneLayout> planes = FieldPlanes(field);
   if (planes.empty()) {
-    return MakeError("field has no marker with position, normal and u axis: no plane to lay out");
+    return MakeError(
+        "field has no plane rows and no marker with position, normal and u axis: no plane to lay "
+        "out");
   }
   if (plane >= planes.size()) {
     return MakeError(fmt::format("field has {} planes (0..{}); there is no plane {}", planes.size(),
@@ -184,13 +207,11 @@ Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_m
   const FieldPlaneLayout& layout = planes[plane];
   const double r = *field.coded_radius_mm, s = *field.common_side_mm;
   const double half = std::max(r, 0.5 * s);
-  std::vector<Eigen::Vector2d> uv;
+  const std::vector<Eigen::Vector2d>& uv = layout.uv_mm;
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
-  for (const size_t i : layout.markers) {
-    const Eigen::Vector3d& x = *field.markers[i].position;
-    uv.emplace_back(x.dot(layout.u_axis), x.dot(layout.v_axis));
-    lo = lo.cwiseMin(uv.back());
-    hi = hi.cwiseMax(uv.back());
+  for (const Eigen::Vector2d& at : uv) {
+    lo = lo.cwiseMin(at);
+    hi = hi.cwiseMax(at);
   }
   const Eigen::Vector2d origin = lo - Eigen::Vector2d::Constant(half + margin_mm);
   SheetPage page;
@@ -208,6 +229,74 @@ Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_m
     page.texts.push_back({centre + Eigen::Vector2d(-half, half + 8.0), 6.0, text});
   }
   AddScaleBar(&page, std::max(margin_mm, 12.0));
+  Sheet sheet;
+  sheet.pages.push_back(std::move(page));
+  return sheet;
+}
+
+Status ScaleBarSheetOptions::Validate() const {
+  if (internal_a < 0 || internal_a >= kNumInternalCodes || internal_b < 0 ||
+      internal_b >= kNumInternalCodes || internal_a == internal_b || code_a == code_b) {
+    return MakeError("scale bar: two different coded markers (internal codes 0-63) are needed");
+  }
+  if (!(coded_radius_mm > 0.0) || !std::isfinite(coded_radius_mm)) {
+    return MakeError("scale bar: the coded marker radius must be > 0");
+  }
+  // The disks and the quiet white ring the detector needs around each.
+  if (!(separation_mm >= 3.0 * coded_radius_mm) || !std::isfinite(separation_mm)) {
+    return MakeError(fmt::format(
+        "scale bar: a separation of {:g} mm is too short for markers of radius {:g} mm (at "
+        "least 3R = {:g} mm)",
+        separation_mm, coded_radius_mm, 3.0 * coded_radius_mm));
+  }
+  if (!(margin_mm >= 0.0)) return MakeError("scale bar: the margin must be >= 0");
+  return OkStatus();
+}
+
+std::string ScaleBarDistanceLine(uint16_t code_a, uint16_t code_b) {
+  return fmt::format("# distance={},{},MEASURED_MM,SIGMA_MM", FormatExternalCode(code_a),
+                     FormatExternalCode(code_b));
+}
+
+Expected<Sheet> MakeScaleBarSheet(const ScaleBarSheetOptions& o) {
+  if (const Status s = o.Validate(); !s.ok()) return s.failure();
+  const double r = o.coded_radius_mm;
+  const double tick = std::max(0.4 * r, 5.0);  // tick length beyond the white ring
+  const double ring = 0.2 * r;                 // white kept around each disk
+  const double line_mm = 4.0, text_mm = 3.0;
+  const std::vector<std::string> lines = {
+      fmt::format("rigcal scale bar: coded markers {} (int {}) and {} (int {}), centres {:g} mm "
+                  "apart as printed",
+                  FormatExternalCode(o.code_a), o.internal_a, FormatExternalCode(o.code_b),
+                  o.internal_b, o.separation_mm),
+      "mount it rigid and flat, measure the distance between the two centres (the ticks) and "
+      "add to field.csv:",
+      ScaleBarDistanceLine(o.code_a, o.code_b)};
+  SheetPage page;
+  page.width_mm = o.separation_mm + 2.0 * (r + o.margin_mm);
+  page.height_mm = 2.0 * (o.margin_mm + r + ring + tick) + lines.size() * line_mm;
+  const double y = o.margin_mm + ring + tick + r;
+  const Eigen::Vector2d a(o.margin_mm + r, y), b = a + Eigen::Vector2d(o.separation_mm, 0.0);
+  AddMarker(CodedMarkerPrint(o.internal_a, r), a, &page);
+  AddMarker(CodedMarkerPrint(o.internal_b, r), b, &page);
+  PrintedShape hair;
+  hair.type = PrintedShape::Type::kRect;
+  hair.half_size = {0.15, 0.5 * tick};  // 0.3 mm wide
+  for (const Eigen::Vector2d& centre : {a, b}) {
+    for (const double side : {-1.0, 1.0}) {
+      hair.centre = centre + Eigen::Vector2d(0.0, side * (r + ring + 0.5 * tick));
+      page.shapes.push_back(hair);
+    }
+  }
+  // Between the disks, clear of their white rings: the line to measure along.
+  hair.half_size = {0.5 * (o.separation_mm - 2.0 * (r + ring)), 0.15};
+  hair.centre = 0.5 * (a + b);
+  page.shapes.push_back(hair);
+  double baseline = y + r + ring + tick + o.margin_mm * 0.5 + text_mm;
+  for (const std::string& text : lines) {
+    page.texts.push_back({{o.margin_mm, baseline}, text_mm, text});
+    baseline += line_mm;
+  }
   Sheet sheet;
   sheet.pages.push_back(std::move(page));
   return sheet;

@@ -63,17 +63,47 @@ struct MarkerSheetOptions {
 // page carries a 100 mm scale bar.
 Expected<Sheet> MakeMarkerSheet(const MarkerSheetOptions& options);
 
-// A plane of a field: markers sharing a normal and a plane offset. Planes
-// are numbered in the order their first marker appears in the field file.
+// A plane of a field: the plane rows of one named plane, or surveyed markers
+// sharing a normal and a plane offset. Planes are numbered in the order
+// their first marker appears in the field file.
 struct FieldPlaneLayout {
-  Eigen::Vector3d normal, u_axis, v_axis;
-  std::vector<size_t> markers;  // indices into Field::markers
+  // The plane rows' plane name (Field::planes); empty for a plane of
+  // surveyed markers.
+  std::string name;
+  // Object frame, for a plane of surveyed markers only (an unsurveyed
+  // plane's pose is unknown; these are zero then).
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero(), u_axis = Eigen::Vector3d::Zero(),
+                  v_axis = Eigen::Vector3d::Zero();
+  std::vector<size_t> markers;         // indices into Field::markers
+  std::vector<Eigen::Vector2d> uv_mm;  // each marker's centre in the plane's (u, v) frame
 };
 std::vector<FieldPlaneLayout> FieldPlanes(const Field& field);
 
 // The full layout of one plane at true size on one page: every marker at its
-// surveyed position in the plane's (u, v) frame, labelled with its codes.
+// position in the plane's (u, v) frame (surveyed, or the nominal u_mm, v_mm
+// of a plane row), labelled with its codes.
 Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_mm = 50.0);
+
+// A scale bar: two coded markers whose centres are `separation_mm` apart
+// along the page's x axis, thin ticks through each centre above and below
+// its disk and a hairline between them to measure along, and the
+// instructions in small print: which markers, the nominal separation, and
+// the field file line to add once the mounted bar has been measured
+// (ScaleBarDistanceLine). One page just large enough (true size; tile it to
+// print on smaller paper).
+struct ScaleBarSheetOptions {
+  uint16_t code_a = 0, code_b = 0;  // external codes
+  int internal_a = 0, internal_b = 0;
+  double separation_mm = 0.0;    // centre to centre, nominal
+  double coded_radius_mm = 0.0;  // R
+  double margin_mm = 10.0;
+
+  Status Validate() const;
+};
+Expected<Sheet> MakeScaleBarSheet(const ScaleBarSheetOptions& options);
+// "# distance=6401,6402,MEASURED_MM,SIGMA_MM": the field.csv line to
+// complete with the measured length and its standard deviation.
+std::string ScaleBarDistanceLine(uint16_t code_a, uint16_t code_b);
 
 // A planar chessboard of formats.md ("Planar boards",
 // chessboard:COLSxROWS:SQUARE_MM): COLS x ROWS inner corners, so (COLS + 1) x

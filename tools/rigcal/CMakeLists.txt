@@ -1,7 +1,7 @@
 rigcal_library(rigcal_cli
   SOURCES capture_command.cpp command.cpp compare_command.cpp daemon_commands.cpp decode_command.cpp
     demo_command.cpp live_view.cpp web_command.cpp
-    field_capture_command.cpp field_command.cpp sim_commands.cpp target_command.cpp
+    field_capture_command.cpp field_command.cpp field_layout_command.cpp sim_commands.cpp target_command.cpp
   PUBLIC_LINKS rigcal_field
   PRIVATE_LINKS rigcal_sim rigcal_target rigcal_board rigcal_result rigcal_capture_mock rigcal_capture_backends rigcal_engine
     rigcal_virtual_rig rigcal_demo

@@ -184,7 +184,12 @@ int FieldControlAndSource(const CalibrateFlags& flags, const ImageLimits& limits
                           std::unordered_map<uint16_t, ControlPoint>* control,
                           std::unique_ptr<ImagePointSource>* source) {
   IngestOptions& ingest = chain->ingest;
-  const auto field = ReadFieldFile(flags.field_path);
+  // The self-calibrating adjustment (an unsurveyed field's points and plane
+  // poses as unknowns) is not wired yet: refused in one line, never run as
+  // if the plane rows were missing.
+  const auto field = ReadSurveyedFieldFile(
+      flags.field_path,
+      "self-calibration is not available yet; calibrate against a surveyed field");
   if (!field.ok()) {
     io.err << field.error() << '\n';
     return kExitFailed;

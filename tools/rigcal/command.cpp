@@ -12,6 +12,8 @@ namespace {
 
 constexpr std::array kCommands = {
     Command{"field", "check a field file and summarise it", &RunFieldCommand},
+    Command{"field", "write an unsurveyed field file from a description of its planes",
+            &RunFieldLayoutCommand, "layout"},
     Command{"cameras", "list cameras, their formats and controls; set controls",
             &RunCamerasCommand},
     Command{"grab", "stream epochs from all cameras; report rates, drops, faults", &RunGrabCommand},

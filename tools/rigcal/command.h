@@ -55,6 +55,7 @@ bool ParseCommandLine(CLI::App& app, const std::vector<std::string>& args, Io io
 
 // The subcommands (one file each).
 int RunFieldCommand(const std::vector<std::string>& args, Io io);
+int RunFieldLayoutCommand(const std::vector<std::string>& args, Io io);
 int RunCamerasCommand(const std::vector<std::string>& args, Io io);
 int RunGrabCommand(const std::vector<std::string>& args, Io io);
 int RunCalibrateCommand(const std::vector<std::string>& args, Io io);

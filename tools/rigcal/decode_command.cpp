@@ -109,7 +109,8 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
 
   std::optional<Field> field;
   if (!field_path.empty()) {
-    auto read = ReadFieldFile(field_path);
+    auto read = ReadSurveyedFieldFile(
+        field_path, "labelling against plane rows is not available yet; decode without --field");
     if (!read.ok()) {
       io.err << read.error() << '\n';
       return kExitFailed;

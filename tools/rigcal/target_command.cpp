@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include <array>
 #include <charconv>
 #include <filesystem>
 #include <ostream>
@@ -11,6 +12,7 @@
 #include "calib/target/sheet.h"
 #include "calib/target/tiling.h"
 #include "tools/rigcal/command.h"
+#include "util/escape.h"
 
 namespace rigcal::cli {
 namespace {
@@ -40,41 +42,92 @@ std::optional<std::vector<int>> ParseRanges(const std::string& text) {
   return out;
 }
 
+// --codes of a scale bar: two different coded markers of the field.
+Expected<std::pair<const FieldMarker*, const FieldMarker*>> ParseScaleBarCodes(
+    const Field& field, const std::string& field_path, const std::string& text) {
+  const auto codes = ParseExternalCodeList(text);
+  if (!codes.ok()) return MakeError("--codes: " + codes.error());
+  if (codes->size() != 2) {
+    return MakeError("scalebar: give --codes CODE_A,CODE_B (two coded markers of the field)");
+  }
+  std::array<const FieldMarker*, 2> markers{};
+  for (size_t k = 0; k < 2; ++k) {
+    const FieldMarker* m = field.FindByCode((*codes)[k]);
+    if (m == nullptr || m->kind != MarkerKind::kCoded) {
+      return MakeError(fmt::format("--codes: {} is not a coded marker of {}",
+                                   FormatExternalCode((*codes)[k]), field_path));
+    }
+    markers[k] = m;
+  }
+  if (markers[0] == markers[1])
+    return MakeError("--codes: a scale bar needs two different markers");
+  return std::pair{markers[0], markers[1]};
+}
+
+// --plane: a plane row's plane name, else the index 'rigcal field' lists.
+Expected<size_t> ChoosePlane(const std::vector<FieldPlaneLayout>& planes, const std::string& text) {
+  for (size_t p = 0; p < planes.size(); ++p) {
+    if (!planes[p].name.empty() && planes[p].name == text) return p;
+  }
+  size_t index = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), index);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size()) {
+    std::string names;
+    for (const FieldPlaneLayout& p : planes) {
+      if (!p.name.empty()) names += (names.empty() ? "" : ", ") + p.name;
+    }
+    return MakeError(EscapeControlBytes(
+        fmt::format("--plane '{}' is neither a plane of the field ({}) nor an index",
+                    text.substr(0, 40), names.empty() ? "it names none" : names.substr(0, 200))));
+  }
+  return index;  // MakePlaneSheet says when there is no such plane
+}
+
 }  // namespace
 
 int RunTargetCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
       "Writes printable sheets at true size: 'coded' (chosen coded markers, internal and external "
       "code beside each), 'common' (common markers), 'plane' (the full layout of one plane of a "
-      "field, listed by 'rigcal field') or 'chessboard:COLSxROWS:SQUARE_MM' (the planar board "
+      "field, listed by 'rigcal field', surveyed or plane rows), 'scalebar' (two coded markers of "
+      "the field --separation-mm apart, with the distance line to add to the field once "
+      "measured) or 'chessboard:COLSxROWS:SQUARE_MM' (the planar board "
       "'rigcal calibrate --target' takes). SVG (one file per page) and/or PDF. --tile cuts a "
       "large sheet into pages of office paper or strips of a roll, with overlap, registration "
       "marks and an index page. Every file written is listed.",
       "target");
   std::string kind, field_path, internal = "0-63", codes, svg, pdf, page = "a4", tile;
   int count = 0;
-  size_t plane = 0;
+  double separation_mm = 0.0;
+  std::string plane_choice = "0";
   MarkerSheetOptions options;
   TileOptions tiling;
-  app.add_option("KIND", kind, "coded, common, plane or chessboard:COLSxROWS:SQUARE_MM")
+  app.add_option("KIND", kind, "coded, common, plane, scalebar or chessboard:COLSxROWS:SQUARE_MM")
       ->required()
       ->check(CLI::Validator(
           [](const std::string& k) -> std::string {
-            if (k == "coded" || k == "common" || k == "plane") return {};
+            if (k == "coded" || k == "common" || k == "plane" || k == "scalebar") return {};
             const auto board = ParseBoardSpec(k);
             return board.ok() ? std::string() : board.error();
           },
           "KIND"));
   app.add_option(
       "--field", field_path,
-      "field.csv: external codes, marker sizes, plane layout (needed for plane; default: none)");
+      "field.csv: external codes, marker sizes, plane layout (needed for plane and scalebar; "
+      "default: none)");
   app.add_option("--internal", internal, "coded: internal codes, e.g. 0-63 or 3,7,12-15")
       ->capture_default_str();
   app.add_option("--codes", codes,
                  "common: external codes CCRR, comma-separated (default: one marker without a "
-                 "code)");
+                 "code); scalebar: the two coded markers' codes CODE_A,CODE_B (required there)");
+  app.add_option(
+      "--separation-mm", separation_mm,
+      "scalebar: distance between the two markers' centres as printed (no default: required "
+      "there)");
   app.add_option("--count", count, "common: markers without a code")->capture_default_str();
-  app.add_option("--plane", plane, "plane: index of the plane, as 'rigcal field FIELD' lists them")
+  app.add_option("--plane", plane_choice,
+                 "plane: the plane's name (the field's plane column) or its index, as 'rigcal "
+                 "field FIELD' lists them")
       ->capture_default_str();
   app.add_option("--radius-mm", options.coded_radius_mm,
                  "coded marker radius R (the field's coded_radius_mm when --field gives it)")
@@ -106,7 +159,9 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
   if (svg.empty() && pdf.empty()) return usage("give --svg and/or --pdf");
   const bool chessboard = kind.rfind("chessboard:", 0) == 0;
   if (!tile.empty()) {
-    if (kind != "plane" && !chessboard) return usage("--tile is for plane and chessboard sheets");
+    if (kind != "plane" && kind != "scalebar" && !chessboard) {
+      return usage("--tile is for plane, scalebar and chessboard sheets");
+    }
     if (!ParsePaper(tile, &tiling.paper_width_mm, &tiling.paper_height_mm)) {
       return usage("--tile '" + tile + "' is not a4, a3, WxH or roll:WIDTH");
     }
@@ -125,11 +180,39 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
 
   Expected<Sheet> sheet = MakeError("");
   std::string title = kind;
-  if (kind == "plane") {
-    if (!field) return usage("'plane' needs --field");
-    sheet = MakePlaneSheet(*field, plane);
+  std::string scalebar_note;
+  if (kind == "scalebar") {
+    if (!field) return usage("'scalebar' needs --field (its coded markers' codes)");
+    if (!(separation_mm > 0.0)) return usage("'scalebar' needs --separation-mm");
+    if (codes.empty()) return usage("'scalebar' needs --codes CODE_A,CODE_B");
+    const auto pair = ParseScaleBarCodes(*field, field_path, codes);
+    if (!pair.ok()) return fail(pair.error());
+    ScaleBarSheetOptions o;
+    o.code_a = pair->first->code;
+    o.code_b = pair->second->code;
+    o.internal_a = pair->first->internal;
+    o.internal_b = pair->second->internal;
+    o.separation_mm = separation_mm;
+    o.coded_radius_mm = field->coded_radius_mm.value_or(options.coded_radius_mm);
+    sheet = MakeScaleBarSheet(o);
     title =
-        fmt::format("plane {} of {}", plane, std::filesystem::path(field_path).filename().string());
+        fmt::format("scale bar {}-{}", FormatExternalCode(o.code_a), FormatExternalCode(o.code_b));
+    scalebar_note = fmt::format(
+        "measure the distance between the centres of coded markers {} (int {}) and {} (int {}) "
+        "once the bar is mounted (printed {:g} mm apart), then add to {}:\n  {}\n",
+        FormatExternalCode(o.code_a), o.internal_a, FormatExternalCode(o.code_b), o.internal_b,
+        separation_mm, field_path, ScaleBarDistanceLine(o.code_a, o.code_b));
+  } else if (kind == "plane") {
+    if (!field) return usage("'plane' needs --field");
+    const std::vector<FieldPlaneLayout> planes = FieldPlanes(*field);
+    const auto plane = ChoosePlane(planes, plane_choice);
+    if (!plane.ok()) return fail(plane.error());
+    sheet = MakePlaneSheet(*field, *plane);
+    const std::string name = *plane < planes.size() && !planes[*plane].name.empty()
+                                 ? " '" + EscapeControlBytes(planes[*plane].name) + "'"
+                                 : std::string();
+    title = fmt::format("plane {}{} of {}", *plane, name,
+                        std::filesystem::path(field_path).filename().string());
   } else if (chessboard) {
     const BoardSpec board = *ParseBoardSpec(kind);
     ChessboardSheetOptions o;
@@ -162,17 +245,13 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
     } else {
       options.unlabelled_common = count;
       if (!codes.empty()) {
-        size_t start = 0;
-        while (start <= codes.size()) {
-          const size_t comma = std::min(codes.find(',', start), codes.size());
-          const std::string one = codes.substr(start, comma - start);
-          const auto parsed = ParseExternalCode(one);
-          if (!parsed) return fail(fmt::format("--codes: '{}' is not four hex digits CCRR", one));
-          if (field && !field->FindByCode(*parsed)) {
-            return fail(fmt::format("--codes: {} is not in {}", one, field_path));
+        const auto parsed = ParseExternalCodeList(codes);
+        if (!parsed.ok()) return fail("--codes: " + parsed.error());
+        for (const uint16_t c : *parsed) {
+          if (field && !field->FindByCode(c)) {
+            return fail(fmt::format("--codes: {} is not in {}", FormatExternalCode(c), field_path));
           }
-          options.common.push_back(*parsed);
-          start = comma + 1;
+          options.common.push_back(c);
         }
       }
       if (options.common.empty() && count == 0) options.unlabelled_common = 1;
@@ -202,6 +281,7 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
   for (const WrittenFile& f : *written) {
     io.out << fmt::format("  {}  ({})\n", f.path.string(), f.holds);
   }
+  io.out << scalebar_note;
   return kExitOk;
 }
 

@@ -148,7 +148,7 @@ int main(int argc, char** argv) {
       virtual_rig = rig->generator;
       grabber = rigcal::engine::MakeVirtualGrabber(*rig);
     } else {
-      auto read = rigcal::ReadFieldFile(config->field);
+      auto read = rigcal::ReadSurveyedFieldFile(config->field, "rigcald needs a surveyed field");
       if (!read.ok()) {
         std::cerr << "rigcald: " << read.error() << '\n';
         return 1;

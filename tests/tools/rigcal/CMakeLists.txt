@@ -20,7 +20,8 @@ rigcal_test(tools_rigcal_live_view_test SOURCES live_view_test.cpp
 add_test(NAME capture_terminal_test
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/capture_terminal_test.sh $<TARGET_FILE:rigcal>)
 set_tests_properties(capture_terminal_test PROPERTIES TIMEOUT 900 COST 50)
-rigcal_test(tools_rigcal_target_test SOURCES target_command_test.cpp LINKS rigcal_cli)
+rigcal_test(tools_rigcal_target_test SOURCES target_command_test.cpp field_layout_command_test.cpp
+  LINKS rigcal_cli rigcal_field)
 rigcal_test(tools_rigcal_simulate_board_test SOURCES simulate_board_test.cpp
   LINKS rigcal_cli rigcal_result nlohmann_json::nlohmann_json)
 rigcal_test(tools_rigcal_demo_command_test SOURCES demo_command_test.cpp LINKS rigcal_cli)
