@@ -1,8 +1,11 @@
 # Installation (cmake --install) and the Debian package (cpack -G DEB).
 # The binaries, the unit, sysusers and tmpfiles entries and the examples are
-# installed by their own folders (tools/rigcal, systemd/); the README here.
+# installed by their own folders (tools/rigcal, systemd/); here the README
+# and the machine-readable (DEP-5) copyright file: Apache-2.0 (LICENSE), in
+# share/doc/rigcal/copyright where Debian looks for a package's licence.
 include(GNUInstallDirs)
-install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/cmake/package/copyright
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME rigcal)

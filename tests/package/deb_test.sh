@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The Debian package: cpack -G DEB builds it from this build tree; its control
 # file names its runtime dependencies; unpacked into a scratch root
-# (dpkg-deb -x) it holds every installed file, its rigcal runs (--version,
+# (dpkg-deb -x) it holds every installed file, its copyright file is
+# machine-readable (DEP-5) and names Apache-2.0, its rigcal runs (--version,
 # export --help) and systemd-analyze verify accepts its unit.
 set -euo pipefail
 build=$(realpath "$1")
@@ -28,10 +29,18 @@ dpkg-deb -x "$deb" "$root"
 for f in usr/bin/rigcal usr/bin/rigcald \
          usr/lib/systemd/system/rigcald.service \
          usr/lib/sysusers.d/rigcal.conf usr/lib/tmpfiles.d/rigcal.conf \
-         usr/share/doc/rigcal/README.md usr/share/doc/rigcal/rigcald.conf.example \
+         usr/share/doc/rigcal/README.md usr/share/doc/rigcal/copyright \
+         usr/share/doc/rigcal/rigcald.conf.example \
          usr/share/doc/rigcal/70-rigcal-cameras.rules.example; do
   [ -e "$root/$f" ] || { echo "the package lacks /$f"; exit 1; }
 done
+copyright="$root/usr/share/doc/rigcal/copyright"
+head -1 "$copyright" | grep -qx 'Format: https://www.debian.org/doc/packaging-manuals/copyright-format/1.0/' || {
+  echo "the copyright file is not DEP-5 (first line: $(head -1 "$copyright"))"; exit 1; }
+for line in 'Upstream-Name: rigcal' 'Files: \*' 'License: Apache-2.0'; do
+  grep -qx "$line" "$copyright" || { echo "the copyright file lacks '$line'"; exit 1; }
+done
+echo "copyright: DEP-5, Apache-2.0"
 grep -q '^ExecStart=/usr/bin/rigcald ' "$root/usr/lib/systemd/system/rigcald.service" || {
   echo "the unit does not start /usr/bin/rigcald:"; grep ExecStart "$root/usr/lib/systemd/system/rigcald.service"; exit 1; }
 
