@@ -1,11 +1,15 @@
 # Installation (cmake --install) and the Debian package (cpack -G DEB).
 # The binaries, the unit, sysusers and tmpfiles entries and the examples are
-# installed by their own folders (tools/rigcal, systemd/); here the README
-# and the machine-readable (DEP-5) copyright file: Apache-2.0 (LICENSE), in
+# installed by their own folders (tools/rigcal, systemd/); here the README,
+# the user documentation (docs/, which the help texts cite as docs/<page>.md,
+# so share/doc/rigcal/docs/<page>.md beside the README) and the
+# machine-readable (DEP-5) copyright file: Apache-2.0 (LICENSE), in
 # share/doc/rigcal/copyright where Debian looks for a package's licence.
 include(GNUInstallDirs)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/cmake/package/copyright
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs
+        FILES_MATCHING PATTERN "*.md" PATTERN "*.png")
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME rigcal)

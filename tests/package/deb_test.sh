@@ -30,7 +30,9 @@ for f in usr/bin/rigcal usr/bin/rigcald \
          usr/lib/systemd/system/rigcald.service \
          usr/lib/sysusers.d/rigcal.conf usr/lib/tmpfiles.d/rigcal.conf \
          usr/share/doc/rigcal/README.md usr/share/doc/rigcal/copyright \
-         usr/share/doc/rigcal/rigcald.conf.example \
+         usr/share/doc/rigcal/docs/README.md usr/share/doc/rigcal/docs/formats.md \
+         usr/share/doc/rigcal/docs/camera-model.md usr/share/doc/rigcal/docs/markers.md \
+         usr/share/doc/rigcal/docs/web-api.md usr/share/doc/rigcal/rigcald.conf.example \
          usr/share/doc/rigcal/70-rigcal-cameras.rules.example; do
   [ -e "$root/$f" ] || { echo "the package lacks /$f"; exit 1; }
 done
