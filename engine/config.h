@@ -30,7 +30,7 @@
 //   fps = 30
 //   exposure_us = 8000                    # manual exposure; absent = the camera's auto
 //
-// An optional [calibration] section names the exports (formats.md,
+// An optional [calibration] section names the exports (docs/formats.md,
 // "Exports") the on-board calibrator writes beside each new result.json:
 //
 //   [calibration]

@@ -25,7 +25,7 @@ std::vector<uint8_t> EncodePgm(const capture::LumaImage& luma) {
   return out;
 }
 
-// The detections of one image in the shape of formats.md's Detections JSON
+// The detections of one image in the shape of docs/formats.md's Detections JSON
 // image entry (without "image", which the epoch's camera entry already has).
 json DetectionsJson(const ImageDetections& detections) {
   Detections one;
@@ -189,7 +189,7 @@ EpochOutcome EpochPipeline::Record(InFlight& e) {
   try {
     // Only this worker stores now, so the next id is the one Store gives.
     const std::string id = store_->NextEpochId();
-    std::vector<EpochImageData> images;  // metadata only: formats.md's keys
+    std::vector<EpochImageData> images;  // metadata only: docs/formats.md's keys
     std::vector<std::vector<uint8_t>> pgm_storage;
     pgm_storage.reserve(epoch.frames.size());
     std::vector<NamedBytes> files;

@@ -1,6 +1,6 @@
 #pragma once
 // The daemon's store of captured epochs: one session directory per run of
-// the daemon, one epoch directory per epoch, as formats.md lays them out
+// the daemon, one epoch directory per epoch, as docs/formats.md lays them out
 // (<session>/<epoch-id>/cam<N>.jpg + epoch.json).
 //
 // Each epoch is published whole (util/atomic_file.h): a crash or a power cut

@@ -64,7 +64,7 @@ CoverageGrid::CoverageGrid(int cols, int rows)
 
 void CoverageGrid::Add(double col, double row, int width, int height) {
   if (width <= 0 || height <= 0) return;
-  // Pixel centres run from 0 to width - 1 (camera-model.md).
+  // Pixel centres run from 0 to width - 1 (docs/camera-model.md).
   const int c = static_cast<int>(std::floor((col + 0.5) / width * cols_));
   const int r = static_cast<int>(std::floor((row + 0.5) / height * rows_));
   if (c < 0 || c >= cols_ || r < 0 || r >= rows_) return;

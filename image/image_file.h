@@ -1,5 +1,5 @@
 #pragma once
-// Camera images on disk (formats.md: cam<N>.jpg | .png | .pgm) to 8-bit grey,
+// Camera images on disk (docs/formats.md: cam<N>.jpg | .png | .pgm) to 8-bit grey,
 // strictly: a file that was cut short or damaged is rejected with one line
 // naming it and what is wrong, never decoded into an image with a grey or
 // black band where the rest of the picture was. The format is taken from

@@ -1,6 +1,6 @@
 #pragma once
 // The field web page of `rigcal capture --web` and `rigcal web`
-// (../shared/spec/formats.md, end of "Offline command line"):
+// (docs/web-api.md; docs/formats.md, end of "Offline command line"):
 //
 //   GET  /                              the page (web/field_page.h)
 //   GET  /api/status                    the source's status JSON, plus "report"

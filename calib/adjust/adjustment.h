@@ -5,7 +5,7 @@
 // gross errors, and the precision of every interior and relative parameter.
 //
 // Units: image residuals and σ in pixels; T in mm; angles φ, ω, κ in degrees
-// in every reported figure (camera-model.md). Relative orientations are
+// in every reported figure (docs/camera-model.md). Relative orientations are
 // master_from_cam (R_i, T_i): identity for the master.
 
 #include <Eigen/Core>

@@ -1,5 +1,5 @@
 #pragma once
-// Cost functors of the adjustment (camera-model.md, paper eq. 1).
+// Cost functors of the adjustment (docs/camera-model.md, paper eq. 1).
 //
 // The residual is the collinearity equation in corrected coordinates, as the
 // paper writes it: the measured point corrected by the distortion evaluated

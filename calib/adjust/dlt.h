@@ -1,7 +1,7 @@
 #pragma once
 // Direct linear transformation and the closed-form starts of a camera.
 //
-// All image coordinates here are image-plane mm (camera-model.md: x right,
+// All image coordinates here are image-plane mm (docs/camera-model.md: x right,
 // y up, origin at the image centre); distortion is ignored, which is what
 // makes these closed forms and why they are only starting values.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Planar chessboard targets (formats.md, "Planar boards"):
+// Planar chessboard targets (docs/formats.md, "Planar boards"):
 // --target chessboard:COLSxROWS:SQUARE_MM, COLS x ROWS inner corners.
 //
 // Board frame (mm): origin at the first inner corner, X along the corner

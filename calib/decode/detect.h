@@ -1,6 +1,6 @@
 #pragma once
 // Marker detection, decoding and labelling on one gray image, per
-// ../shared/spec/markers.md:
+// docs/markers.md:
 //  1. regions: coded markers by their elliptic outline, common markers by
 //     their quadrilateral outline, found on a downscaled, locally thresholded
 //     copy and then measured at full resolution; a marker whose outline or

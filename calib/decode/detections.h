@@ -1,8 +1,8 @@
 #pragma once
 // What the marker detector delivers for one image, and its JSON form
-// (`rigcal.detections/1` of ../shared/spec/formats.md).
+// (`rigcal.detections/1` of docs/formats.md).
 //
-// Points are pixel coordinates (col, row) as in camera-model.md: (0, 0) is the
+// Points are pixel coordinates (col, row) as in docs/camera-model.md: (0, 0) is the
 // centre of the top-left pixel. A labelled marker carries an external code
 // that is present in the field it was decoded against; an unlabelled one has
 // none; a rejected one (a coding gross error) carries the reason and is never
@@ -66,7 +66,7 @@ struct Detections {
 
 inline constexpr std::string_view kDetectionsFormat = "rigcal.detections/1";
 
-// JSON text of formats.md. Coordinates are rounded to 1e-4 px.
+// JSON text of docs/formats.md. Coordinates are rounded to 1e-4 px.
 std::string FormatDetections(const Detections& detections);
 
 // Parses the JSON text; `source` names it in error messages, which read

@@ -1,6 +1,6 @@
 #pragma once
 // Stage 3 of the detector: external codes for the measured markers
-// (markers.md, "External codes" and "Decoding" 4-5).
+// (docs/markers.md, "External codes" and "Decoding" 4-5).
 
 #include <opencv2/core/types.hpp>
 #include <vector>

@@ -1,6 +1,6 @@
 #pragma once
 // Stage 2 of the detector: each candidate region measured at full resolution
-// and accepted only when it really is a marker of markers.md.
+// and accepted only when it really is a marker of docs/markers.md.
 
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
@@ -22,7 +22,7 @@ struct MeasuredMarker {
   MarkerOutline outline;
 };
 
-// The printed lattice (markers.md), in units of p, indexed by code bit.
+// The printed lattice (docs/markers.md), in units of p, indexed by code bit.
 inline constexpr double kCodeDotLattice[6][2] = {{0, -1}, {-1, 0}, {0, 0}, {-1, 1}, {0, 1}, {1, 1}};
 inline constexpr double kD1[2] = {1, 0};
 inline constexpr double kD2[2] = {1, -1};

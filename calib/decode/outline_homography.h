@@ -1,5 +1,5 @@
 #pragma once
-// The image of a coded marker's centre under perspective (markers.md,
+// The image of a coded marker's centre under perspective (docs/markers.md,
 // "Decoding" 2): the homography of the marker plane, constrained to carry the
 // disk's rim onto the measured outline ellipse and fitted to the dots.
 //

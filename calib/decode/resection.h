@@ -6,7 +6,7 @@
 //
 //   undistorted = c + (measured - c) (1 + k |measured - c|² / d²),
 //
-// (c the image centre, d its half diagonal), the form of camera-model.md's
+// (c the image centre, d its half diagonal), the form of docs/camera-model.md's
 // radial term, which is computed from the measured point. With k, a
 // 100-degree lens's 10 % of barrel distortion at the corners leaves residuals
 // of a pixel or two, not tens; guided matching needs no more.

@@ -1,6 +1,6 @@
 #pragma once
 // Markers seen but too small to read: dark disks and squares on white, the
-// outlines of markers.md, smaller than the sizes at which the detector reads
+// outlines of docs/markers.md, smaller than the sizes at which the detector reads
 // them, and not among its detections. A camera that labels nothing because
 // its markers are a dozen pixels across says so instead of only "never sees
 // the field" (rigcal decode, rigcal capture, the field page).

@@ -1,4 +1,4 @@
-# The epoch directory of formats.md: sessions of epochs of camera images.
+# The epoch directory of docs/formats.md: sessions of epochs of camera images.
 rigcal_library(rigcal_epoch
   SOURCES epoch.cpp
   PUBLIC_LINKS rigcal_util rigcal_image opencv_core

@@ -1,5 +1,5 @@
 #pragma once
-// The epoch directory of formats.md: a session (one capture batch) is a
+// The epoch directory of docs/formats.md: a session (one capture batch) is a
 // directory of epochs; an epoch is a directory holding one image per camera
 // that took part, cam<N>.jpg | cam<N>.png | cam<N>.pgm (N = camera index,
 // 0-based), and optionally epoch.json ("format": "rigcal.epoch/1").

@@ -1,5 +1,5 @@
 # Exports of a calibration for OpenCV, ROS, Kalibr, COLMAP and mrcal
-# (formats.md, "Exports"): the pinhole fit and the writers.
+# (docs/formats.md, "Exports"): the pinhole fit and the writers.
 rigcal_library(rigcal_export
   SOURCES pinhole_fit.cpp export.cpp export_format.cpp
   PUBLIC_LINKS rigcal_model rigcal_result rigcal_util

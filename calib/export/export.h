@@ -1,5 +1,5 @@
 #pragma once
-// Exports of a calibration for other tools (formats.md, "Exports"): OpenCV
+// Exports of a calibration for other tools (docs/formats.md, "Exports"): OpenCV
 // FileStorage YAML, ROS camera_info, Kalibr camchain, COLMAP rig config and
 // mrcal cameramodels. Every export is converted from result.json's model,
 // never re-estimated from the images:
@@ -89,7 +89,7 @@ Expected<std::filesystem::path> WriteExport(const std::filesystem::path& out, Ex
 Expected<ExportRig> ExportCalibration(const CalibrationResult& result, const ExportOptions& options,
                                       const std::filesystem::path& out);
 
-// A fit whose maximum error exceeds this is a warning (formats.md).
+// A fit whose maximum error exceeds this is a warning (docs/formats.md).
 inline constexpr double kFitWarningPx = 0.1;
 
 // The warnings an export's fits call for, one line per camera and cause,

@@ -1,6 +1,6 @@
 #pragma once
 // rigcal's frames -> the OpenCV-style camera frame of every export
-// (formats.md, "Exports").
+// (docs/formats.md, "Exports").
 //
 // rigcal's image space has x right, y up and z towards the viewer (the camera
 // looks along -z); OpenCV's has y down and z forward: P_cv = F P_rigcal with

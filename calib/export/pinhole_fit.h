@@ -1,5 +1,5 @@
 #pragma once
-// rigcal's camera (camera-model.md: Fraser, distortion at the measured point,
+// rigcal's camera (docs/camera-model.md: Fraser, distortion at the measured point,
 // b1/b2) converted to OpenCV's pinhole model (pinhole.h) by fitting, since
 // neither model is a special case of the other.
 //

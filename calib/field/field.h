@@ -1,5 +1,5 @@
 #pragma once
-// The surveyed calibration field: field.csv of ../shared/spec/formats.md.
+// The surveyed calibration field: field.csv of docs/formats.md.
 //
 // External codes are 16-bit: high byte the grid column, low byte the row,
 // written as four upper-case hex digits CCRR. Coordinates are in mm in the

@@ -83,7 +83,7 @@ Expected<SourcedPoints> ParseDetections(const json& d, const std::string& where)
 std::string Pixel(const Eigen::Vector2d& p) { return fmt::format("({:g}, {:g})", p.x(), p.y()); }
 
 // The points of one image that may be used: inside the image (pixel
-// centres run from 0 to W - 1, camera-model.md, so the image covers
+// centres run from 0 to W - 1, docs/camera-model.md, so the image covers
 // -0.5..W-0.5), of a field marker, each marker once. A marker measured
 // twice at the same place is kept once; at two places neither is believed.
 // `why` gets one line on what was left out, empty when nothing was.

@@ -1,5 +1,5 @@
 #pragma once
-// The input of `rigcal calibrate`: epoch sessions (formats.md) turned into
+// The input of `rigcal calibrate`: epoch sessions (docs/formats.md) turned into
 // CalibrationData. Each session is a batch; any camera may be missing from
 // any epoch. The image points of an epoch image come from an ImagePointSource:
 //  - StoredDetections: the detections the daemon wrote into epoch.json;
@@ -49,7 +49,7 @@ class ImagePointSource {
 };
 
 // epoch.json "cameras"[i]."detections": the per-image object of the
-// Detections JSON of formats.md ({"markers": [{"code", "kind", "col",
+// Detections JSON of docs/formats.md ({"markers": [{"code", "kind", "col",
 // "row"}, ...], ...}); or a top-level "detections" object in the
 // rigcal.detections/1 format whose "images"[j]."image" ends in the camera's
 // file name. Unlabelled and rejected markers are not used.

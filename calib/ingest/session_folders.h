@@ -1,6 +1,6 @@
 #pragma once
 // What a `--sessions DIR` of rigcal calibrate names: one session (a folder
-// of epoch folders, formats.md "Epoch directory"), or a folder of sessions
+// of epoch folders, docs/formats.md "Epoch directory"), or a folder of sessions
 // (the layout rigcal capture and rigcald write: <out>/<session>/<epoch>/),
 // each of which is one batch.
 

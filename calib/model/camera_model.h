@@ -1,5 +1,5 @@
 #pragma once
-// The 9-parameter camera of ../shared/spec/camera-model.md.
+// The 9-parameter camera of docs/camera-model.md.
 //
 // Frames and units:
 //  - pixel (col, row): (0,0) is the centre of the top-left pixel, col right,

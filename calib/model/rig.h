@@ -1,5 +1,5 @@
 #pragma once
-// The rig of camera-model.md (paper eqs. 3-4): master and slaves.
+// The rig of docs/camera-model.md (paper eqs. 3-4): master and slaves.
 //
 // For epoch k the master has exterior orientation world_from_master_k =
 // (R_0k, Xs_0k); slave i has the constant relative orientation

@@ -1,7 +1,7 @@
 #pragma once
 // A rigid transform b_from_a: x_b = rotation · x_a + translation.
 //
-// An exterior orientation is world_from_cam: rotation = R of camera-model.md
+// An exterior orientation is world_from_cam: rotation = R of docs/camera-model.md
 // (image space -> object space) and translation = the projection centre Xs in
 // object space. A slave's relative orientation is master_from_cam with the
 // master's image space as rig frame: rotation = R_i, translation = T_i.

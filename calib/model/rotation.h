@@ -1,5 +1,5 @@
 #pragma once
-// Rotations of camera-model.md: R = R_φ(about Y) · R_ω(about X) · R_κ(about Z)
+// Rotations of docs/camera-model.md: R = R_φ(about Y) · R_ω(about X) · R_κ(about Z)
 // turns image space into object space (R = world_from_cam rotation). Angles
 // in radians; reports convert to degrees. φωκ is a report format only; the
 // solver works with angle-axis or quaternions, converted here.

@@ -2,7 +2,7 @@
 // What the adjustment consumes: labelled image points of every camera in every
 // epoch, the control points they refer to, and each camera's image geometry.
 //
-// Units and frames (camera-model.md): image points are pixel (col, row);
+// Units and frames (docs/camera-model.md): image points are pixel (col, row);
 // control points are object-space mm. For a planar board the object space is
 // the board frame of each epoch; nothing else changes.
 

@@ -1,7 +1,7 @@
 #pragma once
-// The adjustment's outcome as result.json (formats.md, "Calibration result"):
+// The adjustment's outcome as result.json (docs/formats.md, "Calibration result"):
 // the contract's fields and the extras that rigcal report and rigcal export
-// read back. Units and frames are those of camera-model.md.
+// read back. Units and frames are those of docs/camera-model.md.
 
 #include "calib/adjust/calibrate.h"
 #include "calib/observations/observations.h"
@@ -9,7 +9,7 @@
 
 namespace rigcal {
 
-// result.json of formats.md, with the extras: per camera its variance
+// result.json of docs/formats.md, with the extras: per camera its variance
 // component, relative σ, correlations, images, down-weighted and rejected
 // counts and check points; the rejected points; the batch analysis.
 CalibrationResult MakeCalibrationResult(const CalibrationData& data,

@@ -52,7 +52,7 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
       s << '\n';
     }
   }
-  // The same in pixels, as OpenCV's camera matrix (formats.md "Exports"):
+  // The same in pixels, as OpenCV's camera matrix (docs/formats.md "Exports"):
   // (0, 0) the centre of the top-left pixel, y down. The linear part of the
   // model: the affinity b1 scales x.
   s << "\nIn pixels (OpenCV camera matrix; fx = f / (s (1 - b1)), fy = f / s, cx = (W - 1) / 2 + "
@@ -102,7 +102,7 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
       s << '\n';
     }
   }
-  // OpenCV's convention (formats.md "Exports"): x_i = R x_0 + t with
+  // OpenCV's convention (docs/formats.md "Exports"): x_i = R x_0 + t with
   // R = F R_i^T F, t = -F R_i^T T_i, F = diag(1, -1, -1).
   s << "\nThe same in OpenCV's camera convention (x right, y down, z forward; x_i = R x_0 + t,\n"
        "as stereoCalibrate's R, T): rvec = Rodrigues(R) (rad), t (mm), R by rows\n";

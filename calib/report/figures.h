@@ -3,7 +3,7 @@
 // uncertainty propagated from the covariance, the distortion field, cell
 // counts, histograms and contour lines. Tests check these values directly.
 //
-// Units: pixels (col, row) as in camera-model.md; distances mm.
+// Units: pixels (col, row) as in docs/camera-model.md; distances mm.
 
 #include <Eigen/Core>
 #include <functional>
@@ -33,7 +33,7 @@ std::optional<double> ProjectionSigmaPx(const CameraInterior& interior, const Im
                                         const Eigen::Vector2d& pixel, double distance_mm,
                                         bool worst = true);
 
-// The lens distortion at a measured pixel: (Δx, Δy) of camera-model.md in
+// The lens distortion at a measured pixel: (Δx, Δy) of docs/camera-model.md in
 // pixels along (col, row), i.e. where the lens moved the point from its
 // undistorted place.
 Eigen::Vector2d DistortionPx(const CameraInterior& interior, const ImageGeometry& g,

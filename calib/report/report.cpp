@@ -1024,7 +1024,7 @@ std::string CameraSection(const CalibrationResult& result, const ResultCamera& c
                 cov);
   }
   s += Figure(id + "-distortion",
-              "Distortion Δ (camera-model.md) at the measured point: arrows (longest = one "
+              "Distortion Δ (docs/camera-model.md) at the measured point: arrows (longest = one "
               "cell) and contours of |Δ| in px.",
               DistortionSvg(c));
   const std::optional<ParameterCovariance> cov =
@@ -1160,7 +1160,7 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
     s += CameraSection(result, c, residuals, o, options);
   }
   s += RigSection(result, residuals);
-  s += "<p class=\"note\">Written by rigcal report. Units and frames: camera-model.md "
+  s += "<p class=\"note\">Written by rigcal report. Units and frames: docs/camera-model.md "
        "(pixel col right, row down; image space y up, z towards the viewer).</p>\n";
   return s + "</body></html>\n";
 }

@@ -1,5 +1,5 @@
 #pragma once
-// The calibration report (formats.md, "Calibration report"): one
+// The calibration report (docs/formats.md, "Calibration report"): one
 // self-contained HTML page with inline SVG figures and no reference to
 // anything outside it (no script, no font, no image file, no network), that
 // prints. Built from result.json and, where present, its residuals sidecar

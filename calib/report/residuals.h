@@ -1,6 +1,6 @@
 #pragma once
 // What the calibration report needs beyond result.json, kept by `rigcal
-// calibrate` in a sidecar beside the result (formats.md, "Calibration
+// calibrate` in a sidecar beside the result (docs/formats.md, "Calibration
 // report"): `<result>.residuals.json` for `<result>.json`, format
 // "rigcal.residuals/1":
 //
@@ -20,7 +20,7 @@
 // Observations: every image point of the adjustment, rejected ones included
 // (weight 0; below 1 down-weighted). (vx, vy) = projected - measured in
 // pixel (col, row). `epoch` indexes `epochs`. Poses are world_from_cam
-// (camera-model.md's R and projection centre Xs, object space mm; for a
+// (docs/camera-model.md's R and projection centre Xs, object space mm; for a
 // board the board frame of that epoch). `covariance` is σ0²·Q of the
 // camera's interior (9, camera_model.h's order) then its relative
 // orientation master_from_cam (angle-axis rad, T mm), null without it.

@@ -248,7 +248,7 @@ Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& root
     result.adjustment.sigma0_px = rd.Double(*a, "sigma0_px", "adjustment", true);
     result.adjustment.iterations = rd.Int(*a, "iterations", "adjustment");
     result.adjustment.rejected = rd.Int(*a, "rejected", "adjustment");
-    // The solver's outcome (formats.md), kept with the extras; older files
+    // The solver's outcome (docs/formats.md), kept with the extras; older files
     // have none.
     if (const json* t = rd.Child(*a, "termination", "adjustment", false); t && !t->is_string())
       rd.Fail("adjustment.termination", "is not a string");

@@ -1,6 +1,6 @@
 #pragma once
-// The calibration result file of formats.md ("rigcal.calibration/1"):
-// exactly its keys, with their units and frames (camera-model.md), plus free
+// The calibration result file of docs/formats.md ("rigcal.calibration/1"):
+// exactly its keys, with their units and frames (docs/camera-model.md), plus free
 // extra fields kept as JSON ("extra" objects are merged into the object they
 // belong to on writing and collected from unknown keys on reading).
 //

@@ -4,7 +4,7 @@
 // every adjusted parameter's error (estimate - truth) against its sigma, so
 // that a newcomer sees the sigmas mean what they say.
 //
-// Compared per camera: the nine interior parameters (camera-model.md units)
+// Compared per camera: the nine interior parameters (docs/camera-model.md units)
 // and, for the slaves, the relative orientation T (mm) and phi, omega, kappa
 // (degrees) to the master, against the result's relative_sigma (method B)
 // or spread over epochs (method A). Parameters held fixed (sigma 0) and the

@@ -1,10 +1,10 @@
 #pragma once
-// Planar-board datasets (formats.md "Planar boards"): a rig that stands
+// Planar-board datasets (docs/formats.md "Planar boards"): a rig that stands
 // still (rig_generator.h) and a chessboard moved in front of it, one pose per
 // epoch, rendered through the full camera model, with the truth of every
 // parameter and every visible corner:
 //
-//   <out>/s1/e0000/cam0.png  epochs of formats.md, one session per batch
+//   <out>/s1/e0000/cam0.png  epochs of docs/formats.md, one session per batch
 //   <out>/truth.json         "rigcal.sim-truth/1" with "target"
 //                            ("chessboard:9x6:25") and per epoch the board's
 //                            pose and each camera's true corners
@@ -13,7 +13,7 @@
 // along the corner columns, Y down the corner rows, Z = X x Y away from the
 // cameras; corner (c, r) at (c·square, r·square, 0) with the external code
 // MakeExternalCode(c, r). The world frame is the master's image space (the
-// rig frame of camera-model.md).
+// rig frame of docs/camera-model.md).
 //
 // Poses: in every camera's view a few poses filling a varying part of the
 // image, and for every pair of cameras whose views overlap a few in the

@@ -32,7 +32,7 @@ json Interior(const CameraInterior& interior) {
   return j;
 }
 
-// An exterior orientation world_from_cam: R of camera-model.md and Xs.
+// An exterior orientation world_from_cam: R of docs/camera-model.md and Xs.
 json Exterior(const Rigid3d& world_from_cam) {
   return {{"R", Matrix(world_from_cam.rotation)},
           {"Xs_mm", Vector(world_from_cam.translation)},
@@ -58,7 +58,7 @@ json TruthCameras(const SimRig& rig) {
                        {"height", cam.geometry.height},
                        {"pixel_size_mm", cam.geometry.pixel_size_mm},
                        {"interior", Interior(cam.interior)},
-                       // master_from_cam = master_from_cam: R_i, T_i of camera-model.md.
+                       // master_from_cam = master_from_cam: R_i, T_i of docs/camera-model.md.
                        {"relative",
                         {{"R", Matrix(cam.master_from_cam.rotation)},
                          {"T_mm", Vector(cam.master_from_cam.translation)},

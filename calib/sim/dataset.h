@@ -1,13 +1,13 @@
 #pragma once
 // A complete simulated dataset on disk, readable by the offline command line
-// of formats.md:
+// of docs/formats.md:
 //
 //   <out>/field.csv          the surveyed field (truth plus survey noise)
 //   <out>/field_truth.csv    the exact field
 //   <out>/truth.json         every parameter and every visible marker's true
 //                            pixel position and code ("rigcal.sim-truth/1")
 //   <out>/s1/e0000/cam0.png  one session per batch, epochs of rendered
-//   <out>/s1/e0000/epoch.json images (epoch directory of formats.md)
+//   <out>/s1/e0000/epoch.json images (epoch directory of docs/formats.md)
 //
 // truth.json is written last: a dataset with truth.json is complete.
 

@@ -1,6 +1,6 @@
 #pragma once
 // Synthetic calibration fields: a room of folded walls and part of its floor,
-// covered with the markers of markers.md on one grid whose columns run on
+// covered with the markers of docs/markers.md on one grid whose columns run on
 // across the wall folds and whose rows run on from a wall onto the floor.
 //
 // Object frame (mm): Z up, the floor at Z = 0; the reference wall (the one
@@ -11,7 +11,7 @@
 // Every plane has its own grid frame: origin at its top-left corner as seen
 // from the front, u right (towards increasing column), v down (towards
 // increasing row), n = v × u towards the viewer, matching the printed frame
-// of markers.md. A grid position (column c, row r) of a plane lies at
+// of docs/markers.md. A grid position (column c, row r) of a plane lies at
 // origin + (c - first_column + 0.5) pitch u + (r - first_row + 0.5) pitch v.
 
 #include <Eigen/Core>

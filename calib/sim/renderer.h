@@ -1,7 +1,7 @@
 #pragma once
 // Renders what a camera of the simulator sees: the field's planes and every
-// marker exactly as markers.md prints it, through the full camera model of
-// camera-model.md (distortion included), anti-aliased, with optical blur,
+// marker exactly as docs/markers.md prints it, through the full camera model of
+// docs/camera-model.md (distortion included), anti-aliased, with optical blur,
 // sensor noise, an illumination gradient and vignetting. 8-bit grey.
 //
 // Per pixel the mapping runs backwards: pixel -> measured image point ->

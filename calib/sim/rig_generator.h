@@ -6,7 +6,7 @@
 // Frames: the rig body frame has Z up; a camera's nominal mounting is given
 // by its projection centre (mm) and its viewing direction (heading about Z,
 // from +X towards +Y, and tilt above the horizon, degrees) and a roll about
-// its axis. The rig frame of camera-model.md is the master's image space, so
+// its axis. The rig frame of docs/camera-model.md is the master's image space, so
 // master_from_cam of the master is the identity and T_i, R_i of the slaves are
 // master_from_cam[i].translation, .rotation.
 

@@ -11,7 +11,7 @@
 //
 // Frames and units: object frame of field_generator.h (mm); transforms
 // world_from_master (the master camera's exterior orientation per epoch),
-// master_from_cam (T_i, R_i of camera-model.md); pixels as camera-model.md.
+// master_from_cam (T_i, R_i of docs/camera-model.md); pixels as docs/camera-model.md.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>

@@ -1,4 +1,4 @@
-# The printed targets of markers.md: marker shapes and printable sheets.
+# The printed targets of docs/markers.md: marker shapes and printable sheets.
 rigcal_library(rigcal_target
   SOURCES marker_geometry.cpp sheet.cpp tiling.cpp
   PUBLIC_LINKS rigcal_field rigcal_util Eigen3::Eigen

@@ -1,5 +1,5 @@
 #pragma once
-// What markers.md prints, as shapes in a marker's printed frame: origin at the
+// What docs/markers.md prints, as shapes in a marker's printed frame: origin at the
 // marker centre, u right, v down as seen from the front, millimetres. The
 // renderer, the printable sheets and the tests all draw from these shapes, so
 // a change to the marker design is made here once.

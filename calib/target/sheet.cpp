@@ -159,7 +159,7 @@ std::vector<FieldPlaneLayout> FieldPlanes(const Field& field) {
       FieldPlaneLayout layout;
       layout.normal = n;
       layout.u_axis = (*m.u_axis - m.u_axis->dot(n) * n).normalized();
-      layout.v_axis = layout.u_axis.cross(n);  // v = u x n (markers.md)
+      layout.v_axis = layout.u_axis.cross(n);  // v = u x n (docs/markers.md)
       planes.push_back(layout);
       offsets.push_back(offset);
     }

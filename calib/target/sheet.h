@@ -1,5 +1,5 @@
 #pragma once
-// Printable sheets of the markers of markers.md at true size: pages in
+// Printable sheets of the markers of docs/markers.md at true size: pages in
 // millimetres (origin top-left, x right, y down, as a marker's printed frame
 // u, v seen from the front), written as SVG (circles as <circle>, squares
 // and bars as <rect>, so positions and radii read back numerically) and PDF.
@@ -75,7 +75,7 @@ std::vector<FieldPlaneLayout> FieldPlanes(const Field& field);
 // surveyed position in the plane's (u, v) frame, labelled with its codes.
 Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_mm = 50.0);
 
-// A planar chessboard of formats.md ("Planar boards",
+// A planar chessboard of docs/formats.md ("Planar boards",
 // chessboard:COLSxROWS:SQUARE_MM): COLS x ROWS inner corners, so (COLS + 1) x
 // (ROWS + 1) squares, the top-left one black, inside a white quiet zone half
 // a square wide (at least 6 mm; OpenCV's detector needs one) whose lower part

@@ -138,7 +138,7 @@ TEST_F(EpochPipelineTest, ALaterEpochDecodedFirstIsStoredAfterTheEarlierOne) {
     EXPECT_EQ(e0["cameras"][c]["device"], "dev" + std::to_string(c));
   }
   EXPECT_LT(e0["trigger_ns"].get<int64_t>(), e1["trigger_ns"].get<int64_t>());
-  // Raw frames are stored as lossless PGM, and the reader of formats.md takes them.
+  // Raw frames are stored as lossless PGM, and the reader of docs/formats.md takes them.
   const auto session = ReadSession(store_->session_dir());
   ASSERT_TRUE(session.ok()) << session.error();
   ASSERT_EQ(session->epochs.size(), 2u);

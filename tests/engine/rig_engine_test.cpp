@@ -267,7 +267,7 @@ TEST_F(RigEngineTest, CapturesDecodesStoresAndCalibratesOnBoard) {
     rig_.generator->MoveToNextPose();
     ASSERT_TRUE(rig_.generator->WaitUntilReady().ok());
   }
-  // The stored epoch: the camera's JPEG as sent, and epoch.json per formats.md
+  // The stored epoch: the camera's JPEG as sent, and epoch.json per docs/formats.md
   // with the daemon's additions.
   const json e = EpochJson(*daemon, "e0002");
   EXPECT_EQ(e["format"], "rigcal.epoch/1");
@@ -289,7 +289,7 @@ TEST_F(RigEngineTest, CapturesDecodesStoresAndCalibratesOnBoard) {
     }
   }
   EXPECT_GE(seeing, 1);
-  // The reader of formats.md accepts what the daemon wrote.
+  // The reader of docs/formats.md accepts what the daemon wrote.
   const auto session = ReadSession(daemon->store()->session_dir());
   ASSERT_TRUE(session.ok()) << session.error();
   EXPECT_EQ(session->epochs.size(), 4u);

@@ -1,4 +1,4 @@
-// rigcal calibrate: epoch sessions -> result.json (formats.md) and a summary
+// rigcal calibrate: epoch sessions -> result.json (docs/formats.md) and a summary
 // on stdout laid out like the paper's Tables 3 and 4.
 
 #include <CLI/CLI.hpp>
@@ -85,7 +85,7 @@ struct CalibrateFlags {
     app.add_option("--sessions,--epochs", sessions,
                    "a session folder (its epoch folders are one batch), or a folder of sessions "
                    "(each sub-folder one batch, as rigcal capture and rigcald lay them out); "
-                   "repeatable. --epochs is the spec's spelling")
+                   "repeatable. --epochs is docs/formats.md's spelling")
         ->required();
     app.add_option("--method", method, "rig (method B) or single (method A)")
         ->check(CLI::IsMember({"rig", "single"}))

@@ -1,5 +1,5 @@
 // rigcal export: result.json -> a calibration for OpenCV, ROS, Kalibr, COLMAP
-// or mrcal (formats.md, "Exports"), with each camera's model-fit error.
+// or mrcal (docs/formats.md, "Exports"), with each camera's model-fit error.
 
 #include <fmt/format.h>
 

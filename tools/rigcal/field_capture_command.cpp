@@ -78,7 +78,7 @@ struct FieldCaptureFlags {
     app.add_flag("--calibrate", calibrate, "calibrate (method B) over the epochs at the end");
     app.add_option("--export", export_list,
                    "with --calibrate: FORMAT[,FORMAT] written beside result.json (opencv, ros, "
-                   "kalibr, colmap, mrcal; formats.md, Exports; default: the config's "
+                   "kalibr, colmap, mrcal; docs/formats.md, Exports; default: the config's "
                    "[calibration] exports, else none)");
     app.add_option("--preview-hz", live.preview_hz, "previews decoded per second (0: none)")
         ->capture_default_str()

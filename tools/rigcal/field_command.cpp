@@ -12,8 +12,8 @@ namespace rigcal::cli {
 
 int RunFieldCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
-      "Checks a field file against the rules of formats.md and summarises it: markers, and the "
-      "planes 'rigcal target plane --plane P' prints.",
+      "Checks a field file against the rules of docs/formats.md (\"Field file\") and summarises "
+      "it: markers, and the planes 'rigcal target plane --plane P' prints.",
       "field");
   std::string path;
   app.add_option("FIELD", path, "field.csv to check")->required();

@@ -1,5 +1,5 @@
 // rigcal report: result.json (and its residuals sidecar) -> one
-// self-contained HTML page (formats.md, "Calibration report").
+// self-contained HTML page (docs/formats.md, "Calibration report").
 
 #include <CLI/CLI.hpp>
 #include <ostream>

@@ -171,7 +171,7 @@ int RunSimulateCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
       "Simulates a calibration dataset: a multi-plane field of coded and common markers, a rig "
       "(default: 8 cameras in a ring), batches of stations with several headings, rendered "
-      "epochs (formats.md) with field.csv, field_truth.csv and truth.json. With --target "
+      "epochs (docs/formats.md) with field.csv, field_truth.csv and truth.json. With --target "
       "chessboard:COLSxROWS:SQUARE_MM the rig stands still and a board is moved in front of it "
       "instead (in each camera's view and in the overlap of neighbouring cameras); the field "
       "and station options then do not apply.",

@@ -290,7 +290,7 @@ TEST_F(WrongCheckLabel, IsFoundRemovedAndReported) {
 }
 
 // result.json carries every check point with its rejected observations and
-// the per-camera figures (formats.md), and the summary names the rejection.
+// the per-camera figures (docs/formats.md), and the summary names the rejection.
 TEST_F(WrongCheckLabel, ResultJsonAndSummaryNameTheRejectedObservation) {
   const CheckPointReport& clean = *report_->check_points;
   CalibrationData wrong = *data_;

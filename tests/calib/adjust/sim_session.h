@@ -1,5 +1,5 @@
 #pragma once
-// Writes a calib/sim scene as epoch sessions (formats.md) holding stored
+// Writes a calib/sim scene as epoch sessions (docs/formats.md) holding stored
 // detections in epoch.json, as the daemon does, for the command-line tests
 // and the benchmark. The image files are placeholders: with stored
 // detections the calibration never decodes them.

@@ -1,4 +1,4 @@
-// Control points with an a-priori σ (field.csv `sigma_mm`, camera-model.md):
+// Control points with an a-priori σ (field.csv `sigma_mm`, docs/camera-model.md):
 // weighted observations whose coordinates are adjusted with the rest.
 // Simulator truth: image points from the true field with 0.1 px noise, the
 // field file surveyed with 0.5 mm noise per axis and sigma_mm = 0.5.

@@ -1,5 +1,5 @@
 #pragma once
-// Test images drawn for the detector's unit tests: markers of markers.md on a
+// Test images drawn for the detector's unit tests: markers of docs/markers.md on a
 // plane, drawn as fine polygons through a plane-to-image homography on an
 // 8x supersampled canvas, area-averaged down, blurred and noised. The true
 // image point of a marker is the homography's image of its centre.

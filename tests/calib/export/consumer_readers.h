@@ -1,5 +1,5 @@
 #pragma once
-// The consumers' own readers of the exports (formats.md, "Exports"):
+// The consumers' own readers of the exports (docs/formats.md, "Exports"):
 // cv::FileStorage (opencv), yaml-cpp (ros, kalibr) and nlohmann (colmap),
 // each returning what the consumer read per camera, and Measure, which
 // projects rigcal's probes through what was read (cv::projectPoints) and maps

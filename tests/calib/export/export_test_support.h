@@ -36,7 +36,7 @@ inline CalibrationResult DefaultRingResult() {
 
 // Points in a camera's OpenCV frame that rigcal's model images all over the
 // picture (a grid with the corner pixels, at depths from 0.3 to 8 m), with
-// the pixels rigcal's projection (Newton, camera-model.md) gives them.
+// the pixels rigcal's projection (Newton, docs/camera-model.md) gives them.
 struct ProjectionProbes {
   std::vector<Eigen::Vector3d> points_cv;  // mm
   std::vector<Eigen::Vector2d> pixels;     // rigcal's projection

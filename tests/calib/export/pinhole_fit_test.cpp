@@ -16,7 +16,7 @@ TEST(PinholeFit, AnUndistortedCameraIsExact) {
   const auto fit = FitPinhole(interior, geometry, DistortionModel::kPlumbBob5);
   ASSERT_TRUE(fit.ok()) << fit.error();
   EXPECT_LT(fit->max_px, 1e-8);
-  // formats.md: fx = f/s, cx = (W-1)/2 + x0/s, cy = (H-1)/2 - y0/s.
+  // docs/formats.md: fx = f/s, cx = (W-1)/2 + x0/s, cy = (H-1)/2 - y0/s.
   EXPECT_NEAR(fit->camera.fx(), 4.0 / 0.003, 1e-6);
   EXPECT_NEAR(fit->camera.fy(), 4.0 / 0.003, 1e-6);
   EXPECT_NEAR(fit->camera.cx(), 639.5 + 0.05 / 0.003, 1e-6);

@@ -103,7 +103,7 @@ TEST(FieldFile, WriteThenReadRoundTrips) {
   std::filesystem::remove_all(dir);
 }
 
-// Every rule of formats.md: the file is rejected with one line that names
+// Every rule of docs/formats.md: the file is rejected with one line that names
 // the file, the line and the problem.
 struct BadFile {
   const char* name;

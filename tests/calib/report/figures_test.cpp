@@ -1,5 +1,5 @@
 // The numbers the report plots: the projection uncertainty against the
-// propagation done by hand, the distortion field against camera-model.md,
+// propagation done by hand, the distortion field against docs/camera-model.md,
 // cell counts, contours and the histogram's normal curve.
 
 #include "calib/report/figures.h"

@@ -177,7 +177,7 @@ TEST(Report, PageHoldsEveryFigureAndNothingFromOutside) {
   EXPECT_EQ(rows, c.result.cameras.size());
 }
 
-// formats.md's per-point check point list (check_points.points), when the
+// docs/formats.md's per-point check point list (check_points.points), when the
 // result carries it: one table row per point, the unintersected with why.
 TEST(Report, CheckPointTableFollowsThePerPointList) {
   const Calibrated& c = Ring();

@@ -1,4 +1,4 @@
-// Detections JSON (rigcal.detections/1, formats.md), as rigcal decode writes
+// Detections JSON (rigcal.detections/1, docs/formats.md), as rigcal decode writes
 // it: parsed or one error line; what parses formats and parses back.
 
 #include <cstdint>

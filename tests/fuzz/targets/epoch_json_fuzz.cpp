@@ -1,4 +1,4 @@
-// epoch.json (formats.md) against an epoch holding cam0.jpg, cam1.png and
+// epoch.json (docs/formats.md) against an epoch holding cam0.jpg, cam1.png and
 // cam2.pgm: any text is metadata or one error line, and never aborts.
 
 #include <cstdint>

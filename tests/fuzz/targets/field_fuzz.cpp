@@ -1,4 +1,4 @@
-// field.csv (formats.md): any text is either a field or one error line.
+// field.csv (docs/formats.md): any text is either a field or one error line.
 
 #include <cstdint>
 #include <cstdlib>

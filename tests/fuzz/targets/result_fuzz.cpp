@@ -1,4 +1,4 @@
-// result.json (rigcal.calibration/1, formats.md), as rigcal export and
+// result.json (rigcal.calibration/1, docs/formats.md), as rigcal export and
 // report read it: a result or one error line.
 
 #include <cstdint>

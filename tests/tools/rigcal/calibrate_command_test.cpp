@@ -92,7 +92,7 @@ TEST_F(CalibrateCommand, CalibratesTwoBatchesAndWritesTheResult) {
   EXPECT_NE(out_.str().find("RMS xy/um"), std::string::npos);
   EXPECT_NE(out_.str().find("RMS Z/mm"), std::string::npos);
   // It fits a 100-column terminal, and gives the pixel camera matrix and the
-  // relative orientation in OpenCV's convention (formats.md "Exports").
+  // relative orientation in OpenCV's convention (docs/formats.md "Exports").
   const std::string summary = out_.str();
   std::istringstream lines(summary);
   for (std::string line; std::getline(lines, line);) {

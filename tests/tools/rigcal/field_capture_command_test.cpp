@@ -35,7 +35,7 @@ TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerC
                            "360", "--epochs", "2", "--out", dir_.string()});
   ASSERT_EQ(r.status, kExitOk) << r.err << r.out;
 
-  // The session: exactly two epochs, whole, that the reader of formats.md takes.
+  // The session: exactly two epochs, whole, that the reader of docs/formats.md takes.
   const fs::path sessions = dir_ / "sessions";
   std::vector<fs::path> session_dirs;
   for (const auto& entry : fs::directory_iterator(sessions)) session_dirs.push_back(entry.path());
