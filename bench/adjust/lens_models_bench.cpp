@@ -49,9 +49,9 @@ struct LensCase {
   double hfov_deg;
 };
 constexpr LensCase kCases[] = {
-    {LensModelId::kFraser, 60.0},           {LensModelId::kFraserK3, 60.0},
-    {LensModelId::kOpenCv, 100.0},          {LensModelId::kOpenCvRational, 120.0},
-    {LensModelId::kKannalaBrandt, 120.0},   {LensModelId::kKannalaBrandt, 190.0},
+    {LensModelId::kFraser, 60.0},         {LensModelId::kFraserK3, 60.0},
+    {LensModelId::kOpenCv, 100.0},        {LensModelId::kOpenCvRational, 120.0},
+    {LensModelId::kKannalaBrandt, 120.0}, {LensModelId::kKannalaBrandt, 190.0},
     {LensModelId::kDoubleSphere, 190.0}};
 
 void SetLabel(benchmark::State& state, const LensCase& c) {

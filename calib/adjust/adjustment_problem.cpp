@@ -183,8 +183,8 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
           return problem->AddResidualBlock(SlaveCostT<Lens>::Create(o.measured, scale), loss,
                                            interior, PoseOf(o), x_.relative[cam].data(), point);
         }
-        return problem->AddResidualBlock(ShotCostT<Lens>::Create(o.measured, scale), loss,
-                                         interior, PoseOf(o), point);
+        return problem->AddResidualBlock(ShotCostT<Lens>::Create(o.measured, scale), loss, interior,
+                                         PoseOf(o), point);
       });
       if (!point_added[o.code]) {
         point_added[o.code] = true;

@@ -8,8 +8,8 @@ namespace rigcal {
 namespace {
 
 // Splits "N:rest" into camera N and rest; camera -1 without a colon.
-Status SplitCamera(const std::string& option, const std::string& text, int num_cameras,
-                   int* camera, std::string* rest) {
+Status SplitCamera(const std::string& option, const std::string& text, int num_cameras, int* camera,
+                   std::string* rest) {
   *camera = -1;
   *rest = text;
   const size_t colon = text.find(':');

@@ -1,5 +1,5 @@
 #pragma once
-// Cost functors of the adjustment (camera-model.md, paper eq. 1).
+// Cost functors of the adjustment (docs/camera-model.md, paper eq. 1).
 //
 // The residual of an image point is its lens model's (lens_models.h): for the
 // Fraser models the collinearity equation in corrected coordinates, as the
@@ -294,7 +294,7 @@ class FixedPointShotChainCostT final
     : public ceres::SizedCostFunction<2, Lens::kNumParams, kPoseSize> {
  public:
   FixedPointShotChainCostT(const Eigen::Vector2d& observed_mm, double scale,
-                          const Eigen::Vector3d& point)
+                           const Eigen::Vector3d& point)
       : cost_{{observed_mm, scale}, point} {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
@@ -324,7 +324,7 @@ class FixedPointSlaveChainCostT final
     : public ceres::SizedCostFunction<2, Lens::kNumParams, kPoseSize, kPoseSize> {
  public:
   FixedPointSlaveChainCostT(const Eigen::Vector2d& observed_mm, double scale,
-                           const Eigen::Vector3d& point)
+                            const Eigen::Vector3d& point)
       : cost_{{observed_mm, scale}, point} {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
@@ -444,7 +444,7 @@ class FixedPointShotFrameCostT final
     : public ceres::SizedCostFunction<2, Lens::kNumParams, kPoseSize> {
  public:
   FixedPointShotFrameCostT(const Eigen::Vector2d& observed_mm, double scale,
-                          const Eigen::Vector3d& point, const PoseFrame* frame)
+                           const Eigen::Vector3d& point, const PoseFrame* frame)
       : residual_{observed_mm, scale}, point_(point), frame_(frame) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
@@ -476,8 +476,8 @@ class FixedPointSlaveFrameCostT final
     : public ceres::SizedCostFunction<2, Lens::kNumParams, kPoseSize, kPoseSize> {
  public:
   FixedPointSlaveFrameCostT(const Eigen::Vector2d& observed_mm, double scale,
-                           const Eigen::Vector3d& point, const PoseFrame* master,
-                           const PoseFrame* relative)
+                            const Eigen::Vector3d& point, const PoseFrame* master,
+                            const PoseFrame* relative)
       : residual_{observed_mm, scale}, point_(point), master_(master), relative_(relative) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,

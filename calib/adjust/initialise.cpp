@@ -145,8 +145,8 @@ Expected<Rigid3d> PoseFromCorrespondences(const CameraInterior& interior,
           ++behind;
           continue;
         }
-        error += (Eigen::Vector2d(-f * p.x() / p.z(), -f * p.y() / p.z()) - corrected[k])
-                     .squaredNorm();
+        error +=
+            (Eigen::Vector2d(-f * p.x() / p.z(), -f * p.y() / p.z()) - corrected[k]).squaredNorm();
       }
       if (behind > 0) {
         most_behind = std::max(most_behind, behind);
@@ -439,8 +439,7 @@ struct OwnImages {
 // The camera's own images: least robust cost per point, poses updated.
 template <typename Lens>
 std::optional<double> RefineOnOwnImages(const ImageGeometry& g, const OwnImages& own,
-                                        const ResectionOptions& resection,
-                                        CameraInterior* interior,
+                                        const ResectionOptions& resection, CameraInterior* interior,
                                         std::vector<std::array<double, kPoseSize>>* poses) {
   const double scale = PixelsPerMeasuredUnit(Lens::kId, g);
   const std::unique_ptr<ceres::LossFunction> loss =
@@ -452,14 +451,14 @@ std::optional<double> RefineOnOwnImages(const ImageGeometry& g, const OwnImages&
   for (size_t k = 0; k < own.points.size(); ++k) {
     const ShotCorrespondences& sc = *own.points[k];
     for (size_t p = 0; p < sc.world.size(); ++p) {
-      const FixedPointShotCostT<Lens> cost{
-          {MeasuredFromPixel(Lens::kId, g, sc.pixel[p]), scale}, sc.world[p]};
+      const FixedPointShotCostT<Lens> cost{{MeasuredFromPixel(Lens::kId, g, sc.pixel[p]), scale},
+                                           sc.world[p]};
       double r[2];
       // A point out of the start's domain would fail the first evaluation.
       if (!cost(interior->data(), (*poses)[k].data(), r)) continue;
       problem.AddResidualBlock(
-          FixedPointShotCostT<Lens>::Create(cost.residual.observed, scale, sc.world[p]),
-          loss.get(), interior->data(), (*poses)[k].data());
+          FixedPointShotCostT<Lens>::Create(cost.residual.observed, scale, sc.world[p]), loss.get(),
+          interior->data(), (*poses)[k].data());
       ++points;
     }
   }
@@ -509,10 +508,9 @@ std::optional<CameraInterior> FitToRays(const ImageGeometry& g, const CameraInte
       const LensResidual<Lens> residual{MeasuredFromPixel(Lens::kId, g, pixels[k]), scale};
       double r[2];
       if (!residual(interior.data(), rays[k], r)) continue;
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RayCost<Lens>, 2, Lens::kNumParams>(
-              new RayCost<Lens>{residual, rays[k]}),
-          nullptr, interior.data());
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RayCost<Lens>, 2, Lens::kNumParams>(
+                                   new RayCost<Lens>{residual, rays[k]}),
+                               nullptr, interior.data());
       ++used;
     }
     if (used < Lens::kNumParams) continue;

@@ -27,8 +27,7 @@ int RadiusBand(const CameraInterior& interior, const ImageGeometry& g,
   return std::clamp(static_cast<int>(share * kNumRadiusBands), 0, kNumRadiusBands - 1);
 }
 
-ModelFit FitModel(const CalibrationData& data, const CalibrateOptions& options,
-                  LensModelId model) {
+ModelFit FitModel(const CalibrationData& data, const CalibrateOptions& options, LensModelId model) {
   ModelFit fit;
   fit.model = model;
   const std::vector<LensModelId> models(static_cast<size_t>(data.num_cameras()), model);
@@ -70,7 +69,8 @@ ModelFit FitModel(const CalibrationData& data, const CalibrateOptions& options,
     c.rms_px = c.observations > 0 ? std::sqrt(total[cam] / c.observations) : kNaN;
     for (int b = 0; b < kNumRadiusBands; ++b) {
       const auto ub = static_cast<size_t>(b);
-      c.band_rms_px[ub] = c.band_points[ub] > 0 ? std::sqrt(sums[cam][ub] / c.band_points[ub]) : kNaN;
+      c.band_rms_px[ub] =
+          c.band_points[ub] > 0 ? std::sqrt(sums[cam][ub] / c.band_points[ub]) : kNaN;
     }
   }
   return fit;

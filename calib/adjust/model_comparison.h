@@ -51,9 +51,9 @@ struct ModelFit {
 };
 
 struct ModelComparison {
-  std::vector<ModelFit> fits;               // in the order asked
-  std::vector<LensModelId> chosen;          // [camera]
-  std::vector<std::string> reasons;         // [camera], one sentence each
+  std::vector<ModelFit> fits;        // in the order asked
+  std::vector<LensModelId> chosen;   // [camera]
+  std::vector<std::string> reasons;  // [camera], one sentence each
   // The table of `rigcal calibrate --compare-models` (100 columns at most).
   std::string Format() const;
 };

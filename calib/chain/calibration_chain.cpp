@@ -45,9 +45,8 @@ nlohmann::json ModelComparisonJson(const ModelComparison& c) {
         bands.push_back({{"rms_px", number(cam.band_rms_px[static_cast<size_t>(b)])},
                          {"points", cam.band_points[static_cast<size_t>(b)]}});
       }
-      cameras.push_back({{"sigma_px", number(cam.sigma_px)},
-                         {"rms_px", number(cam.rms_px)},
-                         {"bands", bands}});
+      cameras.push_back(
+          {{"sigma_px", number(cam.sigma_px)}, {"rms_px", number(cam.rms_px)}, {"bands", bands}});
     }
     json fit = {{"model", std::string(LensModelName(f.model))}, {"ok", f.ok}};
     if (f.ok) {
@@ -61,9 +60,8 @@ nlohmann::json ModelComparisonJson(const ModelComparison& c) {
   }
   json chosen = json::array();
   for (size_t i = 0; i < c.chosen.size(); ++i) {
-    chosen.push_back({{"camera", i},
-                      {"model", std::string(LensModelName(c.chosen[i]))},
-                      {"why", c.reasons[i]}});
+    chosen.push_back(
+        {{"camera", i}, {"model", std::string(LensModelName(c.chosen[i]))}, {"why", c.reasons[i]}});
   }
   return {{"bands", kNumRadiusBands}, {"fits", fits}, {"chosen", chosen}};
 }
@@ -106,7 +104,8 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
   out.report.warnings.insert(out.report.warnings.begin(), ingest_warnings.begin(),
                              ingest_warnings.end());
   out.result = MakeCalibrationResult(out.data, out.report);
-  if (out.model_comparison) out.result.extra["model_comparison"] = ModelComparisonJson(*out.model_comparison);
+  if (out.model_comparison)
+    out.result.extra["model_comparison"] = ModelComparisonJson(*out.model_comparison);
 
   auto prepared = PrepareExports(out.result, options.exports);
   if (!prepared.ok()) return prepared.failure();

@@ -60,11 +60,11 @@ struct CalibrationChainOptions {
 
 struct CalibrationChainOutcome {
   CalibrationData data;
-  CalibrationReport report;                    // its warnings start with the ingest's
+  CalibrationReport report;                         // its warnings start with the ingest's
   std::optional<ModelComparison> model_comparison;  // with compare_models
-  CalibrationResult result;                    // as written to result_path
-  std::vector<std::filesystem::path> exports;  // written, in the order asked
-  std::vector<std::string> export_warnings;    // fits worth a look (ExportFitWarnings)
+  CalibrationResult result;                         // as written to result_path
+  std::vector<std::filesystem::path> exports;       // written, in the order asked
+  std::vector<std::string> export_warnings;         // fits worth a look (ExportFitWarnings)
   // FormatSummary (the paper's Tables 3 and 4 layout), then one line per
   // export with its fit figures.
   std::string summary;

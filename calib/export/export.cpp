@@ -102,7 +102,7 @@ Expected<std::vector<ExportFile>> FormatOpenCv(const ExportRig& rig) {
       fs << "image_width" << camera.width << "image_height" << camera.height;
       fs << "camera_matrix" << k << "distortion_coefficients" << dist;
       fs << "distortion_model"
-         << (camera.exact_lens ? "fisheye"
+         << (camera.exact_lens                        ? "fisheye"
              : p.model == DistortionModel::kRational8 ? "rational_polynomial"
                                                       : "plumb_bob");
       fs << "R" << r << "T" << t;
@@ -129,7 +129,7 @@ Expected<std::vector<ExportFile>> FormatRos(const ExportRig& rig) {
     text += fmt::format("image_width: {}\nimage_height: {}\ncamera_name: {}\n", camera.width,
                         camera.height, CamName(camera.index));
     text += "camera_matrix:\n" + YamlMatrix(CameraMatrix(p), "  ");
-    text += camera.exact_lens ? "distortion_model: equidistant\n"
+    text += camera.exact_lens                        ? "distortion_model: equidistant\n"
             : p.model == DistortionModel::kRational8 ? "distortion_model: rational_polynomial\n"
                                                      : "distortion_model: plumb_bob\n";
     const std::span<const double> d = Coefficients(camera);
@@ -178,8 +178,8 @@ Expected<std::vector<ExportFile>> FormatKalibr(const ExportRig& rig) {
     } else {
       text += "  camera_model: pinhole\n";
       text += "  intrinsics: [" + NumList(intrinsics) + "]\n";
-      text += camera.exact_lens ? "  distortion_model: equidistant\n"
-                                : "  distortion_model: radtan\n";
+      text +=
+          camera.exact_lens ? "  distortion_model: equidistant\n" : "  distortion_model: radtan\n";
       text += "  distortion_coeffs: [" + NumList(Coefficients(camera)) + "]\n";
     }
     text += fmt::format("  resolution: [{}, {}]\n", camera.width, camera.height);
@@ -284,7 +284,8 @@ std::string FormatsHolding(LensModelId model) {
   std::string names;
   for (const ExportFormat f : {ExportFormat::kOpenCv, ExportFormat::kRos, ExportFormat::kKalibr,
                                ExportFormat::kColmap, ExportFormat::kMrcal}) {
-    if (HoldsLensExactly(f, model)) names += (names.empty() ? "" : ", ") + std::string(ExportFormatName(f));
+    if (HoldsLensExactly(f, model))
+      names += (names.empty() ? "" : ", ") + std::string(ExportFormatName(f));
   }
   return names;
 }

@@ -1,6 +1,6 @@
 #pragma once
-// The calibration field: field.csv (docs/unsurveyed-fields.md for the plane
-// rows and distances).
+// The calibration field: field.csv of docs/formats.md (docs/unsurveyed-fields.md
+// for the plane rows and distances).
 //
 // External codes are 16-bit: high byte the grid column, low byte the row,
 // written as four upper-case hex digits CCRR. Coordinates are in mm in the

@@ -12,7 +12,7 @@
 namespace rigcal {
 namespace {
 
-constexpr int kMaxCodedMarkers = 64;  // internal codes 0-63 (markers.md)
+constexpr int kMaxCodedMarkers = 64;  // internal codes 0-63 (docs/markers.md)
 // Fewer points than this cannot give a plane's pose.
 constexpr int kMinMarkersPerPlane = 3;
 

@@ -4,7 +4,7 @@
 // written as plane rows of field.csv (docs/unsurveyed-fields.md).
 //
 // Grid position (column, row) of a plane has the external code CCRR of that
-// column and row (markers.md) and the nominal position
+// column and row (docs/markers.md) and the nominal position
 //   u_mm = (column - first_column) * pitch_mm,  v_mm = (row - first_row) * pitch_mm,
 // so each plane's (u, v) origin is its first grid position, u along the
 // columns, v along the rows. The first plane is the object frame.

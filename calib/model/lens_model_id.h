@@ -1,5 +1,5 @@
 #pragma once
-// Which lens model a camera carries (camera-model.md, "Lens models"). The
+// Which lens model a camera carries (docs/camera-model.md, "Lens models"). The
 // models themselves, their parameters and equations are the table of
 // lens_models.h; this header only names them, for the containers that hold a
 // camera's parameters.

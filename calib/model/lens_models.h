@@ -1,5 +1,5 @@
 #pragma once
-// The lens models of camera-model.md, "Lens models", as one table: each model
+// The lens models of docs/camera-model.md, "Lens models", as one table: each model
 // is a small struct of static members and templated functions that run on
 // doubles and on Ceres Jets alike, and LensModelTable lists them once. Code
 // that works on any model goes through VisitLensModel (a compile-time model
@@ -255,12 +255,12 @@ struct FraserLens : lens_internal::FraserFamily<false> {
   static constexpr std::array<std::string_view, kNumParams> kParamUnits = {
       "mm", "mm", "mm", "mm^-2", "mm^-4", "mm^-1", "mm^-1", "", ""};
   static constexpr std::array<int, kNumParams> kPitchPower = {1, 1, 1, -2, -4, -1, -1, 0, 0};
-  static constexpr std::array<double, kNumParams> kLower = {
-      -kUnbounded, -kUnbounded, -kUnbounded, -kUnbounded, -kUnbounded,
-      -kUnbounded, -kUnbounded, -kUnbounded, -kUnbounded};
-  static constexpr std::array<double, kNumParams> kUpper = {
-      kUnbounded, kUnbounded, kUnbounded, kUnbounded, kUnbounded,
-      kUnbounded, kUnbounded, kUnbounded, kUnbounded};
+  static constexpr std::array<double, kNumParams> kLower = {-kUnbounded, -kUnbounded, -kUnbounded,
+                                                            -kUnbounded, -kUnbounded, -kUnbounded,
+                                                            -kUnbounded, -kUnbounded, -kUnbounded};
+  static constexpr std::array<double, kNumParams> kUpper = {kUnbounded, kUnbounded, kUnbounded,
+                                                            kUnbounded, kUnbounded, kUnbounded,
+                                                            kUnbounded, kUnbounded, kUnbounded};
 };
 
 struct FraserK3Lens : lens_internal::FraserFamily<true> {
@@ -285,12 +285,12 @@ struct OpenCvLens : lens_internal::OpenCvFamily<false> {
   static constexpr std::array<std::string_view, kNumParams> kParamNames = {
       "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
   static constexpr std::array<std::string_view, kNumParams> kParamUnits = {"px", "px", "px", "px"};
-  static constexpr std::array<double, kNumParams> kLower = {
-      0.0, 0.0, -kUnbounded, -kUnbounded, -kUnbounded, -kUnbounded, -kUnbounded, -kUnbounded,
-      -kUnbounded};
-  static constexpr std::array<double, kNumParams> kUpper = {
-      kUnbounded, kUnbounded, kUnbounded, kUnbounded, kUnbounded,
-      kUnbounded, kUnbounded, kUnbounded, kUnbounded};
+  static constexpr std::array<double, kNumParams> kLower = {0.0,         0.0,         -kUnbounded,
+                                                            -kUnbounded, -kUnbounded, -kUnbounded,
+                                                            -kUnbounded, -kUnbounded, -kUnbounded};
+  static constexpr std::array<double, kNumParams> kUpper = {kUnbounded, kUnbounded, kUnbounded,
+                                                            kUnbounded, kUnbounded, kUnbounded,
+                                                            kUnbounded, kUnbounded, kUnbounded};
 };
 
 struct OpenCvRationalLens : lens_internal::OpenCvFamily<true> {
@@ -319,14 +319,14 @@ struct KannalaBrandtLens : lens_internal::PixelFamily<8> {
   static constexpr LensModelId kId = LensModelId::kKannalaBrandt;
   static constexpr std::string_view kName = "kannala-brandt";
   static constexpr int kNumParams = 8;
-  static constexpr std::array<std::string_view, kNumParams> kParamNames = {
-      "fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"};
+  static constexpr std::array<std::string_view, kNumParams> kParamNames = {"fx", "fy", "cx", "cy",
+                                                                           "k1", "k2", "k3", "k4"};
   static constexpr std::array<std::string_view, kNumParams> kParamUnits = {"px", "px", "px", "px"};
   static constexpr std::array<double, kNumParams> kLower = {
       0.0, 0.0, -kUnbounded, -kUnbounded, -kUnbounded, -kUnbounded, -kUnbounded, -kUnbounded};
-  static constexpr std::array<double, kNumParams> kUpper = {
-      kUnbounded, kUnbounded, kUnbounded, kUnbounded,
-      kUnbounded, kUnbounded, kUnbounded, kUnbounded};
+  static constexpr std::array<double, kNumParams> kUpper = {kUnbounded, kUnbounded, kUnbounded,
+                                                            kUnbounded, kUnbounded, kUnbounded,
+                                                            kUnbounded, kUnbounded};
 
   // θd(θ) and dθd/dθ.
   template <typename T>
@@ -403,11 +403,11 @@ struct DoubleSphereLens : lens_internal::PixelFamily<6> {
   static constexpr LensModelId kId = LensModelId::kDoubleSphere;
   static constexpr std::string_view kName = "double-sphere";
   static constexpr int kNumParams = 6;
-  static constexpr std::array<std::string_view, kNumParams> kParamNames = {
-      "fx", "fy", "cx", "cy", "xi", "alpha"};
+  static constexpr std::array<std::string_view, kNumParams> kParamNames = {"fx", "fy", "cx",
+                                                                           "cy", "xi", "alpha"};
   static constexpr std::array<std::string_view, kNumParams> kParamUnits = {"px", "px", "px", "px"};
-  static constexpr std::array<double, kNumParams> kLower = {0.0,  0.0, -kUnbounded, -kUnbounded,
-                                                            -1.0, 0.0};
+  static constexpr std::array<double, kNumParams> kLower = {0.0,         0.0,  -kUnbounded,
+                                                            -kUnbounded, -1.0, 0.0};
   static constexpr std::array<double, kNumParams> kUpper = {kUnbounded, kUnbounded, kUnbounded,
                                                             kUnbounded, 1.0,        1.0};
 
@@ -458,8 +458,7 @@ struct DoubleSphereLens : lens_internal::PixelFamily<6> {
     const T d1 = sqrt(x * x + y * y + z * z);
     const double d1_value = ScalarValue(d1);
     if (!(d1_value > 0.0)) return false;
-    if (!(ScalarValue(z) > -DomainW2(ScalarValue(xi), ScalarValue(alpha)) * d1_value))
-      return false;
+    if (!(ScalarValue(z) > -DomainW2(ScalarValue(xi), ScalarValue(alpha)) * d1_value)) return false;
     const T k = xi * d1 + z;
     const T d2 = sqrt(x * x + y * y + k * k);
     const T m = alpha * d2 + (1.0 - alpha) * k;
@@ -546,15 +545,13 @@ static_assert([] {
 }());
 
 inline std::span<const std::string_view> InteriorParamNames(LensModelId id) {
-  return VisitLensModel(id, []<typename M>(LensTag<M>) {
-    return std::span<const std::string_view>(M::kParamNames);
-  });
+  return VisitLensModel(
+      id, []<typename M>(LensTag<M>) { return std::span<const std::string_view>(M::kParamNames); });
 }
 
 inline std::span<const std::string_view> InteriorParamUnits(LensModelId id) {
-  return VisitLensModel(id, []<typename M>(LensTag<M>) {
-    return std::span<const std::string_view>(M::kParamUnits);
-  });
+  return VisitLensModel(
+      id, []<typename M>(LensTag<M>) { return std::span<const std::string_view>(M::kParamUnits); });
 }
 
 inline bool MeasuresImagePlane(LensModelId id) {
@@ -642,8 +639,7 @@ inline CameraInterior InteriorFromPinhole(LensModelId id, const ImageGeometry& g
   return c;
 }
 inline PinholeInterior PinholeOf(const CameraInterior& c, const ImageGeometry& g) {
-  return VisitLensModel(c.model,
-                        [&]<typename M>(LensTag<M>) { return M::ToPinhole(g, c.data()); });
+  return VisitLensModel(c.model, [&]<typename M>(LensTag<M>) { return M::ToPinhole(g, c.data()); });
 }
 
 }  // namespace rigcal

@@ -79,7 +79,7 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
     }
   }
   if (any_fraser) {
-    // The same in pixels, as OpenCV's camera matrix (formats.md "Exports"):
+    // The same in pixels, as OpenCV's camera matrix (docs/formats.md "Exports"):
     // (0, 0) the centre of the top-left pixel, y down. The linear part of
     // the model: the affinity b1 scales x.
     s << "\nIn pixels (OpenCV camera matrix; fx = f / (s (1 - b1)), fy = f / s, cx = (W - 1) / 2 "
@@ -130,7 +130,7 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
       s << '\n';
     }
   }
-  // OpenCV's convention (formats.md "Exports"): x_i = R x_0 + t with
+  // OpenCV's convention (docs/formats.md "Exports"): x_i = R x_0 + t with
   // R = F R_i^T F, t = -F R_i^T T_i, F = diag(1, -1, -1).
   s << "\nThe same in OpenCV's camera convention (x right, y down, z forward; x_i = R x_0 + t,\n"
        "as stereoCalibrate's R, T): rvec = Rodrigues(R) (rad), t (mm), R by rows\n";
@@ -178,8 +178,7 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
     s << "Largest interior correlation: camera " << corr.camera << ", "
       << InteriorParamNames(corr.model)[static_cast<size_t>(corr.a)] << "/"
       << InteriorParamNames(corr.model)[static_cast<size_t>(corr.b)] << " = "
-      << Fmt("%.3f", corr.value)
-      << '\n';
+      << Fmt("%.3f", corr.value) << '\n';
   }
   if (!a.adjusted_control.empty()) {
     const Eigen::Vector3d rms = a.ControlCorrectionRms();

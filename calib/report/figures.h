@@ -3,7 +3,7 @@
 // uncertainty propagated from the covariance, the distortion field, cell
 // counts, histograms and contour lines. Tests check these values directly.
 //
-// Units: pixels (col, row) as in camera-model.md; distances mm.
+// Units: pixels (col, row) as in docs/camera-model.md; distances mm.
 
 #include <Eigen/Core>
 #include <functional>
@@ -20,20 +20,19 @@ namespace rigcal {
 // The standard deviation (px) of the projection of a point that sits at
 // `distance_mm` from the camera along the ray of `pixel`, fixed in the
 // master's frame (the rig frame), when the camera's interior and relative
-// orientation vary with covariance `cov` (residuals.h: the n interior parameters, then the 6 relative): the
-// mrcal idea of projection uncertainty, for a rig. The relative orientation
-// makes it depend on distance (a slave's T moves near points more); for the
-// master and method A only the interior contributes. `worst` gives the
-// worst direction's σ, sqrt of the largest eigenvalue of the 2x2 covariance
-// of (col, row) (mrcal's default); otherwise sqrt(trace / 2). nullopt where
-// the point does not project.
+// orientation vary with covariance `cov` (residuals.h: the n interior parameters, then the 6
+// relative): the mrcal idea of projection uncertainty, for a rig. The relative orientation makes it
+// depend on distance (a slave's T moves near points more); for the master and method A only the
+// interior contributes. `worst` gives the worst direction's σ, sqrt of the largest eigenvalue of
+// the 2x2 covariance of (col, row) (mrcal's default); otherwise sqrt(trace / 2). nullopt where the
+// point does not project.
 std::optional<double> ProjectionSigmaPx(const CameraInterior& interior, const ImageGeometry& g,
                                         const Rigid3d& master_from_cam,
                                         const ParameterCovariance& cov,
                                         const Eigen::Vector2d& pixel, double distance_mm,
                                         bool worst = true);
 
-// The lens distortion at a measured pixel: (Δx, Δy) of camera-model.md in
+// The lens distortion at a measured pixel: (Δx, Δy) of docs/camera-model.md in
 // pixels along (col, row), i.e. where the lens moved the point from its
 // undistorted place.
 Eigen::Vector2d DistortionPx(const CameraInterior& interior, const ImageGeometry& g,

@@ -516,9 +516,10 @@ std::string InteriorTable(const ResultCamera& c) {
   for (int k = 0; k < c.interior.size(); ++k) {
     const auto uk = static_cast<size_t>(k);
     std::string unit = uk < units.size() ? std::string(units[uk]) : std::string();
-    for (const auto& [ascii, pretty] :
-         {std::pair<std::string, std::string>{"^-1", "⁻¹"}, {"^-2", "⁻²"}, {"^-4", "⁻⁴"},
-          {"^-6", "⁻⁶"}}) {
+    for (const auto& [ascii, pretty] : {std::pair<std::string, std::string>{"^-1", "⁻¹"},
+                                        {"^-2", "⁻²"},
+                                        {"^-4", "⁻⁴"},
+                                        {"^-6", "⁻⁶"}}) {
       if (const size_t at = unit.find(ascii); at != std::string::npos)
         unit.replace(at, ascii.size(), pretty);
     }
@@ -533,8 +534,8 @@ std::string InteriorTable(const ResultCamera& c) {
   const double s_mm = c.geometry.pixel_size_mm;
   double pc = 0, pr = 0;
   PixelFromImagePlane(c.geometry, c.interior[kX0], c.interior[kY0], &pc, &pr);
-  s += "<tr class=\"derived\"><td>f / s</td><td>" + Fixed(c.interior[kF] / s_mm, 2) +
-       "</td><td>" + Sci(c.interior_sigma[kF] / s_mm, 3) + "</td><td>px</td></tr>";
+  s += "<tr class=\"derived\"><td>f / s</td><td>" + Fixed(c.interior[kF] / s_mm, 2) + "</td><td>" +
+       Sci(c.interior_sigma[kF] / s_mm, 3) + "</td><td>px</td></tr>";
   s += "<tr class=\"derived\"><td>principal point</td><td>" + Fixed(pc, 2) + ", " + Fixed(pr, 2) +
        "</td><td></td><td>col, row px</td></tr>";
   return s + "</tbody></table>\n";
@@ -567,8 +568,7 @@ std::string CorrelationTable(const ResultCamera& c) {
   for (const Pair& p : pairs) {
     s += std::string("<tr") + (std::abs(p.v) > 0.9 ? " class=\"warn\"" : "") + "><td>" +
          std::string(names[static_cast<size_t>(p.a)]) + " / " +
-         std::string(names[static_cast<size_t>(p.b)]) + "</td><td>" + Fixed(p.v, 3) +
-         "</td></tr>";
+         std::string(names[static_cast<size_t>(p.b)]) + "</td><td>" + Fixed(p.v, 3) + "</td></tr>";
   }
   return s + "</tbody></table>\n";
 }
@@ -1040,7 +1040,7 @@ std::string CameraSection(const CalibrationResult& result, const ResultCamera& c
                 cov);
   }
   s += Figure(id + "-distortion",
-              "Distortion Δ (camera-model.md) at the measured point: arrows (longest = one "
+              "Distortion Δ (docs/camera-model.md) at the measured point: arrows (longest = one "
               "cell) and contours of |Δ| in px.",
               DistortionSvg(c));
   const std::optional<ParameterCovariance> cov =
@@ -1176,7 +1176,7 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
     s += CameraSection(result, c, residuals, o, options);
   }
   s += RigSection(result, residuals);
-  s += "<p class=\"note\">Written by rigcal report. Units and frames: camera-model.md "
+  s += "<p class=\"note\">Written by rigcal report. Units and frames: docs/camera-model.md "
        "(pixel col right, row down; image space y up, z towards the viewer).</p>\n";
   return s + "</body></html>\n";
 }

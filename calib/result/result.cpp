@@ -135,7 +135,7 @@ nlohmann::json CalibrationResultToJson(const CalibrationResult& result) {
     cam["width"] = c.geometry.width;
     cam["height"] = c.geometry.height;
     cam["pixel_size_mm"] = c.geometry.pixel_size_mm;
-    // `model` only where it is not the default, as formats.md says.
+    // `model` only where it is not the default, as docs/formats.md says.
     if (c.interior.model != LensModelId::kFraser)
       cam["model"] = std::string(LensModelName(c.interior.model));
     cam["interior"] = Interior(c.interior.model, c.interior.params);
@@ -264,7 +264,7 @@ Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& root
     result.adjustment.sigma0_px = rd.Double(*a, "sigma0_px", "adjustment", true);
     result.adjustment.iterations = rd.Int(*a, "iterations", "adjustment");
     result.adjustment.rejected = rd.Int(*a, "rejected", "adjustment");
-    // The solver's outcome (formats.md), kept with the extras; older files
+    // The solver's outcome (docs/formats.md), kept with the extras; older files
     // have none.
     if (const json* t = rd.Child(*a, "termination", "adjustment", false); t && !t->is_string())
       rd.Fail("adjustment.termination", "is not a string");

@@ -1,6 +1,6 @@
 #pragma once
-// The calibration result file of formats.md ("rigcal.calibration/1"):
-// exactly its keys, with their units and frames (camera-model.md), plus free
+// The calibration result file of docs/formats.md ("rigcal.calibration/1"):
+// exactly its keys, with their units and frames (docs/camera-model.md), plus free
 // extra fields kept as JSON ("extra" objects are merged into the object they
 // belong to on writing and collected from unknown keys on reading).
 //
@@ -35,8 +35,8 @@ struct ResultCamera {
   CameraInterior interior;
   // In the lens model's order (interior.model); NaN = unknown (null in JSON).
   std::array<double, kMaxInteriorParams> interior_sigma{};
-  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();          // master_from_cam rotation R_i
-  Eigen::Vector3d t_mm = Eigen::Vector3d::Zero();           // T_i
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();  // master_from_cam rotation R_i
+  Eigen::Vector3d t_mm = Eigen::Vector3d::Zero();   // T_i
   Eigen::Vector3d phi_omega_kappa_deg = Eigen::Vector3d::Zero();
   std::optional<ResultSpread> spread;  // method A: spread over epochs
   double rms_x_px = 0.0, rms_y_px = 0.0, rms_xy_px = 0.0;

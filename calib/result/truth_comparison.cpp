@@ -152,4 +152,3 @@ std::string FormatTruthComparison(const TruthComparison& c) {
 }
 
 }  // namespace rigcal
-

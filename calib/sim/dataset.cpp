@@ -28,11 +28,12 @@ json Matrix(const Eigen::Matrix3d& m) {
 json Interior(const CameraInterior& interior) {
   json j;
   const auto names = InteriorParamNames(interior.model);
-  for (int i = 0; i < interior.size(); ++i) j[std::string(names[static_cast<size_t>(i)])] = interior[i];
+  for (int i = 0; i < interior.size(); ++i)
+    j[std::string(names[static_cast<size_t>(i)])] = interior[i];
   return j;
 }
 
-// An exterior orientation world_from_cam: R of camera-model.md and Xs.
+// An exterior orientation world_from_cam: R of docs/camera-model.md and Xs.
 json Exterior(const Rigid3d& world_from_cam) {
   return {{"R", Matrix(world_from_cam.rotation)},
           {"Xs_mm", Vector(world_from_cam.translation)},
@@ -59,7 +60,7 @@ json TruthCameras(const SimRig& rig) {
                        {"pixel_size_mm", cam.geometry.pixel_size_mm},
                        {"model", std::string(LensModelName(cam.interior.model))},
                        {"interior", Interior(cam.interior)},
-                       // master_from_cam = master_from_cam: R_i, T_i of camera-model.md.
+                       // master_from_cam = master_from_cam: R_i, T_i of docs/camera-model.md.
                        {"relative",
                         {{"R", Matrix(cam.master_from_cam.rotation)},
                          {"T_mm", Vector(cam.master_from_cam.translation)},

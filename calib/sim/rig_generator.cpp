@@ -8,10 +8,10 @@
 #include <numbers>
 #include <optional>
 
+#include "calib/model/lens_models.h"
 #include "calib/model/rotation.h"
 #include "calib/sim/random.h"
 #include "util/atomic_file.h"
-#include "calib/model/lens_models.h"
 
 namespace rigcal {
 namespace {
@@ -67,11 +67,11 @@ Status RigOptions::Validate() const {
   }
   // Models of a pinhole with distortion cannot see 90 deg off the axis; of
   // them fraser's polynomial folds first.
-  const double widest = interior.model == LensModelId::kKannalaBrandt ||
-                                interior.model == LensModelId::kDoubleSphere
-                            ? 250.0
-                        : interior.model == LensModelId::kFraser ? 170.0
-                                                                 : 150.0;
+  const double widest =
+      interior.model == LensModelId::kKannalaBrandt || interior.model == LensModelId::kDoubleSphere
+          ? 250.0
+      : interior.model == LensModelId::kFraser ? 170.0
+                                               : 150.0;
   if (!(interior.hfov_deg > 1.0 && interior.hfov_deg < widest)) {
     return fail(fmt::format("hfov_deg must be in (1, {:.0f}) for lens model {}", widest,
                             LensModelName(interior.model)));

@@ -64,7 +64,8 @@ void DescribeUnsurveyed(const Field& field, Io io) {
 
 int RunFieldCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
-      "Checks a field file against the rules of formats.md and summarises it: markers, the "
+      "Checks a field file against the rules of docs/formats.md (\"Field file\") and summarises "
+      "it: markers, the "
       "planes 'rigcal target plane --plane P' prints and, for an unsurveyed field, its plane "
       "rows, free coded markers and distances. 'rigcal field layout' writes an unsurveyed field "
       "file.",

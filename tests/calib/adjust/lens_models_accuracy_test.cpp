@@ -125,7 +125,8 @@ Outcome CalibrateOwnModel(const LensCase& lens, uint64_t seed) {
           c.relative_sigma(k));
     }
     const Eigen::Vector3d angles = PhiOmegaKappaDegFromRotation(c.master_from_cam->rotation);
-    const Eigen::Vector3d true_angles = PhiOmegaKappaDegFromRotation(truth.master_from_cam.rotation);
+    const Eigen::Vector3d true_angles =
+        PhiOmegaKappaDegFromRotation(truth.master_from_cam.rotation);
     for (int k = 0; k < 3; ++k)
       add(std::remainder(angles(k) - true_angles(k), 360.0), 0.0, c.relative_sigma(3 + k));
   }
@@ -147,15 +148,16 @@ TEST(LensModelAccuracy, EachModelRecoversItsOwnLenses) {
       sigma0 += o.sigma0_px / static_cast<double>(seeds);
       all.within += o.within;
       all.total += o.total;
-      all.worst_principal_point_px = std::max(all.worst_principal_point_px,
-                                              o.worst_principal_point_px);
+      all.worst_principal_point_px =
+          std::max(all.worst_principal_point_px, o.worst_principal_point_px);
       all.worst_model_rms_px = std::max(all.worst_model_rms_px, o.worst_model_rms_px);
     }
     const double fraction = all.total > 0 ? static_cast<double>(all.within) / all.total : 0.0;
-    std::printf("%-16s %5.0f deg: sigma0 %.4f px, %d of %d within 3 sigma (%.1f %%), principal "
-                "point off by %.3f px, model by %.3f px RMS at most\n",
-                std::string(LensModelName(lens.model)).c_str(), lens.hfov_deg, sigma0, all.within,
-                all.total, 100.0 * fraction, all.worst_principal_point_px, all.worst_model_rms_px);
+    std::printf(
+        "%-16s %5.0f deg: sigma0 %.4f px, %d of %d within 3 sigma (%.1f %%), principal "
+        "point off by %.3f px, model by %.3f px RMS at most\n",
+        std::string(LensModelName(lens.model)).c_str(), lens.hfov_deg, sigma0, all.within,
+        all.total, 100.0 * fraction, all.worst_principal_point_px, all.worst_model_rms_px);
     EXPECT_NEAR(sigma0, 0.1, 0.015) << LensModelName(lens.model) << " " << lens.hfov_deg;
     if (lens.parameters_determined) {
       EXPECT_GE(fraction, 0.9) << LensModelName(lens.model) << " " << lens.hfov_deg;

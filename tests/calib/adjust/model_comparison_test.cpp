@@ -28,8 +28,8 @@ CalibrationData WideRingData() {
 TEST(ModelComparison, FraserFailsVisiblyOnA120DegreeRingAndTheFisheyeModelIsPicked) {
   const CalibrationData data = WideRingData();
   CalibrateOptions options;
-  const auto comparison = CompareLensModels(
-      data, options, {LensModelId::kFraser, LensModelId::kKannalaBrandt});
+  const auto comparison =
+      CompareLensModels(data, options, {LensModelId::kFraser, LensModelId::kKannalaBrandt});
   ASSERT_TRUE(comparison.ok()) << comparison.error();
   ASSERT_EQ(comparison->fits.size(), 2u);
   const ModelFit& fraser = comparison->fits[0];

@@ -1,4 +1,4 @@
-// Exports of fisheye cameras (formats.md, "Exports"): a kannala-brandt camera
+// Exports of fisheye cameras (docs/formats.md, "Exports"): a kannala-brandt camera
 // is written exactly (no fit, error 0) as OpenCV fisheye, ROS equidistant,
 // Kalibr pinhole-equi and COLMAP OPENCV_FISHEYE, a double-sphere camera as
 // Kalibr ds-none; each read back by the consumer's own reader and projected
@@ -177,8 +177,7 @@ TEST(FisheyeExport, KannalaBrandtIsWrittenExactlyInEveryFormatThatHoldsIt) {
       const auto p = cameras[i].at("camera_params").get<std::vector<double>>();
       ASSERT_EQ(p.size(), 8u);
       const cv::Matx33d k(p[0], 0, p[2] - 0.5, 0, p[1], p[3] - 0.5, 0, 0, 1);
-      EXPECT_LT(FisheyeMaxErrorPx(result.cameras[i], k, cv::Vec4d(p[4], p[5], p[6], p[7])),
-                1e-6);
+      EXPECT_LT(FisheyeMaxErrorPx(result.cameras[i], k, cv::Vec4d(p[4], p[5], p[6], p[7])), 1e-6);
     }
   }
   // mrcal has no such model and no pinhole holds a 190° lens: refused.
@@ -219,8 +218,7 @@ TEST(FisheyeExport, A120DegreeFisheyeIsFittedWhereTheFormatHasNoFisheyeModel) {
   const CalibrationResult result = FisheyeRingResult(LensModelId::kDoubleSphere, 120.0);
   ExportOptions options;
   options.format = ExportFormat::kOpenCv;
-  const auto rig =
-      MakeExportRig(result, ExportDistortionModel(options), {}, ExportFormat::kOpenCv);
+  const auto rig = MakeExportRig(result, ExportDistortionModel(options), {}, ExportFormat::kOpenCv);
   ASSERT_TRUE(rig.ok()) << rig.error();
   for (const ExportCamera& c : rig->cameras) {
     EXPECT_FALSE(c.exact_lens);

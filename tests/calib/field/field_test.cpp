@@ -203,7 +203,7 @@ TEST(UnsurveyedField, WriteThenReadRoundTrips) {
   EXPECT_EQ(FormatField(*back), written);
 }
 
-// Every rule of formats.md: the file is rejected with one line that names
+// Every rule of docs/formats.md: the file is rejected with one line that names
 // the file, the line and the problem.
 struct BadFile {
   const char* name;

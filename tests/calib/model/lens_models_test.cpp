@@ -63,8 +63,9 @@ TEST(LensModelTable, NamesParseBackAndCountsAgree) {
     EXPECT_EQ(static_cast<int>(InteriorParamNames(id).size()), NumInteriorParams(id));
   }
   EXPECT_FALSE(ParseLensModel("pinhole").has_value());
-  EXPECT_EQ(LensModelNames(), "fraser, fraser-k3, opencv, opencv-rational, kannala-brandt, "
-                              "double-sphere");
+  EXPECT_EQ(LensModelNames(),
+            "fraser, fraser-k3, opencv, opencv-rational, kannala-brandt, "
+            "double-sphere");
   EXPECT_EQ(InteriorParamIndex(LensModelId::kKannalaBrandt, "k4"), 7);
   EXPECT_EQ(InteriorParamIndex(LensModelId::kKannalaBrandt, "p1"), -1);
 }
@@ -73,8 +74,9 @@ TEST(LensModelTable, NamesParseBackAndCountsAgree) {
 TEST(LensModelTable, FraserIsTheCameraModel) {
   const ImageGeometry g = WebcamGeometry();
   const CameraInterior c = StronglyDistortedWebcam();
-  for (const Eigen::Vector3d& p : {Eigen::Vector3d(100, -200, -2000), Eigen::Vector3d(900, 500, -1500),
-                                  Eigen::Vector3d(-3, 2, -4000)}) {
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(100, -200, -2000), Eigen::Vector3d(900, 500, -1500),
+        Eigen::Vector3d(-3, 2, -4000)}) {
     Eigen::Vector2d pixel;
     ASSERT_TRUE(ProjectCameraPoint(c, g, p, &pixel));
     double x, y, col, row;
@@ -170,8 +172,8 @@ TEST(LensModels, KannalaBrandtIsOpenCvFisheye) {
   const cv::Matx33d k(c[0], 0, c[2], 0, c[1], c[3], 0, 0, 1);
   const cv::Vec4d dist(c[4], c[5], c[6], c[7]);
   std::vector<cv::Point2d> expected;
-  cv::fisheye::projectPoints(OpenCvPoints(points), expected, cv::Vec3d(0, 0, 0),
-                             cv::Vec3d(0, 0, 0), k, dist);
+  cv::fisheye::projectPoints(OpenCvPoints(points), expected, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0),
+                             k, dist);
   for (size_t i = 0; i < points.size(); ++i) {
     Eigen::Vector2d pixel;
     ASSERT_TRUE(ProjectCameraPoint(c, g, points[i], &pixel)) << i;
@@ -218,8 +220,8 @@ TEST(LensModels, OutsideTheDomainIsAFailureNotAPixel) {
   const ImageGeometry g = WebcamGeometry();
   Eigen::Vector2d pixel;
   // Pinhole models: a point behind the camera.
-  for (const LensModelId id : {LensModelId::kFraser, LensModelId::kOpenCv,
-                               LensModelId::kOpenCvRational}) {
+  for (const LensModelId id :
+       {LensModelId::kFraser, LensModelId::kOpenCv, LensModelId::kOpenCvRational}) {
     EXPECT_FALSE(ProjectCameraPoint(Camera(id), g, Eigen::Vector3d(10, 20, 500), &pixel))
         << LensModelName(id);
   }
@@ -235,8 +237,8 @@ TEST(LensModels, OutsideTheDomainIsAFailureNotAPixel) {
   EXPECT_FALSE(ProjectCameraPoint(kb, g, Eigen::Vector3d(0, 0, 1000), &pixel));
   kb[4] = -0.2;
   kb[5] = kb[6] = kb[7] = 0.0;  // θ (1 - 0.2 θ²) turns at θ = 1.29 rad
-  EXPECT_FALSE(ProjectCameraPoint(kb, g, Eigen::Vector3d(std::sin(1.4), 0, -std::cos(1.4)),
-                                  &pixel));
+  EXPECT_FALSE(
+      ProjectCameraPoint(kb, g, Eigen::Vector3d(std::sin(1.4), 0, -std::cos(1.4)), &pixel));
   // The double sphere outside Z > -w2 d1, and a pixel outside its image circle.
   const CameraInterior ds = Camera(LensModelId::kDoubleSphere);
   EXPECT_FALSE(ProjectCameraPoint(ds, g, Eigen::Vector3d(0.1, 0, 1), &pixel));
