@@ -63,7 +63,7 @@ void BM_ProjectPoint(benchmark::State& state) {
   const LensCase& c = kCases[state.range(0)];
   const SimCamera camera = LensCamera(c.model, c.hfov_deg);
   const std::vector<Eigen::Vector3d> rays = GridRays(camera);
-  Eigen::Vector2d pixel;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
   for (auto _ : state) {
     for (const Eigen::Vector3d& ray : rays) {
       benchmark::DoNotOptimize(ProjectCameraPoint(camera.interior, camera.geometry, ray, &pixel));
@@ -83,8 +83,8 @@ void BM_ResidualJacobian(benchmark::State& state) {
   VisitLensModel(c.model, [&]<typename Lens>(LensTag<Lens>) {
     std::vector<std::unique_ptr<ceres::CostFunction>> costs;
     for (const Eigen::Vector3d& ray : rays) {
-      Eigen::Vector2d pixel;
-      ProjectCameraPoint(camera.interior, camera.geometry, ray, &pixel);
+      Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+      if (!ProjectCameraPoint(camera.interior, camera.geometry, ray, &pixel)) continue;
       costs.emplace_back(FixedPointShotCostT<Lens>::Create(
           MeasuredFromPixel(c.model, camera.geometry, pixel),
           PixelsPerMeasuredUnit(c.model, camera.geometry), 2000.0 * ray));

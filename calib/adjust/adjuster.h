@@ -39,6 +39,7 @@ struct Unknowns {
   std::vector<std::array<double, kPoseSize>> master_poses;             // [epoch], method B
   std::vector<std::array<double, kPoseSize>> relative;                 // [camera], method B
   std::map<uint16_t, Eigen::Vector3d> points;
+  std::vector<std::array<double, kPoseSize>> planes;  // world_from_plane, unsurveyed fields
 };
 
 class Adjuster {
@@ -69,6 +70,7 @@ class Adjuster {
   void CollectSigma0(ceres::Problem* problem, AdjustmentResult* result) const;
   void CollectCameras(AdjustmentResult* result) const;
   void CollectResiduals(AdjustmentResult* result) const;
+  void CollectField(ceres::Problem* problem, AdjustmentResult* result) const;
   // Q's blocks (tangent space, row-major) of the unknowns a and b.
   using CovarianceBlock = std::function<void(const double*, const double*, double*)>;
   void CollectCovariance(ceres::Problem* problem, AdjustmentResult* result);

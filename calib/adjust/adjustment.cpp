@@ -470,3 +470,16 @@ std::optional<std::pair<Rigid3d, RelativeSpread>> MeanRelativeOrientation(
 }
 
 }  // namespace rigcal
+
+namespace rigcal {
+
+double FieldEstimate::max_sigma_mm() const {
+  double worst = std::numeric_limits<double>::quiet_NaN();
+  for (const Point& p : points) {
+    if (!p.sigma_mm.allFinite()) continue;
+    worst = std::isnan(worst) ? p.sigma_mm.maxCoeff() : std::max(worst, p.sigma_mm.maxCoeff());
+  }
+  return worst;
+}
+
+}  // namespace rigcal

@@ -156,6 +156,37 @@ struct RejectedPoint {
 
 // A control point given an a-priori σ (field.csv `sigma_mm`): a weighted
 // observation whose object coordinates are adjusted with the rest.
+// An unsurveyed field as the self-calibration found it (docs/formats.md,
+// "Unsurveyed fields"), in the object frame of its first plane.
+struct FieldEstimate {
+  struct Point {
+    uint16_t code = 0;
+    Eigen::Vector3d xyz_mm = Eigen::Vector3d::Zero();
+    // A-posteriori σ of X, Y, Z (mm) from the covariance; NaN without it.
+    Eigen::Vector3d sigma_mm = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    int rays = 0;  // image points in use
+    // Its nominal position on its plane mapped by the plane's estimated pose
+    // minus the estimate (mm): how far the marker sits from where it was
+    // meant to be; zero for a free marker.
+    Eigen::Vector3d off_nominal_mm = Eigen::Vector3d::Zero();
+  };
+  struct Plane {
+    std::string name;
+    Rigid3d world_from_plane;
+    double flatness_rms_mm = 0.0;  // RMS of its points' distances from the plane
+    int points = 0;
+  };
+  struct Distance {
+    uint16_t a = 0, b = 0;
+    double given_mm = 0.0, sigma_mm = 0.0, estimated_mm = 0.0;
+    double residual_mm() const { return estimated_mm - given_mm; }
+  };
+  std::vector<Point> points;  // by code
+  std::vector<Plane> planes;
+  std::vector<Distance> distances;
+  double max_sigma_mm() const;  // the largest σ of a point's axis; NaN without the covariance
+};
+
 struct AdjustedControlPoint {
   uint16_t code = 0;
   Eigen::Vector3d surveyed_mm = Eigen::Vector3d::Zero();
@@ -190,6 +221,7 @@ struct AdjustmentResult {
   std::vector<RejectedPoint> rejected;
   std::vector<ObservationResidual> residuals;          // every image point, rejected ones included
   std::vector<AdjustedControlPoint> adjusted_control;  // weighted ones, by code
+  std::optional<FieldEstimate> field;                  // an unsurveyed field's, as found
   std::vector<std::string> warnings;
 
   // Largest |correlation| between two interior parameters of a camera.

@@ -3,6 +3,7 @@
 // interior and relative parameter and adjusted control point.
 
 #include <ceres/ceres.h>
+#include <fmt/format.h>
 
 #include <Eigen/Cholesky>
 
@@ -210,8 +211,57 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
   CollectSigma0(problem, result);
   CollectCameras(result);
   CollectResiduals(result);
+  CollectField(problem, result);
   if (!options_.compute_covariance || redundancy_ <= 0) return;
   CollectCovariance(problem, result);
+}
+
+// An unsurveyed field as found: its points, planes (pose, flatness) and
+// distances.
+void Adjuster::CollectField(ceres::Problem* problem, AdjustmentResult* result) const {
+  if (!data_.self_calibrating()) return;
+  FieldEstimate field;
+  std::map<uint16_t, int> rays;
+  for (const Observation& o : obs_) rays[o.code] += o.robust_weight > 0.0;
+  std::vector<double> flatness_sum(data_.planes.size(), 0.0);
+  std::vector<int> on_plane(data_.planes.size(), 0);
+  for (const auto& [code, point] : x_.points) {
+    const ControlPoint* cp = data_.FindControl(code);
+    if (!cp || !cp->unknown() || !problem->HasParameterBlock(point.data())) continue;
+    FieldEstimate::Point p;
+    p.code = code;
+    p.xyz_mm = point;
+    p.rays = rays[code];
+    if (cp->on_plane) {
+      const auto plane = static_cast<size_t>(cp->on_plane->plane);
+      const Rigid3d world_from_plane = RigidFromPose(x_.planes[plane].data());
+      p.off_nominal_mm = world_from_plane * cp->on_plane->nominal_mm - point;
+      const double across = (world_from_plane.Inverse() * point).z();
+      flatness_sum[plane] += across * across;
+      ++on_plane[plane];
+    }
+    field.points.push_back(p);
+  }
+  for (size_t p = 0; p < data_.planes.size(); ++p) {
+    FieldEstimate::Plane plane;
+    plane.name = data_.planes[p];
+    plane.world_from_plane = RigidFromPose(x_.planes[p].data());
+    plane.points = on_plane[p];
+    plane.flatness_rms_mm = on_plane[p] > 0 ? std::sqrt(flatness_sum[p] / on_plane[p]) : 0.0;
+    field.planes.push_back(plane);
+  }
+  for (const FieldDistance& d : data_.distances) {
+    const auto a = x_.points.find(d.a), b = x_.points.find(d.b);
+    if (a == x_.points.end() || b == x_.points.end()) {
+      result->warnings.push_back(
+          fmt::format("distance {}-{}: {} is in no image used; the distance is not used",
+                      FormatExternalCode(d.a), FormatExternalCode(d.b),
+                      FormatExternalCode(a == x_.points.end() ? d.a : d.b)));
+      continue;
+    }
+    field.distances.push_back({d.a, d.b, d.length_mm, d.sigma_mm, (a->second - b->second).norm()});
+  }
+  result->field = std::move(field);
 }
 
 void Adjuster::CollectPoses(AdjustmentResult* result) const {
@@ -250,10 +300,31 @@ void Adjuster::CollectSigma0(ceres::Problem* problem, AdjustmentResult* result) 
       }
     });
   }
+  // An unsurveyed field's nominal positions and distances, in the weights
+  // of their costs (cost.h).
+  for (const auto& [code, point] : x_.points) {
+    const ControlPoint* cp = data_.FindControl(code);
+    if (!cp || !cp->on_plane || !problem->HasParameterBlock(point.data())) continue;
+    const Rigid3d world_from_plane =
+        RigidFromPose(x_.planes[static_cast<size_t>(cp->on_plane->plane)].data());
+    const Eigen::Vector3d v = world_from_plane.Inverse() * point - cp->on_plane->nominal_mm;
+    vtpv += std::pow(v.x() * sigma_ref_ / cp->on_plane->sigma_mm, 2) +
+            std::pow(v.y() * sigma_ref_ / cp->on_plane->sigma_mm, 2) +
+            std::pow(v.z() * sigma_ref_ / cp->on_plane->sigma_n_mm, 2);
+  }
+  for (const FieldDistance& d : data_.distances) {
+    const auto a = x_.points.find(d.a), b = x_.points.find(d.b);
+    if (a == x_.points.end() || b == x_.points.end()) continue;
+    if (!problem->HasParameterBlock(a->second.data()) ||
+        !problem->HasParameterBlock(b->second.data()))
+      continue;
+    vtpv += std::pow(((a->second - b->second).norm() - d.length_mm) * sigma_ref_ / d.sigma_mm, 2);
+  }
   for (const auto& [code, point] : x_.points) {
     const ControlPoint* cp = data_.FindControl(code);
     // A point whose every image point was rejected is not in the problem.
-    if (cp->sigma_mm && *cp->sigma_mm > 0.0 && problem->HasParameterBlock(point.data())) {
+    if (!cp->unknown() && cp->sigma_mm && *cp->sigma_mm > 0.0 &&
+        problem->HasParameterBlock(point.data())) {
       vtpv += ((point - cp->position) * sigma_ref_ / *cp->sigma_mm).squaredNorm();
       AdjustedControlPoint a;
       a.code = code;
@@ -335,6 +406,15 @@ void Adjuster::CollectCovariance(ceres::Problem* problem, AdjustmentResult* resu
   CovarianceUnknowns(problem, &poses, &kept);
   for (const AdjustedControlPoint& a : result->adjusted_control)
     kept.push_back(x_.points.at(a.code).data());
+  if (result->field) {
+    for (const FieldEstimate::Point& p : result->field->points)
+      kept.push_back(x_.points.at(p.code).data());
+    for (size_t p = 1; p < x_.planes.size(); ++p) {
+      double* plane = x_.planes[p].data();
+      if (problem->HasParameterBlock(plane) && !problem->IsParameterBlockConstant(plane))
+        kept.push_back(plane);
+    }
+  }
   ceres::Covariance::Options cov_options;
   cov_options.num_threads = options_.num_threads;
   cov_options.algorithm_type = ceres::SPARSE_QR;
@@ -368,6 +448,14 @@ void Adjuster::CollectCovariance(ceres::Problem* problem, AdjustmentResult* resu
     Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q;
     block(point, point, q.data());
     for (int k = 0; k < 3; ++k) a.sigma_mm(k) = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
+  }
+  if (result->field && outcome == ReducedCovariance::Outcome::kDone) {
+    for (FieldEstimate::Point& p : result->field->points) {
+      const double* point = x_.points.at(p.code).data();
+      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q;
+      block(point, point, q.data());
+      for (int k = 0; k < 3; ++k) p.sigma_mm(k) = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
+    }
   }
 }
 

@@ -55,6 +55,10 @@ Status Adjuster::Setup() {
       for (const ImagePoint& p : shot.points) {
         const ControlPoint* cp = data_.FindControl(p.code);
         if (!cp) continue;
+        // An unknown point the initialisation could not start (a free coded
+        // marker seen once) sits out, as it said.
+        const auto started = start_.point_starts.find(p.code);
+        if (cp->unknown() && started == start_.point_starts.end()) continue;
         Observation o;
         o.epoch = static_cast<int>(e);
         o.camera = shot.camera;
@@ -62,7 +66,7 @@ Status Adjuster::Setup() {
         o.pixel = p.pixel;
         o.measured = MeasuredFromPixel(x_.interiors[cam].model, g, p.pixel);
         obs_.push_back(o);
-        x_.points.emplace(p.code, cp->position);
+        x_.points.emplace(p.code, cp->unknown() ? started->second : cp->position);
       }
     }
     if (rig() && epoch_used_[e])
@@ -82,6 +86,11 @@ Status Adjuster::Setup() {
       PoseFromRigid(*rel, x_.relative[static_cast<size_t>(i)].data());
     }
   }
+  x_.planes.assign(start_.world_from_plane.size(), {});
+  for (size_t p = 0; p < start_.world_from_plane.size(); ++p)
+    PoseFromRigid(start_.world_from_plane[p], x_.planes[p].data());
+  if (data_.self_calibrating() && x_.planes.size() != data_.planes.size())
+    return MakeError("the start has no pose for the field's planes");
   sigma_.assign(static_cast<size_t>(m_), 1.0);
   sigma_estimate_.assign(static_cast<size_t>(m_), 1.0);
   return OkStatus();
@@ -172,7 +181,7 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
     const double scale =
         std::sqrt(p) * PixelsPerMeasuredUnit(camera_interior.model, data_.cameras[cam]);
     const ControlPoint* cp = data_.FindControl(o.code);
-    const bool weighted = cp->sigma_mm && *cp->sigma_mm > 0.0;
+    const bool weighted = (cp->sigma_mm && *cp->sigma_mm > 0.0) || cp->unknown();
     const bool slave = rig() && o.camera != options_.master;
     double* interior = x_.interiors[cam].data();
     ceres::ResidualBlockId id = nullptr;
@@ -188,10 +197,21 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
       });
       if (!point_added[o.code]) {
         point_added[o.code] = true;
-        problem->AddResidualBlock(
-            ControlPointPrior::Create(cp->position, *cp->sigma_mm / sigma_ref_), nullptr, point);
-        equations_ += 3;
         ++weighted_points;
+        if (cp->on_plane) {
+          // The first plane's pose is the object frame (docs/formats.md): held.
+          double* plane = x_.planes.at(static_cast<size_t>(cp->on_plane->plane)).data();
+          problem->AddResidualBlock(
+              PlanePointPrior::Create(cp->on_plane->nominal_mm, sigma_ref_ / cp->on_plane->sigma_mm,
+                                      sigma_ref_ / cp->on_plane->sigma_n_mm),
+              nullptr, plane, point);
+          if (cp->on_plane->plane == 0) problem->SetParameterBlockConstant(plane);
+          equations_ += 3;
+        } else if (!cp->free) {
+          problem->AddResidualBlock(
+              ControlPointPrior::Create(cp->position, *cp->sigma_mm / sigma_ref_), nullptr, point);
+          equations_ += 3;
+        }
       }
     } else {
       id = VisitLensModel(camera_interior.model, [&]<typename Lens>(LensTag<Lens>) {
@@ -212,6 +232,15 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
     camera_blocks_[cam].push_back(id);
     camera_equations_[cam] += 2;
   }
+  for (const FieldDistance& d : data_.distances) {
+    if (!point_added[d.a] || !point_added[d.b]) continue;
+    problem->AddResidualBlock(DistanceCost::Create(d.length_mm, sigma_ref_ / d.sigma_mm), nullptr,
+                              x_.points.at(d.a).data(), x_.points.at(d.b).data());
+    ++equations_;
+  }
+  int free_planes = 0;
+  for (size_t p = 1; p < x_.planes.size(); ++p)
+    free_planes += problem->HasParameterBlock(x_.planes[p].data());
   for (int i = 0; i < m_; ++i) {
     const auto cam = static_cast<size_t>(i);
     if (camera_blocks_[cam].empty()) continue;
@@ -261,7 +290,7 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
       }
     }
   }
-  unknowns_ = free_interior + kPoseSize * poses + 3 * weighted_points;
+  unknowns_ = free_interior + kPoseSize * poses + 3 * weighted_points + kPoseSize * free_planes;
   if (rig()) unknowns_ += kPoseSize * (m_ - 1);
   redundancy_ = equations_ - unknowns_;
   return problem;

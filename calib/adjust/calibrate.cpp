@@ -115,8 +115,15 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data,
   if (options.batch_stability && data.batch_names.size() > 1) {
     auto batches =
         AnalyseBatches(adjusted, options.adjustment, options.resection, options.lens_models);
-    if (!batches.ok()) return batches.failure();
-    report.batches = std::move(*batches);
+    if (batches.ok()) {
+      report.batches = std::move(*batches);
+    } else if (adjusted.self_calibrating()) {
+      // A batch of an unsurveyed field may not see every plane; the whole
+      // data does, and is what the result is from.
+      report.warnings.push_back("per-batch analysis left out: " + batches.error());
+    } else {
+      return batches.failure();
+    }
   }
   return report;
 }

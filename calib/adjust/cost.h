@@ -541,6 +541,52 @@ struct InteriorPriorT {
   }
 };
 
+// An unsurveyed field's nominal position of a point on its plane
+// (docs/formats.md, "Unsurveyed fields"): the point in the plane's frame
+// minus (u, -v, 0), over sigma_mm in the plane and sigma_n_mm across it, times
+// the reference σ. Blocks: world_from_plane (pose), point.
+struct PlanePointPrior {
+  Eigen::Vector3d nominal;
+  double scale_in = 1.0;      // sigma_ref / sigma_mm
+  double scale_across = 1.0;  // sigma_ref / sigma_n_mm
+
+  template <typename T>
+  bool operator()(const T* world_from_plane, const T* point, T* r) const {
+    const Eigen::Matrix<T, 3, 1> local =
+        PointInPoseFrame(world_from_plane, Eigen::Map<const Eigen::Matrix<T, 3, 1>>(point).eval());
+    r[0] = (local.x() - nominal.x()) * scale_in;
+    r[1] = (local.y() - nominal.y()) * scale_in;
+    r[2] = (local.z() - nominal.z()) * scale_across;
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Vector3d& nominal, double scale_in,
+                                     double scale_across) {
+    return new ceres::AutoDiffCostFunction<PlanePointPrior, 3, kPoseSize, 3>(
+        new PlanePointPrior{nominal, scale_in, scale_across});
+  }
+};
+
+// A measured distance between two points: (|a - b| - length) times
+// sigma_ref / sigma_mm.
+struct DistanceCost {
+  double length_mm = 0.0;
+  double scale = 1.0;
+
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    using std::sqrt;
+    const T dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+    r[0] = (sqrt(dx * dx + dy * dy + dz * dz) - length_mm) * scale;
+    return true;
+  }
+
+  static ceres::CostFunction* Create(double length_mm, double scale) {
+    return new ceres::AutoDiffCostFunction<DistanceCost, 1, 3, 3>(
+        new DistanceCost{length_mm, scale});
+  }
+};
+
 struct ControlPointPrior {
   Eigen::Vector3d surveyed;
   double sigma_mm = 1.0;

@@ -17,6 +17,7 @@
 #include "calib/adjust/dlt.h"
 #include "calib/adjust/quiet_logging.h"
 #include "calib/adjust/rotation_average.h"
+#include "calib/adjust/unsurveyed_start.h"
 #include "calib/model/rotation.h"
 
 namespace rigcal {
@@ -656,10 +657,17 @@ void PlaceMasterPerEpoch(int m, InitialState* state) {
 
 }  // namespace
 
-Expected<InitialState> Initialise(const CalibrationData& data, int master,
+Expected<InitialState> Initialise(const CalibrationData& input, int master,
                                   const ResectionOptions& resection,
                                   const std::vector<LensModelId>& lens_models) {
   if (const Status s = resection.Validate(); !s.ok()) return s.failure();
+  std::optional<ProvisionalField> provisional;
+  if (input.self_calibrating()) {
+    auto started = StartUnsurveyedField(input);
+    if (!started.ok()) return started.failure();
+    provisional = std::move(*started);
+  }
+  const CalibrationData& data = provisional ? provisional->data : input;
   const int m = data.num_cameras();
   if (m < 1) return MakeError("no camera to calibrate");
   if (master < 0 || master >= m) {
@@ -688,6 +696,14 @@ Expected<InitialState> Initialise(const CalibrationData& data, int master,
   PairRelatives pair_relatives = RelativeOrientations(m, state);
   PlaceCameras(m, master, pair_relatives, &state);
   PlaceMasterPerEpoch(m, &state);
+  if (provisional) {
+    state.world_from_plane = provisional->world_from_plane;
+    for (const auto& [code, cp] : data.control) {
+      if (cp.unknown()) state.point_starts[code] = cp.position;
+    }
+    state.warnings.insert(state.warnings.begin(), provisional->warnings.begin(),
+                          provisional->warnings.end());
+  }
   return state;
 }
 

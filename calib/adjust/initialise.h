@@ -10,10 +10,13 @@
 //     resected is left out with a warning; then, for every lens model but
 //     fraser, each camera's interior refined on its own resected images
 //     (from each of the model's shape starts, the best kept);
+// An unsurveyed field's points start from the plane graph of
+// unsurveyed_start.h, then the stages below run on those positions.
 //  4. the rig: master_from_cam of each slave by rotation averaging of the
 //     per-epoch relative orientations (eq. 4), and each epoch's master
 //     orientation from whichever cameras saw the field in it.
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +50,11 @@ struct InitialState {
                                                                     // never shares an epoch
   std::vector<std::optional<Rigid3d>> world_from_master;            // per epoch
   std::vector<std::string> warnings;                                // shots left out, one line each
+  // An unsurveyed field (unsurveyed_start.h): each plane's pose in the object
+  // frame, and the start of every unknown point (plane and free markers; a
+  // free one that could not be intersected has none and is left out).
+  std::vector<Rigid3d> world_from_plane;
+  std::map<uint16_t, Eigen::Vector3d> point_starts;
 };
 
 // Control points and measured image points of one shot: pixels, and

@@ -82,6 +82,10 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
   if (!data.ok()) return data.failure();
   out.data = std::move(*data);
   out.data.planar_target = options.planar_target;
+  if (options.unsurveyed_field) {
+    out.data.planes = options.unsurveyed_field->planes;
+    out.data.distances = options.unsurveyed_field->distances;
+  }
 
   CalibrateOptions calibrate = options.calibrate;
   if (options.fit_options) {
@@ -119,6 +123,16 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
   }
   if (options.on_write)
     options.on_write(CalibrationChainOptions::WriteStage::kReplaced, options.result_path);
+  if (!options.survey_out.empty()) {
+    if (!out.report.adjustment.field || !options.unsurveyed_field)
+      return MakeError("--survey-out: the field is surveyed; there is no field to write");
+    if (const Status s = WriteFieldFile(
+            options.survey_out,
+            SurveyedFieldFromEstimate(*options.unsurveyed_field, *out.report.adjustment.field));
+        !s.ok()) {
+      return s.failure();
+    }
+  }
   if (const Status s =
           WriteResidualsAndReport(out.data, out.report, out.result, options.result_path,
                                   options.report_path, options.report);

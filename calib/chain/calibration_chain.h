@@ -47,6 +47,12 @@ struct CalibrationChainOptions {
   // and result.json's `model_comparison`; the calibration keeps the models
   // of `calibrate`.
   std::vector<LensModelId> compare_models;
+  // An unsurveyed field (docs/formats.md, "Unsurveyed fields"): its planes
+  // and distances go into the data for the self-calibrating adjustment, and
+  // with survey_out the field as found is written there (a surveyed field
+  // file) once the result is.
+  std::optional<Field> unsurveyed_field;
+  std::filesystem::path survey_out;
   std::filesystem::path result_path;  // result.json
   std::vector<ExportFormat> exports;  // written beside result.json (DefaultExportName)
   std::filesystem::path report_path;  // the HTML report; empty: none (the sidecar always)

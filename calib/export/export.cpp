@@ -317,7 +317,15 @@ Expected<ExportRig> MakeExportRig(const CalibrationResult& result, DistortionMod
       rig.cameras.push_back(std::move(e));
       continue;
     }
-    auto fitted = FitPinhole(camera.interior, camera.geometry, model, fit);
+    // An opencv-rational camera goes to the formats that hold OpenCV's
+    // rational model in it, exactly (ROS rational_polynomial, the opencv
+    // YAML's 8 coefficients).
+    const DistortionModel camera_model =
+        camera.interior.model == LensModelId::kOpenCvRational &&
+                (format == ExportFormat::kRos || format == ExportFormat::kOpenCv)
+            ? DistortionModel::kRational8
+            : model;
+    auto fitted = FitPinhole(camera.interior, camera.geometry, camera_model, fit);
     if (!fitted.ok()) return MakeError(fmt::format("camera {}: {}", camera.index, fitted.error()));
     const int checked = fitted->points + fitted->folded_points;
     if (!MeasuresImagePlane(camera.interior.model) && checked > 0 &&

@@ -87,9 +87,9 @@ std::optional<int> ParseInt(std::string_view text) {
   return value;
 }
 
-const std::array<std::string_view, 17> kColumns = {
-    "code", "kind", "internal", "x_mm", "y_mm",  "z_mm", "sigma_mm", "nx",        "ny",
-    "nz",   "ux",   "uy",       "uz",   "plane", "u_mm", "v_mm",     "sigma_n_mm"};
+const std::array<std::string_view, 20> kColumns = {
+    "code", "kind", "internal", "x_mm",  "y_mm", "z_mm", "sigma_mm",   "nx",    "ny",    "nz",
+    "ux",   "uy",   "uz",       "plane", "u_mm", "v_mm", "sigma_n_mm", "sx_mm", "sy_mm", "sz_mm"};
 
 // A value quoted from the file, cut short so that one absurd field keeps the
 // message one readable line.
@@ -393,6 +393,15 @@ class FieldParser {
     }
     if (!marker.on_plane) marker.sigma_mm = sigma;
 
+    if (auto st = ParseTriple(fields, line_number, {"sx_mm", "sy_mm", "sz_mm"}, code_name,
+                              &marker.sigma_xyz_mm);
+        !st.ok()) {
+      return st;
+    }
+    if (marker.sigma_xyz_mm && !marker.position) {
+      return Fail(line_number,
+                  fmt::format("marker {}: sx_mm, sy_mm, sz_mm need x_mm, y_mm, z_mm", code_name));
+    }
     if (auto st = ParseTriple(fields, line_number, {"nx", "ny", "nz"}, code_name, &marker.normal);
         !st.ok()) {
       return st;
@@ -591,8 +600,12 @@ std::string FormatField(const Field& field) {
   // stays what it always was.
   const bool plane_columns = std::any_of(field.markers.begin(), field.markers.end(),
                                          [](const FieldMarker& m) { return m.on_plane; });
+  // The per-axis σ of a field the self-calibration found, only when given.
+  const bool axis_sigmas = std::any_of(field.markers.begin(), field.markers.end(),
+                                       [](const FieldMarker& m) { return m.sigma_xyz_mm; });
   out += "code,kind,internal,x_mm,y_mm,z_mm,sigma_mm,nx,ny,nz,ux,uy,uz";
-  out += plane_columns ? ",plane,u_mm,v_mm,sigma_n_mm\n" : "\n";
+  out += plane_columns ? ",plane,u_mm,v_mm,sigma_n_mm" : "";
+  out += axis_sigmas ? ",sx_mm,sy_mm,sz_mm\n" : "\n";
   auto triple = [](const std::optional<Eigen::Vector3d>& v) {
     return v ? fmt::format("{},{},{}", v->x(), v->y(), v->z()) : std::string(",,");
   };
@@ -609,6 +622,7 @@ std::string FormatField(const Field& field) {
     } else if (plane_columns) {
       out += ",,,,";
     }
+    if (axis_sigmas) out += "," + triple(m.sigma_xyz_mm);
     out += '\n';
   }
   return out;

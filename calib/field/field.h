@@ -61,9 +61,12 @@ struct FieldMarker {
   int internal = -1;                        // 0-63 for coded markers, -1 otherwise
   std::optional<Eigen::Vector3d> position;  // mm, surveyed; never together with on_plane
   std::optional<double> sigma_mm;           // a-priori standard deviation of the survey
-  std::optional<Eigen::Vector3d> normal;    // unit, towards the viewer
-  std::optional<Eigen::Vector3d> u_axis;    // unit, the printed frame's +u
-  std::optional<PlanePosition> on_plane;    // nominal position of an unsurveyed marker
+  // Per axis (sx_mm, sy_mm, sz_mm), as a self-calibration wrote them; read
+  // and written back, not used.
+  std::optional<Eigen::Vector3d> sigma_xyz_mm;
+  std::optional<Eigen::Vector3d> normal;  // unit, towards the viewer
+  std::optional<Eigen::Vector3d> u_axis;  // unit, the printed frame's +u
+  std::optional<PlanePosition> on_plane;  // nominal position of an unsurveyed marker
 
   // A coded marker with neither a survey nor a plane position.
   bool free() const { return !position && !on_plane; }

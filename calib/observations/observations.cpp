@@ -19,11 +19,33 @@ const ControlPoint* CalibrationData::FindControl(uint16_t code) const {
 
 std::unordered_map<uint16_t, ControlPoint> ControlPointsFromField(const Field& field) {
   std::unordered_map<uint16_t, ControlPoint> control;
+  const bool unsurveyed = !field.surveyed();
   for (const FieldMarker& m : field.markers) {
+    if (m.on_plane) {
+      ControlPoint cp;
+      cp.code = m.code;
+      cp.on_plane = PlaneAnchor{static_cast<int>(m.on_plane->plane),
+                                Eigen::Vector3d(m.on_plane->uv_mm.x(), -m.on_plane->uv_mm.y(), 0.0),
+                                m.on_plane->sigma_mm, m.on_plane->sigma_n_mm};
+      control[m.code] = cp;
+      continue;
+    }
+    if (unsurveyed && m.kind == MarkerKind::kCoded && m.free()) {
+      ControlPoint cp;
+      cp.code = m.code;
+      cp.free = true;
+      control[m.code] = cp;
+      continue;
+    }
     if (m.kind != MarkerKind::kCommon || !m.position) continue;
-    control[m.code] = ControlPoint{m.code, *m.position, m.sigma_mm};
+    control[m.code] = ControlPoint{m.code, *m.position, m.sigma_mm, std::nullopt, false};
   }
   return control;
+}
+
+bool CalibrationData::self_calibrating() const {
+  return std::any_of(control.begin(), control.end(),
+                     [](const auto& entry) { return entry.second.unknown(); });
 }
 
 std::string ShotName(const CalibrationData& data, const ObservedEpoch& epoch, const Shot& shot) {
@@ -51,6 +73,8 @@ CalibrationData OnlyBatch(const CalibrationData& data, int batch) {
   out.cameras = data.cameras;
   out.control = data.control;
   out.planar_target = data.planar_target;
+  out.planes = data.planes;
+  out.distances = data.distances;
   out.batch_names = {data.batch_names.at(static_cast<size_t>(batch))};
   for (const ObservedEpoch& e : data.epochs) {
     if (e.batch != batch) continue;

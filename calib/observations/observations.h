@@ -39,10 +39,27 @@ struct ObservedEpoch {
   const Shot* FindShot(int camera) const;
 };
 
+// Where a point of an unsurveyed field was meant to be (docs/formats.md,
+// "Unsurveyed fields"): its plane and its nominal position in the plane's
+// frame, (u, -v, 0) (X along +u, Y along -v, Z towards the viewer), weighted
+// by sigma_mm within the plane and sigma_n_mm across it.
+struct PlaneAnchor {
+  int plane = 0;  // index into CalibrationData::planes
+  Eigen::Vector3d nominal_mm = Eigen::Vector3d::Zero();
+  double sigma_mm = 0.0;
+  double sigma_n_mm = 0.0;
+};
+
 struct ControlPoint {
   uint16_t code = 0;
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // mm
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // mm; a start only where unknown()
   std::optional<double> sigma_mm;                      // a-priori standard deviation; none = fixed
+  std::optional<PlaneAnchor> on_plane;                 // an unsurveyed field's plane row
+  bool free = false;  // a free coded marker: known by its images alone
+
+  // Whether the position is an unknown of the self-calibration, with no
+  // survey: on a plane, or free.
+  bool unknown() const { return on_plane.has_value() || free; }
 };
 
 struct CalibrationData {
@@ -51,12 +68,23 @@ struct CalibrationData {
   std::vector<ObservedEpoch> epochs;     // in capture order
   std::unordered_map<uint16_t, ControlPoint> control;
   bool planar_target = false;  // a board: object space = board frame per epoch
+  // An unsurveyed field's planes (planes[0] defines the object frame) and
+  // measured distances between markers' centres.
+  std::vector<std::string> planes;
+  std::vector<FieldDistance> distances;
+
+  // Whether some control point's position is an unknown (an unsurveyed
+  // field): the self-calibrating adjustment.
+  bool self_calibrating() const;
 
   int num_cameras() const { return static_cast<int>(cameras.size()); }
   const ControlPoint* FindControl(uint16_t code) const;
 };
 
-// The common markers of a field with surveyed coordinates, as control points.
+// The common markers of a field with surveyed coordinates, as control
+// points; of an unsurveyed field, also every marker on a plane (common and
+// coded, position unknown, PlaneAnchor from its row) and every free coded
+// marker.
 std::unordered_map<uint16_t, ControlPoint> ControlPointsFromField(const Field& field);
 
 // "batch/epoch/cam3", naming a shot in messages.

@@ -3,4 +3,4 @@
 rigcal_library(rigcal_present
   SOURCES calibration_result.cpp summary.cpp
   PUBLIC_LINKS rigcal_adjust rigcal_result
-  PRIVATE_LINKS nlohmann_json::nlohmann_json)
+  PUBLIC_LINKS nlohmann_json::nlohmann_json)

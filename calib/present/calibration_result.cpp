@@ -1,5 +1,6 @@
 #include "calib/present/calibration_result.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -220,6 +221,89 @@ CalibrationResult MakeCalibrationResult(const CalibrationData& data,
     }
     out.extra["batches"] = batches;
   }
+  if (a.field) out.extra["field"] = FieldEstimateJson(data, *a.field);
+  return out;
+}
+
+nlohmann::json FieldEstimateJson(const CalibrationData& data, const FieldEstimate& field) {
+  const auto number = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  json points = json::array();
+  for (const FieldEstimate::Point& p : field.points) {
+    points.push_back(
+        {{"code", FormatExternalCode(p.code)},
+         {"xyz_mm", {p.xyz_mm.x(), p.xyz_mm.y(), p.xyz_mm.z()}},
+         {"sigma_mm", {number(p.sigma_mm.x()), number(p.sigma_mm.y()), number(p.sigma_mm.z())}},
+         {"off_nominal_mm", {p.off_nominal_mm.x(), p.off_nominal_mm.y(), p.off_nominal_mm.z()}},
+         {"rays", p.rays}});
+  }
+  json planes = json::array();
+  for (const FieldEstimate::Plane& p : field.planes) {
+    json r = json::array();
+    for (int i = 0; i < 3; ++i)
+      r.push_back({p.world_from_plane.rotation(i, 0), p.world_from_plane.rotation(i, 1),
+                   p.world_from_plane.rotation(i, 2)});
+    const Eigen::Vector3d& t = p.world_from_plane.translation;
+    planes.push_back({{"name", p.name},
+                      {"R", r},
+                      {"T_mm", {t.x(), t.y(), t.z()}},
+                      {"flatness_rms_mm", p.flatness_rms_mm},
+                      {"points", p.points}});
+  }
+  json distances = json::array();
+  for (const FieldEstimate::Distance& d : field.distances) {
+    distances.push_back({{"a", FormatExternalCode(d.a)},
+                         {"b", FormatExternalCode(d.b)},
+                         {"given_mm", d.given_mm},
+                         {"sigma_mm", d.sigma_mm},
+                         {"estimated_mm", d.estimated_mm},
+                         {"residual_mm", d.residual_mm()}});
+  }
+  return {{"surveyed", false},
+          {"frame", "plane '" + (data.planes.empty() ? std::string() : data.planes[0]) +
+                        "': X along +u, Y along -v, Z towards the viewer, origin at its (u, v) "
+                        "= (0, 0)"},
+          {"points", points},
+          {"planes", planes},
+          {"distances", distances}};
+}
+
+Field SurveyedFieldFromEstimate(const Field& nominal, const FieldEstimate& estimate) {
+  Field out;
+  out.pitch_mm = nominal.pitch_mm;
+  out.coded_radius_mm = nominal.coded_radius_mm;
+  out.common_side_mm = nominal.common_side_mm;
+  for (const FieldEstimate::Point& p : estimate.points) {
+    const FieldMarker* m = nominal.FindByCode(p.code);
+    if (!m) continue;
+    FieldMarker s;
+    s.code = m->code;
+    s.kind = m->kind;
+    s.internal = m->internal;
+    s.position = p.xyz_mm;
+    if (p.sigma_mm.allFinite()) {
+      s.sigma_xyz_mm = p.sigma_mm;
+      s.sigma_mm = std::sqrt(p.sigma_mm.squaredNorm() / 3.0);
+    }
+    if (m->on_plane) {
+      const Eigen::Matrix3d& r = estimate.planes.at(m->on_plane->plane).world_from_plane.rotation;
+      s.normal = r.col(2);
+      s.u_axis = r.col(0);
+    }
+    out.markers.push_back(s);
+  }
+  // The coded markers the images never showed are kept, without coordinates.
+  for (const FieldMarker& m : nominal.markers) {
+    if (m.kind != MarkerKind::kCoded) continue;
+    const bool written = std::any_of(out.markers.begin(), out.markers.end(),
+                                     [&](const FieldMarker& s) { return s.code == m.code; });
+    if (written) continue;
+    FieldMarker s;
+    s.code = m.code;
+    s.kind = m.kind;
+    s.internal = m.internal;
+    out.markers.push_back(s);
+  }
+  out.Reindex();
   return out;
 }
 

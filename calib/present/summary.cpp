@@ -186,6 +186,25 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
       << Fmt("%.3f", rms(0)) << " Y " << Fmt("%.3f", rms(1)) << " Z " << Fmt("%.3f", rms(2))
       << " mm\n";
   }
+  if (a.field) {
+    const FieldEstimate& f = *a.field;
+    s << "\nField (self-calibrated, object frame of plane '"
+      << (data.planes.empty() ? std::string() : data.planes[0]) << "'): " << f.points.size()
+      << " points, largest sigma " << Fmt("%.3f", f.max_sigma_mm()) << " mm\n";
+    for (const FieldEstimate::Plane& p : f.planes) {
+      s << "  plane " << p.name << ": " << p.points << " points, flatness "
+        << Fmt("%.3f", p.flatness_rms_mm) << " mm RMS\n";
+    }
+    if (f.distances.empty()) {
+      s << "  scale: from the nominal positions only (no measured distance)\n";
+    }
+    for (const FieldEstimate::Distance& d : f.distances) {
+      s << "  distance " << FormatExternalCode(d.a) << "-" << FormatExternalCode(d.b) << ": given "
+        << Fmt("%.3f", d.given_mm) << " +- " << Fmt("%.3f", d.sigma_mm) << " mm, estimated "
+        << Fmt("%.3f", d.estimated_mm) << " mm, residual " << Fmt("%.3f", d.residual_mm())
+        << " mm (" << Fmt("%.1f", 1e6 * d.residual_mm() / d.given_mm) << " ppm)\n";
+    }
+  }
   if (report.check_points) {
     const auto& cp = *report.check_points;
     s << "Check points (" << CheckPointModeName(cp.mode) << "): " << cp.codes.size()

@@ -112,6 +112,9 @@ INSTANTIATE_TEST_SUITE_P(
                   "export format (opencv, ros, kalibr, colmap, mrcal)"},
         BadConfig{"EmptyExportInList", kDaemon + kCam0 + "[calibration]\nexports = opencv,,ros\n",
                   "rigcald.conf:6: [calibration] exports = 'opencv,,ros': '' is not an export"},
+        BadConfig{"UnknownLensModel", kDaemon + kCam0 + "[calibration]\nmodel = 0:fisheye\n",
+                  "rigcald.conf:6: [calibration] model = '0:fisheye': 'fisheye' is not a lens "
+                  "model"},
         BadConfig{"UnknownCalibrationKey", kDaemon + kCam0 + "[calibration]\nexport = opencv\n",
                   "rigcald.conf:6: unknown key 'export' in [calibration]"},
         BadConfig{"TwiceCalibration", kDaemon + "[calibration]\n[calibration]\n" + kCam0,
@@ -140,6 +143,14 @@ TEST(DaemonConfig, CalibrationExports) {
   ASSERT_TRUE(none.ok()) << none.error();
   EXPECT_TRUE(none->exports.empty());
   EXPECT_TRUE(ParseDaemonConfig(kDaemon + kCam0, "c")->exports.empty());
+}
+
+TEST(DaemonConfig, CalibrationLensModels) {
+  const auto config = ParseDaemonConfig(
+      kDaemon + "[calibration]\nmodel = kannala-brandt, 0:double-sphere\n" + kCam0, "c");
+  ASSERT_TRUE(config.ok()) << config.error();
+  EXPECT_EQ(config->lens_models, (std::vector<std::string>{"kannala-brandt", "0:double-sphere"}));
+  EXPECT_TRUE(ParseDaemonConfig(kDaemon + kCam0, "c")->lens_models.empty());
 }
 
 // The example installed beside the unit is a config rigcald accepts.

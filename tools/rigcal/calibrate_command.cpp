@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <filesystem>
 
 #include <ostream>
 #include <sstream>
@@ -31,7 +32,7 @@ struct CalibrateFlags {
   double pixel_size = 0.0;
   uint64_t max_image_pixels = kDefaultMaxImagePixels;
   bool no_variance = false, no_robust = false, no_batches = false, fixed_control = false;
-  std::string report_path;
+  std::string report_path, survey_out;
   ReportOptions report_options;
   std::vector<std::string> export_names;
   // Listed for --help; the command table runs the --daemon variant
@@ -41,7 +42,10 @@ struct CalibrateFlags {
 
   void AddOptions(CLI::App& app) {
     auto* field_opt = app.add_option(
-        "--field", field_path, "surveyed field file, field.csv (default: none; this or --target)");
+        "--field", field_path,
+        "field file, field.csv: surveyed, or unsurveyed (plane rows, free coded markers, "
+        "distances: the field is estimated with the rig; docs/unsurveyed-fields.md) (default: "
+        "none; this or --target)");
     auto* target_opt = app.add_option(
         "--target", target, "planar board: chessboard:COLSxROWS:SQUARE_MM (default: none)");
     field_opt->excludes(target_opt);
@@ -72,10 +76,12 @@ struct CalibrateFlags {
                    "lens model: kannala-brandt (all cameras) or 3:double-sphere (camera 3); "
                    "repeatable, later ones win; one of " +
                        LensModelNames() + " (default: fraser; docs/camera-model.md)");
-    app.add_option("--compare-models", compare_models,
-                   "fit each of these lens models on the same observations first (e.g. "
-                   "fraser,opencv,kannala-brandt,double-sphere): per camera sigma and residual "
-                   "RMS by distance from the principal point, and the model it would pick");
+    app.add_option(
+        "--compare-models", compare_models,
+        "fit each of these lens models on the same observations first (e.g. "
+        "fraser,opencv,kannala-brandt,double-sphere): per camera sigma and residual "
+        "RMS by distance from the principal point, and the model it would pick (default: "
+        "none)");
     app.add_option("--fix", fixes,
                    "hold interior parameters fixed, by the names of the camera's lens model: "
                    "b1,b2 (all cameras) or 3:k2 (camera 3); repeatable (default: none fixed)");
@@ -93,6 +99,9 @@ struct CalibrateFlags {
                    "result.json to write (and beside it RESULT.residuals.json, what rigcal report "
                    "needs)")
         ->required();
+    app.add_option("--survey-out", survey_out,
+                   "with an unsurveyed --field: write the field as found, a surveyed field file "
+                   "with each point's sigma, usable as --field later (default: none)");
     app.add_option("--report", report_path,
                    "also write the HTML report (rigcal report) here (default: none)");
     AddReportOptions(app, &report_options);
@@ -130,6 +139,22 @@ int CheckCalibrateFlags(const CalibrateFlags& flags, Io io, CalibrationChainOpti
     io.err << "rigcal calibrate: --out " << s.error() << '\n';
     return kExitFailed;
   }
+  if (!flags.survey_out.empty()) {
+    std::error_code ec;
+    const auto same = [&](const std::string& a, const std::string& b) {
+      return !b.empty() &&
+             std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
+    };
+    if (same(flags.survey_out, flags.field_path) || same(flags.survey_out, flags.out_path)) {
+      io.err << "rigcal calibrate: --survey-out " << flags.survey_out
+             << " is the --field or --out file; give another path\n";
+      return kExitUsage;
+    }
+    if (const Status s = CheckWritable(flags.survey_out); !s.ok()) {
+      io.err << "rigcal calibrate: --survey-out " << s.error() << '\n';
+      return kExitFailed;
+    }
+  }
   return kExitOk;
 }
 
@@ -155,24 +180,33 @@ int FieldControlAndSource(const CalibrateFlags& flags, const ImageLimits& limits
                           std::unordered_map<uint16_t, ControlPoint>* control,
                           std::unique_ptr<ImagePointSource>* source) {
   IngestOptions& ingest = chain->ingest;
-  // The self-calibrating adjustment (an unsurveyed field's points and plane
-  // poses as unknowns) is not wired yet: refused in one line, never run as
-  // if the plane rows were missing.
-  const auto field = ReadSurveyedFieldFile(
-      flags.field_path,
-      "self-calibration is not available yet; calibrate against a surveyed field");
+  const auto field = ReadFieldFile(flags.field_path);
   if (!field.ok()) {
     io.err << field.error() << '\n';
     return kExitFailed;
   }
   *control = ControlPointsFromField(*field);
+  if (!field->surveyed()) {
+    // The self-calibration: the field's points and planes are unknowns.
+    if (flags.check_points > 0) {
+      io.err << flags.field_path
+             << ": unsurveyed field: check points need surveyed coordinates (--check-points)\n";
+      return kExitUsage;
+    }
+    chain->unsurveyed_field = *field;
+    chain->survey_out = flags.survey_out;
+  } else if (!flags.survey_out.empty()) {
+    io.err << "rigcal calibrate: --survey-out: " << flags.field_path
+           << " is surveyed already; --survey-out writes an unsurveyed field as found\n";
+    return kExitUsage;
+  }
   ingest.field_codes.emplace();
   for (const FieldMarker& m : field->markers) ingest.field_codes->insert(m.code);
   if (flags.fixed_control) {
     for (auto& entry : *control) entry.second.sigma_mm.reset();
   }
   if (control->empty()) {
-    io.err << flags.field_path << ": no common marker with surveyed coordinates\n";
+    io.err << flags.field_path << ": no common marker with surveyed coordinates or on a plane\n";
     return kExitFailed;
   }
   // Images without stored detections are decoded on the fly, as rigcal

@@ -1,7 +1,8 @@
 // `--compare-models` (model_comparison.h) on the simulator's ring with 120°
-// Kannala-Brandt lenses: fraser visibly fails (σ far above the noise, worst
-// at the edge), the fisheye model reaches the noise and is picked for every
-// camera, with the reason said; the table names every model.
+// Kannala-Brandt lenses: fraser visibly fails (σ and the residuals of every
+// band of the image far above the noise), the fisheye model reaches the
+// noise and is picked for every camera, with the reason said; the table
+// names every model.
 
 #include "calib/adjust/model_comparison.h"
 
@@ -36,14 +37,17 @@ TEST(ModelComparison, FraserFailsVisiblyOnA120DegreeRingAndTheFisheyeModelIsPick
   const ModelFit& kb = comparison->fits[1];
   ASSERT_TRUE(kb.ok) << kb.error;
   EXPECT_NEAR(kb.sigma0_px, 0.1, 0.015);
-  // fraser either fails outright or fits far above the noise, worst at the
-  // edge of the image.
+  // fraser either fails outright or fits far above the noise in every band
+  // of the image (its two radial terms bend the whole picture to follow a
+  // 120° lens: the centre pays as much as the edge).
   if (fraser.ok) {
     EXPECT_GT(fraser.sigma0_px, 3.0 * kb.sigma0_px);
-    for (const CameraModelFit& c : fraser.cameras) {
-      int outer = kNumRadiusBands - 1;
-      while (outer > 0 && c.band_points[static_cast<size_t>(outer)] == 0) --outer;
-      EXPECT_GT(c.band_rms_px[static_cast<size_t>(outer)], c.band_rms_px[0]);
+    for (size_t cam = 0; cam < fraser.cameras.size(); ++cam) {
+      for (size_t band = 0; band < static_cast<size_t>(kNumRadiusBands); ++band) {
+        if (fraser.cameras[cam].band_points[band] == 0) continue;
+        EXPECT_GT(fraser.cameras[cam].band_rms_px[band], 3.0 * kb.cameras[cam].band_rms_px[band])
+            << "camera " << cam << ", band " << band;
+      }
     }
   }
   ASSERT_EQ(comparison->chosen.size(), data.cameras.size());

@@ -69,10 +69,20 @@ Probes MakeProbes(const ResultCamera& camera) {
   return probes;
 }
 
-// cv::fisheye's projection of the probes through K and D as read.
+// cv::fisheye's projection of the probes through K and D as read. OpenCV
+// takes the angle from the axis as atan(r) of x/z, y/z: rays in front of the
+// camera only, so the probes past 90° (a 190° lens's rim) are left to the
+// other readers.
 double FisheyeMaxErrorPx(const ResultCamera& camera, const cv::Matx33d& k, const cv::Vec4d& d) {
-  const Probes probes = MakeProbes(camera);
-  EXPECT_GT(probes.rays_cv.size(), 600u);
+  Probes probes = MakeProbes(camera);
+  Probes in_front;
+  for (size_t p = 0; p < probes.rays_cv.size(); ++p) {
+    if (!(probes.rays_cv[p].z > 1e-3)) continue;
+    in_front.rays_cv.push_back(probes.rays_cv[p]);
+    in_front.pixels.push_back(probes.pixels[p]);
+  }
+  probes = in_front;
+  EXPECT_GT(probes.rays_cv.size(), 500u);
   std::vector<cv::Point2d> projected;
   cv::fisheye::projectPoints(probes.rays_cv, projected, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k,
                              d);

@@ -144,17 +144,22 @@ TEST_F(UnsurveyedFieldCommands, ScaleBarSaysWhatToMeasureAndTheLineToAdd) {
 
 TEST_F(UnsurveyedFieldCommands, CommandsThatNeedASurveyRefuseInOneLine) {
   ASSERT_EQ(Layout().status, 0);
-  const CliRun calibrate =
-      Rigcal({"calibrate", "--field", field_, "--epochs", (dir_ / "none").string(), "--out",
-              (dir_ / "result.json").string()});
-  EXPECT_EQ(calibrate.status, kExitFailed);
-  EXPECT_NE(calibrate.err.find(field_ +
-                               ": unsurveyed field (90 plane rows on 2 planes): self-calibration "
-                               "is not available yet"),
+  // calibrate self-calibrates such a field; what needs a survey is refused.
+  const CliRun check = Rigcal({"calibrate", "--field", field_, "--epochs", (dir_ / "none").string(),
+                               "--check-points", "2", "--out", (dir_ / "result.json").string()});
+  EXPECT_EQ(check.status, kExitUsage);
+  EXPECT_NE(check.err.find(field_ + ": unsurveyed field: check points need surveyed coordinates"),
             std::string::npos)
-      << calibrate.err;
-  EXPECT_EQ(std::count(calibrate.err.begin(), calibrate.err.end(), '\n'), 1) << calibrate.err;
+      << check.err;
+  EXPECT_EQ(std::count(check.err.begin(), check.err.end(), '\n'), 1) << check.err;
+  const CliRun over_field =
+      Rigcal({"calibrate", "--field", field_, "--epochs", (dir_ / "none").string(), "--survey-out",
+              field_, "--out", (dir_ / "result.json").string()});
+  EXPECT_EQ(over_field.status, kExitUsage);
+  EXPECT_NE(over_field.err.find("is the --field or --out file"), std::string::npos)
+      << over_field.err;
   EXPECT_FALSE(fs::exists(dir_ / "result.json"));
+  EXPECT_TRUE(ReadFieldFile(field_).ok()) << "the field file is untouched";
 
   std::ofstream(dir_ / "img.pgm") << "P5\n4 4\n255\n" << std::string(16, '\0');
   const CliRun decode = Rigcal({"decode", "--field", field_, (dir_ / "img.pgm").string()});
