@@ -245,6 +245,7 @@ Grid Labeller::GrowFrom(int seed) const {
       grid_.field().FindByInternal(found_[static_cast<size_t>(seed)].internal);
   if (seed_marker == nullptr) return g;
   g.labels[static_cast<size_t>(seed)] = seed_marker->code;
+  if (!seed_marker->position) return g;  // on no lattice: its code alone
   std::vector<Eigen::Matrix3d> frames(found_.size());
   const auto seed_frame = FrameOf(seed, nullptr);
   if (!seed_frame) return g;
@@ -364,8 +365,10 @@ Grid Labeller::TwoStep() const {
   int start = -1;
   for (size_t i = 0; i < found_.size(); ++i) {
     const MeasuredMarker& m = found_[i];
-    if (m.kind != MarkerKind::kCoded || grid_.field().FindByInternal(m.internal) == nullptr)
+    if (m.kind != MarkerKind::kCoded || (i < prerejected_.size() && !prerejected_[i].empty()))
       continue;
+    const FieldMarker* f = grid_.field().FindByInternal(m.internal);
+    if (f == nullptr || !f->position) continue;
     if (start < 0 || std::make_pair(m.pixel.y(), m.pixel.x()) <
                          std::make_pair(found_[static_cast<size_t>(start)].pixel.y(),
                                         found_[static_cast<size_t>(start)].pixel.x())) {
@@ -426,16 +429,22 @@ Grid Labeller::TwoStep() const {
 }
 
 ImageDetections Labeller::Run() {
+  return AssembleDetections(found_, grid_.field(), Label(), image_size_);
+}
+
+PerDetection Labeller::Label() const {
   const size_t n = found_.size();
   std::vector<std::optional<uint16_t>> labels(n);
-  std::vector<std::string> why(n);
+  std::vector<std::string> why = prerejected_;
+  why.resize(n);
+  std::vector<bool> confirmed(n, false);
   const std::vector<int> seeds = FindSeeds(&why);
   if (options_.label_mode == LabelMode::kTwoStep) {
     LabelTwoStep(seeds, &labels, &why);
   } else {
-    LabelByGrids(seeds, &labels, &why);
+    LabelByGrids(seeds, &labels, &why, &confirmed);
   }
-  return AssembleDetections(labels, why);
+  return {std::move(labels), std::move(why), std::move(confirmed)};
 }
 
 // The coded detections whose internal code the field has: the grids'
@@ -445,7 +454,7 @@ std::vector<int> Labeller::FindSeeds(std::vector<std::string>* why_out) const {
   std::vector<std::string>& why = *why_out;
   std::vector<int> seeds;
   for (size_t i = 0; i < found_.size(); ++i) {
-    if (found_[i].kind != MarkerKind::kCoded) continue;
+    if (found_[i].kind != MarkerKind::kCoded || !why[i].empty()) continue;
     if (field.FindByInternal(found_[i].internal) == nullptr) {
       why[i] = "internal code " + std::to_string(found_[i].internal) + " is not in the field";
     } else {
@@ -483,7 +492,7 @@ void Labeller::LabelTwoStep(const std::vector<int>& seeds,
 // the propagation plane by plane and the field's check.
 void Labeller::LabelByGrids(const std::vector<int>& seeds,
                             std::vector<std::optional<uint16_t>>* labels,
-                            std::vector<std::string>* why) const {
+                            std::vector<std::string>* why, std::vector<bool>* confirmed) const {
   std::vector<Grid> grids;
   for (const int s : seeds) grids.push_back(GrowFrom(s));
   const GridVerdicts verdicts = CompareGrids(grids, found_.size());
@@ -491,6 +500,13 @@ void Labeller::LabelByGrids(const std::vector<int>& seeds,
   std::vector<size_t> accepted, seed_only;
   AcceptGrids(grids, verdicts, order, why, &accepted, &seed_only);
   DropUnconfirmed(grids, verdicts, why, &accepted, &seed_only);
+  for (size_t a = 0; a < grids.size(); ++a) {
+    for (size_t b = 0; b < grids.size(); ++b) {
+      if (b != a && verdicts.agree[a][b] && (*why)[static_cast<size_t>(grids[b].seed)].empty()) {
+        (*confirmed)[static_cast<size_t>(grids[a].seed)] = true;
+      }
+    }
+  }
   std::vector<int> group;
   MergeGridLabels(grids, verdicts, accepted, seed_only, labels, &group);
   ResectAndCheck(labels, why, group);
@@ -522,27 +538,27 @@ void Labeller::ResectAndCheck(std::vector<std::optional<uint16_t>>* labels_out,
   if (!checked && model) CheckAgainstField(*model, &labels, &why);
 }
 
-// Assemble; every label must be a code of the field of the detection's kind.
-ImageDetections Labeller::AssembleDetections(const std::vector<std::optional<uint16_t>>& labels,
-                                             const std::vector<std::string>& why) const {
-  const Field& field = grid_.field();
+ImageDetections AssembleDetections(const std::vector<MeasuredMarker>& found, const Field& field,
+                                   const PerDetection& per, cv::Size image_size) {
+  const auto& labels = per.labels;
+  const auto& why = per.why;
   ImageDetections out;
-  out.width = image_size_.width;
-  out.height = image_size_.height;
+  out.width = image_size.width;
+  out.height = image_size.height;
   std::vector<bool> code_taken(65536, false);
-  for (size_t i = 0; i < found_.size(); ++i) {
+  for (size_t i = 0; i < found.size(); ++i) {
     MarkerDetection d;
-    d.kind = found_[i].kind;
-    d.internal = found_[i].internal;
-    d.pixel = found_[i].pixel;
-    d.outline = found_[i].outline;
+    d.kind = found[i].kind;
+    d.internal = found[i].internal;
+    d.pixel = found[i].pixel;
+    d.outline = found[i].outline;
     if (!why[i].empty()) {
       d.why = why[i];
       out.rejected.push_back(std::move(d));
       continue;
     }
     const FieldMarker* f = labels[i] ? field.FindByCode(*labels[i]) : nullptr;
-    if (f != nullptr && KindMatches(found_[i], *f) && !code_taken[f->code]) {
+    if (f != nullptr && KindMatches(found[i], *f) && !code_taken[f->code]) {
       code_taken[f->code] = true;
       d.code = f->code;
       out.markers.push_back(std::move(d));
@@ -557,6 +573,7 @@ ImageDetections Labeller::AssembleDetections(const std::vector<std::optional<uin
 
 ImageDetections LabelMarkers(const std::vector<MeasuredMarker>& found, const Field& field,
                              const DecodeOptions& options, cv::Size image_size) {
+  if (!field.surveyed()) return label_internal::LabelUnsurveyed(found, field, options, image_size);
   return label_internal::Labeller(found, field, options, image_size).Run();
 }
 

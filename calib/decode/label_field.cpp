@@ -127,6 +127,7 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
                                    " of the image's " + std::to_string(given) +
                                    " labels: they do not decide the labelling";
         for (size_t j = 0; j < found_.size(); ++j) {
+          if (ByCodeAlone((*labels)[j])) continue;
           (*labels)[j].reset();
           if (found_[j].kind == MarkerKind::kCoded && (*why)[j].empty()) (*why)[j] = reason;
         }
@@ -805,6 +806,7 @@ bool Labeller::CheckAgainstField(const Resection& model,
       "the field contradicts this image's labels: " + std::to_string(clashes) +
       " marker(s) sit where the field has one of the other kind";
   for (size_t i = 0; i < found_.size(); ++i) {
+    if (ByCodeAlone((*labels)[i])) continue;
     (*labels)[i].reset();
     if (found_[i].kind == MarkerKind::kCoded && (*why)[i].empty()) (*why)[i] = reason;
   }

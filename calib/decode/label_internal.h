@@ -1,8 +1,9 @@
 #pragma once
 // The labeller behind LabelMarkers (label.h), shared by label.cpp (the grids
-// grown from the coded markers, their consensus, the labelling's stages) and
+// grown from the coded markers, their consensus, the labelling's stages),
 // label_field.cpp (resection, propagation plane by plane, the check against
-// the whole field). Private to calib/decode: nothing else includes this.
+// the whole field) and label_unsurveyed.cpp (an unsurveyed field, plane by
+// plane). Private to calib/decode: nothing else includes this.
 // These are the names label.cpp kept in its anonymous namespace, all moved
 // together into one namespace of their own, so every unqualified call in
 // them finds what it found there.
@@ -18,6 +19,8 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "calib/decode/geometry.h"
 #include "calib/decode/resection.h"
@@ -47,8 +50,12 @@ class FieldGrid {
   const Field& field_;
 };
 
+// Whether a grid may step from `a` to `b`: a marker without a position (a
+// free coded marker, or one of another plane of an unsurveyed field) is on
+// no lattice; markers with positions but no normals are taken as one plane.
 inline bool SamePlane(const FieldMarker& a, const FieldMarker& b) {
-  if (!a.normal || !b.normal) return true;  // unknown: assume one plane
+  if (!a.position || !b.position) return false;
+  if (!a.normal || !b.normal) return true;
   return a.normal->dot(*b.normal) > std::cos(10.0 * M_PI / 180.0);
 }
 
@@ -117,11 +124,34 @@ struct ProjectedMarker {
 const ProjectedMarker* NearestProjected(const std::vector<ProjectedMarker>& projected,
                                         const Eigen::Vector2d& p, double* d, double* pitch);
 
+// Per detection (in the order found): its label, or why it was rejected
+// (empty when it was not).
+struct PerDetection {
+  std::vector<std::optional<uint16_t>> labels;
+  std::vector<std::string> why;
+  // Coded detections whose grid another coded marker's grid agrees with
+  // (that marker not rejected): their place on the lattice is confirmed.
+  std::vector<bool> confirmed;
+};
+
+// The detections as ImageDetections: labelled where `per` gives a code of
+// `field` of the detection's kind (each code once), rejected where it gives
+// a reason, unlabelled otherwise.
+ImageDetections AssembleDetections(const std::vector<MeasuredMarker>& found, const Field& field,
+                                   const PerDetection& per, cv::Size image_size);
+
 class Labeller {
  public:
+  // `prerejected` (one per detection, or empty): coded detections already
+  // rejected, with their reasons; they are neither seeds nor labelled.
   Labeller(const std::vector<MeasuredMarker>& found, const Field& field,
-           const DecodeOptions& options, cv::Size image_size)
-      : found_(found), grid_(field), options_(options), image_size_(image_size) {
+           const DecodeOptions& options, cv::Size image_size,
+           std::vector<std::string> prerejected = {})
+      : found_(found),
+        grid_(field),
+        options_(options),
+        image_size_(image_size),
+        prerejected_(std::move(prerejected)) {
     if (const auto pitch = grid_.Pitch()) {
       if (field.coded_radius_mm && *field.coded_radius_mm > 0.0) {
         scales_.grid_per_lattice = *pitch / (0.5 * *field.coded_radius_mm);
@@ -133,6 +163,8 @@ class Labeller {
   }
 
   ImageDetections Run();
+  // Run's labels and reasons, before they are assembled.
+  PerDetection Label() const;
 
  private:
   // Nearest and second-nearest detection to `p`, excluding none.
@@ -184,6 +216,14 @@ class Labeller {
     }
   }
 
+  // A label of a field marker without a position (a free coded marker, or
+  // one of another plane of an unsurveyed field): given by its code alone,
+  // it is no part of what the resection or the field's check judges.
+  bool ByCodeAlone(const std::optional<uint16_t>& label) const {
+    if (!label) return false;
+    const FieldMarker* f = grid_.field().FindByCode(*label);
+    return f != nullptr && !f->position;
+  }
   std::optional<Eigen::Matrix3d> FrameOf(int det, const Eigen::Vector2d* along_col) const;
   Grid GrowFrom(int seed) const;
   // Whether a step of `step` positions from detection `from` (field column
@@ -207,17 +247,20 @@ class Labeller {
   void LabelTwoStep(const std::vector<int>& seeds, std::vector<std::optional<uint16_t>>* labels,
                     std::vector<std::string>* why) const;
   void LabelByGrids(const std::vector<int>& seeds, std::vector<std::optional<uint16_t>>* labels,
-                    std::vector<std::string>* why) const;
+                    std::vector<std::string>* why, std::vector<bool>* confirmed) const;
   void ResectAndCheck(std::vector<std::optional<uint16_t>>* labels, std::vector<std::string>* why,
                       const std::vector<int>& group) const;
-  ImageDetections AssembleDetections(const std::vector<std::optional<uint16_t>>& labels,
-                                     const std::vector<std::string>& why) const;
 
   const std::vector<MeasuredMarker>& found_;
   FieldGrid grid_;
   const DecodeOptions& options_;
   cv::Size image_size_;
   Scales scales_;
+  std::vector<std::string> prerejected_;
 };
+
+// LabelMarkers for a field with plane rows (docs/unsurveyed-fields.md).
+ImageDetections LabelUnsurveyed(const std::vector<MeasuredMarker>& found, const Field& field,
+                                const DecodeOptions& options, cv::Size image_size);
 
 }  // namespace rigcal::decode::label_internal

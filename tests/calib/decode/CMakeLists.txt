@@ -7,3 +7,5 @@ rigcal_test(calib_decode_hard_views_test SOURCES hard_views_test.cpp
 rigcal_test(calib_decode_geometry_test SOURCES geometry_test.cpp LINKS rigcal_decode)
 rigcal_test(calib_decode_min_size_test SOURCES min_size_test.cpp
   LINKS rigcal_decode rigcal_sim rigcal_model)
+rigcal_test(calib_decode_label_unsurveyed_test SOURCES label_unsurveyed_test.cpp
+  LINKS rigcal_decode rigcal_sim rigcal_model)
