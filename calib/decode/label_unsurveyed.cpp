@@ -23,6 +23,7 @@
 // of another plane in this plane's image).
 
 #include <algorithm>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -114,6 +115,21 @@ ImageDetections LabelUnsurveyed(const std::vector<MeasuredMarker>& found, const 
     const FieldMarker* own = field.FindByInternal(found[i].internal);
     return own != nullptr ? PartOf(field, *own) : std::nullopt;
   };
+  // One internal code read twice in the image: a misprint or a misread.
+  // With the planes' positions unknown, nothing places one of them on
+  // another plane than the other; both are rejected.
+  std::map<int, int> readings;
+  for (const MeasuredMarker& m : found) {
+    if (m.kind == MarkerKind::kCoded) ++readings[m.internal];
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (found[i].kind != MarkerKind::kCoded || readings[found[i].internal] < 2) continue;
+    for (auto& why : prerejected) {
+      why[i] = std::to_string(readings[found[i].internal]) +
+               " markers in the image read internal code " + std::to_string(found[i].internal) +
+               ": a misprint or a misread, which no plane of an unsurveyed field decides";
+    }
+  }
   // Each pass adds at least one rejection to some part, at most one per
   // coded detection and part, so the passes end.
   for (size_t pass = 0; pass <= n * parts.size() + 1; ++pass) {

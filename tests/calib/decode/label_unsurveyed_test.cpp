@@ -256,8 +256,9 @@ Both LabelViews(uint64_t seed, const std::vector<size_t>& views) {
         }
       }
     }
-    Tally(*scene, v, surveyed, "surveyed", &both.surveyed);
-    Tally(*scene, v, unsurveyed, "unsurveyed", &both.unsurveyed);
+    const std::string of_seed = ", seed " + std::to_string(seed);
+    Tally(*scene, v, surveyed, "surveyed" + of_seed, &both.surveyed);
+    Tally(*scene, v, unsurveyed, "unsurveyed" + of_seed, &both.unsurveyed);
   }
   return both;
 }
