@@ -115,20 +115,9 @@ ImageDetections LabelUnsurveyed(const std::vector<MeasuredMarker>& found, const 
     const FieldMarker* own = field.FindByInternal(found[i].internal);
     return own != nullptr ? PartOf(field, *own) : std::nullopt;
   };
-  // One internal code read twice in the image: a misprint or a misread.
-  // With the planes' positions unknown, nothing places one of them on
-  // another plane than the other; both are rejected.
-  std::map<int, int> readings;
+  std::map<int, int> readings;  // per internal code, the coded detections reading it
   for (const MeasuredMarker& m : found) {
     if (m.kind == MarkerKind::kCoded) ++readings[m.internal];
-  }
-  for (size_t i = 0; i < n; ++i) {
-    if (found[i].kind != MarkerKind::kCoded || readings[found[i].internal] < 2) continue;
-    for (auto& why : prerejected) {
-      why[i] = std::to_string(readings[found[i].internal]) +
-               " markers in the image read internal code " + std::to_string(found[i].internal) +
-               ": a misprint or a misread, which no plane of an unsurveyed field decides";
-    }
   }
   // Each pass adds at least one rejection to some part, at most one per
   // coded detection and part, so the passes end.
@@ -147,6 +136,36 @@ ImageDetections LabelUnsurveyed(const std::vector<MeasuredMarker>& found, const 
         prerejected[*q][i] = runs[p].why[i] + " (on " + parts[p].name + ")";
         stale[*q] = again = true;
         break;
+      }
+    }
+    // One internal code read twice in the image: a misprint or a misread.
+    // Only a reading that the grid of another coded marker of its own plane
+    // confirms can stand, and only when it is the one: an unconfirmed one
+    // may be the misprint, its plane's position unknown, and when several
+    // are confirmed nothing decides between them.
+    std::map<int, std::vector<size_t>> standing;
+    for (size_t i = 0; i < n; ++i) {
+      const auto q = own_part(i);
+      if (q && readings[found[i].internal] > 1 && runs[*q].why[i].empty()) {
+        standing[found[i].internal].push_back(i);
+      }
+    }
+    for (const auto& [internal, dets] : standing) {
+      const auto confirmed = std::count_if(
+          dets.begin(), dets.end(), [&](size_t i) { return runs[*own_part(i)].confirmed[i]; });
+      for (const size_t i : dets) {
+        if (confirmed == 1 && runs[*own_part(i)].confirmed[i]) continue;
+        for (size_t p = 0; p < parts.size(); ++p) {
+          prerejected[p][i] = std::to_string(readings[internal]) +
+                              " markers in the image read internal code " +
+                              std::to_string(internal) +
+                              (confirmed == 1 ? ": a misprint or a misread, and the grid of "
+                                                "another reading's plane confirms that one"
+                                              : ": a misprint or a misread, which no plane of "
+                                                "an unsurveyed field decides");
+          stale[p] = true;
+        }
+        again = true;
       }
     }
     if (!again) break;
