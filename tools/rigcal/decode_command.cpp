@@ -81,13 +81,17 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
       "Finds, measures and labels the markers of a field in images; prints the detections as "
       "JSON (rigcal.detections/1) on stdout. Without --field, markers are found and coded "
       "markers' internal codes read, but nothing is labelled (every marker is 'unlabelled'): "
-      "enough to check what each camera sees before the field is surveyed.",
+      "enough to check what each camera sees before the field is surveyed. An unsurveyed field "
+      "(plane rows: nominal u, v per plane) labels each plane on its own, from its coded "
+      "markers and grid against its nominal layout; free coded markers by their code alone.",
       "decode");
   std::string field_path, overlay_dir, mode = "grid";
   std::vector<std::string> inputs;
   uint64_t max_image_pixels = kDefaultMaxImagePixels;
-  app.add_option("--field", field_path,
-                 "field.csv to label the markers against (default: none, label nothing)");
+  app.add_option(
+      "--field", field_path,
+      "field.csv to label the markers against, surveyed or with plane rows (default: none, "
+      "label nothing)");
   app.add_option("--max-image-pixels", max_image_pixels,
                  "refuse images whose header declares more pixels (checked before decoding)")
       ->default_val(kDefaultMaxImagePixels)
@@ -109,8 +113,7 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
 
   std::optional<Field> field;
   if (!field_path.empty()) {
-    auto read = ReadSurveyedFieldFile(
-        field_path, "labelling against plane rows is not available yet; decode without --field");
+    auto read = ReadFieldFile(field_path);
     if (!read.ok()) {
       io.err << read.error() << '\n';
       return kExitFailed;

@@ -142,7 +142,7 @@ TEST_F(UnsurveyedFieldCommands, ScaleBarSaysWhatToMeasureAndTheLineToAdd) {
   EXPECT_EQ(Rigcal({"target", "scalebar", "--field", field_, "--svg", "x.svg"}).status, kExitUsage);
 }
 
-TEST_F(UnsurveyedFieldCommands, CommandsThatNeedASurveyRefuseInOneLine) {
+TEST_F(UnsurveyedFieldCommands, CalibrateRefusesInOneLine) {
   ASSERT_EQ(Layout().status, 0);
   const CliRun calibrate =
       Rigcal({"calibrate", "--field", field_, "--epochs", (dir_ / "none").string(), "--out",
@@ -156,10 +156,14 @@ TEST_F(UnsurveyedFieldCommands, CommandsThatNeedASurveyRefuseInOneLine) {
   EXPECT_EQ(std::count(calibrate.err.begin(), calibrate.err.end(), '\n'), 1) << calibrate.err;
   EXPECT_FALSE(fs::exists(dir_ / "result.json"));
 
+}
+
+TEST_F(UnsurveyedFieldCommands, DecodeLabelsAgainstPlaneRows) {
+  ASSERT_EQ(Layout().status, 0);
   std::ofstream(dir_ / "img.pgm") << "P5\n4 4\n255\n" << std::string(16, '\0');
   const CliRun decode = Rigcal({"decode", "--field", field_, (dir_ / "img.pgm").string()});
-  EXPECT_EQ(decode.status, kExitFailed);
-  EXPECT_NE(decode.err.find("unsurveyed field"), std::string::npos) << decode.err;
+  EXPECT_EQ(decode.status, 0) << decode.err;
+  EXPECT_NE(decode.out.find("rigcal.detections/1"), std::string::npos) << decode.out;
 }
 
 TEST_F(UnsurveyedFieldCommands, OutReplacesOnlyAFieldFileUnlessForced) {
