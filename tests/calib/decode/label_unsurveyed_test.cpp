@@ -18,11 +18,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -84,6 +86,8 @@ struct Figures {
   int eligible_on_coded_plane = 0, right_on_coded_plane = 0;
   int swapped_seen = 0, swapped_rejected = 0, swapped_wrong = 0, misprinted_wrong = 0;
   std::vector<std::string> swapped_why;  // the reasons given for the swapped pair
+  uint16_t free_code = 0;                // a coded marker made free in the field file, or 0
+  int free_seen = 0, free_labelled = 0;
   double recall() const { return eligible ? static_cast<double>(right) / eligible : 0.0; }
   double recall_on_coded_plane() const {
     return eligible_on_coded_plane
@@ -177,6 +181,11 @@ void Tally(const HardViewsScene& scene, size_t index, const ImageDetections& d,
       continue;
     }
     if (p.code == e.misprinted || p.code == e.unlisted) continue;
+    if (f->free_code != 0 && p.code == f->free_code) {
+      ++f->free_seen;
+      const MarkerDetection* labelled = Near(d.markers, p.pixel);
+      f->free_labelled += labelled != nullptr && *labelled->code == p.code;
+    }
     ++f->eligible;
     const MarkerDetection* labelled = Near(d.markers, p.pixel);
     const bool right = labelled != nullptr && *labelled->code == p.code;
@@ -222,12 +231,20 @@ struct Both {
 };
 
 // Views `views` of seed `seed`, each labelled against both files.
-Both LabelViews(uint64_t seed, const std::vector<size_t>& views) {
+// With `free_code`, that coded marker is a free one in the plane rows.
+Both LabelViews(uint64_t seed, const std::vector<size_t>& views, uint16_t free_code = 0) {
   Both both;
+  both.unsurveyed.free_code = free_code;
   const auto scene = MakeHardViews({}, seed);
   EXPECT_TRUE(scene.ok()) << scene.error();
   if (!scene.ok()) return both;
-  const Field plane_rows = Unsurveyed(scene->field, scene->field_file, seed);
+  Field plane_rows = Unsurveyed(scene->field, scene->field_file, seed);
+  if (free_code != 0) {
+    for (FieldMarker& m : plane_rows.markers) {
+      if (m.code == free_code) m.on_plane.reset();
+    }
+    plane_rows.Reindex();
+  }
   EXPECT_FALSE(plane_rows.surveyed());
   const DecodeOptions options;
   const char* only = std::getenv("RIGCAL_UNSURVEYED_ONLY");  // "seed:view", for debugging
@@ -324,6 +341,57 @@ TEST(LabelUnsurveyed, SwappedCodedMarkersAreRejectedWithAReason) {
   EXPECT_GE(b.unsurveyed.swapped_seen, 2);
   EXPECT_EQ(b.unsurveyed.swapped_rejected, b.unsurveyed.swapped_seen);
   EXPECT_EQ(b.unsurveyed.swapped_wrong, 0);
+  EXPECT_EQ(b.unsurveyed.wrong, 0);
+}
+
+// A coded marker made free (a row with neither a position nor a plane) is
+// labelled by its code wherever it is seen, and the rest stays right.
+TEST(LabelUnsurveyed, FreeCodedMarkerIsLabelledByItsCode) {
+  const auto scene = MakeHardViews({}, 1);
+  ASSERT_TRUE(scene.ok()) << scene.error();
+  const HardViewsErrors& e = scene->errors;
+  // The coded marker readable in the most views that show no gross error
+  // (with one, the free marker's plane may be left with a swapped marker
+  // as its only coded one: docs/unsurveyed-fields.md, what decoding cannot
+  // do).
+  std::map<uint16_t, std::vector<size_t>> seen_in;
+  for (size_t v = 0; v < scene->views.size(); ++v) {
+    const HardView& view = scene->views[v];
+    VisibilityOptions any;
+    any.margin_px = 0.0;
+    any.min_radius_px = 0.0;
+    any.max_incidence_deg = 89.0;
+    const CameraPoints all =
+        VisibleImagePoints(scene->field, view.camera, view.world_from_cam, any);
+    if (std::any_of(all.begin(), all.end(), [&](const TrueImagePoint& p) {
+          return p.code == e.swapped_a || p.code == e.swapped_b || p.code == e.misprinted;
+        })) {
+      continue;
+    }
+    VisibilityOptions full;
+    full.max_incidence_deg = 70.0;
+    for (const TrueImagePoint& p :
+         VisibleImagePoints(scene->field, view.camera, view.world_from_cam, full)) {
+      const FieldMarker& m = scene->field.truth.markers[static_cast<size_t>(p.marker)];
+      if (p.kind == MarkerKind::kCoded &&
+          MarkerReadable(view, m, scene->options.coded_radius_mm, scene->options.common_side_mm)) {
+        seen_in[p.code].push_back(v);
+      }
+    }
+  }
+  ASSERT_FALSE(seen_in.empty());
+  auto most = seen_in.begin();
+  for (auto it = seen_in.begin(); it != seen_in.end(); ++it) {
+    if (it->second.size() > most->second.size()) most = it;
+  }
+  std::vector<size_t> views = most->second;
+  if (views.size() > 6) views.resize(6);
+  const Both b = LabelViews(1, views, most->first);
+  std::cout << "free coded marker " << FormatExternalCode(most->first) << ": seen "
+            << b.unsurveyed.free_seen << " times, labelled " << b.unsurveyed.free_labelled << "; "
+            << Describe(b.unsurveyed) << "\n";
+  EXPECT_GE(b.unsurveyed.free_seen, 3);
+  EXPECT_EQ(b.unsurveyed.free_labelled, b.unsurveyed.free_seen);
   EXPECT_EQ(b.unsurveyed.wrong, 0);
 }
 
