@@ -143,18 +143,25 @@ ImageDetections LabelUnsurveyed(const std::vector<MeasuredMarker>& found, const 
     // confirms can stand, and only when it is the one: an unconfirmed one
     // may be the misprint, its plane's position unknown, and when several
     // are confirmed nothing decides between them.
+    // A free coded marker is on no plane that could confirm it.
+    auto confirmed_reading = [&](size_t i) {
+      const auto q = own_part(i);
+      return q && runs[*q].confirmed[i];
+    };
     std::map<int, std::vector<size_t>> standing;
     for (size_t i = 0; i < n; ++i) {
+      if (found[i].kind != MarkerKind::kCoded || readings[found[i].internal] < 2) continue;
       const auto q = own_part(i);
-      if (q && readings[found[i].internal] > 1 && runs[*q].why[i].empty()) {
-        standing[found[i].internal].push_back(i);
-      }
+      const bool rejected = q ? !runs[*q].why[i].empty()
+                              : std::any_of(runs.begin(), runs.end(), [i](const PerDetection& run) {
+                                  return !run.why[i].empty();
+                                });
+      if (!rejected) standing[found[i].internal].push_back(i);
     }
     for (const auto& [internal, dets] : standing) {
-      const auto confirmed = std::count_if(
-          dets.begin(), dets.end(), [&](size_t i) { return runs[*own_part(i)].confirmed[i]; });
+      const auto confirmed = std::count_if(dets.begin(), dets.end(), confirmed_reading);
       for (const size_t i : dets) {
-        if (confirmed == 1 && runs[*own_part(i)].confirmed[i]) continue;
+        if (confirmed == 1 && confirmed_reading(i)) continue;
         for (size_t p = 0; p < parts.size(); ++p) {
           prerejected[p][i] = std::to_string(readings[internal]) +
                               " markers in the image read internal code " +

@@ -287,8 +287,11 @@ std::vector<size_t> Stride(size_t first, size_t stride, size_t n) {
 }
 
 // Seeds 1 and 2, every fourth view (20 views). RIGCAL_UNSURVEYED_SEEDS=FIRST-LAST
-// labels every view of those seeds instead (a longer check of the same
-// contract).
+// labels every view of those seeds instead. Seeds 3-9 (280 views): 94.0 %
+// against 98.8 %, 99.8 % against 99.7 % on planes with a coded marker in
+// view, and 25 wrong labels in 5 views, every one from a swapped or
+// misprinted coded marker that is the only coded marker of its plane in
+// the view (docs/unsurveyed-fields.md, what decoding cannot do).
 TEST(LabelUnsurveyed, RecallCloseToTheSurveyedPathAndNoWrongLabel) {
   std::vector<uint64_t> seeds = {1u, 2u};
   size_t stride = 4;
