@@ -245,6 +245,11 @@ Both LabelViews(uint64_t seed, const std::vector<size_t>& views, uint16_t free_c
     }
     plane_rows.Reindex();
   }
+  // As rigcal decode reads it: through field.csv's text.
+  const auto parsed = ParseField(FormatField(plane_rows), "plane_rows.csv");
+  EXPECT_TRUE(parsed.ok()) << parsed.error();
+  if (!parsed.ok()) return both;
+  plane_rows = *parsed;
   EXPECT_FALSE(plane_rows.surveyed());
   const DecodeOptions options;
   const char* only = std::getenv("RIGCAL_UNSURVEYED_ONLY");  // "seed:view", for debugging
