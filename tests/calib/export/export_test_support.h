@@ -4,6 +4,7 @@
 // of each camera, and points in the master's frame.
 
 #include <Eigen/Core>
+#include <stdexcept>
 #include <vector>
 
 #include "calib/export/frames.h"
@@ -14,11 +15,10 @@
 
 namespace rigcal::testing {
 
-// The truth of `rigcal simulate`'s default ring (8 cameras, seed 1) as
-// result.json would hold it.
-inline CalibrationResult DefaultRingResult() {
-  const SceneOptions defaults;
-  const auto rig = MakeRig(defaults.rig, defaults.seed);
+// The truth of a simulated ring as result.json would hold it.
+inline CalibrationResult RingResult(const RigOptions& options, uint64_t seed) {
+  const auto rig = MakeRig(options, seed);
+  if (!rig.ok()) throw std::runtime_error(rig.error());
   CalibrationResult result;
   result.master = rig->master;
   for (size_t i = 0; i < rig->cameras.size(); ++i) {
@@ -32,6 +32,12 @@ inline CalibrationResult DefaultRingResult() {
     result.cameras.push_back(c);
   }
   return result;
+}
+
+// `rigcal simulate`'s default ring (8 cameras, seed 1).
+inline CalibrationResult DefaultRingResult() {
+  const SceneOptions defaults;
+  return RingResult(defaults.rig, defaults.seed);
 }
 
 // Points in a camera's OpenCV frame that rigcal's model images all over the

@@ -22,6 +22,7 @@
 #include "calib/export/frames.h"
 #include "calib/model/lens_models.h"
 #include "calib/sim/rig_generator.h"
+#include "tests/calib/export/export_test_support.h"
 
 namespace rigcal {
 namespace {
@@ -30,21 +31,7 @@ CalibrationResult FisheyeRingResult(LensModelId model, double hfov_deg) {
   RigOptions options;
   options.interior.model = model;
   options.interior.hfov_deg = hfov_deg;
-  const auto rig = MakeRig(options, 4);
-  EXPECT_TRUE(rig.ok()) << rig.error();
-  CalibrationResult result;
-  result.master = rig->master;
-  for (size_t i = 0; i < rig->cameras.size(); ++i) {
-    const SimCamera& sc = rig->cameras[i];
-    ResultCamera c;
-    c.index = static_cast<int>(i);
-    c.geometry = sc.geometry;
-    c.interior = sc.interior;
-    c.r = sc.master_from_cam.rotation;
-    c.t_mm = sc.master_from_cam.translation;
-    result.cameras.push_back(c);
-  }
-  return result;
+  return testing::RingResult(options, 4);
 }
 
 // Rays (OpenCV frame) through a grid over the whole image, with their pixels.
