@@ -234,15 +234,16 @@ Expected<BoardScene> MakeBoardScene(const BoardSceneOptions& options) {
       const Rigid3d& world_from_cam = scene.WorldFromCam(c);
       const double width_mm = cam.geometry.width * cam.geometry.pixel_size_mm;
       const double height_mm = cam.geometry.height * cam.geometry.pixel_size_mm;
+      const double f_mm = PinholeOf(cam.interior, cam.geometry).f;
       int made = 0;
       for (int attempt = 0;
            made < options.poses_per_camera && attempt < 60 * options.poses_per_camera; ++attempt) {
         const double fill = random.Uniform(options.min_fill, options.max_fill);
-        const double distance = extent.x() * cam.interior[kF] / (fill * width_mm);
-        const double fill_v = extent.y() * cam.interior[kF] / (distance * height_mm);
+        const double distance = extent.x() * f_mm / (fill * width_mm);
+        const double fill_v = extent.y() * f_mm / (distance * height_mm);
         const double su = 0.45 * std::max(0.0, 1.0 - fill), sv = 0.45 * std::max(0.0, 1.0 - fill_v);
         const Eigen::Vector3d ray_cam(random.Uniform(-su, su) * width_mm,
-                                      random.Uniform(-sv, sv) * height_mm, -cam.interior[kF]);
+                                      random.Uniform(-sv, sv) * height_mm, -f_mm);
         const Eigen::Vector3d ray = world_from_cam.rotation * ray_cam.normalized();
         const Rigid3d pose = BoardPose(
             b, world_from_cam.translation + distance * ray, -world_from_cam.rotation.col(2),
@@ -264,9 +265,11 @@ Expected<BoardScene> MakeBoardScene(const BoardSceneOptions& options) {
         const Rigid3d& wa = scene.WorldFromCam(a);
         const Rigid3d& wc = scene.WorldFromCam(c);
         const Eigen::Vector3d va = -wa.rotation.col(2), vc = -wc.rotation.col(2);
-        const double hfov = 2.0 * std::atan(0.5 * scene.rig.cameras[a].geometry.width *
-                                            scene.rig.cameras[a].geometry.pixel_size_mm /
-                                            scene.rig.cameras[a].interior[kF]);
+        const double hfov =
+            2.0 *
+            std::atan(0.5 * scene.rig.cameras[a].geometry.width *
+                      scene.rig.cameras[a].geometry.pixel_size_mm /
+                      PinholeOf(scene.rig.cameras[a].interior, scene.rig.cameras[a].geometry).f);
         if (std::acos(std::clamp(va.dot(vc), -1.0, 1.0)) >= hfov) continue;
         const Eigen::Vector3d origin = 0.5 * (wa.translation + wc.translation);
         const Eigen::Vector3d right = wa.rotation.col(0) + wc.rotation.col(0);

@@ -3,3 +3,6 @@ rigcal_test(calib_adjust_test
     check_points_test.cpp quiet_logging_test.cpp lens_models_accuracy_test.cpp model_comparison_test.cpp
     self_calibration_test.cpp
   LINKS rigcal_adjust rigcal_present rigcal_sim glog::glog)
+rigcal_test(calib_adjust_peer_test
+  SOURCES peer_opencv_test.cpp
+  LINKS rigcal_adjust rigcal_board rigcal_sim opencv_calib3d glog::glog)

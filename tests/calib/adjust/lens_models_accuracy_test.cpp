@@ -16,6 +16,7 @@
 #include "calib/adjust/initialise.h"
 #include "calib/model/lens_models.h"
 #include "calib/model/rotation.h"
+#include "tests/calib/adjust/lens_error.h"
 #include "tests/calib/adjust/sim_data.h"
 
 namespace rigcal {
@@ -35,42 +36,6 @@ struct Outcome {
   double worst_principal_point_px = 0.0;
   double worst_model_rms_px = 0.0;  // estimated lens against the true one
 };
-
-// RMS over the camera's own image points of the pixel that the estimated
-// lens gives the true lens's ray through each, after the rotation that best
-// maps the true rays onto the estimated ones (a principal point traded for
-// a turn of the camera projects the same; mrcal's projection difference):
-// how far the model is off where it was measured, whatever its parameters.
-// A ray the estimate cannot project counts as 1e3 px.
-double ModelRmsPx(const CameraInterior& estimate, const SimCamera& truth,
-                  const std::vector<Eigen::Vector2d>& pixels) {
-  std::vector<Eigen::Vector3d> a, b;
-  std::vector<Eigen::Vector2d> at;
-  for (const Eigen::Vector2d& pixel : pixels) {
-    Eigen::Vector3d ray_true, ray_estimate;
-    if (!UnprojectPixel(truth.interior, truth.geometry, pixel, &ray_true) ||
-        !UnprojectPixel(estimate, truth.geometry, pixel, &ray_estimate))
-      continue;
-    a.push_back(ray_true);
-    b.push_back(ray_estimate);
-    at.push_back(pixel);
-  }
-  if (a.empty()) return 1e3;
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-  for (size_t k = 0; k < a.size(); ++k) h += b[k] * a[k].transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-  const Eigen::Matrix3d rotation = svd.matrixU() * d * svd.matrixV().transpose();
-  double sum = 0.0;
-  for (size_t k = 0; k < a.size(); ++k) {
-    Eigen::Vector2d back;
-    sum += ProjectCameraPoint(estimate, truth.geometry, rotation * a[k], &back)
-               ? (back - at[k]).squaredNorm()
-               : 1e6;
-  }
-  return std::sqrt(sum / static_cast<double>(a.size()));
-}
 
 Outcome CalibrateOwnModel(const LensCase& lens, uint64_t seed) {
   Outcome out;
@@ -111,7 +76,7 @@ Outcome CalibrateOwnModel(const LensCase& lens, uint64_t seed) {
       }
     }
     out.worst_model_rms_px =
-        std::max(out.worst_model_rms_px, ModelRmsPx(c.interior, truth, pixels));
+        std::max(out.worst_model_rms_px, testing::ModelRmsPx(c.interior, truth, pixels));
     const PinholeInterior a = PinholeOf(c.interior, truth.geometry);
     const PinholeInterior b = PinholeOf(truth.interior, truth.geometry);
     out.worst_principal_point_px =
