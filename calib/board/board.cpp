@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
+#include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -67,12 +69,53 @@ Expected<std::vector<ImagePoint>> DetectChessboard(const cv::Mat& gray, const Bo
   const cv::Size size(board.columns, board.rows);
   bool found = false;
   try {
+    // The classic detector with its fast check first: quick on images
+    // without the board, where the classic one alone takes seconds. The
+    // fast check also turns away small boards (squares of about 10 px, as a
+    // rig's cameras see a board in their overlap) that the detector would
+    // find; the sector-based detector (findChessboardCornersSB) finds them,
+    // in some 60 ms per 960x540 image.
     found = cv::findChessboardCorners(
         gray, size, corners,
         cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+    const cv::TermCriteria criteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3);
     if (found) {
-      cv::cornerSubPix(gray, corners, cv::Size(5, 5), cv::Size(-1, -1),
-                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
+      // Its raw corners can sit 4 px off on an oblique board; the 11 x 11
+      // window brings them in.
+      cv::cornerSubPix(gray, corners, cv::Size(5, 5), cv::Size(-1, -1), criteria);
+    } else {
+      // Above 1280 px it runs on a copy scaled down to that (some 130 ms
+      // in place of 320 ms on an empty 1920x1080 image); squares small
+      // enough to need the full resolution pass the fast check there.
+      corners.clear();
+      const double scale = std::min(1.0, 1280.0 / std::max(gray.cols, gray.rows));
+      if (scale < 1.0) {
+        cv::Mat small;
+        cv::resize(gray, small, cv::Size(), scale, scale, cv::INTER_AREA);
+        found = cv::findChessboardCornersSB(small, size, corners, cv::CALIB_CB_NORMALIZE_IMAGE);
+        // Pixel centres: (col + 0.5) / scale - 0.5 at full resolution.
+        for (cv::Point2f& p : corners) {
+          p.x = static_cast<float>((p.x + 0.5) / scale - 0.5);
+          p.y = static_cast<float>((p.y + 0.5) / scale - 0.5);
+        }
+      } else {
+        found = cv::findChessboardCornersSB(gray, size, corners, cv::CALIB_CB_NORMALIZE_IMAGE);
+      }
+      if (found && corners.size() == static_cast<size_t>(board.columns * board.rows)) {
+        // Its corners are close already and the squares small: a window
+        // inside one square takes them from 0.12 to 0.08 px RMS on the
+        // simulator's renders.
+        double square_px = std::numeric_limits<double>::infinity();
+        for (int r = 0; r < board.rows; ++r) {
+          for (int c = 0; c + 1 < board.columns; ++c) {
+            const size_t k = static_cast<size_t>(r * board.columns + c);
+            square_px =
+                std::min(square_px, static_cast<double>(cv::norm(corners[k + 1] - corners[k])));
+          }
+        }
+        const int half = std::clamp(static_cast<int>(0.4 * square_px), 2, 5);
+        cv::cornerSubPix(gray, corners, cv::Size(half, half), cv::Size(-1, -1), criteria);
+      }
     }
   } catch (const cv::Exception& e) {
     return MakeError(std::string("chessboard detection failed: ") + e.err + " (in " + e.func + ")");

@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <opencv2/core/utility.hpp>
 
 #include "util/atomic_file.h"
 #include "util/escape.h"
@@ -280,10 +281,26 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
       ObservedEpoch observed;
       observed.id = epoch.id;
       observed.batch = static_cast<int>(b);
-      for (const EpochImage& image : epoch.images) {
+      // The epoch's images at once: decoding is most of the time, and the
+      // sources are safe to call from several threads.
+      std::vector<SourcedPoints> sourced(epoch.images.size());
+      std::vector<std::string> failed(epoch.images.size());
+      cv::parallel_for_(cv::Range(0, static_cast<int>(epoch.images.size())),
+                        [&](const cv::Range& range) {
+                          for (int k = range.start; k < range.end; ++k) {
+                            const auto i = static_cast<size_t>(k);
+                            auto got = source.Points(epoch, epoch.images[i]);
+                            if (got.ok())
+                              sourced[i] = std::move(*got);
+                            else
+                              failed[i] = got.error();
+                          }
+                        });
+      for (size_t i = 0; i < epoch.images.size(); ++i) {
+        const EpochImage& image = epoch.images[i];
         const std::string where = name + "/" + epoch.id + "/cam" + std::to_string(image.index);
-        auto points = source.Points(epoch, image);
-        if (!points.ok()) return MakeError(where + ": " + points.error());
+        if (!failed[i].empty()) return MakeError(where + ": " + failed[i]);
+        const SourcedPoints* points = &sourced[i];
         ImageGeometry g;
         g.width = image.width.value_or(points->width.value_or(0));
         g.height = image.height.value_or(points->height.value_or(0));

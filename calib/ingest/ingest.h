@@ -45,6 +45,8 @@ class ImagePointSource {
  public:
   virtual ~ImagePointSource() = default;
   // Errors name the image (the caller adds nothing but the context).
+  // IngestSessions calls it for the images of an epoch from several threads
+  // at once.
   virtual Expected<SourcedPoints> Points(const Epoch& epoch, const EpochImage& image) = 0;
 };
 

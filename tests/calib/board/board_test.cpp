@@ -8,11 +8,14 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <opencv2/core.hpp>
 #include <optional>
 
 #include "calib/adjust/calibrate.h"
 #include "calib/model/rig.h"
+#include "calib/sim/board_scene.h"
 #include "tests/calib/adjust/fixture.h"
 #include "tests/calib/adjust/sim_data.h"
 #include "tests/calib/board/render_board.h"
@@ -107,6 +110,90 @@ TEST(Board, PlanarCalibrationOfAFixedRig) {
   }
   ASSERT_TRUE(a.cameras[1].master_from_cam);
   EXPECT_LT((a.cameras[1].master_from_cam->translation - master_from_cam.translation).norm(), 2.0);
+}
+
+// A ring of eight cameras at 960x540 sees the board in the 15° where
+// neighbouring views overlap only from afar: squares of 4-15 px, obliquely,
+// which OpenCV's fast check turns away (issue 32: "camera 1 has no usable
+// image in the adjustment" although the board is there). Every such view is
+// found, and the rig method relates every camera to the master.
+TEST(Board, RingAt960x540FindsTheBoardInTheOverlapsAndCalibratesAsARig) {
+  BoardSceneOptions o;
+  o.rig.geometry = ImageGeometry{960, 540, 0.005};
+  o.poses_per_camera = 3;
+  o.poses_per_pair = testing::kSanitizedBuild ? 2 : 4;
+  o.seed = 1;
+  const auto scene = MakeBoardScene(o);
+  ASSERT_TRUE(scene.ok()) << scene.error();
+  const BoardSpec board{o.board.columns, o.board.rows, o.board.square_mm};
+  CalibrationData data;
+  for (const SimCamera& c : scene->rig.cameras) data.cameras.push_back(c.geometry);
+  data.batch_names = {"s1"};
+  data.control = BoardControlPoints(board);
+  data.planar_target = true;
+  RenderOptions render;
+  render.supersampling = 2;
+  int shown = 0, found = 0, pair_views = 0, pair_found = 0;
+  double worst_px = 0.0, sum_sq = 0.0;
+  int n_corners = 0;
+  const auto& epochs = scene->batches[0];
+  for (size_t e = 0; e < epochs.size(); ++e) {
+    ObservedEpoch epoch;
+    epoch.id = epochs[e].id;
+    const bool pair = epochs[e].meant_for.size() == 2;
+    for (size_t cam = 0; cam < scene->rig.cameras.size(); ++cam) {
+      const CameraPoints& truth = scene->corners[0][e][cam];
+      if (truth.empty()) continue;  // the detector's rejection of empty views: elsewhere
+      const auto image =
+          RenderBoardImage(o.board, scene->rig.cameras[cam], scene->WorldFromCam(cam),
+                           epochs[e].world_from_board, render, 100 * e + cam);
+      ASSERT_TRUE(image.ok()) << image.error();
+      const auto corners = DetectChessboard(*image, board);
+      ASSERT_TRUE(corners.ok()) << corners.error();
+      ++shown;
+      pair_views += pair;
+      double lo = 1e9, hi = -1e9;
+      for (const TrueImagePoint& p : truth) {
+        lo = std::min(lo, p.pixel.x());
+        hi = std::max(hi, p.pixel.x());
+      }
+      // Squares under 7 px (a 9x6 board under 60 px wide) may be lost.
+      if (hi - lo >= 60.0) {
+        EXPECT_FALSE(corners->empty()) << epoch.id << " cam" << cam;
+      }
+      if (corners->empty()) continue;
+      ++found;
+      pair_found += pair;
+      ASSERT_EQ(corners->size(), truth.size());
+      std::map<uint16_t, Eigen::Vector2d> true_pixel;
+      for (const TrueImagePoint& p : truth) true_pixel[p.code] = p.pixel;
+      for (const ImagePoint& p : *corners) {
+        ASSERT_EQ(true_pixel.count(p.code), 1u) << epoch.id << " cam" << cam;
+        worst_px = std::max(worst_px, (p.pixel - true_pixel[p.code]).norm());
+        sum_sq += (p.pixel - true_pixel[p.code]).squaredNorm();
+        ++n_corners;
+      }
+      epoch.shots.push_back({static_cast<int>(cam), epoch.id, *corners});
+    }
+    data.epochs.push_back(std::move(epoch));
+  }
+  std::printf(
+      "boards found in %d of %d views (%d of %d in the overlaps), corners %.3f px RMS, worst %.3f "
+      "px\n",
+      found, shown, pair_found, pair_views, std::sqrt(sum_sq / std::max(n_corners, 1)), worst_px);
+  EXPECT_GE(pair_found, (8 * pair_views) / 10);
+  EXPECT_LT(std::sqrt(sum_sq / std::max(n_corners, 1)), 0.25);
+  EXPECT_LT(worst_px, 1.0);
+  const auto report = Calibrate(data, CalibrateOptions{});
+  ASSERT_TRUE(report.ok()) << report.error();
+  EXPECT_EQ(report->adjustment.method, Method::kRig);
+  EXPECT_LT(report->adjustment.sigma0_px, 0.15);
+  for (size_t cam = 1; cam < scene->rig.cameras.size(); ++cam) {
+    const auto& rel = report->adjustment.cameras[cam].master_from_cam;
+    ASSERT_TRUE(rel.has_value()) << "camera " << cam;
+    EXPECT_LT((rel->translation - scene->rig.cameras[cam].master_from_cam.translation).norm(), 5.0)
+        << "camera " << cam;
+  }
 }
 
 }  // namespace
