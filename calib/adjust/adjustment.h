@@ -162,7 +162,9 @@ struct FieldEstimate {
   struct Point {
     uint16_t code = 0;
     Eigen::Vector3d xyz_mm = Eigen::Vector3d::Zero();
-    // A-posteriori σ of X, Y, Z (mm) from the covariance; NaN without it.
+    // A-posteriori σ of X, Y, Z (mm) of the field's shape: the covariance
+    // S-transformed to the inner constraints of all points (free_network.h),
+    // without the object frame's own uncertainty; NaN without the covariance.
     Eigen::Vector3d sigma_mm = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
     int rays = 0;  // image points in use
     // Its nominal position on its plane mapped by the plane's estimated pose
@@ -184,6 +186,9 @@ struct FieldEstimate {
   std::vector<Point> points;  // by code
   std::vector<Plane> planes;
   std::vector<Distance> distances;
+  // σ of the field's scale (ppm): from the distances, and the nominal
+  // positions where there is none; NaN without the covariance.
+  double scale_sigma_ppm = std::numeric_limits<double>::quiet_NaN();
   double max_sigma_mm() const;  // the largest σ of a point's axis; NaN without the covariance
 };
 

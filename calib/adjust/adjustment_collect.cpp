@@ -17,6 +17,7 @@
 
 #include "calib/adjust/adjuster.h"
 #include "calib/adjust/cost.h"
+#include "calib/adjust/free_network.h"
 #include "calib/model/rotation.h"
 
 namespace rigcal::adjust_internal {
@@ -450,12 +451,27 @@ void Adjuster::CollectCovariance(ceres::Problem* problem, AdjustmentResult* resu
     for (int k = 0; k < 3; ++k) a.sigma_mm(k) = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
   }
   if (result->field && outcome == ReducedCovariance::Outcome::kDone) {
-    for (FieldEstimate::Point& p : result->field->points) {
-      const double* point = x_.points.at(p.code).data();
-      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q;
-      block(point, point, q.data());
-      for (int k = 0; k < 3; ++k) p.sigma_mm(k) = std::sqrt(std::max(q(k, k), 0.0) * s0sq);
+    // In the object frame the points' covariance carries the frame's own
+    // uncertainty; the σ stated are those of the field's shape
+    // (free_network.h), and the scale's apart.
+    FieldEstimate& field = *result->field;
+    std::vector<const double*> blocks;
+    std::vector<Eigen::Vector3d> xyz;
+    for (const FieldEstimate::Point& p : field.points) {
+      blocks.push_back(x_.points.at(p.code).data());
+      xyz.push_back(p.xyz_mm);
     }
+    const FreeNetworkCovariance free =
+        FreeNetworkPointCovariance(xyz, [&](size_t i, size_t j, Eigen::Matrix3d* out) {
+          Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q;
+          block(blocks[i], blocks[j], q.data());
+          *out = q * s0sq;
+        });
+    for (size_t i = 0; i < field.points.size(); ++i) {
+      for (int k = 0; k < 3; ++k)
+        field.points[i].sigma_mm(k) = std::sqrt(std::max(free.points[i](k, k), 0.0));
+    }
+    field.scale_sigma_ppm = 1e6 * std::sqrt(std::max(free.datum(6, 6), 0.0));
   }
 }
 

@@ -262,6 +262,10 @@ nlohmann::json FieldEstimateJson(const CalibrationData& data, const FieldEstimat
           {"frame", "plane '" + (data.planes.empty() ? std::string() : data.planes[0]) +
                         "': X along +u, Y along -v, Z towards the viewer, origin at its (u, v) "
                         "= (0, 0)"},
+          {"sigma",
+           "of the field's shape: free network, the object frame's own uncertainty "
+           "not included"},
+          {"scale_sigma_ppm", number(field.scale_sigma_ppm)},
           {"points", points},
           {"planes", planes},
           {"distances", distances}};

@@ -190,7 +190,8 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
     const FieldEstimate& f = *a.field;
     s << "\nField (self-calibrated, object frame of plane '"
       << (data.planes.empty() ? std::string() : data.planes[0]) << "'): " << f.points.size()
-      << " points, largest sigma " << Fmt("%.3f", f.max_sigma_mm()) << " mm\n";
+      << " points, largest sigma " << Fmt("%.3f", f.max_sigma_mm())
+      << " mm (of the field's shape), scale sigma " << Fmt("%.1f", f.scale_sigma_ppm) << " ppm\n";
     for (const FieldEstimate::Plane& p : f.planes) {
       s << "  plane " << p.name << ": " << p.points << " points, flatness "
         << Fmt("%.3f", p.flatness_rms_mm) << " mm RMS\n";

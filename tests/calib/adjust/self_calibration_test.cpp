@@ -122,7 +122,8 @@ TEST(SelfCalibration, AnUnsurveyedRoomCalibratesTheRigAndSurveysTheField) {
         similarity.topLeftCorner<3, 3>() * estimated.col(k) + similarity.topRightCorner<3, 1>();
     const Eigen::Vector3d error = mapped - truth.col(k);
     sum += error.squaredNorm();
-    // σ in the estimate's frame; the frame's own datum adds to it a little.
+    // The stated σ are the shape's (free network), which is what the
+    // similarity leaves: in the estimate's axes and scale.
     const Eigen::Vector3d local =
         similarity.topLeftCorner<3, 3>().transpose() * error / scale / scale;
     const Eigen::Vector3d& sigma = field.points[static_cast<size_t>(k)].sigma_mm;
@@ -136,8 +137,9 @@ TEST(SelfCalibration, AnUnsurveyedRoomCalibratesTheRigAndSurveysTheField) {
   const double ratio_rms = ratios > 0 ? std::sqrt(ratio_sum / ratios) : 0.0;
   std::printf(
       "field: %zu points within %.3f mm RMS of the truth after a similarity (scale %.1f "
-      "ppm off), error/sigma RMS %.2f, largest sigma %.3f mm\n",
-      field.points.size(), point_rms, 1e6 * (scale - 1.0), ratio_rms, field.max_sigma_mm());
+      "ppm off, stated sigma %.1f ppm), error/sigma RMS %.2f, largest sigma %.3f mm\n",
+      field.points.size(), point_rms, 1e6 * (scale - 1.0), field.scale_sigma_ppm, ratio_rms,
+      field.max_sigma_mm());
   for (const FieldEstimate::Plane& p : field.planes)
     std::printf("  plane %s: %d points, flatness %.3f mm\n", p.name.c_str(), p.points,
                 p.flatness_rms_mm);
@@ -150,11 +152,10 @@ TEST(SelfCalibration, AnUnsurveyedRoomCalibratesTheRigAndSurveysTheField) {
   // About ten images per camera: many points are seen two or three times and
   // lean on their 3 mm nominal positions.
   EXPECT_LT(point_rms, 1.0);
-  // The stated σ hold the datum's share (the first plane's points as a
-  // whole), which the similarity takes out of the errors: the ratio sits a
-  // little below 1.
-  EXPECT_GT(ratio_rms, 0.3);
+  // Honest σ (issue 31: error/σ RMS between 0.5 and 2).
+  EXPECT_GT(ratio_rms, 0.5);
   EXPECT_LT(ratio_rms, 2.0);
+  EXPECT_LT(std::abs(scale - 1.0), 3.0 * 1e-6 * field.scale_sigma_ppm + 5e-6);
   EXPECT_LT(std::abs(scale - 1.0), 100e-6);
   EXPECT_LT(std::abs(field.distances[0].residual_mm()), 3.0 * field.distances[0].sigma_mm);
 }
