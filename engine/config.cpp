@@ -371,6 +371,10 @@ class ConfigParser {
       config_.lens_models = std::move(choices);
       return OkStatus();
     }
+    if (key == "survey_out") {
+      if (value.empty()) return OkStatus();  // none, as the example leaves it
+      return Path(line, key, value, &config_.survey_out);
+    }
     return Fail(line, fmt::format("unknown key '{}' in [calibration]", key));
   }
 

@@ -114,6 +114,10 @@ struct DaemonConfig {
   // (calib/adjust/camera_options.h); the names checked here, the camera
   // numbers against the cameras calibrated.
   std::vector<std::string> lens_models;
+  // [calibration] survey_out: with an unsurveyed field (plane rows), the
+  // field as the self-calibration found it is written there after each
+  // calibration (docs/unsurveyed-fields.md); empty: not written.
+  std::filesystem::path survey_out;
   // Previews and verdicts: preview_hz, enough_epochs, enough_coverage.
   LiveOptions live;
 };

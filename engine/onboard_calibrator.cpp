@@ -13,15 +13,23 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
   const double pixel_size_mm = config.pixel_size_mm;
   const std::vector<ExportFormat> exports = config.exports;
   const std::vector<std::string> lens_models = config.lens_models;
-  return [field_path, master, pixel_size_mm, exports, lens_models](
+  const std::filesystem::path survey_out = config.survey_out;
+  return [field_path, master, pixel_size_mm, exports, lens_models, survey_out](
              const std::vector<std::filesystem::path>& sessions,
              const std::filesystem::path& result_path) -> Expected<CalibrationOutcome> {
     // Re-read the field: a reload may have changed it, and the calibration
     // must use the survey the detections were labelled against.
-    auto field = ReadSurveyedFieldFile(
-        field_path, "self-calibration is not available yet; give rigcald a surveyed field");
+    auto field = ReadFieldFile(field_path);
     if (!field.ok()) return field.failure();
     CalibrationChainOptions chain;
+    if (!field->surveyed()) {
+      // Plane rows: the self-calibration, the field measured with the rig.
+      chain.unsurveyed_field = *field;
+      chain.survey_out = survey_out;
+    } else if (!survey_out.empty()) {
+      Log()->warn("calibration: {} is surveyed; [calibration] survey_out is not written",
+                  field_path.string());
+    }
     chain.ingest.sessions = sessions;
     if (pixel_size_mm > 0) chain.ingest.pixel_size_mm = pixel_size_mm;
     chain.ingest.field_codes.emplace();

@@ -491,7 +491,7 @@ std::string RigEngine::Reload() {
   }
   auto config = ReadDaemonConfig(options_.config_path);
   if (!config.ok()) return ErrorReply("reload: " + config.error() + "; keeping the old settings");
-  auto field = ReadSurveyedFieldFile(config->field, "rigcald needs a surveyed field");
+  auto field = ReadFieldFile(config->field);
   if (!field.ok()) return ErrorReply("reload: " + field.error() + "; keeping the old settings");
   const bool restart_needed =
       config->cameras.size() != config_.cameras.size() || config->output != config_.output ||

@@ -580,13 +580,6 @@ Expected<Field> ReadFieldFile(const std::filesystem::path& path) {
   return ParseField(*text, path.string());
 }
 
-Expected<Field> ReadSurveyedFieldFile(const std::filesystem::path& path, std::string_view what) {
-  auto field = ReadFieldFile(path);
-  if (!field.ok()) return field;
-  if (const Status s = RequireSurveyed(*field, path.string(), what); !s.ok()) return s.failure();
-  return field;
-}
-
 std::string FormatField(const Field& field) {
   std::string out = "# rigcal field file (rigcal.field/1)\n";
   if (field.pitch_mm) out += fmt::format("# pitch_mm={}\n", *field.pitch_mm);

@@ -121,9 +121,6 @@ Status RequireSurveyed(const Field& field, const std::string& source, std::strin
 // read "<source>:<line>: <what is wrong>".
 Expected<Field> ParseField(std::string_view text, const std::string& source);
 Expected<Field> ReadFieldFile(const std::filesystem::path& path);
-// ReadFieldFile, then RequireSurveyed(field, path, what): for the commands
-// that need surveyed object coordinates.
-Expected<Field> ReadSurveyedFieldFile(const std::filesystem::path& path, std::string_view what);
 
 // Field -> field.csv text with every column, numbers written to round-trip;
 // the plane columns (plane, u_mm, v_mm, sigma_n_mm) and distance lines only

@@ -9,5 +9,8 @@ rigcal_test(engine_rig_test
   SOURCES rig_engine_test.cpp
   LINKS rigcal_engine rigcal_virtual_rig rigcal_epoch rigcal_export rigcal_result rigcal_sim
     yaml-cpp opencv_calib3d fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
+rigcal_test(engine_onboard_test
+  SOURCES onboard_calibrator_test.cpp
+  LINKS rigcal_engine rigcal_sim nlohmann_json::nlohmann_json)
 add_subdirectory(virtual_rig)
 add_subdirectory(demo)

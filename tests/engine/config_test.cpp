@@ -153,6 +153,14 @@ TEST(DaemonConfig, CalibrationLensModels) {
   EXPECT_TRUE(ParseDaemonConfig(kDaemon + kCam0, "c")->lens_models.empty());
 }
 
+TEST(DaemonConfig, CalibrationSurveyOut) {
+  const auto config = ParseDaemonConfig(
+      kDaemon + "[calibration]\nsurvey_out = /var/lib/rigcal/surveyed.csv\n" + kCam0, "c");
+  ASSERT_TRUE(config.ok()) << config.error();
+  EXPECT_EQ(config->survey_out, "/var/lib/rigcal/surveyed.csv");
+  EXPECT_TRUE(ParseDaemonConfig(kDaemon + kCam0, "c")->survey_out.empty());
+}
+
 // The example installed beside the unit is a config rigcald accepts.
 TEST(DaemonConfig, TheExampleParses) {
   const auto config =

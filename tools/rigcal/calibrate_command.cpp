@@ -189,8 +189,10 @@ int FieldControlAndSource(const CalibrateFlags& flags, const ImageLimits& limits
   if (!field->surveyed()) {
     // The self-calibration: the field's points and planes are unknowns.
     if (flags.check_points > 0) {
-      io.err << flags.field_path
-             << ": unsurveyed field: check points need surveyed coordinates (--check-points)\n";
+      io.err << RequireSurveyed(*field, flags.field_path,
+                                "check points need surveyed coordinates (--check-points)")
+                    .error()
+             << '\n';
       return kExitUsage;
     }
     chain->unsurveyed_field = *field;

@@ -181,8 +181,7 @@ int OpenConfiguredRig(const FieldCaptureFlags& flags, Io io, CaptureSource* sour
     io.err << "rigcal capture: " << flags.config_path << ": use --virtual for the virtual rig\n";
     return kExitUsage;
   }
-  auto f = ReadSurveyedFieldFile(source->config.field,
-                                 "live labelling against plane rows is not available yet");
+  auto f = ReadFieldFile(source->config.field);
   if (!f.ok()) {
     io.err << "rigcal capture: " << f.error() << '\n';
     return kExitFailed;

@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
       virtual_rig = rig->generator;
       grabber = rigcal::engine::MakeVirtualGrabber(*rig);
     } else {
-      auto read = rigcal::ReadSurveyedFieldFile(config->field, "rigcald needs a surveyed field");
+      auto read = rigcal::ReadFieldFile(config->field);
       if (!read.ok()) {
         std::cerr << "rigcald: " << read.error() << '\n';
         return 1;

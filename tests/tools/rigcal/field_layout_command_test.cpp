@@ -148,7 +148,7 @@ TEST_F(UnsurveyedFieldCommands, CalibrateRefusesWhatNeedsASurveyInOneLine) {
   const CliRun check = Rigcal({"calibrate", "--field", field_, "--epochs", (dir_ / "none").string(),
                                "--check-points", "2", "--out", (dir_ / "result.json").string()});
   EXPECT_EQ(check.status, kExitUsage);
-  EXPECT_NE(check.err.find(field_ + ": unsurveyed field: check points need surveyed coordinates"),
+  EXPECT_NE(check.err.find(": check points need surveyed coordinates (--check-points)"),
             std::string::npos)
       << check.err;
   EXPECT_EQ(std::count(check.err.begin(), check.err.end(), '\n'), 1) << check.err;
