@@ -12,6 +12,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <set>
 #include <utility>
 #include <vector>
 
@@ -70,56 +71,74 @@ class ReducedCovariance {
   static constexpr double kMinReciprocalCondition = 1e-9;
 
   enum class Outcome { kDone, kSingular, kDeclined };
-  Outcome Compute(ceres::Problem* problem, const std::vector<double*>& poses,
-                  const std::vector<double*>& kept, int num_threads);
+  // `eliminated`: blocks of which no residual holds two (the poses, or an
+  // unsurveyed field's points); `keep_eliminated` keeps what their own
+  // covariance needs (GetEliminated, EliminatedTimes).
+  Outcome Compute(ceres::Problem* problem, const std::vector<double*>& eliminated,
+                  const std::vector<double*>& kept, int num_threads, bool keep_eliminated = false);
   // The block of blocks a and b (kept), tangent space, row-major.
   void Get(const double* a, const double* b, double* out) const;
+  // Of eliminated block i (its index in `eliminated`), with
+  // Q_ii = N_ii⁻¹ + U_i S⁻¹ U_iᵀ, U_i = N_ii⁻¹ N_ik: S's inverse carried to
+  // it; N_ii⁻¹ on its own never holds a correlation with anything else.
+  Eigen::MatrixXd GetEliminated(size_t i) const;
+  // Q X over the rows of the eliminated blocks `rows_e` (each block's rows
+  // of X in turn) and the kept blocks `rows_k`: X's block rows in that
+  // order, the result's likewise. Q_ee = D + U S⁻¹ Uᵀ, Q_ek = -U S⁻¹,
+  // Q_kk = S⁻¹: O(rows · kept) rather than the (rows)² of the blocks.
+  Eigen::MatrixXd Times(const std::vector<size_t>& rows_e, const std::vector<const double*>& rows_k,
+                        const Eigen::MatrixXd& x) const;
 
  private:
   std::map<const double*, std::pair<int, int>> offset_;  // kept block: column, tangent size
   Eigen::MatrixXd q_;
+  std::vector<Eigen::MatrixXd> n_inverse_;  // N_ii⁻¹ of each eliminated block
+  std::vector<Eigen::MatrixXd> u_;          // U_i
 };
 
 ReducedCovariance::Outcome ReducedCovariance::Compute(ceres::Problem* problem,
-                                                      const std::vector<double*>& poses,
+                                                      const std::vector<double*>& eliminated,
                                                       const std::vector<double*>& kept,
-                                                      int num_threads) {
-  // Each residual block by the pose it holds (the last list: none).
-  std::map<const double*, size_t> pose_index;
-  for (size_t k = 0; k < poses.size(); ++k) {
-    if (problem->ParameterBlockTangentSize(poses[k]) != kPoseSize) return Outcome::kDeclined;
-    pose_index[poses[k]] = k;
+                                                      int num_threads, bool keep_eliminated) {
+  // Each residual block by the eliminated block it holds (the last list:
+  // none).
+  std::map<const double*, size_t> eliminated_index;
+  std::vector<int> size_of(eliminated.size());
+  for (size_t k = 0; k < eliminated.size(); ++k) {
+    size_of[k] = problem->ParameterBlockTangentSize(eliminated[k]);
+    if (size_of[k] <= 0) return Outcome::kDeclined;
+    eliminated_index[eliminated[k]] = k;
   }
-  std::vector<std::vector<ceres::ResidualBlockId>> residuals_of(poses.size() + 1);
+  std::vector<std::vector<ceres::ResidualBlockId>> residuals_of(eliminated.size() + 1);
   {
     std::vector<ceres::ResidualBlockId> all;
     problem->GetResidualBlocks(&all);
     std::vector<double*> blocks;
     for (ceres::ResidualBlockId id : all) {
       problem->GetParameterBlocksForResidualBlock(id, &blocks);
-      size_t pose = poses.size();
+      size_t owner = eliminated.size();
       for (double* b : blocks) {
-        const auto it = pose_index.find(b);
-        if (it == pose_index.end()) continue;
-        if (pose != poses.size()) return Outcome::kDeclined;
-        pose = it->second;
+        const auto it = eliminated_index.find(b);
+        if (it == eliminated_index.end()) continue;
+        if (owner != eliminated.size()) return Outcome::kDeclined;
+        owner = it->second;
       }
-      residuals_of[pose].push_back(id);
+      residuals_of[owner].push_back(id);
     }
   }
-  for (size_t pose = 0; pose < poses.size(); ++pose) {
+  for (size_t k = 0; k < eliminated.size(); ++k) {
     int equations = 0;
-    for (ceres::ResidualBlockId id : residuals_of[pose])
+    for (ceres::ResidualBlockId id : residuals_of[k])
       equations += problem->GetCostFunctionForResidualBlock(id)->num_residuals();
-    if (equations < kPoseSize) return Outcome::kSingular;
+    if (equations < size_of[k]) return Outcome::kSingular;
   }
-  // Column of the Jacobian -> whether a pose's, and its column in the pose
-  // or in S.
-  std::vector<bool> col_is_pose;
+  // Column of the Jacobian -> whether an eliminated block's, and its column
+  // in that block or in S.
+  std::vector<bool> col_is_eliminated;
   std::vector<int> col_local;
-  for (size_t k = 0; k < poses.size(); ++k) {
-    for (int j = 0; j < kPoseSize; ++j) {
-      col_is_pose.push_back(true);
+  for (size_t k = 0; k < eliminated.size(); ++k) {
+    for (int j = 0; j < size_of[k]; ++j) {
+      col_is_eliminated.push_back(true);
       col_local.push_back(j);
     }
   }
@@ -128,44 +147,49 @@ ReducedCovariance::Outcome ReducedCovariance::Compute(ceres::Problem* problem,
     const int t = problem->ParameterBlockTangentSize(c);
     offset_[c] = {nc, t};
     for (int j = 0; j < t; ++j) {
-      col_is_pose.push_back(false);
+      col_is_eliminated.push_back(false);
       col_local.push_back(nc + j);
     }
     nc += t;
   }
   ceres::Problem::EvaluateOptions evaluate;
-  evaluate.parameter_blocks = poses;
+  evaluate.parameter_blocks = eliminated;
   evaluate.parameter_blocks.insert(evaluate.parameter_blocks.end(), kept.begin(), kept.end());
   evaluate.num_threads = num_threads;
 
-  using Matrix6d = Eigen::Matrix<double, kPoseSize, kPoseSize>;
-  using Vector6d = Eigen::Matrix<double, kPoseSize, 1>;
   Eigen::MatrixXd ncc = Eigen::MatrixXd::Zero(nc, nc);
-  Matrix6d npp;
-  Eigen::Matrix<double, kPoseSize, Eigen::Dynamic> npc(kPoseSize, nc);
+  Eigen::MatrixXd nee, nec;
+  Eigen::VectorXd row_e;
   ceres::CRSMatrix jacobian;
   std::vector<std::pair<int, double>> row_c;
-  for (size_t pose = 0; pose <= poses.size(); ++pose) {
-    const bool has_pose = pose < poses.size();
-    if (residuals_of[pose].empty()) {
-      if (has_pose) return Outcome::kDeclined;  // not in the problem's residuals: N_pp singular
+  if (keep_eliminated) {
+    n_inverse_.resize(eliminated.size());
+    u_.resize(eliminated.size());
+  }
+  // One eliminated block's residuals at a time (then the rest): no more
+  // than their rows of the Jacobian are held.
+  for (size_t k = 0; k <= eliminated.size(); ++k) {
+    const bool has_block = k < eliminated.size();
+    if (residuals_of[k].empty()) {
+      if (has_block) return Outcome::kDeclined;  // not in the problem's residuals: N_ee singular
       continue;
     }
-    evaluate.residual_blocks = residuals_of[pose];
+    evaluate.residual_blocks = residuals_of[k];
     if (!problem->Evaluate(evaluate, nullptr, nullptr, nullptr, &jacobian))
       return Outcome::kDeclined;
     if (jacobian.num_cols != static_cast<int>(col_local.size())) return Outcome::kDeclined;
-    npp.setZero();
-    npc.setZero();
+    const int t = has_block ? size_of[k] : 0;
+    nee.setZero(t, t);
+    nec.setZero(t, nc);
     for (int r = 0; r < jacobian.num_rows; ++r) {
-      Vector6d row_p = Vector6d::Zero();
+      row_e.setZero(t);
       row_c.clear();
-      for (int k = jacobian.rows[static_cast<size_t>(r)];
-           k < jacobian.rows[static_cast<size_t>(r) + 1]; ++k) {
-        const auto col = static_cast<size_t>(jacobian.cols[static_cast<size_t>(k)]);
-        const double v = jacobian.values[static_cast<size_t>(k)];
-        if (col_is_pose[col]) {
-          row_p(col_local[col]) = v;
+      for (int j = jacobian.rows[static_cast<size_t>(r)];
+           j < jacobian.rows[static_cast<size_t>(r) + 1]; ++j) {
+        const auto col = static_cast<size_t>(jacobian.cols[static_cast<size_t>(j)]);
+        const double v = jacobian.values[static_cast<size_t>(j)];
+        if (col_is_eliminated[col]) {
+          row_e(col_local[col]) = v;
         } else {
           row_c.emplace_back(col_local[col], v);
         }
@@ -173,21 +197,26 @@ ReducedCovariance::Outcome ReducedCovariance::Compute(ceres::Problem* problem,
       for (const auto& [a, va] : row_c) {
         for (const auto& [b, vb] : row_c) ncc(a, b) += va * vb;
       }
-      if (!has_pose) continue;
-      npp += row_p * row_p.transpose();
-      for (const auto& [a, va] : row_c) npc.col(a) += row_p * va;
+      if (!has_block) continue;
+      nee += row_e * row_e.transpose();
+      for (const auto& [a, va] : row_c) nec.col(a) += row_e * va;
     }
-    if (!has_pose) continue;
-    const Eigen::LLT<Matrix6d> llt(npp);
+    if (!has_block) continue;
+    const Eigen::LLT<Eigen::MatrixXd> llt(nee);
     if (llt.info() != Eigen::Success) return Outcome::kDeclined;
-    ncc -= npc.transpose() * llt.solve(npc);
+    const Eigen::MatrixXd u = llt.solve(nec);
+    ncc -= nec.transpose() * u;
+    if (keep_eliminated) {
+      n_inverse_[k] = llt.solve(Eigen::MatrixXd::Identity(t, t));
+      u_[k] = u;
+    }
   }
   const Eigen::VectorXd diagonal = ncc.diagonal();
-  if (!(diagonal.minCoeff() > 0.0)) return Outcome::kDeclined;
+  if (nc > 0 && !(diagonal.minCoeff() > 0.0)) return Outcome::kDeclined;
   const Eigen::VectorXd scale = diagonal.cwiseSqrt().cwiseInverse();
   const Eigen::MatrixXd scaled = scale.asDiagonal() * ncc * scale.asDiagonal();
   const Eigen::LLT<Eigen::MatrixXd> llt(scaled);
-  if (llt.info() != Eigen::Success || !(llt.rcond() > kMinReciprocalCondition))
+  if (llt.info() != Eigen::Success || (nc > 0 && !(llt.rcond() > kMinReciprocalCondition)))
     return Outcome::kDeclined;
   q_ = scale.asDiagonal() * llt.solve(Eigen::MatrixXd::Identity(nc, nc)) * scale.asDiagonal();
   return Outcome::kDone;
@@ -198,6 +227,42 @@ void ReducedCovariance::Get(const double* a, const double* b, double* out) const
   const auto [rb, tb] = offset_.at(b);
   Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(out, ta, tb) =
       q_.block(ra, rb, ta, tb);
+}
+
+Eigen::MatrixXd ReducedCovariance::GetEliminated(size_t i) const {
+  return n_inverse_[i] + u_[i] * q_ * u_[i].transpose();
+}
+
+Eigen::MatrixXd ReducedCovariance::Times(const std::vector<size_t>& rows_e,
+                                         const std::vector<const double*>& rows_k,
+                                         const Eigen::MatrixXd& x) const {
+  // y = Uᵀ X_e - X_k (X_k placed at its blocks' columns of S).
+  Eigen::MatrixXd y = Eigen::MatrixXd::Zero(q_.rows(), x.cols());
+  Eigen::Index row = 0;
+  for (const size_t i : rows_e) {
+    const Eigen::Index t = n_inverse_[i].rows();
+    y += u_[i].transpose() * x.middleRows(row, t);
+    row += t;
+  }
+  for (const double* k : rows_k) {
+    const auto [col, t] = offset_.at(k);
+    y.middleRows(col, t) -= x.middleRows(row, t);
+    row += t;
+  }
+  const Eigen::MatrixXd qy = q_ * y;
+  Eigen::MatrixXd out(x.rows(), x.cols());
+  row = 0;
+  for (const size_t i : rows_e) {
+    const Eigen::Index t = n_inverse_[i].rows();
+    out.middleRows(row, t) = n_inverse_[i] * x.middleRows(row, t) + u_[i] * qy;
+    row += t;
+  }
+  for (const double* k : rows_k) {
+    const auto [col, t] = offset_.at(k);
+    out.middleRows(row, t) = -qy.middleRows(col, t);
+    row += t;
+  }
+  return out;
 }
 
 }  // namespace
@@ -407,9 +472,29 @@ void Adjuster::CollectCovariance(ceres::Problem* problem, AdjustmentResult* resu
   CovarianceUnknowns(problem, &poses, &kept);
   for (const AdjustedControlPoint& a : result->adjusted_control)
     kept.push_back(x_.points.at(a.code).data());
+  // An unsurveyed field's points are eliminated instead of the poses, which
+  // join the kept blocks: S is then the size of the poses and cameras
+  // (some 400 for 40 epochs of 8 cameras) rather than of the points (2,700
+  // for 900 markers), whose inverse took seconds and hundreds of MB. A
+  // distance holds two points: its second one stays with the kept.
+  std::vector<double*> eliminated = poses;
+  // Each field point's place: index into `eliminated`, or -1 (kept).
+  std::vector<long> field_row;
   if (result->field) {
-    for (const FieldEstimate::Point& p : result->field->points)
-      kept.push_back(x_.points.at(p.code).data());
+    eliminated.clear();
+    kept.insert(kept.begin(), poses.begin(), poses.end());
+    std::set<uint16_t> held_back;
+    for (const FieldDistance& d : data_.distances) held_back.insert(d.b);
+    for (const FieldEstimate::Point& p : result->field->points) {
+      double* point = x_.points.at(p.code).data();
+      if (held_back.count(p.code)) {
+        field_row.push_back(-1);
+        kept.push_back(point);
+      } else {
+        field_row.push_back(static_cast<long>(eliminated.size()));
+        eliminated.push_back(point);
+      }
+    }
     for (size_t p = 1; p < x_.planes.size(); ++p) {
       double* plane = x_.planes[p].data();
       if (problem->HasParameterBlock(plane) && !problem->IsParameterBlockConstant(plane))
@@ -421,7 +506,7 @@ void Adjuster::CollectCovariance(ceres::Problem* problem, AdjustmentResult* resu
   cov_options.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance covariance(cov_options);
   const ReducedCovariance::Outcome outcome =
-      reduced.Compute(problem, poses, kept, options_.num_threads);
+      reduced.Compute(problem, eliminated, kept, options_.num_threads, result->field.has_value());
   if (outcome == ReducedCovariance::Outcome::kDone) {
     block = [&](const double* a, const double* b, double* out) { reduced.Get(a, b, out); };
   } else {
@@ -455,18 +540,41 @@ void Adjuster::CollectCovariance(ceres::Problem* problem, AdjustmentResult* resu
     // uncertainty; the σ stated are those of the field's shape
     // (free_network.h), and the scale's apart.
     FieldEstimate& field = *result->field;
-    std::vector<const double*> blocks;
     std::vector<Eigen::Vector3d> xyz;
-    for (const FieldEstimate::Point& p : field.points) {
-      blocks.push_back(x_.points.at(p.code).data());
-      xyz.push_back(p.xyz_mm);
+    std::vector<size_t> rows_e;
+    std::vector<const double*> rows_k;
+    for (size_t i = 0; i < field.points.size(); ++i) {
+      xyz.push_back(field.points[i].xyz_mm);
+      if (field_row[i] >= 0)
+        rows_e.push_back(static_cast<size_t>(field_row[i]));
+      else
+        rows_k.push_back(x_.points.at(field.points[i].code).data());
     }
-    const FreeNetworkCovariance free =
-        FreeNetworkPointCovariance(xyz, [&](size_t i, size_t j, Eigen::Matrix3d* out) {
-          Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q;
-          block(blocks[i], blocks[j], q.data());
-          *out = q * s0sq;
-        });
+    // Rows in the field's order <-> eliminated rows first, then the kept.
+    std::vector<Eigen::Index> order;
+    for (size_t i = 0; i < field.points.size(); ++i)
+      if (field_row[i] >= 0) order.push_back(static_cast<Eigen::Index>(i));
+    for (size_t i = 0; i < field.points.size(); ++i)
+      if (field_row[i] < 0) order.push_back(static_cast<Eigen::Index>(i));
+    PointCovariance q;
+    q.block = [&](size_t i) -> Eigen::Matrix3d {
+      if (field_row[i] >= 0) return reduced.GetEliminated(static_cast<size_t>(field_row[i])) * s0sq;
+      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> b;
+      const double* point = x_.points.at(field.points[i].code).data();
+      block(point, point, b.data());
+      return b * s0sq;
+    };
+    q.times = [&](const Eigen::MatrixXd& x) -> Eigen::MatrixXd {
+      Eigen::MatrixXd permuted(x.rows(), x.cols());
+      for (size_t r = 0; r < order.size(); ++r)
+        permuted.middleRows<3>(3 * static_cast<Eigen::Index>(r)) = x.middleRows<3>(3 * order[r]);
+      const Eigen::MatrixXd y = reduced.Times(rows_e, rows_k, permuted);
+      Eigen::MatrixXd out(x.rows(), x.cols());
+      for (size_t r = 0; r < order.size(); ++r)
+        out.middleRows<3>(3 * order[r]) = y.middleRows<3>(3 * static_cast<Eigen::Index>(r)) * s0sq;
+      return out;
+    };
+    const FreeNetworkCovariance free = FreeNetworkPointCovariance(xyz, q);
     for (size_t i = 0; i < field.points.size(); ++i) {
       for (int k = 0; k < 3; ++k)
         field.points[i].sigma_mm(k) = std::sqrt(std::max(free.points[i](k, k), 0.0));

@@ -20,11 +20,11 @@ Block SimilarityJacobian(const Eigen::Vector3d& x) {
 }  // namespace
 
 FreeNetworkCovariance FreeNetworkPointCovariance(const std::vector<Eigen::Vector3d>& xyz_mm,
-                                                 const PointCovarianceBlock& q) {
+                                                 const PointCovariance& q) {
   const size_t n = xyz_mm.size();
   FreeNetworkCovariance out;
   out.points.resize(n);
-  for (size_t i = 0; i < n; ++i) q(i, i, &out.points[i]);
+  for (size_t i = 0; i < n; ++i) out.points[i] = q.block(i);
   if (n < 3) return out;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& x : xyz_mm) centroid += x;
@@ -41,17 +41,15 @@ FreeNetworkCovariance FreeNetworkPointCovariance(const std::vector<Eigen::Vector
       !(ldlt.vectorD().minCoeff() > 1e-12 * ldlt.vectorD().maxCoeff()))
     return out;
   const Eigen::Matrix<double, 7, 7> a = ldlt.solve(Eigen::Matrix<double, 7, 7>::Identity());
-  // QG's block rows, (QG)_i = Σ_j Q_ij G_j, and GᵀQG.
-  std::vector<Block> qg(n, Block::Zero());
-  Eigen::Matrix3d block;
-  for (size_t i = 0; i < n; ++i) {
-    for (size_t j = 0; j < n; ++j) {
-      q(i, j, &block);
-      qg[i] += block * g[j];
-    }
-  }
+  Eigen::MatrixXd gs(3 * static_cast<Eigen::Index>(n), 7);
+  for (size_t i = 0; i < n; ++i) gs.middleRows<3>(3 * static_cast<Eigen::Index>(i)) = g[i];
+  const Eigen::MatrixXd qg_all = q.times(gs);
+  std::vector<Block> qg(n);
   Eigen::Matrix<double, 7, 7> gtqg = Eigen::Matrix<double, 7, 7>::Zero();
-  for (size_t i = 0; i < n; ++i) gtqg += g[i].transpose() * qg[i];
+  for (size_t i = 0; i < n; ++i) {
+    qg[i] = qg_all.middleRows<3>(3 * static_cast<Eigen::Index>(i));
+    gtqg += g[i].transpose() * qg[i];
+  }
   out.datum = a * gtqg * a;
   // (S Q Sᵀ)_ii = Q_ii - G_i A (QG)_iᵀ - (QG)_i A G_iᵀ + G_i A GᵀQG A G_iᵀ.
   for (size_t i = 0; i < n; ++i) {

@@ -16,8 +16,9 @@
 //   S = I - G (Gᵀ G)⁻¹ Gᵀ,   Q_free = S Q Sᵀ,
 //
 // which leaves the shape of the field and takes out the 7 datum parameters.
-// Only the 3x3 blocks on the diagonal are formed, from Q's blocks through a
-// callback, so nothing of size (3N)² is held beyond Q itself.
+// Only the 3x3 blocks on the diagonal are formed, and Q G through a
+// product that the caller gives (from a factored Q, in O(N) rather than the
+// O(N²) of its blocks): nothing of size (3N)² is held.
 
 #include <Eigen/Core>
 #include <functional>
@@ -25,8 +26,12 @@
 
 namespace rigcal {
 
-// Q_ij (mm², the 3x3 block of points i and j) into *out.
-using PointCovarianceBlock = std::function<void(size_t i, size_t j, Eigen::Matrix3d* out)>;
+// The points' covariance (mm², 3 rows per point in order): its diagonal
+// blocks, and its product with a 3N x k matrix.
+struct PointCovariance {
+  std::function<Eigen::Matrix3d(size_t i)> block;
+  std::function<Eigen::MatrixXd(const Eigen::MatrixXd& x)> times;
+};
 
 struct FreeNetworkCovariance {
   std::vector<Eigen::Matrix3d> points;  // S Q Sᵀ's diagonal blocks, mm²
@@ -40,6 +45,6 @@ struct FreeNetworkCovariance {
 // Fewer than 3 points, or points on one line: no similarity is determined,
 // and the blocks are returned as given.
 FreeNetworkCovariance FreeNetworkPointCovariance(const std::vector<Eigen::Vector3d>& xyz_mm,
-                                                 const PointCovarianceBlock& q);
+                                                 const PointCovariance& q);
 
 }  // namespace rigcal

@@ -4,9 +4,25 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <functional>
 
 namespace rigcal {
 namespace {
+
+// Q from its blocks, as a dense product.
+PointCovariance FromBlocks(size_t n, std::function<Eigen::Matrix3d(size_t, size_t)> q) {
+  PointCovariance out;
+  out.block = [q](size_t i) { return q(i, i); };
+  out.times = [n, q](const Eigen::MatrixXd& x) {
+    Eigen::MatrixXd y = Eigen::MatrixXd::Zero(x.rows(), x.cols());
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = 0; j < n; ++j)
+        y.middleRows<3>(3 * static_cast<Eigen::Index>(i)) +=
+            q(i, j) * x.middleRows<3>(3 * static_cast<Eigen::Index>(j));
+    return y;
+  };
+  return out;
+}
 
 std::vector<Eigen::Vector3d> Points() {
   std::vector<Eigen::Vector3d> xyz;
@@ -33,8 +49,10 @@ TEST(FreeNetwork, ACovarianceOfTheFrameAloneVanishes) {
     g[i].block<3, 3>(0, 3) << 0.0, x.z(), -x.y(), -x.z(), 0.0, x.x(), x.y(), -x.x(), 0.0;
     g[i].col(6) = x;
   }
-  const auto free = FreeNetworkPointCovariance(
-      xyz, [&](size_t i, size_t j, Eigen::Matrix3d* out) { *out = g[i] * c * g[j].transpose(); });
+  const auto free =
+      FreeNetworkPointCovariance(xyz, FromBlocks(n, [&](size_t i, size_t j) -> Eigen::Matrix3d {
+                                   return g[i] * c * g[j].transpose();
+                                 }));
   for (const Eigen::Matrix3d& q : free.points) EXPECT_LT(q.norm(), 1e-9);
   EXPECT_NEAR(free.datum(6, 6), 1e-9, 1e-15);
   EXPECT_NEAR(free.datum(0, 0), 0.3, 1e-9);
@@ -46,9 +64,10 @@ TEST(FreeNetwork, ACovarianceOfTheFrameAloneVanishes) {
 TEST(FreeNetwork, IndependentPointsLoseSevenDegreesOfFreedom) {
   const auto xyz = Points();
   const double s2 = 0.25;
-  const auto free = FreeNetworkPointCovariance(xyz, [&](size_t i, size_t j, Eigen::Matrix3d* out) {
-    *out = i == j ? Eigen::Matrix3d(s2 * Eigen::Matrix3d::Identity()) : Eigen::Matrix3d::Zero();
-  });
+  const auto free = FreeNetworkPointCovariance(
+      xyz, FromBlocks(xyz.size(), [&](size_t i, size_t j) -> Eigen::Matrix3d {
+        return i == j ? Eigen::Matrix3d(s2 * Eigen::Matrix3d::Identity()) : Eigen::Matrix3d::Zero();
+      }));
   double trace = 0.0;
   for (const Eigen::Matrix3d& q : free.points) {
     trace += q.trace();
@@ -62,7 +81,8 @@ TEST(FreeNetwork, IndependentPointsLoseSevenDegreesOfFreedom) {
 TEST(FreeNetwork, TooFewPointsAreReturnedAsGiven) {
   const std::vector<Eigen::Vector3d> xyz = {{0, 0, 0}, {1, 0, 0}};
   const auto free = FreeNetworkPointCovariance(
-      xyz, [](size_t, size_t, Eigen::Matrix3d* out) { *out = Eigen::Matrix3d::Identity(); });
+      xyz,
+      FromBlocks(2, [](size_t, size_t) -> Eigen::Matrix3d { return Eigen::Matrix3d::Identity(); }));
   ASSERT_EQ(free.points.size(), 2u);
   EXPECT_EQ(free.points[0], Eigen::Matrix3d::Identity());
 }
