@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "calib/adjust/model_comparison.h"
 #include "calib/model/rotation.h"
 
 namespace rigcal {
@@ -108,6 +109,8 @@ Expected<CalibrationReport> Calibrate(const CalibrationData& data,
   if (!result.ok()) return result.failure();
   report.adjustment = std::move(*result);
   for (const std::string& w : report.adjustment.warnings) report.warnings.push_back(w);
+  for (std::string& w : SystematicResidualWarnings(adjusted, report.adjustment))
+    report.warnings.push_back(std::move(w));
   if (!report.check_codes.empty()) {
     report.check_points =
         EvaluateCheckPoints(data, report.adjustment, report.check_codes, options.check_mode);

@@ -99,6 +99,57 @@ std::string BandName(int band) {
 
 }  // namespace
 
+std::vector<std::string> SystematicResidualWarnings(const CalibrationData& data,
+                                                    const AdjustmentResult& result) {
+  constexpr int kCells = kResidualCells * kResidualCells;
+  const size_t m = result.cameras.size();
+  std::vector<std::array<Eigen::Vector2d, kCells>> sum(m);
+  std::vector<std::array<int, kCells>> count(m);
+  std::vector<double> square(m, 0.0);
+  std::vector<int> points(m, 0);
+  for (size_t cam = 0; cam < m; ++cam) {
+    sum[cam].fill(Eigen::Vector2d::Zero());
+    count[cam].fill(0);
+  }
+  for (const ObservationResidual& r : result.residuals) {
+    if (!(r.weight > 0.0) || !r.residual_px.allFinite()) continue;
+    const auto cam = static_cast<size_t>(r.camera);
+    if (cam >= m || cam >= data.cameras.size()) continue;
+    const ImageGeometry& g = data.cameras[cam];
+    const int cx =
+        std::clamp(static_cast<int>(r.pixel.x() * kResidualCells / g.width), 0, kResidualCells - 1);
+    const int cy = std::clamp(static_cast<int>(r.pixel.y() * kResidualCells / g.height), 0,
+                              kResidualCells - 1);
+    sum[cam][static_cast<size_t>(cy * kResidualCells + cx)] += r.residual_px;
+    ++count[cam][static_cast<size_t>(cy * kResidualCells + cx)];
+    square[cam] += r.residual_px.squaredNorm();
+    ++points[cam];
+  }
+  std::vector<std::string> warnings;
+  for (size_t cam = 0; cam < m; ++cam) {
+    if (points[cam] == 0) continue;
+    const double rms = std::sqrt(square[cam] / points[cam]);
+    double mean_square = 0.0;
+    int cells = 0;
+    for (int k = 0; k < kCells; ++k) {
+      if (count[cam][static_cast<size_t>(k)] < kMinCellPoints) continue;
+      mean_square +=
+          (sum[cam][static_cast<size_t>(k)] / count[cam][static_cast<size_t>(k)]).squaredNorm();
+      ++cells;
+    }
+    if (cells < 3) continue;
+    const double systematic = std::sqrt(mean_square / cells);
+    if (!(rms > kSystematicFloorPx && systematic > kSystematicShare * rms)) continue;
+    warnings.push_back(fmt::format(
+        "camera {}: its residuals are systematic across the image ({:.2f} px RMS of the local "
+        "means in {} cells against {:.2f} px RMS): the lens model ({}) may not follow this lens; "
+        "compare: rigcal calibrate ... --compare-models fraser,opencv,kannala-brandt,double-sphere",
+        result.cameras[cam].index, systematic, cells, rms,
+        LensModelName(result.cameras[cam].interior.model)));
+  }
+  return warnings;
+}
+
 Expected<std::vector<LensModelId>> ParseLensModelList(const std::string& text) {
   std::vector<LensModelId> models;
   std::stringstream ss(text);

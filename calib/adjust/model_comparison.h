@@ -64,6 +64,22 @@ Expected<ModelComparison> CompareLensModels(const CalibrationData& data,
                                             const CalibrateOptions& options,
                                             const std::vector<LensModelId>& models);
 
+// One warning per camera whose residuals are systematic across its image:
+// the image cut into kResidualCells x kResidualCells cells, the RMS of the
+// cells' mean residual vectors (cells of kMinCellPoints points or more)
+// above kSystematicShare of the camera's residual RMS, and that RMS above
+// kSystematicFloorPx. Noise alone leaves a cell's mean at 1/√n of it (0.22
+// at 20 points); a lens model that cannot follow the lens leaves its error
+// in every cell, at the size of the residuals themselves (fraser on a 120°
+// lens: about 0.9). The warning names the figures and the comparison to
+// run.
+inline constexpr int kResidualCells = 6;
+inline constexpr int kMinCellPoints = 20;
+inline constexpr double kSystematicShare = 0.5;
+inline constexpr double kSystematicFloorPx = 0.1;
+std::vector<std::string> SystematicResidualWarnings(const CalibrationData& data,
+                                                    const AdjustmentResult& result);
+
 // "fraser,opencv,kannala-brandt" -> the models; errors name the bad name.
 Expected<std::vector<LensModelId>> ParseLensModelList(const std::string& text);
 

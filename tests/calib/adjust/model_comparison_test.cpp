@@ -61,6 +61,37 @@ TEST(ModelComparison, FraserFailsVisiblyOnA120DegreeRingAndTheFisheyeModelIsPick
   std::printf("%s\n", table.c_str());
 }
 
+// A plain calibration says when its model does not follow the lens: fraser
+// on the 120° ring is warned about for every camera, the fisheye model on
+// the same ring and fraser on the default 60° ring are not.
+TEST(ModelComparison, APlainCalibrationWarnsWhereTheResidualsAreSystematic) {
+  const auto count = [](const CalibrationReport& report) {
+    int n = 0;
+    for (const std::string& w : report.warnings) n += w.find("are systematic") != std::string::npos;
+    return n;
+  };
+  const CalibrationData wide = WideRingData();
+  CalibrateOptions options;
+  options.batch_stability = false;
+  const auto fraser = Calibrate(wide, options);
+  if (fraser.ok()) {
+    EXPECT_EQ(count(*fraser), static_cast<int>(wide.cameras.size()));
+    for (const std::string& w : fraser->warnings)
+      if (w.find("are systematic") != std::string::npos) std::printf("%s\n", w.c_str());
+  }
+  options.lens_models.assign(wide.cameras.size(), LensModelId::kKannalaBrandt);
+  const auto kb = Calibrate(wide, options);
+  ASSERT_TRUE(kb.ok()) << kb.error();
+  EXPECT_EQ(count(*kb), 0);
+  const auto scene = MakeSyntheticScene(testing::SmallSceneOptions(2));
+  ASSERT_TRUE(scene.ok()) << scene.error();
+  const CalibrationData narrow =
+      testing::CalibrationDataFromScene(*scene, NoisyObservations(*scene, 0.1, 5));
+  const auto plain = Calibrate(narrow, CalibrateOptions{});
+  ASSERT_TRUE(plain.ok()) << plain.error();
+  EXPECT_EQ(count(*plain), 0);
+}
+
 TEST(ModelComparison, ParsesAListAndNamesAWrongName) {
   const auto models = ParseLensModelList("fraser,opencv,kannala-brandt,double-sphere");
   ASSERT_TRUE(models.ok()) << models.error();
