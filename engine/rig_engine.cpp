@@ -540,8 +540,13 @@ bool RigEngine::RequestCalibration() {
 }
 
 void RigEngine::RunCalibration(std::vector<std::filesystem::path> sessions, uint64_t captured) {
-  // The capture loop keeps its priority; calibration gets what is left.
-  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19);
+  // The capture loop keeps its priority; calibration gets what is left, and
+  // at least a tenth of a core where decoding takes all of them (nice 10, a
+  // CFS weight of 110 against 1024): at nice 19 (15 against 1024) a
+  // calibration of 9 epochs that takes 20 s beside an idle decoder did not
+  // end in 10 minutes beside a saturated one (the power-cut test's guest on
+  // a loaded host). The child process inherits it.
+  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
   // Every epoch captured before the request takes part.
   pipeline_->WaitUntilFinished(captured);
   {

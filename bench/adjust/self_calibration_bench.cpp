@@ -37,16 +37,7 @@ struct Case {
 };
 
 Case MakeCase(bool unsurveyed) {
-  SceneOptions options = testing::SmallSceneOptions(7, 1, kEpochs / 4);
-  options.network.station_radius_mm = 600.0;
-  options.field.pitch_mm = 170.0;
-  options.field.sheet_side_mm = 150.0;
-  options.field.coded_radius_mm = 40.0;
-  options.field.common_side_mm = 60.0;
-  options.field.walls = {{18, 90.0}, {24, 90.0}, {18, 90.0}};
-  options.field.wall_rows = 13;
-  options.field.floor_rows = 6;
-  auto scene = MakeSyntheticScene(options);
+  auto scene = MakeSyntheticScene(testing::DenseRoomOptions(kEpochs));
   if (!scene.ok()) throw std::runtime_error(scene.error());
   Case out;
   out.master = scene->rig.master;

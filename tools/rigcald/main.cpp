@@ -48,25 +48,32 @@ std::vector<std::string> CalibrationChildArgs(const rigcal::engine::DaemonConfig
   }
   std::string models;
   for (const std::string& m : config.lens_models) models += (models.empty() ? "" : ",") + m;
-  return {"--calibration-child",
-          "--log-level",
-          log_level,
-          "--field",
-          config.field.string(),
-          "--master",
-          std::to_string(config.master),
-          "--pixel-size-mm",
-          fmt::format("{}", config.pixel_size_mm),
-          "--exports",
-          exports,
-          "--models",
-          models};
+  std::vector<std::string> args = {"--calibration-child",
+                                   "--log-level",
+                                   log_level,
+                                   "--field",
+                                   config.field.string(),
+                                   "--master",
+                                   std::to_string(config.master),
+                                   "--pixel-size-mm",
+                                   fmt::format("{}", config.pixel_size_mm),
+                                   "--exports",
+                                   exports,
+                                   "--models",
+                                   models};
+  if (!config.survey_out.empty()) {
+    args.push_back("--survey-out");
+    args.push_back(config.survey_out.string());
+  }
+  return args;
 }
 
 int RunCalibrationChild(const std::string& field, int master, double pixel_size_mm,
                         const std::string& exports, const std::string& models,
-                        const std::string& result, const std::vector<std::string>& sessions) {
+                        const std::string& result, const std::string& survey_out,
+                        const std::vector<std::string>& sessions) {
   rigcal::engine::DaemonConfig config;
+  config.survey_out = survey_out;
   std::stringstream model_list(models);
   for (std::string m; std::getline(model_list, m, ',');) config.lens_models.push_back(m);
   config.field = field;
@@ -99,7 +106,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   // The on-board calibration's child (not for people: rigcald starts it).
   bool calibration_child = false;
-  std::string child_field, child_exports, child_models, child_result;
+  std::string child_field, child_exports, child_models, child_result, child_survey_out;
   int child_master = 0;
   double child_pixel_size_mm = 0.0;
   std::vector<std::string> child_sessions;
@@ -110,6 +117,7 @@ int main(int argc, char** argv) {
   app.add_option("--exports", child_exports)->group("")->needs(child);
   app.add_option("--models", child_models)->group("")->needs(child);
   app.add_option("--result", child_result)->group("")->needs(child);
+  app.add_option("--survey-out", child_survey_out)->group("")->needs(child);
   app.add_option("sessions", child_sessions)->group("")->needs(child);
   app.set_version_flag("--version", std::string("rigcald ") + RIGCAL_VERSION);
   CLI11_PARSE(app, argc, argv);
@@ -119,7 +127,7 @@ int main(int argc, char** argv) {
   }
   if (calibration_child) {
     return RunCalibrationChild(child_field, child_master, child_pixel_size_mm, child_exports,
-                               child_models, child_result, child_sessions);
+                               child_models, child_result, child_survey_out, child_sessions);
   }
 
   try {

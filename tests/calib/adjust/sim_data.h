@@ -49,11 +49,10 @@ inline SceneOptions SmallSceneOptions(uint64_t seed, int batches = 1, int statio
   return options;
 }
 
-// The benchmark's scene (issue 5, item 10): the 8-camera ring in the paper's
-// room with a 170 mm grid, about 100 markers per image; one batch of
-// `epochs` epochs (stations of 4 headings, the last one cut short), 0.1 px
-// noise on the true image points.
-inline CalibrationData DenseRoomData(int epochs, uint64_t seed = 7) {
+// The benchmarks' scene (issue 5, item 10): the 8-camera ring in the paper's
+// room with a 170 mm grid (some 900 markers), about 100 markers per image;
+// one batch of stations of 4 headings, enough for `epochs` epochs.
+inline SceneOptions DenseRoomOptions(int epochs, uint64_t seed = 7) {
   SceneOptions options = SmallSceneOptions(seed, 1, (epochs + 3) / 4);
   options.network.station_radius_mm = 600.0;
   options.field.pitch_mm = 170.0;
@@ -63,7 +62,13 @@ inline CalibrationData DenseRoomData(int epochs, uint64_t seed = 7) {
   options.field.walls = {{18, 90.0}, {24, 90.0}, {18, 90.0}};
   options.field.wall_rows = 13;
   options.field.floor_rows = 6;
-  auto scene = MakeSyntheticScene(options);
+  return options;
+}
+
+// DenseRoomOptions' scene, `epochs` epochs of it (the last station cut
+// short), 0.1 px noise on the true image points.
+inline CalibrationData DenseRoomData(int epochs, uint64_t seed = 7) {
+  auto scene = MakeSyntheticScene(DenseRoomOptions(epochs, seed));
   if (!scene.ok()) throw std::runtime_error(scene.error());
   CalibrationData data = CalibrationDataFromScene(*scene, NoisyObservations(*scene, 0.1, 3));
   data.epochs.resize(std::min(data.epochs.size(), static_cast<size_t>(epochs)));
