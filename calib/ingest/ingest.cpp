@@ -285,17 +285,21 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
       // sources are safe to call from several threads.
       std::vector<SourcedPoints> sourced(epoch.images.size());
       std::vector<std::string> failed(epoch.images.size());
-      cv::parallel_for_(cv::Range(0, static_cast<int>(epoch.images.size())),
-                        [&](const cv::Range& range) {
-                          for (int k = range.start; k < range.end; ++k) {
-                            const auto i = static_cast<size_t>(k);
-                            auto got = source.Points(epoch, epoch.images[i]);
-                            if (got.ok())
-                              sourced[i] = std::move(*got);
-                            else
-                              failed[i] = got.error();
-                          }
-                        });
+      const auto read = [&](const cv::Range& range) {
+        for (int k = range.start; k < range.end; ++k) {
+          const auto i = static_cast<size_t>(k);
+          auto got = source.Points(epoch, epoch.images[i]);
+          if (got.ok())
+            sourced[i] = std::move(*got);
+          else
+            failed[i] = got.error();
+        }
+      };
+      const cv::Range all(0, static_cast<int>(epoch.images.size()));
+      if (options.num_threads == 1)
+        read(all);
+      else
+        cv::parallel_for_(all, read);
       for (size_t i = 0; i < epoch.images.size(); ++i) {
         const EpochImage& image = epoch.images[i];
         const std::string where = name + "/" + epoch.id + "/cam" + std::to_string(image.index);

@@ -103,6 +103,10 @@ struct IngestOptions {
   std::vector<std::filesystem::path> sessions;  // one batch each
   std::optional<double> pixel_size_mm;          // from the command line
   ImageLimits image_limits;                     // for images read to learn their size
+  // Images of an epoch read at once: 1 reads them one by one (the daemon's
+  // calibration, which leaves the other cores to the capture loop); 0 as
+  // many as OpenCV's threads.
+  int num_threads = 0;
   // The codes of the field (common and coded markers); points of other codes
   // are left out with a warning. Without it, the control points' codes.
   std::optional<std::unordered_set<uint16_t>> field_codes;
