@@ -69,6 +69,7 @@ Expected<std::vector<CameraInterior>> PinholeStarts(const CalibrationData& data,
     if (h.ok()) homographies[static_cast<size_t>(v.camera)].push_back(*h);
   }
   std::vector<CameraInterior> interiors(data.cameras.size());
+  std::vector<bool> closed_form(data.cameras.size(), false);
   for (size_t cam = 0; cam < data.cameras.size(); ++cam) {
     if (homographies[cam].empty()) {
       return MakeError(fmt::format(
@@ -77,17 +78,38 @@ Expected<std::vector<CameraInterior>> PinholeStarts(const CalibrationData& data,
           cam, kMinPointsPerShot));
     }
     auto zhang = InteriorFromHomographies(homographies[cam]);
-    if (!zhang.ok()) return MakeError(fmt::format("camera {}: {}", cam, zhang.error()));
+    if (!zhang.ok()) continue;
     const ImageGeometry& g = data.cameras[cam];
     const double half_diag = 0.5 * std::hypot(g.width, g.height) * g.pixel_size_mm;
-    // A poor closed form (few or similar views) is replaced by a 60° lens.
-    if (!((*zhang)[kF] > 0.1 * half_diag && (*zhang)[kF] < 20.0 * half_diag)) {
-      (*zhang)[kF] = 0.5 * g.width * g.pixel_size_mm / std::tan(30.0 * M_PI / 180.0);
-    }
+    if (!((*zhang)[kF] > 0.1 * half_diag && (*zhang)[kF] < 20.0 * half_diag)) continue;
     if (std::abs((*zhang)[kX0]) > 0.5 * half_diag || std::abs((*zhang)[kY0]) > 0.5 * half_diag) {
       (*zhang)[kX0] = (*zhang)[kY0] = 0.0;
     }
     interiors[cam] = *zhang;
+    closed_form[cam] = true;
+  }
+  // A camera whose views are too few or too alike for the closed form (all
+  // near fronto-parallel) starts from the median principal distance of the
+  // cameras of the same sensor that have one (a rig's cameras are mostly
+  // alike), else from a 60° lens; the adjustment takes it from there.
+  for (size_t cam = 0; cam < data.cameras.size(); ++cam) {
+    if (closed_form[cam]) continue;
+    const ImageGeometry& g = data.cameras[cam];
+    std::vector<double> alike;
+    for (size_t other = 0; other < data.cameras.size(); ++other) {
+      const ImageGeometry& o = data.cameras[other];
+      if (closed_form[other] && o.width == g.width && o.height == g.height &&
+          o.pixel_size_mm == g.pixel_size_mm) {
+        alike.push_back(interiors[other][kF]);
+      }
+    }
+    interiors[cam] = CameraInterior{};
+    if (!alike.empty()) {
+      std::nth_element(alike.begin(), alike.begin() + alike.size() / 2, alike.end());
+      interiors[cam][kF] = alike[alike.size() / 2];
+    } else {
+      interiors[cam][kF] = 0.5 * g.width * g.pixel_size_mm / std::tan(30.0 * M_PI / 180.0);
+    }
   }
   return interiors;
 }

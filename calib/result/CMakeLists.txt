@@ -2,4 +2,4 @@
 rigcal_library(rigcal_result
   SOURCES result.cpp truth_comparison.cpp
   PUBLIC_LINKS rigcal_model rigcal_util nlohmann_json::nlohmann_json Eigen3::Eigen
-  PRIVATE_LINKS fmt::fmt)
+  PRIVATE_LINKS rigcal_field fmt::fmt)

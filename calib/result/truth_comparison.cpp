@@ -2,9 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cmath>
 
+#include "calib/field/field.h"
 #include "calib/model/lens_models.h"
 
 namespace rigcal {
@@ -149,6 +151,107 @@ std::string FormatTruthComparison(const TruthComparison& c) {
   s += fmt::format("largest |z|: {:.2f}, camera {} {}\n", std::abs(worst->z()), worst->camera,
                    worst->name);
   return s;
+}
+
+}  // namespace rigcal
+
+namespace rigcal {
+
+Expected<FieldComparison> CompareFieldPoints(const std::map<uint16_t, EstimatedPoint>& estimated,
+                                             const std::map<uint16_t, Eigen::Vector3d>& truth) {
+  std::vector<const EstimatedPoint*> points;
+  std::vector<Eigen::Vector3d> true_xyz;
+  for (const auto& [code, point] : estimated) {
+    const auto t = truth.find(code);
+    if (t == truth.end()) continue;
+    points.push_back(&point);
+    true_xyz.push_back(t->second);
+  }
+  if (points.size() < 4) {
+    return MakeError(fmt::format("{} estimated point(s) with a true position; a similarity needs 4",
+                                 points.size()));
+  }
+  const auto n = static_cast<Eigen::Index>(points.size());
+  Eigen::Matrix3Xd from(3, n), to(3, n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    from.col(k) = points[static_cast<size_t>(k)]->xyz_mm;
+    to.col(k) = true_xyz[static_cast<size_t>(k)];
+  }
+  const Eigen::Matrix4d similarity = Eigen::umeyama(from, to, /*with_scaling=*/true);
+  const Eigen::Matrix3d sr = similarity.topLeftCorner<3, 3>();
+  const double scale = sr.col(0).norm();
+  const Eigen::Matrix3d rotation = sr / scale;
+  FieldComparison out;
+  out.points = points.size();
+  out.scale_ppm = (scale - 1.0) * 1e6;
+  double sum = 0.0, ratio_sum = 0.0;
+  int ratios = 0;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Vector3d error = sr * from.col(k) + similarity.topRightCorner<3, 1>() - to.col(k);
+    sum += error.squaredNorm();
+    out.largest_mm = std::max(out.largest_mm, error.norm());
+    // Back into the estimate's axes and scale, where its σ are stated.
+    const Eigen::Vector3d local = rotation.transpose() * error / scale;
+    const Eigen::Vector3d& sigma = points[static_cast<size_t>(k)]->sigma_mm;
+    if (!(sigma.array() > 0.0).all() || !sigma.allFinite()) continue;
+    for (int a = 0; a < 3; ++a) {
+      ratio_sum += std::pow(local(a) / sigma(a), 2);
+      ++ratios;
+    }
+  }
+  out.rms_mm = std::sqrt(sum / static_cast<double>(n));
+  if (ratios > 0) out.error_over_sigma_rms = std::sqrt(ratio_sum / ratios);
+  return out;
+}
+
+Expected<std::optional<FieldComparison>> CompareResultField(
+    const CalibrationResult& result, const std::map<uint16_t, Eigen::Vector3d>& truth,
+    const std::string& source) {
+  const auto field = result.extra.find("field");
+  if (field == result.extra.end()) return std::optional<FieldComparison>();
+  auto fail = [&](const std::string& what) { return MakeError(source + ": field." + what); };
+  const auto points = field->find("points");
+  if (!field->is_object() || points == field->end() || !points->is_array())
+    return fail("points: is missing");
+  std::map<uint16_t, EstimatedPoint> estimated;
+  for (size_t i = 0; i < points->size(); ++i) {
+    const json& p = (*points)[i];
+    const std::string path = fmt::format("points[{}]", i);
+    const auto code_text = p.is_object() ? p.find("code") : p.end();
+    if (code_text == p.end() || !code_text->is_string()) return fail(path + ".code: is missing");
+    const auto code = ParseExternalCode(code_text->get<std::string>());
+    if (!code) return fail(path + ".code: not a code");
+    const auto xyz = Triple(p, "xyz_mm", path);
+    if (!xyz.ok()) return fail(xyz.error());
+    EstimatedPoint e;
+    e.xyz_mm = Eigen::Vector3d((*xyz)[0], (*xyz)[1], (*xyz)[2]);
+    if (const auto s = p.find("sigma_mm"); s != p.end() && s->is_array() && s->size() == 3) {
+      for (int a = 0; a < 3; ++a) {
+        if ((*s)[static_cast<size_t>(a)].is_number())
+          e.sigma_mm(a) = (*s)[static_cast<size_t>(a)].get<double>();
+      }
+    }
+    estimated[*code] = e;
+  }
+  auto comparison = CompareFieldPoints(estimated, truth);
+  if (!comparison.ok()) return MakeError(source + ": field: " + comparison.error());
+  if (const auto s = field->find("scale_sigma_ppm"); s != field->end() && s->is_number())
+    comparison->scale_sigma_ppm = s->get<double>();
+  return std::optional<FieldComparison>(*comparison);
+}
+
+std::string FormatFieldComparison(const FieldComparison& c) {
+  std::string s = fmt::format(
+      "Field against the truth, after the similarity that maps it onto the truth:\n"
+      "  {} points within {:.3f} mm RMS (largest {:.3f} mm)",
+      c.points, c.rms_mm, c.largest_mm);
+  if (std::isfinite(c.error_over_sigma_rms)) {
+    s += fmt::format("; error/sigma RMS {:.2f} (honest: about 1)", c.error_over_sigma_rms);
+  }
+  s += fmt::format("\n  scale {:+.1f} ppm off the truth", c.scale_ppm);
+  if (std::isfinite(c.scale_sigma_ppm))
+    s += fmt::format(" (stated sigma {:.1f} ppm)", c.scale_sigma_ppm);
+  return s + "\n";
 }
 
 }  // namespace rigcal

@@ -106,6 +106,18 @@ std::string FormatTruthJson(const SyntheticScene& scene, const DatasetOptions& o
                   {"survey_sigma_mm", fo.survey_sigma_mm},
                   {"markers", scene.field.truth.markers.size()},
                   {"planes", planes}};
+  if (const auto& placement = scene.field.placement) {
+    // field.csv is the nominal field; field_truth.csv where the markers hang.
+    doc["field"]["unsurveyed"] = {{"placement", placement->method},
+                                  {"sigma_in_mm", placement->sigma_in_mm},
+                                  {"sigma_across_mm", placement->sigma_across_mm},
+                                  {"sigma_turn_deg", placement->sigma_turn_deg}};
+    if (placement->method == "sheets") {
+      doc["field"]["unsurveyed"]["sheet_columns"] = placement->sheet_columns;
+      doc["field"]["unsurveyed"]["sheet_rows"] = placement->sheet_rows;
+    }
+    doc["field"].erase("survey_sigma_mm");
+  }
   doc["sessions"] = json::array();
   for (size_t b = 0; b < scene.batches.size(); ++b) {
     const SimBatch& batch = scene.batches[b];

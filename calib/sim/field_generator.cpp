@@ -99,14 +99,19 @@ Eigen::Vector3d FieldPlane::GridPoint(int column, int row) const {
   return origin + (column - first_column + 0.5) * pitch * u + (row - first_row + 0.5) * pitch * v;
 }
 
-Eigen::Vector2d FieldPlane::CellOffset(int ci, int ri) const {
-  if (cell_offset.empty()) return Eigen::Vector2d::Zero();
-  return cell_offset[static_cast<size_t>(ri * num_columns + ci)];
+CellPlacement FieldPlane::Placement(int ci, int ri) const {
+  if (cell_placement.empty()) return {};
+  return cell_placement[static_cast<size_t>(ri * num_columns + ci)];
 }
 
 Eigen::Vector3d FieldPlane::MarkerPoint(int column, int row) const {
-  const Eigen::Vector2d offset = CellOffset(column - first_column, row - first_row);
-  return GridPoint(column, row) + offset.x() * u + offset.y() * v;
+  const CellPlacement p = Placement(column - first_column, row - first_row);
+  return GridPoint(column, row) + p.offset.x() * u + p.offset.y() * v + p.lift_mm * n;
+}
+
+Eigen::Vector3d FieldPlane::MarkerUAxis(int ci, int ri) const {
+  const double turn = Placement(ci, ri).turn_rad;
+  return std::cos(turn) * u + std::sin(turn) * v;
 }
 
 Eigen::Vector2d FieldPlane::PlaneCoordinates(const Eigen::Vector3d& x) const {
@@ -189,10 +194,10 @@ Expected<SimField> MakeField(const FieldOptions& options, uint64_t seed) {
         o.irregular_planes.end()) {
       continue;
     }
-    plane.cell_offset.resize(static_cast<size_t>(plane.num_rows * plane.num_columns));
-    for (Eigen::Vector2d& d : plane.cell_offset) {
-      d.x() = offsets.Uniform(-o.irregular_offset_mm, o.irregular_offset_mm);
-      d.y() = offsets.Uniform(-o.irregular_offset_mm, o.irregular_offset_mm);
+    plane.cell_placement.resize(static_cast<size_t>(plane.num_rows * plane.num_columns));
+    for (CellPlacement& p : plane.cell_placement) {
+      p.offset.x() = offsets.Uniform(-o.irregular_offset_mm, o.irregular_offset_mm);
+      p.offset.y() = offsets.Uniform(-o.irregular_offset_mm, o.irregular_offset_mm);
     }
   }
 

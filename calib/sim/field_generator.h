@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,16 @@ struct FieldOptions {
   Status Validate() const;
 };
 
+// How a marker and its white sheet sit off their grid position: moved by
+// `offset` (along u, along v, mm), turned by `turn_rad` about the plane's
+// normal (from u towards v) and standing `lift_mm` off the plane towards the
+// viewer.
+struct CellPlacement {
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+  double turn_rad = 0.0;
+  double lift_mm = 0.0;
+};
+
 // A finite plane of the field with its grid.
 struct FieldPlane {
   std::string name;        // "wall0", ..., "floor"
@@ -88,27 +99,42 @@ struct FieldPlane {
   // Marker index (into Field::markers) per grid cell, row-major
   // [row - first_row][column - first_column]; -1 for an empty cell.
   std::vector<int> cell_marker;
-  // Per grid cell (same order), the marker's offset from its grid position
-  // (along u, along v, mm); empty when every marker sits on the lattice.
-  std::vector<Eigen::Vector2d> cell_offset;
+  // Per grid cell (same order), how the marker and its sheet sit off the
+  // lattice; empty when every marker sits on it.
+  std::vector<CellPlacement> cell_placement;
 
   int MarkerAt(int column, int row) const;
   Eigen::Vector3d GridPoint(int column, int row) const;
-  // Where the marker of a cell sits: GridPoint plus the cell's offset.
+  // Where the marker of a cell sits: GridPoint moved by the cell's placement.
   Eigen::Vector3d MarkerPoint(int column, int row) const;
-  // The offset of the cell at plane coordinates' cell (ci, ri), zero when none.
-  Eigen::Vector2d CellOffset(int ci, int ri) const;
+  // The placement of the cell at plane coordinates' cell (ci, ri), none when
+  // the plane has none.
+  CellPlacement Placement(int ci, int ri) const;
+  // The printed frame's +u of the marker of the cell (ci, ri): u turned by
+  // the cell's turn towards v.
+  Eigen::Vector3d MarkerUAxis(int ci, int ri) const;
   // In-plane coordinates (along u, along v, mm) of an object point.
   Eigen::Vector2d PlaneCoordinates(const Eigen::Vector3d& x) const;
   bool SurfaceContains(const Eigen::Vector2d& ab) const;
 };
 
+// How the markers of an unsurveyed room were placed (calib/sim/unsurveyed.h),
+// as truth.json states it.
+struct MarkerPlacement {
+  std::string method;  // "hand" or "sheets"
+  double sigma_in_mm = 0.0, sigma_across_mm = 0.0, sigma_turn_deg = 0.0;
+  int sheet_columns = 0, sheet_rows = 0;  // "sheets": grid cells per sheet
+};
+
 struct SimField {
   FieldOptions options;
   std::vector<FieldPlane> planes;
-  Field truth;                       // exact positions, normals and u axes
-  Field surveyed;                    // truth plus survey noise: what field.csv holds
-  std::vector<int> plane_of_marker;  // per marker of truth/surveyed (same order)
+  Field truth;  // exact positions, normals and u axes
+  // What field.csv holds: the truth plus survey noise or, for an unsurveyed
+  // room, the nominal field (plane rows).
+  Field surveyed;
+  std::vector<int> plane_of_marker;          // per marker of truth/surveyed (same order)
+  std::optional<MarkerPlacement> placement;  // an unsurveyed room's
 };
 
 // Deterministic from `seed`: the coded positions (spread evenly by farthest-

@@ -22,6 +22,19 @@ namespace {
 // that the footprint estimate, which ignores distortion, stays conservative.
 constexpr double kEdgeFootprints = 0.9;
 
+// How far any sheet of the plane reaches beyond where a centred, unturned
+// sheet would: its offset, the corners its turn swings out, and what a lift
+// shifts at grazing incidence (up to 3 lifts).
+double MaxSheetShift(const FieldPlane& plane, double half_sheet) {
+  double shift = 0.0;
+  for (const CellPlacement& p : plane.cell_placement) {
+    const double c = std::abs(std::cos(p.turn_rad)), s = std::abs(std::sin(p.turn_rad));
+    shift = std::max(shift, p.offset.cwiseAbs().maxCoeff() + half_sheet * (c + s - 1.0) +
+                                3.0 * std::abs(p.lift_mm));
+  }
+  return shift;
+}
+
 // One plane, with the products that stay constant over a frame.
 struct PlaneFrame {
   const FieldPlane* plane = nullptr;
@@ -30,6 +43,8 @@ struct PlaneFrame {
   double centre_n = 0.0;  // n · (C - origin) > 0: the camera is in front
   double centre_u = 0.0;  // u · (C - origin)
   double centre_v = 0.0;  // v · (C - origin)
+  // Nearest that a neighbouring cell's sheet comes to its cell's border.
+  double neighbour_gap = 0.0;
 };
 
 class FrameSampler {
@@ -43,8 +58,7 @@ class FrameSampler {
     }
     common_ = CommonMarkerPrint(fo.common_side_mm);
     half_sheet_ = 0.5 * fo.sheet_side_mm;
-    half_gap_ = 0.5 * (fo.pitch_mm - fo.sheet_side_mm);
-    max_offset_ = fo.irregular_offset_mm;
+    const double half_gap = 0.5 * (fo.pitch_mm - fo.sheet_side_mm);
     const Eigen::Vector3d& c = world_from_cam.translation;
     for (const FieldPlane& p : field.planes) {
       PlaneFrame f;
@@ -54,6 +68,7 @@ class FrameSampler {
       f.centre_n = p.n.dot(c - p.origin);
       f.centre_u = p.u.dot(c - p.origin);
       f.centre_v = p.v.dot(c - p.origin);
+      f.neighbour_gap = half_gap - MaxSheetShift(p, half_sheet_);
       if (f.centre_n > 0.0) planes_.push_back(f);
     }
     footprint_per_mm_ =
@@ -97,11 +112,12 @@ class FrameSampler {
       const double cos_incidence = std::max(-hit_denom / std::sqrt(ray2), 0.05);
       footprint = best_t * std::sqrt(ray2) * footprint_per_mm_ / cos_incidence;
     }
-    return Reflectance(*hit, hit_a, hit_b, footprint, edge);
+    return Reflectance(*hit, hit_a, hit_b, ray, hit_denom, footprint, edge);
   }
 
  private:
-  double Reflectance(const PlaneFrame& f, double a, double b, double footprint, bool* edge) const {
+  double Reflectance(const PlaneFrame& f, double a, double b, const Eigen::Vector3d& ray,
+                     double denom, double footprint, bool* edge) const {
     const FieldPlane& p = *f.plane;
     const double reach = kEdgeFootprints * footprint;
     double nearest = std::min({a - p.surface_min.x(), p.surface_max.x() - a, b - p.surface_min.y(),
@@ -111,19 +127,29 @@ class FrameSampler {
     const int ri = static_cast<int>(std::floor(b / f.pitch));
     if (ci >= 0 && ci < p.num_columns && ri >= 0 && ri < p.num_rows) {
       const int m = p.cell_marker[static_cast<size_t>(ri * p.num_columns + ci)];
-      const Eigen::Vector2d offset = p.CellOffset(ci, ri);
+      const CellPlacement placement = p.Placement(ci, ri);
       const double lattice_u = a - (ci + 0.5) * f.pitch, lattice_v = b - (ri + 0.5) * f.pitch;
-      const double lu = lattice_u - offset.x(), lv = lattice_v - offset.y();
       // A neighbour's sheet is at least this far away: half the gap between
       // centred sheets beyond the cell border, less what an off-lattice
       // neighbour may have moved towards it.
       const double to_cell_border =
           0.5 * f.pitch - std::max(std::abs(lattice_u), std::abs(lattice_v));
-      const double neighbour_gap = p.cell_offset.empty() ? half_gap_ : half_gap_ - max_offset_;
-      if (m < 0 || !p.cell_offset.empty()) {
-        nearest = std::min(nearest, to_cell_border + neighbour_gap);
+      if (m < 0 || !p.cell_placement.empty()) {
+        nearest = std::min(nearest, to_cell_border + f.neighbour_gap);
       }
       if (m >= 0) {
+        // A sheet standing off the plane: where the ray meets its surface.
+        double su = lattice_u, sv = lattice_v;
+        if (placement.lift_mm != 0.0) {
+          const double dt = placement.lift_mm / denom;
+          su += dt * p.u.dot(ray);
+          sv += dt * p.v.dot(ray);
+        }
+        su -= placement.offset.x();
+        sv -= placement.offset.y();
+        // Into the marker's own (turned) frame.
+        const double c = std::cos(placement.turn_rad), s = std::sin(placement.turn_rad);
+        const double lu = c * su + s * sv, lv = -s * su + c * sv;
         const double ex = std::abs(lu) - half_sheet_, ey = std::abs(lv) - half_sheet_;
         if (ex <= 0.0 && ey <= 0.0) {
           reflectance = options_.paper;
@@ -154,8 +180,6 @@ class FrameSampler {
   std::vector<PrintedMarker> coded_;
   PrintedMarker common_;
   double half_sheet_ = 0.0;
-  double half_gap_ = 0.0;
-  double max_offset_ = 0.0;
   std::vector<PlaneFrame> planes_;
   double footprint_per_mm_ = 0.0;
 };

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <ostream>
 
+#include "calib/field/field.h"
 #include "calib/result/result.h"
 #include "calib/result/truth_comparison.h"
 #include "tools/rigcal/command.h"
@@ -25,14 +26,32 @@ Expected<std::string> CompareResultWithTruthFile(const std::filesystem::path& re
   if (!comparison.ok()) return comparison.failure();
   const ParameterError* worst = comparison->Largest();
   if (beyond) *beyond = max_z > 0.0 && worst && std::abs(worst->z()) > max_z;
-  return FormatTruthComparison(*comparison);
+  std::string out = FormatTruthComparison(*comparison);
+  // A self-calibrated field against where the simulator hung its markers.
+  const auto truth_file = truth.find("field") != truth.end() && truth["field"].is_object()
+                              ? truth["field"].value("truth_file", std::string())
+                              : std::string();
+  if (result->extra.contains("field") && !truth_file.empty()) {
+    const std::filesystem::path path = truth_path.parent_path() / truth_file;
+    const auto field = ReadFieldFile(path);
+    if (!field.ok()) return field.failure();
+    std::map<uint16_t, Eigen::Vector3d> positions;
+    for (const FieldMarker& m : field->markers) {
+      if (m.position) positions[m.code] = *m.position;
+    }
+    const auto field_comparison = CompareResultField(*result, positions, result_path.string());
+    if (!field_comparison.ok()) return field_comparison.failure();
+    if (*field_comparison) out += FormatFieldComparison(**field_comparison);
+  }
+  return out;
 }
 
 int RunCompareCommand(const std::vector<std::string>& args, Io io) {
   CLI::App app(
       "Compares a calibration result with the truth of a simulation (truth.json of rigcal "
       "simulate or rigcal demo): every adjusted parameter's error against its sigma, and how "
-      "many lie within 1, 2 and 3 sigma.",
+      "many lie within 1, 2 and 3 sigma. A self-calibrated field (an unsurveyed room) is "
+      "compared too: its points against where the markers hang, after a similarity.",
       "compare");
   std::string result_path, truth_path;
   double max_z = 0.0;

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <ostream>
 #include <thread>
@@ -13,6 +14,7 @@
 #include "calib/sim/board_scene.h"
 #include "calib/sim/dataset.h"
 #include "calib/sim/scene.h"
+#include "calib/sim/unsurveyed.h"
 #include "tools/rigcal/command.h"
 
 namespace rigcal::cli {
@@ -28,7 +30,44 @@ struct SimulateArgs {
   std::string layout_file;
   std::string model = "fraser";
   double hfov_deg = 60.0;
+  // --unsurveyed: "hand" or "sheets"; empty for a surveyed field.
+  std::string unsurveyed;
+  UnsurveyedOptions room;
+  std::string sheet = "2x2";
+  double fold_sigma_deg = 3.0;
+  bool no_scale_bar = false;
 };
+
+void AddUnsurveyedOptions(CLI::App& app, SimulateArgs& a) {
+  app.add_option(
+         "--unsurveyed", a.unsurveyed,
+         "hand|sheets: a room nobody surveyed (docs/unsurveyed-fields.md). field.csv is "
+         "the nominal field (plane rows), field_truth.csv where the markers hang: each "
+         "marker placed by hand, or the markers printed on sheets that each move and "
+         "turn as a whole; the walls' angles unknown; a scale bar; no floor unless --floor-rows "
+         "is given (default: a surveyed field)")
+      ->check(CLI::IsMember({"hand", "sheets"}));
+  app.add_option("--marker-sigma-mm", a.room.sigma_in_mm,
+                 "--unsurveyed: each marker's (sheet's) offset within its plane, sigma")
+      ->capture_default_str();
+  app.add_option("--marker-sigma-n-mm", a.room.sigma_across_mm,
+                 "--unsurveyed: each marker's (sheet's) offset across its plane, sigma")
+      ->capture_default_str();
+  app.add_option("--marker-turn-deg", a.room.sigma_turn_deg,
+                 "--unsurveyed: each marker's (sheet's) turn about the plane's normal, sigma")
+      ->capture_default_str();
+  app.add_option("--sheet", a.sheet, "--unsurveyed sheets: markers per sheet, COLSxROWS")
+      ->capture_default_str();
+  app.add_option("--fold-sigma-deg", a.fold_sigma_deg,
+                 "--unsurveyed: the walls' angles off 90 deg, sigma")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 20.0));
+  app.add_option("--bar-sigma-mm", a.room.bar_sigma_mm,
+                 "--unsurveyed: how well the scale bar is measured, sigma")
+      ->capture_default_str();
+  app.add_flag("--no-scale-bar", a.no_scale_bar,
+               "--unsurveyed: no measured distance; the scale comes from the nominal positions");
+}
 
 void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
   SceneOptions& s = a.scene;
@@ -97,6 +136,25 @@ bool ResolveOptions(SimulateArgs& a, Io io, const std::string& command) {
     }
     a.scene.rig.layout = std::move(layout).value();
   }
+  if (!a.unsurveyed.empty()) {
+    a.room.placement = a.unsurveyed == "sheets" ? Placement::kPrintedSheets : Placement::kByHand;
+    a.room.scale_bar = !a.no_scale_bar;
+    a.room.seed = a.scene.seed;
+    int columns = 0, rows = 0;
+    char x = 0, rest = 0;
+    if (std::sscanf(a.sheet.c_str(), "%d%c%d%c", &columns, &x, &rows, &rest) != 3 || x != 'x') {
+      io.err << "rigcal " << command << ": --sheet " << a.sheet
+             << ": not COLSxROWS (markers per sheet, e.g. 2x2)\n";
+      return false;
+    }
+    a.room.sheet_columns = columns;
+    a.room.sheet_rows = rows;
+    if (const Status s = a.room.Validate(); !s.ok()) {
+      io.err << "rigcal " << command << ": --unsurveyed: " << s.error() << '\n';
+      return false;
+    }
+    TurnWallFolds(&a.scene.field, a.fold_sigma_deg, a.scene.seed);
+  }
   a.dataset.format = a.format == "jpg"   ? ImageFormat::kJpeg
                      : a.format == "pgm" ? ImageFormat::kPgm
                                          : ImageFormat::kPng;
@@ -109,6 +167,12 @@ int RunSimulation(SimulateArgs& a, Io io, const std::string& command) {
   if (!scene.ok()) {
     io.err << "rigcal " << command << ": " << scene.error() << '\n';
     return kExitFailed;
+  }
+  if (!a.unsurveyed.empty()) {
+    if (const auto room = MakeUnsurveyedRoom(&*scene, a.room); !room.ok()) {
+      io.err << "rigcal " << command << ": --unsurveyed: " << room.error() << '\n';
+      return kExitFailed;
+    }
   }
   auto summary = WriteDataset(*scene, a.out, a.dataset);
   if (!summary.ok()) {
@@ -128,12 +192,28 @@ int RunSimulation(SimulateArgs& a, Io io, const std::string& command) {
     io.out << fmt::format("  cam{}: {} visible markers in {} of {} epochs\n", c,
                           s.points_per_camera[c], s.images_with_points[c], s.epochs);
   }
+  if (const auto& placement = scene->field.placement) {
+    const Field& nominal = scene->field.surveyed;
+    io.out << fmt::format(
+        "  unsurveyed: field.csv holds {} plane rows on {} planes{}, placed {} (sigma {:g} mm "
+        "in, {:g} mm across, {:g} deg turn), walls' angles off by {:g} deg sigma; "
+        "field_truth.csv where they hang\n",
+        nominal.markers.size(), nominal.planes.size(),
+        nominal.distances.empty()
+            ? std::string(", no scale bar")
+            : fmt::format(", a scale bar of {:.2f} mm", nominal.distances.front().length_mm),
+        placement->method == "hand"
+            ? std::string("by hand")
+            : fmt::format("on sheets of {}x{}", placement->sheet_columns, placement->sheet_rows),
+        placement->sigma_in_mm, placement->sigma_across_mm, placement->sigma_turn_deg,
+        a.fold_sigma_deg);
+  }
   io.out << fmt::format(
       "  {} true image points in truth.json; written in {:.1f} s\n"
-      "  calibrate with: rigcal calibrate --field {} --sessions {} --out result.json\n"
+      "  calibrate with: rigcal calibrate --field {} --sessions {}{} --out result.json\n"
       "  then compare with the truth: rigcal compare result.json {}\n",
       s.image_points, seconds, (s.dir / "field.csv").string(), s.dir.string(),
-      (s.dir / "truth.json").string());
+      scene->field.placement ? " --survey-out survey.csv" : "", (s.dir / "truth.json").string());
   return kExitOk;
 }
 
@@ -206,16 +286,25 @@ int RunSimulateCommand(const std::vector<std::string>& args, Io io) {
       ->capture_default_str()
       ->check(CLI::Range(0, 1000));
   AddSceneOptions(app, a);
+  AddUnsurveyedOptions(app, a);
   bool no_images = false;
   app.add_flag("--no-images", no_images, "write the field files and truth only");
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
+  // The ring at standing height sees too little of a floor to place it as
+  // an unknown plane.
+  if (!a.unsurveyed.empty() && app.count("--floor-rows") == 0) a.scene.field.floor_rows = 0;
   if (!ResolveOptions(a, io, "simulate")) return kExitFailed;
   a.dataset.write_images = !no_images;
   if (!target.empty()) {
     const auto spec = ParseBoardSpec(target);
     if (!spec.ok()) {
       io.err << "rigcal simulate: " << spec.error() << '\n';
+      return kExitUsage;
+    }
+    if (!a.unsurveyed.empty()) {
+      io.err << "rigcal simulate: --unsurveyed is a room's; a board (--target) has its own "
+                "geometry\n";
       return kExitUsage;
     }
     board.board = {spec->columns, spec->rows, spec->square_mm};

@@ -11,10 +11,12 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "calib/adjust/adjustment.h"
 #include "calib/adjust/initialise.h"
 #include "calib/model/rotation.h"
+#include "calib/result/truth_comparison.h"
 #include "calib/sim/random.h"
 #include "calib/sim/unsurveyed.h"
 #include "tests/calib/adjust/sim_data.h"
@@ -106,35 +108,17 @@ TEST(SelfCalibration, AnUnsurveyedRoomCalibratesTheRigAndSurveysTheField) {
   // The points against the truth, after the similarity that maps the
   // estimate onto it (the object frame is the first plane's).
   const FieldEstimate& field = *self.result.field;
-  Eigen::Matrix3Xd estimated(3, static_cast<Eigen::Index>(field.points.size()));
-  Eigen::Matrix3Xd truth(3, estimated.cols());
-  for (size_t k = 0; k < field.points.size(); ++k) {
-    estimated.col(static_cast<Eigen::Index>(k)) = field.points[k].xyz_mm;
-    truth.col(static_cast<Eigen::Index>(k)) =
-        *scene->field.truth.FindByCode(field.points[k].code)->position;
+  std::map<uint16_t, EstimatedPoint> estimated;
+  std::map<uint16_t, Eigen::Vector3d> hanging;
+  for (const FieldEstimate::Point& p : field.points) {
+    estimated[p.code] = {p.xyz_mm, p.sigma_mm};
+    hanging[p.code] = *scene->field.truth.FindByCode(p.code)->position;
   }
-  const Eigen::Matrix4d similarity = Eigen::umeyama(estimated, truth, true);
-  const double scale = similarity.topLeftCorner<3, 3>().col(0).norm();
-  double sum = 0.0, ratio_sum = 0.0;
-  int ratios = 0;
-  for (Eigen::Index k = 0; k < estimated.cols(); ++k) {
-    const Eigen::Vector3d mapped =
-        similarity.topLeftCorner<3, 3>() * estimated.col(k) + similarity.topRightCorner<3, 1>();
-    const Eigen::Vector3d error = mapped - truth.col(k);
-    sum += error.squaredNorm();
-    // The stated σ are the shape's (free network), which is what the
-    // similarity leaves: in the estimate's axes and scale.
-    const Eigen::Vector3d local =
-        similarity.topLeftCorner<3, 3>().transpose() * error / scale / scale;
-    const Eigen::Vector3d& sigma = field.points[static_cast<size_t>(k)].sigma_mm;
-    if (!sigma.allFinite()) continue;
-    for (int a = 0; a < 3; ++a) {
-      ratio_sum += std::pow(local(a) / sigma(a), 2);
-      ++ratios;
-    }
-  }
-  const double point_rms = std::sqrt(sum / static_cast<double>(estimated.cols()));
-  const double ratio_rms = ratios > 0 ? std::sqrt(ratio_sum / ratios) : 0.0;
+  const auto against_truth = CompareFieldPoints(estimated, hanging);
+  ASSERT_TRUE(against_truth.ok()) << against_truth.error();
+  const double point_rms = against_truth->rms_mm;
+  const double ratio_rms = against_truth->error_over_sigma_rms;
+  const double scale = 1.0 + 1e-6 * against_truth->scale_ppm;
   std::printf(
       "field: %zu points within %.3f mm RMS of the truth after a similarity (scale %.1f "
       "ppm off, stated sigma %.1f ppm), error/sigma RMS %.2f, largest sigma %.3f mm\n",

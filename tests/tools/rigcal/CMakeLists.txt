@@ -1,7 +1,7 @@
 rigcal_test(tools_rigcal_test SOURCES command_test.cpp capture_command_test.cpp help_test.cpp
   LINKS rigcal_cli rigcal_engine)
 rigcal_test(tools_rigcal_sim_test SOURCES sim_commands_test.cpp
-  LINKS rigcal_cli rigcal_epoch rigcal_field nlohmann_json::nlohmann_json)
+  LINKS rigcal_cli rigcal_epoch rigcal_field rigcal_result nlohmann_json::nlohmann_json)
 rigcal_test(tools_rigcal_decode_test SOURCES decode_command_test.cpp
   LINKS rigcal_cli rigcal_decode opencv_imgproc opencv_imgcodecs)
 rigcal_test(tools_rigcal_calibrate_test SOURCES calibrate_command_test.cpp calibrate_bad_input_test.cpp

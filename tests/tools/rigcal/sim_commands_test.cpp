@@ -1,13 +1,18 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "calib/epoch/epoch.h"
 #include "calib/field/field.h"
+#include "calib/result/result.h"
+#include "calib/result/truth_comparison.h"
 #include "tests/testing/test_directory.h"
 #include "tests/tools/rigcal/run_rigcal.h"
 #include "tools/rigcal/command.h"
@@ -114,6 +119,80 @@ TEST_F(SimCommandsTest, SimulateThenCalibrateThenCompareAsItsOutputSays) {
   EXPECT_NE(cmp.out.find("  2 kappa "), std::string::npos) << cmp.out;
   EXPECT_NE(cmp.out.find("parameters: within 1 sigma"), std::string::npos) << cmp.out;
   EXPECT_NE(cmp.out.find("largest |z|: "), std::string::npos) << cmp.out;
+}
+
+// The unsurveyed workflow through the command line: a rendered room whose
+// markers hang off their nominal places, self-calibrated with --survey-out,
+// the field compared with where the markers hang, and the survey reused as
+// a normal --field.
+TEST_F(SimCommandsTest, AnUnsurveyedRoomSelfCalibratesAndItsSurveyIsAFieldFile) {
+  const fs::path data = dir_ / "room";
+  // clang-format off
+  const CliRun sim = Rigcal({"simulate", "--unsurveyed", "hand", "--out", data.string(),
+                             "--width", "960", "--height", "540", "--pixel-size-mm", "0.005",
+                             "--batches", "2", "--min-stations", "3", "--max-stations", "3",
+                             "--headings", "3", "--seed", "4", "--threads", "2"});
+  // clang-format on
+  ASSERT_EQ(sim.status, 0) << sim.err;
+  EXPECT_NE(sim.out.find("--survey-out survey.csv --out result.json"), std::string::npos)
+      << sim.out;
+  const auto nominal = ReadFieldFile(data / "field.csv");
+  ASSERT_TRUE(nominal.ok()) << nominal.error();
+  const auto truth = ReadFieldFile(data / "field_truth.csv");
+  ASSERT_TRUE(truth.ok()) << truth.error();
+  EXPECT_EQ(nominal->planes.size(), 3u);  // the walls; no floor by default
+  EXPECT_EQ(nominal->distances.size(), 1u);
+  for (const FieldMarker& m : nominal->markers) {
+    ASSERT_TRUE(m.on_plane && !m.position) << FormatExternalCode(m.code);
+  }
+
+  const fs::path result = dir_ / "result.json", survey = dir_ / "survey.csv";
+  const CliRun cal =
+      Rigcal({"calibrate", "--field", (data / "field.csv").string(), "--sessions", data.string(),
+              "--survey-out", survey.string(), "--out", result.string()});
+  ASSERT_EQ(cal.status, 0) << cal.err;
+  EXPECT_NE(cal.out.find("Field (self-calibrated, object frame of plane 'wall0')"),
+            std::string::npos)
+      << cal.out;
+  const CliRun cmp = Rigcal({"compare", result.string(), (data / "truth.json").string()});
+  ASSERT_EQ(cmp.status, 0) << cmp.err;
+  std::printf("%s", cmp.out.substr(cmp.out.find("Field against")).c_str());
+  const auto read = ReadCalibrationResult(result);
+  ASSERT_TRUE(read.ok()) << read.error();
+  std::map<uint16_t, Eigen::Vector3d> hanging;
+  for (const FieldMarker& m : truth->markers) hanging[m.code] = *m.position;
+  const auto field = CompareResultField(*read, hanging, result.string());
+  ASSERT_TRUE(field.ok() && *field) << (field.ok() ? "no field" : field.error());
+  // Markers placed by hand to 3 mm, found to about half a millimetre (the
+  // well-seen ones far better), with honest sigmas.
+  EXPECT_GT((*field)->points, 150u);
+  EXPECT_LT((*field)->rms_mm, 1.0);
+  EXPECT_GT((*field)->error_over_sigma_rms, 0.5);
+  EXPECT_LT((*field)->error_over_sigma_rms, 2.0);
+  EXPECT_LT(std::abs((*field)->scale_ppm), 3.0 * (*field)->scale_sigma_ppm);
+
+  // The survey: a surveyed field file, every point found with its sigma;
+  // coded markers the images never showed keep their codes, no coordinates.
+  const auto surveyed = ReadFieldFile(survey);
+  ASSERT_TRUE(surveyed.ok()) << surveyed.error();
+  size_t found = 0;
+  for (const FieldMarker& m : surveyed->markers) {
+    if (!m.position) {
+      EXPECT_EQ(m.kind, MarkerKind::kCoded) << FormatExternalCode(m.code);
+      continue;
+    }
+    ++found;
+    EXPECT_TRUE(m.sigma_mm && *m.sigma_mm > 0.0) << FormatExternalCode(m.code);
+  }
+  EXPECT_EQ(found, (*field)->points);
+  const fs::path again = dir_ / "again.json";
+  const CliRun reuse = Rigcal({"calibrate", "--field", survey.string(), "--sessions", data.string(),
+                               "--out", again.string()});
+  ASSERT_EQ(reuse.status, 0) << reuse.err;
+  EXPECT_EQ(reuse.out.find("self-calibrated"), std::string::npos);
+  const CliRun cmp_again =
+      Rigcal({"compare", again.string(), (data / "truth.json").string(), "--max-z", "5"});
+  EXPECT_EQ(cmp_again.status, 0) << cmp_again.err << cmp_again.out;
 }
 
 TEST_F(SimCommandsTest, SimulateIsDeterministic) {
