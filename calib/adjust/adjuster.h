@@ -64,6 +64,14 @@ class Adjuster {
   Status CheckDetermined(ceres::Problem* problem, std::vector<std::string>* warnings);
   void ComputeResiduals();
   bool Reweight(const std::vector<double>& sigma_before);
+  // The variance components of an unsurveyed field's nominal positions
+  // (in the plane, across it) from the current residuals; true when they
+  // moved by more than 1 %.
+  bool ReweightNominal();
+  // The σ a nominal position is weighted with: as stated, times its
+  // variance component (mm).
+  double NominalSigmaIn(const ControlPoint& cp) const;
+  double NominalSigmaAcross(const ControlPoint& cp) const;
   void Collect(ceres::Problem* problem, AdjustmentResult* result);
   // Collect's stages, in its order (adjustment_collect.cpp).
   void CollectPoses(AdjustmentResult* result) const;
@@ -94,6 +102,10 @@ class Adjuster {
   std::vector<double> sigma_;           // per camera, px, as weighted (not below min_sigma_px)
   std::vector<double> sigma_estimate_;  // per camera, px, the last estimate (Reweight)
   double sigma_ref_ = 1.0;
+  // An unsurveyed field's nominal positions: a-posteriori σ over the stated
+  // one, in the plane and across it; their redundancy (ReweightNominal).
+  double nominal_factor_in_ = 1.0, nominal_factor_across_ = 1.0;
+  double nominal_redundancy_in_ = 0.0, nominal_redundancy_across_ = 0.0;
   int redundancy_ = 0;  // T
   int equations_ = 0;   // n
   int unknowns_ = 0;    // h

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 #include <sstream>
 
@@ -108,7 +109,98 @@ bool Adjuster::Reweight(const std::vector<double>& sigma_before) {
     const auto cam = static_cast<size_t>(i);
     if (std::abs(sigma_[cam] / sigma_before[cam] - 1.0) > 0.01) changed = true;
   }
+  if (options_.variance_components && ReweightNominal()) changed = true;
   return !changed;
+}
+
+double Adjuster::NominalSigmaIn(const ControlPoint& cp) const {
+  return cp.on_plane->sigma_mm * nominal_factor_in_;
+}
+
+double Adjuster::NominalSigmaAcross(const ControlPoint& cp) const {
+  return cp.on_plane->sigma_n_mm * nominal_factor_across_;
+}
+
+// Two variance components, σ̂² = vᵀPv / r over the nominal positions' in-plane
+// and across-plane equations. The redundancy of a point's nominal position is
+// what the images leave to it: in the plane's axes, r_k = 1 - p_k Q_kk with
+// Q = (N_rays + N_nominal)⁻¹ the point's covariance from its own rays (each
+// 2x3 Jacobian of its pixel by the point, numerically, at the camera's
+// weight) and its nominal position, the cameras' and planes' poses taken as
+// known. That overstates r a little where the poses are weak: the factors
+// err low, never towards the stated σ's own optimism. Estimated only when
+// the nominal positions have redundancy to estimate from (10 equations'
+// worth), and kept within [0.05, 20] of the stated σ.
+bool Adjuster::ReweightNominal() {
+  constexpr double kMinRedundancy = 10.0;
+  constexpr double kStepMm = 1.0;  // numerical derivative of a pixel by the point
+  struct Rays {
+    Eigen::Matrix3d information = Eigen::Matrix3d::Zero();  // mm^-2
+  };
+  std::map<uint16_t, Rays> rays;
+  for (const Observation& o : obs_) {
+    if (o.robust_weight <= 0.0 || !o.projects) continue;
+    const ControlPoint* cp = data_.FindControl(o.code);
+    if (!cp || !cp->on_plane) continue;
+    const auto cam = static_cast<size_t>(o.camera);
+    const CameraInterior& interior = x_.interiors[cam];
+    Rigid3d world_from_cam = RigidFromPose(PoseOf(o));
+    if (rig() && o.camera != options_.master) {
+      world_from_cam = world_from_cam * RigidFromPose(x_.relative[cam].data());
+    }
+    const Eigen::Vector3d& x = x_.points.at(o.code);
+    Eigen::Matrix<double, 2, 3> jacobian;
+    bool held = true;
+    VisitLensModel(interior.model, [&]<typename Lens>(LensTag<Lens>) {
+      const LensResidual<Lens> residual{o.measured,
+                                        PixelsPerMeasuredUnit(interior.model, data_.cameras[cam])};
+      for (int k = 0; k < 3 && held; ++k) {
+        double plus[2] = {0.0, 0.0}, minus[2] = {0.0, 0.0};
+        const Eigen::Vector3d step = kStepMm * Eigen::Vector3d::Unit(k);
+        held = residual(interior.data(), world_from_cam, x + step, plus) &&
+               residual(interior.data(), world_from_cam, x - step, minus);
+        jacobian(0, k) = (plus[0] - minus[0]) / (2.0 * kStepMm);
+        jacobian(1, k) = (plus[1] - minus[1]) / (2.0 * kStepMm);
+      }
+    });
+    if (!held) continue;
+    const double sigma = sigma_[cam];
+    rays[o.code].information += o.robust_weight / (sigma * sigma) * jacobian.transpose() * jacobian;
+  }
+  double sum_in = 0.0, sum_across = 0.0, r_in = 0.0, r_across = 0.0;
+  for (const auto& [code, ray] : rays) {
+    const ControlPoint* cp = data_.FindControl(code);
+    const auto plane = static_cast<size_t>(cp->on_plane->plane);
+    const Rigid3d world_from_plane = RigidFromPose(x_.planes[plane].data());
+    const Eigen::Matrix3d& r = world_from_plane.rotation;
+    const double s_in = NominalSigmaIn(*cp), s_across = NominalSigmaAcross(*cp);
+    const Eigen::Vector3d p_local(1.0 / (s_in * s_in), 1.0 / (s_in * s_in),
+                                  1.0 / (s_across * s_across));
+    const Eigen::Matrix3d n_local = r.transpose() * ray.information * r;
+    Eigen::Matrix3d normal = n_local;
+    normal.diagonal() += p_local;
+    const Eigen::Matrix3d q = normal.inverse();
+    if (!q.allFinite()) continue;
+    const Eigen::Vector3d v =
+        world_from_plane.Inverse() * x_.points.at(code) - cp->on_plane->nominal_mm;
+    // Residuals over the stated σ: the factor is σ̂ / σ_stated.
+    sum_in += (v.x() * v.x() + v.y() * v.y()) / std::pow(cp->on_plane->sigma_mm, 2);
+    sum_across += v.z() * v.z() / std::pow(cp->on_plane->sigma_n_mm, 2);
+    r_in += std::max(0.0, 1.0 - p_local(0) * q(0, 0)) + std::max(0.0, 1.0 - p_local(1) * q(1, 1));
+    r_across += std::max(0.0, 1.0 - p_local(2) * q(2, 2));
+  }
+  nominal_redundancy_in_ = r_in;
+  nominal_redundancy_across_ = r_across;
+  bool changed = false;
+  const auto update = [&](double sum, double redundancy, double* factor) {
+    if (redundancy < kMinRedundancy) return;
+    const double estimate = std::clamp(std::sqrt(sum / redundancy), 0.05, 20.0);
+    if (std::abs(estimate / *factor - 1.0) > 0.01) changed = true;
+    *factor = estimate;
+  };
+  update(sum_in, r_in, &nominal_factor_in_);
+  update(sum_across, r_across, &nominal_factor_across_);
+  return changed;
 }
 
 Expected<AdjustmentResult> Adjuster::Run() {

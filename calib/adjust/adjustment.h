@@ -189,6 +189,13 @@ struct FieldEstimate {
   // σ of the field's scale (ppm): from the distances, and the nominal
   // positions where there is none; NaN without the covariance.
   double scale_sigma_ppm = std::numeric_limits<double>::quiet_NaN();
+  // Variance components of the nominal positions (AdjustmentOptions::
+  // variance_components): the a-posteriori σ over the stated sigma_mm (in
+  // the plane) and sigma_n_mm (across), by which they were weighted in the
+  // end; 1 when not estimated. Their redundancy (equations' worth): below 10,
+  // the factor is not estimated.
+  double nominal_sigma_factor_in = 1.0, nominal_sigma_factor_across = 1.0;
+  double nominal_redundancy_in = 0.0, nominal_redundancy_across = 0.0;
   double max_sigma_mm() const;  // the largest σ of a point's axis; NaN without the covariance
 };
 

@@ -287,6 +287,10 @@ void Adjuster::Collect(ceres::Problem* problem, AdjustmentResult* result) {
 void Adjuster::CollectField(ceres::Problem* problem, AdjustmentResult* result) const {
   if (!data_.self_calibrating()) return;
   FieldEstimate field;
+  field.nominal_sigma_factor_in = nominal_factor_in_;
+  field.nominal_sigma_factor_across = nominal_factor_across_;
+  field.nominal_redundancy_in = nominal_redundancy_in_;
+  field.nominal_redundancy_across = nominal_redundancy_across_;
   std::map<uint16_t, int> rays;
   for (const Observation& o : obs_) rays[o.code] += o.robust_weight > 0.0;
   std::vector<double> flatness_sum(data_.planes.size(), 0.0);
@@ -374,9 +378,9 @@ void Adjuster::CollectSigma0(ceres::Problem* problem, AdjustmentResult* result) 
     const Rigid3d world_from_plane =
         RigidFromPose(x_.planes[static_cast<size_t>(cp->on_plane->plane)].data());
     const Eigen::Vector3d v = world_from_plane.Inverse() * point - cp->on_plane->nominal_mm;
-    vtpv += std::pow(v.x() * sigma_ref_ / cp->on_plane->sigma_mm, 2) +
-            std::pow(v.y() * sigma_ref_ / cp->on_plane->sigma_mm, 2) +
-            std::pow(v.z() * sigma_ref_ / cp->on_plane->sigma_n_mm, 2);
+    vtpv += std::pow(v.x() * sigma_ref_ / NominalSigmaIn(*cp), 2) +
+            std::pow(v.y() * sigma_ref_ / NominalSigmaIn(*cp), 2) +
+            std::pow(v.z() * sigma_ref_ / NominalSigmaAcross(*cp), 2);
   }
   for (const FieldDistance& d : data_.distances) {
     const auto a = x_.points.find(d.a), b = x_.points.find(d.b);

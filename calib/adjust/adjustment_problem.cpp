@@ -202,8 +202,8 @@ std::unique_ptr<ceres::Problem> Adjuster::Build(ceres::LossFunction* loss) {
           // The first plane's pose is the object frame (docs/formats.md): held.
           double* plane = x_.planes.at(static_cast<size_t>(cp->on_plane->plane)).data();
           problem->AddResidualBlock(
-              PlanePointPrior::Create(cp->on_plane->nominal_mm, sigma_ref_ / cp->on_plane->sigma_mm,
-                                      sigma_ref_ / cp->on_plane->sigma_n_mm),
+              PlanePointPrior::Create(cp->on_plane->nominal_mm, sigma_ref_ / NominalSigmaIn(*cp),
+                                      sigma_ref_ / NominalSigmaAcross(*cp)),
               nullptr, plane, point);
           if (cp->on_plane->plane == 0) problem->SetParameterBlockConstant(plane);
           equations_ += 3;

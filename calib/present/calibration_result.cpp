@@ -266,6 +266,11 @@ nlohmann::json FieldEstimateJson(const CalibrationData& data, const FieldEstimat
            "of the field's shape: free network, the object frame's own uncertainty "
            "not included"},
           {"scale_sigma_ppm", number(field.scale_sigma_ppm)},
+          {"nominal_sigma_factor",
+           {{"in_plane", field.nominal_sigma_factor_in},
+            {"across", field.nominal_sigma_factor_across},
+            {"redundancy_in_plane", field.nominal_redundancy_in},
+            {"redundancy_across", field.nominal_redundancy_across}}},
           {"points", points},
           {"planes", planes},
           {"distances", distances}};

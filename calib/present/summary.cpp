@@ -196,6 +196,23 @@ std::string FormatSummary(const CalibrationData& data, const CalibrationReport& 
       s << "  plane " << p.name << ": " << p.points << " points, flatness "
         << Fmt("%.3f", p.flatness_rms_mm) << " mm RMS\n";
     }
+    // The nominal positions' variance components: how far the markers sit
+    // from where field.csv says, against the sigma it states.
+    const auto factor = [&](double k, double redundancy) {
+      return redundancy >= 10.0 ? Fmt("%.2f", k) + " x stated"
+                                : std::string("not estimated (too little redundancy)");
+    };
+    s << "  nominal positions: a-posteriori sigma "
+      << factor(f.nominal_sigma_factor_in, f.nominal_redundancy_in) << " in the plane, "
+      << factor(f.nominal_sigma_factor_across, f.nominal_redundancy_across) << " across\n";
+    for (const auto& [k, what] : {std::pair{f.nominal_sigma_factor_in, "sigma_mm"},
+                                  {f.nominal_sigma_factor_across, "sigma_n_mm"}}) {
+      if (k > 2.0 || k < 0.5) {
+        s << "  note: the markers sit " << Fmt("%.2f", k) << " times as far from their nominal "
+          << "positions as the field file's " << what << " says; the adjustment weighted them "
+          << "so, and the next run's field file may say so too\n";
+      }
+    }
     if (f.distances.empty()) {
       s << "  scale: from the nominal positions only (no measured distance)\n";
     }

@@ -144,5 +144,54 @@ TEST(SelfCalibration, AnUnsurveyedRoomCalibratesTheRigAndSurveysTheField) {
   EXPECT_LT(std::abs(field.distances[0].residual_mm()), 3.0 * field.distances[0].sigma_mm);
 }
 
+// The field file states sigmas that are not how the markers hang (3 mm in
+// the plane, 1.5 mm across): too small by 3, or too large by 3. The
+// variance components of the nominal positions find the factor, the points
+// are weighted so, and their stated σ stay honest.
+TEST(SelfCalibration, MisstatedNominalSigmasAreEstimatedAndTheFieldStaysHonest) {
+  SceneOptions options = testing::SmallSceneOptions(5, 1, 6);
+  options.field.floor_rows = 0;
+  auto scene = MakeSyntheticScene(options);
+  ASSERT_TRUE(scene.ok()) << scene.error();
+  const auto room = MakeUnsurveyedRoom(&*scene, UnsurveyedOptions{});
+  ASSERT_TRUE(room.ok()) << room.error();
+  const Observations noisy = NoisyObservations(*scene, 0.1, 11);
+  for (const double stated_over_true : {1.0 / 3.0, 3.0}) {
+    Field nominal = room->nominal;
+    for (FieldMarker& m : nominal.markers) {
+      if (!m.on_plane) continue;
+      m.on_plane->sigma_mm *= stated_over_true;
+      m.on_plane->sigma_n_mm *= stated_over_true;
+    }
+    CalibrationData data = testing::CalibrationDataFromScene(*scene, noisy);
+    data.control = ControlPointsFromField(nominal);
+    data.planes = nominal.planes;
+    data.distances = nominal.distances;
+    const AdjustmentResult result = SelfOrSurveyed(data, scene->rig.master);
+    ASSERT_TRUE(result.field);
+    const FieldEstimate& field = *result.field;
+    std::map<uint16_t, EstimatedPoint> estimated;
+    std::map<uint16_t, Eigen::Vector3d> hanging;
+    for (const FieldEstimate::Point& p : field.points) {
+      estimated[p.code] = {p.xyz_mm, p.sigma_mm};
+      hanging[p.code] = *scene->field.truth.FindByCode(p.code)->position;
+    }
+    const auto against_truth = CompareFieldPoints(estimated, hanging);
+    ASSERT_TRUE(against_truth.ok()) << against_truth.error();
+    std::printf(
+        "stated sigma %.2f x true: factors %.3f in the plane (redundancy %.0f), %.3f across "
+        "(%.0f); points %.3f mm RMS, error/sigma RMS %.2f\n",
+        stated_over_true, field.nominal_sigma_factor_in, field.nominal_redundancy_in,
+        field.nominal_sigma_factor_across, field.nominal_redundancy_across, against_truth->rms_mm,
+        against_truth->error_over_sigma_rms);
+    // The factor that brings the stated σ back to the true one, within 25 %.
+    EXPECT_NEAR(field.nominal_sigma_factor_in * stated_over_true, 1.0, 0.25);
+    EXPECT_NEAR(field.nominal_sigma_factor_across * stated_over_true, 1.0, 0.25);
+    EXPECT_GT(against_truth->error_over_sigma_rms, 0.5);
+    EXPECT_LT(against_truth->error_over_sigma_rms, 2.0);
+    EXPECT_LT(against_truth->rms_mm, 1.0);
+  }
+}
+
 }  // namespace
 }  // namespace rigcal
