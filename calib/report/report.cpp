@@ -10,7 +10,9 @@
 
 #include "calib/model/lens_models.h"
 #include "calib/model/rotation.h"
+#include "calib/report/field_section.h"
 #include "calib/report/figures.h"
+#include "calib/report/html.h"
 #include "calib/report/svg.h"
 #include "util/atomic_file.h"
 
@@ -18,6 +20,9 @@ namespace rigcal {
 namespace {
 
 using nlohmann::json;
+using report_html::Figure;
+using report_html::Fixed;
+using report_html::Note;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -32,13 +37,6 @@ std::string Sci(double v, int digits = 4) {
   if (!std::isfinite(v)) return "-";
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
-}
-
-std::string Fixed(double v, int decimals) {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   return buf;
 }
 
@@ -79,15 +77,6 @@ double RoundDown(double v) {
     if (m * mag <= v) return m * mag;
   }
   return mag;
-}
-
-std::string Figure(const std::string& id, const std::string& caption, const std::string& svg) {
-  return "<figure id=\"" + XmlEscape(id) + "\">" + svg + "<figcaption>" + caption +
-         "</figcaption></figure>\n";
-}
-
-std::string Note(const std::string& text) {
-  return "<p class=\"note\">" + XmlEscape(text) + "</p>\n";
 }
 
 // Image-shaped plot area: `width` canvas units wide with margins for axes.
@@ -1132,7 +1121,9 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
   for (const ResultCamera& c : result.cameras)
     s += "<a href=\"#cam" + std::to_string(c.index) + "\">camera " + std::to_string(c.index) +
          "</a>";
-  s += "<a href=\"#rig\">rig</a></nav>\n";
+  s += "<a href=\"#rig\">rig</a>";
+  if (result.extra.contains("field")) s += "<a href=\"#field\">field</a>";
+  s += "</nav>\n";
 
   s += "<section id=\"summary\"><h2>Summary</h2><table class=\"verdict\"><tbody>";
   for (const Verdict& v : MakeVerdicts(result, residuals, options)) {
@@ -1176,6 +1167,8 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
     s += CameraSection(result, c, residuals, o, options);
   }
   s += RigSection(result, residuals);
+  if (const auto field = result.extra.find("field"); field != result.extra.end())
+    s += FieldSection(*field);
   s += "<p class=\"note\">Written by rigcal report. Units and frames: docs/camera-model.md "
        "(pixel col right, row down; image space y up, z towards the viewer).</p>\n";
   return s + "</body></html>\n";

@@ -171,6 +171,17 @@ TEST_F(SimCommandsTest, AnUnsurveyedRoomSelfCalibratesAndItsSurveyIsAFieldFile) 
   EXPECT_LT((*field)->error_over_sigma_rms, 2.0);
   EXPECT_LT(std::abs((*field)->scale_ppm), 3.0 * (*field)->scale_sigma_ppm);
 
+  // The report shows the field.
+  const fs::path html = dir_ / "report.html";
+  const CliRun report = Rigcal({"report", result.string(), "--out", html.string()});
+  ASSERT_EQ(report.status, 0) << report.err;
+  const auto page = ReadFile(html);
+  ASSERT_TRUE(page.ok());
+  EXPECT_NE(page->find("<section id=\"field\"><h2>Field (self-calibrated)</h2>"),
+            std::string::npos);
+  EXPECT_NE(page->find("<a href=\"#field\">field</a>"), std::string::npos);
+  EXPECT_NE(page->find("<td>wall2</td>"), std::string::npos);
+
   // The survey: a surveyed field file, every point found with its sigma;
   // coded markers the images never showed keep their codes, no coordinates.
   const auto surveyed = ReadFieldFile(survey);
