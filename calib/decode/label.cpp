@@ -429,7 +429,9 @@ Grid Labeller::TwoStep() const {
 }
 
 ImageDetections Labeller::Run() {
-  return AssembleDetections(found_, grid_.field(), Label(), image_size_);
+  PerDetection per = Label();
+  RejectCodesTheirNeighboursContradict(&per);
+  return AssembleDetections(found_, grid_.field(), per, image_size_);
 }
 
 PerDetection Labeller::Label() const {

@@ -250,6 +250,10 @@ class Labeller {
                     std::vector<std::string>* why, std::vector<bool>* confirmed) const;
   void ResectAndCheck(std::vector<std::optional<uint16_t>>* labels, std::vector<std::string>* why,
                       const std::vector<int>& group) const;
+  // A coded detection labelled by its code alone (its field row has no
+  // position) whose code names a grid position that the markers labelled
+  // around it contradict is rejected (label_codes.cpp).
+  void RejectCodesTheirNeighboursContradict(PerDetection* per) const;
 
   const std::vector<MeasuredMarker>& found_;
   FieldGrid grid_;

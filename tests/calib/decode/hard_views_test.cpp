@@ -111,11 +111,28 @@ void Record(Outcome* o, const MarkerDetection* labelled, uint16_t code, bool rej
   }
 }
 
-void DecodeView(const HardViewsScene& scene, size_t index, Tally* t, const std::string& dump) {
+// The field file with no coordinates for the coded markers of the gross
+// errors (docs/formats.md allows a coded row without them): the swapped pair
+// and the misprinted one are then labelled by their codes alone, among
+// common markers labelled from the other coded markers.
+Field GrossErrorsWithoutCoordinates(Field field, const HardViewsErrors& e) {
+  for (FieldMarker& m : field.markers) {
+    if (m.code != e.swapped_a && m.code != e.swapped_b && m.code != e.misprinted) continue;
+    m.position.reset();
+    m.sigma_mm.reset();
+    m.normal.reset();
+    m.u_axis.reset();
+  }
+  field.Reindex();
+  return field;
+}
+
+void DecodeView(const HardViewsScene& scene, size_t index, Tally* t, const std::string& dump,
+                const Field& file) {
   const HardView& view = scene.views[index];
   const auto image = RenderHardView(scene, index);
   ASSERT_TRUE(image.ok()) << image.error();
-  const auto d = DetectMarkers(*image, scene.field_file);
+  const auto d = DetectMarkers(*image, file);
   ASSERT_TRUE(d.ok()) << d.error();
   ++t->images;
   if (!dump.empty()) {
@@ -268,11 +285,14 @@ void Print(const std::string& title, const Tally& t) {
             << t.unlisted_labelled << " times\n";
 }
 
-Tally DecodeSeed(uint64_t seed) {
+Tally DecodeSeed(uint64_t seed, bool coded_without_coordinates = false) {
   Tally t;
   const auto scene = MakeHardViews({}, seed);
   EXPECT_TRUE(scene.ok()) << scene.error();
   if (!scene.ok()) return t;
+  const Field file = coded_without_coordinates
+                         ? GrossErrorsWithoutCoordinates(scene->field_file, scene->errors)
+                         : scene->field_file;
   const char* dir = std::getenv("RIGCAL_HARD_VIEWS_DUMP");
   const std::string dump =
       dir ? (std::filesystem::path(dir) / ("seed" + std::to_string(seed))).string() : "";
@@ -280,7 +300,7 @@ Tally DecodeSeed(uint64_t seed) {
   for (size_t v = 0; v < scene->views.size(); v += kViewStride) {
     if (only != nullptr && std::string(only) != std::to_string(seed) + ":" + std::to_string(v))
       continue;
-    DecodeView(*scene, v, &t, dump);
+    DecodeView(*scene, v, &t, dump, file);
   }
   Print("hard views, seed " + std::to_string(seed), t);
   return t;
@@ -312,10 +332,10 @@ TEST(DetectOnHardViews, SceneIsDeterministicAndHoldsItsErrors) {
 }
 
 // The tallies of `seeds`, summed.
-Tally DecodeSeeds(const std::vector<uint64_t>& seeds) {
+Tally DecodeSeeds(const std::vector<uint64_t>& seeds, bool coded_without_coordinates = false) {
   Tally all;
   for (const uint64_t seed : seeds) {
-    const Tally t = DecodeSeed(seed);
+    const Tally t = DecodeSeed(seed, coded_without_coordinates);
     for (size_t b = 0; b < all.bands.size(); ++b) {
       Band& to = all.bands[b];
       const Band& from = t.bands[b];
@@ -388,6 +408,27 @@ TEST(DetectOnHardViews, HardViewsMoreSeeds) {
     EXPECT_GT(all.eligible(), static_cast<int>(8 * all.images));
     EXPECT_GE(all.recall(), 0.985);  // 98.7 % measured
   }
+}
+
+// The same views against a field file in which the swapped pair and the
+// misprinted marker have no coordinates: read by their codes alone, they
+// name grid positions that the markers labelled around them contradict, and
+// are rejected (markers.md, "Decoding", 4); no label is wrong.
+TEST(DetectOnHardViews, SwappedCodedMarkersWithoutCoordinatesAreRejected) {
+  const char* range = std::getenv("RIGCAL_HARD_VIEWS_SEEDS");
+  std::vector<uint64_t> seeds = {1u, 2u, 3u};
+  unsigned first = 0, last = 0;
+  if (range && std::sscanf(range, "%u-%u", &first, &last) == 2 && first <= last) {
+    seeds.clear();
+    for (unsigned s = first; s <= last; ++s) seeds.push_back(s);
+  }
+  const Tally all = DecodeSeeds(seeds, /*coded_without_coordinates=*/true);
+  Print("hard views, coded markers without coordinates", all);
+  EXPECT_GT(all.swapped.sightings(), 0);
+  EXPECT_EQ(all.swapped.wrong, 0);
+  EXPECT_EQ(all.misprinted.wrong, 0);
+  EXPECT_EQ(all.unlisted_labelled, 0);
+  EXPECT_EQ(all.wrong, 0);
 }
 
 }  // namespace
