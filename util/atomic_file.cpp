@@ -41,6 +41,7 @@ Status FsyncPath(const std::filesystem::path& path) {
 }
 
 Status WriteFileAtomically(const std::filesystem::path& path, std::span<const std::byte> bytes) {
+  if (const Status s = CheckReplaceable(path); !s.ok()) return s;
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
   const std::filesystem::path tmp = TemporaryBeside(dir / path.filename());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
@@ -192,7 +193,57 @@ Status ReplaceDirectoryAtomically(const std::filesystem::path& parent, const std
   return OkStatus();
 }
 
+Status CheckReplaceable(const std::filesystem::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return OkStatus();  // nothing there (or a dangling link)
+  if (S_ISREG(st.st_mode)) return OkStatus();
+  const char* what = S_ISDIR(st.st_mode)    ? "a folder"
+                     : S_ISFIFO(st.st_mode) ? "a FIFO"
+                     : S_ISSOCK(st.st_mode) ? "a socket"
+                     : S_ISCHR(st.st_mode)  ? "a character device"
+                     : S_ISBLK(st.st_mode)  ? "a block device"
+                                            : "not a regular file";
+  return MakeError(path.string() + ": is " + what +
+                       ", not a regular file; nothing is written over it: give a file's path",
+                   EEXIST);
+}
+
+Status RefuseOutputOverInput(
+    std::string_view what, const std::filesystem::path& out,
+    std::initializer_list<std::pair<std::string_view, std::filesystem::path>> inputs) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  for (const auto& [input_what, input] : inputs) {
+    if (input.empty() || out.empty()) continue;
+    bool same = false;
+    if (fs::exists(out, ec) && fs::exists(input, ec)) {
+      same = fs::equivalent(out, input, ec);
+    } else {
+      same = fs::weakly_canonical(out, ec) == fs::weakly_canonical(input, ec);
+    }
+    if (same) {
+      return MakeError(std::string(what) + " " + out.string() + " is the " +
+                           std::string(input_what) + " file; give another path",
+                       EEXIST);
+    }
+  }
+  return OkStatus();
+}
+
+Status RefuseToReplaceForeign(const std::filesystem::path& out, std::string_view mark,
+                              std::string_view kind) {
+  if (const Status s = CheckReplaceable(out); !s.ok()) return s;
+  struct stat st {};
+  if (::stat(out.c_str(), &st) != 0 || st.st_size == 0) return OkStatus();
+  const auto text = ReadFile(out);
+  if (text.ok() && text->find(mark) != std::string::npos) return OkStatus();
+  return MakeError(out.string() + ": exists and is not " + std::string(kind) +
+                       "; nothing is written over it (remove it, or give another path)",
+                   EEXIST);
+}
+
 Status CheckWritable(const std::filesystem::path& path) {
+  if (const Status s = CheckReplaceable(path); !s.ok()) return s;
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
   struct stat st {};
   if (::stat(dir.c_str(), &st) != 0) {

@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "util/atomic_file.h"
+#include "util/checked_file.h"
 #include "util/escape.h"
 
 namespace rigcal {
@@ -581,7 +582,7 @@ Expected<Field> ReadFieldFile(const std::filesystem::path& path) {
 }
 
 std::string FormatField(const Field& field) {
-  std::string out = "# rigcal field file (rigcal.field/1)\n";
+  std::string out = std::string(kFieldFileMark) + " (rigcal.field/1)\n";
   if (field.pitch_mm) out += fmt::format("# pitch_mm={}\n", *field.pitch_mm);
   if (field.coded_radius_mm) out += fmt::format("# coded_radius_mm={}\n", *field.coded_radius_mm);
   if (field.common_side_mm) out += fmt::format("# common_side_mm={}\n", *field.common_side_mm);
@@ -621,8 +622,36 @@ std::string FormatField(const Field& field) {
   return out;
 }
 
-Status WriteFieldFile(const std::filesystem::path& path, const Field& field) {
+Status CheckFieldFileOut(const std::filesystem::path& path) {
+  if (const Status s = CheckReplaceable(path); !s.ok()) return s;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec) || std::filesystem::file_size(path, ec) == 0)
+    return OkStatus();
+  if (ReadFieldFile(path).ok()) return OkStatus();
+  return MakeError(path.string() + ": exists and is not a field file; nothing is written over it",
+                   EEXIST);
+}
+
+Status WriteFieldFile(const std::filesystem::path& path, const Field& field,
+                      FieldFileReplace replace) {
+  if (replace == FieldFileReplace::kFieldFilesOnly) {
+    if (const Status s = CheckFieldFileOut(path); !s.ok()) return s;
+  }
   return WriteFileAtomically(path, FormatField(field));
+}
+
+Status WriteFieldFileOnce(const std::filesystem::path& path, const Field& field) {
+  const std::string text = FormatField(field);
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) {
+    const auto existing = ReadFile(path);
+    if (existing.ok() && *existing == text) return OkStatus();
+    return MakeError(path.string() +
+                         ": exists and holds another field; the virtual rig's field is not "
+                         "written over it (remove it, or give another path)",
+                     EEXIST);
+  }
+  return WriteFileAtomically(path, text);
 }
 
 }  // namespace rigcal

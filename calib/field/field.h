@@ -126,7 +126,24 @@ Expected<Field> ReadFieldFile(const std::filesystem::path& path);
 // the plane columns (plane, u_mm, v_mm, sigma_n_mm) and distance lines only
 // when the field has them, so a surveyed field is written as it always was.
 std::string FormatField(const Field& field);
-// Written atomically: an existing file is replaced whole or not at all.
-Status WriteFieldFile(const std::filesystem::path& path, const Field& field);
+// The first line of every field file rigcal writes.
+inline constexpr std::string_view kFieldFileMark = "# rigcal field file";
+
+// Whether a field file may be written at `path`: nothing there, an empty
+// file, or a field file (ReadFieldFile reads it); not a survey's notes, a
+// result or a folder. The error names the path and what is there.
+Status CheckFieldFileOut(const std::filesystem::path& path);
+
+enum class FieldFileReplace { kFieldFilesOnly, kAnyFile };
+
+// Written atomically: an existing file is replaced whole or not at all, and
+// by default only a field file (CheckFieldFileOut); kAnyFile for a user's
+// --force.
+Status WriteFieldFile(const std::filesystem::path& path, const Field& field,
+                      FieldFileReplace replace = FieldFileReplace::kFieldFilesOnly);
+
+// A generated field (the virtual rig's) at `path`: written when nothing is
+// there, kept when the same field is, refused when another one is.
+Status WriteFieldFileOnce(const std::filesystem::path& path, const Field& field);
 
 }  // namespace rigcal

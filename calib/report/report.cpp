@@ -15,6 +15,7 @@
 #include "calib/report/html.h"
 #include "calib/report/svg.h"
 #include "util/atomic_file.h"
+#include "util/checked_file.h"
 
 namespace rigcal {
 namespace {
@@ -1169,9 +1170,14 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
   s += RigSection(result, residuals);
   if (const auto field = result.extra.find("field"); field != result.extra.end())
     s += FieldSection(*field);
-  s += "<p class=\"note\">Written by rigcal report. Units and frames: docs/camera-model.md "
+  s += "<p class=\"note\">" + std::string(kReportMark) +
+       ". Units and frames: docs/camera-model.md "
        "(pixel col right, row down; image space y up, z towards the viewer).</p>\n";
   return s + "</body></html>\n";
+}
+
+Status CheckReportPath(const std::filesystem::path& out) {
+  return RefuseToReplaceForeign(out, kReportMark, "a rigcal report");
 }
 
 Status WriteReport(const std::filesystem::path& result_path, const std::filesystem::path& out,
@@ -1192,6 +1198,7 @@ Status WriteReport(const std::filesystem::path& result_path, const std::filesyst
       o.stale_sidecar = sidecar.filename().string();
     }
   }
+  if (const Status s = CheckReportPath(out); !s.ok()) return s;
   return WriteFileAtomically(out, MakeReportHtml(*result, residuals ? &*residuals : nullptr, o));
 }
 
@@ -1205,6 +1212,7 @@ Status WriteResidualsAndReport(const CalibrationData& data, const CalibrationRep
   if (report_path.empty()) return OkStatus();
   ReportOptions o = options;
   if (o.source.empty()) o.source = result_path.filename().string();
+  if (const Status s = CheckReportPath(report_path); !s.ok()) return s;
   return WriteFileAtomically(report_path, MakeReportHtml(result, &residuals, o));
 }
 

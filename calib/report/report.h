@@ -15,6 +15,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "calib/report/residuals.h"
 #include "calib/result/result.h"
@@ -61,6 +62,13 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
 // Reads result.json and its sidecar (when there and written with this
 // result; otherwise the page says so) and writes the page atomically. The
 // error names the file.
+// The note every report ends with; what marks a file as one (an existing
+// --out that lacks it is not replaced).
+inline constexpr std::string_view kReportMark = "Written by rigcal report";
+
+// Whether a report may be written at `out`: nothing there, or a report.
+Status CheckReportPath(const std::filesystem::path& out);
+
 Status WriteReport(const std::filesystem::path& result_path, const std::filesystem::path& out,
                    const ReportOptions& options);
 

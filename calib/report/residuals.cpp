@@ -7,6 +7,7 @@
 
 #include "calib/field/field.h"
 #include "util/atomic_file.h"
+#include "util/checked_file.h"
 
 namespace rigcal {
 namespace {
@@ -333,6 +334,10 @@ std::filesystem::path ResidualsPathFor(const std::filesystem::path& result) {
 }
 
 Status WriteResiduals(const std::filesystem::path& path, const ResidualsData& residuals) {
+  if (const Status s = RefuseToReplaceForeign(path, kResidualsFormat,
+                                              "a rigcal residuals sidecar (rigcal.residuals/1)");
+      !s.ok())
+    return s;
   return WriteFileAtomically(path, ResidualsToJson(residuals).dump());
 }
 

@@ -8,6 +8,7 @@
 
 #include "calib/model/lens_models.h"
 #include "util/atomic_file.h"
+#include "util/checked_file.h"
 
 namespace rigcal {
 namespace {
@@ -289,6 +290,10 @@ Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& root
 }
 
 Status WriteCalibrationResult(const std::filesystem::path& path, const CalibrationResult& result) {
+  if (const Status s = RefuseToReplaceForeign(path, kCalibrationFormat,
+                                              "a rigcal result (rigcal.calibration/1)");
+      !s.ok())
+    return s;
   return WriteFileAtomically(path, CalibrationResultToJson(result).dump(2) + "\n");
 }
 

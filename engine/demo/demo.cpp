@@ -46,7 +46,7 @@ Expected<DemoReport> RunDemo(const DemoOptions& options, std::ostream& out) {
     cam.height = static_cast<int>(rig->cameras[i].height);
     config.cameras.push_back(cam);
   }
-  if (Status st = WriteFieldFile(config.field, rig->field); !st.ok()) return st.failure();
+  if (Status st = WriteFieldFileOnce(config.field, rig->field); !st.ok()) return st.failure();
   // The virtual rig's truth, for `rigcal compare RESULT truth.json`.
   const fs::path truth = options.dir / "truth.json";
   const nlohmann::json truth_doc = {{"format", kTruthFormat},

@@ -1,1 +1,2 @@
-rigcal_test(util_test SOURCES atomic_file_test.cpp base64_test.cpp expected_test.cpp LINKS rigcal_util)
+rigcal_test(util_test SOURCES atomic_file_test.cpp base64_test.cpp checked_file_test.cpp expected_test.cpp
+  LINKS rigcal_util)

@@ -16,6 +16,8 @@
 #include "calib/ingest/ingest.h"
 #include "calib/ingest/session_folders.h"
 #include "calib/model/lens_models.h"
+#include "calib/report/report.h"
+#include "calib/result/result.h"
 #include "tools/rigcal/command.h"
 #include "tools/rigcal/report_options.h"
 #include "util/checked_file.h"
@@ -135,25 +137,44 @@ int CheckCalibrateFlags(const CalibrateFlags& flags, Io io, CalibrationChainOpti
   }
   // Said in the option's words before anything is read (the chain checks
   // it again, for callers without a command line).
+  // No output over an input, and none over a file that is not of its kind
+  // (the issue of a field, an image or another tool's file given as --out).
+  const auto refused = [&](const Status& s) {
+    io.err << "rigcal calibrate: " << s.error() << '\n';
+    return kExitUsage;
+  };
+  if (const Status s =
+          RefuseOutputOverInput("--out", flags.out_path, {{"--field", flags.field_path}});
+      !s.ok())
+    return refused(s);
+  if (const Status s =
+          RefuseOutputOverInput("--report", flags.report_path,
+                                {{"--field", flags.field_path}, {"--out", flags.out_path}});
+      !s.ok())
+    return refused(s);
+  if (const Status s = RefuseOutputOverInput("--survey-out", flags.survey_out,
+                                             {{"--field", flags.field_path},
+                                              {"--out", flags.out_path},
+                                              {"--report", flags.report_path}});
+      !s.ok())
+    return refused(s);
   if (const Status s = CheckWritable(flags.out_path); !s.ok()) {
     io.err << "rigcal calibrate: --out " << s.error() << '\n';
     return kExitFailed;
   }
+  if (const Status s = RefuseToReplaceForeign(flags.out_path, kCalibrationFormat,
+                                              "a rigcal result (rigcal.calibration/1)");
+      !s.ok())
+    return refused(s);
+  if (!flags.report_path.empty()) {
+    if (const Status s = CheckReportPath(flags.report_path); !s.ok()) return refused(s);
+  }
   if (!flags.survey_out.empty()) {
-    std::error_code ec;
-    const auto same = [&](const std::string& a, const std::string& b) {
-      return !b.empty() &&
-             std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
-    };
-    if (same(flags.survey_out, flags.field_path) || same(flags.survey_out, flags.out_path)) {
-      io.err << "rigcal calibrate: --survey-out " << flags.survey_out
-             << " is the --field or --out file; give another path\n";
-      return kExitUsage;
-    }
     if (const Status s = CheckWritable(flags.survey_out); !s.ok()) {
       io.err << "rigcal calibrate: --survey-out " << s.error() << '\n';
       return kExitFailed;
     }
+    if (const Status s = CheckFieldFileOut(flags.survey_out); !s.ok()) return refused(s);
   }
   return kExitOk;
 }

@@ -9,6 +9,7 @@
 #include "calib/export/export.h"
 #include "calib/result/result.h"
 #include "tools/rigcal/command.h"
+#include "util/checked_file.h"
 
 namespace rigcal::cli {
 
@@ -47,6 +48,10 @@ int RunExportCommand(const std::vector<std::string>& args, Io io) {
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
 
+  if (const Status s = RefuseOutputOverInput("--out", out, {{"result", result_path}}); !s.ok()) {
+    io.err << "rigcal export: " << s.error() << '\n';
+    return kExitUsage;
+  }
   ExportOptions options;
   options.format = *ParseExportFormat(format_name);
   options.opencv_rational = opencv_model == "rational";

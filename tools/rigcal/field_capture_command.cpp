@@ -155,7 +155,7 @@ int OpenVirtualRig(FieldCaptureFlags* flags, Io io, CaptureSource* source) {
   config.field = std::filesystem::path(flags->out_dir) / "field.csv";
   std::error_code ec;
   std::filesystem::create_directories(flags->out_dir, ec);
-  if (Status st = WriteFieldFile(config.field, rig->field); !st.ok()) {
+  if (Status st = WriteFieldFileOnce(config.field, rig->field); !st.ok()) {
     io.err << "rigcal capture: " << st.error() << '\n';
     return kExitFailed;
   }

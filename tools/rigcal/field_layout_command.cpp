@@ -63,9 +63,8 @@ Expected<std::pair<std::string, GridGap>> ParseGapSpec(const std::string& text) 
 // a result.
 Status CheckOut(const fs::path& out, bool force) {
   std::error_code ec;
-  if (!fs::exists(out, ec)) return OkStatus();
   if (fs::is_directory(out, ec)) return MakeError("--out " + out.string() + " is a directory");
-  if (force || ReadFieldFile(out).ok()) return OkStatus();
+  if (force || CheckFieldFileOut(out).ok()) return OkStatus();
   return MakeError("--out " + out.string() +
                    " exists and is not a field file: give --force to replace it");
 }
@@ -169,7 +168,10 @@ int RunFieldLayoutCommand(const std::vector<std::string>& raw_args, Io io) {
   const std::string text = FormatField(*field);
   if (const auto back = ParseField(text, out); !back.ok()) return fail(back.error());
   if (const Status s = CheckOut(out, force); !s.ok()) return fail(s.error());
-  if (const Status s = WriteFieldFile(out, *field); !s.ok()) return fail(s.error());
+  if (const Status s = WriteFieldFile(
+          out, *field, force ? FieldFileReplace::kAnyFile : FieldFileReplace::kFieldFilesOnly);
+      !s.ok())
+    return fail(s.error());
 
   size_t coded_count = 0;
   for (const FieldMarker& m : field->markers) coded_count += m.kind == MarkerKind::kCoded;

@@ -4,8 +4,10 @@
 #include <CLI/CLI.hpp>
 #include <ostream>
 
+#include "calib/report/residuals.h"
 #include "tools/rigcal/command.h"
 #include "tools/rigcal/report_options.h"
+#include "util/checked_file.h"
 
 namespace rigcal::cli {
 
@@ -44,6 +46,12 @@ int RunReportCommand(const std::vector<std::string>& args, Io io) {
   AddReportOptions(app, &options);
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
+  if (const Status s = RefuseOutputOverInput(
+          "--out", out, {{"RESULT", result}, {"its residuals sidecar", ResidualsPathFor(result)}});
+      !s.ok()) {
+    io.err << "rigcal report: " << s.error() << '\n';
+    return kExitUsage;
+  }
   if (const Status s = WriteReport(result, out, options); !s.ok()) {
     io.err << "rigcal report: " << s.error() << '\n';
     return kExitFailed;

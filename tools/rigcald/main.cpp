@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
         std::cerr << "rigcald: " << st.error() << '\n';
         return 1;
       }
-      if (auto st = rigcal::WriteFieldFile(config->field, rig->field); !st.ok()) {
+      if (auto st = rigcal::WriteFieldFileOnce(config->field, rig->field); !st.ok()) {
         std::cerr << "rigcald: " << st.error() << '\n';
         return 1;
       }

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include "tests/calib/adjust/sim_data.h"
 #include "tests/calib/adjust/sim_session.h"
 #include "tools/rigcal/command.h"
+#include "util/atomic_file.h"
 
 namespace rigcal {
 namespace {
@@ -308,6 +310,61 @@ TEST_F(CalibrateBadInput, OutIsCheckedFirstAndStaleTemporariesGo) {
   ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
   EXPECT_FALSE(fs::exists(dir_ / ".result.json.tmp.5eed"));
   EXPECT_TRUE(fs::exists(dir_ / ".other.json.tmp.5eed"));
+}
+
+// Issue 29, items 1 and 2: --out never replaces what is not the command's
+// to replace. Each is refused in one line before anything is read, and the
+// file at the path is as it was.
+TEST_F(CalibrateBadInput, OutNeverReplacesAnInputOrAFileOfAnotherKind) {
+  const std::string epochs = (dir_ / "s1").string();
+  const auto field_text = ReadFile(dir_ / "field.csv");
+  ASSERT_TRUE(field_text.ok());
+  // The field file of the same run.
+  ASSERT_EQ(Run({"--epochs", epochs}, dir_ / "field.csv"), 2);
+  EXPECT_EQ(err_.str(), "rigcal calibrate: --out " + (dir_ / "field.csv").string() +
+                            " is the --field file; give another path\n");
+  EXPECT_EQ(*ReadFile(dir_ / "field.csv"), *field_text);
+  // A file of another kind: an image, someone's notes.
+  std::ofstream(dir_ / "notes.txt") << "my notes";
+  ASSERT_EQ(Run({"--epochs", epochs}, dir_ / "notes.txt"), 2);
+  EXPECT_NE(err_.str().find("notes.txt: exists and is not a rigcal result"), std::string::npos)
+      << err_.str();
+  EXPECT_EQ(*ReadFile(dir_ / "notes.txt"), "my notes");
+  EXPECT_EQ(out_.str(), "");  // nothing was solved
+  // A FIFO: refused at once, without blocking on it.
+  ASSERT_EQ(::mkfifo((dir_ / "pipe").c_str(), 0600), 0);
+  ASSERT_EQ(Run({"--epochs", epochs}, dir_ / "pipe"), 1);
+  EXPECT_NE(err_.str().find("is a FIFO, not a regular file"), std::string::npos) << err_.str();
+  EXPECT_TRUE(fs::is_fifo(dir_ / "pipe"));
+  // The report over the result, the same run.
+  ASSERT_EQ(Run({"--epochs", epochs, "--report", (dir_ / "result.json").string()}), 2);
+  EXPECT_NE(err_.str().find("--report " + (dir_ / "result.json").string() + " is the --out file"),
+            std::string::npos)
+      << err_.str();
+
+  // A result of its own is replaced, as every re-run does; then report and
+  // export refuse to write over it.
+  ASSERT_EQ(Run({"--epochs", epochs}), 0) << err_.str();
+  ASSERT_EQ(Run({"--epochs", epochs}), 0) << err_.str();
+  const auto result_text = ReadFile(dir_ / "result.json");
+  ASSERT_TRUE(result_text.ok());
+  std::ostringstream out, err;
+  const fs::path result = dir_ / "result.json";
+  EXPECT_EQ(cli::RunRigcal({"report", result.string(), "--out", result.string()}, {out, err}), 2);
+  EXPECT_NE(err.str().find("is the RESULT file"), std::string::npos) << err.str();
+  EXPECT_EQ(cli::RunRigcal({"report", result.string(), "--out", (dir_ / "notes.txt").string()},
+                           {out, err}),
+            1);
+  EXPECT_NE(err.str().find("notes.txt: exists and is not a rigcal report"), std::string::npos)
+      << err.str();
+  EXPECT_EQ(
+      cli::RunRigcal({"export", "--format", "opencv", result.string(), "--out", result.string()},
+                     {out, err}),
+      2);
+  EXPECT_NE(err.str().find("--out " + result.string() + " is the result file"), std::string::npos)
+      << err.str();
+  EXPECT_EQ(*ReadFile(result), *result_text);
+  EXPECT_EQ(*ReadFile(dir_ / "notes.txt"), "my notes");
 }
 
 }  // namespace

@@ -154,7 +154,8 @@ TEST_F(CalibrateCommand, TooFewPointsNamesCameraAndEpochAndAnExistingResultSurvi
   }
   WriteSessions();
   const fs::path out = dir_ / "result.json";
-  std::ofstream(out) << "previous result";
+  const std::string previous = "{\"format\": \"rigcal.calibration/1\", \"previous\": true}";
+  std::ofstream(out) << previous;
   EXPECT_EQ(Run({"--field", (dir_ / "field.csv").string(), "--epochs", (dir_ / "s1").string(),
                  "--out", out.string()}),
             1);
@@ -162,7 +163,7 @@ TEST_F(CalibrateCommand, TooFewPointsNamesCameraAndEpochAndAnExistingResultSurvi
   EXPECT_NE(err_.str().find("/cam5: 3"), std::string::npos) << err_.str();
   std::ifstream in(out);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(text, "previous result");
+  EXPECT_EQ(text, previous);
 }
 
 TEST_F(CalibrateCommand, MissingDetectionsAndUnreadableImagesNameTheImage) {

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <set>
 #include <thread>
@@ -15,6 +16,7 @@
 #include "tests/calib/export/consumer_readers.h"
 #include "tests/testing/test_directory.h"
 #include "tests/tools/rigcal/run_rigcal.h"
+#include "util/atomic_file.h"
 
 namespace rigcal::cli {
 namespace {
@@ -217,6 +219,19 @@ TEST_F(FieldCaptureCommand, ExportIsCheckedBeforeCapturing) {
   EXPECT_EQ(alone.status, kExitUsage);
   EXPECT_EQ(alone.err, "rigcal capture: --export is for --calibrate\n");
   EXPECT_FALSE(fs::exists(dir_ / "sessions"));
+}
+
+// Issue 29, item 2: the virtual rig writes its field.csv into --out only
+// where no other field is: one there already is left as it was.
+TEST_F(FieldCaptureCommand, AnotherFieldFileInOutIsNotReplaced) {
+  std::ofstream(dir_ / "field.csv") << "code,kind,internal,x_mm,y_mm,z_mm\n0000,common,,0,0,0\n";
+  const auto before = ReadFile(dir_ / "field.csv");
+  ASSERT_TRUE(before.ok());
+  const CliRun r = Rigcal({"capture", "--virtual", "--cameras", "2", "--width", "640", "--height",
+                           "360", "--epochs", "1", "--out", dir_.string()});
+  EXPECT_EQ(r.status, kExitFailed) << r.out;
+  EXPECT_NE(r.err.find("field.csv: exists and holds another field"), std::string::npos) << r.err;
+  EXPECT_EQ(*ReadFile(dir_ / "field.csv"), *before);
 }
 
 }  // namespace

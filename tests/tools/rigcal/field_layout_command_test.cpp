@@ -156,7 +156,8 @@ TEST_F(UnsurveyedFieldCommands, CalibrateRefusesWhatNeedsASurveyInOneLine) {
       Rigcal({"calibrate", "--field", field_, "--epochs", (dir_ / "none").string(), "--survey-out",
               field_, "--out", (dir_ / "result.json").string()});
   EXPECT_EQ(over_field.status, kExitUsage);
-  EXPECT_NE(over_field.err.find("is the --field or --out file"), std::string::npos)
+  EXPECT_NE(over_field.err.find("--survey-out " + field_ + " is the --field file"),
+            std::string::npos)
       << over_field.err;
   EXPECT_FALSE(fs::exists(dir_ / "result.json"));
   EXPECT_TRUE(ReadFieldFile(field_).ok()) << "the field file is untouched";
