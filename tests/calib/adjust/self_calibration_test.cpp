@@ -58,6 +58,17 @@ Outcome Errors(const SyntheticScene& scene, const AdjustmentResult& result) {
   return run;
 }
 
+// The estimated field against where the scene's markers hang.
+Expected<FieldComparison> AgainstTruth(const SyntheticScene& scene, const FieldEstimate& field) {
+  std::map<uint16_t, EstimatedPoint> estimated;
+  std::map<uint16_t, Eigen::Vector3d> hanging;
+  for (const FieldEstimate::Point& p : field.points) {
+    estimated[p.code] = {p.xyz_mm, p.sigma_mm};
+    hanging[p.code] = *scene.field.truth.FindByCode(p.code)->position;
+  }
+  return CompareFieldPoints(estimated, hanging);
+}
+
 AdjustmentResult SelfOrSurveyed(const CalibrationData& data, int master) {
   const auto start = Initialise(data, master);
   EXPECT_TRUE(start.ok()) << start.error();
@@ -108,13 +119,7 @@ TEST(SelfCalibration, AnUnsurveyedRoomCalibratesTheRigAndSurveysTheField) {
   // The points against the truth, after the similarity that maps the
   // estimate onto it (the object frame is the first plane's).
   const FieldEstimate& field = *self.result.field;
-  std::map<uint16_t, EstimatedPoint> estimated;
-  std::map<uint16_t, Eigen::Vector3d> hanging;
-  for (const FieldEstimate::Point& p : field.points) {
-    estimated[p.code] = {p.xyz_mm, p.sigma_mm};
-    hanging[p.code] = *scene->field.truth.FindByCode(p.code)->position;
-  }
-  const auto against_truth = CompareFieldPoints(estimated, hanging);
+  const auto against_truth = AgainstTruth(*scene, field);
   ASSERT_TRUE(against_truth.ok()) << against_truth.error();
   const double point_rms = against_truth->rms_mm;
   const double ratio_rms = against_truth->error_over_sigma_rms;
@@ -170,13 +175,7 @@ TEST(SelfCalibration, MisstatedNominalSigmasAreEstimatedAndTheFieldStaysHonest) 
     const AdjustmentResult result = SelfOrSurveyed(data, scene->rig.master);
     ASSERT_TRUE(result.field);
     const FieldEstimate& field = *result.field;
-    std::map<uint16_t, EstimatedPoint> estimated;
-    std::map<uint16_t, Eigen::Vector3d> hanging;
-    for (const FieldEstimate::Point& p : field.points) {
-      estimated[p.code] = {p.xyz_mm, p.sigma_mm};
-      hanging[p.code] = *scene->field.truth.FindByCode(p.code)->position;
-    }
-    const auto against_truth = CompareFieldPoints(estimated, hanging);
+    const auto against_truth = AgainstTruth(*scene, field);
     ASSERT_TRUE(against_truth.ok()) << against_truth.error();
     std::printf(
         "stated sigma %.2f x true: factors %.3f in the plane (redundancy %.0f), %.3f across "
