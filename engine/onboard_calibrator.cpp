@@ -58,6 +58,9 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
         Log()->debug("calibration: {} replaced", path.string());
       }
     };
+    chain.on_failure_warnings = [](const std::vector<std::string>& warnings) {
+      for (const std::string& w : warnings) Log()->warn("calibration: {}", w);
+    };
     StoredDetections stored;
     auto run = RunCalibrationChain(chain, stored, ControlPointsFromField(*field));
     if (!run.ok()) return run.failure();

@@ -243,6 +243,9 @@ Status RefuseToReplaceForeign(const std::filesystem::path& out, std::string_view
 }
 
 Status CheckWritable(const std::filesystem::path& path) {
+  if (path.empty()) return MakeError("an empty path where a file to write was expected", EINVAL);
+  if (!path.has_filename())
+    return MakeError(path.string() + ": names a folder, not a file to write", EISDIR);
   if (const Status s = CheckReplaceable(path); !s.ok()) return s;
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
   struct stat st {};

@@ -102,15 +102,46 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
     if (!comparison.ok()) return comparison.failure();
     out.model_comparison = std::move(*comparison);
   }
+  // `more`: the calibration's warnings, which follow the ingest's.
+  const auto fail_with_warnings = [&](const Error& error, const std::vector<std::string>& more) {
+    std::vector<std::string> all = ingest_warnings;
+    all.insert(all.end(), more.begin(), more.end());
+    if (options.on_failure_warnings && !all.empty()) options.on_failure_warnings(all);
+    return error;
+  };
   auto report = Calibrate(out.data, calibrate);
-  if (!report.ok()) return report.failure();
+  if (!report.ok()) return fail_with_warnings(report.failure(), {});
   out.report = std::move(*report);
+  if (!options.keep_undetermined) {
+    const AdjustmentResult& a = out.report.adjustment;
+    const char* keep = "; nothing written (--keep-undetermined writes it all the same)";
+    if (!a.converged()) {
+      return fail_with_warnings(
+          MakeError("the adjustment did not converge (" + a.TerminationText() + ")" + keep),
+          out.report.warnings);
+    }
+    if (calibrate.adjustment.compute_covariance && a.dof > 0 && !a.covariance_ok) {
+      return fail_with_warnings(
+          MakeError("the data do not determine every parameter (the normal matrix is rank "
+                    "deficient: a camera or pose seen too little, or parameters that only move "
+                    "together)" +
+                    std::string(keep)),
+          out.report.warnings);
+    }
+  }
   out.report.warnings.insert(out.report.warnings.begin(), ingest_warnings.begin(),
                              ingest_warnings.end());
   out.result = MakeCalibrationResult(out.data, out.report);
   if (out.model_comparison)
     out.result.extra["model_comparison"] = ModelComparisonJson(*out.model_comparison);
 
+  // Before anything is written: a solve that left a value no calibration
+  // has (a camera never tied to the master, f <= 0) is not a result.
+  if (const Status s = CheckCalibrationResult(out.result, options.result_path.string()); !s.ok())
+    return fail_with_warnings(
+        MakeError("the data do not determine the calibration, nothing written: " + s.error()),
+        {out.report.warnings.begin() + static_cast<long>(ingest_warnings.size()),
+         out.report.warnings.end()});
   auto prepared = PrepareExports(out.result, options.exports);
   if (!prepared.ok()) return prepared.failure();
   if (options.on_write)

@@ -53,6 +53,14 @@ struct CalibrationChainOptions {
   // file) once the result is.
   std::optional<Field> unsurveyed_field;
   std::filesystem::path survey_out;
+  // A solve that did not converge or whose data do not fix every parameter
+  // (the normal matrix rank deficient) fails the chain, nothing written,
+  // unless the caller keeps it (`--keep-undetermined`).
+  bool keep_undetermined = false;
+  // Told, where the chain fails once the sessions are in, what it had to
+  // warn about by then (images left out, solves stopped short): the reasons
+  // behind a failure, which a caller shows before the error.
+  std::function<void(const std::vector<std::string>& warnings)> on_failure_warnings;
   std::filesystem::path result_path;  // result.json
   std::vector<ExportFormat> exports;  // written beside result.json (DefaultExportName)
   std::filesystem::path report_path;  // the HTML report; empty: none (the sidecar always)

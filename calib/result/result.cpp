@@ -1,8 +1,7 @@
 #include "calib/result/result.h"
 
-#include "calib/model/lens_models.h"
-
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <set>
 
@@ -120,6 +119,90 @@ json Interior(LensModelId model, const std::array<double, kMaxInteriorParams>& v
   const auto names = InteriorParamNames(model);
   for (size_t k = 0; k < names.size(); ++k) j[std::string(names[k])] = Number(values[k]);
   return j;
+}
+
+// Wider than any sensor, narrow enough that width x height fits an int.
+constexpr int kMaxImageSide = 1 << 15;
+
+// A number for a message: short whatever it is (no 309-digit doubles).
+std::string Shown(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.6g", v);
+  return buf;
+}
+std::string Shown(int v) { return std::to_string(v); }
+
+// The values the types let through and no calibration can have: the
+// readers of report, export and compare rely on them (a camera, a master
+// among the cameras, sizes and focal lengths above zero, rotations that are
+// rotations, no negative sigma or count).
+Status CheckValues(const CalibrationResult& r, const std::string& source) {
+  const auto fail = [&](const std::string& path, const std::string& what) {
+    return MakeError(source + ": " + path + ": " + what);
+  };
+  if (r.cameras.empty()) return fail("cameras", "is empty (a calibration has a camera)");
+  std::set<int> indices;
+  for (size_t i = 0; i < r.cameras.size(); ++i) {
+    const ResultCamera& c = r.cameras[i];
+    const std::string path = "cameras[" + std::to_string(i) + "]";
+    if (c.index < 0) return fail(path + ".index", Shown(c.index) + " is negative");
+    if (!indices.insert(c.index).second)
+      return fail(path + ".index", Shown(c.index) + " is another camera's too");
+    if (c.geometry.width <= 0 || c.geometry.width > kMaxImageSide)
+      return fail(path + ".width", Shown(c.geometry.width) + " px is not an image width (1 to " +
+                                       Shown(kMaxImageSide) + ")");
+    if (c.geometry.height <= 0 || c.geometry.height > kMaxImageSide)
+      return fail(path + ".height", Shown(c.geometry.height) + " px is not an image height (1 to " +
+                                        Shown(kMaxImageSide) + ")");
+    if (!std::isfinite(c.geometry.pixel_size_mm) || c.geometry.pixel_size_mm <= 0.0)
+      return fail(path + ".pixel_size_mm", Shown(c.geometry.pixel_size_mm) + " is not above 0");
+    const auto names = InteriorParamNames(c.interior.model);
+    for (int k = 0; k < c.interior.size(); ++k) {
+      const std::string name(names[static_cast<size_t>(k)]);
+      if (!std::isfinite(c.interior[k])) return fail(path + ".interior." + name, "is not finite");
+      const double sigma = c.interior_sigma[static_cast<size_t>(k)];
+      if (!std::isnan(sigma) && (!std::isfinite(sigma) || sigma < 0.0))
+        return fail(path + ".interior_sigma." + name, Shown(sigma) + " is not a sigma (>= 0)");
+    }
+    // The focal lengths: f of the image-plane models, fx and fy of the pixel ones.
+    const bool image_plane = MeasuresImagePlane(c.interior.model);
+    for (int k : image_plane ? std::vector<int>{kF} : std::vector<int>{0, 1}) {
+      if (c.interior[k] <= 0.0)
+        return fail(path + ".interior." + std::string(names[static_cast<size_t>(k)]),
+                    Shown(c.interior[k]) + " is not a focal length (> 0)");
+    }
+    if (!c.r.allFinite()) return fail(path + ".relative.R", "is not finite");
+    if ((c.r.transpose() * c.r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+        c.r.determinant() <= 0.0)
+      return fail(path + ".relative.R", "is not a rotation (orthonormal, determinant +1)");
+    if (!c.t_mm.allFinite()) return fail(path + ".relative.T_mm", "is not finite");
+    for (const auto& [key, v] :
+         {std::pair{"x", c.rms_x_px}, std::pair{"y", c.rms_y_px}, std::pair{"xy", c.rms_xy_px}}) {
+      if (!std::isnan(v) && (!std::isfinite(v) || v < 0.0))
+        return fail(path + ".rms_px." + key, Shown(v) + " is not an RMS (>= 0)");
+    }
+    if (c.observations < 0)
+      return fail(path + ".observations", Shown(c.observations) + " is negative");
+  }
+  if (!indices.count(r.master))
+    return fail("master", Shown(r.master) + " is not the index of one of the cameras");
+  const ResultAdjustment& a = r.adjustment;
+  for (const auto& [key, v] :
+       {std::pair{"observations", a.observations}, std::pair{"unknowns", a.unknowns},
+        std::pair{"iterations", a.iterations}, std::pair{"rejected", a.rejected}}) {
+    if (v < 0) return fail(std::string("adjustment.") + key, Shown(v) + " is negative");
+  }
+  if (!std::isnan(a.sigma0_px) && (!std::isfinite(a.sigma0_px) || a.sigma0_px < 0.0))
+    return fail("adjustment.sigma0_px", Shown(a.sigma0_px) + " is not a sigma (>= 0)");
+  if (r.check_points.count < 0)
+    return fail("check_points.count", Shown(r.check_points.count) + " is negative");
+  for (int k = 0; k < 3; ++k) {
+    const double v = r.check_points.rms_mm(k);
+    if (!std::isnan(v) && (!std::isfinite(v) || v < 0.0))
+      return fail(std::string("check_points.rms_mm.") + "XYZ"[k],
+                  Shown(v) + " is not an RMS (>= 0)");
+  }
+  return OkStatus();
 }
 
 }  // namespace
@@ -284,9 +367,16 @@ Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& root
     if (cp->is_object()) result.check_points.extra = Extra(*cp, {"count", "rms_mm"});
   }
   if (rd.failed()) return MakeError(rd.error());
+  if (const Status s = CheckValues(result, source); !s.ok()) return s.failure();
   result.extra =
       Extra(root, {"format", "method", "master", "cameras", "adjustment", "check_points"});
   return result;
+}
+
+Status CheckCalibrationResult(const CalibrationResult& result, const std::string& source) {
+  const auto back = CalibrationResultFromJson(CalibrationResultToJson(result), source);
+  if (!back.ok()) return back.failure();
+  return OkStatus();
 }
 
 Status WriteCalibrationResult(const std::filesystem::path& path, const CalibrationResult& result) {
@@ -294,6 +384,8 @@ Status WriteCalibrationResult(const std::filesystem::path& path, const Calibrati
                                               "a rigcal result (rigcal.calibration/1)");
       !s.ok())
     return s;
+  if (const Status s = CheckCalibrationResult(result, path.string()); !s.ok())
+    return MakeError("not written, as no reader would take it: " + s.error());
   return WriteFileAtomically(path, CalibrationResultToJson(result).dump(2) + "\n");
 }
 

@@ -5,8 +5,11 @@
 // belong to on writing and collected from unknown keys on reading).
 //
 // Written atomically (WriteFileAtomically): a reader sees the old file or
-// the whole new one. The reader rejects a file that breaks the format with
-// one line naming the file and the key.
+// the whole new one. The reader rejects a file that breaks the format, or
+// holds values no calibration has (no camera, a master that is none of them,
+// f <= 0, a rotation that is not one, a negative sigma or count), with one
+// line naming the file, the key and the value; the writer writes only what
+// the reader takes.
 
 #include <Eigen/Core>
 #include <array>
@@ -76,6 +79,10 @@ nlohmann::json CalibrationResultToJson(const CalibrationResult& result);
 Expected<CalibrationResult> CalibrationResultFromJson(const nlohmann::json& json,
                                                       const std::string& source);
 
+// Whether `result`, written, is a file that CalibrationResultFromJson takes
+// (the error is the reader's, naming `source`, the key and the value).
+Status CheckCalibrationResult(const CalibrationResult& result, const std::string& source);
+// Refuses (writing nothing) what CheckCalibrationResult refuses.
 Status WriteCalibrationResult(const std::filesystem::path& path, const CalibrationResult& result);
 Expected<CalibrationResult> ReadCalibrationResult(const std::filesystem::path& path);
 

@@ -19,6 +19,7 @@
 #include "calib/report/report.h"
 #include "calib/result/result.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/option_checks.h"
 #include "tools/rigcal/report_options.h"
 #include "util/checked_file.h"
 
@@ -34,6 +35,7 @@ struct CalibrateFlags {
   double pixel_size = 0.0;
   uint64_t max_image_pixels = kDefaultMaxImagePixels;
   bool no_variance = false, no_robust = false, no_batches = false, fixed_control = false;
+  bool keep_undetermined = false;
   std::string report_path, survey_out;
   ReportOptions report_options;
   std::vector<std::string> export_names;
@@ -62,12 +64,13 @@ struct CalibrateFlags {
     app.add_option("--master", master, "master camera index")->capture_default_str();
     app.add_option("--pixel-size-mm", pixel_size,
                    "pixel pitch when epoch.json does not give it (default: epoch.json's, else 1: "
-                   "pixels)");
+                   "pixels)")
+        ->check(Above(0, 1));
     app.add_option("--max-image-pixels", max_image_pixels,
                    "refuse images whose header declares more pixels (checked before decoding)")
         ->default_val(kDefaultMaxImagePixels)
         ->capture_default_str()
-        ->check(CLI::PositiveNumber);
+        ->check(Within(1, 1e12));
     app.add_option("--check-points", check_points, "withhold K common markers as check points")
         ->capture_default_str();
     app.add_option("--check-mode", check_mode,
@@ -94,8 +97,11 @@ struct CalibrateFlags {
                  "one common weight instead of one per camera");
     app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
     app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
+    app.add_flag("--keep-undetermined", keep_undetermined,
+                 "write the result of a solve that did not converge or that the data do not "
+                 "determine (by default such a run fails and writes nothing)");
     app.add_option("--threads", threads, "solver threads")
-        ->check(CLI::PositiveNumber)
+        ->check(Within(1, 256))
         ->capture_default_str();
     app.add_option("--out", out_path,
                    "result.json to write (and beside it RESULT.residuals.json, what rigcal report "
@@ -301,13 +307,18 @@ void SetChainOptions(const CalibrateFlags& flags, CalibrationChainOptions* chain
     }
     return OkStatus();
   };
+  chain->keep_undetermined = flags.keep_undetermined;
   chain->result_path = flags.out_path;
   chain->report_path = flags.report_path;
   chain->report = flags.report_options;
 }
 
-int RunChain(const CalibrateFlags& flags, const CalibrationChainOptions& chain,
-             ImagePointSource& source, std::unordered_map<uint16_t, ControlPoint> control, Io io) {
+int RunChain(const CalibrateFlags& flags, CalibrationChainOptions chain, ImagePointSource& source,
+             std::unordered_map<uint16_t, ControlPoint> control, Io io) {
+  // What explains a failure comes before it.
+  chain.on_failure_warnings = [&io](const std::vector<std::string>& warnings) {
+    for (const std::string& w : warnings) io.err << "rigcal calibrate: warning: " << w << '\n';
+  };
   const auto run = RunCalibrationChain(chain, source, std::move(control));
   if (!run.ok()) {
     io.err << "rigcal calibrate: " << run.error() << '\n';

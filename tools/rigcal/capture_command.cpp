@@ -22,6 +22,7 @@
 #include "capture/luma.h"
 #include "capture/mock/mock_v4l2.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/option_checks.h"
 #include "util/log.h"
 
 namespace rigcal::cli {
@@ -240,22 +241,22 @@ struct GrabFlags {
 
   void AddOptions(CLI::App& app) {
     app.add_option("--epochs", epochs, "epochs to grab")
-        ->check(CLI::PositiveNumber)
+        ->check(Within(1, 1e9))
         ->capture_default_str();
     app.add_option("--format", format, "pixel format (MJPG, YUYV, GREY, RGB3, BGR3)")
         ->capture_default_str();
     app.add_option("--size", size, "frame size WxH")->capture_default_str();
-    app.add_option("--fps", fps, "frame rate")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--fps", fps, "frame rate")->check(Above(0, 1000))->capture_default_str();
     app.add_option("--buffers", buffers, "MMAP buffers per camera")
         ->check(CLI::Range(4, 32))
         ->capture_default_str();
     app.add_option("--tolerance-ms", tolerance_ms,
                    "epoch tolerance (default: half a frame period)");
     app.add_option("--timeout-s", timeout_s, "longest wait for one epoch")
-        ->check(CLI::PositiveNumber)
+        ->check(Above(0, 86400))
         ->capture_default_str();
     app.add_option("--reopen-ms", reopen_ms, "how often a lost camera is looked for")
-        ->check(CLI::PositiveNumber)
+        ->check(Above(0, 3.6e6))
         ->capture_default_str();
     app.add_flag("--decode", decode, "decode every frame to luma and count the frames that fail");
     app.add_option("--exposure", exposure,

@@ -9,6 +9,7 @@
 #include "calib/result/result.h"
 #include "calib/result/truth_comparison.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/option_checks.h"
 #include "util/atomic_file.h"
 
 namespace rigcal::cli {
@@ -59,7 +60,7 @@ int RunCompareCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("TRUTH", truth_path, "truth.json of rigcal simulate or rigcal demo")->required();
   app.add_option("--max-z", max_z,
                  "exit with status 1 when an error exceeds this many sigma (default 0: never)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(AtLeast(0));
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   bool beyond = false;

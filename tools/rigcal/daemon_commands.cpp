@@ -11,6 +11,7 @@
 
 #include "engine/control_socket.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/option_checks.h"
 #include "util/atomic_file.h"
 
 namespace rigcal::cli {
@@ -134,7 +135,7 @@ int RunDaemonCalibrateCommand(const std::vector<std::string>& args, Io io) {
                  "wait; rigcald writes into its calibration folder)");
   app.add_option("--wait-s", wait_s, "--out: longest wait for the calibration, seconds")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Above(0, 86400));
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   nlohmann::json reply;

@@ -12,6 +12,7 @@
 #include "calib/field/field.h"
 #include "image/image_file.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/option_checks.h"
 
 namespace rigcal::cli {
 namespace {
@@ -95,7 +96,7 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--max-image-pixels", max_image_pixels,
                  "refuse images whose header declares more pixels (checked before decoding)")
       ->default_val(kDefaultMaxImagePixels)
-      ->check(CLI::PositiveNumber);
+      ->check(Within(1, 1e12));
   app.add_option("--overlay", overlay_dir,
                  "write a copy of each image with outlines, centres, codes and a legend drawn into "
                  "DIR, as DIR/<the image's path below the images' common folder>.overlay.png "

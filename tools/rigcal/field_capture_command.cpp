@@ -22,6 +22,7 @@
 #include "engine/virtual_rig/virtual_rig.h"
 #include "tools/rigcal/command.h"
 #include "tools/rigcal/live_view.h"
+#include "tools/rigcal/option_checks.h"
 #include "tools/rigcal/web_command.h"
 #include "util/log.h"
 #include "web/command_source.h"
@@ -72,9 +73,11 @@ struct FieldCaptureFlags {
                    "manual (Enter key), interval or still (default: the config's, else manual)")
         ->check(CLI::IsMember({"manual", "interval", "still"}));
     app.add_option("--interval", interval_s,
-                   "seconds between epochs, trigger interval (default: the config's)");
+                   "seconds between epochs, trigger interval (default: the config's)")
+        ->check(Above(0, 86400));
     app.add_option("--still", still_s,
-                   "seconds the rig must stand still, trigger still (default: the config's)");
+                   "seconds the rig must stand still, trigger still (default: the config's)")
+        ->check(Above(0, 3600));
     app.add_flag("--calibrate", calibrate, "calibrate (method B) over the epochs at the end");
     app.add_option("--export", export_list,
                    "with --calibrate: FORMAT[,FORMAT] written beside result.json (opencv, ros, "

@@ -6,6 +6,7 @@
 
 #include "calib/report/residuals.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/option_checks.h"
 #include "tools/rigcal/report_options.h"
 #include "util/checked_file.h"
 
@@ -26,7 +27,7 @@ void AddReportOptions(CLI::App& app, ReportOptions* o) {
       ->capture_default_str();
   app.add_option("--uncertainty-distance-mm", o->uncertainty_distance_mm,
                  "distance of the point whose projection uncertainty is mapped")
-      ->check(CLI::PositiveNumber)
+      ->check(Above(0))
       ->capture_default_str();
 }
 

@@ -15,12 +15,18 @@
 #include "calib/sim/dataset.h"
 #include "calib/sim/scene.h"
 #include "calib/sim/unsurveyed.h"
+#include "image/image_file.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/option_checks.h"
 
 namespace rigcal::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Bounds of the scene's sizes: past them a run only exhausts memory.
+constexpr int kMaxSimCameras = 64;
+constexpr int kMaxSimImageSide = 16384;
 
 struct SimulateArgs {
   std::string out;
@@ -73,16 +79,22 @@ void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
   SceneOptions& s = a.scene;
   app.add_option("--seed", s.seed, "seed of everything random")->capture_default_str();
   app.add_option("--cameras", s.rig.num_cameras, "cameras in the ring (any m >= 1)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(Within(1, kMaxSimCameras));
   app.add_option("--layout", a.layout_file,
                  "rig layout CSV: x_mm,y_mm,z_mm,heading_deg,tilt_deg[,roll_deg] per camera "
                  "(replaces the ring; default: the ring)");
   app.add_option("--ring-radius-mm", s.rig.ring_radius_mm, "radius of the ring of cameras")
       ->capture_default_str();
-  app.add_option("--width", s.rig.geometry.width, "image width (px)")->capture_default_str();
-  app.add_option("--height", s.rig.geometry.height, "image height (px)")->capture_default_str();
+  app.add_option("--width", s.rig.geometry.width, "image width (px)")
+      ->capture_default_str()
+      ->check(Within(16, kMaxSimImageSide));
+  app.add_option("--height", s.rig.geometry.height, "image height (px)")
+      ->capture_default_str()
+      ->check(Within(16, kMaxSimImageSide));
   app.add_option("--pixel-size-mm", s.rig.geometry.pixel_size_mm, "pixel pitch s")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(Above(0, 1));
   app.add_option("--hfov-deg,--fov", s.rig.interior.hfov_deg,
                  "horizontal field of view (deg; up to 250 for kannala-brandt and double-sphere)")
       ->capture_default_str();
@@ -91,22 +103,30 @@ void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
                      " (docs/camera-model.md); truth.json names it")
       ->capture_default_str();
   app.add_option("--batches", s.network.num_batches, "sessions (batches), s1, s2, ...")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(Within(1, 100));
   app.add_option("--min-stations", s.network.min_stations,
                  "fewest stations per batch (drawn from min..max)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(Within(1, 1000));
   app.add_option("--max-stations", s.network.max_stations, "most stations per batch")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(Within(1, 1000));
   app.add_option("--headings", s.network.headings_per_station, "rig headings per station")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(Within(1, 360));
   app.add_option("--distance-mm", s.field.reference_distance_mm,
                  "distance from the stations' centre to the main wall")
       ->capture_default_str();
-  app.add_option("--pitch-mm", s.field.pitch_mm, "grid pitch")->capture_default_str();
+  app.add_option("--pitch-mm", s.field.pitch_mm, "grid pitch")
+      ->capture_default_str()
+      ->check(Above(0, 10000));
   app.add_option("--rows", s.field.wall_rows, "rows of markers on each wall")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(Within(1, 200));
   app.add_option("--floor-rows", s.field.floor_rows, "rows of markers on the floor")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(Within(0, 200));
   app.add_option("--survey-sigma-mm", s.field.survey_sigma_mm, "survey noise in field.csv")
       ->capture_default_str();
   app.add_option("--format", a.format, "image format")
@@ -116,11 +136,24 @@ void AddSceneOptions(CLI::App& app, SimulateArgs& a) {
       ->capture_default_str();
   app.add_option("--blur-px", a.dataset.render.blur_sigma_px, "optics blur sigma (px)")
       ->capture_default_str();
-  app.add_option("--threads", a.dataset.threads, "frames rendered at once")->capture_default_str();
+  app.add_option("--threads", a.dataset.threads, "frames rendered at once")
+      ->capture_default_str()
+      ->check(Within(1, 64));
 }
 
 // Finishes the options from the parsed arguments; false with one line on err.
 bool ResolveOptions(SimulateArgs& a, Io io, const std::string& command) {
+  // The frames rendered at once are held whole (a float image each, and its
+  // 8-bit copy): their memory is said before any is allocated.
+  const ImageGeometry& g = a.scene.rig.geometry;
+  const double pixels = static_cast<double>(g.width) * g.height;
+  if (pixels > kDefaultMaxImagePixels) {
+    io.err << fmt::format(
+        "rigcal {}: --width {} --height {}: {:.0f} megapixels an image, more than the {} that "
+        "rigcal reads (--max-image-pixels)\n",
+        command, g.width, g.height, pixels / 1e6, kDefaultMaxImagePixels / 1000000);
+    return false;
+  }
   const auto model = ParseLensModel(a.model);
   if (!model) {
     io.err << "rigcal " << command << ": --model " << a.model << ": not a lens model ("

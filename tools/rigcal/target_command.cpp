@@ -12,6 +12,7 @@
 #include "calib/target/sheet.h"
 #include "calib/target/tiling.h"
 #include "tools/rigcal/command.h"
+#include "tools/rigcal/option_checks.h"
 #include "util/escape.h"
 
 namespace rigcal::cli {
@@ -124,7 +125,9 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
       "--separation-mm", separation_mm,
       "scalebar: distance between the two markers' centres as printed (no default: required "
       "there)");
-  app.add_option("--count", count, "common: markers without a code")->capture_default_str();
+  app.add_option("--count", count, "common: markers without a code")
+      ->capture_default_str()
+      ->check(Within(0, 10000));
   app.add_option("--plane", plane_choice,
                  "plane: the plane's name (the field's plane column) or its index, as 'rigcal "
                  "field FIELD' lists them")

@@ -119,5 +119,34 @@ TEST_F(CalibrationChain, AnUnwritableResultFolderFailsBeforeTheSessionsAreRead) 
   EXPECT_EQ(run.error().find("no-such-session"), std::string::npos) << run.error();
 }
 
+// Issue 29, 4: a solve that stops short of convergence was written as a
+// success with a warning nobody saw; now it fails, writes nothing and says
+// why, unless the caller keeps it.
+TEST_F(CalibrationChain, ASolveThatDidNotConvergeFailsAndWritesNothingUnlessKept) {
+  options_.calibrate.adjustment.max_solver_iterations = 1;
+  options_.calibrate.adjustment.max_reweighting = 2;
+  std::vector<std::string> told;
+  options_.on_failure_warnings = [&](const std::vector<std::string>& w) { told = w; };
+  const auto run = Run();
+  ASSERT_FALSE(run.ok());
+  EXPECT_NE(run.error().find("did not converge (NO_CONVERGENCE"), std::string::npos) << run.error();
+  EXPECT_NE(run.error().find("--keep-undetermined"), std::string::npos) << run.error();
+  EXPECT_FALSE(fs::exists(options_.result_path));
+  EXPECT_TRUE(fs::is_empty(options_.result_path.parent_path()));
+  bool said = false;
+  for (const std::string& w : told)
+    said |= w.find("stopped before convergence") != std::string::npos;
+  EXPECT_TRUE(said) << told.size();
+
+  options_.keep_undetermined = true;
+  const auto kept = Run();
+  ASSERT_TRUE(kept.ok()) << kept.error();
+  EXPECT_FALSE(kept->report.adjustment.converged());
+  const auto back = ReadCalibrationResult(options_.result_path);
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ(back->adjustment.extra.value("termination", std::string()).rfind("NO_CONVERGENCE", 0),
+            0u);
+}
+
 }  // namespace
 }  // namespace rigcal

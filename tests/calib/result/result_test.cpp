@@ -4,7 +4,12 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
 
+#include "calib/model/lens_models.h"
 #include "util/atomic_file.h"
 
 namespace rigcal {
@@ -105,6 +110,65 @@ TEST(Result, RejectsBrokenFilesNamingTheKey) {
   r = ReadCalibrationResult(path);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("not valid JSON"), std::string::npos);
+}
+
+// Issue 29, 6: report said PASS, compare exited 0 and export wrote camera_-1
+// on files like these; each is refused naming the key and the value.
+TEST(Result, RejectsValuesNoCalibrationHas) {
+  const fs::path path = fs::path(RIGCAL_BINARY_DIR) / "test_tmp" / "result_values.json";
+  fs::create_directories(path.parent_path());
+  using Mutation = std::function<void(nlohmann::json&)>;
+  const std::vector<std::pair<Mutation, std::string>> cases = {
+      {[](auto& j) { j["cameras"] = nlohmann::json::array(); }, "cameras: is empty"},
+      {[](auto& j) { j["cameras"][1]["interior"]["f"] = 0.0; }, "cameras[1].interior.f: 0 is not"},
+      {[](auto& j) { j["cameras"][0]["width"] = 0; }, "cameras[0].width: 0 px"},
+      {[](auto& j) { j["cameras"][0]["height"] = 1 << 20; }, "cameras[0].height: 1048576 px"},
+      {[](auto& j) { j["cameras"][0]["pixel_size_mm"] = -0.0025; },
+       "cameras[0].pixel_size_mm: -0.0025"},
+      {[](auto& j) { j["master"] = 5; }, "master: 5 is not the index"},
+      {[](auto& j) { j["cameras"][1]["index"] = -1; }, "cameras[1].index: -1 is negative"},
+      {[](auto& j) { j["cameras"][1]["index"] = 0; }, "cameras[1].index: 0 is another"},
+      {[](auto& j) {
+         j["cameras"][1]["relative"]["R"] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+       },
+       "cameras[1].relative.R: is not a rotation"},
+      {[](auto& j) {
+         j["cameras"][1]["relative"]["R"] = {{-1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+       },
+       "cameras[1].relative.R: is not a rotation"},
+      {[](auto& j) { j["cameras"][0]["interior_sigma"]["k1"] = -1e-5; },
+       "cameras[0].interior_sigma.k1: -1e-05 is not a sigma"},
+      {[](auto& j) { j["cameras"][0]["rms_px"]["xy"] = -1; }, "cameras[0].rms_px.xy: -1"},
+      {[](auto& j) { j["cameras"][0]["observations"] = -3; }, "cameras[0].observations: -3"},
+      {[](auto& j) { j["adjustment"]["sigma0_px"] = -0.1; }, "adjustment.sigma0_px: -0.1"},
+      {[](auto& j) { j["adjustment"]["rejected"] = -2; }, "adjustment.rejected: -2"},
+      {[](auto& j) { j["check_points"]["count"] = -1; }, "check_points.count: -1"},
+      {[](auto& j) { j["check_points"]["rms_mm"]["Z"] = -0.5; }, "check_points.rms_mm.Z: -0.5"},
+  };
+  for (const auto& [mutate, expected] : cases) {
+    auto json = CalibrationResultToJson(Example());
+    mutate(json);
+    ASSERT_TRUE(WriteFileAtomically(path, json.dump()).ok());
+    const auto r = ReadCalibrationResult(path);
+    ASSERT_FALSE(r.ok()) << expected;
+    EXPECT_NE(r.error().find(expected), std::string::npos) << r.error();
+    EXPECT_LT(r.error().size(), 200u) << r.error();
+  }
+  // A pixel model's focal lengths, fx and fy.
+  auto pixel = Example();
+  for (ResultCamera& c : pixel.cameras) {
+    c.interior = InteriorFromPinhole(LensModelId::kKannalaBrandt, c.geometry, {2.0, 0.0, 0.0});
+    c.interior_sigma.fill(0.0);
+  }
+  auto json = CalibrationResultToJson(pixel);
+  ASSERT_TRUE(WriteFileAtomically(path, json.dump()).ok());
+  ASSERT_TRUE(ReadCalibrationResult(path).ok()) << ReadCalibrationResult(path).error();
+  json["cameras"][0]["interior"]["fy"] = -800.0;
+  ASSERT_TRUE(WriteFileAtomically(path, json.dump()).ok());
+  const auto r = ReadCalibrationResult(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("cameras[0].interior.fy: -800 is not a focal length"), std::string::npos)
+      << r.error();
 }
 
 }  // namespace

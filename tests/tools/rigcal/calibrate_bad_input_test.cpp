@@ -296,6 +296,21 @@ TEST_F(CalibrateBadInput, OutIsCheckedFirstAndStaleTemporariesGo) {
   ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}, dir_ / "file" / "result.json"), 1);
   EXPECT_NE(err_.str().find("is not a folder"), std::string::npos) << err_.str();
   EXPECT_EQ(err_.str().find(".tmp."), std::string::npos) << err_.str();
+  // An empty --out, or one that names a folder, is said before the work
+  // (it was ": rename failed: Device or resource busy" after it).
+  {
+    std::ostringstream out, err;
+    ASSERT_EQ(cli::RunRigcal({"calibrate", "--field", (dir_ / "field.csv").string(), "--epochs",
+                              (dir_ / "s1").string(), "--out", ""},
+                             {out, err}),
+              1);
+    EXPECT_EQ(err.str(),
+              "rigcal calibrate: --out an empty path where a file to write was expected\n");
+    EXPECT_EQ(out.str(), "");
+  }
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}, dir_ / "sub/"), 1);
+  EXPECT_NE(err_.str().find("names a folder, not a file to write"), std::string::npos)
+      << err_.str();
   if (::geteuid() != 0) {  // root writes into read-only folders
     fs::create_directories(dir_ / "ro");
     fs::permissions(dir_ / "ro", fs::perms::owner_read | fs::perms::owner_exec);

@@ -2,10 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <unistd.h>
 
@@ -78,6 +82,49 @@ TEST(FieldCommand, SummarisesAGoodFileAndRejectsABadOne) {
   EXPECT_EQ(r.status, kExitFailed);
   EXPECT_NE(r.err.find("bad.csv:2:"), std::string::npos) << r.err;
   std::filesystem::remove_all(dir);
+}
+
+// Issue 29, 8-10: counts and sizes are bounded before anything is allocated,
+// values out of range are refused rather than turned into defaults, and the
+// message is one short line (CLI11's own printed DBL_MAX in 309 digits).
+TEST(Rigcal, OptionsOutOfRangeAreOneShortLine) {
+  const std::filesystem::path out =
+      std::filesystem::temp_directory_path() / ("rigcal_ranges_" + std::to_string(getpid()));
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"calibrate", "--field", "f.csv", "--sessions", "s", "--out", "r.json", "--threads", "0"},
+       "--threads: 0 is not 1 to 256"},
+      {{"calibrate", "--field", "f.csv", "--sessions", "s", "--out", "r.json", "--max-image-pixels",
+        "0"},
+       "--max-image-pixels: 0 is not 1 to 1e+12"},
+      {{"calibrate", "--field", "f.csv", "--sessions", "s", "--out", "r.json", "--pixel-size-mm",
+        "-1"},
+       "--pixel-size-mm: -1 is not above 0 and up to 1"},
+      {{"report", "r.json", "--out", "r.html", "--uncertainty-distance-mm", "0"},
+       "--uncertainty-distance-mm: 0 is not above 0"},
+      {{"target", "common", "--count", "100000000", "--pdf", (out / "c.pdf").string()},
+       "--count: 100000000 is not 0 to 10000"},
+      {{"simulate", "--out", out.string(), "--cameras", "5000"}, "--cameras: 5000 is not 1 to 64"},
+      {{"simulate", "--out", out.string(), "--width", "100000"},
+       "--width: 100000 is not 16 to 16384"},
+      {{"simulate", "--out", out.string(), "--width", "16000", "--height", "16000"},
+       "256 megapixels an image, more than the 100"},
+      {{"capture", "--virtual", "--out", out.string(), "--interval", "-1"},
+       "--interval: -1 is not above 0"},
+      {{"capture", "--virtual", "--out", out.string(), "--interval", "0"},
+       "--interval: 0 is not above 0"},
+      {{"capture", "--virtual", "--out", out.string(), "--still", "-1"},
+       "--still: -1 is not above 0"},
+      {{"capture", "--virtual", "--out", out.string(), "--interval", "nan"},
+       "--interval: nan is not a number"},
+  };
+  for (const auto& [args, expected] : cases) {
+    const CliRun r = Rigcal(args);
+    EXPECT_NE(r.status, 0) << expected;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_LT(r.err.size(), 200u) << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 }  // namespace

@@ -95,12 +95,16 @@ TEST_F(ExportCommand, BadInputIsOneLineAndWritesNothing) {
 
   CalibrationResult bad = testing::DefaultRingResult();
   bad.cameras[4].interior[kF] = -1.0;
-  ASSERT_TRUE(WriteCalibrationResult(dir_.path() / "bad.json", bad).ok());
+  // Not one rigcal writes (WriteCalibrationResult refuses it): written by hand.
+  ASSERT_FALSE(WriteCalibrationResult(dir_.path() / "bad.json", bad).ok());
+  ASSERT_TRUE(
+      WriteFileAtomically(dir_.path() / "bad.json", CalibrationResultToJson(bad).dump()).ok());
   run = Rigcal({"export", "--format", "ros", (dir_.path() / "bad.json").string(), "--out",
                 (dir_.path() / "ros").string()});
   EXPECT_EQ(run.status, 1);
   EXPECT_EQ(Lines(run.err), 1) << run.err;
-  EXPECT_NE(run.err.find("camera 4"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("cameras[4].interior.f: -1 is not a focal length"), std::string::npos)
+      << run.err;
   EXPECT_FALSE(fs::exists(dir_.path() / "ros"));
 
   run = Rigcal({"export", "--format", "matlab", result_.string(), "--out", out.string()});

@@ -235,8 +235,8 @@ TEST_F(SimCommandsTest, SimulateRefusesANonEmptyDirectoryAndBadOptions) {
   EXPECT_EQ(*ReadFile(dir_ / "keep.txt"), "precious");
 
   const CliRun bad = Rigcal({"simulate", "--out", (dir_ / "x").string(), "--cameras", "0"});
-  EXPECT_EQ(bad.status, 1);
-  EXPECT_NE(bad.err.find("at least one camera"), std::string::npos) << bad.err;
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.err.find("--cameras: 0 is not 1 to 64"), std::string::npos) << bad.err;
   EXPECT_EQ(Rigcal({"simulate"}).status, 2);
   EXPECT_EQ(Rigcal({"simulate", "--out", "x", "--format", "gif"}).status, 2);
 
