@@ -1,6 +1,7 @@
 #include "calib/adjust/initialise.h"
 
 #include <ceres/ceres.h>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <array>
@@ -12,6 +13,7 @@
 #include <opencv2/core/utility.hpp>
 #include <optional>
 #include <queue>
+#include <tuple>
 
 #include "calib/adjust/cost.h"
 #include "calib/adjust/dlt.h"
@@ -655,6 +657,132 @@ void PlaceMasterPerEpoch(int m, InitialState* state) {
   }
 }
 
+// RMS (px) of camera `cam`'s points in `c` seen from `world_from_cam`; NaN
+// where a point falls outside the lens's domain.
+double ReprojectionRmsPx(const CameraInterior& interior, const ShotCorrespondences& c,
+                         const Rigid3d& world_from_cam) {
+  const Rigid3d cam_from_world = world_from_cam.Inverse();
+  double sum = 0.0;
+  for (size_t k = 0; k < c.world.size(); ++k) {
+    Eigen::Vector2d pixel;
+    if (!ProjectCameraPoint(interior, c.geometry, cam_from_world * c.world[k], &pixel))
+      return std::numeric_limits<double>::quiet_NaN();
+    sum += (pixel - c.pixel[k]).squaredNorm();
+  }
+  return std::sqrt(sum / static_cast<double>(std::max<size_t>(c.world.size(), 1)));
+}
+
+// Stage 4b: an image whose own pose does not fit the rig in its epoch. The
+// cameras of an epoch expose one after another (free-running webcams); a
+// frame of another moment (a rig carried on while a camera still delivered
+// the old view, an interval trigger on a moving rig) puts that camera where
+// the rig is not, and in the adjustment it would drag the epoch's master
+// pose off the other cameras' images (on 9 epochs of two cameras, one such
+// image made a camera miss by 12-38 px, or sigma0 3.9 px).
+//
+// Each camera's resection proposes the epoch's master pose, and each other
+// camera's points are reprojected through it and their start relative
+// orientations. How far they land off varies from epoch to epoch even on
+// consistent images (the start's interiors are a pinhole's: 100-200 px on
+// the ring in a dense room), so the measure is against what is usual for
+// that pair of cameras: an image fits a proposal when it lands within
+// kOffRigTimesUsual x the pair's median over the epochs, or within
+// kOffRigFraction of the image diagonal, or 4x its own resection's RMS. The
+// proposal that the most images fit is kept (on a tie, the one whose images
+// hold more points, then the master's); an image that does not fit it is
+// left out with a warning. A pair seen together in fewer than
+// kOffRigMinEpochs epochs has no usual and is not judged.
+constexpr double kOffRigFraction = 0.03;
+constexpr double kOffRigTimesUsual = 4.0;
+constexpr int kOffRigMinEpochs = 3;
+
+void LeaveOutImagesOffTheRig(const CalibrationData& data, int master,
+                             const std::vector<std::vector<ShotCorrespondences>>& corr,
+                             InitialState* state) {
+  struct Judged {
+    int cam;
+    size_t shot;
+    double own_rms;
+  };
+  const size_t ne = data.epochs.size();
+  std::vector<std::vector<Judged>> judged(ne);
+  // off[e][j][i]: camera judged[e][i]'s image reprojected through judged[e][j]'s proposal.
+  std::vector<std::vector<std::vector<double>>> off(ne);
+  std::map<std::pair<int, int>, std::vector<double>> pair_offs;  // (proposer, judged)
+  for (size_t e = 0; e < ne; ++e) {
+    const ObservedEpoch& epoch = data.epochs[e];
+    for (size_t s = 0; s < epoch.shots.size(); ++s) {
+      const auto cam = static_cast<size_t>(epoch.shots[s].camera);
+      const auto& w = state->world_from_cam[e][cam];
+      if (!w || !state->master_from_cam[cam] || corr[e][s].world.empty()) continue;
+      judged[e].push_back(
+          {static_cast<int>(cam), s, ReprojectionRmsPx(state->interiors[cam], corr[e][s], *w)});
+    }
+    const std::vector<Judged>& J = judged[e];
+    off[e].assign(J.size(), std::vector<double>(J.size(), 0.0));
+    for (size_t j = 0; j < J.size() && J.size() >= 2; ++j) {
+      const auto cj = static_cast<size_t>(J[j].cam);
+      const Rigid3d world_from_master =
+          *state->world_from_cam[e][cj] * state->master_from_cam[cj]->Inverse();
+      for (size_t i = 0; i < J.size(); ++i) {
+        if (i == j) continue;
+        const auto ci = static_cast<size_t>(J[i].cam);
+        off[e][j][i] = ReprojectionRmsPx(state->interiors[ci], corr[e][J[i].shot],
+                                         world_from_master * *state->master_from_cam[ci]);
+        pair_offs[{J[j].cam, J[i].cam}].push_back(
+            std::isfinite(off[e][j][i]) ? off[e][j][i] : std::numeric_limits<double>::max());
+      }
+    }
+  }
+  std::map<std::pair<int, int>, double> usual;
+  for (auto& [pair, v] : pair_offs) {
+    if (static_cast<int>(v.size()) >= kOffRigMinEpochs) usual[pair] = Median(v);
+  }
+  for (size_t e = 0; e < ne; ++e) {
+    const std::vector<Judged>& J = judged[e];
+    if (J.size() < 2) continue;
+    const ObservedEpoch& epoch = data.epochs[e];
+    // fits[j][i]: camera i's image fits proposal j.
+    std::vector<std::vector<bool>> fits(J.size(), std::vector<bool>(J.size(), true));
+    size_t best = 0;
+    std::tuple<int, size_t, bool> best_score{-1, 0, false};
+    for (size_t j = 0; j < J.size(); ++j) {
+      int count = 0;
+      size_t points = 0;
+      for (size_t i = 0; i < J.size(); ++i) {
+        const ShotCorrespondences& c = corr[e][J[i].shot];
+        const auto it = usual.find({J[j].cam, J[i].cam});
+        if (i != j && it != usual.end()) {
+          const double diagonal = std::hypot(c.geometry.width, c.geometry.height);
+          fits[j][i] = off[e][j][i] <= std::max({kOffRigTimesUsual * it->second,
+                                                 kOffRigFraction * diagonal, 4.0 * J[i].own_rms});
+        }
+        if (fits[j][i]) {
+          ++count;
+          points += c.world.size();
+        }
+      }
+      const std::tuple<int, size_t, bool> score{count, points, J[j].cam == master};
+      if (score > best_score) {
+        best_score = score;
+        best = j;
+      }
+    }
+    for (size_t i = 0; i < J.size(); ++i) {
+      if (fits[best][i]) continue;
+      const Shot& shot = epoch.shots[J[i].shot];
+      const double px = off[e][best][i];
+      state->warnings.push_back(fmt::format(
+          "{}: does not fit the rig in its epoch ({} where cam{} puts it, {:.0f} px usual; a "
+          "frame of another moment, or the rig moved while the cameras exposed?); image not used",
+          ShotName(data, epoch, shot),
+          std::isfinite(px) ? fmt::format("{:.0f} px off", px) : std::string("not in view"),
+          J[best].cam, usual.at({J[best].cam, J[i].cam})));
+      state->world_from_cam[e][static_cast<size_t>(J[i].cam)].reset();
+    }
+  }
+}
+
 }  // namespace
 
 Expected<InitialState> Initialise(const CalibrationData& input, int master,
@@ -695,6 +823,14 @@ Expected<InitialState> Initialise(const CalibrationData& input, int master,
   // then a spanning tree from the master through the best-linked pairs.
   PairRelatives pair_relatives = RelativeOrientations(m, state);
   PlaceCameras(m, master, pair_relatives, &state);
+  // 4b: images off the rig left out, the rig placed again without them.
+  const size_t warned = state.warnings.size();
+  LeaveOutImagesOffTheRig(data, master, starts.corr, &state);
+  if (state.warnings.size() > warned) {
+    pair_relatives = RelativeOrientations(m, state);
+    state.master_from_cam.assign(static_cast<size_t>(m), std::nullopt);
+    PlaceCameras(m, master, pair_relatives, &state);
+  }
   PlaceMasterPerEpoch(m, &state);
   if (provisional) {
     state.world_from_plane = provisional->world_from_plane;
