@@ -8,6 +8,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
+#include <set>
 
 #include "util/atomic_file.h"
 #include "util/escape.h"
@@ -265,7 +266,7 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
         continue;
       }
     }
-    const size_t b = read_sessions.size();
+    const size_t b = data.batch_names.size();
     read_sessions.push_back(session_path);
     canonical.push_back(ec ? session_path : real);
     // A damaged epoch is skipped with a warning; the rest still calibrate.
@@ -277,6 +278,10 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
     if (name.empty()) name = session_path.parent_path().filename().string();
     data.batch_names.push_back(name);
     first_epoch_of_batch = data.epochs.size();
+    // Epochs that repeat an earlier session's, and whose: said one by one,
+    // or as one line when the whole session is a copy.
+    std::vector<std::string> repeats;
+    std::set<std::string> repeated_sessions;
     for (const Epoch& epoch : session->epochs) {
       ObservedEpoch observed;
       observed.id = epoch.id;
@@ -355,11 +360,28 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
           data.epochs.begin(), data.epochs.begin() + static_cast<long>(first_epoch_of_batch),
           [&](const ObservedEpoch& earlier) { return SameEpoch(earlier, observed); });
       if (copy != data.epochs.begin() + static_cast<long>(first_epoch_of_batch)) {
-        warn(fmt::format("{}/{}: repeats the detections of {}/{} image for image; left out", name,
-                         epoch.id, data.batch_names[static_cast<size_t>(copy->batch)], copy->id));
+        const std::string& other = data.batch_names[static_cast<size_t>(copy->batch)];
+        repeats.push_back(
+            fmt::format("{}/{}: repeats the detections of {}/{} image for image; "
+                        "left out",
+                        name, epoch.id, other, copy->id));
+        repeated_sessions.insert(other);
         continue;
       }
       data.epochs.push_back(std::move(observed));
+    }
+    if (!repeats.empty() && data.epochs.size() == first_epoch_of_batch) {
+      // A copied session folder: no batch of its own (the batch analysis
+      // would find it empty and blame a camera).
+      std::string others;
+      for (const std::string& o : repeated_sessions) others += (others.empty() ? "" : ", ") + o;
+      warn(
+          fmt::format("session {}: each of its {} epochs repeats the detections of {} (a copied "
+                      "session folder?); left out",
+                      session_path.string(), repeats.size(), others));
+      data.batch_names.pop_back();
+    } else {
+      for (const std::string& line : repeats) warn(line);
     }
   }
   if (geometry.empty()) return MakeError("the sessions hold no image");

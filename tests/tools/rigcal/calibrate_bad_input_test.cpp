@@ -141,9 +141,27 @@ TEST_F(CalibrateBadInput, RepeatedDataCountsOnce) {
   ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string(), "--epochs", (dir_ / "s1copy").string()}), 0)
       << err_.str();
   EXPECT_EQ(Result().adjustment.observations, observations);
-  EXPECT_NE(out_.str().find("warning: s1copy/e0000: repeats the detections of s1/e0000"),
+  const auto epochs = std::distance(fs::directory_iterator(dir_ / "s1"), fs::directory_iterator());
+  EXPECT_NE(out_.str().find("warning: session " + (dir_ / "s1copy").string() + ": each of its " +
+                            std::to_string(epochs) +
+                            " epochs repeats the detections of s1 (a copied "
+                            "session folder?); left out"),
             std::string::npos)
       << out_.str();
+  EXPECT_EQ(out_.str().find("s1copy/e0000"), std::string::npos) << out_.str();
+  // Issue 29, 5: with the per-batch analysis (Run gives --no-batches) the
+  // copy had made the whole calibration fail, "batch s1copy: camera 0 never
+  // sees the field".
+  {
+    std::ostringstream out, err;
+    EXPECT_EQ(cli::RunRigcal({"calibrate", "--field", (dir_ / "field.csv").string(), "--epochs",
+                              (dir_ / "s1").string(), "--epochs", (dir_ / "s1copy").string(),
+                              "--out", (dir_ / "result.json").string()},
+                             {out, err}),
+              0)
+        << err.str();
+    EXPECT_EQ(Result().adjustment.observations, observations);
+  }
 
   const fs::path epoch_json = dir_ / "s1" / "e0002" / "epoch.json";
   json doc = ReadJson(epoch_json);
