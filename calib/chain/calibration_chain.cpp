@@ -7,9 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "calib/model/lens_models.h"
-
 #include "calib/present/calibration_result.h"
 #include "calib/present/summary.h"
+#include "calib/report/residuals.h"
+#include "util/atomic_file.h"
 #include "util/checked_file.h"
 
 namespace rigcal {
@@ -75,6 +76,8 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
   // once, and what a killed run left beside the result goes.
   if (const Status s = CheckWritable(options.result_path); !s.ok()) return s.failure();
   RemoveStaleTemporariesOf(options.result_path);
+  RemoveStaleTemporariesOf(ResidualsPathFor(options.result_path));
+  if (!options.report_path.empty()) RemoveStaleTemporariesOf(options.report_path);
 
   CalibrationChainOutcome out;
   std::vector<std::string> ingest_warnings;
@@ -142,34 +145,46 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
         MakeError("the data do not determine the calibration, nothing written: " + s.error()),
         {out.report.warnings.begin() + static_cast<long>(ingest_warnings.size()),
          out.report.warnings.end()});
+  // Everything that replaces a file is made before any is replaced: a
+  // report or survey that cannot be made leaves every file as it was.
   auto prepared = PrepareExports(out.result, options.exports);
   if (!prepared.ok()) return prepared.failure();
+  const ResidualsData residuals = MakeResiduals(out.data, out.report);
+  std::string report_html;
+  if (!options.report_path.empty()) {
+    if (const Status s = CheckReportPath(options.report_path); !s.ok()) return s.failure();
+    ReportOptions o = options.report;
+    if (o.source.empty()) o.source = options.result_path.filename().string();
+    report_html = MakeReportHtml(out.result, &residuals, o);
+  }
+  std::optional<Field> survey;
+  if (!options.survey_out.empty()) {
+    if (!out.report.adjustment.field || !options.unsurveyed_field)
+      return MakeError("--survey-out: the field is surveyed; there is no field to write");
+    survey = SurveyedFieldFromEstimate(*options.unsurveyed_field, *out.report.adjustment.field);
+  }
+
+  // result.json last: whoever finds the new one finds its exports, sidecar,
+  // report and survey beside it (a kill before it leaves the old result, whose
+  // sidecar a reader then tells apart, BelongsTo).
   if (options.on_write)
     options.on_write(CalibrationChainOptions::WriteStage::kReplacing, options.result_path);
   auto exports = WriteExportsBeside(options.result_path, *prepared);
   if (!exports.ok()) return exports.failure();
   out.exports = std::move(*exports);
-  if (const Status s = WriteCalibrationResult(options.result_path, out.result); !s.ok()) {
+  if (const Status s = WriteResiduals(ResidualsPathFor(options.result_path), residuals); !s.ok())
     return s.failure();
+  if (!options.report_path.empty()) {
+    if (const Status s = WriteFileAtomically(options.report_path, report_html); !s.ok())
+      return s.failure();
   }
+  if (survey) {
+    if (const Status s = WriteFieldFile(options.survey_out, *survey); !s.ok()) return s.failure();
+  }
+  if (const Status s = WriteCalibrationResult(options.result_path, out.result); !s.ok())
+    return s.failure();
   if (options.on_write)
     options.on_write(CalibrationChainOptions::WriteStage::kReplaced, options.result_path);
-  if (!options.survey_out.empty()) {
-    if (!out.report.adjustment.field || !options.unsurveyed_field)
-      return MakeError("--survey-out: the field is surveyed; there is no field to write");
-    if (const Status s = WriteFieldFile(
-            options.survey_out,
-            SurveyedFieldFromEstimate(*options.unsurveyed_field, *out.report.adjustment.field));
-        !s.ok()) {
-      return s.failure();
-    }
-  }
-  if (const Status s =
-          WriteResidualsAndReport(out.data, out.report, out.result, options.result_path,
-                                  options.report_path, options.report);
-      !s.ok()) {
-    return s.failure();
-  }
 
   out.summary = FormatSummary(out.data, out.report);
   if (out.model_comparison) out.summary += "\n" + out.model_comparison->Format();

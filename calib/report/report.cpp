@@ -1202,18 +1202,4 @@ Status WriteReport(const std::filesystem::path& result_path, const std::filesyst
   return WriteFileAtomically(out, MakeReportHtml(*result, residuals ? &*residuals : nullptr, o));
 }
 
-Status WriteResidualsAndReport(const CalibrationData& data, const CalibrationReport& report,
-                               const CalibrationResult& result,
-                               const std::filesystem::path& result_path,
-                               const std::filesystem::path& report_path,
-                               const ReportOptions& options) {
-  const ResidualsData residuals = MakeResiduals(data, report);
-  if (const Status s = WriteResiduals(ResidualsPathFor(result_path), residuals); !s.ok()) return s;
-  if (report_path.empty()) return OkStatus();
-  ReportOptions o = options;
-  if (o.source.empty()) o.source = result_path.filename().string();
-  if (const Status s = CheckReportPath(report_path); !s.ok()) return s;
-  return WriteFileAtomically(report_path, MakeReportHtml(result, &residuals, o));
-}
-
 }  // namespace rigcal

@@ -59,9 +59,6 @@ double CoverageFraction(const ResidualsData& residuals, const ImageGeometry& g, 
 std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData* residuals,
                            const ReportOptions& options);
 
-// Reads result.json and its sidecar (when there and written with this
-// result; otherwise the page says so) and writes the page atomically. The
-// error names the file.
 // The note every report ends with; what marks a file as one (an existing
 // --out that lacks it is not replaced).
 inline constexpr std::string_view kReportMark = "Written by rigcal report";
@@ -69,16 +66,10 @@ inline constexpr std::string_view kReportMark = "Written by rigcal report";
 // Whether a report may be written at `out`: nothing there, or a report.
 Status CheckReportPath(const std::filesystem::path& out);
 
+// Reads result.json and its sidecar (when there and written with this
+// result; otherwise the page says so) and writes the page atomically. The
+// error names the file.
 Status WriteReport(const std::filesystem::path& result_path, const std::filesystem::path& out,
                    const ReportOptions& options);
-
-// Where a calibration ends (rigcal calibrate, the on-board calibrator),
-// after result.json is written at `result_path`: the sidecar beside it,
-// then the page at `report_path` unless that is empty. Both atomic.
-Status WriteResidualsAndReport(const CalibrationData& data, const CalibrationReport& report,
-                               const CalibrationResult& result,
-                               const std::filesystem::path& result_path,
-                               const std::filesystem::path& report_path,
-                               const ReportOptions& options);
 
 }  // namespace rigcal

@@ -15,6 +15,7 @@
 #include "tests/calib/adjust/sim_data.h"
 #include "tests/calib/adjust/sim_session.h"
 #include "tests/testing/test_directory.h"
+#include "util/atomic_file.h"
 
 namespace rigcal {
 namespace {
@@ -46,18 +47,20 @@ class CalibrationChain : public ::testing::Test {
   CalibrationChainOptions options_;
 };
 
-TEST_F(CalibrationChain, WritesExportsThenResultThenSidecarAndReport) {
+// result.json comes last (issue 29, 7: it came before the sidecar and the
+// report, so a report that failed still left a new result, and a kill between
+// them a new result beside an old sidecar).
+TEST_F(CalibrationChain, WritesExportsSidecarAndReportThenResult) {
   options_.exports = {ExportFormat::kOpenCv, ExportFormat::kKalibr};
   options_.report_path = options_.result_path.parent_path() / "report.html";
   std::vector<std::string> stages;
   options_.on_write = [&](CalibrationChainOptions::WriteStage stage, const fs::path& path) {
-    // When result.json is said to be replaced, the exports are there already.
-    if (stage == CalibrationChainOptions::WriteStage::kReplaced) {
-      EXPECT_TRUE(fs::exists(path.parent_path() / "opencv.yaml"));
-      EXPECT_TRUE(fs::exists(path.parent_path() / "camchain.yaml"));
-      EXPECT_TRUE(fs::exists(path));
-    } else {
-      EXPECT_FALSE(fs::exists(path));
+    // When result.json is said to be replaced, everything beside it is there already.
+    const fs::path dir = path.parent_path();
+    const bool replaced = stage == CalibrationChainOptions::WriteStage::kReplaced;
+    for (const fs::path& beside : {dir / "opencv.yaml", dir / "camchain.yaml",
+                                   ResidualsPathFor(path), dir / "report.html", path}) {
+      EXPECT_EQ(fs::exists(beside), replaced) << beside;
     }
     stages.emplace_back(stage == CalibrationChainOptions::WriteStage::kReplaced ? "replaced"
                                                                                 : "writing");
@@ -146,6 +149,29 @@ TEST_F(CalibrationChain, ASolveThatDidNotConvergeFailsAndWritesNothingUnlessKept
   ASSERT_TRUE(back.ok()) << back.error();
   EXPECT_EQ(back->adjustment.extra.value("termination", std::string()).rfind("NO_CONVERGENCE", 0),
             0u);
+}
+
+// A report that cannot be written (another file at its path) leaves every
+// file as it was: no new result, no sidecar, no export.
+TEST_F(CalibrationChain, AReportThatCannotBeWrittenReplacesNothing) {
+  options_.exports = {ExportFormat::kOpenCv};
+  options_.report_path = options_.result_path.parent_path() / "notes.html";
+  ASSERT_TRUE(WriteFileAtomically(options_.report_path, "<p>my notes</p>").ok());
+  const auto run = Run();
+  ASSERT_FALSE(run.ok());
+  EXPECT_NE(run.error().find("notes.html"), std::string::npos) << run.error();
+  EXPECT_FALSE(fs::exists(options_.result_path));
+  EXPECT_FALSE(fs::exists(ResidualsPathFor(options_.result_path)));
+  EXPECT_FALSE(fs::exists(options_.result_path.parent_path() / "opencv.yaml"));
+  EXPECT_EQ(*ReadFile(options_.report_path), "<p>my notes</p>");
+  // What a kill left beside the result and the report goes.
+  const fs::path dir = options_.result_path.parent_path();
+  ASSERT_TRUE(WriteFileAtomically(dir / ".result.residuals.json.tmp.5eed", "half").ok());
+  ASSERT_TRUE(WriteFileAtomically(dir / ".report.html.tmp.5eed", "half").ok());
+  options_.report_path = dir / "report.html";
+  ASSERT_TRUE(Run().ok());
+  EXPECT_FALSE(fs::exists(dir / ".result.residuals.json.tmp.5eed"));
+  EXPECT_FALSE(fs::exists(dir / ".report.html.tmp.5eed"));
 }
 
 }  // namespace
