@@ -69,7 +69,15 @@ Status RigEngine::Start() {
   auto store = EpochStore::Create(config_.output, SessionNameNow());
   if (!store.ok()) return store.failure();
   store_ = std::move(*store);
-  if (Status st = cameras_->Start(); !st.ok()) return st;
+  // A start that is refused leaves no session behind (the folder is empty
+  // yet: remove() takes nothing else).
+  const auto refused = [this](const Error& error) -> Status {
+    std::error_code ec;
+    std::filesystem::remove(store_->session_dir(), ec);
+    store_.reset();
+    return error;
+  };
+  if (Status st = cameras_->Start(); !st.ok()) return refused(st.failure());
   EpochPipelineOptions pipeline;
   pipeline.threads = static_cast<size_t>(std::max(0, config_.workers));
   pipeline.max_in_flight = config_.max_pending_epochs;
@@ -86,7 +94,7 @@ Status RigEngine::Start() {
         config_.socket, [this](const std::string& command) { return HandleCommand(command); });
     if (!control.ok()) {
       cameras_->Stop();
-      return control.failure();
+      return refused(control.failure());
     }
     control_ = std::move(*control);
   }

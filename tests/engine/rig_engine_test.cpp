@@ -75,6 +75,8 @@ struct DaemonSetup {
   fs::path config_path;             // what a reload reads
   int epoch_limit = 0;
   bool control_socket = true;
+  fs::path socket;                        // empty: control.sock in the test's folder
+  bool start_refused = false;             // Start is expected to fail
   RigEngineObserver* observer = nullptr;  // besides callbacks_
 };
 
@@ -93,7 +95,7 @@ class RigEngineTest : public ::testing::Test {
     config_.field = dir_ / "field.csv";
     config_.output = dir_ / "sessions";
     config_.calibration = dir_ / "calibration";
-    config_.socket = dir_ / "control.sock";
+    config_.socket = setup.socket.empty() ? dir_ / "control.sock" : setup.socket;
     config_.trigger = setup.trigger;
     config_.interval_s = setup.interval_s;
     config_.still_s = 0.2;
@@ -112,7 +114,12 @@ class RigEngineTest : public ::testing::Test {
     daemon->AddObserver(&callbacks_);
     if (setup.observer) daemon->AddObserver(setup.observer);
     const Status st = daemon->Start();
-    EXPECT_TRUE(st.ok()) << st.error();
+    if (setup.start_refused) {
+      EXPECT_FALSE(st.ok());
+      if (!st.ok()) start_error_ = st.error();
+    } else {
+      EXPECT_TRUE(st.ok()) << st.error();
+    }
     return daemon;
   }
   std::unique_ptr<RigEngine> MakeDaemon(int poses, TriggerMode trigger, bool calibrator = true,
@@ -132,6 +139,7 @@ class RigEngineTest : public ::testing::Test {
   }
 
   DaemonConfig config_;
+  std::string start_error_;
   engine::VirtualRig rig_;
   RigEngineCallbacks callbacks_;  // every daemon's observer; set before Run
 };
@@ -175,6 +183,21 @@ TEST_F(RigEngineTest, AnObserverHearsStartEpochsTicksAndStopAndTheSocketIsOption
   EXPECT_EQ(recorder.events[1], "stored e0000");
   EXPECT_EQ(recorder.events[2], "stopping");
   EXPECT_EQ(recorder.loop_thread, run_thread);
+}
+
+// Issue 29, 7: a refused start (here the control socket's folder is not
+// there) left an empty session folder behind, one per attempt of a service
+// manager's restarts.
+TEST_F(RigEngineTest, ARefusedStartLeavesNoSessionBehind) {
+  DaemonSetup setup;
+  setup.rig = SmallRig();
+  setup.socket = dir_ / "no" / "such" / "control.sock";
+  setup.start_refused = true;
+  auto daemon = MakeDaemon(setup);
+  EXPECT_NE(start_error_.find("control.sock"), std::string::npos) << start_error_;
+  ASSERT_TRUE(fs::is_directory(config_.output));
+  EXPECT_TRUE(fs::is_empty(config_.output));
+  EXPECT_EQ(daemon->store(), nullptr);
 }
 
 // Issue 16, item 8: a reload that failed was logged at info level only.

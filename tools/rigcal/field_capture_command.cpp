@@ -129,6 +129,23 @@ int CheckFieldCaptureFlags(const CLI::App& app, const FieldCaptureFlags& flags, 
     }
     *export_formats = std::move(*formats);
   }
+  if (!flags.web_token.empty() && flags.web_address.empty()) {
+    io.err << "rigcal capture: --web-token is for --web\n";
+    return kExitUsage;
+  }
+  // Said before the rig is opened: a refused page leaves no session or
+  // field.csv behind.
+  if (!flags.web_address.empty()) {
+    auto web = web::ParseWebAddress(flags.web_address);
+    if (web.ok()) {
+      web->token = flags.web_token;
+      if (const Status s = web->Validate(); !s.ok()) web = s.failure();
+    }
+    if (!web.ok()) {
+      io.err << "rigcal capture: --web " << flags.web_address << ": " << web.error() << '\n';
+      return kExitUsage;
+    }
+  }
   return kExitOk;
 }
 
@@ -194,11 +211,10 @@ int OpenConfiguredRig(const FieldCaptureFlags& flags, Io io, CaptureSource* sour
   return kExitOk;
 }
 
-// The flags over the config's values: kExitOk, or kExitUsage with the
-// message written.
-int ApplyFieldCaptureFlags(const CLI::App& app, const FieldCaptureFlags& flags,
-                           const std::optional<std::vector<ExportFormat>>& export_formats, Io io,
-                           engine::DaemonConfig* config) {
+// The flags over the config's values (checked before, CheckFieldCaptureFlags).
+void ApplyFieldCaptureFlags(const CLI::App& app, const FieldCaptureFlags& flags,
+                            const std::optional<std::vector<ExportFormat>>& export_formats,
+                            engine::DaemonConfig* config) {
   if (!flags.out_dir.empty()) config->output = std::filesystem::path(flags.out_dir) / "sessions";
   config->calibration = config->output.parent_path() / "calibration";
   // No daemon owns the system socket here: ours lives beside the sessions.
@@ -213,11 +229,6 @@ int ApplyFieldCaptureFlags(const CLI::App& app, const FieldCaptureFlags& flags,
   if (app.count("--enough-epochs")) config->live.enough_epochs = flags.live.enough_epochs;
   if (app.count("--enough-coverage")) config->live.enough_coverage = flags.live.enough_coverage;
   if (export_formats) config->exports = *export_formats;  // over the config's [calibration]
-  if (!flags.web_token.empty() && flags.web_address.empty()) {
-    io.err << "rigcal capture: --web-token is for --web\n";
-    return kExitUsage;
-  }
-  return kExitOk;
 }
 
 void DrawStatus(engine::RigEngine& rig, LiveTerminal& view, int epochs) {
@@ -362,10 +373,7 @@ int RunFieldCaptureCommand(const std::vector<std::string>& args, Io io) {
   const int opened = flags.use_virtual ? OpenVirtualRig(&flags, io, &source)
                                        : OpenConfiguredRig(flags, io, &source);
   if (opened != kExitOk) return opened;
-  if (const int r = ApplyFieldCaptureFlags(app, flags, export_formats, io, &source.config);
-      r != kExitOk) {
-    return r;
-  }
+  ApplyFieldCaptureFlags(app, flags, export_formats, &source.config);
   return CaptureWithEngine(flags, std::move(source), io);
 }
 

@@ -9,7 +9,10 @@
 #include <fstream>
 #include <regex>
 #include <set>
+#include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "calib/epoch/epoch.h"
 #include "calib/result/result.h"
@@ -219,6 +222,21 @@ TEST_F(FieldCaptureCommand, ExportIsCheckedBeforeCapturing) {
   EXPECT_EQ(alone.status, kExitUsage);
   EXPECT_EQ(alone.err, "rigcal capture: --export is for --calibrate\n");
   EXPECT_FALSE(fs::exists(dir_ / "sessions"));
+}
+
+// Issue 29, 7: a --web the page would refuse was said only after the rig had
+// started, leaving a session and field.csv.
+TEST_F(FieldCaptureCommand, WebIsCheckedBeforeTheRigIsOpened) {
+  for (const auto& [web, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"0.0.0.0:8080", "is not a loopback address"}, {"nonsense", "want HOST:PORT"}}) {
+    const CliRun r =
+        Rigcal({"capture", "--virtual", "--epochs", "1", "--out", dir_.string(), "--web", web});
+    EXPECT_EQ(r.status, kExitUsage);
+    EXPECT_NE(r.err.find("rigcal capture: --web " + web + ": "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "sessions"));
+    EXPECT_FALSE(fs::exists(dir_ / "field.csv"));
+  }
 }
 
 // Issue 29, item 2: the virtual rig writes its field.csv into --out only
