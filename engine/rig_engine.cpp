@@ -14,6 +14,7 @@
 #include "calib/decode/too_small.h"
 #include "capture/luma.h"
 #include "util/base64.h"
+#include "util/checked_file.h"
 #include "util/log.h"
 
 namespace rigcal::engine {
@@ -66,6 +67,17 @@ RigEngine::~RigEngine() { Shutdown(); }
 void RigEngine::AddObserver(RigEngineObserver* observer) { observers_.push_back(observer); }
 
 Status RigEngine::Start() {
+  // The calibration folder is checked now, not at the first calibration
+  // (minutes in, each one then failing): created when missing, writable.
+  if (calibrator_) {
+    std::error_code ec;
+    std::filesystem::create_directories(config_.calibration, ec);
+    if (ec)
+      return MakeError("[calibration] folder " + config_.calibration.string() +
+                       ": cannot create: " + ec.message());
+    if (const Status s = CheckWritable(config_.calibration / "result.json"); !s.ok())
+      return MakeError("[calibration] folder: " + s.error());
+  }
   auto store = EpochStore::Create(config_.output, SessionNameNow());
   if (!store.ok()) return store.failure();
   store_ = std::move(*store);

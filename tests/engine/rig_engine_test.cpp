@@ -200,6 +200,46 @@ TEST_F(RigEngineTest, ARefusedStartLeavesNoSessionBehind) {
   EXPECT_EQ(daemon->store(), nullptr);
 }
 
+// Issue 29, 9: an unwritable calibration folder was accepted at start, and
+// every on-board calibration failed later.
+TEST_F(RigEngineTest, AnUnwritableCalibrationFolderIsRefusedAtStart) {
+  {
+    std::ofstream(dir_ / "calibration") << "a file where the folder should be";
+    DaemonSetup setup;
+    setup.rig = SmallRig();
+    setup.onboard_calibrator = true;
+    setup.start_refused = true;
+    auto daemon = MakeDaemon(setup);
+    EXPECT_NE(start_error_.find("[calibration] folder " + (dir_ / "calibration").string() +
+                                ": cannot create"),
+              std::string::npos)
+        << start_error_;
+    EXPECT_FALSE(fs::exists(config_.output));
+    fs::remove(dir_ / "calibration");
+  }
+  if (::geteuid() == 0) GTEST_SKIP() << "root writes into read-only folders";
+  fs::create_directories(dir_ / "calibration");
+  fs::permissions(dir_ / "calibration", fs::perms::owner_read | fs::perms::owner_exec);
+  DaemonSetup setup;
+  setup.rig = SmallRig();
+  setup.onboard_calibrator = true;
+  setup.start_refused = true;
+  auto daemon = MakeDaemon(setup);
+  fs::permissions(dir_ / "calibration", fs::perms::owner_all);
+  EXPECT_NE(start_error_.find("[calibration] folder: "), std::string::npos) << start_error_;
+  EXPECT_NE(start_error_.find("cannot write into folder"), std::string::npos) << start_error_;
+  EXPECT_FALSE(fs::exists(config_.output));
+}
+
+// A missing one is created.
+TEST_F(RigEngineTest, AMissingCalibrationFolderIsCreatedAtStart) {
+  DaemonSetup setup;
+  setup.rig = SmallRig();
+  setup.onboard_calibrator = true;
+  auto daemon = MakeDaemon(setup);
+  EXPECT_TRUE(fs::is_directory(config_.calibration));
+}
+
 // Issue 16, item 8: a reload that failed was logged at info level only.
 TEST_F(RigEngineTest, AFailedReloadIsLoggedAsAnError) {
   auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(200);

@@ -120,10 +120,40 @@ int main(int argc, char** argv) {
   app.add_option("--survey-out", child_survey_out)->group("")->needs(child);
   app.add_option("sessions", child_sessions)->group("")->needs(child);
   app.set_version_flag("--version", std::string("rigcald ") + RIGCAL_VERSION);
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return 0;
+  } catch (const CLI::CallForVersion&) {
+    std::cout << app.version() << '\n';
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    // The child's options are hidden: CLI11 names them with empty strings.
+    std::cerr << "rigcald: "
+              << (calibration_child || !child_sessions.empty() || app.count("--field") ||
+                          app.count("--result")
+                      ? std::string("arguments for --calibration-child only, which rigcald "
+                                    "gives its own calibration process")
+                      : std::string(e.what()))
+              << "; rigcald --help lists the options\n";
+    return 2;
+  }
   if (!rigcal::SetLogLevel(log_level)) {
     std::cerr << "rigcald: unknown log level '" << log_level << "'\n";
     return 2;
+  }
+  if (!calibration_child) {
+    // From the start, not once the rig runs: a SIGTERM while it starts (the
+    // virtual rig's first renders take seconds) is a clean stop with its log
+    // line, not a death by the signal.
+    struct sigaction sa {};
+    sa.sa_handler = OnSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGTERM, &sa, nullptr);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGHUP, &sa, nullptr);
+    rigcal::Log()->info("rigcald {} starting, config {}", RIGCAL_VERSION, config_path);
   }
   if (calibration_child) {
     return RunCalibrationChild(child_field, child_master, child_pixel_size_mm, child_exports,
@@ -193,13 +223,7 @@ int main(int argc, char** argv) {
       std::cerr << "rigcald: " << st.error() << '\n';
       return 1;
     }
-    struct sigaction sa {};
-    sa.sa_handler = OnSignal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGTERM, &sa, nullptr);
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGHUP, &sa, nullptr);
-
+    if (g_stop) rigcal::Log()->info("asked to stop while starting");
     std::thread reload_watch([&daemon] {
       while (!g_stop) {
         if (g_reload.exchange(false)) daemon.RequestReload();

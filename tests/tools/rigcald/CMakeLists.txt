@@ -9,6 +9,10 @@ add_test(NAME rigcald_kill_nine_during_writes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh $<TARGET_FILE:rigcald> ${RIGCAL_KILL_RUNS})
 set_tests_properties(rigcald_kill_nine_during_writes PROPERTIES TIMEOUT 300 COST 50)
 
+add_test(NAME rigcald_sigterm_at_any_moment
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sigterm_test.sh $<TARGET_FILE:rigcald>)
+set_tests_properties(rigcald_sigterm_at_any_moment PROPERTIES TIMEOUT 300 COST 20)
+
 # The power cut: rigcald in a qemu guest on an ext4 disk, the guest killed
 # dead 20 times at random moments (powercut/powercut_test.sh). Skipped (77)
 # where qemu, busybox-static or the kernel package cannot be had.
