@@ -37,10 +37,13 @@ Status JpegDecoder::DecodeGrey(
     std::span<const uint8_t> data,
     const std::function<uint8_t*(uint32_t width, uint32_t height)>& allocate, uint64_t max_pixels) {
   if (!handle_) return MakeError("libturbojpeg: cannot create a decompressor");
-  if (data.size() < 4 || data[0] != 0xff || data[1] != 0xd8) {
+  if (data.size() < 2 || data[0] != 0xff || data[1] != 0xd8) {
     return MakeError("JPEG of " + std::to_string(data.size()) +
                      " bytes does not start with an SOI marker");
   }
+  if (data.size() < 4)
+    return MakeError("JPEG of " + std::to_string(data.size()) +
+                     " bytes is cut short: nothing after its SOI marker");
   // The image ends at the last EOI; bytes after it (zero padding, or data
   // some tool appended) are left out. No EOI at all means the data was cut
   // short. (In entropy-coded data 0xFF is always stuffed, so FF D9 there can

@@ -94,10 +94,30 @@ const std::array<std::string_view, 20> kColumns = {
 
 // A value quoted from the file, cut short so that one absurd field keeps the
 // message one readable line.
+constexpr size_t kMaxShown = 40;
+
 std::string Shown(std::string_view text) {
-  constexpr size_t kMaxShown = 40;
   if (text.size() <= kMaxShown) return std::string(text);
   return std::string(text.substr(0, kMaxShown)) + "...";
+}
+
+// Every '...' quoted value in a message cut to kMaxShown characters: a value
+// of 100,000 characters is not echoed whole (issue 29, 10), whichever check
+// quoted it.
+std::string ShortenQuoted(const std::string& message) {
+  std::string out;
+  size_t pos = 0;
+  while (pos < message.size()) {
+    const size_t open = message.find('\'', pos);
+    const size_t close = open == std::string::npos ? open : message.find('\'', open + 1);
+    if (close == std::string::npos) break;
+    out.append(message, pos, open + 1 - pos);
+    out += Shown(std::string_view(message).substr(open + 1, close - open - 1));
+    out += '\'';
+    pos = close + 1;
+  }
+  if (pos < message.size()) out.append(message, pos, std::string::npos);
+  return out;
 }
 
 // A standard deviation (mm): a finite positive number in the plausible
@@ -158,7 +178,8 @@ class FieldParser {
 
  private:
   Error Fail(int line, const std::string& what) const {
-    return MakeError(EscapeControlBytes(fmt::format("{}:{}: {}", source_, line, what)));
+    return MakeError(
+        EscapeControlBytes(fmt::format("{}:{}: {}", source_, line, ShortenQuoted(what))));
   }
 
   // Distances may name markers of rows below them, so their codes are

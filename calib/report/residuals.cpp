@@ -348,7 +348,8 @@ Expected<ResidualsData> ReadResiduals(const std::filesystem::path& path) {
   try {
     j = json::parse(*text);
   } catch (const json::parse_error& e) {
-    return MakeError(path.string() + ": not JSON: " + e.what());
+    // The position, not nlohmann's text ("[json.exception.parse_error.101] ...").
+    return MakeError(path.string() + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
   }
   return ResidualsFromJson(j, path.string());
 }

@@ -74,6 +74,10 @@ TEST(DecodeGreyImage, JpegCutShortOrCorruptIsRejected) {
   half.push_back(0xff);
   half.push_back(0xd9);
   EXPECT_NE(Error(half).find("JPEG decode warning"), std::string::npos) << Error(half);
+  // Issue 29, 10: only the SOI marker ("does not start with an SOI marker" was said).
+  EXPECT_EQ(Error({0xff, 0xd8}),
+            "s1/e0003/cam2.x: cannot decode the image: JPEG of 2 bytes is cut short: nothing "
+            "after its SOI marker");
   // Trailing zero padding after EOI, as some webcams send, is fine.
   jpeg.insert(jpeg.end(), 16, 0);
   EXPECT_EQ(Error(jpeg), "decoded");

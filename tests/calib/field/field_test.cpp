@@ -298,6 +298,11 @@ INSTANTIATE_TEST_SUITE_P(
                 "bad.csv:3:", "code 0A01 repeats"},
         BadFile{"DuplicateInternal", "code,kind,internal\n0101,coded,7\n0102,coded,7\n",
                 "bad.csv:3:", "internal code 7 repeats the coded marker of line 2"},
+        // Issue 29, 10: a value of 100,000 characters is not echoed whole.
+        BadFile{"HugeCodeIsShortened", "code,kind\n" + std::string(100000, '9') + ",common\n",
+                "bad.csv:2:", "code '" + std::string(40, '9') + "...' is not four hex digits"},
+        BadFile{"HugeKindIsShortened", "code,kind\n0101," + std::string(100000, 'x') + "\n",
+                "bad.csv:2:", "kind '" + std::string(40, 'x') + "...' is neither"},
         BadFile{"PitchNotANumber", std::string("# pitch_mm=ten\n") + kHeader,
                 "bad.csv:1:", "pitch_mm 'ten' is not a positive number"},
         BadFile{"RadiusNotPositive", std::string("# x\n# coded_radius_mm=-3\n") + kHeader,

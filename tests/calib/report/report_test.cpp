@@ -265,7 +265,9 @@ TEST(Report, WithoutTheSidecarSaysWhatIsMissing) {
   fs::remove(dir / "report.html");
   const Status s = WriteReport(dir / "result.json", dir / "report.html", {});
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.error().find("result.residuals.json: not JSON"), std::string::npos) << s.error();
+  EXPECT_NE(s.error().find("result.residuals.json: not valid JSON (at byte "), std::string::npos)
+      << s.error();
+  EXPECT_EQ(s.error().find("json.exception"), std::string::npos) << s.error();
   EXPECT_FALSE(fs::exists(dir / "report.html"));
   fs::remove_all(dir);
 }
