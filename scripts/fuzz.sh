@@ -16,10 +16,12 @@ shift
 # Target name -> executable; the image reader is fuzzed once per format.
 declare -A exe=(
   [field]=fuzz_field [epoch_json]=fuzz_epoch_json [detections]=fuzz_detections
-  [result]=fuzz_result [daemon_config]=fuzz_daemon_config [control_socket]=fuzz_control_socket
+  [result]=fuzz_result [result_export]=fuzz_result_export [residuals]=fuzz_residuals
+  [daemon_config]=fuzz_daemon_config [control_socket]=fuzz_control_socket
   [image_png]=fuzz_image [image_jpeg]=fuzz_image [image_pgm]=fuzz_image
 )
-order=(field epoch_json detections result daemon_config image_png image_jpeg image_pgm control_socket)
+order=(field epoch_json detections result result_export residuals daemon_config image_png image_jpeg
+  image_pgm control_socket)
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=("${order[@]}")
 for t in "${targets[@]}"; do

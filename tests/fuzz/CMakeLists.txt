@@ -44,10 +44,20 @@ target_link_libraries(rigcal_fuzz_daemon_parsers PUBLIC rigcal_util rigcal_resul
   rigcal_fuzz_detections rigcal_image opencv_core PRIVATE fmt::fmt Threads::Threads PkgConfig::INIH)
 rigcal_target_defaults(rigcal_fuzz_daemon_parsers)
 
+# The residuals sidecar's reader alone (residuals.cpp), not the report it
+# belongs to (rigcal_report links the adjustment).
+add_library(rigcal_fuzz_residuals STATIC ${PROJECT_SOURCE_DIR}/calib/report/residuals.cpp)
+target_link_libraries(rigcal_fuzz_residuals PUBLIC rigcal_result rigcal_field rigcal_model
+  rigcal_util nlohmann_json::nlohmann_json Eigen3::Eigen Ceres::ceres)
+rigcal_target_defaults(rigcal_fuzz_residuals)
+
 rigcal_fuzz_target(field SOURCES targets/field_fuzz.cpp LINKS rigcal_field)
 rigcal_fuzz_target(epoch_json SOURCES targets/epoch_json_fuzz.cpp LINKS rigcal_epoch)
 rigcal_fuzz_target(detections SOURCES targets/detections_fuzz.cpp LINKS rigcal_fuzz_detections)
 rigcal_fuzz_target(result SOURCES targets/result_fuzz.cpp LINKS rigcal_result)
+rigcal_fuzz_target(result_export SOURCES targets/result_export_fuzz.cpp
+  LINKS rigcal_result rigcal_export)
+rigcal_fuzz_target(residuals SOURCES targets/residuals_fuzz.cpp LINKS rigcal_fuzz_residuals)
 rigcal_fuzz_target(daemon_config SOURCES targets/daemon_config_fuzz.cpp LINKS rigcal_fuzz_daemon_parsers)
 rigcal_fuzz_target(image SOURCES targets/image_fuzz.cpp LINKS rigcal_image
   CORPORA image_png image_jpeg image_pgm)
