@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "util/log.h"
@@ -43,6 +44,9 @@ int64_t NowMs() {
 
 // The report is small HTML; anything larger is not ours.
 constexpr off_t kMaxReportBytes = 64 << 20;
+// A request's head (request line and headers) longer than this is no request
+// of the page's.
+constexpr size_t kMaxHeadBytes = 16 << 10;
 
 void CloseSocket(int fd) {
   ::shutdown(fd, SHUT_RDWR);
@@ -53,13 +57,22 @@ void CloseSocket(int fd) {
 // every wait is bounded by the read/write timeout and the request's deadline.
 class SocketStream final : public httplib::Stream {
  public:
-  SocketStream(int fd, int timeout_ms, int64_t deadline_ms)
-      : fd_(fd), timeout_ms_(timeout_ms), deadline_ms_(deadline_ms) {}
+  // `head`: what the waiting room read of the request already, served first.
+  SocketStream(int fd, int timeout_ms, int64_t deadline_ms, std::string head)
+      : fd_(fd), timeout_ms_(timeout_ms), deadline_ms_(deadline_ms), head_(std::move(head)) {}
 
-  bool is_readable() const override { return begin_ < end_ || Wait(POLLIN); }
+  bool is_readable() const override {
+    return head_pos_ < head_.size() || begin_ < end_ || Wait(POLLIN);
+  }
   bool is_writable() const override { return Wait(POLLOUT); }
 
   ssize_t read(char* ptr, size_t size) override {
+    if (head_pos_ < head_.size()) {
+      const size_t n = std::min(size, head_.size() - head_pos_);
+      std::memcpy(ptr, head_.data() + head_pos_, n);
+      head_pos_ += n;
+      return static_cast<ssize_t>(n);
+    }
     if (begin_ == end_) {
       // The parser reads its request line a byte at a time: buffer.
       if (!Wait(POLLIN)) return -1;
@@ -124,6 +137,8 @@ class SocketStream final : public httplib::Stream {
   int64_t deadline_ms_;
   char buffer_[4096];
   size_t begin_ = 0, end_ = 0;
+  std::string head_;
+  size_t head_pos_ = 0;
 };
 
 // cpp-httplib hands each accepted socket to its task queue; this one runs the
@@ -222,9 +237,9 @@ class FieldWebServer::Impl {
   class HttpServer final : public httplib::Server {
    public:
     explicit HttpServer(Impl* owner) : owner_(owner) {}
-    void Answer(int fd) {
+    void Answer(int fd, std::string head) {
       SocketStream stream(fd, owner_->options_.read_timeout_ms,
-                          NowMs() + owner_->options_.request_deadline_ms);
+                          NowMs() + owner_->options_.request_deadline_ms, std::move(head));
       bool closed = false;
       process_request(stream, /*close_connection=*/true, closed, nullptr);
     }
@@ -241,6 +256,7 @@ class FieldWebServer::Impl {
   // Token, Host and Origin checks; true when the request may go on.
   bool Allowed(const httplib::Request& req, httplib::Response& res) const;
   void Admit(int fd);
+  void Release(const std::string& peer);  // with mutex_ held
   void WaitingRoom();
   void Work();
 
@@ -255,8 +271,19 @@ class FieldWebServer::Impl {
 
   std::mutex mutex_;
   std::condition_variable ready_cv_;
-  std::map<int, int64_t> waiting_;  // socket -> when admitted (ms)
-  std::deque<int> ready_;           // sockets with a request arriving
+  // A connection until its request's head (request line and headers) is
+  // whole: read here, a little at a time as it comes, so that a client that
+  // trickles its headers holds no worker (issue 29, 3: 50 such clients made
+  // every status request time out). Workers get whole heads only.
+  struct Waiting {
+    int64_t since_ms = 0;       // admitted
+    int64_t first_byte_ms = 0;  // 0: nothing sent yet
+    std::string head;
+    std::string peer;  // its address, for the per-client cap
+  };
+  std::map<int, Waiting> waiting_;                 // socket -> its state
+  std::deque<std::pair<int, std::string>> ready_;  // sockets with a whole head, and the head
+  std::map<std::string, int> per_peer_;            // connections held per client address
   int answering_ = 0;
   bool stopping_ = false;
 };
@@ -269,6 +296,8 @@ Status WebOptions::Validate() const {
         "serving it beyond this machine needs --web-token",
         host));
   }
+  if (max_connections_per_client < 1 || head_timeout_ms < 1)
+    return MakeError("connections per client and the head timeout must be >= 1");
   if (workers < 1 || max_connections < workers)
     return MakeError("workers and connections must be >= 1");
   return OkStatus();
@@ -441,8 +470,9 @@ void FieldWebServer::Impl::Stop() {
   for (std::thread& t : workers_) t.join();
   workers_.clear();
   std::lock_guard lock(mutex_);
-  for (const auto& [fd, since] : waiting_) CloseSocket(fd);
-  for (const int fd : ready_) CloseSocket(fd);
+  for (const auto& [fd, w] : waiting_) CloseSocket(fd);
+  for (const auto& [fd, head] : ready_) CloseSocket(fd);
+  per_peer_.clear();
   waiting_.clear();
   ready_.clear();
   if (epoll_fd_ >= 0) ::close(epoll_fd_);
@@ -450,13 +480,30 @@ void FieldWebServer::Impl::Stop() {
   epoll_fd_ = wake_fd_ = -1;
 }
 
+std::string PeerOf(int fd) {
+  sockaddr_storage addr{};
+  socklen_t len = sizeof(addr);
+  if (::getpeername(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) return {};
+  char text[INET6_ADDRSTRLEN] = {};
+  if (addr.ss_family == AF_INET)
+    ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(&addr)->sin_addr, text,
+                sizeof(text));
+  else if (addr.ss_family == AF_INET6)
+    ::inet_ntop(AF_INET6, &reinterpret_cast<const sockaddr_in6*>(&addr)->sin6_addr, text,
+                sizeof(text));
+  return text;
+}
+
 void FieldWebServer::Impl::Admit(int fd) {
   std::lock_guard lock(mutex_);
   const size_t held = waiting_.size() + ready_.size() + static_cast<size_t>(answering_);
-  if (stopping_ || held >= static_cast<size_t>(options_.max_connections)) {
+  const std::string peer = PeerOf(fd);
+  if (stopping_ || held >= static_cast<size_t>(options_.max_connections) ||
+      per_peer_[peer] >= options_.max_connections_per_client) {
     CloseSocket(fd);
     return;
   }
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
   epoll_event ev{};
   ev.events = EPOLLIN | EPOLLRDHUP | EPOLLONESHOT;
   ev.data.fd = fd;
@@ -464,7 +511,13 @@ void FieldWebServer::Impl::Admit(int fd) {
     CloseSocket(fd);
     return;
   }
-  waiting_[fd] = NowMs();
+  waiting_[fd] = Waiting{NowMs(), 0, {}, peer};
+  ++per_peer_[peer];
+}
+
+void FieldWebServer::Impl::Release(const std::string& peer) {
+  if (const auto it = per_peer_.find(peer); it != per_peer_.end() && --it->second <= 0)
+    per_peer_.erase(it);
 }
 
 void FieldWebServer::Impl::WaitingRoom() {
@@ -473,28 +526,64 @@ void FieldWebServer::Impl::WaitingRoom() {
     const int n = ::epoll_wait(epoll_fd_, events, 64, 250);
     std::lock_guard lock(mutex_);
     if (stopping_) return;
+    const int64_t now = NowMs();
+    const auto drop = [&](std::map<int, Waiting>::iterator it) {
+      ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, it->first, nullptr);
+      CloseSocket(it->first);
+      Release(it->second.peer);
+      return waiting_.erase(it);
+    };
     for (int i = 0; i < n; ++i) {
       const int fd = events[i].data.fd;
       if (fd == wake_fd_) continue;
-      ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, fd, nullptr);
-      waiting_.erase(fd);
-      // A peer that hung up before asking anything gets nothing.
-      if ((events[i].events & EPOLLIN) == 0) {
-        CloseSocket(fd);
+      const auto it = waiting_.find(fd);
+      if (it == waiting_.end()) continue;
+      Waiting& w = it->second;
+      // What has come of the head; a peer that hung up before asking
+      // anything gets nothing.
+      bool closed = (events[i].events & EPOLLIN) == 0;
+      // Whole: its end seen, or longer than any head of the page's (the
+      // worker's parser then answers 414 or 431, as for any request).
+      bool whole = false;
+      char chunk[4096];
+      while (!closed && !whole) {
+        const ssize_t got = ::recv(fd, chunk, sizeof(chunk), 0);
+        if (got > 0) {
+          if (w.first_byte_ms == 0) w.first_byte_ms = now;
+          const size_t from = w.head.size() < 3 ? 0 : w.head.size() - 3;
+          w.head.append(chunk, static_cast<size_t>(got));
+          whole =
+              w.head.find("\r\n\r\n", from) != std::string::npos || w.head.size() > kMaxHeadBytes;
+          continue;
+        }
+        if (got < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) break;
+        if (got < 0 && errno == EINTR) continue;
+        closed = true;
+      }
+      if (closed) {
+        drop(it);
         continue;
       }
-      ready_.push_back(fd);
+      if (!whole) {
+        epoll_event ev{};
+        ev.events = EPOLLIN | EPOLLRDHUP | EPOLLONESHOT;
+        ev.data.fd = fd;
+        if (::epoll_ctl(epoll_fd_, EPOLL_CTL_MOD, fd, &ev) != 0) drop(it);
+        continue;
+      }
+      ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, fd, nullptr);
+      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+      ready_.emplace_back(fd, std::move(w.head));
+      Release(w.peer);
+      waiting_.erase(it);
       ready_cv_.notify_one();
     }
-    const int64_t now = NowMs();
+    // Idle ones, and ones whose head takes too long to come.
     for (auto it = waiting_.begin(); it != waiting_.end();) {
-      if (now - it->second < options_.idle_timeout_ms) {
-        ++it;
-        continue;
-      }
-      ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, it->first, nullptr);
-      CloseSocket(it->first);
-      it = waiting_.erase(it);
+      const Waiting& w = it->second;
+      const bool idle = w.first_byte_ms == 0 && now - w.since_ms >= options_.idle_timeout_ms;
+      const bool slow = w.first_byte_ms != 0 && now - w.first_byte_ms >= options_.head_timeout_ms;
+      it = idle || slow ? drop(it) : std::next(it);
     }
   }
 }
@@ -502,16 +591,18 @@ void FieldWebServer::Impl::WaitingRoom() {
 void FieldWebServer::Impl::Work() {
   while (true) {
     int fd = -1;
+    std::string head;
     {
       std::unique_lock lock(mutex_);
       ready_cv_.wait(lock, [this] { return stopping_ || !ready_.empty(); });
       if (stopping_) return;
-      fd = ready_.front();
+      fd = ready_.front().first;
+      head = std::move(ready_.front().second);
       ready_.pop_front();
       ++answering_;
     }
     try {
-      server_.Answer(fd);
+      server_.Answer(fd, std::move(head));
     } catch (const std::exception& e) {
       Log()->warn("web: request failed: {}", e.what());
     }

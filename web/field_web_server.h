@@ -60,6 +60,8 @@ struct WebOptions {
   std::string token;  // required for a non-loopback host
   int workers = 4;    // threads that answer requests
   int max_connections = 64;
+  int max_connections_per_client = 32;  // waiting, by address: one client cannot hold them all
+  int head_timeout_ms = 3000;           // from a request's first byte to its whole head
   int idle_timeout_ms = 10000;
   int read_timeout_ms = 2000;
   int request_deadline_ms = 10000;  // a trigger waits for its epoch to be stored

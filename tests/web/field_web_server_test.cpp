@@ -13,6 +13,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tests/testing/test_directory.h"
@@ -98,6 +99,24 @@ int StatusCode(const std::string& response) {
 std::string Body(const std::string& response) {
   const size_t at = response.find("\r\n\r\n");
   return at == std::string::npos ? std::string() : response.substr(at + 4);
+}
+
+// Whether the server closed `fd` (an orderly close, or a reset after data it
+// did not read); false while it is open with nothing to read.
+bool ClosedByPeer(int fd) {
+  char c;
+  const ssize_t n = ::recv(fd, &c, 1, MSG_DONTWAIT);
+  return n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR);
+}
+
+// True once a status request is answered (within 10 s).
+bool WaitForStatus(int port) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (StatusCode(Get(port, "/api/status")) == 200) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
 }
 
 class FieldWebServerTest : public ::testing::Test {
@@ -305,6 +324,7 @@ TEST_F(FieldWebServerTest, IdleConnectionsHoldNoWorker) {
   WebOptions options;
   options.workers = 2;
   options.max_connections = 60;
+  options.max_connections_per_client = 60;  // the bound in all, here; all are 127.0.0.1
   options.idle_timeout_ms = 60000;
   auto server = Serve(options);
   ASSERT_TRUE(server);
@@ -357,6 +377,90 @@ TEST_F(FieldWebServerTest, IdleConnectionsHoldNoWorker) {
   }
   EXPECT_GE(closed, 9);
   for (const int fd : idle) ::close(fd);
+}
+
+// Issue 29, 3: clients that send a request line and then trickle header
+// lines, without a token, held the workers: 50 of them made every status
+// request time out. Heads are now read in the waiting room as they come,
+// workers get whole heads only, and a head that takes longer than
+// head_timeout_ms from its first byte is dropped. The bounds are generous
+// for a loaded machine; the old server answered after 50 / workers x the
+// request deadline (minutes), or never.
+TEST_F(FieldWebServerTest, ClientsTricklingTheirHeadersHoldNoWorker) {
+  WebOptions options;
+  options.workers = 2;
+  options.max_connections = 80;
+  options.max_connections_per_client = 80;
+  options.head_timeout_ms = 2000;
+  auto server = Serve(options);
+  ASSERT_TRUE(server);
+  std::vector<int> slow;
+  for (int i = 0; i < 50; ++i) {
+    const int fd = Connect(server->port());
+    ASSERT_GE(fd, 0);
+    const std::string line = "GET /api/status HTTP/1.1\r\nX-Slow: 1\r\n";
+    ::send(fd, line.data(), line.size(), MSG_NOSIGNAL);
+    slow.push_back(fd);
+  }
+  std::atomic<bool> trickling{true};
+  std::thread trickle([&] {
+    while (trickling) {
+      for (const int fd : slow) ::send(fd, "X", 1, MSG_NOSIGNAL | MSG_DONTWAIT);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  const auto start = std::chrono::steady_clock::now();
+  const std::string status = Get(server->port(), "/api/status");
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(StatusCode(status), 200) << status;
+  EXPECT_LT(seconds, 3.0);
+  std::printf("status with 50 clients trickling their headers: %.1f ms\n", seconds * 1e3);
+  // The trickling ones are closed once their head is 2 s late, not served.
+  int closed = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::vector<bool> seen(slow.size(), false);
+  while (closed < 50 && std::chrono::steady_clock::now() < deadline) {
+    for (size_t i = 0; i < slow.size(); ++i) {
+      if (!seen[i] && ClosedByPeer(slow[i])) {
+        seen[i] = true;
+        ++closed;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  trickling = false;
+  trickle.join();
+  EXPECT_EQ(closed, 50);
+  for (const int fd : slow) ::close(fd);
+}
+
+// One client (by address) holds at most max_connections_per_client of the
+// waiting connections; beyond them its new ones are closed on arrival.
+TEST_F(FieldWebServerTest, OneClientCannotHoldEveryConnection) {
+  WebOptions options;
+  options.max_connections_per_client = 4;
+  options.idle_timeout_ms = 60000;
+  auto server = Serve(options);
+  ASSERT_TRUE(server);
+  std::vector<int> held;
+  for (int i = 0; i < 6; ++i) held.push_back(Connect(server->port()));
+  int closed = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  std::vector<bool> seen(held.size(), false);
+  while (closed < 2 && std::chrono::steady_clock::now() < deadline) {
+    for (size_t i = 0; i < held.size(); ++i) {
+      if (held[i] >= 0 && !seen[i] && ClosedByPeer(held[i])) {
+        seen[i] = true;
+        ++closed;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ(closed, 2);
+  for (const int fd : held) ::close(fd);
+  // Once they are gone, the client is served again.
+  EXPECT_TRUE(WaitForStatus(server->port()));
 }
 
 TEST_F(FieldWebServerTest, IdleConnectionsAreClosedAfterTheTimeout) {
