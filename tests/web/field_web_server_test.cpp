@@ -109,6 +109,24 @@ bool ClosedByPeer(int fd) {
   return n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR);
 }
 
+// How many of `fds` the server has closed, once `want` are or `within` has
+// passed.
+int CountClosedByPeer(const std::vector<int>& fds, int want, std::chrono::seconds within) {
+  const auto deadline = std::chrono::steady_clock::now() + within;
+  std::vector<bool> seen(fds.size(), false);
+  int closed = 0;
+  while (closed < want && std::chrono::steady_clock::now() < deadline) {
+    for (size_t i = 0; i < fds.size(); ++i) {
+      if (fds[i] >= 0 && !seen[i] && ClosedByPeer(fds[i])) {
+        seen[i] = true;
+        ++closed;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return closed;
+}
+
 // True once a status request is answered (within 10 s).
 bool WaitForStatus(int port) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -417,18 +435,7 @@ TEST_F(FieldWebServerTest, ClientsTricklingTheirHeadersHoldNoWorker) {
   EXPECT_LT(seconds, 3.0);
   std::printf("status with 50 clients trickling their headers: %.1f ms\n", seconds * 1e3);
   // The trickling ones are closed once their head is 2 s late, not served.
-  int closed = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  std::vector<bool> seen(slow.size(), false);
-  while (closed < 50 && std::chrono::steady_clock::now() < deadline) {
-    for (size_t i = 0; i < slow.size(); ++i) {
-      if (!seen[i] && ClosedByPeer(slow[i])) {
-        seen[i] = true;
-        ++closed;
-      }
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  const int closed = CountClosedByPeer(slow, 50, std::chrono::seconds(60));
   trickling = false;
   trickle.join();
   EXPECT_EQ(closed, 50);
@@ -445,19 +452,7 @@ TEST_F(FieldWebServerTest, OneClientCannotHoldEveryConnection) {
   ASSERT_TRUE(server);
   std::vector<int> held;
   for (int i = 0; i < 6; ++i) held.push_back(Connect(server->port()));
-  int closed = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  std::vector<bool> seen(held.size(), false);
-  while (closed < 2 && std::chrono::steady_clock::now() < deadline) {
-    for (size_t i = 0; i < held.size(); ++i) {
-      if (held[i] >= 0 && !seen[i] && ClosedByPeer(held[i])) {
-        seen[i] = true;
-        ++closed;
-      }
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  EXPECT_EQ(closed, 2);
+  EXPECT_EQ(CountClosedByPeer(held, 2, std::chrono::seconds(30)), 2);
   for (const int fd : held) ::close(fd);
   // Once they are gone, the client is served again.
   EXPECT_TRUE(WaitForStatus(server->port()));
