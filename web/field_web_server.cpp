@@ -55,6 +55,27 @@ void CloseSocket(int fd) {
 
 // A byte stream over an accepted socket, for cpp-httplib's request parser:
 // every wait is bounded by the read/write timeout and the request's deadline.
+// A socket's address (getpeername or getsockname): the IP as text and the port.
+template <typename Query>
+void SocketAddress(int fd, Query query, std::string& ip, int& port) {
+  sockaddr_storage addr{};
+  socklen_t len = sizeof(addr);
+  ip.clear();
+  port = 0;
+  if (query(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) return;
+  char text[INET6_ADDRSTRLEN] = {};
+  if (addr.ss_family == AF_INET) {
+    const auto* in = reinterpret_cast<const sockaddr_in*>(&addr);
+    ::inet_ntop(AF_INET, &in->sin_addr, text, sizeof(text));
+    port = ntohs(in->sin_port);
+  } else if (addr.ss_family == AF_INET6) {
+    const auto* in6 = reinterpret_cast<const sockaddr_in6*>(&addr);
+    ::inet_ntop(AF_INET6, &in6->sin6_addr, text, sizeof(text));
+    port = ntohs(in6->sin6_port);
+  }
+  ip = text;
+}
+
 class SocketStream final : public httplib::Stream {
  public:
   // `head`: what the waiting room read of the request already, served first.
@@ -93,10 +114,10 @@ class SocketStream final : public httplib::Stream {
   }
 
   void get_remote_ip_and_port(std::string& ip, int& port) const override {
-    Address(::getpeername, ip, port);
+    SocketAddress(fd_, ::getpeername, ip, port);
   }
   void get_local_ip_and_port(std::string& ip, int& port) const override {
-    Address(::getsockname, ip, port);
+    SocketAddress(fd_, ::getsockname, ip, port);
   }
   int socket() const override { return fd_; }
 
@@ -110,26 +131,6 @@ class SocketStream final : public httplib::Stream {
       if (rc < 0 && errno == EINTR) continue;
       return rc > 0 && (p.revents & (events | POLLHUP | POLLERR)) != 0;
     }
-  }
-
-  template <typename Query>
-  void Address(Query query, std::string& ip, int& port) const {
-    sockaddr_storage addr{};
-    socklen_t len = sizeof(addr);
-    ip.clear();
-    port = 0;
-    if (query(fd_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) return;
-    char text[INET6_ADDRSTRLEN] = {};
-    if (addr.ss_family == AF_INET) {
-      const auto* in = reinterpret_cast<const sockaddr_in*>(&addr);
-      ::inet_ntop(AF_INET, &in->sin_addr, text, sizeof(text));
-      port = ntohs(in->sin_port);
-    } else if (addr.ss_family == AF_INET6) {
-      const auto* in6 = reinterpret_cast<const sockaddr_in6*>(&addr);
-      ::inet_ntop(AF_INET6, &in6->sin6_addr, text, sizeof(text));
-      port = ntohs(in6->sin6_port);
-    }
-    ip = text;
   }
 
   int fd_;
@@ -481,17 +482,10 @@ void FieldWebServer::Impl::Stop() {
 }
 
 std::string PeerOf(int fd) {
-  sockaddr_storage addr{};
-  socklen_t len = sizeof(addr);
-  if (::getpeername(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) return {};
-  char text[INET6_ADDRSTRLEN] = {};
-  if (addr.ss_family == AF_INET)
-    ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(&addr)->sin_addr, text,
-                sizeof(text));
-  else if (addr.ss_family == AF_INET6)
-    ::inet_ntop(AF_INET6, &reinterpret_cast<const sockaddr_in6*>(&addr)->sin6_addr, text,
-                sizeof(text));
-  return text;
+  std::string ip;
+  int port = 0;
+  SocketAddress(fd, ::getpeername, ip, port);
+  return ip;
 }
 
 void FieldWebServer::Impl::Admit(int fd) {

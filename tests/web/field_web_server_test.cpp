@@ -127,6 +127,23 @@ int CountClosedByPeer(const std::vector<int>& fds, int want, std::chrono::second
   return closed;
 }
 
+// A status request is answered, within 8 s; the time is printed with
+// `beside`, what else the server holds. Here it takes about 1 ms; on a
+// loaded machine a connect whose SYN met a full listen backlog is retried
+// after 1 s, then 3 s more, which a bound of 3 s would have failed on. A
+// server whose workers the other clients hold answers after minutes, or
+// never.
+constexpr double kStatusWithinSeconds = 8.0;
+void ExpectStatusAnsweredAtOnce(int port, const char* beside) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::string status = Get(port, "/api/status");
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(StatusCode(status), 200) << status;
+  EXPECT_LT(seconds, kStatusWithinSeconds);
+  std::printf("status with %s: %.1f ms\n", beside, seconds * 1e3);
+}
+
 // True once a status request is answered (within 10 s).
 bool WaitForStatus(int port) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -355,13 +372,7 @@ TEST_F(FieldWebServerTest, IdleConnectionsHoldNoWorker) {
   // A half-sent request too: it holds one worker until its read timeout.
   const std::string partial = "GET /api/status HTTP/1.1\r\nHo";
   ::send(idle.back(), partial.data(), partial.size(), MSG_NOSIGNAL);
-  const auto start = std::chrono::steady_clock::now();
-  const std::string status = Get(server->port(), "/api/status");
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_EQ(StatusCode(status), 200) << status;
-  EXPECT_LT(seconds, 3.0);
-  std::printf("status with 50 idle connections open: %.1f ms\n", seconds * 1e3);
+  ExpectStatusAnsweredAtOnce(server->port(), "50 idle connections open");
 
   // The connection count is bounded: beyond 60 held, new ones are closed.
   std::vector<int> extra;
@@ -427,13 +438,7 @@ TEST_F(FieldWebServerTest, ClientsTricklingTheirHeadersHoldNoWorker) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
   });
-  const auto start = std::chrono::steady_clock::now();
-  const std::string status = Get(server->port(), "/api/status");
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_EQ(StatusCode(status), 200) << status;
-  EXPECT_LT(seconds, 3.0);
-  std::printf("status with 50 clients trickling their headers: %.1f ms\n", seconds * 1e3);
+  ExpectStatusAnsweredAtOnce(server->port(), "50 clients trickling their headers");
   // The trickling ones are closed once their head is 2 s late, not served.
   const int closed = CountClosedByPeer(slow, 50, std::chrono::seconds(60));
   trickling = false;
