@@ -236,10 +236,13 @@ void ControlServer::Serve() {
         } else if (n == 0 || (errno != EINTR && errno != EAGAIN && errno != EWOULDBLOCK)) {
           command = c.received;  // the peer closed: what it sent is the command
         }
-        if (const size_t nl = c.received.find('\n'); nl != std::string::npos) {
-          command = c.received.substr(0, nl);
-        } else if (c.received.size() > kMaxCommandBytes) {
+        const size_t line_end = std::min(c.received.find('\n'), c.received.size());
+        if (line_end > kMaxCommandBytes) {
+          // Also when the newline came in the same read as the excess.
           refusal = "command too long";
+          command.reset();
+        } else if (line_end < c.received.size()) {
+          command = c.received.substr(0, line_end);
         }
       }
       if (!command && refusal.empty() && now >= c.deadline_ms) refusal = "no command received";
@@ -301,12 +304,13 @@ Expected<std::string> SendControlCommand(const std::filesystem::path& path,
     }
     return MakeError(path.string() + ": cannot connect: " + ErrnoText(err));
   }
-  if (!WriteAll(fd, command + "\n")) {
-    ::close(fd);
-    return MakeError(path.string() + ": sending the command failed");
-  }
+  // A daemon at its client limit answers "try again" and closes without
+  // reading: the command may then fail to send, but the answer is there.
+  const bool sent = WriteAll(fd, command + "\n");
   auto reply = ReadLine(fd, timeout_ms);
   ::close(fd);
+  if (reply.ok() && !reply->empty()) return reply;
+  if (!sent) return MakeError(path.string() + ": sending the command failed");
   if (!reply.ok()) return MakeError(path.string() + ": " + reply.error());
   return reply;
 }
