@@ -22,6 +22,83 @@
 
 namespace rigcal::decode::label_internal {
 
+namespace {
+
+// The resection check of every labelled point under `model`: its residual as
+// a share of the tolerance that applies to it (above 1: the label fails).
+struct FitCheck {
+  std::vector<double> share;
+  double limit = 0.0;  // px: six times the median residual, at least 3
+  size_t worst = 0;    // the point of the largest share
+  size_t failing = 0;  // points whose share is above 1
+};
+
+FitCheck CheckFit(const Resection& model, const std::vector<Eigen::Vector3d>& world,
+                  const std::vector<Eigen::Vector2d>& image, bool physical) {
+  const size_t n = world.size();
+  std::vector<double> residual(n, std::numeric_limits<double>::infinity());
+  for (size_t k = 0; k < n; ++k) {
+    if (const auto p = model.Project(world[k])) {
+      residual[k] = (*p - image[k]).norm();
+    } else if (!physical) {
+      residual[k] = 0.0;  // off a plane model's plane: for the physical camera to check
+    }
+  }
+  std::vector<double> sorted = residual;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(n / 2), sorted.end());
+  FitCheck check;
+  check.limit = std::max(3.0, 6.0 * sorted[n / 2]);
+  check.share.resize(n, 0.0);
+  double worst_share = 0.0;
+  for (size_t k = 0; k < n; ++k) {
+    double spacing = std::numeric_limits<double>::infinity();
+    for (size_t l = 0; l < n; ++l) {
+      if (l != k) spacing = std::min(spacing, (image[l] - image[k]).norm());
+    }
+    // The physical camera judges a point only where the other points
+    // fix it: where they do not (a few points on a second plane that
+    // alone give the focal length), its prediction is uncertain.
+    // Its residuals grow towards the corners, where the lens departs
+    // from its one radial term, so it judges by the spacing alone: a
+    // wrong label is about a pitch off.
+    double tolerance = std::min(check.limit, 0.4 * spacing);
+    if (model.physical()) {
+      tolerance = std::max(0.4 * spacing, 4.0 * model.PredictionSigma(world[k]));
+    }
+    check.share[k] = residual[k] / tolerance;
+    check.failing += check.share[k] > 1.0;
+    if (check.share[k] > worst_share) check.worst = k, worst_share = check.share[k];
+  }
+  return check;
+}
+
+// Of the points `use` indexes, the position in `use` of the one that lies
+// farther from their median point than five times their median distance
+// from it (the farthest such), if any.
+std::optional<size_t> FarFromTheOthers(const std::vector<Eigen::Vector3d>& world,
+                                       const std::vector<size_t>& use) {
+  if (use.size() < 3) return std::nullopt;
+  Eigen::Vector3d median;
+  std::vector<double> axis(use.size());
+  for (int a = 0; a < 3; ++a) {
+    for (size_t k = 0; k < use.size(); ++k) axis[k] = world[use[k]](a);
+    std::nth_element(axis.begin(), axis.begin() + static_cast<long>(axis.size() / 2), axis.end());
+    median(a) = axis[axis.size() / 2];
+  }
+  std::vector<double> distance(use.size());
+  for (size_t k = 0; k < use.size(); ++k) distance[k] = (world[use[k]] - median).norm();
+  std::vector<double> sorted = distance;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                   sorted.end());
+  const double typical = sorted[sorted.size() / 2];
+  const size_t farthest =
+      static_cast<size_t>(std::max_element(distance.begin(), distance.end()) - distance.begin());
+  if (!(typical > 0.0) || distance[farthest] <= 5.0 * typical) return std::nullopt;
+  return farthest;
+}
+
+}  // namespace
+
 // Resection of the image against the labelled markers' surveyed points, then
 // guided matching of the rest: each unlabelled detection that is the mutual
 // nearest of a projected field marker of its kind, within the match
@@ -78,38 +155,31 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
       if (given == 0) given = dets.size();
       model = Resection::Fit(world, image, image_size_, radial, physical);
       if (!model) return std::nullopt;
-      std::vector<double> residual(dets.size(), std::numeric_limits<double>::infinity());
-      for (size_t k = 0; k < dets.size(); ++k) {
-        if (const auto p = model->Project(world[k])) {
-          residual[k] = (*p - image[k]).norm();
-        } else if (!physical) {
-          residual[k] = 0.0;  // off a plane model's plane: for the physical camera to check
+      const FitCheck check = CheckFit(*model, world, image, physical);
+      limit = check.limit;
+      size_t worst = check.worst;
+      const double worst_share = check.share[worst];
+      // One wrong survey coordinate (a typo of metres) pulls the DLT's 11
+      // parameters towards itself, most where it lies far from the others:
+      // its own residual can then be small while good points fail. Where
+      // more than one point fails, the label to take away is the one whose
+      // absence lets the most of the others pass.
+      if (worst_share > 1.0 && !physical && check.failing > 1 && dets.size() > 6) {
+        size_t best_passing = 0;
+        for (size_t k = 0; k < dets.size(); ++k) {
+          std::vector<Eigen::Vector3d> world_k = world;
+          std::vector<Eigen::Vector2d> image_k = image;
+          world_k.erase(world_k.begin() + static_cast<std::ptrdiff_t>(k));
+          image_k.erase(image_k.begin() + static_cast<std::ptrdiff_t>(k));
+          const auto without = Resection::Fit(world_k, image_k, image_size_, radial, false);
+          if (!without) continue;
+          const size_t passing =
+              image_k.size() - CheckFit(*without, world_k, image_k, false).failing;
+          if (passing > best_passing || (passing == best_passing && k == check.worst)) {
+            best_passing = passing;
+            worst = k;
+          }
         }
-      }
-      std::vector<double> sorted = residual;
-      std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
-                       sorted.end());
-      limit = std::max(3.0, 6.0 * sorted[sorted.size() / 2]);
-      // The worst by its share of the limit that applies to it.
-      size_t worst = 0;
-      double worst_share = 0.0;
-      for (size_t k = 0; k < dets.size(); ++k) {
-        double spacing = std::numeric_limits<double>::infinity();
-        for (size_t l = 0; l < dets.size(); ++l) {
-          if (l != k) spacing = std::min(spacing, (image[l] - image[k]).norm());
-        }
-        // The physical camera judges a point only where the other points
-        // fix it: where they do not (a few points on a second plane that
-        // alone give the focal length), its prediction is uncertain.
-        // Its residuals grow towards the corners, where the lens departs
-        // from its one radial term, so it judges by the spacing alone: a
-        // wrong label is about a pitch off.
-        double tolerance = std::min(limit, 0.4 * spacing);
-        if (model->physical()) {
-          tolerance = std::max(0.4 * spacing, 4.0 * model->PredictionSigma(world[k]));
-        }
-        const double share = residual[k] / tolerance;
-        if (share > worst_share) worst = k, worst_share = share;
       }
       if (worst_share <= 1.0) {
         if (physical) break;
@@ -137,7 +207,7 @@ std::optional<Resection> Labeller::Resect(std::vector<std::optional<uint16_t>>* 
       refused.emplace_back(i, *(*labels)[i]);
       (*labels)[i].reset();
       if (found_[i].kind == MarkerKind::kCoded) {
-        (*why)[i] = "disagrees with the resection on " + std::to_string(dets.size() - 1) +
+        (*why)[i] = std::string(kOffItsFieldPoint) + std::to_string(dets.size() - 1) +
                     " other labelled markers";
       }
     }
@@ -369,11 +439,26 @@ void Labeller::DropInconsistentGroups(std::vector<std::optional<uint16_t>>* labe
     }
     verdicts.push_back(std::move(v));
   };
+  // A label whose surveyed point lies far from all the others (a typo of
+  // metres in the field file) pulls every fit that holds it; each
+  // hypothesis is also tried without such points.
+  auto consider_with_and_without_far = [&](std::vector<size_t> use) {
+    consider(use);
+    bool dropped = false;
+    for (int far = 0; far < 2 && use.size() > kMinHypothesis; ++far) {
+      const std::optional<size_t> k = FarFromTheOthers(world, use);
+      if (!k) break;
+      use.erase(use.begin() + static_cast<std::ptrdiff_t>(*k));
+      dropped = true;
+    }
+    if (dropped) consider(use);
+  };
   std::vector<size_t> all(dets.size());
   for (size_t k = 0; k < dets.size(); ++k) all[k] = k;
-  consider(all);
+  consider_with_and_without_far(all);
   for (const auto& [g, use] : members) {
-    if (use.size() >= kMinHypothesis && use.size() < dets.size()) consider(use);
+    if (use.size() >= kMinHypothesis && use.size() < dets.size())
+      consider_with_and_without_far(use);
   }
   if (verdicts.empty()) return;
   // The best explanation decides when no other that judges the groups

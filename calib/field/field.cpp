@@ -172,6 +172,7 @@ class FieldParser {
     if (field_.markers.empty()) return MakeError(source_ + ": no markers after the header");
     field_.Reindex();
     if (auto st = CheckDistances(); !st.ok()) return st.failure();
+    if (auto st = CheckNothingFarAway(); !st.ok()) return st.failure();
     if (auto st = CheckSomethingToCalibrateAgainst(); !st.ok()) return st.failure();
     return std::move(field_);
   }
@@ -193,6 +194,47 @@ class FieldParser {
                                                       FormatExternalCode(code)));
         }
       }
+    }
+    return OkStatus();
+  }
+
+  // A surveyed point a thousand times farther from the others' centre than
+  // they lie from it is a typo (a digit too many, metres for millimetres):
+  // kept, it would stretch every resection that holds it. A field of 10 m
+  // may have a point 10 km off its centre before this speaks.
+  Status CheckNothingFarAway() const {
+    std::vector<const FieldMarker*> surveyed;
+    for (const FieldMarker& m : field_.markers) {
+      if (m.position) surveyed.push_back(&m);
+    }
+    if (surveyed.size() < 4) return OkStatus();
+    Eigen::Vector3d centre;
+    std::vector<double> values(surveyed.size());
+    for (int a = 0; a < 3; ++a) {
+      for (size_t k = 0; k < surveyed.size(); ++k) values[k] = (*surveyed[k]->position)(a);
+      std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2),
+                       values.end());
+      centre(a) = values[values.size() / 2];
+    }
+    for (size_t k = 0; k < surveyed.size(); ++k) {
+      values[k] = (*surveyed[k]->position - centre).norm();
+    }
+    std::vector<double> sorted = values;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                     sorted.end());
+    const double typical = sorted[sorted.size() / 2];
+    if (!(typical > 0.0)) return OkStatus();
+    constexpr double kFar = 1000.0;
+    for (size_t k = 0; k < surveyed.size(); ++k) {
+      if (!(values[k] > kFar * typical)) continue;
+      const FieldMarker& m = *surveyed[k];
+      const auto line = line_of_code_.find(m.code);
+      return Fail(line == line_of_code_.end() ? 0 : line->second,
+                  fmt::format("marker {} at ({:g}, {:g}, {:g}) mm lies {:.3g} m from the centre of "
+                              "the surveyed markers, more than {:g} times their median distance "
+                              "from it ({:.3g} m): a typo in its coordinates?",
+                              FormatExternalCode(m.code), m.position->x(), m.position->y(),
+                              m.position->z(), values[k] / 1000.0, kFar, typical / 1000.0));
     }
     return OkStatus();
   }

@@ -46,6 +46,12 @@ std::optional<uint16_t> ParseExternalCode(std::string_view text);
 // that is not four hex digits.
 Expected<std::vector<uint16_t>> ParseExternalCodeList(std::string_view text);
 
+// How the labeller's reason (detections' "why") starts for a coded marker
+// seen where the resection of the other labelled markers does not put its
+// field point: a field row or a place on the wall that is wrong, rather
+// than a code misread.
+inline constexpr std::string_view kOffItsFieldPoint = "disagrees with the resection on ";
+
 // Where a marker was meant to be on its plane: the `plane`, `u_mm`, `v_mm`,
 // `sigma_mm`, `sigma_n_mm` columns of a plane row.
 struct PlanePosition {

@@ -10,6 +10,7 @@
 #include <opencv2/core/utility.hpp>
 #include <set>
 
+#include "calib/field/field.h"
 #include "util/atomic_file.h"
 #include "util/escape.h"
 
@@ -78,6 +79,24 @@ Expected<SourcedPoints> ParseDetections(const json& d, const std::string& where)
       return MakeError(at + ": col and row must be numbers");
     }
     out.points.push_back({*parsed, Eigen::Vector2d(col->get<double>(), row->get<double>())});
+  }
+  // The labeller's reasons travel with the detections; read, never required.
+  const auto rejected = d.find("rejected");
+  if (rejected == d.end() || !rejected->is_array()) return out;
+  for (const json& r : *rejected) {
+    if (!r.is_object()) continue;
+    const auto internal = r.find("internal");
+    const auto why = r.find("why");
+    if (internal == r.end() || !internal->is_number_integer() || why == r.end() ||
+        !why->is_string()) {
+      continue;
+    }
+    out.refused.emplace_back(internal->get<int>(), EscapeControlBytes(why->get<std::string>()));
+  }
+  if (out.points.empty() && !out.refused.empty()) {
+    size_t found = rejected->size();
+    if (const auto u = d.find("unlabelled"); u != d.end() && u->is_array()) found += u->size();
+    out.note = NoneLabelledNote(found, out.refused.front().second);
   }
   return out;
 }
@@ -176,6 +195,14 @@ bool SameEpoch(const ObservedEpoch& a, const ObservedEpoch& b) {
 
 }  // namespace
 
+std::string NoneLabelledNote(size_t found, const std::string& why) {
+  // A stored reason comes from a file: at most a line's worth of it.
+  constexpr size_t kLongest = 160;
+  const std::string reason = why.size() <= kLongest ? why : why.substr(0, kLongest) + "...";
+  return fmt::format("{} marker{} found, none labelled ({}); image not used", found,
+                     found == 1 ? "" : "s", reason);
+}
+
 Expected<SourcedPoints> StoredDetections::Points(const Epoch& epoch, const EpochImage& image) {
   const std::string name = ImageName(epoch, image);
   if (!epoch.has_metadata)
@@ -195,10 +222,9 @@ Expected<SourcedPoints> StoredDetections::Points(const Epoch& epoch, const Epoch
 Expected<SourcedPoints> DecodingSource::Points(const Epoch& epoch, const EpochImage& image) {
   const auto gray = LoadEpochImage(image, limits_);
   if (!gray.ok()) return gray.failure();
-  auto points = decode_(*gray, ImageName(epoch, image));
-  if (!points.ok()) return MakeError(ImageName(epoch, image) + ": " + points.error());
-  SourcedPoints out;
-  out.points = std::move(*points);
+  auto decoded = decode_(*gray, ImageName(epoch, image));
+  if (!decoded.ok()) return MakeError(ImageName(epoch, image) + ": " + decoded.error());
+  SourcedPoints out = std::move(*decoded);
   out.width = gray->cols;
   out.height = gray->rows;
   return out;
@@ -244,6 +270,14 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
   std::map<int, ImageGeometry> geometry;
   std::map<int, std::string> geometry_from;
   bool warned_pitch = false;
+  // Per coded marker the labeller refused somewhere: in how many images, the
+  // first with its reason; and per code, the images it was labelled in.
+  struct Refusals {
+    int images = 0;
+    std::string first;
+  };
+  std::map<uint16_t, Refusals> refusals;
+  std::unordered_map<uint16_t, int> labelled_in;
   auto warn = [&](const std::string& line) {
     if (warnings) warnings->push_back(line);
   };
@@ -354,6 +388,15 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
           if (data.FindControl(p.code)) shot.points.push_back(p);
         }
         if (!why.empty()) warn(where + ": " + why);
+        if (!points->note.empty()) warn(where + ": " + points->note);
+        for (const auto& [internal, reason] : points->refused) {
+          if (reason.rfind(kOffItsFieldPoint, 0) != 0) continue;  // a misread, not the field
+          const auto coded = options.coded_by_internal.find(internal);
+          if (coded == options.coded_by_internal.end()) continue;
+          Refusals& r = refusals[coded->second];
+          if (r.images++ == 0) r.first = where + ": " + reason;
+        }
+        for (const ImagePoint& p : shot.points) ++labelled_in[p.code];
         observed.shots.push_back(std::move(shot));
       }
       const auto copy = std::find_if(
@@ -383,6 +426,15 @@ Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePoin
     } else {
       for (const std::string& line : repeats) warn(line);
     }
+  }
+  for (const auto& [code, r] : refusals) {
+    const auto found = labelled_in.find(code);
+    const int labelled = found == labelled_in.end() ? 0 : found->second;
+    if (r.images < 2 || r.images <= labelled) continue;
+    warn(fmt::format(
+        "coded marker {} was refused in {} of the {} images that show it (first {}): are its "
+        "field file row and its place on the wall the same?",
+        FormatExternalCode(code), r.images, r.images + labelled, r.first));
   }
   if (geometry.empty()) return MakeError("the sessions hold no image");
   const int m = geometry.rbegin()->first + 1;

@@ -23,7 +23,9 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <unordered_set>
+#include <utility>
 #include <vector>
 
 #include "calib/board/board.h"
@@ -39,7 +41,16 @@ namespace rigcal {
 struct SourcedPoints {
   std::vector<ImagePoint> points;
   std::optional<int> width, height;
+  // Why an image that shows markers gives no point (the labeller refused
+  // them all): said as a warning naming the image. Empty otherwise.
+  std::string note;
+  // The coded markers the labeller refused: internal code and reason.
+  std::vector<std::pair<int, std::string>> refused;
 };
+
+// The note for an image whose `found` markers the labeller refused, the
+// first for `why`.
+std::string NoneLabelledNote(size_t found, const std::string& why);
 
 class ImagePointSource {
  public:
@@ -60,9 +71,10 @@ class StoredDetections : public ImagePointSource {
   Expected<SourcedPoints> Points(const Epoch& epoch, const EpochImage& image) override;
 };
 
-// Decodes the image (LoadEpochImage, within `limits`) and hands it to `decode`.
-using DecodeFn = std::function<Expected<std::vector<ImagePoint>>(const cv::Mat& gray,
-                                                                 const std::string& image_name)>;
+// Decodes the image (LoadEpochImage, within `limits`) and hands it to
+// `decode`, which gives the points and any note (the size is the image's).
+using DecodeFn =
+    std::function<Expected<SourcedPoints>(const cv::Mat& gray, const std::string& image_name)>;
 class DecodingSource : public ImagePointSource {
  public:
   explicit DecodingSource(DecodeFn decode, ImageLimits limits = {})
@@ -110,6 +122,10 @@ struct IngestOptions {
   // The codes of the field (common and coded markers); points of other codes
   // are left out with a warning. Without it, the control points' codes.
   std::optional<std::unordered_set<uint16_t>> field_codes;
+  // The field's coded markers by internal code. A coded marker the labeller
+  // refuses in most of the images that show it (its field row is wrong, or
+  // it is not where the file says) is named in one warning.
+  std::unordered_map<int, uint16_t> coded_by_internal;
 };
 
 // Reads every session and every image's points. Fails on the first session

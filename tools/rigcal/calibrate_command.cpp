@@ -230,7 +230,11 @@ int FieldControlAndSource(const CalibrateFlags& flags, const ImageLimits& limits
     return kExitUsage;
   }
   ingest.field_codes.emplace();
-  for (const FieldMarker& m : field->markers) ingest.field_codes->insert(m.code);
+  for (const FieldMarker& m : field->markers) {
+    ingest.field_codes->insert(m.code);
+    if (m.kind == MarkerKind::kCoded && m.internal >= 0)
+      ingest.coded_by_internal.emplace(m.internal, m.code);
+  }
   if (flags.fixed_control) {
     for (auto& entry : *control) entry.second.sigma_mm.reset();
   }
@@ -241,15 +245,20 @@ int FieldControlAndSource(const CalibrateFlags& flags, const ImageLimits& limits
   // Images without stored detections are decoded on the fly, as rigcal
   // decode does.
   *source = std::make_unique<StoredOrDecoded>(
-      [field = *field](const cv::Mat& gray,
-                       const std::string&) -> Expected<std::vector<ImagePoint>> {
+      [field = *field](const cv::Mat& gray, const std::string&) -> Expected<SourcedPoints> {
         auto detections = DetectMarkers(gray, field);
         if (!detections.ok()) return detections.failure();
-        std::vector<ImagePoint> points;
+        SourcedPoints out;
         for (const MarkerDetection& m : detections->markers) {
-          if (m.code) points.push_back({*m.code, m.pixel});
+          if (m.code) out.points.push_back({*m.code, m.pixel});
         }
-        return points;
+        for (const MarkerDetection& m : detections->rejected)
+          out.refused.emplace_back(m.internal, m.why);
+        if (out.points.empty() && !detections->rejected.empty()) {
+          out.note = NoneLabelledNote(detections->rejected.size() + detections->unlabelled.size(),
+                                      detections->rejected.front().why);
+        }
+        return out;
       },
       limits);
   return kExitOk;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "calib/decode/detect.h"
@@ -175,6 +176,69 @@ TEST(DetectOnSimulatorRenders, WideAngleWebcamsGetNoWrongLabels) {
   EXPECT_GT(t.eligible, static_cast<int>(4 * kWideAngleImages));
   EXPECT_EQ(t.wrong, 0);
   EXPECT_GE(t.recall(), 0.98);
+}
+
+// Issue 29, item 7: one coded marker's field row off by metres (a typo in a
+// survey) made the resection refuse every label of each image that showed
+// it. In each image, the first labelled coded marker is moved 8 m, then
+// 1 km, along its wall in the field file: the image keeps its other labels, the moved
+// marker loses its own, and no label is wrong.
+TEST(DetectOnSimulatorRenders, ACodedMarkerMetresOffInTheFieldFileCostsOnlyItself) {
+  const auto scene = MakeSyntheticScene(RenderScene());
+  ASSERT_TRUE(scene.ok()) << scene.error();
+  RenderOptions render;
+  render.blur_sigma_px = 0.7;
+  render.noise_sigma = 2.0;
+  const SimField& field = scene->field;
+  int clean_labels = 0, kept_labels = 0, moved_labelled = 0, wrong = 0, images = 0;
+  for (size_t c = 0; c < std::min<size_t>(kImages, scene->rig.cameras.size()); ++c) {
+    const auto image =
+        RenderImage(field, scene->rig.cameras[c], scene->WorldFromCam(0, 0, c), render, 100 + c);
+    ASSERT_TRUE(image.ok()) << image.error();
+    const auto clean = DetectMarkers(*image, field.surveyed);
+    ASSERT_TRUE(clean.ok()) << clean.error();
+    std::map<uint16_t, Eigen::Vector2d> right;
+    std::optional<uint16_t> moved;
+    for (const MarkerDetection& m : clean->markers) {
+      right[*m.code] = m.pixel;
+      if (!moved && m.kind == MarkerKind::kCoded) moved = *m.code;
+    }
+    if (!moved || right.size() < 10) continue;
+    for (const double offset_mm : {8000.0, 1e6}) {
+      Field typo = field.surveyed;
+      for (FieldMarker& f : typo.markers) {
+        // Along its wall: a point moved along the line of sight would
+        // still be seen where it is.
+        if (f.code == *moved) f.position = *f.position + offset_mm * *f.u_axis;
+      }
+      typo.Reindex();
+      const auto d = DetectMarkers(*image, typo);
+      ASSERT_TRUE(d.ok()) << d.error();
+      ++images;
+      clean_labels += static_cast<int>(right.size()) - 1;
+      for (const MarkerDetection& m : d->markers) {
+        if (*m.code == *moved) {
+          ++moved_labelled;
+          std::cout << "  image " << c << ": " << FormatExternalCode(*moved) << " moved "
+                    << offset_mm << " mm is still labelled\n";
+          continue;
+        }
+        const auto it = right.find(*m.code);
+        if (it == right.end() || (it->second - m.pixel).norm() > 0.5) {
+          ++wrong;
+        } else {
+          ++kept_labels;
+        }
+      }
+    }
+  }
+  std::cout << "a coded marker metres off in the field file: " << images << " decodes, "
+            << kept_labels << " of " << clean_labels << " other labels kept, the moved marker "
+            << "labelled " << moved_labelled << " times, " << wrong << " wrong labels\n";
+  ASSERT_GT(images, 0);
+  EXPECT_EQ(wrong, 0);
+  EXPECT_EQ(moved_labelled, 0);
+  EXPECT_GE(kept_labels, 0.97 * clean_labels);
 }
 
 }  // namespace

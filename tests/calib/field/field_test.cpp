@@ -298,6 +298,14 @@ INSTANTIATE_TEST_SUITE_P(
                 "bad.csv:3:", "code 0A01 repeats"},
         BadFile{"DuplicateInternal", "code,kind,internal\n0101,coded,7\n0102,coded,7\n",
                 "bad.csv:3:", "internal code 7 repeats the coded marker of line 2"},
+        // Issue 29, 7: a coordinate typo of kilometres stretched every
+        // resection that held the marker; it is refused, naming it.
+        BadFile{"CoordinateFarFromTheOthers",
+                "code,kind,x_mm,y_mm,z_mm\n0101,common,0,0,0\n0102,common,250,0,0\n"
+                "0103,common,0,250,0\n0104,common,250,250,0\n0105,common,1e7,250,0\n",
+                "bad.csv:6:",
+                "marker 0105 at (1e+07, 250, 0) mm lies 1e+04 m from the centre of the surveyed "
+                "markers, more than 1000 times their median distance from it (0.25 m)"},
         // Issue 29, 10: a value of 100,000 characters is not echoed whole.
         BadFile{"HugeCodeIsShortened", "code,kind\n" + std::string(100000, '9') + ",common\n",
                 "bad.csv:2:", "code '" + std::string(40, '9') + "...' is not four hex digits"},

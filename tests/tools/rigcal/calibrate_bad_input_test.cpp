@@ -16,6 +16,7 @@
 #include <set>
 #include <sstream>
 
+#include "calib/field/field.h"
 #include "calib/result/result.h"
 #include "tests/calib/adjust/sim_data.h"
 #include "tests/calib/adjust/sim_session.h"
@@ -119,6 +120,73 @@ TEST_F(CalibrateBadInput, AGrossStoredDetectionIsLeftOutWithAWarningNamingTheIma
   EXPECT_LT(result.cameras[static_cast<size_t>(camera)].rms_xy_px, 0.3);
   EXPECT_NEAR(result.adjustment.sigma0_px, 0.1, 0.02);
   EXPECT_GT(result.cameras[static_cast<size_t>(camera)].interior_sigma[kF], 0.0);
+}
+
+// Issue 29, item 7: a survey coordinate typo of metres made the labeller
+// refuse every label of the images that showed that marker, and calibrate
+// went on without a word. An image whose markers were all refused is named
+// with the labeller's reason, and a coded marker refused against its field
+// point in most images that show it is named once; one refused as a misread
+// (another reason) is not blamed on the field.
+TEST_F(CalibrateBadInput, ImagesAndMarkersTheLabellerRefusedAreNamed) {
+  const FieldMarker* coded = nullptr;
+  const FieldMarker* other = nullptr;
+  for (const FieldMarker& m : scene_.field.surveyed.markers) {
+    if (m.kind != MarkerKind::kCoded || m.internal < 0) continue;
+    (coded == nullptr ? coded : other) = &m;
+    if (other != nullptr) break;
+  }
+  ASSERT_NE(other, nullptr);
+  const std::string code = FormatExternalCode(coded->code);
+  // The marker is labelled nowhere.
+  for (const auto& entry : fs::directory_iterator(dir_ / "s1")) {
+    json doc = ReadJson(entry.path() / "epoch.json");
+    for (json& cam : doc["cameras"]) {
+      json& markers = cam["detections"]["markers"];
+      json kept = json::array();
+      for (const json& m : markers) {
+        if (m["code"] != code) kept.push_back(m);
+      }
+      markers = kept;
+    }
+    WriteJson(entry.path() / "epoch.json", doc);
+  }
+  const fs::path epoch_json = dir_ / "s1" / "e0001" / "epoch.json";
+  json doc = ReadJson(epoch_json);
+  const std::vector<size_t> seeing = ImagesSeeing(doc, 6);
+  ASSERT_GE(seeing.size(), 3u);
+  auto refuse = [&](size_t image, int internal, const std::string& why) {
+    doc["cameras"][image]["detections"]["rejected"].push_back(
+        {{"kind", "coded"}, {"internal", internal}, {"col", 100.0}, {"row", 100.0}, {"why", why}});
+  };
+  const std::string against_field = "disagrees with the resection on 20 other labelled markers";
+  json& emptied = doc["cameras"][seeing[0]];
+  const int emptied_camera = emptied["index"];
+  const size_t found = emptied["detections"]["markers"].size();
+  emptied["detections"]["markers"] = json::array();
+  emptied["detections"]["rejected"] = json::array();
+  for (size_t k = 0; k < found; ++k) {
+    refuse(seeing[0], coded->internal, "the resection refuses 9 of the image's 17 labels");
+  }
+  refuse(seeing[1], coded->internal, against_field);
+  refuse(seeing[2], coded->internal, against_field);
+  refuse(seeing[1], other->internal, "disagrees with 6 other coded markers");
+  refuse(seeing[2], other->internal, "disagrees with 6 other coded markers");
+  WriteJson(epoch_json, doc);
+
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
+  EXPECT_NE(out_.str().find(fmt::format("warning: s1/e0001/cam{}: {} markers found, none labelled "
+                                        "(the resection refuses 9 of the image's 17 labels); "
+                                        "image not used",
+                                        emptied_camera, found)),
+            std::string::npos)
+      << out_.str();
+  EXPECT_NE(out_.str().find("warning: coded marker " + code +
+                            " was refused in 2 of the 2 images that show it (first s1/e0001/cam"),
+            std::string::npos)
+      << out_.str();
+  EXPECT_EQ(out_.str().find("coded marker " + FormatExternalCode(other->code)), std::string::npos)
+      << out_.str();
 }
 
 // Issue 16, item 4: the same session twice, a marker listed twice, a copied
