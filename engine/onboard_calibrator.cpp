@@ -33,8 +33,7 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
     chain.ingest.sessions = sessions;
     chain.ingest.num_threads = 1;  // as the adjustment: the capture loop keeps the other core
     if (pixel_size_mm > 0) chain.ingest.pixel_size_mm = pixel_size_mm;
-    chain.ingest.field_codes.emplace();
-    for (const FieldMarker& m : field->markers) chain.ingest.field_codes->insert(m.code);
+    TakeCodesFrom(*field, &chain.ingest);
     chain.calibrate.adjustment.method = Method::kRig;
     chain.calibrate.adjustment.master = master;
     chain.calibrate.adjustment.num_threads = 1;  // the capture loop keeps the other core

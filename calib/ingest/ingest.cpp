@@ -258,6 +258,16 @@ Expected<SourcedPoints> ChessboardSource::Points(const Epoch& epoch, const Epoch
   return out;
 }
 
+void TakeCodesFrom(const Field& field, IngestOptions* options) {
+  options->field_codes.emplace();
+  for (const FieldMarker& m : field.markers) {
+    options->field_codes->insert(m.code);
+    if (m.kind == MarkerKind::kCoded && m.internal >= 0) {
+      options->coded_by_internal.emplace(m.internal, m.code);
+    }
+  }
+}
+
 Expected<CalibrationData> IngestSessions(const IngestOptions& options, ImagePointSource& source,
                                          std::unordered_map<uint16_t, ControlPoint> control,
                                          std::vector<std::string>* warnings) {

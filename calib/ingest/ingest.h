@@ -30,6 +30,7 @@
 
 #include "calib/board/board.h"
 #include "calib/epoch/epoch.h"
+#include "calib/field/field.h"
 #include "calib/observations/observations.h"
 #include "image/image_file.h"
 #include "util/expected.h"
@@ -127,6 +128,9 @@ struct IngestOptions {
   // it is not where the file says) is named in one warning.
   std::unordered_map<int, uint16_t> coded_by_internal;
 };
+
+// The field's codes and its coded markers by internal code, for `options`.
+void TakeCodesFrom(const Field& field, IngestOptions* options);
 
 // Reads every session and every image's points. Fails on the first session
 // that cannot be read, or image whose points cannot be had, with one line

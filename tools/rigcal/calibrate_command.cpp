@@ -229,12 +229,7 @@ int FieldControlAndSource(const CalibrateFlags& flags, const ImageLimits& limits
            << " is surveyed already; --survey-out writes an unsurveyed field as found\n";
     return kExitUsage;
   }
-  ingest.field_codes.emplace();
-  for (const FieldMarker& m : field->markers) {
-    ingest.field_codes->insert(m.code);
-    if (m.kind == MarkerKind::kCoded && m.internal >= 0)
-      ingest.coded_by_internal.emplace(m.internal, m.code);
-  }
+  TakeCodesFrom(*field, &ingest);
   if (flags.fixed_control) {
     for (auto& entry : *control) entry.second.sigma_mm.reset();
   }
