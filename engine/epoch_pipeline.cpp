@@ -259,8 +259,9 @@ EpochOutcome EpochPipeline::Record(InFlight& e) {
         outcome.cameras_stored = static_cast<int>(images.size());
       } else {
         outcome.error = stored.error();
-        // The store said "disk full" once when it filled; not again per trigger.
-        disk_full_refusal = stored.error_code() == ENOSPC;
+        // The store said "disk full" (or "folder gone") once when it
+        // happened; not again per trigger.
+        disk_full_refusal = store_->refusing();
       }
     }
   } catch (const std::exception& ex) {

@@ -61,6 +61,28 @@ Expected<std::unique_ptr<EpochStore>> EpochStore::Create(const std::filesystem::
   return MakeError(root.string() + ": no free session name for " + session_name);
 }
 
+// Someone removed the session folder (or the whole output folder) while the
+// daemon ran: storing into it would fail at every trigger from now on.
+Status EpochStore::EnsureSessionFolder() {
+  std::error_code ec;
+  if (std::filesystem::is_directory(session_dir_, ec)) return OkStatus();
+  std::filesystem::create_directories(session_dir_, ec);
+  if (ec) {
+    const std::string why = fmt::format(
+        "{}: the session folder is gone and cannot be made again: {}; epochs are not stored "
+        "until it can",
+        session_dir_.string(), ec.message());
+    if (!folder_missing_.exchange(true)) Log()->error("{}", why);
+    return MakeError(why, ENOENT);
+  }
+  folder_missing_ = false;
+  Log()->warn(
+      "{}: the session folder was removed while running; made again, storing goes on from epoch "
+      "{} (the {} stored before are gone with it)",
+      session_dir_.string(), NextEpochId(), next_index_.load());
+  return OkStatus();
+}
+
 EpochStore::EpochStore(std::filesystem::path session_dir, DirectoryWriter writer,
                        FreeSpace free_space)
     : session_dir_(std::move(session_dir)),
@@ -79,6 +101,7 @@ Expected<std::string> EpochStore::Store(const std::vector<NamedBytes>& files) {
     disk_full_ = false;
     Log()->warn("{}: space is free again; storing resumes", session_dir_.string());
   }
+  if (Status st = EnsureSessionFolder(); !st.ok()) return st.failure();
   const std::string id = NextEpochId();
   const Status st = writer_(session_dir_, id, files);
   if (!st.ok()) {

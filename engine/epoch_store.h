@@ -8,7 +8,11 @@
 // overwritten. A full disk stops storing (reported), not capturing; storing
 // resumes by itself once space is free again. The store logs each change of
 // that state once (full: error; free again: warning); the refusals while
-// full carry ENOSPC for callers to keep quiet about.
+// full carry ENOSPC for callers to keep quiet about. A session folder that
+// is removed while the daemon runs is made again at the next epoch (said
+// once: the epochs stored before are gone with it); while it cannot be
+// made, storing is refused and `folder_missing()` says so, logged once per
+// change of that state too.
 //
 // One thread at a time stores (the daemon's EpochPipeline sees to it); the
 // counters may be read from any thread.
@@ -49,6 +53,10 @@ class EpochStore {
   Expected<std::string> Store(const std::vector<NamedBytes>& files);
 
   bool disk_full() const { return disk_full_; }
+  bool folder_missing() const { return folder_missing_; }
+  // True while storing is refused for a reason the store has logged already
+  // (a full disk, a session folder that cannot be made again).
+  bool refusing() const { return disk_full_ || folder_missing_; }
   int stored() const { return next_index_; }
   const std::filesystem::path& session_dir() const { return session_dir_; }
   std::string session_name() const { return session_dir_.filename().string(); }
@@ -58,12 +66,14 @@ class EpochStore {
 
  private:
   EpochStore(std::filesystem::path session_dir, DirectoryWriter writer, FreeSpace free_space);
+  Status EnsureSessionFolder();
 
   std::filesystem::path session_dir_;
   DirectoryWriter writer_;
   FreeSpace free_space_;
   std::atomic<int> next_index_{0};
   std::atomic<bool> disk_full_{false};
+  std::atomic<bool> folder_missing_{false};
 };
 
 // A session name from the wall-clock time: "s20261214-071230".

@@ -25,6 +25,8 @@ using json = nlohmann::json;
 // A socket trigger waits at most this long for the loop to take it, and for
 // the epoch to be stored; then it answers that the epoch is pending. Below
 // the 10 s a client (SendControlCommand) waits by default.
+// The state while the session folder is gone and cannot be made again.
+constexpr const char* kFolderMissing = "session folder missing";
 constexpr auto kTriggerReplyTimeout = std::chrono::seconds(8);
 // Other commands run on the loop thread wait at most this long for it.
 constexpr auto kLoopReplyTimeout = std::chrono::seconds(15);
@@ -402,8 +404,11 @@ void RigEngine::OnEpochFinished(const EpochOutcome& outcome) {
 
 void RigEngine::RecordEpoch(const EpochOutcome& outcome,
                             std::vector<std::pair<int, std::string>>* too_small) {
-  if (status_.state == "capturing" || status_.state == "disk full") {
-    status_.state = store_->disk_full() ? "disk full" : "capturing";
+  if (status_.state == "capturing" || status_.state == "disk full" ||
+      status_.state == kFolderMissing) {
+    status_.state = store_->disk_full()        ? "disk full"
+                    : store_->folder_missing() ? kFolderMissing
+                                               : "capturing";
   }
   status_.epochs = store_->stored();
   for (const FrameOutcome& frame : outcome.frames) {

@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <filesystem>
+#include <fstream>
 
 #include "util/log.h"
 
@@ -128,6 +129,52 @@ TEST_F(EpochStoreTest, OtherWriteErrorsAreReportedAndDoNotAdvance) {
   EXPECT_NE(id.error().find("Input/output error"), std::string::npos);
   EXPECT_FALSE((*store)->disk_full());
   EXPECT_EQ((*store)->NextEpochId(), "e0000");
+}
+
+// Issue 29: a session folder removed while rigcald ran made every epoch
+// after fail ("cannot create: No such file or directory", one warning per
+// trigger) and the status still said "capturing". It is made again; while
+// it cannot be (the output folder replaced by a file), storing is refused,
+// `folder_missing()` says so and the log says it once.
+TEST_F(EpochStoreTest, ASessionFolderRemovedWhileRunningIsMadeAgain) {
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(1000);
+  Log()->sinks().push_back(sink);
+  auto store = EpochStore::Create(root_ / "out", "s1");
+  ASSERT_TRUE(store.ok()) << store.error();
+  ASSERT_TRUE((*store)->Store(Files("a")).ok());
+  ASSERT_TRUE((*store)->Store(Files("b")).ok());
+
+  fs::remove_all(root_ / "out" / "s1");
+  const auto again = (*store)->Store(Files("c"));
+  ASSERT_TRUE(again.ok()) << again.error();
+  EXPECT_EQ(*again, "e0002");
+  EXPECT_TRUE(fs::is_regular_file(root_ / "out" / "s1" / "e0002" / "cam0.jpg"));
+  EXPECT_FALSE((*store)->folder_missing());
+
+  fs::remove_all(root_ / "out");
+  { std::ofstream(root_ / "out") << "not a folder"; }
+  for (int i = 0; i < 20; ++i) {
+    const auto refused = (*store)->Store(Files("d"));
+    ASSERT_FALSE(refused.ok());
+    EXPECT_NE(refused.error().find("the session folder is gone and cannot be made again"),
+              std::string::npos)
+        << refused.error();
+  }
+  EXPECT_TRUE((*store)->folder_missing());
+  EXPECT_TRUE((*store)->refusing());
+  EXPECT_EQ((*store)->NextEpochId(), "e0003");
+
+  fs::remove(root_ / "out");
+  ASSERT_TRUE((*store)->Store(Files("e")).ok());
+  EXPECT_FALSE((*store)->folder_missing());
+  Log()->sinks().pop_back();
+  int made_again = 0, cannot = 0;
+  for (const std::string& line : sink->last_formatted()) {
+    made_again += line.find("made again, storing goes on") != std::string::npos;
+    cannot += line.find("cannot be made again") != std::string::npos;
+  }
+  EXPECT_EQ(made_again, 2);
+  EXPECT_EQ(cannot, 1);
 }
 
 }  // namespace
