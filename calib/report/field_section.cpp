@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "calib/report/html.h"
+#include "calib/report/json_values.h"
 #include "calib/report/svg.h"
 
 namespace rigcal {
@@ -17,6 +18,8 @@ using nlohmann::json;
 using report_html::Figure;
 using report_html::Fixed;
 using report_html::Note;
+using report_html::Number;
+using report_html::Text;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The colour scales end at this quantile of their values, so that one
@@ -24,18 +27,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kScaleQuantile = 0.95;
 // The markers farthest from their nominal places listed in a table.
 constexpr size_t kFarthestListed = 10;
-
-double Number(const json& j, const char* key) {
-  if (!j.is_object()) return kNaN;
-  const auto it = j.find(key);
-  return it != j.end() && it->is_number() ? it->get<double>() : kNaN;
-}
-
-std::string Text(const json& j, const char* key) {
-  if (!j.is_object()) return {};
-  const auto it = j.find(key);
-  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
-}
 
 std::optional<Eigen::Vector3d> Triple(const json& j, const char* key) {
   if (!j.is_object()) return std::nullopt;

@@ -13,6 +13,7 @@
 #include "calib/report/field_section.h"
 #include "calib/report/figures.h"
 #include "calib/report/html.h"
+#include "calib/report/lens_model_section.h"
 #include "calib/report/svg.h"
 #include "util/atomic_file.h"
 #include "util/checked_file.h"
@@ -1123,6 +1124,7 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
     s += "<a href=\"#cam" + std::to_string(c.index) + "\">camera " + std::to_string(c.index) +
          "</a>";
   s += "<a href=\"#rig\">rig</a>";
+  if (result.extra.contains("model_comparison")) s += "<a href=\"#lens-models\">lens models</a>";
   if (result.extra.contains("field")) s += "<a href=\"#field\">field</a>";
   s += "</nav>\n";
 
@@ -1168,6 +1170,10 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
     s += CameraSection(result, c, residuals, o, options);
   }
   s += RigSection(result, residuals);
+  if (const auto comparison = result.extra.find("model_comparison");
+      comparison != result.extra.end()) {
+    s += LensModelSection(*comparison);
+  }
   if (const auto field = result.extra.find("field"); field != result.extra.end())
     s += FieldSection(*field);
   s += "<p class=\"note\">" + std::string(kReportMark) +

@@ -83,6 +83,29 @@ TEST_F(CalibrationChain, WritesExportsSidecarAndReportThenResult) {
   EXPECT_NE(run->summary.find("export kalibr: "), std::string::npos);
 }
 
+// Issue 30, item 4: the comparison of lens models goes into result.json
+// (docs/formats.md, "Model comparison") and the report shows it.
+TEST_F(CalibrationChain, AModelComparisonIsWrittenAndReported) {
+  options_.compare_models = {LensModelId::kFraser, LensModelId::kKannalaBrandt};
+  options_.report_path = options_.result_path.parent_path() / "report.html";
+  const auto run = Run();
+  ASSERT_TRUE(run.ok()) << run.error();
+  ASSERT_TRUE(run->model_comparison.has_value());
+  const auto back = ReadCalibrationResult(options_.result_path);
+  ASSERT_TRUE(back.ok()) << back.error();
+  const auto block = back->extra.find("model_comparison");
+  ASSERT_NE(block, back->extra.end());
+  ASSERT_EQ(block->at("fits").size(), 2u);
+  EXPECT_EQ(block->at("fits")[1].at("model"), "kannala-brandt");
+  EXPECT_EQ(block->at("fits")[0].at("cameras").size(), scene_.rig.cameras.size());
+  EXPECT_EQ(block->at("chosen").size(), scene_.rig.cameras.size());
+  const auto page = ReadFile(options_.report_path);
+  ASSERT_TRUE(page.ok());
+  EXPECT_NE(page->find("<section id=\"lens-models\">"), std::string::npos);
+  EXPECT_NE(page->find("Camera 0: " + block->at("chosen")[0].at("model").get<std::string>()),
+            std::string::npos);
+}
+
 TEST_F(CalibrationChain, OptionsThatDoNotFitTheDataFailAsOptionErrorsAndWriteNothing) {
   options_.calibrate.adjustment.master = 9;  // eight cameras
   const auto run = Run();
