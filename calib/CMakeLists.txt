@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 add_subdirectory(model)
 add_subdirectory(field)
 add_subdirectory(epoch)

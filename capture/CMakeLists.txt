@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # V4L2 capture: knows cameras, never markers (no calib/ dependency).
 rigcal_library(rigcal_capture
   SOURCES v4l2_io.cpp v4l2_device.cpp luma.cpp frame_generator.cpp controls.cpp epoch.cpp discovery.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The camera controls calibration needs fixed: exposure, focus and white
 // balance out of automatic mode, frame rate not traded for exposure, power

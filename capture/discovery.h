@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Finding the cameras, each under an id that stays the same across reboots
 // and re-plugs: the name of its /dev/v4l/by-path link (udev's path_id: the

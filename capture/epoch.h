@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Epochs: one frame from each camera, taken at the same moment.
 //

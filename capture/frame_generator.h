@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Where a mock camera's pictures come from. The mock V4L2 device asks its
 // generator for each frame as the frame's exposure time comes due; test

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Frames to 8-bit luma, the only channel marker detection looks at.
 // MJPG goes through image/jpeg.h (strict libturbojpeg decoding to grey); YUYV

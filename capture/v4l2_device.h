@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // One V4L2 video capture node (single-planar, MMAP streaming), over the
 // V4l2Io seam. Every method returns 0 or -errno, exactly as the kernel said it;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The narrow seam between rigcal's V4L2 code and the kernel: the six system
 // calls a V4L2 capture client makes. KernelV4l2Io forwards them to the kernel;

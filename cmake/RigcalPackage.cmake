@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Installation (cmake --install) and the Debian package (cpack -G DEB).
 # The binaries, the unit, sysusers and tmpfiles entries and the examples are
 # installed by their own folders (tools/rigcal, systemd/); here the README,

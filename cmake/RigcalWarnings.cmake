@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Project-wide compile options, applied to every rigcal target through
 # rigcal_target_defaults(). Third-party headers come in as SYSTEM includes so
 # their warnings do not trip -Werror.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The acquisition engine that rigcald and `rigcal capture` run: the loop that
 # keeps every camera streaming and takes epochs, the pipeline that decodes and
 # stores them off the loop, the epoch store, camera setup, the still trigger,

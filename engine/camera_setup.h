@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The cameras of a daemon config as a grabber over the kernel's V4L2 (or any
 // V4l2Io): ids resolved to nodes by stable id (capture/discovery.h), format,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The daemon's control socket: a Unix stream socket, mode 0660, so members of
 // the service's group (and only they) can use it.

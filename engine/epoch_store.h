@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The daemon's store of captured epochs: one session directory per run of
 // the daemon, one epoch directory per epoch, as docs/formats.md lays them out

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What tells the operator in the field whether a camera is done: per camera,
 // from the latest preview (a recent frame decoded at a low rate while the rig

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The daemon's calibrator: method B (the rig) over the stored epochs of the
 // given sessions, from the detections the daemon stored in epoch.json; the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // rigcald's main loop, independent of where the cameras are (V4L2, libcamera,
 // the virtual rig) and of how calibration runs:

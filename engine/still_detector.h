@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Decides when the rig stands still: the "still" trigger fires once every
 // camera has seen an unchanging scene for a set time, so an epoch is never

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A fixed set of threads working through a queue of jobs, for decoding an
 // epoch's frames on every core (one frame stays on one thread).

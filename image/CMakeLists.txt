@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Image codecs shared by capture/ (MJPEG frames) and calib/ (stored epoch
 # images): libturbojpeg, libpng and PGM behind integrity checks and a pixel
 # limit; strict about damaged data.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Camera images on disk (docs/formats.md: cam<N>.jpg | .png | .pgm) to 8-bit grey,
 // strictly: a file that was cut short or damaged is rejected with one line

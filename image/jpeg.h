@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // JPEG to and from 8-bit grey through libturbojpeg: the one JPEG codec of
 // rigcal, for webcam MJPEG frames (capture/luma.h) and stored epoch images

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Fails, naming the files, when a C++ source of the tree is not formatted as
 # .clang-format says. ctest runs it (test `clang_format`); fix with
 #   clang-format -i FILE...

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the dependencies, builds rigcal and runs the main job on the
 # embedded default: a virtual 8-camera rig in front of a simulated field.
 set -euo pipefail

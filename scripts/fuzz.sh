@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Builds the libFuzzer targets (clang, -fsanitize=fuzzer,address,undefined;
 # the "fuzz" preset) and runs each for SECONDS over its seed corpus in
 # tests/fuzz/corpus/<target>/. Prints one line per target,

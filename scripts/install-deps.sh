@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs every build and test dependency of rigcal on Debian 12 with apt-get.
 # Idempotent: packages already present are left as they are.
 set -euo pipefail

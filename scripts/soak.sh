@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Soak run: rigcald on the virtual 8-camera rig at 1080p for MINUTES, an
 # interval trigger every few seconds and an on-board calibration every
 # CALIBRATE_AFTER epochs (a few minutes). Prints

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the dependencies, builds rigcal with warnings as errors and runs the
 # whole test suite through ctest; with RIGCAL_TEST_SANITIZERS=1, then the same
 # suite under ASan + UBSan (a second full build: CI, on 2 cores, leaves it

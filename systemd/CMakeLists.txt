@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # rigcald.service for installation (ExecStart = the installed binary) and a
 # copy for the tests whose ExecStart is the rigcald just built.
 include(GNUInstallDirs)

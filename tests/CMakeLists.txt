@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Tests mirror the source tree.
 add_subdirectory(util)
 add_subdirectory(image)
@@ -12,4 +13,7 @@ add_subdirectory(fuzz)
 # One style for the whole tree (.clang-format).
 add_test(NAME clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(clang_format PROPERTIES TIMEOUT 120)
+# Every source file names its licence (LICENSE).
+add_test(NAME spdx_headers COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-spdx.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(spdx_headers PROPERTIES TIMEOUT 60)
 add_subdirectory(package)

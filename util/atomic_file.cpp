@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "util/atomic_file.h"
 #include "util/atomic_directory.h"
 

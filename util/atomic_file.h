@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Crash-safe file and directory publication: content is written under a
 // temporary name in the destination's directory, fsynced, renamed over the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Base64 (RFC 4648, with padding, no line breaks) through OpenSSL's
 // EVP_EncodeBlock / EVP_DecodeBlock: binary payloads (preview JPEGs,

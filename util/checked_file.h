@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Checks on files before a long computation reads or writes them, beside
 // util/atomic_file.h.

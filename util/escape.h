@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Text quoted from a bad input (a field value, a file name from JSON) may
 // hold control bytes: a newline, an escape sequence. In a message they become

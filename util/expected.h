@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A value or a one-line error message, for functions whose failure is part of
 // their contract (bad input files, devices that went away). The message is

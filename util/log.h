@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Logging through spdlog. Subsystems and devices get their own named logger
 // so every line says where it came from ("[cam3] DQBUF failed: ...").

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The field web page (cpp-httplib): served by `rigcal capture --web` and
 # `rigcal web`. Knows nothing of the daemon: it talks to a FieldSource.
 rigcal_library(rigcal_web

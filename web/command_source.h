@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A FieldSource over rigcald's one-line control commands ("status",
 // "preview N", "trigger", "calibrate"): the same for `rigcal web`, which

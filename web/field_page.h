@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The field page served at GET /: one self-contained HTML document (inline
 // style and script, no external resources). It polls /api/status about

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The field web page of `rigcal capture --web` and `rigcal web`
 // (docs/web-api.md; docs/formats.md, end of "Offline command line"):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 add_executable(adjust_bench adjust_bench.cpp)
 target_link_libraries(adjust_bench PRIVATE rigcal_adjust rigcal_sim opencv_calib3d benchmark::benchmark)
 rigcal_target_defaults(adjust_bench)

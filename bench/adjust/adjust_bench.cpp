@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Method B (rig adjustment) on simulator observations, 8 cameras x N epochs,
 // beside OpenCV calibrateCamera run on the same observations one camera at a
 // time. Figures: wall time per full calibration; counters: epochs, images,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The lens models side by side (calib/model/lens_models.h): the cost of
 // projecting one point and of one residual with its Jacobian (what the
 // adjustment evaluates per image point and iteration), and one calibration

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The self-calibration of an unsurveyed field beside the calibration against
 // a survey (issue 31, item 4: "8 cameras x 40 epochs x 700 markers must stay
 // a matter of seconds and of the same memory as the surveyed case"). The

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Capture costs on one core, with the mock V4L2 kernel on a virtual clock (no
 // sleeping: the figures are CPU time, not waiting for frames).
 //   CaptureLoop/8cams_1080p30_mjpeg: the grabber's poll loop per frame, eight

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Detect + decode + label on a 1920x1080 frame holding 112 markers, beside
 // OpenCV ArUco's detectMarkers on a 1920x1080 frame holding 112 ArUco
 // markers of the same size and spacing. One thread, as in the daemon (one

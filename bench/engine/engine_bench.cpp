@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcald's capture loop while epochs decode: frames the cameras delivered,
 // frames dropped (no buffer was queued when they came: the loop was not
 // servicing the cameras) and epochs stored.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Rendering speed of the simulator: one 1920x1080 frame of the default
 // 8-camera scene, taken by the camera that sees the most markers, on one
 // core. Run: build/release/bench/sim/bench_sim

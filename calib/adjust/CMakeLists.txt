@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The adjustment: initialisation (DLT, homographies, resection, rotation
 # averaging), methods A and B on Ceres, precision, check points, batches.
 rigcal_library(rigcal_adjust

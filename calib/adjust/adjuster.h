@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The adjustment's worker, shared by adjustment.cpp (the solves and the
 // reweighting), adjustment_problem.cpp (the observations, the Ceres problem

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Method A (single-camera multi-image resection) and method B (the rig with
 // implicit constraints, paper eqs. 3-5) as Ceres problems, with per-camera

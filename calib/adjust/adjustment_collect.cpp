@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The adjustment's result: the adjusted poses, σ0, each camera's interior,
 // relative orientation and residual tallies, and the precision of every
 // interior and relative parameter and adjusted control point.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The adjustment's problem: the observations and unknowns from the start
 // (Setup), the Ceres problem of the current weights (Build) and whether each
 // camera's unknowns are determined by its images (CheckDetermined).

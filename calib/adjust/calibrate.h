@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The whole calibration of `rigcal calibrate`: initialisation, the chosen
 // method's adjustment (check points withheld), check point evaluation, and,

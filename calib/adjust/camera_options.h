@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Per-camera choices of a calibration as a user writes them, on the command
 // line (`--model`, `--fix`) and in rigcald.conf: one parser for both.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Check points (paper section 4): common markers withheld from the adjustment,
 // intersected afterwards from the images that see them with the calibrated

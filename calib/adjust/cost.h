@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Cost functors of the adjustment (docs/camera-model.md, paper eq. 1).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Direct linear transformation and the closed-form starts of a camera.
 //

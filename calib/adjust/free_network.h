@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Point covariances of a free network: the S-transformation to the datum of
 // inner constraints over all points (minimum trace; Baarda, "S-transformations

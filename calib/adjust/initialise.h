@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Starting values for the adjustment from nothing but the pixel pitch:
 //  1. every image on the non-coplanar field: DLT (dlt.h); images that see one

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Which lens model fits (`rigcal calibrate --compare-models`): the same
 // observations adjusted once per candidate model (every camera in that

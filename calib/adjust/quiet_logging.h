@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Ceres logs through glog. Left alone, a residual that evaluates to a
 // non-finite value prints a 29-line dump of the residual block, a rank

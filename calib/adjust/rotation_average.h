@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Averages of rotations and rigid transforms, for starting the rig from the
 // per-epoch resections and for method A's mean relative orientation.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "calib/adjust/solver_options.h"
 
 #include <ceres/loss_function.h>

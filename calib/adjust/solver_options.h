@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Settings shared by the least-squares solves of the initialisation and the
 // adjustment: the robust loss and Ceres's convergence tolerances.

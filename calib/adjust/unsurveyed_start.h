@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Provisional object coordinates for an unsurveyed field (docs/formats.md,
 // "Unsurveyed fields"), so that the initialisation (initialise.h) can start

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Planar chessboard targets: board spec, board frame control points, OpenCV corners.
 rigcal_library(rigcal_board
   SOURCES board.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Planar chessboard targets (docs/formats.md, "Planar boards"):
 // --target chessboard:COLSxROWS:SQUARE_MM, COLS x ROWS inner corners.

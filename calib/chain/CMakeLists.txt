@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The calibration chain that every caller runs: sessions -> adjustment ->
 # result.json, exports, residuals, report, summary.
 rigcal_library(rigcal_chain

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The one calibration chain, from epoch sessions to files on disk, that
 // `rigcal calibrate`, `rigcal capture --calibrate` and rigcald's on-board

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 rigcal_library(rigcal_decode
   SOURCES detect.cpp detections.cpp geometry.cpp label.cpp label_codes.cpp label_field.cpp label_unsurveyed.cpp
     markers.cpp outline_homography.cpp regions.cpp resection.cpp too_small.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Marker detection, decoding and labelling on one gray image, per
 // docs/markers.md:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What the marker detector delivers for one image, and its JSON form
 // (`rigcal.detections/1` of docs/formats.md).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Small plane-geometry tools of the detector: bilinear sampling, homographies
 // and conics in pixel coordinates (col, row).

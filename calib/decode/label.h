@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Stage 3 of the detector: external codes for the measured markers
 // (docs/markers.md, "External codes" and "Decoding" 4-5).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The last check of a surveyed field's labels (markers.md, "Decoding", 4):
 // a coded marker whose field row has no coordinates is labelled by its code
 // alone, so neither the resection nor the field's check judges it. When it

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The labeller's checks against the surveyed field: the resection of the
 // labelled markers and the guided matching it allows, the propagation of
 // labels plane by plane, and the final check of the labels against every

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The labeller behind LabelMarkers (label.h), shared by label.cpp (the grids
 // grown from the coded markers, their consensus, the labelling's stages),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Labelling against an unsurveyed field (docs/unsurveyed-fields.md): the
 // field says where each marker was meant to be on its plane, not where the
 // planes are. So nothing here relates two planes: each plane is labelled on

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Stage 2 of the detector: each candidate region measured at full resolution
 // and accepted only when it really is a marker of docs/markers.md.

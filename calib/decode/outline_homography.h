@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The image of a coded marker's centre under perspective (docs/markers.md,
 // "Decoding" 2): the homography of the marker plane, constrained to carry the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Stage 1 of the detector: candidate marker regions from a downscaled,
 // locally thresholded copy of the image. Candidates are rough; the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "calib/decode/resection.h"
 
 #include <Eigen/Dense>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The labeller's camera model: field points (mm) -> image (px), fitted to
 // labelled markers. A 3x4 DLT projection when the points span space, a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Markers seen but too small to read: dark disks and squares on white, the
 // outlines of docs/markers.md, smaller than the sizes at which the detector reads

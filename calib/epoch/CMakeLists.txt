@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The epoch directory of docs/formats.md: sessions of epochs of camera images.
 rigcal_library(rigcal_epoch
   SOURCES epoch.cpp

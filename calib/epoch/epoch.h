@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The epoch directory of docs/formats.md: a session (one capture batch) is a
 // directory of epochs; an epoch is a directory holding one image per camera

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Exports of a calibration for OpenCV, ROS, Kalibr, COLMAP and mrcal
 # (docs/formats.md, "Exports"): the pinhole fit and the writers.
 rigcal_library(rigcal_export

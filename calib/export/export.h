@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Exports of a calibration for other tools (docs/formats.md, "Exports"): OpenCV
 // FileStorage YAML, ROS camera_info, Kalibr camchain, COLMAP rig config and

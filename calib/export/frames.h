@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // rigcal's frames -> the OpenCV-style camera frame of every export
 // (docs/formats.md, "Exports").

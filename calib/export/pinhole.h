@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // OpenCV's pinhole camera with its distortion: the model every export target
 // reads (OpenCV, ROS plumb_bob, Kalibr pinhole-radtan, COLMAP OPENCV, mrcal

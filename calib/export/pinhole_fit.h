@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // rigcal's camera (docs/camera-model.md: Fraser, distortion at the measured point,
 // b1/b2) converted to OpenCV's pinhole model (pinhole.h) by fitting, since

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The calibration field: field.csv of docs/formats.md (docs/unsurveyed-fields.md
 // for the plane rows and distances).

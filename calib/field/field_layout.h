@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // An unsurveyed field designed rather than measured: planes of grid
 // positions, each holding a common or a coded marker at its nominal (u, v),

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Epoch sessions -> calibration input, from stored detections, a decoder or a chessboard.
 rigcal_library(rigcal_ingest
   SOURCES ingest.cpp session_folders.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The input of `rigcal calibrate`: epoch sessions (docs/formats.md) turned into
 // CalibrationData. Each session is a batch; any camera may be missing from

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What a `--sessions DIR` of rigcal calibrate names: one session (a folder
 // of epoch folders, docs/formats.md "Epoch directory"), or a folder of sessions

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The 9-parameter camera of docs/camera-model.md.
 //

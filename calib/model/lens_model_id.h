@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Which lens model a camera carries (docs/camera-model.md, "Lens models"). The
 // models themselves, their parameters and equations are the table of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The lens models of docs/camera-model.md, "Lens models", as one table: each model
 // is a small struct of static members and templated functions that run on

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The rig of docs/camera-model.md (paper eqs. 3-4): master and slaves.
 //

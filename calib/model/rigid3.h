@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A rigid transform b_from_a: x_b = rotation · x_a + translation.
 //

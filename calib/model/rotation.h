@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Rotations of docs/camera-model.md: R = R_φ(about Y) · R_ω(about X) · R_κ(about Z)
 // turns image space into object space (R = world_from_cam rotation). Angles

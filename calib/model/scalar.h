@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Helpers that let the model code run on double and on ceres::Jet alike.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What the adjustment consumes: labelled image points of every camera in every
 // epoch, the control points they refer to, and each camera's image geometry.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Presentation of a calibration: result.json's content and the text summary,
 # built from what the adjustment computed.
 rigcal_library(rigcal_present

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The adjustment's outcome as result.json (docs/formats.md, "Calibration result"):
 // the contract's fields and the extras that rigcal report and rigcal export

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The calibration's outcome for a person: the text `rigcal calibrate` prints
 // and rigcald logs, laid out like the paper's Tables 3 and 4.

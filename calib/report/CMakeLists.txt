@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The SVG writer of the report's figures (no dependency beyond the standard
 # library, tested on its own).
 rigcal_library(rigcal_svg SOURCES svg.cpp)

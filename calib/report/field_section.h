@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The report's section of a self-calibrated field (result.json's `field`,
 // docs/formats.md "Unsurveyed fields"): the points from above, coloured by

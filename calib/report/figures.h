@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The numbers the report plots, apart from drawing them: the projection
 // uncertainty propagated from the covariance, the distortion field, cell

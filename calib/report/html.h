@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Pieces of the report's HTML shared by its sections (report.cpp,
 // field_section.cpp): numbers as text, figures and notes. Every text that

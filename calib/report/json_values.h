@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Typed reads of result.json's free-form blocks for the report's sections:
 // a key that is missing or of another type reads as NaN or "", so a block

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The report's section of a lens-model comparison (`rigcal calibrate
 // --compare-models`, result.json's `model_comparison`): per camera, the model

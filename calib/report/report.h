@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The calibration report (docs/formats.md, "Calibration report"): one
 // self-contained HTML page with inline SVG figures and no reference to

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "calib/report/residuals.h"
 
 #include "calib/model/lens_models.h"

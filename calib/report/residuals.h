@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What the calibration report needs beyond result.json, kept by `rigcal
 // calibrate` in a sidecar beside the result (docs/formats.md, "Calibration

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A small SVG writer for the calibration report: a canvas of primitives,
 // plot areas with linear scales, ticks and labels, arrows grouped by colour,

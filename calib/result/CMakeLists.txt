@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # result.json of docs/formats.md: writer (atomic) and reader.
 rigcal_library(rigcal_result
   SOURCES result.cpp truth_comparison.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The calibration result file of docs/formats.md ("rigcal.calibration/1"):
 // exactly its keys, with their units and frames (docs/camera-model.md), plus free

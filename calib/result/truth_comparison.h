@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A calibration result against the truth of a simulation (`truth.json`,
 // "rigcal.sim-truth/1", written by `rigcal simulate` and `rigcal demo`):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Synthetic fields, rigs, networks and rendered epochs with ground truth.
 rigcal_library(rigcal_sim
   SOURCES field_generator.cpp rig_generator.cpp network_generator.cpp scene.cpp renderer.cpp dataset.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Planar-board datasets (docs/formats.md "Planar boards"): a rig that stands
 // still (rig_generator.h) and a chessboard moved in front of it, one pose per

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A complete simulated dataset on disk, readable by the offline command line
 // of docs/formats.md:

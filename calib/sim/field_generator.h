@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Synthetic calibration fields: a room of folded walls and part of its floor,
 // covered with the markers of docs/markers.md on one grid whose columns run on

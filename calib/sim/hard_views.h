@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Hard single views for the decoder: cameras anywhere in a room-sized field
 // (three walls and a floor), at 0-70° incidence to the plane they aim at,

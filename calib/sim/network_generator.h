@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Synthetic camera networks: batches (capture sessions) of epochs, each
 // epoch one pose of the rig. A batch has several stations and several rig

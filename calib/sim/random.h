@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A small deterministic random source for the simulator. The sequence
 // depends only on the seed (splitmix64 + Box-Muller, no std:: distributions,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Renders what a camera of the simulator sees: the field's planes and every
 // marker exactly as docs/markers.md prints it, through the full camera model of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Synthetic rigs: m cameras with their own interior orientation and small
 // mounting errors, by default eight in a 360° ring, 45° apart, like the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A synthetic scene in the style of COLMAP's synthetic datasets: a field, a
 // rig and a network generated from one seed, with the truth of every

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // An unsurveyed room from a simulated one (docs/formats.md, "Unsurveyed
 // fields"): the field's designed grid becomes the nominal field file (plane

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The printed targets of docs/markers.md: marker shapes and printable sheets.
 rigcal_library(rigcal_target
   SOURCES marker_geometry.cpp sheet.cpp tiling.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What docs/markers.md prints, as shapes in a marker's printed frame: origin at the
 // marker centre, u right, v down as seen from the front, millimetres. The

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Printable sheets of the markers of docs/markers.md at true size: pages in
 // millimetres (origin top-left, x right, y down, as a marker's printed frame

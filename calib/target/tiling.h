@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Tiles a large one-page sheet (a field plane of 3 x 2 m, a big chessboard)
 // onto office paper or a roll, at true size, so it can be printed on an

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Which capture backends this build has (V4L2 always, libcamera when found),
 # answered once for every caller.
 rigcal_library(rigcal_capture_backends

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "capture/backends/backends.h"
 
 // The one place that knows whether libcamera was built in.

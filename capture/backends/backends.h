@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The capture backends of this build, by name: "v4l2" always (V4l2Grabber,
 // capture/grabber.h), "libcamera" when Debian's libcamera-dev was found at

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The libcamera backend: only when Debian's libcamera-dev is found.
 rigcal_library(rigcal_capture_libcamera
   SOURCES libcamera_backend.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The libcamera backend (built when Debian's libcamera-dev is found): the
 // same MultiCamera interface as V4l2Grabber, for cameras that libcamera's

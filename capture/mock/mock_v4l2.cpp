@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "capture/mock/mock_v4l2.h"
 
 #include <fcntl.h>

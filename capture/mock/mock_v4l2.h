@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A V4L2 kernel in a box: MockV4l2Io implements the V4l2Io seam for any
 // number of mock webcams with the kernel's semantics for the calls rigcal

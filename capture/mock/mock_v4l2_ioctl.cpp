@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The mock kernel's ioctls: DeviceIoctl dispatches each request to the
 // handler of its family, which answers with the kernel's semantics (vb2 for
 // buffers and streaming, the control framework for controls, a driver's

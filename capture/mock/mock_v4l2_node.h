@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The mock kernel's state, shared by mock_v4l2.cpp (files, mappings, time and
 // the sensor) and mock_v4l2_ioctl.cpp (one handler per ioctl family). Private

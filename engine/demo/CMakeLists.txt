@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The embedded default: rigcald end to end on the virtual rig.
 rigcal_library(rigcal_demo
   SOURCES demo.cpp

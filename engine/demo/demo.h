@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The embedded default, end to end: rigcald on a virtual 8-camera rig
 // (mock V4L2 webcams serving MJPEG renders of the simulated field). The rig

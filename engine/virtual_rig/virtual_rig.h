@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The embedded default rig: mock V4L2 webcams (capture/mock) that see the
 // simulated field (calib/sim). Each camera serves MJPEG renders of what it

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Discovery on a fake /dev and /sys: ids come from by-path links, else from
 // sysfs, never from /dev/videoN order; metadata nodes are left out.
 #include "capture/discovery.h"

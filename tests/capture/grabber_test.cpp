@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Eight mock webcams grabbed together: the happy path, then each fault the
 // issue lists, injected while the others stream.
 #include "capture/grabber.h"

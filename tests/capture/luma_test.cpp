@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Frames to luma: good frames decode exactly (raw) or closely (JPEG); damaged
 // MJPEG is rejected with a reason.
 #include "capture/luma.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // V4l2Device against the mock kernel: the configuration calls read back what
 // the driver chose, and streaming follows vb2's rules.
 #include "capture/v4l2_device.h"

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 rigcal_test(engine_test
   SOURCES calibration_process_test.cpp config_test.cpp control_socket_test.cpp
     epoch_pipeline_test.cpp epoch_store_test.cpp epoch_store_crash_test.cpp live_status_test.cpp

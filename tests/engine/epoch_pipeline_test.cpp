@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The pipeline that decodes and stores epochs off the capture loop: capture
 // order in the store whatever order decoding finishes in, the in-flight bound,
 // faults of the decoder, and finishing what is in flight.

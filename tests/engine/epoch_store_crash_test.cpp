@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // kill -9 while epochs are being written, 20 times over: only whole epochs
 // are ever visible.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "engine/epoch_store.h"
 #include "tests/testing/test_directory.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A gate a test holds its decoder at: the decoder waits at it until the test
 // opens it. The wait has a generous deadlock guard only, so a test that

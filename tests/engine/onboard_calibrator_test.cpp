@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcald's on-board calibration with an unsurveyed field (docs/unsurveyed-
 // fields.md, "Reuse"): the field file of plane rows is the daemon's field,
 // the calibration is the self-calibration, and [calibration] survey_out gets

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcald's loop on the virtual rig: epochs captured, decoded on the device,
 // stored whole; the control socket; faults; on-board calibration; the loop
 // servicing the cameras while epochs decode, the bound on epochs in flight,

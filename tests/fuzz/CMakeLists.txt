@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # libFuzzer targets over the parsers of untrusted input (scripts/fuzz.sh), and
 # in the ordinary builds the same targets as replay programs: every seed in
 # corpus/<target>/ and every input that once crashed, crashes/<target>/, run

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Runs a libFuzzer target's LLVMFuzzerTestOneInput over every file of the
 // directories given (seed corpora and inputs that once crashed), so that the
 // ordinary and sanitizer builds check them as regression tests. A crash or

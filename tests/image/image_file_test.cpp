@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Strict decoding of stored camera images: whole files decode to grey; files
 // cut short or damaged are rejected with a line naming them and the problem
 // (OpenCV alone would decode a truncated JPEG with a grey band, silently).

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The Debian package: cpack -G DEB builds it from this build tree; its control
 # file names its runtime dependencies; unpacked into a scratch root
 # (dpkg-deb -x) it holds every installed file, its copyright file is

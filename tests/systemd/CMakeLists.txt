@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 add_test(NAME systemd_units_verify
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify_units.sh
     ${PROJECT_BINARY_DIR}/systemd/test/rigcald.service

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # systemd-analyze verify on rigcald.service (ExecStart = the built rigcald),
 # the sysusers and tmpfiles entries parsed, and the service's exposure
 # (systemd-analyze security --offline) held at or below 2.5.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Debian's headless Chromium driven over the DevTools protocol on a pipe
 // (--remote-debugging-pipe: commands go in on the browser's fd 3, replies

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A fresh, empty directory for one test under the system's temporary
 // directory, removed with the object. Names are short, so that a control

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // util/checked_file.h: what an output may be written over. Nothing of
 // another kind is replaced: a FIFO, a folder, an input of the same command,
 // a file without the writer's mark.

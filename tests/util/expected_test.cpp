@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Errors as values: an error passed on with failure() keeps its code.
 
 #include "util/expected.h"

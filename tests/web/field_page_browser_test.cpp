@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The field page in a real browser (Debian's headless Chromium) against the
 // virtual rig: rigcald's engine in this process, the page served as
 // `rigcal capture --web` serves it. The thumbnails load, the counts are

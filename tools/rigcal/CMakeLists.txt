@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 rigcal_library(rigcal_cli
   SOURCES capture_command.cpp command.cpp compare_command.cpp daemon_commands.cpp decode_command.cpp
     demo_command.cpp live_view.cpp web_command.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal calibrate: epoch sessions -> result.json (docs/formats.md) and a summary
 // on stdout laid out like the paper's Tables 3 and 4.
 

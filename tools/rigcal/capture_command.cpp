@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `rigcal cameras` (list cameras, their formats and controls; set controls)
 // and `rigcal grab` (stream epochs from all cameras, report rates, drops,
 // faults and the spread of each epoch). Field capture with marker decoding

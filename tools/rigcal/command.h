@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The rigcal command line: every subcommand is a plain function registered in
 // one table (command.cpp, Commands()), so tests call them directly with an

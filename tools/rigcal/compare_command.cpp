@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal compare: a result against the truth of a simulation.
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `rigcal status` and `rigcal trigger`: talk to a running rigcald over its
 // control socket.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `rigcal demo`: the embedded default, rigcald end to end on the virtual rig
 // (engine/demo/demo.h).
 

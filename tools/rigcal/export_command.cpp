@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal export: result.json -> a calibration for OpenCV, ROS, Kalibr, COLMAP
 // or mrcal (docs/formats.md, "Exports"), with each camera's model-fit error.
 

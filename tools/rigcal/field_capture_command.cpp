@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `rigcal capture`: rigcald's pipeline without the daemon, for a laptop in
 // the field: the same cameras, trigger, on-device decoding and crash-safe
 // epoch store, with a live line per camera and a progress bar.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal field layout: an unsurveyed field.csv from a description of its
 // planes (calib/field/field_layout.h), for printing with rigcal target plane.
 #include <fmt/format.h>

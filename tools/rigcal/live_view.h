@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The live view of `rigcal capture`: a block of one line per camera and a rig
 // line, redrawn in place on a terminal, with log lines scrolling above it.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Range checks of command-line values with short messages ("--threads: 0 is
 // not 1 to 256"). CLI11's PositiveNumber and NonNegativeNumber print their

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal report: result.json (and its residuals sidecar) -> one
 // self-contained HTML page (docs/formats.md, "Calibration report").
 

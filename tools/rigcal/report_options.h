@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The report's command-line options, shared by `rigcal report` and the
 // commands that end a calibration (`calibrate --report`, `capture

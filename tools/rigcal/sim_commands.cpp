@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal simulate and rigcal demo: synthetic datasets from calib/sim.
 #include <fmt/format.h>
 #include <unistd.h>

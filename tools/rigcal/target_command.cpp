@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal target: printable SVG and PDF sheets of the markers at true size.
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>

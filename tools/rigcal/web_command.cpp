@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `rigcal web`: the field page for a running rigcald, in a process of its
 // own that talks to the daemon's control socket, so the service itself keeps
 // PrivateNetwork=yes and its other hardening.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The --web and --web-token options of `rigcal capture` and `rigcal web`.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 add_executable(rigcald main.cpp systemd_notify.cpp)
 target_link_libraries(rigcald PRIVATE rigcal_engine rigcal_virtual_rig CLI11::CLI11 fmt::fmt
                       Threads::Threads)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcald: the rig computer's daemon (see engine/rig_engine.h).
 //
 //   rigcald --config /etc/rigcal/rigcald.conf    # the service (systemd/rigcald.service)

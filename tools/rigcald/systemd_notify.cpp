@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "tools/rigcald/systemd_notify.h"
 
 #include <cstdlib>

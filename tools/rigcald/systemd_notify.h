@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The service manager's notification protocol (Type=notify): READY, STATUS
 // lines, and WATCHDOG pings. Through libsystemd when it was found at build

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Accuracy on simulator data (issue 5, item 9): with 0.1 px Gaussian noise on
 // the true image points, every estimated interior and relative parameter lies
 // within 3 of its own σ of the truth in at least 95% of cases over 20 seeds;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Methods A and B on the hand-made box fixture: noise-free data must be
 // reproduced exactly, gross errors rejected, fixed parameters kept; the
 // solver's outcome recorded, and its settings validated.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Check points (issue 11, item 4): the forward intersection and its gross-error
 // test on hand-made rays, then a wrong label on a check point of a simulated
 // rig, found, removed and reported, the figures back to normal.

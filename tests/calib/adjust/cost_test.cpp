@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The cost functors against the model's transforms (rig.h, eq. 3): the
 // angle-axis shortcut of PointInPoseFrame must give the same camera-frame
 // point as world_from_cam of rigid3.h, and the fixed-point costs the same

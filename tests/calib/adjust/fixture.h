@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A tiny hand-made fixture for the closed forms: points on three faces of a
 // box and a few cameras looking at it. The accuracy tests use calib/sim.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Initialisation from nothing but the pixel pitch (initialise.h).
 
 #include "calib/adjust/initialise.h"

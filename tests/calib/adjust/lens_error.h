@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // How far an estimated lens is from the true one, whatever its parameters.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Each lens model calibrates a rig of its own lenses (lens_models.h): on the
 // simulator's ring with 0.1 px noise on the true image points, method B with
 // the cameras' own model reaches σ0 at the noise, the estimated lenses lie

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `--compare-models` (model_comparison.h) on the simulator's ring with 120°
 // Kannala-Brandt lenses: fraser visibly fails (σ and the residuals of every
 // band of the image far above the noise), the fisheye model reaches the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal beside OpenCV on the same corners (issue 30, "Peers, side by side").
 //
 // A stereo pair at 640x480, 100 mm apart (the layout of OpenCV's stereo

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue 16, item 8: Ceres's glog text leaked onto stderr ("Logging before
 // InitGoogleLogging", 29-line residual dumps), so errors were not one line.
 

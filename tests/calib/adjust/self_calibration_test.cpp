@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The self-calibrating adjustment of an unsurveyed field (docs/formats.md,
 // "Unsurveyed fields"; unsurveyed_start.h, adjustment.h) on the simulator's
 // ring in a room whose markers were placed by hand (σ 3 mm in the plane,

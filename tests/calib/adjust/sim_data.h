@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Calibration input from a calib/sim scene: the adjustment tests and the
 // benchmark feed the simulator's image points (truth or noisy) straight in.

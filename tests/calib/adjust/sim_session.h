@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Writes a calib/sim scene as epoch sessions (docs/formats.md) holding stored
 // detections in epoch.json, as the daemon does, for the command-line tests

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Control points with an a-priori σ (field.csv `sigma_mm`, docs/camera-model.md):
 // weighted observations whose coordinates are adjusted with the rest.
 // Simulator truth: image points from the true field with 0.1 px noise, the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Planar chessboard targets: spec parsing, corner detection on a rendered
 // board, and the whole planar calibration (Zhang start, method B with the
 // board's pose per epoch) on a fixed two-camera rig.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A rendered chessboard for the board tests and the report's browser test.
 

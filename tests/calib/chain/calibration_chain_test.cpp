@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The calibration chain that every caller runs: what it writes, in which
 // order, and that options which do not fit the data fail as option errors
 // before anything is written.

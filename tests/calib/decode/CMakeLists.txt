@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 rigcal_test(calib_decode_test SOURCES detect_test.cpp
   LINKS rigcal_decode opencv_imgproc opencv_imgcodecs)
 rigcal_test(calib_decode_sim_test SOURCES sim_accuracy_test.cpp

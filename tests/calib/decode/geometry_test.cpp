@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Unit tests of the detector's plane geometry (calib/decode/geometry.h) and
 // of the coded marker's outline homography (outline_homography.h).
 

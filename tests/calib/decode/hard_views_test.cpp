@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The decoder on the simulator's hard views (calib/sim/hard_views.h): single
 // images from anywhere in a room of three walls and a floor, 0-70° incidence,
 // any roll, 0.8-4 m, 60-100° lenses, JPEG at quality 85, a wall off the

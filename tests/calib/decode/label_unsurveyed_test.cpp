@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The labeller against an unsurveyed field (calib/decode/label_unsurveyed.cpp)
 // on the simulator's hard views (calib/sim/hard_views.h): a room of three
 // walls and a floor, with its gross errors (a swapped pair of coded markers,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The smallest markers the detector reads (issue 11, item 5): a wall of the
 // simulator's field rendered (blur 0.7 px, noise 2 DN, illumination gradient,
 // vignetting) by a distortion-free camera, head-on and turned 45 degrees,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The detector against the simulator's renders (blur 0.7 px, noise 2 DN,
 // illumination gradient, vignetting, lens distortion) and their truth:
 // recall of fully visible markers whose code dots are at least 5 px across,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Test images drawn for the detector's unit tests: markers of docs/markers.md on a
 // plane, drawn as fine polygons through a plane-to-image homography on an

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 find_package(yaml-cpp REQUIRED)
 # Debian's python3 (python3-mrcal is packaged for it), not one earlier on PATH.
 find_program(RIGCAL_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)

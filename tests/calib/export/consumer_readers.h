@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The consumers' own readers of the exports (docs/formats.md, "Exports"):
 // cv::FileStorage (opencv), yaml-cpp (ros, kalibr) and nlohmann (colmap),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Round trips of every export through its consumer's own reader:
 // cv::FileStorage (opencv), yaml-cpp (ros, kalibr), nlohmann (colmap) and
 // python3-mrcal (mrcal). What they read must project points over the whole

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The default simulated ring as a calibration result, and the probes the
 // export tests compare consumers' readings with: points over the whole image

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Exports of fisheye cameras (docs/formats.md, "Exports"): a kannala-brandt camera
 // is written exactly (no fit, error 0) as OpenCV fisheye, ROS equidistant,
 // Kalibr pinhole-equi and COLMAP OPENCV_FISHEYE, a double-sphere camera as

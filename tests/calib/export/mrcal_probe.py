@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Reads rigcal's mrcal export with mrcal itself (export_test.cpp).
 
 request.json: {"master_points": [[x, y, z], ...],

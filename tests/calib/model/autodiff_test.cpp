@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The model code under ceres::Jet: autodiff Jacobians against central
 // differences, including through the Newton iteration.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Cameras shared by the model tests: the default webcam of the simulator
 // (1920x1080, 2.5 µm, ~60° horizontal field of view) with strong distortion.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The report's field section (calib/report/field_section.h) from field
 // blocks written by hand: what it shows follows the block, the farthest
 // markers come first, and a block cut short or of the wrong types leaves

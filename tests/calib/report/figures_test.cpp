@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The numbers the report plots: the projection uncertainty against the
 // propagation done by hand, the distortion field against docs/camera-model.md,
 // cell counts, contours and the histogram's normal curve.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The report's lens-model section (calib/report/lens_model_section.h) from
 // comparison blocks written by hand as docs/formats.md gives them: each
 // camera's pick and reason, a figure with one line per model that adjusted,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The residuals sidecar and the report page, from real adjustments of the
 // simulator's ring: what the sidecar keeps agrees with the result, survives
 // its JSON, and bad files are named; the page holds every figure, no

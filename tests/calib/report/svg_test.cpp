@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The report's SVG writer: escaping, numbers, ticks, the colour scale,
 // scales of a plot and arrows.
 

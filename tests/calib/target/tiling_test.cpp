@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tiling a true-size sheet onto office paper and rolls, and the chessboard
 // sheet: its print, rasterised, is found by the detector `rigcal calibrate
 // --target` uses.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The libcamera backend where no camera is attached (CI, this machine): it
 // must say so in one line, not crash or hang.
 #include "capture/libcamera/libcamera_backend.h"

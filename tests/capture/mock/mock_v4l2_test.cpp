@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The mock speaks the kernel's V4L2 dialect: these tests drive it with raw
 // ioctls, the way a client that gets things wrong would.
 #include "capture/mock/mock_v4l2.h"

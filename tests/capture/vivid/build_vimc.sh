@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Builds the vimc test driver (the media-controller camera libcamera's vimc
 # pipeline handler drives) as an out-of-tree module for the cached Debian
 # kernel: Debian 12 builds vivid but not vimc (# CONFIG_VIDEO_VIMC is not set).

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # /init of the qemu guest: loads vivid with eight webcam instances and runs
 # rigcal's capture commands against them. Every check prints one line
 # "RIGCAL-VIVID PASS|FAIL <name>"; the host script counts them.

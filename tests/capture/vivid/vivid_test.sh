@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Real-kernel capture test: boots Debian's kernel in qemu (TCG) with a busybox
 # initramfs, loads vivid with eight webcam instances and runs `rigcal cameras`
 # and `rigcal grab` against them, faults included (guest_init.sh). Then, when

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The embedded default with fewer epochs: rigcald on the virtual rig takes an
 // epoch at every pose by its still trigger, decodes on the device and
 // calibrates on board.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A small virtual rig for fast tests: three ring cameras at quarter
 // resolution (same field of view), two poses, virtual time.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The control socket's protocol (engine/control_socket.h): a client
 // sends any bytes; the server answers one line of JSON and closes, and the
 // handler sees a command without control bytes or newline. One server runs

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcald's INI configuration: a config or one error line naming the line.
 
 #include <cstdint>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Detections JSON (rigcal.detections/1, docs/formats.md), as rigcal decode writes
 // it: parsed or one error line; what parses formats and parses back.
 

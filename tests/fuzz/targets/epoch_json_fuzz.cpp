@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // epoch.json (docs/formats.md) against an epoch holding cam0.jpg, cam1.png and
 // cam2.pgm: any text is metadata or one error line, and never aborts.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // field.csv (docs/formats.md): any text is either a field or one error line.
 
 #include <cstdint>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Camera images (JPEG, PNG, PGM; image/image_file.h): any bytes decode to a
 // grey image within the limits, or give one error line; nothing is printed.
 // A 4 MP limit keeps every input's memory small.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The residuals sidecar beside result.json (rigcal.residuals/1), as rigcal
 // report reads it: residuals or one error line, and what reads writes out
 // again.

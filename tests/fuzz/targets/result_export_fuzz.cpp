@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // result.json on to the exports (rigcal export, and calibrate --export): a
 // result the reader takes is exported in every format, or refused in one
 // line; nothing else (issue 29: export wrote camera_-1 for a result with a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // result.json (rigcal.calibration/1, docs/formats.md), as rigcal export and
 // report read it: a result or one error line.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Shared by the qemu guest tests (capture_vivid_qemu, rigcald_power_cut_qemu);
 # sourced, not run. The caller defines skip (exit 77) and fail (exit 1).
 

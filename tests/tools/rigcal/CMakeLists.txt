@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 rigcal_test(tools_rigcal_test SOURCES command_test.cpp capture_command_test.cpp help_test.cpp
   LINKS rigcal_cli rigcal_engine)
 rigcal_test(tools_rigcal_sim_test SOURCES sim_commands_test.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal calibrate on input that is wrong in ways users meet (issue 16):
 // gross stored detections, data given twice, degenerate solves, a missing
 // pixel pitch, an unwritable --out. Each is caught before it can shrink or

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal calibrate end to end on simulator sessions with stored detections,
 // and its bad-input behaviour: one line naming camera and epoch, no result
 // file written.

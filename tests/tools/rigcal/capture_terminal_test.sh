@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # `rigcal capture`'s live view in a real terminal: tmux panes of 80 and 120
 # columns run a virtual capture; the screen at the end must hold the log
 # lines whole and in order above exactly one live block (no stale or

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal demo prints the calibration against the virtual rig's truth.
 #include <gtest/gtest.h>
 

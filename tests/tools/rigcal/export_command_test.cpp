@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal export: every format from a result.json, the fit figures printed,
 // the warning past 0.1 px, and one line on bad input with nothing written.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `rigcal capture --virtual`: the field capture runs rigcald's pipeline on
 // the virtual rig and leaves a session of whole epochs, with a live line per
 // camera and a progress bar on the way.

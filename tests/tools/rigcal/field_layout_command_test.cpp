@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // An unsurveyed field as a user makes one: rigcal field layout writes it,
 // rigcal field describes it, rigcal target prints its planes and a scale
 // bar, and the commands that still need a survey refuse it in one line.

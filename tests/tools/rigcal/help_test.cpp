@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Every command's --help, walked as a new user reads it: every option and
 // positional has a description, says its default (=VALUE, REQUIRED, or the
 // word "default" in its text; flags need none), and the text fits a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue 14: the calibration report in a real browser. `rigcal calibrate
 // --report` on the default simulated ring (8 cameras, two batches, check
 // points) and on a rendered chessboard; each page is loaded in Debian's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Runs `rigcal ARGS...` in-process for the command tests and keeps what it
 // printed.

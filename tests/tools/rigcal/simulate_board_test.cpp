@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal simulate --target chessboard:...: rendered board epochs for a fixed
 // rig with their truth, calibrated by rigcal calibrate --target as a user
 // would, and compared with the truth by rigcal compare.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // rigcal target and rigcal field as a new user meets them: the files named
 // are the files written, the planes are listed, large sheets tile, and the
 // chessboard sheets are those rigcal calibrate takes.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # 20 kills; 8 under the sanitizers, whose every start takes several seconds
 # (the test is about the store's renames, which each run exercises alike).
 if(RIGCAL_SANITIZE)

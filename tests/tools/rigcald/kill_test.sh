@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # kill -9 of rigcald during epoch writes, RUNS times over (default 20): only whole epochs are
 # ever visible, every restart opens a new session, nothing is overwritten.
 # rigcald runs on the virtual rig with an interval trigger of 50 ms, so it is

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # SIGTERM at any moment of rigcald's life is a clean stop: exit 0 and a last
 # log line (issue 29, 9: in the first half second, while the virtual rig
 # rendered its first pose, the default action killed it, exit 143, no line).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // powercut_epoch_check: what a power cut left on the disk, one line per thing,
 // for tests/tools/rigcald/powercut/powercut_test.sh to compare with what
 // rigcald reported before the cut.

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # /init of the power-cut guest (powercut_test.sh), run from its read-only
 # root image once the initramfs has loaded ext4 and virtio-blk and switched to
 # it (/proc, /sys and /dev are mounted). The disk /dev/vda holds

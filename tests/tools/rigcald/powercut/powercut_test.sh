@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Power-cut test: rigcald runs in a qemu guest (Debian's kernel, a busybox
 # initramfs) on the virtual rig, storing epochs and calibrations onto an ext4
 # virtio disk with an interval trigger fast enough that a write is nearly

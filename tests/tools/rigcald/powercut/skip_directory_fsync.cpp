@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A test-only switch for the power-cut test, never linked into rigcal: loaded
 // with LD_PRELOAD, it makes fsync() of a directory return at once without
 // flushing anything. rigcald then still writes every epoch under a temporary
