@@ -151,6 +151,7 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
   auto prepared = PrepareExports(out.result, options.exports);
   if (!prepared.ok()) return prepared.failure();
   const ResidualsData residuals = MakeResiduals(out.data, out.report);
+  out.verdicts = MakeVerdicts(out.result, &residuals, options.report);
   std::string report_html;
   if (!options.report_path.empty()) {
     if (const Status s = CheckReportPath(options.report_path); !s.ok()) return s.failure();
@@ -196,6 +197,13 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
       out.export_warnings.push_back(std::string(ExportFormatName(e.format)) + ": " + warning);
     }
   }
+  const ReportThresholds& t = options.report.thresholds;
+  out.summary += fmt::format(
+      "\nVerdict (as rigcal report's: --max-sigma0-px {:g} --max-rms-px {:g} --max-check-rms-mm "
+      "{:g} --min-coverage {:g}; coverage on a {} x {} grid)\n",
+      t.max_sigma0_px, t.max_rms_px, t.max_check_rms_mm, t.min_coverage,
+      options.report.coverage_cols, options.report.coverage_rows);
+  out.summary += FormatVerdicts(out.verdicts);
   return out;
 }
 

@@ -80,9 +80,19 @@ struct CalibrationChainOutcome {
   CalibrationResult result;                         // as written to result_path
   std::vector<std::filesystem::path> exports;       // written, in the order asked
   std::vector<std::string> export_warnings;         // fits worth a look (ExportFitWarnings)
-  // FormatSummary (the paper's Tables 3 and 4 layout), then one line per
-  // export with its fit figures.
+  // The report's verdicts (MakeVerdicts, options.report's thresholds) on the
+  // result: per camera, then the rig.
+  std::vector<Verdict> verdicts;
+  // FormatSummary (the paper's Tables 3 and 4 layout), one line per export
+  // with its fit figures, then the verdicts with what to do about a FAIL.
   std::string summary;
+
+  bool passed() const {
+    for (const Verdict& v : verdicts) {
+      if (!v.pass) return false;
+    }
+    return true;
+  }
 };
 
 // Runs the chain. `source` gives every image's points (stored detections, a

@@ -2,6 +2,7 @@
 #include "calib/report/report.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -142,6 +143,50 @@ double CoverageFraction(const ResidualsData& residuals, const ImageGeometry& g, 
   return static_cast<double>(filled) / static_cast<double>(grid.values.size());
 }
 
+namespace {
+
+// Where in the image a camera lacks points: of its coverage grid's empty
+// cells, the ninth of the image ("top left", ..., "bottom right") that holds
+// the most, and up to two more that hold at least half as many.
+std::string EmptiestParts(const ResidualsData& residuals, const ImageGeometry& g, int camera,
+                          const ReportOptions& options) {
+  std::vector<Eigen::Vector2d> pixels;
+  for (const ResidualObservation& o : residuals.observations) {
+    if (o.camera == camera && o.weight > 0.0) pixels.push_back(o.pixel);
+  }
+  const Grid grid =
+      CountCells(g.width, g.height, options.coverage_cols, options.coverage_rows, pixels);
+  std::array<int, 9> empty{};
+  for (int r = 0; r < grid.rows; ++r) {
+    for (int c = 0; c < grid.cols; ++c) {
+      if (grid.at(c, r) > 0.0) continue;
+      const Eigen::Vector2d centre = grid.Centre(c, r);
+      const int col = std::clamp(static_cast<int>(3.0 * (centre.x() + 0.5) / g.width), 0, 2);
+      const int row = std::clamp(static_cast<int>(3.0 * (centre.y() + 0.5) / g.height), 0, 2);
+      ++empty[static_cast<size_t>(3 * row + col)];
+    }
+  }
+  static constexpr const char* kNames[9] = {"top left",    "top",    "top right",
+                                            "left",        "centre", "right",
+                                            "bottom left", "bottom", "bottom right"};
+  std::array<size_t, 9> order{};
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return empty[a] > empty[b]; });
+  const int most = empty[order[0]];
+  if (most == 0) return "parts";
+  std::string parts;
+  for (size_t k = 0; k < 3 && 2 * empty[order[k]] >= most; ++k) {
+    parts += (parts.empty()                              ? ""
+              : k == 2 || 2 * empty[order[k + 1]] < most ? " and "
+                                                         : ", ") +
+             std::string(kNames[order[k]]);
+  }
+  return parts;
+}
+
+}  // namespace
+
 std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const ResidualsData* residuals,
                                   const ReportOptions& options) {
   const ReportThresholds& t = options.thresholds;
@@ -149,40 +194,55 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
   for (const ResultCamera& c : result.cameras) {
     Verdict v;
     v.subject = "camera " + std::to_string(c.index);
-    auto add = [&](bool ok, const std::string& text) {
+    auto add = [&](bool ok, const std::string& text, const std::string& advice = {}) {
       v.pass = v.pass && ok;
       v.text += (v.text.empty() ? "" : "; ") + text + (ok ? "" : " ✗");
+      if (!ok && !advice.empty()) v.advice.push_back(advice);
     };
     add(c.rms_xy_px <= t.max_rms_px,
-        "RMS xy " + Fixed(c.rms_xy_px, 3) + " px (≤ " + SvgNumber(t.max_rms_px, 3) + ")");
+        "RMS xy " + Fixed(c.rms_xy_px, 3) + " px (≤ " + SvgNumber(t.max_rms_px, 3) + ")",
+        "its image points miss by more than the noise: see the report's residual field; where "
+        "they grow towards the edges the lens model may not follow the lens (rigcal calibrate "
+        "--compare-models)");
     if (c.extra.contains("check_points")) {
       const json& cp = c.extra["check_points"];
       const json& rms = cp.value("rms_mm", json::object());
       const double worst =
           std::max({JsonNumber(rms, "X", 0), JsonNumber(rms, "Y", 0), JsonNumber(rms, "Z", 0)});
       if (cp.value("count", 0) > 0) {
-        add(worst <= t.max_check_rms_mm, "check points " + std::to_string(cp.value("count", 0)) +
-                                             ", worst RMS " + Fixed(worst, 3) + " mm (≤ " +
-                                             SvgNumber(t.max_check_rms_mm, 3) + ")");
+        add(worst <= t.max_check_rms_mm,
+            "check points " + std::to_string(cp.value("count", 0)) + ", worst RMS " +
+                Fixed(worst, 3) + " mm (≤ " + SvgNumber(t.max_check_rms_mm, 3) + ")",
+            "its own intersections of the check points are weak: take epochs in which it sees "
+            "them from further apart");
       }
     }
     if (residuals) {
       const double cov = CoverageFraction(*residuals, c.geometry, c.index, options);
-      add(cov >= t.min_coverage, "coverage " + Fixed(100 * cov, 0) + " % of cells (≥ " +
-                                     SvgNumber(100 * t.min_coverage, 1) + " %)");
+      add(cov >= t.min_coverage,
+          "coverage " + Fixed(100 * cov, 0) + " % of cells (≥ " +
+              SvgNumber(100 * t.min_coverage, 1) + " %)",
+          "take more epochs with markers in the " +
+              EmptiestParts(*residuals, c.geometry, c.index, options) +
+              " of its image, where it has none (the report's coverage figure shows them), "
+              "then calibrate again");
     }
-    add(c.observations > 0, std::to_string(c.observations) + " image points");
+    add(c.observations > 0, std::to_string(c.observations) + " image points",
+        "it saw no marker that could be used: check its view and focus (rigcal decode on one of "
+        "its images)");
     out.push_back(v);
   }
   Verdict rig;
   rig.subject = "rig";
-  auto add = [&](bool ok, const std::string& text) {
+  auto add = [&](bool ok, const std::string& text, const std::string& advice = {}) {
     rig.pass = rig.pass && ok;
     rig.text += (rig.text.empty() ? "" : "; ") + text + (ok ? "" : " ✗");
+    if (!ok && !advice.empty()) rig.advice.push_back(advice);
   };
   const double s0 = result.adjustment.sigma0_px;
-  add(s0 <= t.max_sigma0_px,
-      "σ0 " + Fixed(s0, 4) + " px (≤ " + SvgNumber(t.max_sigma0_px, 3) + ")");
+  add(s0 <= t.max_sigma0_px, "σ0 " + Fixed(s0, 4) + " px (≤ " + SvgNumber(t.max_sigma0_px, 3) + ")",
+      "the image points miss by more than the noise: see the warnings and each camera's "
+      "residuals (a lens model that does not fit, cameras that moved in the rig, blur)");
   double worst_rms = 0;
   for (const ResultCamera& c : result.cameras) worst_rms = std::max(worst_rms, c.rms_xy_px);
   add(worst_rms <= t.max_rms_px, "worst camera RMS xy " + Fixed(worst_rms, 3) + " px");
@@ -195,12 +255,29 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
                                          SvgNumber(t.max_check_rms_mm, 3) + ")");
   }
   const std::string termination = result.adjustment.extra.value("termination", std::string());
-  if (!termination.empty()) add(termination == "CONVERGENCE", "solver " + termination);
+  if (!termination.empty()) {
+    add(termination == "CONVERGENCE", "solver " + termination,
+        "the adjustment stopped short: take more epochs, or see the warnings for a camera the "
+        "data leave undetermined");
+  }
   bool all = true;
-  for (const Verdict& v : out) all = all && v.pass;
-  add(all, all ? "every camera passes" : "a camera fails");
+  std::string failing;
+  for (const Verdict& v : out) {
+    all = all && v.pass;
+    if (!v.pass) failing += (failing.empty() ? "" : ", ") + v.subject;
+  }
+  add(all, all ? "every camera passes" : "a camera fails", "see " + failing);
   out.push_back(rig);
   return out;
+}
+
+std::string FormatVerdicts(const std::vector<Verdict>& verdicts) {
+  std::string s;
+  for (const Verdict& v : verdicts) {
+    s += std::string(v.pass ? "PASS " : "FAIL ") + v.subject + ": " + v.text + "\n";
+    for (const std::string& a : v.advice) s += "       " + a + "\n";
+  }
+  return s;
 }
 
 namespace {
@@ -1133,7 +1210,10 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
   for (const Verdict& v : MakeVerdicts(result, residuals, options)) {
     s += std::string("<tr class=\"") + (v.pass ? "pass" : "fail") + "\"><td>" +
          (v.pass ? "PASS" : "FAIL") + "</td><td>" + XmlEscape(v.subject) + "</td><td>" +
-         XmlEscape(v.text) + "</td></tr>";
+         XmlEscape(v.text);
+    for (const std::string& line : v.advice)
+      s += "<br><span class=\"note\">" + XmlEscape(line) + "</span>";
+    s += "</td></tr>";
   }
   const ReportThresholds& t = options.thresholds;
   s += "</tbody></table><p class=\"note\">Thresholds (rigcal report --max-sigma0-px " +

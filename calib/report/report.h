@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "calib/report/residuals.h"
 #include "calib/result/result.h"
@@ -49,7 +50,13 @@ struct Verdict {
   std::string subject;  // "camera 3", "rig"
   bool pass = true;
   std::string text;  // "σ0 0.101 px ≤ 0.5; ..."
+  // For a FAIL: what to do about each criterion it fails, one sentence each.
+  std::vector<std::string> advice;
 };
+
+// The verdicts as lines for a terminal: "PASS camera 0: ...", then for each
+// FAIL its advice, indented.
+std::string FormatVerdicts(const std::vector<Verdict>& verdicts);
 std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const ResidualsData* residuals,
                                   const ReportOptions& options);
 

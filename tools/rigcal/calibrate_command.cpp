@@ -37,6 +37,7 @@ struct CalibrateFlags {
   uint64_t max_image_pixels = kDefaultMaxImagePixels;
   bool no_variance = false, no_robust = false, no_batches = false, fixed_control = false;
   bool keep_undetermined = false;
+  bool strict = false;
   std::string report_path, survey_out;
   ReportOptions report_options;
   std::vector<std::string> export_names;
@@ -98,6 +99,9 @@ struct CalibrateFlags {
                  "one common weight instead of one per camera");
     app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
     app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
+    app.add_flag("--strict", strict,
+                 "exit 1 when the verdict (printed at the end, the report's thresholds) is FAIL; "
+                 "the result is written all the same");
     app.add_flag("--keep-undetermined", keep_undetermined,
                  "write the result of a solve that did not converge or that the data do not "
                  "determine (by default such a run fails and writes nothing)");
@@ -334,6 +338,16 @@ int RunChain(const CalibrateFlags& flags, CalibrationChainOptions chain, ImagePo
   }
   io.out << run->summary << "result written to " << flags.out_path << '\n';
   if (!flags.report_path.empty()) io.out << "report written to " << flags.report_path << '\n';
+  if (!run->passed()) {
+    std::string failing;
+    for (const Verdict& v : run->verdicts) {
+      if (!v.pass && v.subject != "rig") failing += (failing.empty() ? "" : ", ") + v.subject;
+    }
+    io.err << "rigcal calibrate: the verdict is FAIL"
+           << (failing.empty() ? std::string() : " (" + failing + ")")
+           << (flags.strict ? "" : "; --strict makes this exit 1") << '\n';
+    if (flags.strict) return kExitFailed;
+  }
   return kExitOk;
 }
 

@@ -190,6 +190,31 @@ TEST_F(CalibrateBadInput, ImagesAndMarkersTheLabellerRefusedAreNamed) {
       << out_.str();
 }
 
+// Issue 32, item 2: calibrate printed no verdict and exited 0 where its own
+// report said FAIL. It prints the report's verdicts with what to do about a
+// FAIL, and --strict makes a FAIL exit 1 (the result is written all the same).
+TEST_F(CalibrateBadInput, TheVerdictIsPrintedAndStrictMakesAFailExitOne) {
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string()}), 0) << err_.str();
+  EXPECT_NE(out_.str().find("\nVerdict (as rigcal report's: --max-sigma0-px 0.5"),
+            std::string::npos)
+      << out_.str();
+  EXPECT_NE(out_.str().find("PASS camera 0: RMS xy "), std::string::npos) << out_.str();
+  EXPECT_NE(out_.str().find("PASS rig: σ0 "), std::string::npos) << out_.str();
+  EXPECT_EQ(err_.str().find("FAIL"), std::string::npos) << err_.str();
+
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string(), "--min-coverage", "1"}), 0) << err_.str();
+  EXPECT_NE(err_.str().find("rigcal calibrate: the verdict is FAIL (camera 0"), std::string::npos)
+      << err_.str();
+  EXPECT_NE(err_.str().find("--strict makes this exit 1"), std::string::npos) << err_.str();
+  fs::remove(dir_ / "result.json");
+  ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string(), "--min-coverage", "1", "--strict"}), 1);
+  EXPECT_TRUE(fs::exists(dir_ / "result.json"));
+  EXPECT_NE(out_.str().find("FAIL camera 0: "), std::string::npos) << out_.str();
+  EXPECT_NE(out_.str().find("take more epochs with markers in the "), std::string::npos)
+      << out_.str();
+  EXPECT_NE(out_.str().find(" of its image, where it has none"), std::string::npos) << out_.str();
+}
+
 // Issue 16, item 4: the same session twice, a marker listed twice, a copied
 // session: each counted once, with a warning.
 TEST_F(CalibrateBadInput, RepeatedDataCountsOnce) {
