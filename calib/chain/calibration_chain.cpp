@@ -13,6 +13,7 @@
 #include "calib/report/residuals.h"
 #include "util/atomic_file.h"
 #include "util/checked_file.h"
+#include "util/wrap.h"
 
 namespace rigcal {
 namespace {
@@ -68,6 +69,46 @@ nlohmann::json ModelComparisonJson(const ModelComparison& c) {
   return {{"bands", kNumRadiusBands}, {"fits", fits}, {"chosen", chosen}};
 }
 
+// result.json's adjustment `held_out` (docs/formats.md).
+nlohmann::json HeldOutJson(const HeldOutFigures& h) {
+  using nlohmann::json;
+  const auto number = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  json cameras = json::array();
+  for (size_t i = 0; i < h.cameras.size(); ++i) {
+    const HeldOutCamera& c = h.cameras[i];
+    cameras.push_back({{"index", i},
+                       {"images", c.images},
+                       {"points", c.points},
+                       {"images_failed", c.images_failed},
+                       {"rms_px", number(c.rms_px)}});
+  }
+  return {{"epochs", h.epochs},
+          {"images", h.images()},
+          {"rms_px", number(h.rms_px)},
+          {"cameras", cameras}};
+}
+
+// The summary's lines on the held-out epochs.
+std::string FormatHeldOut(const HeldOutFigures& h, double sigma0_px) {
+  std::string s = WrapText(
+      fmt::format("Held out of the solve: {} epochs, {} images resected with the calibrated "
+                  "interiors: RMS {:.4f} px (sigma0 of the solve {:.4f} px)",
+                  h.epochs, h.images(), h.rms_px, sigma0_px),
+      2);
+  for (size_t i = 0; i < h.cameras.size(); ++i) {
+    const HeldOutCamera& c = h.cameras[i];
+    if (c.images == 0) {
+      s += fmt::format("  camera {}: no image of it held out", i);
+    } else {
+      s += fmt::format("  camera {}: {} images, {} points, RMS {:.4f} px", i, c.images, c.points,
+                       c.rms_px);
+    }
+    if (c.images_failed > 0) s += fmt::format(" ({} not resected)", c.images_failed);
+    s += "\n";
+  }
+  return s;
+}
+
 }  // namespace
 
 Expected<CalibrationChainOutcome> RunCalibrationChain(
@@ -113,6 +154,21 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
     if (options.on_failure_warnings && !all.empty()) options.on_failure_warnings(all);
     return error;
   };
+  // The epochs held out are taken from the data the solve sees; out.data
+  // keeps them all (the batches, the sidecar and the report name epochs by
+  // index of what was solved, so those are the solved ones).
+  std::optional<CalibrationData> held;
+  if (options.holdout_share > 0.0) {
+    const std::vector<bool> held_epochs =
+        HeldOutEpochs(out.data.epochs.size(), options.holdout_share);
+    held = EpochsOf(out.data, held_epochs, /*keep=*/false);
+    out.data = EpochsOf(out.data, held_epochs, /*keep=*/true);
+    if (held->epochs.empty()) {
+      return MakeError(fmt::format("--holdout-epochs {:g}: {} epochs leave none to hold out",
+                                   options.holdout_share, out.data.epochs.size()),
+                       kErrorInvalidOptions);
+    }
+  }
   auto report = Calibrate(out.data, calibrate);
   if (!report.ok()) return fail_with_warnings(report.failure(), {});
   out.report = std::move(*report);
@@ -136,6 +192,10 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
   out.report.warnings.insert(out.report.warnings.begin(), ingest_warnings.begin(),
                              ingest_warnings.end());
   out.result = MakeCalibrationResult(out.data, out.report);
+  if (held) {
+    out.held_out = EvaluateHeldOut(*held, out.report.adjustment);
+    out.result.adjustment.extra["held_out"] = HeldOutJson(*out.held_out);
+  }
   if (out.model_comparison)
     out.result.extra["model_comparison"] = ModelComparisonJson(*out.model_comparison);
 
@@ -189,6 +249,8 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
     options.on_write(CalibrationChainOptions::WriteStage::kReplaced, options.result_path);
 
   out.summary = FormatSummary(out.data, out.report);
+  if (out.held_out)
+    out.summary += "\n" + FormatHeldOut(*out.held_out, out.report.adjustment.sigma0_px);
   if (out.model_comparison) out.summary += "\n" + out.model_comparison->Format();
   for (size_t i = 0; i < prepared->size(); ++i) {
     const PreparedExport& e = (*prepared)[i];
@@ -198,11 +260,13 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
     }
   }
   const ReportThresholds& t = options.report.thresholds;
-  out.summary += fmt::format(
-      "\nVerdict (as rigcal report's: --max-sigma0-px {:g} --max-rms-px {:g} --max-check-rms-mm "
-      "{:g} --min-coverage {:g}; coverage on a {} x {} grid)\n",
-      t.max_sigma0_px, t.max_rms_px, t.max_check_rms_mm, t.min_coverage,
-      options.report.coverage_cols, options.report.coverage_rows);
+  out.summary +=
+      "\n" + WrapText(fmt::format("Verdict (as rigcal report's: --max-sigma0-px {:g} "
+                                  "--max-rms-px {:g} --max-check-rms-mm {:g} "
+                                  "--min-coverage {:g}; coverage on a {} x {} grid)",
+                                  t.max_sigma0_px, t.max_rms_px, t.max_check_rms_mm, t.min_coverage,
+                                  options.report.coverage_cols, options.report.coverage_rows),
+                      2);
   out.summary += FormatVerdicts(out.verdicts);
   return out;
 }

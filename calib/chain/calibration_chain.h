@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "calib/adjust/calibrate.h"
+#include "calib/adjust/holdout.h"
 #include "calib/adjust/model_comparison.h"
 #include "calib/export/export.h"
 #include "calib/ingest/ingest.h"
@@ -58,6 +59,9 @@ struct CalibrationChainOptions {
   // (the normal matrix rank deficient) fails the chain, nothing written,
   // unless the caller keeps it (`--keep-undetermined`).
   bool keep_undetermined = false;
+  // A share of the epochs (0 to 0.5) kept out of the solve and used to
+  // validate it (holdout.h); 0: none.
+  double holdout_share = 0.0;
   // Told, where the chain fails once the sessions are in, what it had to
   // warn about by then (images left out, solves stopped short): the reasons
   // behind a failure, which a caller shows before the error.
@@ -77,6 +81,7 @@ struct CalibrationChainOutcome {
   CalibrationData data;
   CalibrationReport report;                         // its warnings start with the ingest's
   std::optional<ModelComparison> model_comparison;  // with compare_models
+  std::optional<HeldOutFigures> held_out;           // with holdout_share
   CalibrationResult result;                         // as written to result_path
   std::vector<std::filesystem::path> exports;       // written, in the order asked
   std::vector<std::string> export_warnings;         // fits worth a look (ExportFitWarnings)

@@ -15,10 +15,12 @@
 #include "calib/report/field_section.h"
 #include "calib/report/figures.h"
 #include "calib/report/html.h"
+#include "calib/report/json_values.h"
 #include "calib/report/lens_model_section.h"
 #include "calib/report/svg.h"
 #include "util/atomic_file.h"
 #include "util/checked_file.h"
+#include "util/wrap.h"
 
 namespace rigcal {
 namespace {
@@ -274,8 +276,8 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
 std::string FormatVerdicts(const std::vector<Verdict>& verdicts) {
   std::string s;
   for (const Verdict& v : verdicts) {
-    s += std::string(v.pass ? "PASS " : "FAIL ") + v.subject + ": " + v.text + "\n";
-    for (const std::string& a : v.advice) s += "       " + a + "\n";
+    s += WrapText(std::string(v.pass ? "PASS " : "FAIL ") + v.subject + ": " + v.text, 5);
+    for (const std::string& a : v.advice) s += WrapText("     - " + a, 7);
   }
   return s;
 }
@@ -1197,6 +1199,13 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
        std::to_string(a.iterations) + " iterations, " + std::to_string(a.rejected) + " rejected";
   const std::string termination = a.extra.value("termination", std::string());
   if (!termination.empty()) s += ", solver: " + XmlEscape(termination);
+  if (const auto held = a.extra.find("held_out"); held != a.extra.end()) {
+    const double rms = report_html::Number(*held, "rms_px");
+    const double epochs = report_html::Number(*held, "epochs");
+    const double images = report_html::Number(*held, "images");
+    s += "; held out of the solve: " + Fixed(epochs, 0) + " epochs, " + Fixed(images, 0) +
+         " images resected with the calibrated interiors, RMS " + Fixed(rms, 4) + " px";
+  }
   s += ".</p>\n<nav><a href=\"#summary\">summary</a>";
   for (const ResultCamera& c : result.cameras)
     s += "<a href=\"#cam" + std::to_string(c.index) + "\">camera " + std::to_string(c.index) +

@@ -38,6 +38,7 @@ struct CalibrateFlags {
   bool no_variance = false, no_robust = false, no_batches = false, fixed_control = false;
   bool keep_undetermined = false;
   bool strict = false;
+  double holdout_share = 0.0;
   std::string report_path, survey_out;
   ReportOptions report_options;
   std::vector<std::string> export_names;
@@ -99,6 +100,12 @@ struct CalibrateFlags {
                  "one common weight instead of one per camera");
     app.add_flag("--no-robust", no_robust, "no down-weighting or rejection of gross errors");
     app.add_flag("--no-batches", no_batches, "skip the per-batch analysis of several sessions");
+    app.add_option("--holdout-epochs", holdout_share,
+                   "share of the epochs (0 to 0.5, every 1/SHARE-th in capture order) kept out "
+                   "of the solve; each of their images is resected with the calibrated interior "
+                   "and the RMS printed beside sigma0 (and kept in result.json)")
+        ->check(Within(0.0, 0.5))
+        ->capture_default_str();
     app.add_flag("--strict", strict,
                  "exit 1 when the verdict (printed at the end, the report's thresholds) is FAIL; "
                  "the result is written all the same");
@@ -317,6 +324,7 @@ void SetChainOptions(const CalibrateFlags& flags, CalibrationChainOptions* chain
     return OkStatus();
   };
   chain->keep_undetermined = flags.keep_undetermined;
+  chain->holdout_share = flags.holdout_share;
   chain->result_path = flags.out_path;
   chain->report_path = flags.report_path;
   chain->report = flags.report_options;

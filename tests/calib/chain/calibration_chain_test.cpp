@@ -107,6 +107,34 @@ TEST_F(CalibrationChain, AModelComparisonIsWrittenAndReported) {
             std::string::npos);
 }
 
+// Issue 32, item 2 (and issue 30, item 7): a share of the epochs is held out
+// of the solve, and their images, resected with the calibrated interiors,
+// miss by about the noise (0.1 px here); the figures go into the summary and
+// result.json.
+TEST_F(CalibrationChain, HeldOutEpochsValidateTheSolve) {
+  const auto all = Run();
+  ASSERT_TRUE(all.ok()) << all.error();
+  const size_t epochs = all->data.epochs.size();
+  options_.holdout_share = 0.25;
+  const auto run = Run();
+  ASSERT_TRUE(run.ok()) << run.error();
+  ASSERT_TRUE(run->held_out.has_value());
+  EXPECT_EQ(run->held_out->epochs, static_cast<int>(epochs / 4));
+  EXPECT_EQ(run->data.epochs.size() + static_cast<size_t>(run->held_out->epochs), epochs);
+  EXPECT_GT(run->held_out->images(), 0);
+  EXPECT_GT(run->held_out->rms_px, 0.05);
+  EXPECT_LT(run->held_out->rms_px, 0.3);
+  EXPECT_NE(run->summary.find("Held out of the solve: " + std::to_string(epochs / 4) + " epochs"),
+            std::string::npos)
+      << run->summary;
+  const auto back = ReadCalibrationResult(options_.result_path);
+  ASSERT_TRUE(back.ok()) << back.error();
+  const auto held = back->adjustment.extra.find("held_out");
+  ASSERT_NE(held, back->adjustment.extra.end());
+  EXPECT_NEAR(held->at("rms_px").get<double>(), run->held_out->rms_px, 1e-12);
+  EXPECT_EQ(held->at("cameras").size(), scene_.rig.cameras.size());
+}
+
 TEST_F(CalibrationChain, OptionsThatDoNotFitTheDataFailAsOptionErrorsAndWriteNothing) {
   options_.calibrate.adjustment.master = 9;  // eight cameras
   const auto run = Run();

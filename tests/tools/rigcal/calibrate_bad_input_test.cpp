@@ -209,10 +209,12 @@ TEST_F(CalibrateBadInput, TheVerdictIsPrintedAndStrictMakesAFailExitOne) {
   fs::remove(dir_ / "result.json");
   ASSERT_EQ(Run({"--epochs", (dir_ / "s1").string(), "--min-coverage", "1", "--strict"}), 1);
   EXPECT_TRUE(fs::exists(dir_ / "result.json"));
-  EXPECT_NE(out_.str().find("FAIL camera 0: "), std::string::npos) << out_.str();
-  EXPECT_NE(out_.str().find("take more epochs with markers in the "), std::string::npos)
-      << out_.str();
-  EXPECT_NE(out_.str().find(" of its image, where it has none"), std::string::npos) << out_.str();
+  // Lines are wrapped at 100 columns: read as one text.
+  std::string text = out_.str();
+  for (size_t at; (at = text.find("\n       ")) != std::string::npos;) text.replace(at, 8, " ");
+  EXPECT_NE(text.find("FAIL camera 0: "), std::string::npos) << text;
+  EXPECT_NE(text.find("- take more epochs with markers in the "), std::string::npos) << text;
+  EXPECT_NE(text.find(" of its image, where it has none"), std::string::npos) << text;
 }
 
 // Issue 16, item 4: the same session twice, a marker listed twice, a copied
