@@ -132,14 +132,23 @@ void LabelContour(Canvas* canvas, const Plot& plot, const std::vector<Segment>& 
 
 }  // namespace
 
-double CoverageFraction(const ResidualsData& residuals, const ImageGeometry& g, int camera,
-                        const ReportOptions& options) {
+namespace {
+
+// The camera's image points in use, counted per cell of the coverage grid.
+Grid CoverageGrid(const ResidualsData& residuals, const ImageGeometry& g, int camera,
+                  const ReportOptions& options) {
   std::vector<Eigen::Vector2d> pixels;
   for (const ResidualObservation& o : residuals.observations) {
     if (o.camera == camera && o.weight > 0.0) pixels.push_back(o.pixel);
   }
-  const Grid grid =
-      CountCells(g.width, g.height, options.coverage_cols, options.coverage_rows, pixels);
+  return CountCells(g.width, g.height, options.coverage_cols, options.coverage_rows, pixels);
+}
+
+}  // namespace
+
+double CoverageFraction(const ResidualsData& residuals, const ImageGeometry& g, int camera,
+                        const ReportOptions& options) {
+  const Grid grid = CoverageGrid(residuals, g, camera, options);
   const auto filled =
       std::count_if(grid.values.begin(), grid.values.end(), [](double v) { return v > 0.0; });
   return static_cast<double>(filled) / static_cast<double>(grid.values.size());
@@ -152,12 +161,7 @@ namespace {
 // the most, and up to two more that hold at least half as many.
 std::string EmptiestParts(const ResidualsData& residuals, const ImageGeometry& g, int camera,
                           const ReportOptions& options) {
-  std::vector<Eigen::Vector2d> pixels;
-  for (const ResidualObservation& o : residuals.observations) {
-    if (o.camera == camera && o.weight > 0.0) pixels.push_back(o.pixel);
-  }
-  const Grid grid =
-      CountCells(g.width, g.height, options.coverage_cols, options.coverage_rows, pixels);
+  const Grid grid = CoverageGrid(residuals, g, camera, options);
   std::array<int, 9> empty{};
   for (int r = 0; r < grid.rows; ++r) {
     for (int c = 0; c < grid.cols; ++c) {
