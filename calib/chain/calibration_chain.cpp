@@ -142,21 +142,10 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
     return MakeError(s.error(), kErrorInvalidOptions);
   }
 
-  if (!options.compare_models.empty()) {
-    auto comparison = CompareLensModels(out.data, calibrate, options.compare_models);
-    if (!comparison.ok()) return comparison.failure();
-    out.model_comparison = std::move(*comparison);
-  }
-  // `more`: the calibration's warnings, which follow the ingest's.
-  const auto fail_with_warnings = [&](const Error& error, const std::vector<std::string>& more) {
-    std::vector<std::string> all = ingest_warnings;
-    all.insert(all.end(), more.begin(), more.end());
-    if (options.on_failure_warnings && !all.empty()) options.on_failure_warnings(all);
-    return error;
-  };
-  // The epochs held out are taken from the data the solve sees; out.data
-  // keeps them all (the batches, the sidecar and the report name epochs by
-  // index of what was solved, so those are the solved ones).
+  // The held-out epochs leave out.data before anything is solved: the
+  // comparison of models, the solve, the batches, the sidecar and the report
+  // are of the epochs solved (and index them so); the others are judged
+  // afterwards, against the solve.
   std::optional<CalibrationData> held;
   if (options.holdout_share > 0.0) {
     const std::vector<bool> held_epochs =
@@ -169,6 +158,18 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
                        kErrorInvalidOptions);
     }
   }
+  if (!options.compare_models.empty()) {
+    auto comparison = CompareLensModels(out.data, calibrate, options.compare_models);
+    if (!comparison.ok()) return comparison.failure();
+    out.model_comparison = std::move(*comparison);
+  }
+  // `more`: the calibration's warnings, which follow the ingest's.
+  const auto fail_with_warnings = [&](const Error& error, const std::vector<std::string>& more) {
+    std::vector<std::string> all = ingest_warnings;
+    all.insert(all.end(), more.begin(), more.end());
+    if (options.on_failure_warnings && !all.empty()) options.on_failure_warnings(all);
+    return error;
+  };
   auto report = Calibrate(out.data, calibrate);
   if (!report.ok()) return fail_with_warnings(report.failure(), {});
   out.report = std::move(*report);
