@@ -79,19 +79,9 @@ FitCheck CheckFit(const Resection& model, const std::vector<Eigen::Vector3d>& wo
 std::optional<size_t> FarFromTheOthers(const std::vector<Eigen::Vector3d>& world,
                                        const std::vector<size_t>& use) {
   if (use.size() < 3) return std::nullopt;
-  Eigen::Vector3d median;
-  std::vector<double> axis(use.size());
-  for (int a = 0; a < 3; ++a) {
-    for (size_t k = 0; k < use.size(); ++k) axis[k] = world[use[k]](a);
-    std::nth_element(axis.begin(), axis.begin() + static_cast<long>(axis.size() / 2), axis.end());
-    median(a) = axis[axis.size() / 2];
-  }
-  std::vector<double> distance(use.size());
-  for (size_t k = 0; k < use.size(); ++k) distance[k] = (world[use[k]] - median).norm();
-  std::vector<double> sorted = distance;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
-                   sorted.end());
-  const double typical = sorted[sorted.size() / 2];
+  const PointSpread spread = SpreadAroundMedian(world, &use);
+  const std::vector<double>& distance = spread.distance;
+  const double typical = spread.typical;
   const size_t farthest =
       static_cast<size_t>(std::max_element(distance.begin(), distance.end()) - distance.begin());
   if (!(typical > 0.0) || distance[farthest] <= 5.0 * typical) return std::nullopt;

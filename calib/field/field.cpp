@@ -209,21 +209,11 @@ class FieldParser {
       if (m.position) surveyed.push_back(&m);
     }
     if (surveyed.size() < 4) return OkStatus();
-    Eigen::Vector3d centre;
-    std::vector<double> values(surveyed.size());
-    for (int a = 0; a < 3; ++a) {
-      for (size_t k = 0; k < surveyed.size(); ++k) values[k] = (*surveyed[k]->position)(a);
-      std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2),
-                       values.end());
-      centre(a) = values[values.size() / 2];
-    }
-    for (size_t k = 0; k < surveyed.size(); ++k) {
-      values[k] = (*surveyed[k]->position - centre).norm();
-    }
-    std::vector<double> sorted = values;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
-                     sorted.end());
-    const double typical = sorted[sorted.size() / 2];
+    std::vector<Eigen::Vector3d> points;
+    for (const FieldMarker* m : surveyed) points.push_back(*m->position);
+    const PointSpread spread = SpreadAroundMedian(points);
+    const std::vector<double>& values = spread.distance;
+    const double typical = spread.typical;
     if (!(typical > 0.0)) return OkStatus();
     constexpr double kFar = 1000.0;
     for (size_t k = 0; k < surveyed.size(); ++k) {
@@ -561,6 +551,28 @@ Expected<FieldDistance> ParseFieldDistance(std::string_view text) {
 
 std::string_view MarkerKindName(MarkerKind kind) {
   return kind == MarkerKind::kCoded ? "coded" : "common";
+}
+
+PointSpread SpreadAroundMedian(const std::vector<Eigen::Vector3d>& points,
+                               const std::vector<size_t>* use) {
+  const size_t n = use ? use->size() : points.size();
+  auto point = [&](size_t k) -> const Eigen::Vector3d& { return points[use ? (*use)[k] : k]; };
+  auto median = [](std::vector<double> values) {
+    const auto middle = values.begin() + static_cast<long>(values.size() / 2);
+    std::nth_element(values.begin(), middle, values.end());
+    return *middle;
+  };
+  PointSpread spread;
+  if (n == 0) return spread;
+  std::vector<double> values(n);
+  for (int a = 0; a < 3; ++a) {
+    for (size_t k = 0; k < n; ++k) values[k] = point(k)(a);
+    spread.centre(a) = median(values);
+  }
+  spread.distance.resize(n);
+  for (size_t k = 0; k < n; ++k) spread.distance[k] = (point(k) - spread.centre).norm();
+  spread.typical = median(spread.distance);
+  return spread;
 }
 
 std::string FormatExternalCode(uint16_t code) { return fmt::format("{:04X}", code); }

@@ -53,6 +53,18 @@ Expected<std::vector<uint16_t>> ParseExternalCodeList(std::string_view text);
 // than a code misread.
 inline constexpr std::string_view kOffItsFieldPoint = "disagrees with the resection on ";
 
+// Where a set of points lies and how far it spreads, robust to a few far
+// off: `centre` is the per-axis median point, `distance[k]` point k's
+// distance from it (mm, as the points), `typical` the median of those.
+struct PointSpread {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  std::vector<double> distance;
+  double typical = 0.0;
+};
+// Of `points` (or of the ones `use` indexes, in that order), at least one.
+PointSpread SpreadAroundMedian(const std::vector<Eigen::Vector3d>& points,
+                               const std::vector<size_t>* use = nullptr);
+
 // Where a marker was meant to be on its plane: the `plane`, `u_mm`, `v_mm`,
 // `sigma_mm`, `sigma_n_mm` columns of a plane row.
 struct PlanePosition {

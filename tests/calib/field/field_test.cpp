@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -398,4 +399,24 @@ TEST(FieldFile, ReadErrorsNameThePathGiven) {
 }
 
 }  // namespace
+// One point a kilometre off moves neither the median point nor the median
+// distance; its own distance says how far it lies.
+TEST(SpreadAroundMedian, OneFarPointMovesNeitherCentreNorTypicalDistance) {
+  std::vector<Eigen::Vector3d> points = {{0, 0, 0},   {10, 0, 0}, {0, 10, 0},
+                                         {10, 10, 0}, {5, 5, 0},  {1e6, 0, 0}};
+  const PointSpread all = SpreadAroundMedian(points);
+  EXPECT_NEAR(all.centre.x(), 10.0, 1e-12);  // the upper median of six
+  EXPECT_NEAR(all.centre.y(), 5.0, 1e-12);
+  ASSERT_EQ(all.distance.size(), points.size());
+  EXPECT_NEAR(all.distance[5], std::hypot(1e6 - 10.0, 5.0), 1e-6);
+  EXPECT_LT(all.typical, 12.0);
+  const std::vector<size_t> use = {4, 0, 3};
+  const PointSpread some = SpreadAroundMedian(points, &use);
+  EXPECT_EQ(some.centre, Eigen::Vector3d(5, 5, 0));
+  ASSERT_EQ(some.distance.size(), 3u);
+  EXPECT_NEAR(some.distance[0], 0.0, 1e-12);
+  EXPECT_NEAR(some.typical, std::sqrt(50.0), 1e-12);
+  EXPECT_EQ(SpreadAroundMedian({}).distance.size(), 0u);
+}
+
 }  // namespace rigcal
