@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 add_subdirectory(model)
 add_subdirectory(field)
+add_subdirectory(quality)
 add_subdirectory(epoch)
 add_subdirectory(target)
 add_subdirectory(observations)

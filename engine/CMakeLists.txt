@@ -9,8 +9,8 @@ rigcal_library(rigcal_engine
   SOURCES calibration_process.cpp camera_setup.cpp config.cpp control_socket.cpp
     epoch_pipeline.cpp epoch_store.cpp live_status.cpp onboard_calibrator.cpp rig_engine.cpp
     still_detector.cpp worker_pool.cpp
-  PUBLIC_LINKS rigcal_util rigcal_capture rigcal_decode rigcal_field rigcal_export
-  PRIVATE_LINKS rigcal_epoch rigcal_ingest rigcal_chain rigcal_result opencv_imgproc
+  PUBLIC_LINKS rigcal_util rigcal_capture rigcal_decode rigcal_field rigcal_export rigcal_quality
+  PRIVATE_LINKS rigcal_epoch rigcal_observations rigcal_ingest rigcal_chain rigcal_result opencv_imgproc
     opencv_imgcodecs fmt::fmt nlohmann_json::nlohmann_json Threads::Threads PkgConfig::INIH)
 
 # The embedded default rig, and rigcald end to end on it.

@@ -9,9 +9,17 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calib/decode/detect.h"
+#include "calib/observations/observations.h"
 
 namespace rigcal::engine {
 namespace {
+
+// A labelled marker whose image point the adjustment will use.
+bool InAdjustment(const Field& field, const MarkerDetection& m) {
+  if (!m.code) return false;
+  const FieldMarker* marker = field.FindByCode(*m.code);
+  return marker != nullptr && IsControlPoint(field, *marker);
+}
 
 using json = nlohmann::json;
 
@@ -44,9 +52,6 @@ ImageDetections Scaled(const ImageDetections& d, double s) {
 Status LiveOptions::Validate() const {
   if (!(preview_hz >= 0.0 && preview_hz <= 30.0))
     return MakeError("preview_hz must be within 0..30");
-  if (grid_cols < 1 || grid_rows < 1 || grid_cols > 64 || grid_rows > 64) {
-    return MakeError("the coverage grid must have 1..64 columns and rows");
-  }
   if (points_needed < 1) return MakeError("points_needed must be at least 1");
   if (enough_epochs < 1) return MakeError("enough_epochs must be at least 1");
   if (!(enough_coverage >= 0.0 && enough_coverage <= 1.0))
@@ -56,25 +61,6 @@ Status LiveOptions::Validate() const {
   }
   if (thumbnail_width < 32) return MakeError("thumbnail_width must be at least 32");
   return OkStatus();
-}
-
-CoverageGrid::CoverageGrid(int cols, int rows)
-    : cols_(std::max(1, cols)),
-      rows_(std::max(1, rows)),
-      counts_(static_cast<size_t>(cols_ * rows_), 0) {}
-
-void CoverageGrid::Add(double col, double row, int width, int height) {
-  if (width <= 0 || height <= 0) return;
-  // Pixel centres run from 0 to width - 1 (docs/camera-model.md).
-  const int c = static_cast<int>(std::floor((col + 0.5) / width * cols_));
-  const int r = static_cast<int>(std::floor((row + 0.5) / height * rows_));
-  if (c < 0 || c >= cols_ || r < 0 || r >= rows_) return;
-  ++counts_[static_cast<size_t>(r * cols_ + c)];
-}
-
-double CoverageGrid::Fraction() const {
-  const auto covered = std::count_if(counts_.begin(), counts_.end(), [](int n) { return n > 0; });
-  return static_cast<double>(covered) / static_cast<double>(counts_.size());
 }
 
 void MeasureClipping(const capture::LumaImage& luma, int dark, int bright, double* over,
@@ -93,11 +79,13 @@ void MeasureClipping(const capture::LumaImage& luma, int dark, int bright, doubl
 }
 
 CameraPreview MakePreview(const capture::LumaImage& luma, const ImageDetections& detections,
-                          const LiveOptions& options) {
+                          const Field& field, const LiveOptions& options) {
   CameraPreview p;
   p.width = static_cast<int>(luma.width);
   p.height = static_cast<int>(luma.height);
-  p.labelled = static_cast<int>(detections.markers.size());
+  p.labelled = static_cast<int>(
+      std::count_if(detections.markers.begin(), detections.markers.end(),
+                    [&](const MarkerDetection& m) { return InAdjustment(field, m); }));
   for (const MarkerDetection& m : detections.markers) p.coded += m.kind == MarkerKind::kCoded;
   p.unlabelled = static_cast<int>(detections.unlabelled.size());
   p.rejected = static_cast<int>(detections.rejected.size());
@@ -129,14 +117,17 @@ CameraPreview MakePreview(const capture::LumaImage& luma, const ImageDetections&
   return p;
 }
 
-CameraLive::CameraLive(const LiveOptions& options)
-    : options_(options), grid_(options.grid_cols, options.grid_rows) {}
+CameraLive::CameraLive(const LiveOptions& options) : options_(options) {}
 
-void CameraLive::AddStored(const ImageDetections& detections, int width, int height) {
+void CameraLive::AddStored(const ImageDetections& detections, const Field& field, int width,
+                           int height) {
+  if (!grid_ || grid_->width() != width || grid_->height() != height) grid_.emplace(width, height);
+  int labelled = 0;
   for (const MarkerDetection& m : detections.markers) {
-    grid_.Add(m.pixel.x(), m.pixel.y(), width, height);
+    if (!InAdjustment(field, m)) continue;
+    grid_->Add(m.pixel.x(), m.pixel.y());
+    ++labelled;
   }
-  const int labelled = static_cast<int>(detections.markers.size());
   usable_epochs_ += labelled >= options_.points_needed;
   stored_labelled_ = labelled;
   stored_too_small_ = static_cast<int>(detections.too_small.size());
@@ -145,11 +136,40 @@ void CameraLive::AddStored(const ImageDetections& detections, int width, int hei
 }
 
 std::string CameraLive::Verdict() const {
-  if (usable_epochs_ >= options_.enough_epochs && grid_.Fraction() >= options_.enough_coverage) {
+  if (usable_epochs_ >= options_.enough_epochs && grid_ &&
+      grid_->Fraction() >= options_.enough_coverage) {
     return "enough";
   }
   const int in_view = preview_ ? preview_->labelled : stored_labelled_.value_or(0);
   return in_view >= options_.points_needed ? "ok" : "aim";
+}
+
+std::string CameraLive::Advice() const {
+  const std::string verdict = Verdict();
+  if (verdict == "enough") return "";
+  std::vector<std::string> wants;
+  if (const int more = options_.enough_epochs - usable_epochs_; more > 0) {
+    wants.push_back(fmt::format("{} more epoch{} in which it sees at least {} labelled points",
+                                more, more == 1 ? "" : "s", options_.points_needed));
+  }
+  const double covered = grid_ ? grid_->Fraction() : 0.0;
+  if (covered < options_.enough_coverage) {
+    const std::string parts = grid_ ? grid_->EmptiestParts() : "";
+    wants.push_back(fmt::format(
+        "{}markers in the {} of its image (its points cover {:.0f} % of the {} x {} cells, {:.0f} "
+        "% wanted)",
+        wants.empty() ? "more epochs with " : "with ", parts.empty() ? "every part" : parts,
+        100.0 * covered, kCoverageCols, kCoverageRows, 100.0 * options_.enough_coverage));
+  }
+  std::string advice = "take " + (wants.empty() ? std::string("more epochs") : wants[0]);
+  for (size_t k = 1; k < wants.size(); ++k) advice += ", " + wants[k];
+  if (verdict == "aim") {
+    advice += fmt::format(
+        "; it sees fewer than {} labelled points now: aim it at the field, "
+        "light it, focus it",
+        options_.points_needed);
+  }
+  return advice;
 }
 
 json CameraLive::ToJson() const {
@@ -179,13 +199,15 @@ json CameraLive::ToJson() const {
     j["clipped_over"] = 0.0;
     j["clipped_under"] = 0.0;
   }
-  j["coverage"] = grid_.Fraction();
-  j["coverage_grid"] = {{"cols", grid_.cols()}, {"rows", grid_.rows()}, {"counts", grid_.counts()}};
+  const CoverageGrid grid = grid_.value_or(CoverageGrid(1, 1));
+  j["coverage"] = grid.Fraction();
+  j["coverage_grid"] = {{"cols", grid.cols()}, {"rows", grid.rows()}, {"counts", grid.counts()}};
   j["usable_epochs"] = usable_epochs_;
   j["stored_labelled"] = stored_labelled_.value_or(0);
   j["stored_coded"] = stored_coded_;
   j["stored_too_small"] = stored_too_small_;
   j["verdict"] = Verdict();
+  j["advice"] = Advice();
   return j;
 }
 
@@ -204,7 +226,7 @@ json ThresholdsJson(const LiveOptions& o) {
   return {{"points", o.points_needed},
           {"epochs", o.enough_epochs},
           {"coverage", o.enough_coverage},
-          {"grid", {o.grid_cols, o.grid_rows}},
+          {"grid", {kCoverageCols, kCoverageRows}},
           {"preview_hz", o.preview_hz}};
 }
 

@@ -4,19 +4,19 @@
 // from the latest preview (a recent frame decoded at a low rate while the rig
 // streams) and from the stored epochs, and a verdict for the rig.
 //
-// Verdicts, with the defaults of LiveOptions:
-//   enough  the camera saw at least `points_needed` (6) labelled control
-//           points in at least `enough_epochs` (5) stored epochs, and its
-//           stored observations cover at least `enough_coverage` (50 %) of
-//           the `grid_cols` x `grid_rows` (8 x 6) cells of the image;
+// Verdicts, with the defaults of LiveOptions, which are those of
+// calib/quality/coverage.h (the same "enough" as the calibration's verdict):
+//   enough  the camera saw at least `points_needed` (6) labelled points in
+//           at least `enough_epochs` (5) stored epochs, and its stored
+//           labelled points cover at least `enough_coverage` (50 %) of the
+//           coverage grid's 16 x 9 cells;
 //   ok      not enough yet, but what it sees now (the latest preview, or the
 //           last stored epoch before any preview) has >= 6 labelled points:
 //           it is aimed; keep taking epochs, moving the rig or the field;
 //   aim     otherwise: fewer than 6 labelled points in view, so an epoch
 //           now would give this camera nothing (aim it, light it, focus it).
 // The rig is `enough` when every camera is, `aim` when any camera is, else
-// `ok`. Six points: a camera's pose and focal length (7 unknowns) are
-// resected from 12 image coordinates with some to spare for checks.
+// `ok`.
 //
 // Clipped pixels: the share of luma at or below `clip_dark` (under-exposed)
 // and at or above `clip_bright` (over-exposed), on every 4th pixel of every
@@ -30,39 +30,23 @@
 #include <vector>
 
 #include "calib/decode/detections.h"
+#include "calib/field/field.h"
+#include "calib/quality/coverage.h"
 #include "capture/luma.h"
 
 namespace rigcal::engine {
 
 struct LiveOptions {
   double preview_hz = 2.0;  // previews decoded per second; 0: none
-  int grid_cols = 8;
-  int grid_rows = 6;
-  int points_needed = 6;
-  int enough_epochs = 5;
-  double enough_coverage = 0.5;
+  int points_needed = kPointsPerImage;
+  int enough_epochs = kEnoughEpochs;
+  double enough_coverage = kEnoughCoverage;
   int clip_dark = 5;
   int clip_bright = 250;
   int thumbnail_width = 640;  // px of the preview JPEG
 
   // Empty when usable; otherwise what is wrong.
   Status Validate() const;
-};
-
-// Counts of observations per cell of a grid over the image.
-class CoverageGrid {
- public:
-  CoverageGrid(int cols, int rows);
-  // A point at pixel (col, row) of a `width` x `height` image.
-  void Add(double col, double row, int width, int height);
-  double Fraction() const;  // cells with at least one observation, 0..1
-  int cols() const { return cols_; }
-  int rows() const { return rows_; }
-  const std::vector<int>& counts() const { return counts_; }
-
- private:
-  int cols_, rows_;
-  std::vector<int> counts_;
 };
 
 // Where a preview's markers lie, for the heat map's overlay.
@@ -83,8 +67,11 @@ struct CameraPreview {
 
 // Builds a preview from a decoded frame: counts, clipping, marks and the
 // JPEG thumbnail (DrawDetections on a copy scaled to thumbnail_width).
+// `labelled` counts the control points of `field` (the markers whose image
+// points the adjustment uses, calib/observations IsControlPoint); `coded`
+// every coded marker read.
 CameraPreview MakePreview(const capture::LumaImage& luma, const ImageDetections& detections,
-                          const LiveOptions& options);
+                          const Field& field, const LiveOptions& options);
 
 // Shares of clipped pixels (see above), 0..1 each.
 void MeasureClipping(const capture::LumaImage& luma, int dark, int bright, double* over,
@@ -95,21 +82,28 @@ void MeasureClipping(const capture::LumaImage& luma, int dark, int bright, doubl
 class CameraLive {
  public:
   explicit CameraLive(const LiveOptions& options);
-  // A stored epoch's detections for this camera.
-  void AddStored(const ImageDetections& detections, int width, int height);
+  // A stored epoch's detections for this camera: its control points of
+  // `field` count as labelled and for the coverage, as in the calibration.
+  void AddStored(const ImageDetections& detections, const Field& field, int width, int height);
   void SetPreview(CameraPreview preview) { preview_ = std::move(preview); }
   const std::optional<CameraPreview>& preview() const { return preview_; }
   std::string Verdict() const;
+  // What to do before this camera is enough, one sentence ("" when it is):
+  // how many more usable epochs, and where in its image markers are missing.
+  std::string Advice() const;
+  // The stored labelled points per cell; nullopt before the first epoch.
+  const std::optional<CoverageGrid>& coverage() const { return grid_; }
+  int usable_epochs() const { return usable_epochs_; }
   // The camera's live fields of the status JSON: labelled, coded,
   // unlabelled, rejected, too_small, clipped_over, clipped_under, coverage,
   // coverage_grid {cols, rows, counts}, usable_epochs, stored_labelled,
   // stored_coded, stored_too_small (of the last stored epoch),
-  // verdict, preview {seq, width, height, markers: [[col, row, kind]...]}.
+  // verdict, advice, preview {seq, width, height, markers: [[col, row, kind]...]}.
   nlohmann::json ToJson() const;
 
  private:
   LiveOptions options_;
-  CoverageGrid grid_;
+  std::optional<CoverageGrid> grid_;  // made at the first stored epoch, at its image size
   int usable_epochs_ = 0;
   std::optional<int> stored_labelled_;  // in the last stored epoch
   int stored_coded_ = 0;

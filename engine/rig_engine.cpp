@@ -259,43 +259,43 @@ void RigEngine::StartPreview(bool markers) {
   if (cameras_->GrabEpoch(&grabbed, kGrabTimeoutNs) != 0) return;
   preview_in_flight_ = true;
   FrameDecoder decode = options_.decoder ? options_.decoder : MarkerFrameDecoder();
-  preview_pool_->Submit(
-      [this, markers, decode = std::move(decode), field = field_, epoch = std::move(grabbed)] {
-        thread_local capture::LumaDecoder decoder;
-        Preview preview;
-        preview.reference_ns = epoch.reference_ns;
-        for (const capture::EpochFrame& frame : epoch.frames) {
-          PreviewFrame decoded;
-          decoded.camera = frame.camera;
-          decoded.timestamp_ns = frame.timestamp_ns;
-          if (markers) {
-            // A decoder that throws loses this frame's preview, never the
-            // preview (the still trigger waits for it).
-            try {
-              auto found = decode(frame, *field);
-              if (!found.ok()) continue;
-              CameraPreview live = MakePreview(found->luma, found->detections, config_.live);
-              decoded.luma = std::move(found->luma);
-              std::string too_small;
-              {
-                std::lock_guard lock(mutex_);
-                live.seq = ++preview_seq_;
-                live_[static_cast<size_t>(frame.camera)].SetPreview(std::move(live));
-                too_small = TooSmallNotice(frame.camera, found->detections);
-              }
-              if (!too_small.empty()) Log()->warn("camera {}: {}", frame.camera, too_small);
-            } catch (const std::exception& e) {
-              Log()->warn("camera {}: preview: {}", frame.camera, e.what());
-              continue;
-            }
-          } else if (!decoder.Decode(frame.format, frame.data, &decoded.luma).ok()) {
-            continue;
+  preview_pool_->Submit([this, markers, decode = std::move(decode), field = field_,
+                         epoch = std::move(grabbed)] {
+    thread_local capture::LumaDecoder decoder;
+    Preview preview;
+    preview.reference_ns = epoch.reference_ns;
+    for (const capture::EpochFrame& frame : epoch.frames) {
+      PreviewFrame decoded;
+      decoded.camera = frame.camera;
+      decoded.timestamp_ns = frame.timestamp_ns;
+      if (markers) {
+        // A decoder that throws loses this frame's preview, never the
+        // preview (the still trigger waits for it).
+        try {
+          auto found = decode(frame, *field);
+          if (!found.ok()) continue;
+          CameraPreview live = MakePreview(found->luma, found->detections, *field, config_.live);
+          decoded.luma = std::move(found->luma);
+          std::string too_small;
+          {
+            std::lock_guard lock(mutex_);
+            live.seq = ++preview_seq_;
+            live_[static_cast<size_t>(frame.camera)].SetPreview(std::move(live));
+            too_small = TooSmallNotice(frame.camera, found->detections);
           }
-          preview.frames.push_back(std::move(decoded));
+          if (!too_small.empty()) Log()->warn("camera {}: {}", frame.camera, too_small);
+        } catch (const std::exception& e) {
+          Log()->warn("camera {}: preview: {}", frame.camera, e.what());
+          continue;
         }
-        std::lock_guard lock(preview_mutex_);
-        preview_done_ = std::move(preview);
-      });
+      } else if (!decoder.Decode(frame.format, frame.data, &decoded.luma).ok()) {
+        continue;
+      }
+      preview.frames.push_back(std::move(decoded));
+    }
+    std::lock_guard lock(preview_mutex_);
+    preview_done_ = std::move(preview);
+  });
 }
 
 void RigEngine::ApplyPreview(bool may_trigger) {
@@ -425,7 +425,8 @@ void RigEngine::RecordEpoch(const EpochOutcome& outcome,
     r.coded = 0;
     for (const MarkerDetection& m : frame.detections.markers)
       r.coded += m.kind == MarkerKind::kCoded;
-    live_[static_cast<size_t>(frame.camera)].AddStored(frame.detections, frame.width, frame.height);
+    live_[static_cast<size_t>(frame.camera)].AddStored(frame.detections, *field_, frame.width,
+                                                       frame.height);
     r.last_epoch = outcome.id;
     if (std::string line = TooSmallNotice(frame.camera, frame.detections); !line.empty()) {
       too_small->emplace_back(frame.camera, std::move(line));

@@ -34,13 +34,16 @@ constexpr const char* kPage = R"html(<!DOCTYPE html>
   #cameras { display: grid; grid-template-columns: repeat(auto-fill, minmax(330px, 1fr));
              gap: 12px; padding: 6px 16px 16px; }
   .camera { background: #fff; border-radius: 6px; padding: 8px; box-shadow: 0 1px 3px #0002; }
-  .camera h2 { font-size: 14px; margin: 0 0 6px; display: flex; gap: 8px; align-items: center; }
+  .camera h2 { font-size: 14px; margin: 0 0 6px; display: flex; flex-wrap: wrap; gap: 2px 8px;
+               align-items: center; }
   .camera h2 .name { white-space: nowrap; }
-  .camera h2 .id { font-weight: 400; color: #667; overflow: hidden; text-overflow: ellipsis;
-                   white-space: nowrap; font-size: 12px; }
+  .camera h2 .id { font-weight: 400; color: #667; flex-basis: 100%; overflow-wrap: anywhere;
+                   font-size: 12px; }
+  .advice { font-size: 12px; color: #6a4b00; margin: 6px 0 0; }
+  .advice:empty { display: none; }
   .views { display: flex; gap: 6px; }
   .thumb { width: 62%; aspect-ratio: 16 / 9; object-fit: contain; background: #111; }
-  .heat { width: 38%; aspect-ratio: 4 / 3; background: #eee; align-self: flex-start; }
+  .heat { width: 38%; aspect-ratio: 16 / 9; background: #eee; align-self: flex-start; }
   dl { display: grid; grid-template-columns: auto auto auto auto; gap: 1px 10px; margin: 6px 0 0;
        font-size: 13px; }
   dt { color: #667; } dd { margin: 0; font-variant-numeric: tabular-nums; }
@@ -99,7 +102,7 @@ function card(index) {
   const thumb = el("img", "thumb");
   thumb.alt = "camera " + index + " preview";
   const heat = el("canvas", "heat");
-  heat.width = 240; heat.height = 180;
+  heat.width = 320; heat.height = 180;
   views.append(thumb, heat);
   const dl = el("dl");
   const field = (label, cls) => {
@@ -109,12 +112,13 @@ function card(index) {
   };
   const c = {
     root, verdict, id, thumb, heat, seq: -1, loading: false,
-    labelled: field("labelled", "labelled"), coded: field("coded", "coded"),
+    labelled: field("labelled now", "labelled"), coded: field("coded", "coded"),
     tooSmall: field("too small", "too-small"), unlabelled: field("unlabelled", "unlabelled"),
     coverage: field("coverage", "coverage"), clipped: field("clipped", "clipped"),
     usable: field("usable epochs", "usable"), fps: field("fps / drops", "fps"),
   };
-  root.append(title, views, dl);
+  c.advice = el("p", "advice");
+  root.append(title, views, dl, c.advice);
   document.getElementById("cameras").append(root);
   cards.set(index, c);
   return c;
@@ -127,7 +131,7 @@ function setVerdict(node, verdict) {
 
 function drawHeat(canvas, cam) {
   const g = canvas.getContext("2d");
-  const grid = cam.coverage_grid || { cols: 8, rows: 6, counts: [] };
+  const grid = cam.coverage_grid || { cols: 16, rows: 9, counts: [] };
   const w = canvas.width, h = canvas.height;
   g.clearRect(0, 0, w, h);
   const max = Math.max(1, ...grid.counts);
@@ -175,6 +179,7 @@ function update(s) {
     c.coverage.textContent = pct(cam.coverage);
     c.clipped.textContent = "over " + pct(cam.clipped_over) + " under " + pct(cam.clipped_under);
     c.usable.textContent = cam.usable_epochs || 0;
+    c.advice.textContent = cam.advice || "";
     c.fps.textContent = (cam.fps || 0).toFixed(1) + " / " + (cam.drops || 0);
     drawHeat(c.heat, cam);
     const seq = cam.preview ? cam.preview.seq : -1;

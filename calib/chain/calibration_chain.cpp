@@ -264,9 +264,11 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
   out.summary +=
       "\n" + WrapText(fmt::format("Verdict (as rigcal report's: --max-sigma0-px {:g} "
                                   "--max-rms-px {:g} --max-check-rms-mm {:g} "
-                                  "--min-coverage {:g}; coverage on a {} x {} grid)",
+                                  "--min-coverage {:g} --max-projection-sigma-px {:g} "
+                                  "--uncertainty-distance-mm {:g}; coverage on a {} x {} grid)",
                                   t.max_sigma0_px, t.max_rms_px, t.max_check_rms_mm, t.min_coverage,
-                                  options.report.coverage_cols, options.report.coverage_rows),
+                                  t.max_projection_sigma_px, options.report.uncertainty_distance_mm,
+                                  kCoverageCols, kCoverageRows),
                       2);
   out.summary += FormatVerdicts(out.verdicts);
   return out;

@@ -18,28 +18,28 @@ const ControlPoint* CalibrationData::FindControl(uint16_t code) const {
   return it == control.end() ? nullptr : &it->second;
 }
 
+bool IsControlPoint(const Field& field, const FieldMarker& m) {
+  if (m.on_plane) return true;
+  if (!field.surveyed() && m.kind == MarkerKind::kCoded && m.free()) return true;
+  return m.kind == MarkerKind::kCommon && m.position.has_value();
+}
+
 std::unordered_map<uint16_t, ControlPoint> ControlPointsFromField(const Field& field) {
   std::unordered_map<uint16_t, ControlPoint> control;
-  const bool unsurveyed = !field.surveyed();
   for (const FieldMarker& m : field.markers) {
+    if (!IsControlPoint(field, m)) continue;
+    ControlPoint cp;
+    cp.code = m.code;
     if (m.on_plane) {
-      ControlPoint cp;
-      cp.code = m.code;
       cp.on_plane = PlaneAnchor{static_cast<int>(m.on_plane->plane),
                                 Eigen::Vector3d(m.on_plane->uv_mm.x(), -m.on_plane->uv_mm.y(), 0.0),
                                 m.on_plane->sigma_mm, m.on_plane->sigma_n_mm};
-      control[m.code] = cp;
-      continue;
-    }
-    if (unsurveyed && m.kind == MarkerKind::kCoded && m.free()) {
-      ControlPoint cp;
-      cp.code = m.code;
+    } else if (!m.position) {
       cp.free = true;
-      control[m.code] = cp;
-      continue;
+    } else {
+      cp = ControlPoint{m.code, *m.position, m.sigma_mm, std::nullopt, false};
     }
-    if (m.kind != MarkerKind::kCommon || !m.position) continue;
-    control[m.code] = ControlPoint{m.code, *m.position, m.sigma_mm, std::nullopt, false};
+    control[m.code] = cp;
   }
   return control;
 }

@@ -87,6 +87,9 @@ struct CalibrationData {
 // coded, position unknown, PlaneAnchor from its row) and every free coded
 // marker.
 std::unordered_map<uint16_t, ControlPoint> ControlPointsFromField(const Field& field);
+// Whether `marker` of `field` is one of those: whether its image points
+// enter the adjustment as observations.
+bool IsControlPoint(const Field& field, const FieldMarker& marker);
 
 // "batch/epoch/cam3", naming a shot in messages.
 std::string ShotName(const CalibrationData& data, const ObservedEpoch& epoch, const Shot& shot);

@@ -7,6 +7,6 @@ rigcal_library(rigcal_svg SOURCES svg.cpp)
 # plotted numbers, and the self-contained HTML page.
 rigcal_library(rigcal_report
   SOURCES residuals.cpp figures.cpp report.cpp field_section.cpp lens_model_section.cpp
-  PUBLIC_LINKS rigcal_adjust rigcal_result rigcal_model rigcal_util nlohmann_json::nlohmann_json
+  PUBLIC_LINKS rigcal_adjust rigcal_result rigcal_model rigcal_quality rigcal_util nlohmann_json::nlohmann_json
     Eigen3::Eigen
   PRIVATE_LINKS rigcal_svg rigcal_field Ceres::ceres)

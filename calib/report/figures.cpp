@@ -87,19 +87,6 @@ Grid SampleGrid(int width, int height, int cols, int rows,
   return grid;
 }
 
-Grid CountCells(int width, int height, int cols, int rows,
-                const std::vector<Eigen::Vector2d>& pixels) {
-  Grid grid = SampleGrid(width, height, cols, rows, [](const Eigen::Vector2d&) { return 0.0; });
-  for (const Eigen::Vector2d& p : pixels) {
-    // Pixel centres run from 0 to W-1; cell edges from -0.5 to W-0.5.
-    const int c = static_cast<int>(std::floor((p.x() + 0.5) / grid.cell_width));
-    const int r = static_cast<int>(std::floor((p.y() + 0.5) / grid.cell_height));
-    if (c < 0 || c >= cols || r < 0 || r >= rows) continue;
-    grid.values[static_cast<size_t>(r * cols + c)] += 1.0;
-  }
-  return grid;
-}
-
 std::vector<Segment> ContourSegments(const Grid& grid, double level) {
   std::vector<Segment> out;
   auto lerp = [&](const Eigen::Vector2d& a, double va, const Eigen::Vector2d& b, double vb) {

@@ -53,10 +53,6 @@ struct Grid {
 Grid SampleGrid(int width, int height, int cols, int rows,
                 const std::function<double(const Eigen::Vector2d&)>& f);
 
-// Image points per cell of a cols x rows grid over the image.
-Grid CountCells(int width, int height, int cols, int rows,
-                const std::vector<Eigen::Vector2d>& pixels);
-
 // Contour line pieces of `grid` at `level` (marching squares between cell
 // centres), in pixel coordinates.
 using Segment = std::pair<Eigen::Vector2d, Eigen::Vector2d>;

@@ -135,63 +135,65 @@ void LabelContour(Canvas* canvas, const Plot& plot, const std::vector<Segment>& 
 namespace {
 
 // The camera's image points in use, counted per cell of the coverage grid.
-Grid CoverageGrid(const ResidualsData& residuals, const ImageGeometry& g, int camera,
-                  const ReportOptions& options) {
-  std::vector<Eigen::Vector2d> pixels;
+CoverageGrid CameraCoverage(const ResidualsData& residuals, const ImageGeometry& g, int camera) {
+  CoverageGrid grid(g.width, g.height);
   for (const ResidualObservation& o : residuals.observations) {
-    if (o.camera == camera && o.weight > 0.0) pixels.push_back(o.pixel);
+    if (o.camera == camera && o.weight > 0.0) grid.Add(o.pixel.x(), o.pixel.y());
   }
-  return CountCells(g.width, g.height, options.coverage_cols, options.coverage_rows, pixels);
+  return grid;
+}
+
+// The counts as the plotted numbers' grid (cell boxes and centres).
+Grid AsGrid(const CoverageGrid& coverage) {
+  Grid grid = SampleGrid(coverage.width(), coverage.height(), coverage.cols(), coverage.rows(),
+                         [](const Eigen::Vector2d&) { return 0.0; });
+  for (size_t k = 0; k < grid.values.size(); ++k) grid.values[k] = coverage.counts()[k];
+  return grid;
 }
 
 }  // namespace
 
-double CoverageFraction(const ResidualsData& residuals, const ImageGeometry& g, int camera,
-                        const ReportOptions& options) {
-  const Grid grid = CoverageGrid(residuals, g, camera, options);
-  const auto filled =
-      std::count_if(grid.values.begin(), grid.values.end(), [](double v) { return v > 0.0; });
-  return static_cast<double>(filled) / static_cast<double>(grid.values.size());
+double CoverageFraction(const ResidualsData& residuals, const ImageGeometry& g, int camera) {
+  return CameraCoverage(residuals, g, camera).Fraction();
 }
 
 namespace {
 
-// Where in the image a camera lacks points: of its coverage grid's empty
-// cells, the ninth of the image ("top left", ..., "bottom right") that holds
-// the most, and up to two more that hold at least half as many.
-std::string EmptiestParts(const ResidualsData& residuals, const ImageGeometry& g, int camera,
-                          const ReportOptions& options) {
-  const Grid grid = CoverageGrid(residuals, g, camera, options);
-  std::array<int, 9> empty{};
-  for (int r = 0; r < grid.rows; ++r) {
-    for (int c = 0; c < grid.cols; ++c) {
-      if (grid.at(c, r) > 0.0) continue;
-      const Eigen::Vector2d centre = grid.Centre(c, r);
-      const int col = std::clamp(static_cast<int>(3.0 * (centre.x() + 0.5) / g.width), 0, 2);
-      const int row = std::clamp(static_cast<int>(3.0 * (centre.y() + 0.5) / g.height), 0, 2);
-      ++empty[static_cast<size_t>(3 * row + col)];
-    }
-  }
-  static constexpr const char* kNames[9] = {"top left",    "top",    "top right",
-                                            "left",        "centre", "right",
-                                            "bottom left", "bottom", "bottom right"};
-  std::array<size_t, 9> order{};
-  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return empty[a] > empty[b]; });
-  const int most = empty[order[0]];
-  if (most == 0) return "parts";
-  std::string parts;
-  for (size_t k = 0; k < 3 && 2 * empty[order[k]] >= most; ++k) {
-    parts += (parts.empty()                              ? ""
-              : k == 2 || 2 * empty[order[k + 1]] < most ? " and "
-                                                         : ", ") +
-             std::string(kNames[order[k]]);
-  }
-  return parts;
+// The relative orientation the uncertainty is propagated through; the
+// identity for the master, method A, or a camera without one.
+Rigid3d MasterFromCam(const ResultCamera& c) {
+  const Rigid3d master_from_cam{c.r, c.t_mm};
+  if (!master_from_cam.rotation.allFinite() || !master_from_cam.translation.allFinite())
+    return Rigid3d();
+  return master_from_cam;
 }
 
 }  // namespace
+
+std::optional<ProjectionSigmaOverImage> ProjectionSigmaOverTheImage(
+    const ResultCamera& c, const ParameterCovariance& covariance, double distance_mm) {
+  const ImageGeometry& g = c.geometry;
+  const Rigid3d master_from_cam = MasterFromCam(c);
+  std::vector<double> sigmas;
+  ProjectionSigmaOverImage out;
+  for (int r = 0; r < kCoverageRows; ++r) {
+    for (int col = 0; col < kCoverageCols; ++col) {
+      const Eigen::Vector2d pixel((col + 0.5) * g.width / kCoverageCols - 0.5,
+                                  (r + 0.5) * g.height / kCoverageRows - 0.5);
+      const std::optional<double> sigma =
+          ProjectionSigmaPx(c.interior, g, master_from_cam, covariance, pixel, distance_mm);
+      if (!sigma || !std::isfinite(*sigma)) continue;
+      if (sigmas.empty() || *sigma > out.worst_px) {
+        out.worst_px = *sigma;
+        out.worst_pixel = pixel;
+      }
+      sigmas.push_back(*sigma);
+    }
+  }
+  if (sigmas.empty()) return std::nullopt;
+  out.median_px = Percentile(sigmas, 0.5);
+  return out;
+}
 
 std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const ResidualsData* residuals,
                                   const ReportOptions& options) {
@@ -224,14 +226,35 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
       }
     }
     if (residuals) {
-      const double cov = CoverageFraction(*residuals, c.geometry, c.index, options);
+      const CoverageGrid coverage = CameraCoverage(*residuals, c.geometry, c.index);
+      const double cov = coverage.Fraction();
+      const std::string empty = coverage.EmptiestParts();
       add(cov >= t.min_coverage,
           "coverage " + Fixed(100 * cov, 0) + " % of cells (≥ " +
               SvgNumber(100 * t.min_coverage, 1) + " %)",
-          "take more epochs with markers in the " +
-              EmptiestParts(*residuals, c.geometry, c.index, options) +
+          "take more epochs with markers in the " + (empty.empty() ? "parts" : empty) +
               " of its image, where it has none (the report's coverage figure shows them), "
               "then calibrate again");
+    }
+    const std::optional<ParameterCovariance> covariance =
+        residuals && static_cast<size_t>(c.index) < residuals->covariance.size()
+            ? residuals->covariance[static_cast<size_t>(c.index)]
+            : std::nullopt;
+    if (covariance) {
+      if (const auto sigma =
+              ProjectionSigmaOverTheImage(c, *covariance, options.uncertainty_distance_mm)) {
+        const std::string at = SvgNumber(options.uncertainty_distance_mm / 1000.0, 3) + " m";
+        add(sigma->median_px <= t.max_projection_sigma_px,
+            "projection σ at " + at + " " + Fixed(sigma->median_px, 3) + " px (≤ " +
+                SvgNumber(t.max_projection_sigma_px, 3) + "; median over the image, worst " +
+                Fixed(sigma->worst_px, 3) + ")",
+            "its calibration is uncertain (σ " + Fixed(sigma->median_px, 2) + " px at " + at +
+                " over most of its image, " + Fixed(sigma->worst_px, 2) + " px in the " +
+                PartOfImage(c.geometry.width, c.geometry.height, sigma->worst_pixel.x(),
+                            sigma->worst_pixel.y()) +
+                "): take more epochs, with markers in every part of its image, from nearer and "
+                "farther and with the rig turned and tilted, then calibrate again");
+      }
     }
     add(c.observations > 0, std::to_string(c.observations) + " image points",
         "it saw no marker that could be used: check its view and focus (rigcal decode on one of "
@@ -372,11 +395,10 @@ std::string HistogramSvg(const CameraObservations& obs, int index, double* sigma
 }
 
 std::string CoverageSvg(const ImageGeometry& g, const CameraObservations& obs, int index,
-                        const ReportOptions& options, double* fraction) {
-  std::vector<Eigen::Vector2d> pixels;
-  for (const auto* o : obs.used) pixels.push_back(o->pixel);
-  const Grid grid =
-      CountCells(g.width, g.height, options.coverage_cols, options.coverage_rows, pixels);
+                        double* fraction) {
+  CoverageGrid coverage(g.width, g.height);
+  for (const auto* o : obs.used) coverage.Add(o->pixel.x(), o->pixel.y());
+  const Grid grid = AsGrid(coverage);
   double peak = 1;
   for (const double v : grid.values) peak = std::max(peak, v);
   ImageFrame f(g, "camera " + std::to_string(index) + " coverage");
@@ -465,9 +487,7 @@ std::string DistortionSvg(const ResultCamera& c) {
 std::string UncertaintySvg(const ResultCamera& c, const ParameterCovariance& cov,
                            const ReportOptions& options, double* at_centre) {
   const ImageGeometry& g = c.geometry;
-  Rigid3d master_from_cam{c.r, c.t_mm};
-  if (!master_from_cam.rotation.allFinite() || !master_from_cam.translation.allFinite())
-    master_from_cam = Rigid3d();
+  const Rigid3d master_from_cam = MasterFromCam(c);
   const Grid sigma = SampleGrid(g.width, g.height, 40, 24, [&](const Eigen::Vector2d& p) {
     return ProjectionSigmaPx(c.interior, g, master_from_cam, cov, p,
                              options.uncertainty_distance_mm)
@@ -1107,10 +1127,10 @@ std::string CameraSection(const CalibrationResult& result, const ResultCamera& c
                     Sci(sigma, 3) + " px).",
                 hist);
     double fraction = 0;
-    const std::string cov = CoverageSvg(c.geometry, *obs, c.index, options, &fraction);
+    const std::string cov = CoverageSvg(c.geometry, *obs, c.index, &fraction);
     s += Figure(id + "-coverage",
-                "Image points per cell (" + std::to_string(options.coverage_cols) + " × " +
-                    std::to_string(options.coverage_rows) + "); red ×: empty cells. Coverage " +
+                "Image points per cell (" + std::to_string(kCoverageCols) + " × " +
+                    std::to_string(kCoverageRows) + "); red ×: empty cells. Coverage " +
                     Fixed(100 * fraction, 0) + " %.",
                 cov);
   }
@@ -1232,8 +1252,8 @@ std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData*
   s += "</tbody></table><p class=\"note\">Thresholds (rigcal report --max-sigma0-px " +
        SvgNumber(t.max_sigma0_px, 4) + " --max-rms-px " + SvgNumber(t.max_rms_px, 4) +
        " --max-check-rms-mm " + SvgNumber(t.max_check_rms_mm, 4) + " --min-coverage " +
-       SvgNumber(t.min_coverage, 3) + "). Coverage: share of the " +
-       std::to_string(options.coverage_cols) + " × " + std::to_string(options.coverage_rows) +
+       SvgNumber(t.min_coverage, 3) + "). Coverage: share of the " + std::to_string(kCoverageCols) +
+       " × " + std::to_string(kCoverageRows) +
        " cells of the image holding an image point used in the adjustment.</p>";
   if (!residuals && !options.stale_sidecar.empty()) {
     s += Note(options.stale_sidecar +

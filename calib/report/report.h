@@ -19,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "calib/quality/coverage.h"
 #include "calib/report/residuals.h"
 #include "calib/result/result.h"
 #include "util/expected.h"
@@ -32,13 +33,21 @@ struct ReportThresholds {
   // Largest of the check points' RMS X, Y, Z: of the rig's intersections,
   // and of each camera's own (a weaker geometry, as the paper's tables show).
   double max_check_rms_mm = 2.0;
-  double min_coverage = 0.5;  // share of the coverage grid's cells with an image point
+  // Share of the coverage grid's cells with an image point (calib/quality/coverage.h).
+  double min_coverage = kEnoughCoverage;
+  // Precision: the median over the coverage grid's cell centres of the
+  // projection uncertainty (σ px, worst direction; figures.h,
+  // ProjectionSigmaPx) of a point at the options' uncertainty_distance_mm.
+  // Judged where the sidecar carries the camera's covariance. The median,
+  // not the worst: the corners of a wide lens stay less certain than its
+  // middle in every calibration, and the coverage criterion asks for points
+  // there.
+  double max_projection_sigma_px = 0.4;
 };
 
 struct ReportOptions {
   ReportThresholds thresholds;
   double uncertainty_distance_mm = 2000.0;  // where the projection uncertainty is stated
-  int coverage_cols = 16, coverage_rows = 9;
   int worst_observations = 20;
   std::string title;          // default: "rigcal calibration report"
   std::string source;         // shown on the page: where the result came from
@@ -60,9 +69,19 @@ std::string FormatVerdicts(const std::vector<Verdict>& verdicts);
 std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const ResidualsData* residuals,
                                   const ReportOptions& options);
 
+// The projection σ (px, worst direction) over the coverage grid's cell
+// centres of a point `distance_mm` away: its median, its largest and the
+// pixel of the largest; nullopt where no centre projects.
+struct ProjectionSigmaOverImage {
+  double median_px = 0;
+  double worst_px = 0;
+  Eigen::Vector2d worst_pixel = Eigen::Vector2d::Zero();
+};
+std::optional<ProjectionSigmaOverImage> ProjectionSigmaOverTheImage(
+    const ResultCamera& camera, const ParameterCovariance& covariance, double distance_mm);
+
 // Share of coverage cells holding an observation used in the adjustment.
-double CoverageFraction(const ResidualsData& residuals, const ImageGeometry& g, int camera,
-                        const ReportOptions& options);
+double CoverageFraction(const ResidualsData& residuals, const ImageGeometry& g, int camera);
 
 std::string MakeReportHtml(const CalibrationResult& result, const ResidualsData* residuals,
                            const ReportOptions& options);

@@ -8,21 +8,49 @@
 namespace rigcal::engine {
 namespace {
 
-MarkerDetection At(double col, double row, MarkerKind kind = MarkerKind::kCommon) {
+constexpr uint16_t kCodedCode = 1000;  // a surveyed coded marker: not a control point
+constexpr uint16_t kNotInTheField = 2000;
+
+// Common markers with codes 1..300 surveyed (control points), and one coded.
+const Field& TestField() {
+  static const Field field = [] {
+    Field f;
+    for (uint16_t code = 1; code <= 300; ++code) {
+      FieldMarker m;
+      m.code = code;
+      m.position = Eigen::Vector3d(code, 0, 0);
+      f.markers.push_back(m);
+    }
+    FieldMarker coded;
+    coded.code = kCodedCode;
+    coded.kind = MarkerKind::kCoded;
+    coded.internal = 5;
+    coded.position = Eigen::Vector3d(0, 1, 0);
+    f.markers.push_back(coded);
+    f.Reindex();
+    return f;
+  }();
+  return field;
+}
+
+MarkerDetection At(double col, double row, MarkerKind kind = MarkerKind::kCommon,
+                   uint16_t code = 1) {
   MarkerDetection m;
   m.kind = kind;
-  m.code = 1;
+  m.code = code;
   m.pixel = {col, row};
   return m;
 }
 
-// `n` labelled markers spread along the diagonal of a 800x600 image.
+// `n` labelled control points spread along the diagonal of a 800x600 image,
+// and one coded marker read (labelled, not a control point).
 ImageDetections Labelled(int n) {
   ImageDetections d;
   for (int i = 0; i < n; ++i) {
-    d.markers.push_back(At(800.0 * (i + 0.5) / n, 600.0 * (i + 0.5) / n,
-                           i % 2 ? MarkerKind::kCoded : MarkerKind::kCommon));
+    d.markers.push_back(At(800.0 * (i + 0.5) / n, 600.0 * (i + 0.5) / n, MarkerKind::kCommon,
+                           static_cast<uint16_t>(i + 1)));
   }
+  d.markers.push_back(At(10, 590, MarkerKind::kCoded, kCodedCode));
   return d;
 }
 
@@ -32,19 +60,6 @@ capture::LumaImage Gray(uint32_t w, uint32_t h, uint8_t value) {
   luma.height = h;
   luma.pixels.assign(static_cast<size_t>(w) * h, value);
   return luma;
-}
-
-TEST(CoverageGridTest, CountsPerCellAndTheCoveredShare) {
-  CoverageGrid grid(8, 6);
-  EXPECT_EQ(grid.Fraction(), 0.0);
-  grid.Add(0, 0, 800, 600);
-  grid.Add(1, 1, 800, 600);
-  grid.Add(799, 599, 800, 600);
-  grid.Add(-5, 10, 800, 600);  // outside: ignored
-  grid.Add(900, 10, 800, 600);
-  EXPECT_EQ(grid.counts()[0], 2);
-  EXPECT_EQ(grid.counts()[47], 1);
-  EXPECT_DOUBLE_EQ(grid.Fraction(), 2.0 / 48.0);
 }
 
 TEST(MeasureClippingTest, SharesOfDarkAndBrightPixels) {
@@ -62,31 +77,65 @@ TEST(MeasureClippingTest, SharesOfDarkAndBrightPixels) {
 }
 
 TEST(CameraLiveTest, VerdictGoesFromAimThroughOkToEnough) {
-  LiveOptions options;  // 6 points, 5 epochs, 50 % of 8x6
+  LiveOptions options;  // 6 points, 5 epochs, 50 % of 16 x 9
   CameraLive cam(options);
   EXPECT_EQ(cam.Verdict(), "aim");
   // A preview with 5 labelled points: still aim; with 6: ok.
-  cam.SetPreview(MakePreview(Gray(800, 600, 100), Labelled(5), options));
+  cam.SetPreview(MakePreview(Gray(800, 600, 100), Labelled(5), TestField(), options));
   EXPECT_EQ(cam.Verdict(), "aim");
-  cam.SetPreview(MakePreview(Gray(800, 600, 100), Labelled(6), options));
+  cam.SetPreview(MakePreview(Gray(800, 600, 100), Labelled(6), TestField(), options));
   EXPECT_EQ(cam.Verdict(), "ok");
   // Five usable epochs on the diagonal: enough epochs, too little coverage.
-  for (int i = 0; i < 5; ++i) cam.AddStored(Labelled(8), 800, 600);
+  for (int i = 0; i < 5; ++i) cam.AddStored(Labelled(8), TestField(), 800, 600);
   EXPECT_LT(cam.ToJson()["coverage"].get<double>(), 0.5);
   EXPECT_EQ(cam.Verdict(), "ok");
   // Observations over every cell.
   ImageDetections everywhere;
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < 8; ++c) everywhere.markers.push_back(At(c * 100 + 50, r * 100 + 50));
+  for (int r = 0; r < kCoverageRows; ++r) {
+    for (int c = 0; c < kCoverageCols; ++c) {
+      everywhere.markers.push_back(At((c + 0.5) * 800 / kCoverageCols,
+                                      (r + 0.5) * 600 / kCoverageRows, MarkerKind::kCommon,
+                                      static_cast<uint16_t>(1 + r * kCoverageCols + c)));
+    }
   }
-  cam.AddStored(everywhere, 800, 600);
+  cam.AddStored(everywhere, TestField(), 800, 600);
   EXPECT_EQ(cam.Verdict(), "enough");
   const auto j = cam.ToJson();
   EXPECT_EQ(j["usable_epochs"], 6);
   EXPECT_DOUBLE_EQ(j["coverage"].get<double>(), 1.0);
-  EXPECT_EQ(j["coverage_grid"]["counts"].size(), 48u);
-  EXPECT_EQ(j["labelled"], 6);  // the preview's
-  EXPECT_EQ(j["preview"]["markers"].size(), 6u);
+  EXPECT_EQ(j["coverage_grid"]["counts"].size(), 144u);
+  EXPECT_EQ(j["labelled"], 6);                    // the preview's
+  EXPECT_EQ(j["preview"]["markers"].size(), 7u);  // the coded marker is drawn too
+}
+
+// The live figures count what the adjustment will use: a coded marker of a
+// surveyed field, or a code the field lacks, is read but is no control
+// point, so it neither fills a cell nor makes an epoch usable.
+TEST(CameraLiveTest, OnlyControlPointsCountAsInTheCalibration) {
+  LiveOptions options;
+  options.enough_epochs = 1;
+  options.enough_coverage = 0.0;
+  CameraLive cam(options);
+  ImageDetections not_control;
+  for (int i = 0; i < 40; ++i) {
+    not_control.markers.push_back(At(20.0 * i + 5, 15.0 * i + 5, MarkerKind::kCoded, kCodedCode));
+    not_control.markers.push_back(
+        At(20.0 * i + 5, 590 - 15.0 * i, MarkerKind::kCommon, kNotInTheField));
+  }
+  cam.AddStored(not_control, TestField(), 800, 600);
+  nlohmann::json j = cam.ToJson();
+  EXPECT_EQ(j["usable_epochs"], 0);
+  EXPECT_EQ(j["coverage"], 0.0);
+  EXPECT_EQ(j["stored_labelled"], 0);
+  EXPECT_EQ(j["stored_coded"], 40);
+  EXPECT_EQ(cam.Verdict(), "aim");
+  EXPECT_NE(cam.Advice().find("1 more epoch in which it sees at least 6 labelled points"),
+            std::string::npos)
+      << cam.Advice();
+  cam.AddStored(Labelled(6), TestField(), 800, 600);
+  EXPECT_EQ(cam.ToJson()["usable_epochs"], 1);
+  EXPECT_EQ(cam.Verdict(), "enough");
+  EXPECT_EQ(cam.Advice(), "");
 }
 
 TEST(CameraLiveTest, EpochsWithTooFewPointsDoNotCount) {
@@ -94,11 +143,11 @@ TEST(CameraLiveTest, EpochsWithTooFewPointsDoNotCount) {
   options.enough_epochs = 2;
   options.enough_coverage = 0.0;
   CameraLive cam(options);
-  for (int i = 0; i < 4; ++i) cam.AddStored(Labelled(5), 800, 600);
+  for (int i = 0; i < 4; ++i) cam.AddStored(Labelled(5), TestField(), 800, 600);
   EXPECT_EQ(cam.ToJson()["usable_epochs"], 0);
   EXPECT_EQ(cam.Verdict(), "aim");  // no preview: the last stored epoch's 5 points
-  cam.AddStored(Labelled(6), 800, 600);
-  cam.AddStored(Labelled(7), 800, 600);
+  cam.AddStored(Labelled(6), TestField(), 800, 600);
+  cam.AddStored(Labelled(7), TestField(), 800, 600);
   EXPECT_EQ(cam.Verdict(), "enough");
 }
 
@@ -108,8 +157,8 @@ TEST(MakePreviewTest, ThumbnailIsAJpegOfTheAskedWidthWithDetectionsDrawn) {
   ImageDetections d = Labelled(3);
   d.unlabelled.push_back(At(100, 500));
   d.rejected.push_back(At(700, 100));
-  const CameraPreview p = MakePreview(Gray(800, 600, 128), d, options);
-  EXPECT_EQ(p.labelled, 3);
+  const CameraPreview p = MakePreview(Gray(800, 600, 128), d, TestField(), options);
+  EXPECT_EQ(p.labelled, 3);  // the coded marker is read, not a control point
   EXPECT_EQ(p.coded, 1);
   EXPECT_EQ(p.unlabelled, 1);
   EXPECT_EQ(p.rejected, 1);
@@ -142,7 +191,7 @@ TEST(LiveOptionsTest, Validate) {
   bad.enough_coverage = 1.5;
   EXPECT_FALSE(bad.Validate().ok());
   bad = LiveOptions{};
-  bad.grid_cols = 0;
+  bad.enough_epochs = 0;
   EXPECT_FALSE(bad.Validate().ok());
 }
 
@@ -156,7 +205,7 @@ TEST(MakePreviewTest, MarkersTooSmallToReadAreCountedAndMarked) {
   for (int i = 0; i < 5; ++i) {
     d.too_small.push_back({MarkerKind::kCoded, {100.0 + 120 * i, 300.0}, 17.0});
   }
-  const CameraPreview p = MakePreview(Gray(800, 600, 128), d, options);
+  const CameraPreview p = MakePreview(Gray(800, 600, 128), d, TestField(), options);
   EXPECT_EQ(p.too_small, 5);
   EXPECT_EQ(p.labelled, 0);
   ASSERT_EQ(p.marks.size(), 5u);
@@ -174,7 +223,7 @@ TEST(MakePreviewTest, MarkersTooSmallToReadAreCountedAndMarked) {
   EXPECT_GT(magenta, 20);
 
   CameraLive cam(options);
-  cam.AddStored(d, 800, 600);
+  cam.AddStored(d, TestField(), 800, 600);
   nlohmann::json j = cam.ToJson();
   EXPECT_EQ(j["too_small"], 5);  // no preview yet: the stored epoch's
   EXPECT_EQ(j["stored_too_small"], 5);
@@ -191,7 +240,7 @@ TEST(MakePreviewTest, MarkersTooSmallToReadAreCountedAndMarked) {
   lax.enough_epochs = 1;
   lax.enough_coverage = 0.0;
   CameraLive far(lax);
-  for (int i = 0; i < 10; ++i) far.AddStored(d, 800, 600);
+  for (int i = 0; i < 10; ++i) far.AddStored(d, TestField(), 800, 600);
   EXPECT_EQ(far.ToJson()["usable_epochs"], 0);
   EXPECT_EQ(far.Verdict(), "aim");
 }

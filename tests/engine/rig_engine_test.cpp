@@ -15,7 +15,9 @@
 #include <cerrno>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <set>
 #include <thread>
 
@@ -378,6 +380,58 @@ TEST_F(RigEngineTest, CapturesDecodesStoresAndCalibratesOnBoard) {
   EXPECT_FALSE(cal.contains("peak_memory_mb")) << "an in-process calibrator has no peak of its own";
 }
 
+// One verdict everywhere (calib/quality/coverage.h): on one capture, the
+// coverage that the live figures, the control socket's status (what
+// `rigcal status` and the field page show), the calibration's summary and
+// its report give each camera is the same number, and "enough" in the field
+// agrees with the summary's coverage criterion.
+TEST_F(RigEngineTest, LiveStatusSummaryAndReportAgreeOnEachCamerasCoverage) {
+  auto daemon = MakeDaemon(6, TriggerMode::kManual);
+  for (int pose = 0; pose < 6; ++pose) {
+    ASSERT_TRUE(daemon->CaptureEpoch("test").ok());
+    rig_.generator->MoveToNextPose();
+    ASSERT_TRUE(rig_.generator->WaitUntilReady().ok());
+  }
+  const json live = json::parse(daemon->StatusJson());
+  const json status = json::parse(daemon->HandleCommand("status"));
+  ASSERT_TRUE(daemon->RequestCalibration());
+  daemon->WaitForCalibration();
+  const DaemonStatus done = daemon->status();
+  ASSERT_EQ(done.calibration_state, "done") << done.calibration_message;
+  // The verdict lines, unwrapped.
+  const std::string summary =
+      std::regex_replace(done.calibration->summary, std::regex("\n +"), " ");
+  const auto page = ReadFile(done.calibration->report);
+  ASSERT_TRUE(page.ok()) << page.error();
+  ASSERT_EQ(live["cameras"].size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
+    const json& cam = live["cameras"][i];
+    const double coverage = cam["coverage"].get<double>();
+    EXPECT_EQ(status["cameras"][i]["coverage"], cam["coverage"]);
+    EXPECT_EQ(status["cameras"][i]["verdict"], cam["verdict"]);
+    const int percent = static_cast<int>(std::lround(100.0 * coverage));
+    // The summary: "PASS camera 1: RMS xy ...; coverage 62 % of cells (≥ 50 %); ...".
+    const std::regex line("(PASS|FAIL) camera " + std::to_string(i) +
+                          ":[^\\n]*?coverage (\\d+) % of cells \\(≥ 50 %\\)( ✗)?");
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(summary, m, line)) << summary;
+    EXPECT_EQ(std::stoi(m[2]), percent) << "camera " << i << "\n" << summary;
+    EXPECT_EQ(m[3].matched, coverage < kEnoughCoverage) << summary;
+    if (cam["usable_epochs"].get<int>() >= kEnoughEpochs) {
+      EXPECT_EQ(cam["verdict"] == "enough", !m[3].matched) << cam.dump();
+    }
+    // The report: the coverage figure's caption of that camera.
+    const std::string id = "id=\"cam" + std::to_string(i) + "-coverage\"";
+    const size_t at = page->find(id);
+    ASSERT_NE(at, std::string::npos) << id;
+    const std::regex caption("Coverage (\\d+) %\\.");
+    std::smatch c;
+    const std::string rest = page->substr(at);
+    ASSERT_TRUE(std::regex_search(rest, c, caption));
+    EXPECT_EQ(std::stoi(c[1]), percent) << "camera " << i;
+  }
+}
+
 TEST_F(RigEngineTest, ControlSocketTriggersAndReports) {
   auto daemon = MakeDaemon(2, TriggerMode::kManual, /*calibrator=*/false);
   std::atomic<bool> stop{false};
@@ -429,12 +483,17 @@ TEST_F(RigEngineTest, PreviewsGiveLiveFiguresBeforeAnyEpoch) {
   int labelled = 0;
   for (const json& cam : s["cameras"]) {
     labelled += cam["labelled"].get<int>();
-    EXPECT_EQ(cam["preview"]["markers"].size(), cam["labelled"].get<size_t>() +
-                                                    cam["unlabelled"].get<size_t>() +
-                                                    cam["rejected"].get<size_t>());
+    // Every marker is drawn; `labelled` counts the control points among the
+    // labelled ones (a coded marker of a surveyed field is read, not one).
+    std::map<std::string, int> marks;
+    for (const json& m : cam["preview"]["markers"]) ++marks[m[2].get<std::string>()];
+    EXPECT_GE(marks["l"], cam["labelled"].get<int>());
+    EXPECT_LE(marks["l"], cam["labelled"].get<int>() + cam["coded"].get<int>());
+    EXPECT_EQ(marks["u"], cam["unlabelled"].get<int>());
+    EXPECT_EQ(marks["r"], cam["rejected"].get<int>());
     EXPECT_EQ(cam["verdict"], cam["labelled"].get<int>() >= 6 ? "ok" : "aim") << cam.dump();
     EXPECT_EQ(cam["coverage"], 0.0);  // nothing stored yet
-    EXPECT_EQ(cam["coverage_grid"]["counts"].size(), 48u);
+    EXPECT_EQ(cam["coverage_grid"]["counts"].size(), 144u);
     EXPECT_GE(cam["clipped_over"].get<double>(), 0.0);
   }
   EXPECT_GT(labelled, 20);

@@ -26,6 +26,7 @@
 #include "tools/rigcal/option_checks.h"
 #include "tools/rigcal/web_command.h"
 #include "util/log.h"
+#include "util/wrap.h"
 #include "web/command_source.h"
 
 namespace rigcal::cli {
@@ -43,7 +44,7 @@ int64_t SteadyNowNs() {
 // The flags of `rigcal capture`.
 struct FieldCaptureFlags {
   std::string config_path, out_dir, trigger;
-  bool use_virtual = false, calibrate = false;
+  bool use_virtual = false, calibrate = false, until_enough = false;
   int epochs = 40;
   int virtual_cameras = 8, virtual_width = 1920, virtual_height = 1080;
   double interval_s = 0.0, still_s = 0.0;
@@ -79,6 +80,8 @@ struct FieldCaptureFlags {
     app.add_option("--still", still_s,
                    "seconds the rig must stand still, trigger still (default: the config's)")
         ->check(Above(0, 3600));
+    app.add_flag("--until-enough", until_enough,
+                 "stop as soon as every camera is 'enough' (--epochs is then the most taken)");
     app.add_flag("--calibrate", calibrate, "calibrate (method B) over the epochs at the end");
     app.add_option("--export", export_list,
                    "with --calibrate: FORMAT[,FORMAT] written beside result.json (opencv, ros, "
@@ -92,7 +95,8 @@ struct FieldCaptureFlags {
         ->capture_default_str()
         ->check(CLI::Range(1, 100000));
     app.add_option("--enough-coverage", live.enough_coverage,
-                   "...whose points cover this share of the 8x6 grid cells")
+                   "...whose points cover this share of the image's 16 x 9 cells (the "
+                   "calibration's coverage)")
         ->capture_default_str()
         ->check(CLI::Range(0.0, 1.0));
     app.add_option("--web", web_address,
@@ -240,11 +244,16 @@ void DrawStatus(engine::RigEngine& rig, LiveTerminal& view, int epochs) {
 // at every tick, else every kPlainIntervalNs) and set *stop once the last
 // epoch is stored or has failed. Everything pointed to outlives the run.
 void WatchEpochs(engine::RigEngine* rig, LiveTerminal* view,
-                 engine::SimulatedRigGenerator* generator, int epochs, bool tty,
+                 engine::SimulatedRigGenerator* generator, int epochs, bool until_enough, bool tty,
                  std::atomic<bool>* stop, int64_t* last_plain_ns,
                  engine::RigEngineCallbacks* callbacks) {
-  auto check_done = [rig, epochs, stop] {
-    if (rig->epochs_captured() >= epochs && rig->epochs_in_flight() == 0) *stop = true;
+  auto check_done = [rig, epochs, until_enough, stop] {
+    if (rig->epochs_in_flight() != 0) return;
+    if (rig->epochs_captured() >= epochs) *stop = true;
+    if (until_enough && rig->epochs_captured() > 0 &&
+        nlohmann::json::parse(rig->StatusJson()).value("verdict", "") == "enough") {
+      *stop = true;
+    }
   };
   callbacks->epoch_stored = [=](const std::string& id) {
     const auto status = nlohmann::json::parse(rig->StatusJson());
@@ -282,6 +291,45 @@ int ServePageIfAsked(const FieldCaptureFlags& flags, web::CommandFieldSource* so
   *page = std::move(*served);
   view.Print("field page: " + (*page)->url());
   return kExitOk;
+}
+
+// After the last epoch: which cameras are enough, what the others lack, and
+// the command to run next (docs: README, "Capture").
+std::string EndOfCapture(const nlohmann::json& status, const engine::DaemonConfig& config,
+                         bool calibrate_next) {
+  std::string out;
+  std::vector<std::string> short_of;
+  for (const auto& cam : status.value("cameras", nlohmann::json::array())) {
+    const std::string verdict = cam.value("verdict", std::string("-"));
+    if (verdict == "enough") continue;
+    const std::string name = "camera " + std::to_string(cam.value("index", 0));
+    short_of.push_back(name);
+    out += "  " + WrapText(fmt::format("{} ({}): {}: {}", name, cam.value("id", std::string("-")),
+                                       verdict, cam.value("advice", std::string())),
+                           4, 98);
+  }
+  if (short_of.empty()) {
+    out = "every camera is enough (the verdict of rigcal calibrate judges precision too)\n";
+  } else {
+    std::string names;
+    for (size_t k = 0; k < short_of.size(); ++k) {
+      names += (k == 0 ? "" : k + 1 == short_of.size() ? " and " : ", ") + short_of[k];
+    }
+    out = fmt::format("not enough yet: {}\n", names) + out + "  " +
+          WrapText(fmt::format("to add epochs, run rigcal capture again with the same --out (a "
+                               "new session beside this one); rigcal calibrate takes every "
+                               "session of {}",
+                               config.output.string()),
+                   4, 98);
+  }
+  if (!calibrate_next) {
+    const std::filesystem::path calibration = config.calibration;
+    out +=
+        fmt::format("next: rigcal calibrate --field {} --sessions {} --out {} --report {}\n",
+                    config.field.string(), config.output.string(),
+                    (calibration / "result.json").string(), (calibration / "report.html").string());
+  }
+  return out;
 }
 
 // --calibrate: method B over the stored epochs, and where its files went.
@@ -334,7 +382,8 @@ int CaptureWithEngine(const FieldCaptureFlags& flags, CaptureSource source, Io i
 
   std::atomic<bool> stop{false};
   int64_t last_plain_ns = SteadyNowNs();
-  WatchEpochs(&rig, &view, source.generator.get(), epochs, tty, &stop, &last_plain_ns, &callbacks);
+  WatchEpochs(&rig, &view, source.generator.get(), epochs, flags.until_enough, tty, &stop,
+              &last_plain_ns, &callbacks);
   if (config.trigger == engine::TriggerMode::kManual) {
     std::thread([&] {
       std::string line;
@@ -350,6 +399,7 @@ int CaptureWithEngine(const FieldCaptureFlags& flags, CaptureSource source, Io i
   for (const std::string& line : rig.TooSmallSummary()) {
     io.err << "rigcal capture: warning: " << line << '\n';
   }
+  io.out << EndOfCapture(nlohmann::json::parse(rig.StatusJson()), config, flags.calibrate);
   return flags.calibrate ? CalibrateCaptured(rig, io) : kExitOk;
 }
 

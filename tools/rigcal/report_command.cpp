@@ -26,8 +26,13 @@ void AddReportOptions(CLI::App& app, ReportOptions* o) {
                  "verdict: smallest share of the image's 16 x 9 cells holding an image point")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  app.add_option("--max-projection-sigma-px", t.max_projection_sigma_px,
+                 "verdict: largest projection uncertainty of a camera (px, worst direction; the "
+                 "median over its image) of a point --uncertainty-distance-mm away")
+      ->check(Above(0))
+      ->capture_default_str();
   app.add_option("--uncertainty-distance-mm", o->uncertainty_distance_mm,
-                 "distance of the point whose projection uncertainty is mapped")
+                 "distance of the point whose projection uncertainty is mapped and judged")
       ->check(Above(0))
       ->capture_default_str();
 }

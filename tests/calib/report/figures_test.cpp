@@ -139,16 +139,6 @@ TEST(DistortionField, IsTheSpecsDeltaInPixels) {
   EXPECT_LT(d.y(), -1.0);
 }
 
-TEST(Grid, CountsPointsPerCellAndLeavesOthersEmpty) {
-  const Grid g = CountCells(160, 90, 16, 9, {{0, 0}, {9.4, 9.4}, {159, 89}, {-3, 5}, {80, 45}});
-  EXPECT_EQ(g.at(0, 0), 2);
-  EXPECT_EQ(g.at(15, 8), 1);
-  EXPECT_EQ(g.at(8, 4), 1);
-  double total = 0;
-  for (const double v : g.values) total += v;
-  EXPECT_EQ(total, 4);  // (-3, 5) is off the image
-}
-
 TEST(Contour, FollowsALinearRampAtItsLevel) {
   // v = col: the contour at 50.5 is the vertical line col = 50.5.
   const Grid g = SampleGrid(100, 60, 10, 6, [](const Eigen::Vector2d& p) { return p.x(); });

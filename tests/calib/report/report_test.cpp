@@ -228,7 +228,25 @@ TEST(Report, VerdictsFollowTheirThresholds) {
   options.thresholds.max_sigma0_px = 0.5;
   options.thresholds.min_coverage = 1.01;
   for (const Verdict& v : MakeVerdicts(c.result, &c.residuals, options)) EXPECT_FALSE(v.pass);
-  const double coverage = CoverageFraction(c.residuals, c.result.cameras[0].geometry, 0, options);
+  // Precision: the worst projection σ over the image, judged against its bound.
+  options.thresholds.min_coverage = 0.5;
+  const ResultCamera& cam0 = c.result.cameras[0];
+  const auto sigma = ProjectionSigmaOverTheImage(cam0, *c.residuals.covariance[0], 2000.0);
+  ASSERT_TRUE(sigma);
+  EXPECT_GT(sigma->median_px, 0.0);
+  EXPECT_GE(sigma->worst_px, sigma->median_px);
+  options.thresholds.max_projection_sigma_px = 0.9 * sigma->median_px;
+  const Verdict uncertain = MakeVerdicts(c.result, &c.residuals, options).front();
+  EXPECT_FALSE(uncertain.pass) << uncertain.text;
+  EXPECT_NE(uncertain.text.find("projection σ at 2 m "), std::string::npos) << uncertain.text;
+  ASSERT_EQ(uncertain.advice.size(), 1u);
+  EXPECT_NE(uncertain.advice[0].find("its calibration is uncertain"), std::string::npos);
+  EXPECT_NE(uncertain.advice[0].find(PartOfImage(cam0.geometry.width, cam0.geometry.height,
+                                                 sigma->worst_pixel.x(), sigma->worst_pixel.y())),
+            std::string::npos);
+  options.thresholds.max_projection_sigma_px = 1.1 * sigma->median_px;
+  EXPECT_TRUE(MakeVerdicts(c.result, &c.residuals, options).front().pass);
+  const double coverage = CoverageFraction(c.residuals, c.result.cameras[0].geometry, 0);
   EXPECT_GT(coverage, 0.3);
   EXPECT_LE(coverage, 1.0);
 }

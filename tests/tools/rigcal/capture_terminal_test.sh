@@ -49,6 +49,8 @@ for cols in 80 120; do
       [0-9][0-9][0-9][0-9]-[0-9][0-9]-[0-9][0-9]\ *\ warning\ \[*\]\ *) ;;
       "rigcal capture: warning: "*) ;;
       "3 epochs stored in "*) ;;
+      "not enough yet: "* | "every camera is enough"* | "  camera "[0-9]* | "    "* | "  to add epochs, "*) ;;
+      "next: rigcal calibrate --field "*) ;;
       EXIT=0) ;;
       "rig "* | cam[0-9]* | c[0-9]*)
         [ "${#line}" -lt "$cols" ] || fail "$cols columns: a block line of ${#line}: '$line'"
@@ -70,6 +72,11 @@ for cols in 80 120; do
   # 640x360 is too small for most markers: the log says so, whole, above the block.
   grep -qE ' warning \[rigcal\] camera [0-9]: [0-9]+ markers? seen but too small to read' "$screen" ||
     fail "$cols columns: no too-small warning"$'\n'"$(cat "$screen")"
+  # The end: what each camera lacks, and the command to run next.
+  grep -qE '^(not enough yet: camera|every camera is enough)' "$screen" ||
+    fail "$cols columns: no end-of-capture verdict"$'\n'"$(cat "$screen")"
+  grep -q "^next: rigcal calibrate --field $out/field.csv --sessions $out/sessions " "$screen" ||
+    fail "$cols columns: no next command"$'\n'"$(cat "$screen")"
   tmux -L "$server" kill-session -t "t$cols"
   echo "ok: $cols columns"
 done

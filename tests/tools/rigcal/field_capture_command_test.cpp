@@ -99,6 +99,44 @@ TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerC
   EXPECT_NE(r.err.find("coded markers are read from"), std::string::npos) << r.err;
 }
 
+// --until-enough ends the capture at the first stored epoch after which
+// every camera is "enough"; --epochs stays the most it takes. At the end it
+// says so, and gives the next command with the capture's own paths.
+TEST_F(FieldCaptureCommand, UntilEnoughStopsWhenEveryCameraIsEnough) {
+  const CliRun r = Rigcal({"capture", "--virtual", "--cameras", "3", "--width", "1280", "--height",
+                           "720", "--epochs", "20", "--until-enough", "--enough-epochs", "2",
+                           "--enough-coverage", "0.2", "--out", dir_.string()});
+  ASSERT_EQ(r.status, kExitOk) << r.err << r.out;
+  const std::regex stored(R"((\d+) epochs stored in )");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, stored)) << r.out;
+  const int epochs = std::stoi(m[1]);
+  EXPECT_GE(epochs, 2);
+  EXPECT_LT(epochs, 20) << r.out;
+  EXPECT_NE(r.out.find("every camera is enough"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("not enough yet"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("next: rigcal calibrate --field " + (dir_ / "field.csv").string() +
+                       " --sessions " + (dir_ / "sessions").string()),
+            std::string::npos)
+      << r.out;
+  // The capture's last live block: every camera enough.
+  const size_t block = r.out.rfind("rig ");
+  ASSERT_NE(block, std::string::npos);
+  EXPECT_EQ(r.out.compare(block, 10, "rig enough"), 0) << r.out.substr(block, 200);
+
+  // Without it, the count decides, and each short camera is named with
+  // what it lacks.
+  const CliRun fixed =
+      Rigcal({"capture", "--virtual", "--cameras", "3", "--width", "1280", "--height", "720",
+              "--epochs", "2", "--out", (dir_ / "short").string()});
+  ASSERT_EQ(fixed.status, kExitOk) << fixed.err << fixed.out;
+  EXPECT_NE(fixed.out.find("not enough yet: camera "), std::string::npos) << fixed.out;
+  const std::string unwrapped = std::regex_replace(fixed.out, std::regex("\n    "), " ");
+  EXPECT_NE(unwrapped.find("more epochs in which it sees at least 6 labelled points"),
+            std::string::npos)
+      << fixed.out;
+}
+
 // The README's quick example, as it gives it: a capture on a small virtual
 // rig, then `rigcal calibrate` on its session, which must succeed.
 TEST_F(FieldCaptureCommand, ReadmeQuickExampleCalibrates) {
