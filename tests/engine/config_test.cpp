@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 namespace rigcal::engine {
 namespace {
 
@@ -169,6 +172,17 @@ TEST(DaemonConfig, TheExampleParses) {
   ASSERT_TRUE(config.ok()) << config.error();
   EXPECT_EQ(config->cameras.size(), 1u);
   EXPECT_TRUE(config->exports.empty());
+  // Its values are the defaults it says they are.
+  const LiveOptions defaults;
+  EXPECT_EQ(config->live.preview_hz, defaults.preview_hz);
+  EXPECT_EQ(config->live.enough_epochs, defaults.enough_epochs);
+  EXPECT_EQ(config->live.enough_coverage, defaults.enough_coverage);
+  std::ifstream example(std::filesystem::path(RIGCAL_SOURCE_DIR) / "systemd/rigcald.conf.example");
+  const std::string text((std::istreambuf_iterator<char>(example)), {});
+  for (const char* key : {"preview_hz =", "enough_epochs =", "enough_coverage =",
+                          "sync_tolerance_ms =", "max_pending_epochs ="}) {
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+  }
 }
 
 // Issue 16, item 8: values were cut at '#' or ';' inside a path, so

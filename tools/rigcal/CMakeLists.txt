@@ -6,7 +6,7 @@ rigcal_library(rigcal_cli
   PUBLIC_LINKS rigcal_field
   PRIVATE_LINKS rigcal_sim rigcal_target rigcal_board rigcal_result rigcal_capture_mock rigcal_capture_backends rigcal_engine
     rigcal_virtual_rig rigcal_demo
-    rigcal_decode rigcal_image rigcal_web CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)
+    rigcal_decode rigcal_image rigcal_web rigcal_help CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)
 target_compile_definitions(rigcal_cli PRIVATE RIGCAL_VERSION="${PROJECT_VERSION}")
 
 add_executable(rigcal main.cpp)

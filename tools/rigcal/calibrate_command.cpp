@@ -128,7 +128,8 @@ struct CalibrateFlags {
     app.add_option("--export", export_names,
                    std::string("also write the calibration for another tool beside --out, as "
                                "rigcal export names it (") +
-                       std::string(kExportFormatNames) + "); repeatable (default: none)");
+                       std::string(kExportFormatNames) +
+                       "); repeatable, or FORMAT,FORMAT (default: none)");
     app.add_flag("--daemon", daemon_flag,
                  "ask a running rigcald to calibrate its stored epochs instead (see 'rigcal "
                  "calibrate --daemon --help')");
@@ -145,13 +146,17 @@ int CheckCalibrateFlags(const CalibrateFlags& flags, Io io, CalibrationChainOpti
     io.err << "rigcal calibrate: give --field FILE or --target BOARD\n";
     return kExitUsage;
   }
-  for (const std::string& name : flags.export_names) {
-    const auto format = ParseExportFormat(name);
-    if (!format.ok()) {
-      io.err << "rigcal calibrate: --export " << format.error() << '\n';
+  // Repeated, or a list as rigcal capture and rigcald.conf take it.
+  for (const std::string& list : flags.export_names) {
+    const auto formats = ParseExportFormatList(list);
+    if (!formats.ok()) {
+      io.err << "rigcal calibrate: --export " << formats.error() << '\n';
       return kExitUsage;
     }
-    chain->exports.push_back(*format);
+    for (const ExportFormat format : *formats) {
+      if (std::find(chain->exports.begin(), chain->exports.end(), format) == chain->exports.end())
+        chain->exports.push_back(format);
+    }
   }
   // Said in the option's words before anything is read (the chain checks
   // it again, for callers without a command line).

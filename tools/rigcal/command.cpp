@@ -8,6 +8,8 @@
 #include <memory>
 #include <ostream>
 
+#include "tools/help/help_formatter.h"
+
 namespace rigcal::cli {
 namespace {
 
@@ -57,63 +59,12 @@ void PrintUsage(std::ostream& out) {
 }
 
 // Greedy word wrap at `width` columns.
-std::vector<std::string> Wrap(const std::string& text, size_t width) {
-  std::vector<std::string> lines;
-  std::string line, word;
-  auto flush_word = [&] {
-    if (word.empty()) return;
-    if (!line.empty() && line.size() + 1 + word.size() > width) {
-      lines.push_back(line);
-      line.clear();
-    }
-    line += (line.empty() ? "" : " ") + word;
-    word.clear();
-  };
-  for (const char c : text) {
-    if (c == ' ' || c == '\n') {
-      flush_word();
-      if (c == '\n') {
-        lines.push_back(line);
-        line.clear();
-      }
-    } else {
-      word += c;
-    }
-  }
-  flush_word();
-  if (!line.empty()) lines.push_back(line);
-  return lines;
-}
-
-// Help laid out for an 80-100 column terminal: each option on a line of its
-// own (name, type, =default, REQUIRED), its description wrapped below it,
-// indented; the command's description wrapped at 96 columns.
-class HelpFormatter : public CLI::Formatter {
- public:
-  std::string make_option(const CLI::Option* opt, bool is_positional) const override {
-    std::string out = "  " + make_option_name(opt, is_positional) + make_option_opts(opt) + "\n";
-    for (const std::string& line : Wrap(make_option_desc(opt), kHelpWidth - kDescriptionIndent)) {
-      out += std::string(kDescriptionIndent, ' ') + line + "\n";
-    }
-    return out;
-  }
-  std::string make_description(const CLI::App* app) const override {
-    std::string out;
-    for (const std::string& line : Wrap(app->get_description(), kHelpWidth)) out += line + "\n";
-    return out;
-  }
-
- private:
-  static constexpr size_t kHelpWidth = 96;
-  static constexpr size_t kDescriptionIndent = 6;
-};
-
 }  // namespace
 
 std::span<const Command> Commands() { return kCommands; }
 
 bool ParseCommandLine(CLI::App& app, const std::vector<std::string>& args, Io io, int* exit_code) {
-  app.formatter(std::make_shared<HelpFormatter>());
+  app.formatter(MakeHelpFormatter("rigcal"));
   // CLI11 consumes a vector from its back.
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
@@ -135,6 +86,12 @@ bool ParseCommandLine(CLI::App& app, const std::vector<std::string>& args, Io io
 }
 
 int RunRigcal(const std::vector<std::string>& args, Io io) {
+  if (args.size() >= 2 && args[0] == "help") {
+    // "rigcal help calibrate" is "rigcal calibrate --help".
+    std::vector<std::string> asked(args.begin() + 1, args.end());
+    asked.push_back("--help");
+    return RunRigcal(asked, io);
+  }
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
     PrintUsage(io.out);
     return args.empty() ? kExitUsage : kExitOk;

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 add_executable(rigcald main.cpp systemd_notify.cpp)
-target_link_libraries(rigcald PRIVATE rigcal_engine rigcal_virtual_rig CLI11::CLI11 fmt::fmt
+target_link_libraries(rigcald PRIVATE rigcal_engine rigcal_virtual_rig rigcal_help CLI11::CLI11 fmt::fmt
                       Threads::Threads)
 target_compile_definitions(rigcald PRIVATE RIGCAL_VERSION="${PROJECT_VERSION}")
 if(SYSTEMD_FOUND)

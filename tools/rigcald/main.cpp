@@ -22,6 +22,7 @@
 #include "engine/onboard_calibrator.h"
 #include "engine/rig_engine.h"
 #include "engine/virtual_rig/virtual_rig.h"
+#include "tools/help/help_formatter.h"
 #include "tools/rigcald/systemd_notify.h"
 #include "util/log.h"
 
@@ -121,6 +122,7 @@ int main(int argc, char** argv) {
   app.add_option("--survey-out", child_survey_out)->group("")->needs(child);
   app.add_option("sessions", child_sessions)->group("")->needs(child);
   app.set_version_flag("--version", std::string("rigcald ") + RIGCAL_VERSION);
+  app.formatter(rigcal::MakeHelpFormatter("rigcald"));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

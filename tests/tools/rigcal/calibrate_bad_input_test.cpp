@@ -190,6 +190,23 @@ TEST_F(CalibrateBadInput, ImagesAndMarkersTheLabellerRefusedAreNamed) {
       << out_.str();
 }
 
+// --export takes a list as rigcal capture and rigcald.conf do, and may be
+// repeated; a wrong name in a list is one line, nothing written.
+TEST_F(CalibrateBadInput, ExportTakesAListOrRepeats) {
+  ASSERT_EQ(
+      Run({"--epochs", (dir_ / "s1").string(), "--export", "opencv, kalibr", "--export", "opencv"}),
+      0)
+      << err_.str();
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "opencv.yaml"));
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "camchain.yaml"));
+  fs::remove(dir_ / "result.json");
+  EXPECT_EQ(Run({"--epochs", (dir_ / "s1").string(), "--export", "opencv,colmpa"}), 2);
+  EXPECT_NE(err_.str().find("rigcal calibrate: --export 'colmpa' is not an export format"),
+            std::string::npos)
+      << err_.str();
+  EXPECT_FALSE(fs::exists(dir_ / "result.json"));
+}
+
 // Issue 32, item 2: calibrate printed no verdict and exited 0 where its own
 // report said FAIL. It prints the report's verdicts with what to do about a
 // FAIL, and --strict makes a FAIL exit 1 (the result is written all the same).

@@ -75,6 +75,18 @@ TEST(Help, EveryOptionOfEveryCommandHasTextAndSaysItsDefault) {
   }
 }
 
+// Issue 32: "rigcal help calibrate" printed the general help, and usage
+// lines named the command without the program.
+TEST(Help, HelpCommandAndUsageLinesNameTheProgram) {
+  const CliRun asked = Rigcal({"help", "calibrate"});
+  ASSERT_EQ(asked.status, 0) << asked.err;
+  EXPECT_EQ(asked.out, Rigcal({"calibrate", "--help"}).out);
+  EXPECT_NE(asked.out.find("\nUsage: rigcal calibrate [OPTIONS]"), std::string::npos) << asked.out;
+  EXPECT_NE(Rigcal({"field", "layout", "--help"}).out.find("Usage: rigcal "), std::string::npos);
+  // Unknown commands are refused as before.
+  EXPECT_NE(Rigcal({"help", "calibrat"}).status, 0);
+}
+
 TEST(Help, OptionsTheDescriptionNamesAreListed) {
   // calibrate --daemon takes --socket (and says so).
   const CliRun r = Rigcal({"calibrate", "--help"});
