@@ -221,6 +221,29 @@ void SetError(httplib::Response& res, int status, const std::string& what) {
   SetJson(res, status, json{{"ok", false}, {"error", what}}.dump());
 }
 
+constexpr std::string_view kRoutes =
+    "GET /, /api/status, /api/cameras/N/preview.jpg, /report; POST /api/trigger, /api/calibrate "
+    "(docs/web-api.md)";
+
+// What a request that reached no handler did wrong, in one line. cpp-httplib
+// answers 400 both for a method it has no route for and for a POST without
+// Content-Length (curl -X POST sends none).
+std::string RequestErrorText(const httplib::Request& req, int status) {
+  const bool served_method = req.method == "GET" || req.method == "POST" || req.method == "HEAD";
+  if ((status == 400 || status == 404) && !served_method) {
+    return fmt::format("method {} is not served; this server answers {}", req.method, kRoutes);
+  }
+  if (status == 404) {
+    return fmt::format("not found: {} {}; this server answers {}", req.method, req.path, kRoutes);
+  }
+  if (status == 413) return "request too large (a POST here needs no body)";
+  if (status == 400 && req.method == "POST" && !req.has_header("Content-Length") &&
+      !req.has_header("Transfer-Encoding")) {
+    return "a POST needs a Content-Length header; send an empty body (curl -X POST -d '' URL)";
+  }
+  return fmt::format("bad request (HTTP {}); this server answers {}", status, kRoutes);
+}
+
 }  // namespace
 
 class FieldWebServer::Impl {
@@ -375,12 +398,9 @@ void FieldWebServer::Impl::Routes() {
   });
   server_.set_exception_handler([](const httplib::Request&, httplib::Response& res,
                                    std::exception_ptr) { SetError(res, 500, "internal error"); });
-  server_.set_error_handler([](const httplib::Request&, httplib::Response& res) {
+  server_.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return;
-    SetError(res, res.status,
-             res.status == 404   ? "not found: this server has the page, /api/... and /report only"
-             : res.status == 413 ? "request too large"
-                                 : fmt::format("HTTP {}", res.status));
+    SetError(res, res.status, RequestErrorText(req, res.status));
   });
 
   server_.Get("/", [](const httplib::Request&, httplib::Response& res) {

@@ -206,6 +206,33 @@ TEST_F(FieldWebServerTest, NonLoopbackIsRefusedWithoutAToken) {
   EXPECT_EQ(StatusCode(Get((*served)->port(), "/api/status")), 401);
 }
 
+// Issue 32: a bodiless POST got a bare "HTTP 400". Each bad request says
+// what is wrong and what the server answers, in the JSON error.
+TEST_F(FieldWebServerTest, BadRequestsSayWhatIsWrong) {
+  auto server = Serve();
+  ASSERT_TRUE(server);
+  auto error_of = [](const std::string& response) {
+    return json::parse(Body(response), nullptr, false).value("error", std::string());
+  };
+  const std::string bodiless =
+      Raw(server->port(), "POST /api/trigger HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+  EXPECT_EQ(StatusCode(bodiless), 400) << bodiless;
+  EXPECT_NE(error_of(bodiless).find("a POST needs a Content-Length header"), std::string::npos)
+      << bodiless;
+  EXPECT_EQ(source_.triggers, 0);
+  const std::string put = Raw(server->port(),
+                              "PUT /api/trigger HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                              "Content-Length: 0\r\n\r\n");
+  EXPECT_NE(error_of(put).find("method PUT is not served; this server answers GET /"),
+            std::string::npos)
+      << put;
+  const std::string missing = Get(server->port(), "/api/nothing");
+  EXPECT_EQ(StatusCode(missing), 404);
+  EXPECT_NE(error_of(missing).find("not found: GET /api/nothing; this server answers"),
+            std::string::npos)
+      << missing;
+}
+
 TEST_F(FieldWebServerTest, ServesThePageStatusAndPreview) {
   auto server = Serve();
   ASSERT_TRUE(server);
