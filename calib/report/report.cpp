@@ -122,12 +122,43 @@ void DrawSegments(Canvas* canvas, const Plot& plot, const std::vector<Segment>& 
   canvas->Path(d, stroke, width);
 }
 
-// Labels a contour at the segment nearest the plot's centre-right.
+// Labels a contour where its text fits: on the segment nearest the middle
+// of the contour whose label box lies inside the plot and clear of every
+// label placed before (`placed`, which it extends); no label where none
+// fits, rather than one over another.
 void LabelContour(Canvas* canvas, const Plot& plot, const std::vector<Segment>& segments,
-                  const std::string& text) {
-  if (segments.empty()) return;
-  const auto& s = segments[segments.size() / 2];
-  canvas->Text(plot.X(s.first.x()) + 2, plot.Y(s.first.y()) - 2, text, 9.5, "start", 0.0, "#000");
+                  const std::string& text, std::vector<Box>* placed) {
+  constexpr double kSize = 9.5, kGap = 2.0;
+  // Glyphs of the report's sans-serif at 9.5 are at most ~0.62 em wide on
+  // average; a few characters are multi-byte (σ, Δ), counted once each.
+  size_t glyphs = 0;
+  for (const char c : text) glyphs += (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+  const double width = 0.62 * kSize * static_cast<double>(glyphs), height = kSize;
+  const Box& area = plot.area();
+  auto clear = [&](const Box& b) {
+    if (b.x < area.x || b.y < area.y || b.x + b.width > area.x + area.width ||
+        b.y + b.height > area.y + area.height)
+      return false;
+    for (const Box& p : *placed) {
+      if (b.x < p.x + p.width + kGap && p.x < b.x + b.width + kGap && b.y < p.y + p.height + kGap &&
+          p.y < b.y + b.height + kGap)
+        return false;
+    }
+    return true;
+  };
+  const size_t n = segments.size();
+  for (size_t k = 0; k < n; ++k) {
+    // The middle first, then outwards on alternate sides.
+    const size_t half = k / 2;
+    const size_t i = k % 2 == 0 ? n / 2 + half : n / 2 - half - 1;
+    if (i >= n) continue;
+    const double x = plot.X(segments[i].first.x()) + 2, y = plot.Y(segments[i].first.y()) - 2;
+    const Box box{x, y - height + 2, width, height};
+    if (!clear(box)) continue;
+    placed->push_back(box);
+    canvas->Text(x, y, text, kSize, "start", 0.0, "#000");
+    return;
+  }
 }
 
 }  // namespace
@@ -472,10 +503,11 @@ std::string DistortionSvg(const ResultCamera& c) {
     }
   }
   cv.Path(arrows.d(), "#3b528b", 0.9);
+  std::vector<Box> labels;
   for (const double level : Levels(mag)) {
     const auto segments = ContourSegments(mag, level);
     DrawSegments(&cv, plot, segments, "#c00000", 1.0);
-    LabelContour(&cv, plot, segments, SvgNumber(level, 3) + " px");
+    LabelContour(&cv, plot, segments, SvgNumber(level, 3) + " px", &labels);
   }
   f.plot.Axes("col (px)", "row (px)");
   const Box& a = plot.area();
@@ -512,10 +544,11 @@ std::string UncertaintySvg(const ResultCamera& c, const ParameterCovariance& cov
               Viridis(hi > lo ? (v - lo) / (hi - lo) : 0.0).Hex());
     }
   }
+  std::vector<Box> labels;
   for (const double level : Levels(sigma)) {
     const auto segments = ContourSegments(sigma, level);
     DrawSegments(&cv, plot, segments, "#fff", 0.9);
-    LabelContour(&cv, plot, segments, SvgNumber(level, 4));
+    LabelContour(&cv, plot, segments, SvgNumber(level, 4), &labels);
   }
   // The principal point and its σ.
   double pc = 0, pr = 0;

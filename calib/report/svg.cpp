@@ -254,7 +254,12 @@ void ColourBar(Canvas* canvas, Box area, double lo, double hi, std::string_view 
       canvas->Text(area.x + area.width + 5, y + 3.5, SvgNumber(t, 4), 9.5);
     }
   }
-  canvas->Text(area.x + area.width / 2, area.y - 6, label, 10, "middle");
+  // Above the bar, clear of the top tick's label (its text reaches ~7
+  // units above the tick) and inside the canvas.
+  constexpr double kSize = 10;
+  const double half = 0.31 * kSize * static_cast<double>(label.size());
+  const double x = std::clamp(area.x + area.width / 2, half + 1, canvas->width() - half - 1);
+  canvas->Text(x, area.y - 10, label, kSize, "middle");
 }
 
 }  // namespace rigcal

@@ -66,9 +66,45 @@ window.addEventListener('load', function () {
     var q = s ? s.getBoundingClientRect() : {width: 0, height: 0};
     return !(r.width > 0 && r.height > 0 && q.width > 0 && q.height > 0);
   }).map(function (f) { return f.id; });
+  // Text boxes: none overlaps another of its figure, none leaves its canvas.
+  var overlaps = [], clipped = [];
+  Array.prototype.forEach.call(document.querySelectorAll('svg'), function (svg) {
+    var view = svg.viewBox && svg.viewBox.baseVal;
+    var owner = (svg.closest('figure') || {}).id || '?';
+    // Each text's box in the canvas's units, its own rotation applied.
+    var toCanvas = svg.getScreenCTM().inverse();
+    var boxes = Array.prototype.map.call(svg.querySelectorAll('text'), function (t) {
+      var b = t.getBBox(), m = toCanvas.multiply(t.getScreenCTM());
+      var xs = [], ys = [];
+      [[b.x, b.y], [b.x + b.width, b.y], [b.x, b.y + b.height],
+       [b.x + b.width, b.y + b.height]].forEach(function (c) {
+        var p = svg.createSVGPoint();
+        p.x = c[0]; p.y = c[1];
+        p = p.matrixTransform(m);
+        xs.push(p.x); ys.push(p.y);
+      });
+      var x0 = Math.min.apply(null, xs), y0 = Math.min.apply(null, ys);
+      return {x: x0, y: y0, w: Math.max.apply(null, xs) - x0, h: Math.max.apply(null, ys) - y0,
+              text: t.textContent};
+    }).filter(function (b) { return b.w > 0 && b.h > 0; });
+    boxes.forEach(function (a, i) {
+      if (view && view.width > 0 &&
+          (a.x < view.x - 1 || a.y < view.y - 1 || a.x + a.w > view.x + view.width + 1 ||
+           a.y + a.h > view.y + view.height + 1)) {
+        clipped.push(owner + ': ' + a.text);
+      }
+      for (var j = i + 1; j < boxes.length; ++j) {
+        var b = boxes[j];
+        var dx = Math.min(a.x + a.w, b.x + b.w) - Math.max(a.x, b.x);
+        var dy = Math.min(a.y + a.h, b.y + b.h) - Math.max(a.y, b.y);
+        if (dx > 1 && dy > 1) overlaps.push(owner + ': "' + a.text + '" / "' + b.text + '"');
+      }
+    });
+  });
   var out = document.createElement('pre');
   out.id = 'rigcal-check';
   out.textContent = JSON.stringify({
+    overlaps: overlaps, clipped: clipped,
     figures: figures.length, svgs: document.querySelectorAll('svg').length, empty: empty,
     resources: performance.getEntriesByType('resource').map(function (e) { return e.name; }),
     errors: window.__rigcalErrors});
@@ -124,6 +160,10 @@ void CheckInBrowser(const fs::path& html_path, const fs::path& dir, const std::s
               check["resources"].size(), check["errors"].size());
   EXPECT_GE(check["figures"].get<int>(), min_figures) << name;
   EXPECT_TRUE(check["empty"].empty()) << name << ": figures without a box: " << check["empty"];
+  // Issue 32: contour labels overlapped ("15 px10 px 5 px"), a colour bar's
+  // label was cut at the canvas edge.
+  EXPECT_TRUE(check["overlaps"].empty()) << name << ": text over text: " << check["overlaps"];
+  EXPECT_TRUE(check["clipped"].empty()) << name << ": text off its canvas: " << check["clipped"];
   EXPECT_TRUE(check["resources"].empty()) << name << ": fetched " << check["resources"];
   EXPECT_TRUE(check["errors"].empty()) << name << ": " << check["errors"];
   const auto log_text = ReadFile(log);
