@@ -8,5 +8,6 @@ target_link_libraries(lens_models_bench PRIVATE rigcal_adjust rigcal_sim benchma
 rigcal_target_defaults(lens_models_bench)
 
 add_executable(self_calibration_bench self_calibration_bench.cpp)
-target_link_libraries(self_calibration_bench PRIVATE rigcal_adjust rigcal_sim benchmark::benchmark)
+target_link_libraries(self_calibration_bench PRIVATE rigcal_adjust rigcal_sim rigcal_result
+                      benchmark::benchmark)
 rigcal_target_defaults(self_calibration_bench)
