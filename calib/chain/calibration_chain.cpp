@@ -121,8 +121,13 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
   RemoveStaleTemporariesOf(ResidualsPathFor(options.result_path));
   if (!options.report_path.empty()) RemoveStaleTemporariesOf(options.report_path);
 
+  const auto step = [&](std::string_view what) {
+    if (options.on_step) options.on_step(what);
+  };
   CalibrationChainOutcome out;
   std::vector<std::string> ingest_warnings;
+  step(fmt::format("reading {} session{}", options.ingest.sessions.size(),
+                   options.ingest.sessions.size() == 1 ? "" : "s"));
   auto data = IngestSessions(options.ingest, source, std::move(control), &ingest_warnings);
   if (!data.ok()) return data.failure();
   out.data = std::move(*data);
@@ -159,6 +164,7 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
     }
   }
   if (!options.compare_models.empty()) {
+    step(fmt::format("comparing {} lens models", options.compare_models.size()));
     auto comparison = CompareLensModels(out.data, calibrate, options.compare_models);
     if (!comparison.ok()) return comparison.failure();
     out.model_comparison = std::move(*comparison);
@@ -170,6 +176,8 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
     if (options.on_failure_warnings && !all.empty()) options.on_failure_warnings(all);
     return error;
   };
+  step(fmt::format("calibrating ({} cameras, {} epochs)", out.data.num_cameras(),
+                   out.data.epochs.size()));
   auto report = Calibrate(out.data, calibrate);
   if (!report.ok()) return fail_with_warnings(report.failure(), {});
   out.report = std::move(*report);
@@ -209,6 +217,7 @@ Expected<CalibrationChainOutcome> RunCalibrationChain(
          out.report.warnings.end()});
   // Everything that replaces a file is made before any is replaced: a
   // report or survey that cannot be made leaves every file as it was.
+  if (!options.exports.empty() || !options.report_path.empty()) step("exports and report");
   auto prepared = PrepareExports(out.result, options.exports);
   if (!prepared.ok()) return prepared.failure();
   const ResidualsData residuals = MakeResiduals(out.data, out.report);

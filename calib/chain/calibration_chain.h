@@ -74,6 +74,9 @@ struct CalibrationChainOptions {
   // result.json is, with result_path: the window a power cut must not break
   // (the power-cut test times its cuts by it).
   enum class WriteStage { kReplacing, kReplaced };
+  // Told as each long step starts ("reading 2 sessions", "calibrating (method
+  // B, 8 cameras, 40 epochs)", ...), for a command's progress lines.
+  std::function<void(std::string_view step)> on_step;
   std::function<void(WriteStage stage, const std::filesystem::path& result_path)> on_write;
 };
 

@@ -371,6 +371,8 @@ Expected<DatasetSummary> WriteBoardDataset(const BoardScene& scene,
   const size_t m = scene.rig.cameras.size();
   summary.points_per_camera.assign(m, 0);
   summary.images_with_points.assign(m, 0);
+  size_t total_epochs = 0;
+  for (const auto& batch : scene.batches) total_epochs += batch.size();
   for (size_t bi = 0; bi < scene.batches.size(); ++bi) {
     const std::filesystem::path session = dir / fmt::format("s{}", bi + 1);
     for (size_t e = 0; e < scene.batches[bi].size(); ++e) {
@@ -391,6 +393,7 @@ Expected<DatasetSummary> WriteBoardDataset(const BoardScene& scene,
           });
       if (!s.ok()) return s.failure();
       summary.images += m;
+      if (options.on_epoch) options.on_epoch(summary.images / m, total_epochs);
     }
   }
   if (const Status s =

@@ -259,6 +259,7 @@ Expected<DatasetSummary> WriteDataset(const SyntheticScene& scene, const fs::pat
             });
         if (!s.ok()) return s.failure();
         summary.images += m;
+        if (options.on_epoch) options.on_epoch(summary.images / m, summary.epochs);
       }
     }
   }

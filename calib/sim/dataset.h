@@ -33,6 +33,8 @@ struct DatasetOptions {
   RenderOptions render;
   int threads = 1;           // frames rendered at once
   bool write_images = true;  // false: field files and truth only
+  // Told after each epoch's images are written: (written, of all epochs).
+  std::function<void(size_t done, size_t total)> on_epoch;
 
   Status Validate() const;
 };

@@ -23,6 +23,7 @@
 #include "tools/rigcal/option_checks.h"
 #include "tools/rigcal/report_options.h"
 #include "util/checked_file.h"
+#include "util/progress.h"
 
 namespace rigcal::cli {
 namespace {
@@ -341,7 +342,10 @@ int RunChain(const CalibrateFlags& flags, CalibrationChainOptions chain, ImagePo
   chain.on_failure_warnings = [&io](const std::vector<std::string>& warnings) {
     for (const std::string& w : warnings) io.err << "rigcal calibrate: warning: " << w << '\n';
   };
+  Progress progress(io.out, "rigcal calibrate", IsTerminal(io.out));
+  chain.on_step = [&progress](std::string_view step) { progress.Step(step); };
   const auto run = RunCalibrationChain(chain, source, std::move(control));
+  progress.Finish();
   if (!run.ok()) {
     io.err << "rigcal calibrate: " << run.error() << '\n';
     return run.error_code() == kErrorInvalidOptions ? kExitUsage : kExitFailed;

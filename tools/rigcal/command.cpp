@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "tools/rigcal/command.h"
 
+#include <unistd.h>
 #include <CLI/CLI.hpp>
+
+#include <iostream>
 
 #include <algorithm>
 #include <array>
@@ -62,6 +65,8 @@ void PrintUsage(std::ostream& out) {
 }  // namespace
 
 std::span<const Command> Commands() { return kCommands; }
+
+bool IsTerminal(const std::ostream& out) { return &out == &std::cout && ::isatty(STDOUT_FILENO); }
 
 bool ParseCommandLine(CLI::App& app, const std::vector<std::string>& args, Io io, int* exit_code) {
   app.formatter(MakeHelpFormatter("rigcal"));

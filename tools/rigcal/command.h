@@ -31,6 +31,10 @@ struct Io {
 
 using CommandFn = int (*)(const std::vector<std::string>& args, Io io);
 
+// Whether `out` is the process's stdout and that is a terminal (progress
+// and live lines are redrawn in place there).
+bool IsTerminal(const std::ostream& out);
+
 struct Command {
   std::string_view name;
   std::string_view summary;

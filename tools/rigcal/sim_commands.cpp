@@ -19,6 +19,7 @@
 #include "image/image_file.h"
 #include "tools/rigcal/command.h"
 #include "tools/rigcal/option_checks.h"
+#include "util/progress.h"
 
 namespace rigcal::cli {
 namespace {
@@ -208,7 +209,12 @@ int RunSimulation(SimulateArgs& a, Io io, const std::string& command) {
       return kExitFailed;
     }
   }
-  auto summary = WriteDataset(*scene, a.out, a.dataset);
+  Progress progress(io.out, "rigcal " + command, IsTerminal(io.out));
+  DatasetOptions dataset = a.dataset;
+  if (dataset.write_images) progress.Step("rendering");
+  dataset.on_epoch = [&](size_t done, size_t total) { progress.Count(done, total, "epochs"); };
+  auto summary = WriteDataset(*scene, a.out, dataset);
+  progress.Finish();
   if (!summary.ok()) {
     io.err << "rigcal " << command << ": " << summary.error() << '\n';
     return kExitFailed;
@@ -264,7 +270,12 @@ int RunBoardSimulation(SimulateArgs& a, const BoardSceneOptions& board_options,
     io.err << "rigcal simulate: " << scene.error() << '\n';
     return kExitFailed;
   }
-  auto summary = WriteBoardDataset(*scene, a.out, a.dataset);
+  Progress progress(io.out, "rigcal simulate", IsTerminal(io.out));
+  DatasetOptions dataset = a.dataset;
+  if (dataset.write_images) progress.Step("rendering");
+  dataset.on_epoch = [&](size_t done, size_t total) { progress.Count(done, total, "epochs"); };
+  auto summary = WriteBoardDataset(*scene, a.out, dataset);
+  progress.Finish();
   if (!summary.ok()) {
     io.err << "rigcal simulate: " << summary.error() << '\n';
     return kExitFailed;
