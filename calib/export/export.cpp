@@ -144,6 +144,33 @@ Expected<std::vector<ExportFile>> FormatRos(const ExportRig& rig) {
                   YamlMatrix(camera.cam_from_master.translation / 1000.0, "    ");
   }
   files.push_back({"extrinsics.yaml", std::move(extrinsics)});
+  // The same relative orientations as tf2 static transforms, for
+  // roslaunch (ROS 1) and `ros2 launch` (ROS 2): each camera's optical
+  // frame as a child of the master's, parent_from_child = master_from_cam.
+  std::string ros1 =
+      "<launch>\n  <!-- rigcal calibration: each camera's optical frame (x right, y "
+      "down, z forward) in the master's, metres -->\n";
+  std::string ros2 = ros1;
+  for (const ExportCamera& camera : rig.cameras) {
+    if (camera.index == rig.master) continue;
+    const Rigid3d master_from_cam = camera.cam_from_master.Inverse();
+    Eigen::Quaterniond q(master_from_cam.rotation);
+    q.normalize();
+    const Eigen::Vector3d t = master_from_cam.translation / 1000.0;
+    const double pose[7] = {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
+    const std::string name = CamName(rig.master) + "_to_" + CamName(camera.index);
+    std::string args;
+    for (const double v : pose) args += fmt::format("{:.17g} ", v);
+    args += CamName(rig.master) + " " + CamName(camera.index);
+    ros1 += fmt::format(
+        "  <node pkg=\"tf2_ros\" type=\"static_transform_publisher\" name=\"{}\" args=\"{}\"/>\n",
+        name, args);
+    ros2 += fmt::format(
+        "  <node pkg=\"tf2_ros\" exec=\"static_transform_publisher\" name=\"{}\" args=\"{}\"/>\n",
+        name, args);
+  }
+  files.push_back({"static_transforms.launch", ros1 + "</launch>\n"});
+  files.push_back({"static_transforms.launch.xml", ros2 + "</launch>\n"});
   return files;
 }
 
@@ -242,7 +269,8 @@ Expected<std::vector<ExportFile>> FormatMrcal(const ExportRig& rig) {
 
 // The files an export of `format` may leave in its folder.
 bool IsExportFileName(ExportFormat format, const std::string& name) {
-  static const std::regex ros(R"(cam[0-9]+\.yaml|extrinsics\.yaml)");
+  static const std::regex ros(
+      R"(cam[0-9]+\.yaml|extrinsics\.yaml|static_transforms\.launch|static_transforms\.launch\.xml)");
   static const std::regex mrcal(R"(cam[0-9]+\.cameramodel)");
   return std::regex_match(name, format == ExportFormat::kRos ? ros : mrcal);
 }

@@ -18,6 +18,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <regex>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -153,6 +155,40 @@ inline std::vector<ConsumerCamera> ReadRos(const std::filesystem::path& dir) {
     c.cam_from_master.rotation = YamlMatrix(e["R"]);
     c.cam_from_master.translation = YamlMatrix(e["T"]) * 1000.0;  // metres
     cameras.push_back(c);
+  }
+  // The launch files' tf2 static transforms, as static_transform_publisher
+  // reads its args (x y z qx qy qz qw parent child: the child's pose in the
+  // parent), agree with extrinsics.yaml.
+  const std::string master = extrinsics["master"].as<std::string>();
+  for (const char* name : {"static_transforms.launch", "static_transforms.launch.xml"}) {
+    std::ifstream in(dir / name);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_FALSE(text.empty()) << name;
+    const std::regex node(std::string("<node pkg=\"tf2_ros\" ") +
+                          (std::string(name).ends_with(".xml") ? "exec" : "type") +
+                          R"re(="static_transform_publisher" name="[^"]+" args="([^"]+)"/>)re");
+    size_t found = 0;
+    for (std::sregex_iterator it(text.begin(), text.end(), node), end; it != end; ++it) {
+      std::istringstream args((*it)[1].str());
+      double x, y, z, qx, qy, qz, qw;
+      std::string parent, child;
+      args >> x >> y >> z >> qx >> qy >> qz >> qw >> parent >> child;
+      EXPECT_EQ(parent, master) << name;
+      const int i = std::stoi(child.substr(3));
+      if (i < 0 || static_cast<size_t>(i) >= cameras.size()) {
+        ADD_FAILURE() << name << ": no camera " << child;
+        continue;
+      }
+      const Rigid3d master_from_cam{Eigen::Quaterniond(qw, qx, qy, qz).toRotationMatrix(),
+                                    Eigen::Vector3d(x, y, z) * 1000.0};
+      const Rigid3d expected = cameras[static_cast<size_t>(i)].cam_from_master.Inverse();
+      EXPECT_LT((master_from_cam.rotation - expected.rotation).norm(), 1e-9)
+          << name << " " << child;
+      EXPECT_LT((master_from_cam.translation - expected.translation).norm(), 1e-6)
+          << name << " " << child;
+      ++found;
+    }
+    EXPECT_EQ(found + 1, cameras.size()) << name << ": one transform per slave\n" << text;
   }
   return cameras;
 }
