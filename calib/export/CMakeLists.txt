@@ -4,4 +4,4 @@
 rigcal_library(rigcal_export
   SOURCES pinhole_fit.cpp export.cpp export_format.cpp
   PUBLIC_LINKS rigcal_model rigcal_result rigcal_util
-  PRIVATE_LINKS Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json opencv_core)
+  PRIVATE_LINKS rigcal_quality Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json opencv_core)

@@ -13,6 +13,8 @@
 
 #include "calib/export/frames.h"
 #include "calib/model/lens_models.h"
+#include "calib/model/rig.h"
+#include "calib/quality/coverage.h"
 #include "util/atomic_directory.h"
 #include "util/atomic_file.h"
 
@@ -210,6 +212,10 @@ Expected<std::vector<ExportFile>> FormatKalibr(const ExportRig& rig) {
           camera.exact_lens ? "  distortion_model: equidistant\n" : "  distortion_model: radtan\n";
       text += "  distortion_coeffs: [" + NumList(Coefficients(camera)) + "]\n";
     }
+    std::string overlaps;
+    for (const int j : camera.overlaps)
+      overlaps += (overlaps.empty() ? "" : ", ") + std::to_string(j);
+    text += "  cam_overlaps: [" + overlaps + "]\n";
     text += fmt::format("  resolution: [{}, {}]\n", camera.width, camera.height);
     text += fmt::format("  rostopic: /{}/image_raw\n", CamName(camera.index));
   }
@@ -321,6 +327,41 @@ std::string FormatsHolding(LensModelId model) {
 
 }  // namespace
 
+namespace {
+
+// Whether a point seen at a cell centre of `a`'s image (the coverage grid),
+// at one of a few distances, lands in `b`'s image: the two views overlap.
+bool SeesIntoImageOf(const ResultCamera& a, const ResultCamera& b) {
+  const Rigid3d master_from_a{a.r, a.t_mm}, master_from_b{b.r, b.t_mm};
+  if (!master_from_a.rotation.allFinite() || !master_from_b.rotation.allFinite()) return false;
+  const ImageGeometry& ga = a.geometry;
+  const ImageGeometry& gb = b.geometry;
+  for (int r = 0; r < kCoverageRows; ++r) {
+    for (int c = 0; c < kCoverageCols; ++c) {
+      const Eigen::Vector2d pixel((c + 0.5) * ga.width / kCoverageCols - 0.5,
+                                  (r + 0.5) * ga.height / kCoverageRows - 0.5);
+      Eigen::Vector3d ray;
+      if (!UnprojectPixel(a.interior, ga, pixel, &ray)) continue;
+      for (const double distance_mm : {1000.0, 2000.0, 5000.0, 20000.0}) {
+        const Eigen::Vector3d x_master = master_from_a * (distance_mm * ray.normalized());
+        Eigen::Vector2d in_b;
+        if (!ProjectToPixel(b.interior, gb, master_from_b, x_master, &in_b)) continue;
+        // A pinhole-like model also images points behind it (its image
+        // space looks along -z); a fisheye's domain says for itself.
+        const bool fisheye = b.interior.model == LensModelId::kKannalaBrandt ||
+                             b.interior.model == LensModelId::kDoubleSphere;
+        if (!fisheye && (master_from_b.Inverse() * x_master).z() >= 0.0) continue;
+        if (in_b.x() >= -0.5 && in_b.x() <= gb.width - 0.5 && in_b.y() >= -0.5 &&
+            in_b.y() <= gb.height - 0.5)
+          return true;
+      }
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
 Expected<ExportRig> MakeExportRig(const CalibrationResult& result, DistortionModel model,
                                   const PinholeFitOptions& fit,
                                   std::optional<ExportFormat> format) {
@@ -385,6 +426,16 @@ Expected<ExportRig> MakeExportRig(const CalibrationResult& result, DistortionMod
   }
   std::sort(rig.cameras.begin(), rig.cameras.end(),
             [](const ExportCamera& a, const ExportCamera& b) { return a.index < b.index; });
+  for (const ResultCamera& a : result.cameras) {
+    for (const ResultCamera& b : result.cameras) {
+      if (a.index >= b.index || !(SeesIntoImageOf(a, b) || SeesIntoImageOf(b, a))) continue;
+      for (ExportCamera& e : rig.cameras) {
+        if (e.index == a.index) e.overlaps.push_back(b.index);
+        if (e.index == b.index) e.overlaps.push_back(a.index);
+      }
+    }
+  }
+  for (ExportCamera& e : rig.cameras) std::sort(e.overlaps.begin(), e.overlaps.end());
   return rig;
 }
 

@@ -64,6 +64,11 @@ struct ExportCamera {
   // own fisheye model, exactly (no fit): its interior.
   std::optional<CameraInterior> exact_lens;
   Rigid3d cam_from_master;  // OpenCV frames, mm: x_i = R x_0 + t
+  // The other cameras whose images overlap this one's (Kalibr's
+  // cam_overlaps): a point seen at the centre of one of this camera's 16 x 9
+  // image cells, 1, 2, 5 or 20 m away, lands in theirs, or one of theirs in
+  // this one's. Indices, ascending.
+  std::vector<int> overlaps;
 };
 
 struct ExportRig {

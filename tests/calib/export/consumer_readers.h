@@ -209,6 +209,9 @@ inline std::vector<ConsumerCamera> ReadKalibr(const std::filesystem::path& path,
     const auto in = cam["intrinsics"].as<std::vector<double>>();
     c.fx = in.at(0), c.fy = in.at(1), c.cx = in.at(2), c.cy = in.at(3);
     c.distortion = cam["distortion_coeffs"].as<std::vector<double>>();
+    // Kalibr reads cam_overlaps as a list of camera indices.
+    EXPECT_TRUE(cam["cam_overlaps"].IsSequence()) << i;
+    for (const int j : cam["cam_overlaps"].as<std::vector<int>>()) EXPECT_NE(j, i);
     EXPECT_EQ(c.distortion.size(), 4u);
     Rigid3d from_cam0;
     if (i > 0) {

@@ -231,6 +231,42 @@ TEST_F(ExportRoundTrip, KalibrThroughYamlCpp) {
   EXPECT_TRUE(RoundTripHolds(result_, rig, consumer, errors));
 }
 
+// Kalibr's cam_overlaps (issue 32): on the ring each camera's view overlaps
+// its two neighbours' only; a camera turned to face another way overlaps none.
+TEST_F(ExportRoundTrip, KalibrCamOverlapsAreTheRingNeighbours) {
+  const auto rig = MakeExportRig(result_, DistortionModel::kPlumbBob5, {}, ExportFormat::kKalibr);
+  ASSERT_TRUE(rig.ok()) << rig.error();
+  const int m = static_cast<int>(rig->cameras.size());
+  ASSERT_GE(m, 4);
+  for (const ExportCamera& camera : rig->cameras) {
+    const int i = camera.index;
+    EXPECT_EQ(camera.overlaps, (std::vector<int>{std::min((i + m - 1) % m, (i + 1) % m),
+                                                 std::max((i + m - 1) % m, (i + 1) % m)}))
+        << "cam" << i;
+  }
+  const auto files = FormatExport(*rig, ExportFormat::kKalibr);
+  ASSERT_TRUE(files.ok());
+  EXPECT_NE(files->front().text.find("  cam_overlaps: [1, " + std::to_string(m - 1) + "]\n"),
+            std::string::npos)
+      << files->front().text;
+  // Camera 2 pitched by 90°, to the ceiling or the floor: no other camera of
+  // the ring sees what it does.
+  CalibrationResult up = result_;
+  for (ResultCamera& c : up.cameras) {
+    if (c.index != 2) continue;
+    c.r = c.r * Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  }
+  const auto turned = MakeExportRig(up, DistortionModel::kPlumbBob5, {}, ExportFormat::kKalibr);
+  ASSERT_TRUE(turned.ok()) << turned.error();
+  for (const ExportCamera& camera : turned->cameras) {
+    if (camera.index == 2) {
+      EXPECT_TRUE(camera.overlaps.empty()) << camera.overlaps.size();
+    } else {
+      EXPECT_EQ(std::count(camera.overlaps.begin(), camera.overlaps.end(), 2), 0) << camera.index;
+    }
+  }
+}
+
 TEST_F(ExportRoundTrip, KalibrChainWithAnotherMaster) {
   // A master other than cam0: the chain still starts at cam0.
   const Rigid3d master_from_old_master =
