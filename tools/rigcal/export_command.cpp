@@ -69,6 +69,17 @@ int RunExportCommand(const std::vector<std::string>& args, Io io) {
   PrintExportFits(*rig, options.format, io);
   io.out << fmt::format("wrote {} export of {} cameras to {}\n", format_name, rig->cameras.size(),
                         out);
+  if (options.format == ExportFormat::kColmap) {
+    // COLMAP groups a rig's images by their prefix (the camera) and the rest
+    // of their name (the frame); rigcal stores SESSION/EPOCH/cam<i>.<ext>.
+    io.out << "COLMAP names a rig's images cam<i>/<frame>; to lay out rigcal's epochs so, for a "
+              "folder of sessions SESSIONS:\n"
+              "  for f in SESSIONS/*/e*/cam*.*; do c=$(basename \"$f\"); "
+              "e=$(basename \"$(dirname \"$f\")\"); s=$(basename \"$(dirname \"$(dirname "
+              "\"$f\")\")\"); mkdir -p images/\"${c%.*}\"; ln -s \"$(realpath \"$f\")\" "
+              "\"images/${c%.*}/${s}_${e}.${c##*.}\"; done\n"
+              "  (docs/formats.md, Exports: colmap)\n";
+  }
   return kExitOk;
 }
 

@@ -54,8 +54,13 @@ TEST_F(ExportCommand, WritesEveryFormatAndPrintsEachCamerasFit) {
       EXPECT_EQ(run.err, "") << format;
     }
     EXPECT_TRUE(fs::exists(dir_.path() / file)) << file;
-    // One line per camera with its RMS and max, and where it went.
-    EXPECT_EQ(Lines(run.out), 9) << run.out;
+    // One line per camera with its RMS and max, and where it went; for
+    // COLMAP also how to lay the epochs out as its rig configurator reads
+    // them.
+    EXPECT_EQ(Lines(run.out), format == "colmap" ? 12 : 9) << run.out;
+    if (format == "colmap") {
+      EXPECT_NE(run.out.find("for f in SESSIONS/*/e*/cam*.*; do"), std::string::npos) << run.out;
+    }
     EXPECT_NE(run.out.find(format + " cam3: "), std::string::npos) << run.out;
     EXPECT_NE(run.out.find(" px, max 0.0"), std::string::npos) << run.out;
   }
