@@ -338,8 +338,8 @@ bool SeesIntoImageOf(const ResultCamera& a, const ResultCamera& b) {
   const ImageGeometry& gb = b.geometry;
   for (int r = 0; r < kCoverageRows; ++r) {
     for (int c = 0; c < kCoverageCols; ++c) {
-      const Eigen::Vector2d pixel((c + 0.5) * ga.width / kCoverageCols - 0.5,
-                                  (r + 0.5) * ga.height / kCoverageRows - 0.5);
+      Eigen::Vector2d pixel;
+      CellCentre(ga.width, ga.height, kCoverageCols, kCoverageRows, c, r, &pixel.x(), &pixel.y());
       Eigen::Vector3d ray;
       if (!UnprojectPixel(a.interior, ga, pixel, &ray)) continue;
       for (const double distance_mm : {1000.0, 2000.0, 5000.0, 20000.0}) {

@@ -12,14 +12,24 @@ namespace {
 constexpr const char* kNinths[9] = {"top left", "top",         "top right", "left",        "centre",
                                     "right",    "bottom left", "bottom",    "bottom right"};
 
-}  // namespace
-
-std::string PartOfImage(int width, int height, double col, double row) {
+// Which ninth (0..8, row-major) pixel (col, row) lies in; outside: the nearest.
+int NinthOf(int width, int height, double col, double row) {
   const int c =
       std::clamp(static_cast<int>(std::floor(3.0 * (col + 0.5) / std::max(1, width))), 0, 2);
   const int r =
       std::clamp(static_cast<int>(std::floor(3.0 * (row + 0.5) / std::max(1, height))), 0, 2);
-  return kNinths[3 * r + c];
+  return 3 * r + c;
+}
+
+}  // namespace
+
+void CellCentre(int width, int height, int cols, int rows, int c, int r, double* col, double* row) {
+  *col = (c + 0.5) * width / cols - 0.5;
+  *row = (r + 0.5) * height / rows - 0.5;
+}
+
+std::string PartOfImage(int width, int height, double col, double row) {
+  return kNinths[NinthOf(width, height, col, row)];
 }
 
 CoverageGrid::CoverageGrid(int width, int height, int cols, int rows)
@@ -48,9 +58,9 @@ std::string CoverageGrid::EmptiestParts() const {
   for (int r = 0; r < rows_; ++r) {
     for (int c = 0; c < cols_; ++c) {
       if (at(c, r) > 0) continue;
-      const int third_col = std::clamp(3 * (2 * c + 1) / (2 * cols_), 0, 2);
-      const int third_row = std::clamp(3 * (2 * r + 1) / (2 * rows_), 0, 2);
-      ++empty[static_cast<size_t>(3 * third_row + third_col)];
+      double col = 0, row = 0;
+      CellCentre(width_, height_, cols_, rows_, c, r, &col, &row);
+      ++empty[static_cast<size_t>(NinthOf(width_, height_, col, row))];
     }
   }
   std::array<size_t, 9> order{};

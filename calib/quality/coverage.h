@@ -32,6 +32,10 @@ inline constexpr int kEnoughEpochs = 5;
 // coordinates, with some to spare for checks.
 inline constexpr int kPointsPerImage = 6;
 
+// The pixel (col, row) at the centre of cell (c, r) of a cols x rows grid
+// over a `width` x `height` image.
+void CellCentre(int width, int height, int cols, int rows, int c, int r, double* col, double* row);
+
 // The ninth of a `width` x `height` image that pixel (col, row) lies in:
 // "top left", "top", "top right", "left", "centre", ..., "bottom right".
 std::string PartOfImage(int width, int height, double col, double row);

@@ -129,11 +129,7 @@ void DrawSegments(Canvas* canvas, const Plot& plot, const std::vector<Segment>& 
 void LabelContour(Canvas* canvas, const Plot& plot, const std::vector<Segment>& segments,
                   const std::string& text, std::vector<Box>* placed) {
   constexpr double kSize = 9.5, kGap = 2.0;
-  // Glyphs of the report's sans-serif at 9.5 are at most ~0.62 em wide on
-  // average; a few characters are multi-byte (σ, Δ), counted once each.
-  size_t glyphs = 0;
-  for (const char c : text) glyphs += (static_cast<unsigned char>(c) & 0xC0) != 0x80;
-  const double width = 0.62 * kSize * static_cast<double>(glyphs), height = kSize;
+  const double width = EstimatedTextWidth(text, kSize), height = kSize;
   const Box& area = plot.area();
   auto clear = [&](const Box& b) {
     if (b.x < area.x || b.y < area.y || b.x + b.width > area.x + area.width ||
@@ -209,8 +205,8 @@ std::optional<ProjectionSigmaOverImage> ProjectionSigmaOverTheImage(
   ProjectionSigmaOverImage out;
   for (int r = 0; r < kCoverageRows; ++r) {
     for (int col = 0; col < kCoverageCols; ++col) {
-      const Eigen::Vector2d pixel((col + 0.5) * g.width / kCoverageCols - 0.5,
-                                  (r + 0.5) * g.height / kCoverageRows - 0.5);
+      Eigen::Vector2d pixel;
+      CellCentre(g.width, g.height, kCoverageCols, kCoverageRows, col, r, &pixel.x(), &pixel.y());
       const std::optional<double> sigma =
           ProjectionSigmaPx(c.interior, g, master_from_cam, covariance, pixel, distance_mm);
       if (!sigma || !std::isfinite(*sigma)) continue;

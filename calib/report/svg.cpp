@@ -238,6 +238,12 @@ void EqualAspect(const Box& area, double* x_lo, double* x_hi, double* y_lo, doub
   }
 }
 
+double EstimatedTextWidth(std::string_view text, double size) {
+  size_t glyphs = 0;
+  for (const char c : text) glyphs += (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+  return 0.62 * size * static_cast<double>(glyphs);
+}
+
 void ColourBar(Canvas* canvas, Box area, double lo, double hi, std::string_view label) {
   constexpr int kSteps = 24;
   const double step = area.height / kSteps;
@@ -257,7 +263,7 @@ void ColourBar(Canvas* canvas, Box area, double lo, double hi, std::string_view 
   // Above the bar, clear of the top tick's label (its text reaches ~7
   // units above the tick) and inside the canvas.
   constexpr double kSize = 10;
-  const double half = 0.31 * kSize * static_cast<double>(label.size());
+  const double half = EstimatedTextWidth(label, kSize) / 2;
   const double x = std::clamp(area.x + area.width / 2, half + 1, canvas->width() - half - 1);
   canvas->Text(x, area.y - 10, label, kSize, "middle");
 }

@@ -118,6 +118,10 @@ class Plot {
 // box [x_lo, x_hi] x [y_lo, y_hi] is centred and grown along one axis.
 void EqualAspect(const Box& area, double* x_lo, double* x_hi, double* y_lo, double* y_hi);
 
+// The width of `text` at font `size` in the report's sans-serif, roughly
+// (0.62 em a glyph; UTF-8 sequences count once): where a label fits.
+double EstimatedTextWidth(std::string_view text, double size);
+
 // A vertical colour bar of the viridis scale from `lo` (bottom) to `hi`
 // with ticks and a label.
 void ColourBar(Canvas* canvas, Box area, double lo, double hi, std::string_view label);

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
@@ -247,13 +248,12 @@ void WatchEpochs(engine::RigEngine* rig, LiveTerminal* view,
                  engine::SimulatedRigGenerator* generator, int epochs, bool until_enough, bool tty,
                  std::atomic<bool>* stop, int64_t* last_plain_ns,
                  engine::RigEngineCallbacks* callbacks) {
-  auto check_done = [rig, epochs, until_enough, stop] {
+  // "enough" changes only when an epoch is stored: judged there, once each,
+  // not on every tick of the loop.
+  auto enough = std::make_shared<bool>(false);
+  auto check_done = [rig, epochs, enough, stop] {
     if (rig->epochs_in_flight() != 0) return;
-    if (rig->epochs_captured() >= epochs) *stop = true;
-    if (until_enough && rig->epochs_captured() > 0 &&
-        nlohmann::json::parse(rig->StatusJson()).value("verdict", "") == "enough") {
-      *stop = true;
-    }
+    if (rig->epochs_captured() >= epochs || *enough) *stop = true;
   };
   callbacks->epoch_stored = [=](const std::string& id) {
     const auto status = nlohmann::json::parse(rig->StatusJson());
@@ -264,6 +264,7 @@ void WatchEpochs(engine::RigEngine* rig, LiveTerminal* view,
       labelled += cam.value("stored_labelled", 0);
     }
     Log()->info("epoch {} stored: {} cameras, {} labelled points", id, cams, labelled);
+    if (until_enough) *enough = status.value("verdict", "") == "enough";
     DrawStatus(*rig, *view, epochs);
     *last_plain_ns = SteadyNowNs();
     if (generator) generator->MoveToNextPose();
