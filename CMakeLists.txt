@@ -19,6 +19,7 @@ option(RIGCAL_FUZZ "Build the libFuzzer targets (clang; scripts/fuzz.sh)" OFF)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(RigcalWarnings)
 include(RigcalDependencies)
+include(RigcalInstall)
 
 # The dependency graph, bottom up: util <- image <- calib/*; util <- capture;
 # capture + calib <- engine (where they meet); util <- web; engine + web <-

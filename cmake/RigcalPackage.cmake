@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-# Installation (cmake --install) and the Debian package (cpack -G DEB).
+# Installation (cmake --install) and the Debian packages (cpack -G DEB).
 # The binaries, the unit, sysusers and tmpfiles entries and the examples are
 # installed by their own folders (tools/rigcal, systemd/); here the README,
 # the user documentation (docs/, which the help texts cite as docs/<page>.md,
@@ -18,15 +18,30 @@ set(CPACK_PACKAGE_VENDOR rigcal)
 set(CPACK_PACKAGE_CONTACT "rigcal developers <rigcal@localhost>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "calibration of multi-camera rigs built from USB webcams")
 set(CPACK_PACKAGE_DESCRIPTION
-  "rigcald captures synchronised epochs from every webcam of a rig (V4L2), decodes the markers of a surveyed field on the device and calibrates the cameras' interior orientation and their relative orientations on board (Ceres). rigcal is its command line: capture, decode, calibrate offline, simulate, print targets, and export calibrations to OpenCV, ROS, Kalibr, COLMAP and mrcal.")
+  "rigcald captures synchronised epochs from every webcam of a rig (V4L2), decodes the markers of its calibration field on the device (surveyed, or printed and taped to a room) and calibrates the cameras' interior orientation and their relative orientations on board (Ceres). rigcal is its command line: capture, decode, calibrate offline, simulate, print targets, and export calibrations to OpenCV, ROS, Kalibr, COLMAP and mrcal.")
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+# Two packages from the two install components (RigcalInstall.cmake): rigcal
+# (stripped programs, unit, documentation) and rigcal-dbgsym (their debug
+# information by build id, where gdb looks: /usr/lib/debug/.build-id/).
+set(CPACK_DEB_COMPONENT_INSTALL ON)
+set(CPACK_COMPONENTS_ALL runtime debug)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME rigcal)
+set(CPACK_DEBIAN_RUNTIME_FILE_NAME DEB-DEFAULT)
 # The runtime dependencies are the Debian packages of the shared libraries
 # the binaries link (dpkg-shlibdeps), plus systemd for the unit's helpers.
-set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd")
-set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/cmake/package/postinst)
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS "systemd")
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/cmake/package/postinst)
+set(CPACK_DEBIAN_RUNTIME_DESCRIPTION "${CPACK_PACKAGE_DESCRIPTION}")
+set(CPACK_DEBIAN_DEBUG_PACKAGE_NAME rigcal-dbgsym)
+set(CPACK_DEBIAN_DEBUG_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_DEBUG_PACKAGE_SECTION debug)
+set(CPACK_DEBIAN_DEBUG_PACKAGE_DEPENDS "rigcal (= ${PROJECT_VERSION})")
+set(CPACK_DEBIAN_DEBUG_DESCRIPTION
+  "Debug symbols of rigcal and rigcald: the debug information split off the programs of the package rigcal, by build id under /usr/lib/debug/.build-id/, where gdb and debuginfod look.")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
-set(CPACK_STRIP_FILES ON)
+# The programs are stripped when installed; the debug files must keep theirs.
+set(CPACK_STRIP_FILES OFF)
 include(CPack)

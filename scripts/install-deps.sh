@@ -15,7 +15,7 @@ packages=(
   libcamera-dev libcamera-ipa
   qemu-system-x86 busybox-static cpio kmod xz-utils
   python3
-  libyaml-cpp-dev python3-mrcal python3-numpy dpkg-dev
+  libyaml-cpp-dev python3-mrcal python3-numpy dpkg-dev binutils gdb
   libcpp-httplib-dev libssl-dev
   chromium
   clang libclang-rt-14-dev

@@ -7,7 +7,6 @@ configure_file(rigcald.service.in ${CMAKE_CURRENT_BINARY_DIR}/rigcald.service.te
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/test/rigcald.service
   INPUT ${CMAKE_CURRENT_BINARY_DIR}/rigcald.service.test.in)
 
-install(TARGETS rigcald)
 # The installed unit names rigcald where this installation puts it; the
 # prefix is known only when installing (cmake --install --prefix, cpack's /usr).
 install(CODE "

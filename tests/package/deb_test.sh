@@ -1,23 +1,28 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# The Debian package: cpack -G DEB builds it from this build tree; its control
-# file names its runtime dependencies; unpacked into a scratch root
-# (dpkg-deb -x) it holds every installed file, its copyright file is
-# machine-readable (DEP-5) and names Apache-2.0, its rigcal runs (--version,
-# export --help) and systemd-analyze verify accepts its unit.
+# The Debian packages: cpack -G DEB builds rigcal and rigcal-dbgsym from this
+# build tree; rigcal's control file names its runtime dependencies; unpacked
+# into a scratch root (dpkg-deb -x) it holds every installed file, its
+# programs are stripped and link to debug files that rigcal-dbgsym holds by
+# build id, its copyright file is machine-readable (DEP-5) and names
+# Apache-2.0, its rigcal runs (--version, export --help) and systemd-analyze
+# verify accepts its unit. `cmake --install` installs the same split.
 set -euo pipefail
 build=$(realpath "$1")
-for tool in cpack dpkg-deb dpkg-shlibdeps; do
-  command -v "$tool" >/dev/null || { echo "SKIP: $tool is not installed (apt-get install cmake dpkg-dev)"; exit 77; }
+for tool in cpack dpkg-deb dpkg-shlibdeps readelf gdb; do
+  command -v "$tool" >/dev/null || { echo "SKIP: $tool is not installed (apt-get install cmake dpkg-dev binutils gdb)"; exit 77; }
 done
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 
 cpack -G DEB --config "$build/CPackConfig.cmake" -B "$work/out" >"$work/cpack.log" 2>&1 || {
   tail -20 "$work/cpack.log"; echo "cpack failed"; exit 1; }
-debs=("$work"/out/*.deb)
-[ -f "${debs[0]}" ] || { echo "cpack made no .deb"; exit 1; }
-deb=${debs[0]}
-echo "package: $(basename "$deb")"
+deb=$(ls "$work"/out/rigcal_*.deb 2>/dev/null | head -1)
+dbgsym=$(ls "$work"/out/rigcal-dbgsym_*.deb 2>/dev/null | head -1)
+[ -f "$deb" ] || { echo "cpack made no rigcal_*.deb:"; ls "$work/out"; exit 1; }
+[ -f "$dbgsym" ] || { echo "cpack made no rigcal-dbgsym_*.deb:"; ls "$work/out"; exit 1; }
+echo "packages: $(basename "$deb") ($(du -k "$deb" | cut -f1) KiB), $(basename "$dbgsym") ($(du -k "$dbgsym" | cut -f1) KiB)"
+[ "$(dpkg-deb -f "$dbgsym" Depends)" = "rigcal (= $(dpkg-deb -f "$deb" Version))" ] || {
+  echo "rigcal-dbgsym does not depend on this rigcal: $(dpkg-deb -f "$dbgsym" Depends)"; exit 1; }
 
 depends=$(dpkg-deb -f "$deb" Depends)
 echo "Depends: $depends"
@@ -37,6 +42,45 @@ for f in usr/bin/rigcal usr/bin/rigcald \
          usr/share/doc/rigcal/70-rigcal-cameras.rules.example; do
   [ -e "$root/$f" ] || { echo "the package lacks /$f"; exit 1; }
 done
+# Stripped programs (no .debug_* section, a .gnu_debuglink) whose debug
+# information sits under lib/debug/.build-id/ of the second root, found by the
+# program's build id as gdb finds it.
+check_split() {  # program debug-root
+  # readelf's output is read whole (grep -q on a pipe would close it early:
+  # SIGPIPE under pipefail).
+  local program=$1 debug_root=$2 sections id debug
+  sections=$(readelf -S -W "$program")
+  if grep -q '\.debug_' <<<"$sections"; then
+    echo "$program is not stripped:"; grep '\.debug_' <<<"$sections"; exit 1
+  fi
+  grep -q '\.gnu_debuglink' <<<"$sections" || { echo "$program has no .gnu_debuglink"; exit 1; }
+  id=$(readelf -n "$program" | sed -n 's/.*Build ID: \([0-9a-f]*\).*/\1/p')
+  [ -n "$id" ] || { echo "$program has no build id"; exit 1; }
+  debug="$debug_root/.build-id/${id:0:2}/${id:2}.debug"
+  [ -f "$debug" ] || { echo "no debug file $debug for $program"; ls -R "$debug_root" | head; exit 1; }
+  grep -q '\.debug_line' <<<"$(readelf -S -W "$debug" 2>/dev/null)" || {
+    echo "$debug holds no debug information"; exit 1; }
+  echo "$(basename "$program"): stripped, $(du -k "$program" | cut -f1) KiB; debug information $(du -k "$debug" | cut -f1) KiB by build id ${id:0:12}..."
+}
+dbgroot="$work/dbgsym"
+dpkg-deb -x "$dbgsym" "$dbgroot"
+for program in rigcal rigcald; do check_split "$root/usr/bin/$program" "$dbgroot/usr/lib/debug"; done
+stray=$(cd "$root" && find . -path ./usr/lib/debug -prune -o -name '*.debug' -print)
+[ -z "$stray" ] || { echo "the rigcal package holds debug files: $stray"; exit 1; }
+cmake --install "$build" --prefix "$work/installed" >"$work/install.log" 2>&1 || {
+  tail -20 "$work/install.log"; echo "cmake --install failed"; exit 1; }
+for program in rigcal rigcald; do check_split "$work/installed/bin/$program" "$work/installed/lib/debug"; done
+echo "cmake --install: the same split"
+# gdb, pointed at the unpacked rigcal-dbgsym, finds the source lines of the
+# stripped program (and none without it).
+gdb_line() { gdb -batch -nx "$@" -ex 'info line main' "$root/usr/bin/rigcal" 2>&1; }
+found=$(gdb_line -iex "set debug-file-directory $dbgroot/usr/lib/debug")
+grep -q 'Line [0-9]* of ".*tools/rigcal/main.cpp"' <<<"$found" || {
+  echo "gdb found no source line of main with rigcal-dbgsym:"; echo "$found"; exit 1; }
+! grep -q 'Line [0-9]* of ' <<<"$(gdb_line -iex "set debug-file-directory $work/none")" || {
+  echo "gdb found source lines in the stripped program alone"; exit 1; }
+echo "gdb: $(grep -o 'Line [0-9]* of "[^"]*"' <<<"$found" | head -1) with rigcal-dbgsym, none without"
+
 copyright="$root/usr/share/doc/rigcal/copyright"
 head -1 "$copyright" | grep -qx 'Format: https://www.debian.org/doc/packaging-manuals/copyright-format/1.0/' || {
   echo "the copyright file is not DEP-5 (first line: $(head -1 "$copyright"))"; exit 1; }

@@ -20,7 +20,7 @@ target_link_libraries(rigcal_cli PRIVATE rigcal_chain rigcal_ingest rigcal_decod
 # rigcal export.
 target_sources(rigcal_cli PRIVATE export_command.cpp)
 target_link_libraries(rigcal_cli PRIVATE rigcal_export)
-install(TARGETS rigcal)
+rigcal_install_program(rigcal)
 # rigcal report.
 target_sources(rigcal_cli PRIVATE report_command.cpp)
 target_link_libraries(rigcal_cli PRIVATE rigcal_report)
