@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <numeric>
 
 #include "util/atomic_file.h"
 
@@ -14,6 +15,8 @@ namespace rigcal {
 namespace {
 
 constexpr double kPointsPerMm = 72.0 / 25.4;
+// Cut lines: 0.2 mm grey, 2 mm dashes 1.5 mm apart.
+constexpr double kCutLineMm = 0.2, kCutDashMm = 2.0, kCutGapMm = 1.5;
 // Control-point distance of a cubic Bézier quarter circle.
 constexpr double kBezierCircle = 0.5522847498307936;
 
@@ -48,15 +51,17 @@ void AddMarker(const PrintedMarker& marker, const Eigen::Vector2d& at, SheetPage
   }
 }
 
-void AddScaleBar(SheetPage* page, double margin) {
+// A 100 mm bar in the page's bottom margin, or at the top of a band of
+// `band` mm above it.
+void AddScaleBar(SheetPage* page, double margin, double band = 0.0) {
   PrintedShape bar;
   bar.type = PrintedShape::Type::kRect;
-  bar.centre = {margin + 50.0, page->height_mm - margin * 0.5};
+  const double y =
+      band > 0.0 ? page->height_mm - margin - band + 3.0 : page->height_mm - margin * 0.5;
+  bar.centre = {margin + 50.0, y};
   bar.half_size = {50.0, 0.5};
   page->shapes.push_back(bar);
-  page->texts.push_back({{margin + 102.0, page->height_mm - margin * 0.5 + 1.0},
-                         3.0,
-                         "100 mm (check the print scale)"});
+  page->texts.push_back({{margin + 102.0, y + 1.0}, 3.0, "100 mm (check the print scale)"});
 }
 
 std::string InternalBits(int internal) {
@@ -83,6 +88,149 @@ Status MarkerSheetOptions::Validate() const {
   return OkStatus();
 }
 
+Status PackOptions::Validate() const {
+  if (!(page_width_mm > 0.0) || !(page_height_mm > 0.0) || !std::isfinite(page_width_mm) ||
+      !std::isfinite(page_height_mm) || !(margin_mm >= 0.0)) {
+    return MakeError("sheet: page size must be > 0 and margin >= 0");
+  }
+  return OkStatus();
+}
+
+double PieceBorder(double half_extent_mm) { return std::max(4.0, 0.2 * half_extent_mm); }
+
+namespace {
+
+constexpr double kPieceTextMm = 3.0;
+constexpr double kPieceLineMm = 4.0;
+// The bottom margin's scale bar and footer.
+constexpr double kFooterMm = 10.0;
+
+// A piece's size: the marker, its border and the lines of small print,
+// wide enough for the longest line.
+Eigen::Vector2d PieceSize(const PackedPiece& piece) {
+  const double half = piece.print.HalfExtent(), border = PieceBorder(half);
+  size_t longest = 0;
+  for (const std::string& line : piece.lines) longest = std::max(longest, line.size());
+  // Helvetica's digits and capitals average about 0.6 em.
+  const double text_width = 0.6 * kPieceTextMm * static_cast<double>(longest) + 2.0;
+  return {std::max(2.0 * (half + border), text_width),
+          2.0 * (half + border) + kPieceLineMm * static_cast<double>(piece.lines.size())};
+}
+
+// Where each piece goes: its page and its top-left corner, rows filled left
+// to right and pages top to bottom, in the pieces' order.
+struct Placement {
+  size_t page = 0;
+  Eigen::Vector2d corner = Eigen::Vector2d::Zero();
+  double row_height = 0.0;
+};
+
+// Places `pieces` on pages of w x h mm; false when one does not fit at all.
+bool PlacePieces(const std::vector<Eigen::Vector2d>& sizes, double w, double h, double margin,
+                 std::vector<Placement>* out) {
+  const double right = w - margin, bottom = h - margin - kFooterMm;
+  out->assign(sizes.size(), {});
+  size_t page = 0, row_start = 0;
+  Eigen::Vector2d at(margin, margin);
+  double row_height = 0.0;
+  auto close_row = [&](size_t end) {
+    for (size_t k = row_start; k < end; ++k) (*out)[k].row_height = row_height;
+    row_start = end;
+  };
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    const Eigen::Vector2d size = sizes[i];
+    if (size.x() > right - margin + 1e-9 || size.y() > bottom - margin + 1e-9) return false;
+    if (at.x() + size.x() > right + 1e-9) {  // next row
+      close_row(i);
+      at = {margin, at.y() + row_height};
+      row_height = 0.0;
+    }
+    if (at.y() + size.y() > bottom + 1e-9) {  // next page
+      close_row(i);
+      ++page;
+      at = {margin, margin};
+      row_height = 0.0;
+    }
+    (*out)[i] = {page, at, 0.0};
+    at.x() += size.x();
+    row_height = std::max(row_height, size.y());
+  }
+  close_row(sizes.size());
+  return true;
+}
+
+void AddDashedOutline(const Eigen::Vector2d& min, const Eigen::Vector2d& max, SheetPage* page) {
+  page->cut_lines.push_back({min, {max.x(), min.y()}});
+  page->cut_lines.push_back({{min.x(), max.y()}, max});
+  page->cut_lines.push_back({min, {min.x(), max.y()}});
+  page->cut_lines.push_back({{max.x(), min.y()}, max});
+}
+
+}  // namespace
+
+Expected<Sheet> PackPieces(const std::vector<PackedPiece>& pieces, const PackOptions& o) {
+  if (const Status s = o.Validate(); !s.ok()) return s.failure();
+  if (pieces.empty()) return MakeError("sheet: no markers chosen");
+  // Tallest first, in the given order among equals: rows of one size waste
+  // least.
+  std::vector<size_t> order(pieces.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::vector<Eigen::Vector2d> sizes;
+  for (const PackedPiece& p : pieces) sizes.push_back(PieceSize(p));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return sizes[a].y() > sizes[b].y() + 1e-9; });
+  {
+    std::vector<Eigen::Vector2d> sorted;
+    for (const size_t i : order) sorted.push_back(sizes[i]);
+    sizes = std::move(sorted);
+  }
+  std::vector<Placement> upright, turned;
+  const bool fits_upright =
+      PlacePieces(sizes, o.page_width_mm, o.page_height_mm, o.margin_mm, &upright);
+  const bool fits_turned =
+      PlacePieces(sizes, o.page_height_mm, o.page_width_mm, o.margin_mm, &turned);
+  if (!fits_upright && !fits_turned) {
+    const Eigen::Vector2d biggest = std::accumulate(
+        sizes.begin(), sizes.end(), Eigen::Vector2d(Eigen::Vector2d::Zero()),
+        [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.cwiseMax(b); });
+    return MakeError(fmt::format(
+        "sheet: a {:.0f} x {:.0f} mm piece (marker, border, label) does not fit on a {:.0f} x "
+        "{:.0f} mm page with {:.0f} mm margins either way: give a larger page",
+        biggest.x(), biggest.y(), o.page_width_mm, o.page_height_mm, o.margin_mm));
+  }
+  const bool turn = !fits_upright || (fits_turned && turned.back().page < upright.back().page);
+  const std::vector<Placement>& placed = turn ? turned : upright;
+  const double w = turn ? o.page_height_mm : o.page_width_mm;
+  const double h = turn ? o.page_width_mm : o.page_height_mm;
+  const size_t pages = placed.back().page + 1;
+
+  Sheet sheet;
+  for (size_t p = 0; p < pages; ++p) {
+    SheetPage page{w, h, {}, {}, {}, {}};
+    AddScaleBar(&page, o.margin_mm, kFooterMm);
+    std::string footer = fmt::format("sheet {} of {}; cut along the dashed lines",
+                                     o.sheets_before + p + 1, o.sheets_before + pages);
+    if (!o.footer.empty()) footer = o.footer + ", " + footer;
+    page.texts.push_back({{o.margin_mm, h - o.margin_mm - 0.5}, 2.5, footer});
+    sheet.pages.push_back(std::move(page));
+  }
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const Placement& at = placed[i];
+    SheetPage& page = sheet.pages[at.page];
+    const PackedPiece& piece = pieces[order[i]];
+    const double half = piece.print.HalfExtent(), border = PieceBorder(half);
+    const Eigen::Vector2d centre = at.corner + Eigen::Vector2d(0.5 * sizes[i].x(), border + half);
+    AddMarker(piece.print, centre, &page);
+    double baseline = centre.y() + half + border + kPieceTextMm - 0.5;
+    for (const std::string& line : piece.lines) {
+      page.texts.push_back({{at.corner.x() + 1.0, baseline}, kPieceTextMm, line});
+      baseline += kPieceLineMm;
+    }
+    AddDashedOutline(at.corner, at.corner + Eigen::Vector2d(sizes[i].x(), at.row_height), &page);
+  }
+  return sheet;
+}
+
 Expected<Sheet> MakeMarkerSheet(const MarkerSheetOptions& in) {
   if (const Status s = in.Validate(); !s.ok()) return s.failure();
   MarkerSheetOptions o = in;
@@ -90,57 +238,26 @@ Expected<Sheet> MakeMarkerSheet(const MarkerSheetOptions& in) {
     if (o.field->coded_radius_mm) o.coded_radius_mm = *o.field->coded_radius_mm;
     if (o.field->common_side_mm) o.common_side_mm = *o.field->common_side_mm;
   }
-  struct Item {
-    bool coded;
-    int internal;
-    std::optional<uint16_t> code;
-  };
-  std::vector<Item> items;
+  std::vector<PackedPiece> pieces;
   for (const int c : o.coded) {
-    std::optional<uint16_t> code;
+    std::string text = fmt::format("int {} ({})", c, InternalBits(c));
     if (o.field) {
-      if (const FieldMarker* m = o.field->FindByInternal(c)) code = m->code;
+      if (const FieldMarker* m = o.field->FindByInternal(c)) {
+        text += " ext " + FormatExternalCode(m->code);
+      }
     }
-    items.push_back({true, c, code});
-  }
-  for (const uint16_t code : o.common) items.push_back({false, -1, code});
-  for (int i = 0; i < o.unlabelled_common; ++i) items.push_back({false, -1, std::nullopt});
-  if (items.empty()) return MakeError("sheet: no markers chosen");
-
-  const double size = std::max(2.0 * o.coded_radius_mm, o.common_side_mm);
-  const double label = 5.0;
-  const double cell_w = size + 8.0, cell_h = size + 8.0 + label;
-  const double usable_w = o.page_width_mm - 2.0 * o.margin_mm;
-  const double usable_h = o.page_height_mm - 2.0 * o.margin_mm - 6.0;  // scale bar
-  const int cols = static_cast<int>(std::floor(usable_w / cell_w));
-  const int rows = static_cast<int>(std::floor(usable_h / cell_h));
-  if (cols < 1 || rows < 1) {
-    return MakeError(
-        fmt::format("sheet: a {:.0f} mm marker does not fit on a {:.0f} x {:.0f} mm page", size,
-                    o.page_width_mm, o.page_height_mm));
+    pieces.push_back({CodedMarkerPrint(c, o.coded_radius_mm), {text}});
   }
   const PrintedMarker common = CommonMarkerPrint(o.common_side_mm);
-  Sheet sheet;
-  for (size_t i = 0; i < items.size(); ++i) {
-    const size_t per_page = static_cast<size_t>(cols * rows);
-    if (i % per_page == 0) {
-      sheet.pages.push_back({o.page_width_mm, o.page_height_mm, {}, {}});
-      AddScaleBar(&sheet.pages.back(), o.margin_mm);
-    }
-    SheetPage& page = sheet.pages.back();
-    const int slot = static_cast<int>(i % per_page);
-    const Eigen::Vector2d centre(o.margin_mm + (slot % cols + 0.5) * cell_w,
-                                 o.margin_mm + (slot / cols) * cell_h + 4.0 + 0.5 * size);
-    const Item& item = items[i];
-    AddMarker(item.coded ? CodedMarkerPrint(item.internal, o.coded_radius_mm) : common, centre,
-              &page);
-    std::string text = item.coded
-                           ? fmt::format("int {} ({})", item.internal, InternalBits(item.internal))
-                           : std::string("common");
-    text += item.code ? " ext " + FormatExternalCode(*item.code) : std::string();
-    page.texts.push_back({centre + Eigen::Vector2d(-0.5 * size, 0.5 * size + 4.0), 3.0, text});
+  for (const uint16_t code : o.common) {
+    pieces.push_back({common, {"common ext " + FormatExternalCode(code)}});
   }
-  return sheet;
+  for (int i = 0; i < o.unlabelled_common; ++i) pieces.push_back({common, {"common"}});
+  PackOptions pack;
+  pack.page_width_mm = o.page_width_mm;
+  pack.page_height_mm = o.page_height_mm;
+  pack.margin_mm = o.margin_mm;
+  return PackPieces(pieces, pack);
 }
 
 std::vector<FieldPlaneLayout> FieldPlanes(const Field& field) {
@@ -232,6 +349,170 @@ Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_m
   AddScaleBar(&page, std::max(margin_mm, 12.0));
   Sheet sheet;
   sheet.pages.push_back(std::move(page));
+  return sheet;
+}
+
+SheetClip ScaledShapes(const SheetPage& source, const Eigen::Vector2d& at, double scale) {
+  SheetClip clip;
+  clip.min = at;
+  clip.max = at + scale * Eigen::Vector2d(source.width_mm, source.height_mm);
+  for (PrintedShape s : source.shapes) {
+    s.centre = at + scale * s.centre;
+    s.radius *= scale;
+    s.half_size *= scale;
+    clip.shapes.push_back(s);
+  }
+  return clip;
+}
+
+namespace {
+
+// The smallest of 1, 2, 2.5, 5 x 10^k at least `x` (a map's 1:N).
+double NiceScaleDenominator(double x) {
+  const double decade = std::pow(10.0, std::floor(std::log10(x)));
+  for (const double step : {1.0, 2.0, 2.5, 5.0, 10.0}) {
+    if (step * decade >= x * (1.0 - 1e-9)) return step * decade;
+  }
+  return 10.0 * decade;
+}
+
+}  // namespace
+
+Expected<Sheet> MakePackedPlaneSheet(const Field& field, size_t plane,
+                                     const PackedPlaneOptions& o) {
+  constexpr double kMargin = 8.0;
+  // The true-size layout: its shapes make the map, its frame the positions.
+  constexpr double kLayoutMargin = 0.0;
+  auto layout_sheet = MakePlaneSheet(field, plane, kLayoutMargin);
+  if (!layout_sheet.ok()) return layout_sheet.failure();
+  const SheetPage& layout_page = layout_sheet->pages[0];
+  const FieldPlaneLayout layout = FieldPlanes(field)[plane];
+  const double r = *field.coded_radius_mm, s = *field.common_side_mm;
+  const double half = std::max(r, 0.5 * s);
+  // Plane rows are placed in the plane's own (u, v) frame; a surveyed plane
+  // from its layout's top-left corner (the projection's origin means
+  // nothing on the wall).
+  const bool plane_rows = !layout.name.empty();
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY);
+  for (const Eigen::Vector2d& at : layout.uv_mm) lo = lo.cwiseMin(at);
+  const Eigen::Vector2d origin_uv = plane_rows ? Eigen::Vector2d::Zero() : lo;
+  // uv -> layout page: as MakePlaneSheet lays it out.
+  const Eigen::Vector2d page_from_uv = Eigen::Vector2d::Constant(half + kLayoutMargin) - lo;
+  const std::string plane_name =
+      plane_rows ? "'" + layout.name + "'" : fmt::format("plane {}", plane);
+  const std::string where = plane_rows ? layout.name : fmt::format("plane {}", plane);
+
+  std::vector<PackedPiece> pieces;
+  size_t coded = 0;
+  const PrintedMarker common = CommonMarkerPrint(s);
+  for (size_t k = 0; k < layout.markers.size(); ++k) {
+    const FieldMarker& m = field.markers[layout.markers[k]];
+    const Eigen::Vector2d uv = layout.uv_mm[k] - origin_uv;
+    std::string first = FormatExternalCode(m.code);
+    if (m.kind == MarkerKind::kCoded) {
+      first += fmt::format("  int {} ({})", m.internal, InternalBits(m.internal));
+      ++coded;
+    } else {
+      first += "  common";
+    }
+    pieces.push_back({m.kind == MarkerKind::kCoded ? CodedMarkerPrint(m.internal, r) : common,
+                      {first, fmt::format("{}  u {:.0f}  v {:.0f} mm", where, uv.x(), uv.y())}});
+  }
+  PackOptions pack;
+  pack.page_width_mm = o.page_width_mm;
+  pack.page_height_mm = o.page_height_mm;
+  pack.margin_mm = kMargin;
+  pack.footer = fmt::format("plane {}{}", plane_rows ? plane_name : std::to_string(plane),
+                            o.field_name.empty() ? "" : " of " + o.field_name);
+  pack.sheets_before = 1;  // the map
+  auto packed = PackPieces(pieces, pack);
+  if (!packed.ok()) return packed.failure();
+
+  // The map, on paper of the same size, turned to suit the plane's shape.
+  const Eigen::Vector2d extent(layout_page.width_mm, layout_page.height_mm);
+  const bool wide = extent.x() >= extent.y();
+  const bool page_wide = o.page_width_mm >= o.page_height_mm;
+  const double w = wide == page_wide ? o.page_width_mm : o.page_height_mm;
+  const double h = wide == page_wide ? o.page_height_mm : o.page_width_mm;
+  SheetPage map{w, h, {}, {}, {}, {}};
+  const size_t sheets = packed->pages.size();
+  const std::vector<std::string> lines = {
+      fmt::format("plane {}{}: {} markers ({} coded, {} common) on sheets 2-{}", plane_name,
+                  o.field_name.empty() ? "" : " of " + o.field_name, pieces.size(), coded,
+                  pieces.size() - coded, sheets + 1),
+      "print at 100 % (no 'fit to page') and check the 100 mm bar; cut the pieces along the "
+      "dashed lines;",
+      plane_rows ? "tape each marker with its centre at the u, v its piece gives (mm from the "
+                   "plane's origin; u right, v down),"
+                 : "tape each marker with its centre at the u, v its piece gives (mm from the "
+                   "layout's top-left marker; u right, v down),",
+      "its printed top towards -v (up on this map), within the field's sigma_mm of that place."};
+  double y = kMargin + 4.0;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    map.texts.push_back({{kMargin, y}, i == 0 ? 4.0 : 3.0, lines[i]});
+    y += i == 0 ? 6.0 : 4.5;
+  }
+  const Eigen::Vector2d map_min(kMargin + 6.0, y + 10.0);
+  const Eigen::Vector2d room =
+      Eigen::Vector2d(w, h) - map_min - Eigen::Vector2d(kMargin, kMargin + kFooterMm + 6.0);
+  const double denominator =
+      NiceScaleDenominator(std::max(extent.x() / room.x(), extent.y() / room.y()));
+  const double k = 1.0 / denominator;
+  // The layout without its scale bar (MakePlaneSheet's last shape): scaled
+  // down it would measure nothing.
+  SheetPage layout_shapes = layout_page;
+  layout_shapes.shapes.pop_back();
+  map.clipped = ScaledShapes(layout_shapes, map_min, k);
+  // Codes beside the markers, as large as the markers' spacing allows.
+  double spacing = INFINITY;
+  for (size_t a = 0; a < layout.uv_mm.size(); ++a) {
+    for (size_t b = a + 1; b < layout.uv_mm.size(); ++b) {
+      spacing = std::min(spacing, (layout.uv_mm[a] - layout.uv_mm[b]).norm());
+    }
+  }
+  const double code_mm = std::clamp(std::isfinite(spacing) ? 0.22 * k * spacing : 3.0, 1.0, 3.0);
+  for (size_t m = 0; m < layout.markers.size(); ++m) {
+    const Eigen::Vector2d at = map_min + k * (layout.uv_mm[m] + page_from_uv);
+    map.texts.push_back({at + Eigen::Vector2d(-1.2 * code_mm, k * half + 1.1 * code_mm), code_mm,
+                         FormatExternalCode(field.markers[layout.markers[m]].code)});
+  }
+  // The axes beside the map, outside its markers: u along the top, v down
+  // the left, each from a tick in line with the origin.
+  const Eigen::Vector2d origin = map_min + k * (origin_uv + page_from_uv);
+  const double arrow = 15.0, axis_gap = 3.0;
+  auto bar = [&](const Eigen::Vector2d& from, const Eigen::Vector2d& to) {
+    PrintedShape line;
+    line.type = PrintedShape::Type::kRect;
+    line.centre = 0.5 * (from + to);
+    line.half_size = 0.5 * (to - from).cwiseAbs() + Eigen::Vector2d::Constant(0.15);
+    map.shapes.push_back(line);
+  };
+  const double u_y = map_min.y() - axis_gap, v_x = map_min.x() - axis_gap;
+  bar({origin.x(), u_y}, {origin.x() + arrow, u_y});
+  bar({origin.x(), u_y - 1.5}, {origin.x(), u_y + 1.5});
+  bar({v_x, origin.y()}, {v_x, origin.y() + arrow});
+  bar({v_x - 1.5, origin.y()}, {v_x + 1.5, origin.y()});
+  map.texts.push_back({{origin.x() + arrow + 1.0, u_y + 1.0}, 3.0, "u"});
+  map.texts.push_back({{v_x - 1.0, origin.y() + arrow + 3.5}, 3.0, "v"});
+  std::string at_origin;
+  for (size_t m = 0; m < layout.markers.size(); ++m) {
+    if ((layout.uv_mm[m] - origin_uv).norm() < 0.5) {
+      at_origin = " (marker " + FormatExternalCode(field.markers[layout.markers[m]].code) + ")";
+    }
+  }
+  map.texts.push_back({{kMargin, h - kMargin - kFooterMm - 2.0},
+                       3.0,
+                       fmt::format("map 1:{:g}: the layout, {:.0f} x {:.0f} mm; u = v = 0 in "
+                                   "line with the ticks on the axes{}",
+                                   denominator, extent.x(), extent.y(), at_origin)});
+  AddScaleBar(&map, kMargin, kFooterMm);
+  map.texts.push_back({{kMargin, h - kMargin - 0.5},
+                       2.5,
+                       fmt::format("{}, sheet 1 of {}: the map", pack.footer, sheets + 1)});
+
+  Sheet sheet;
+  sheet.pages.push_back(std::move(map));
+  for (SheetPage& page : packed->pages) sheet.pages.push_back(std::move(page));
   return sheet;
 }
 
@@ -449,6 +730,12 @@ std::string FormatSvg(const SheetPage& page) {
     out += "</g>\n";
   }
   AppendSvg(page.shapes, page.texts, &out);
+  for (const SheetLine& l : page.cut_lines) {
+    out += fmt::format(
+        "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#808080\" "
+        "stroke-width=\"{}\" stroke-dasharray=\"{} {}\"/>\n",
+        l.from.x(), l.from.y(), l.to.x(), l.to.y(), kCutLineMm, kCutDashMm, kCutGapMm);
+  }
   out += "</svg>\n";
   return out;
 }
@@ -471,6 +758,15 @@ std::string FormatPdf(const Sheet& sheet) {
       content += PdfContent(c.shapes, c.texts, h) + "Q\n";
     }
     content += PdfContent(page.shapes, page.texts, h);
+    if (!page.cut_lines.empty()) {
+      content += fmt::format("q\n0.5 G {:.4f} w [{:.4f} {:.4f}] 0 d\n", pt(kCutLineMm),
+                             pt(kCutDashMm), pt(kCutGapMm));
+      for (const SheetLine& l : page.cut_lines) {
+        content += fmt::format("{:.4f} {:.4f} m {:.4f} {:.4f} l S\n", pt(l.from.x()),
+                               pt(h - l.from.y()), pt(l.to.x()), pt(h - l.to.y()));
+      }
+      content += "Q\n";
+    }
     const size_t page_obj = objects.size() + 1;
     objects.push_back(fmt::format(
         "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {:.4f} {:.4f}] /Resources << /Font << /F1 3 "

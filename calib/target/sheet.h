@@ -31,22 +31,52 @@ struct SheetClip {
   std::vector<SheetText> texts;
 };
 
+// A line to cut along (page mm), drawn thin, grey and dashed over
+// everything else.
+struct SheetLine {
+  Eigen::Vector2d from = Eigen::Vector2d::Zero(), to = Eigen::Vector2d::Zero();
+};
+
 struct SheetPage {
   double width_mm = 210.0;
   double height_mm = 297.0;
   std::optional<SheetClip> clipped;  // painted first
   std::vector<PrintedShape> shapes;  // page coordinates, painting order
   std::vector<SheetText> texts;
+  std::vector<SheetLine> cut_lines;
 };
 
 struct Sheet {
   std::vector<SheetPage> pages;
 };
 
+// Markers to cut out, packed onto pages of paper: each on a piece of its
+// own, with a white border of max(4 mm, a tenth of the marker's width)
+// around it and its lines of small print below, the pieces edge to edge in
+// rows with dashed cut lines between them. The page is turned when that
+// takes fewer pages (portrait on a tie). Every page carries a 100 mm scale
+// bar and the footer with "sheet N of M" in its bottom margin.
+struct PackedPiece {
+  PrintedMarker print;             // centred on the origin (mm)
+  std::vector<std::string> lines;  // small print under the marker (ASCII)
+};
+struct PackOptions {
+  double page_width_mm = 210.0;  // A4
+  double page_height_mm = 297.0;
+  double margin_mm = 8.0;    // printers' unprintable border, each side
+  std::string footer;        // "plane 'north' of field.csv"
+  size_t sheets_before = 0;  // pages printed before these (a map), counted in "sheet N of M"
+
+  Status Validate() const;
+};
+// The white border a piece keeps around a marker half_extent_mm wide (half).
+double PieceBorder(double half_extent_mm);
+Expected<Sheet> PackPieces(const std::vector<PackedPiece>& pieces, const PackOptions& options);
+
 struct MarkerSheetOptions {
   double page_width_mm = 210.0;  // A4
   double page_height_mm = 297.0;
-  double margin_mm = 12.0;
+  double margin_mm = 8.0;
   double coded_radius_mm = 50.0;  // R
   double common_side_mm = 80.0;   // S
   std::vector<int> coded;         // internal codes to print
@@ -59,9 +89,8 @@ struct MarkerSheetOptions {
   Status Validate() const;
 };
 
-// Coded markers (internal and external code printed small beside each),
-// then common markers, in a grid over as many pages as they need; every
-// page carries a 100 mm scale bar.
+// Coded markers (internal and external code printed small below each), then
+// common markers, packed (PackPieces) onto as many pages as they need.
 Expected<Sheet> MakeMarkerSheet(const MarkerSheetOptions& options);
 
 // A plane of a field: the plane rows of one named plane, or surveyed markers
@@ -84,6 +113,25 @@ std::vector<FieldPlaneLayout> FieldPlanes(const Field& field);
 // position in the plane's (u, v) frame (surveyed, or the nominal u_mm, v_mm
 // of a plane row), labelled with its codes.
 Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_mm = 50.0);
+
+// The markers of one plane packed onto office paper to cut out and tape up
+// (a wall in a few sheets instead of tiling its white space): first a map of
+// the plane scaled to the page, with every marker's code, the plane's origin
+// and its u (right) and v (down) axes; then the pieces (PackPieces), each
+// saying its codes and where its centre goes: "north  u 1200  v 800 mm", in
+// the plane's frame for plane rows (the field's u_mm, v_mm), from the
+// layout's top-left marker for a surveyed plane.
+struct PackedPlaneOptions {
+  double page_width_mm = 210.0;
+  double page_height_mm = 297.0;
+  std::string field_name;  // names the field in the map's title and footers
+};
+Expected<Sheet> MakePackedPlaneSheet(const Field& field, size_t plane,
+                                     const PackedPlaneOptions& options);
+
+// `source`'s shapes scaled by `scale` about the page origin and moved to
+// `at` (page mm), clipped to the scaled page: a map of a large sheet.
+SheetClip ScaledShapes(const SheetPage& source, const Eigen::Vector2d& at, double scale);
 
 // A scale bar: two coded markers whose centres are `separation_mm` apart
 // along the page's x axis, thin ticks through each centre above and below

@@ -185,16 +185,7 @@ Expected<Sheet> TileSheet(const Sheet& sheet, const TileOptions& o, TileGrid* gr
                                      Eigen::Vector2d::Constant(kIndexMargin);
     const double k = std::min(map_size.x() / size.x(), map_size.y() / size.y());
     if (k > 0.0) {
-      SheetClip clip;
-      clip.min = map_min;
-      clip.max = map_min + k * size;
-      for (PrintedShape s : source.shapes) {
-        s.centre = map_min + k * s.centre;
-        s.radius *= k;
-        s.half_size *= k;
-        clip.shapes.push_back(s);
-      }
-      index.clipped = std::move(clip);
+      index.clipped = ScaledShapes(source, map_min, k);
       Outline(map_min, map_min + k * size, &index.shapes);
       for (int r = 0; r < g.rows; ++r) {
         for (int c = 0; c < g.columns; ++c) {

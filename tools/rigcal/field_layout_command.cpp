@@ -185,7 +185,7 @@ int RunFieldLayoutCommand(const std::vector<std::string>& raw_args, Io io) {
     const std::string name = EscapeControlBytes(p.name);
     io.out << fmt::format(
         "  {}: columns {}-{}, rows {}-{}, pitch {:g} mm; print: rigcal target plane --field {} "
-        "--plane {} --tile a4 --pdf {}.pdf\n",
+        "--plane {} --pack --pdf {}.pdf\n",
         name, p.first_column, p.first_column + p.columns - 1, p.first_row, p.first_row + p.rows - 1,
         p.pitch_mm, out, name, name);
   }

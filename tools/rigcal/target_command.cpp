@@ -139,11 +139,17 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
   app.add_option("--side-mm", options.common_side_mm,
                  "common marker side S (the field's common_side_mm when --field gives it)")
       ->capture_default_str();
-  app.add_option("--page", page, "page of coded, common and chessboard sheets: a4, a3 or WxH (mm)")
+  app.add_option("--page", page,
+                 "page of coded, common, chessboard and plane --pack sheets: a4, a3 or WxH (mm)")
       ->capture_default_str();
   app.add_option("--tile", tile,
                  "plane, chessboard: cut the true-size sheet into tiles of a4, a3, WxH (mm) or "
                  "roll:WIDTH (mm) (default: one page as large as the sheet)");
+  bool pack = false;
+  app.add_flag("--pack", pack,
+               "plane: the plane's markers packed onto --page paper to cut out and tape up "
+               "(a map page, then pieces that say where each goes), instead of the whole "
+               "layout at true size");
   app.add_option("--overlap-mm", tiling.overlap_mm, "--tile: overlap of neighbouring tiles")
       ->capture_default_str();
   app.add_option("--svg", svg,
@@ -161,6 +167,8 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
     return kExitUsage;
   };
   if (svg.empty() && pdf.empty()) return usage("give --svg and/or --pdf");
+  if (pack && kind != "plane") return usage("--pack is for plane sheets");
+  if (pack && !tile.empty()) return usage("--pack and --tile exclude each other");
   const bool chessboard = kind.rfind("chessboard:", 0) == 0;
   if (!tile.empty()) {
     if (kind != "plane" && kind != "scalebar" && !chessboard) {
@@ -184,6 +192,7 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
 
   Expected<Sheet> sheet = MakeError("");
   std::string title = kind;
+  size_t plane_index = 0;
   std::string scalebar_note;
   if (kind == "scalebar") {
     if (!field) return usage("'scalebar' needs --field (its coded markers' codes)");
@@ -211,7 +220,16 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
     const std::vector<FieldPlaneLayout> planes = FieldPlanes(*field);
     const auto plane = ChoosePlane(planes, plane_choice);
     if (!plane.ok()) return fail(plane.error());
-    sheet = MakePlaneSheet(*field, *plane);
+    plane_index = *plane;
+    if (pack) {
+      PackedPlaneOptions o;
+      o.page_width_mm = page_w;
+      o.page_height_mm = page_h;
+      o.field_name = std::filesystem::path(field_path).filename().string();
+      sheet = MakePackedPlaneSheet(*field, *plane, o);
+    } else {
+      sheet = MakePlaneSheet(*field, *plane);
+    }
     const std::string name = *plane < planes.size() && !planes[*plane].name.empty()
                                  ? " '" + EscapeControlBytes(planes[*plane].name) + "'"
                                  : std::string();
@@ -275,6 +293,21 @@ int RunTargetCommand(const std::vector<std::string>& args, Io io) {
         "{:.0f} mm overlap, after an index page: {} pages\n",
         title, full_w, full_h, grid.count(), grid.roll ? "strip(s)" : "tile(s)", grid.columns,
         grid.rows, grid.paper.x(), grid.paper.y(), tiling.overlap_mm, sheet->pages.size());
+  } else if (pack) {
+    // Beside what tiling the layout at true size would take.
+    std::string tiled;
+    const auto layout = MakePlaneSheet(*field, plane_index);
+    TileOptions paper;
+    paper.paper_width_mm = page_w;
+    paper.paper_height_mm = page_h;
+    if (const auto grid =
+            layout.ok() ? PlanTiles({layout->pages[0].width_mm, layout->pages[0].height_mm}, paper)
+                        : Expected<TileGrid>(layout.failure());
+        grid.ok()) {
+      tiled = fmt::format(" (tiled at true size: {} pages)", grid->count() + 1);
+    }
+    io.out << fmt::format("{}: a map and {} sheet(s) of {:.0f} x {:.0f} mm to cut out{}\n", title,
+                          sheet->pages.size() - 1, page_w, page_h, tiled);
   } else {
     io.out << fmt::format("{}: {} page(s) of {:.0f} x {:.0f} mm\n", title, sheet->pages.size(),
                           full_w, full_h);

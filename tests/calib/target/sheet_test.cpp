@@ -1,12 +1,18 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "calib/target/sheet.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <regex>
+#include <set>
 
+#include "calib/decode/detect.h"
+#include "calib/field/field_layout.h"
 #include "calib/sim/field_generator.h"
+#include "tests/calib/target/rasterise.h"
 
 namespace rigcal {
 namespace {
@@ -186,6 +192,194 @@ TEST(PlaneSheet, MarkersSitAtTheirSurveyedPlanePositions) {
   EXPECT_NEAR((*right->position - *first->position).dot(planes[1].u_axis), 250.0, 1e-9);
   EXPECT_NEAR((*below->position - *first->position).dot(planes[1].v_axis), 250.0, 1e-9);
   EXPECT_FALSE(MakePlaneSheet(field->surveyed, 9).ok());
+}
+
+// The rectangles the cut lines of a page enclose (each piece's outline is
+// four lines, in order).
+std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> CutPieces(const SheetPage& page) {
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pieces;
+  EXPECT_EQ(page.cut_lines.size() % 4, 0u);
+  for (size_t i = 0; i + 3 < page.cut_lines.size(); i += 4) {
+    Eigen::Vector2d lo = page.cut_lines[i].from, hi = lo;
+    for (size_t k = i; k < i + 4; ++k) {
+      for (const Eigen::Vector2d& p : {page.cut_lines[k].from, page.cut_lines[k].to}) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+    }
+    pieces.emplace_back(lo, hi);
+  }
+  return pieces;
+}
+
+// The outer shape of every marker on a page: coded disks of radius r and
+// common squares of side s.
+std::vector<std::pair<Eigen::Vector2d, double>> MarkerBounds(const SheetPage& page, double r,
+                                                             double s) {
+  std::vector<std::pair<Eigen::Vector2d, double>> out;  // centre, half extent
+  for (const PrintedShape& shape : page.shapes) {
+    if (!shape.black) continue;
+    if (shape.type == PrintedShape::Type::kDisk && std::abs(shape.radius - r) < 1e-9) {
+      out.emplace_back(shape.centre, r);
+    } else if (shape.type == PrintedShape::Type::kRect &&
+               std::abs(shape.half_size.x() - 0.5 * s) < 1e-9 &&
+               std::abs(shape.half_size.y() - 0.5 * s) < 1e-9) {
+      out.emplace_back(shape.centre, 0.5 * s);
+    }
+  }
+  return out;
+}
+
+TEST(PackedSheet, EveryMarkerHasAPieceOfItsOwnWithItsBorderAndThePagesAreFull) {
+  MarkerSheetOptions o;
+  for (int i = 0; i < 40; ++i) o.coded.push_back(i);
+  o.unlabelled_common = 30;
+  o.coded_radius_mm = 25.0;  // 50 mm disks: 60 x 64 mm pieces
+  o.common_side_mm = 40.0;   // 48 x 52 mm pieces
+  const auto sheet = MakeMarkerSheet(o);
+  ASSERT_TRUE(sheet.ok()) << sheet.error();
+  size_t markers = 0;
+  for (const SheetPage& page : sheet->pages) {
+    EXPECT_EQ(page.width_mm, 210.0);
+    const auto pieces = CutPieces(page);
+    const auto bounds = MarkerBounds(page, 25.0, 40.0);
+    EXPECT_EQ(pieces.size(), bounds.size());
+    markers += bounds.size();
+    for (size_t a = 0; a < pieces.size(); ++a) {
+      // Inside the page's margins and apart from every other piece.
+      EXPECT_GE(pieces[a].first.minCoeff(), o.margin_mm - 1e-9);
+      EXPECT_LE(pieces[a].second.x(), page.width_mm - o.margin_mm + 1e-9);
+      EXPECT_LE(pieces[a].second.y(), page.height_mm - o.margin_mm + 1e-9);
+      for (size_t b = a + 1; b < pieces.size(); ++b) {
+        const Eigen::Vector2d lo = pieces[a].first.cwiseMax(pieces[b].first);
+        const Eigen::Vector2d hi = pieces[a].second.cwiseMin(pieces[b].second);
+        EXPECT_FALSE(lo.x() < hi.x() - 1e-9 && lo.y() < hi.y() - 1e-9) << a << " " << b;
+      }
+    }
+    // Each marker in exactly one piece, with at least 4 mm (and a tenth of
+    // its width) of white to every cut line.
+    for (const auto& [centre, half] : bounds) {
+      int holders = 0;
+      for (const auto& [lo, hi] : pieces) {
+        const double clear = std::min((centre - Eigen::Vector2d::Constant(half) - lo).minCoeff(),
+                                      (hi - centre - Eigen::Vector2d::Constant(half)).minCoeff());
+        if (clear > 0.0) {
+          ++holders;
+          EXPECT_GE(clear, std::max(4.0, 0.2 * half) - 1e-9);
+        }
+      }
+      EXPECT_EQ(holders, 1);
+    }
+  }
+  EXPECT_EQ(markers, 70u);
+  // A4 less 8 mm margins and the 10 mm footer: 194 x 271 mm, so 3 x 4 coded
+  // pieces (60 x 64) a page. The 40 coded fill 3 pages and 4 on a fourth
+  // (a row of 3, then 1 with 2 common pieces, 48 x 52, beside it); below
+  // them 2 rows of 4 common pieces, then the last 20 on a fifth page (5 rows
+  // of 4). Turned (281 x 184) a page would hold only 4 x 2 coded.
+  EXPECT_EQ(sheet->pages.size(), 5u);
+  const std::string svg = FormatSvg(sheet->pages[0]);
+  EXPECT_NE(svg.find("stroke-dasharray"), std::string::npos);
+  EXPECT_NE(svg.find("sheet 1 of 5; cut along the dashed lines"), std::string::npos);
+  EXPECT_NE(FormatPdf(*sheet).find("] 0 d"), std::string::npos);  // dashed in the PDF too
+}
+
+TEST(PackedSheet, ThePageTurnsWhenThatTakesFewerPages) {
+  MarkerSheetOptions o;
+  o.coded = {0, 1, 2};
+  // 132 x 136 mm pieces: A4 upright (194 x 271 mm inside the margins and
+  // the footer) holds one, turned (281 x 184) two.
+  o.coded_radius_mm = 55.0;
+  auto sheet = MakeMarkerSheet(o);
+  ASSERT_TRUE(sheet.ok()) << sheet.error();
+  EXPECT_EQ(sheet->pages.size(), 2u);
+  EXPECT_EQ(sheet->pages[0].width_mm, 297.0);
+  EXPECT_EQ(sheet->pages[0].height_mm, 210.0);
+  // A3 landscape holds all three either way: a tie keeps the page as given.
+  o.page_width_mm = 420.0;
+  o.page_height_mm = 297.0;
+  sheet = MakeMarkerSheet(o);
+  ASSERT_TRUE(sheet.ok());
+  EXPECT_EQ(sheet->pages.size(), 1u);
+  EXPECT_EQ(sheet->pages[0].width_mm, 420.0);
+  o.page_width_mm = 150.0;  // a piece 132 wide and 136 tall fits neither way
+  o.page_height_mm = 150.0;
+  const auto none = MakeMarkerSheet(o);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().find("does not fit"), std::string::npos) << none.error();
+}
+
+TEST(PackedSheet, ThePrintedPiecesDecodeWithTheirCodesBesideTheirLabelsAndCutLines) {
+  MarkerSheetOptions o;
+  for (int i = 0; i < 12; ++i) o.coded.push_back(5 * i);
+  o.unlabelled_common = 3;
+  o.coded_radius_mm = 25.0;
+  o.common_side_mm = 40.0;
+  const auto sheet = MakeMarkerSheet(o);
+  ASSERT_TRUE(sheet.ok()) << sheet.error();
+  std::multiset<int> printed(o.coded.begin(), o.coded.end()), found;
+  size_t common = 0;
+  for (const SheetPage& page : sheet->pages) {
+    const auto detections = DetectMarkersWithoutField(Rasterise(page, 2.0));
+    ASSERT_TRUE(detections.ok()) << detections.error();
+    for (const MarkerDetection& m : detections->unlabelled) {
+      if (m.kind == MarkerKind::kCoded) {
+        found.insert(m.internal);
+      } else {
+        ++common;
+      }
+    }
+  }
+  EXPECT_EQ(found, printed);
+  EXPECT_EQ(common, 3u);
+}
+
+TEST(PackedPlaneSheet, AMapThenEveryMarkerOnceSayingWhereItGoes) {
+  FieldLayout layout;
+  PlaneGrid north;
+  north.name = "north";
+  north.columns = 12;
+  north.rows = 8;
+  north.pitch_mm = 200.0;
+  north.gaps.push_back({5, 6, 4, 7});
+  layout.planes.push_back(north);
+  layout.coded_every = 3;
+  layout.sigma_mm = 3.0;
+  const auto field = LayOutField(layout);
+  ASSERT_TRUE(field.ok()) << field.error();
+  PackedPlaneOptions o;
+  o.field_name = "room.csv";
+  const auto sheet = MakePackedPlaneSheet(*field, 0, o);
+  ASSERT_TRUE(sheet.ok()) << sheet.error();
+  // The map: landscape for a wide plane, every code on it.
+  const SheetPage& map = sheet->pages[0];
+  EXPECT_EQ(map.width_mm, 297.0);
+  std::string map_text;
+  for (const SheetText& t : map.texts) map_text += t.text + "\n";
+  EXPECT_NE(map_text.find("plane 'north' of room.csv: 88 markers"), std::string::npos) << map_text;
+  EXPECT_NE(map_text.find("(marker 0000)"), std::string::npos) << map_text;
+  // Every marker once on the pieces, at its nominal (u, v).
+  std::map<std::string, int> seen;
+  for (size_t p = 1; p < sheet->pages.size(); ++p) {
+    for (const SheetText& t : sheet->pages[p].texts) {
+      if (t.text.rfind("north  u ", 0) == 0) ++seen[t.text];
+    }
+  }
+  ASSERT_EQ(seen.size(), 88u);
+  for (const FieldMarker& m : field->markers) {
+    ASSERT_TRUE(m.on_plane);
+    EXPECT_NE(map_text.find(FormatExternalCode(m.code) + "\n"), std::string::npos);
+    const std::string where =
+        fmt::format("north  u {:.0f}  v {:.0f} mm", m.on_plane->uv_mm.x(), m.on_plane->uv_mm.y());
+    EXPECT_EQ(seen[where], 1) << where;
+  }
+  // A few sheets, where tiling the 2.3 x 1.5 m layout at true size takes
+  // dozens of A4 pages.
+  EXPECT_LE(sheet->pages.size(), 1u + 18u);
+  const std::string last = FormatSvg(sheet->pages.back());
+  EXPECT_NE(
+      last.find(fmt::format("plane 'north' of room.csv, sheet {0} of {0}", sheet->pages.size())),
+      std::string::npos);
 }
 
 TEST(MarkerSheet, RejectsBadChoices) {

@@ -13,6 +13,7 @@
 #include "calib/board/board.h"
 #include "calib/sim/field_generator.h"
 #include "calib/target/sheet.h"
+#include "tests/calib/target/rasterise.h"
 
 namespace rigcal {
 namespace {
@@ -131,26 +132,6 @@ TEST(Tiling, EveryShapeLandsOnTheTilesThatCoverItAndNeighboursOverlap) {
   // Tiles clip their content in both formats.
   EXPECT_NE(FormatSvg(tiled->pages[1]).find("<g clip-path=\"url(#tile)\">"), std::string::npos);
   EXPECT_NE(FormatPdf(*tiled).find(" re W n\n"), std::string::npos);
-}
-
-// Rasterises a one-page sheet at `px_per_mm` (white paper, black shapes).
-cv::Mat Rasterise(const SheetPage& page, double px_per_mm) {
-  cv::Mat image(static_cast<int>(page.height_mm * px_per_mm),
-                static_cast<int>(page.width_mm * px_per_mm), CV_8UC1, cv::Scalar(255));
-  for (const PrintedShape& s : page.shapes) {
-    const cv::Scalar colour(s.black ? 0 : 255);
-    const Eigen::Vector2d c = s.centre * px_per_mm;
-    if (s.type == PrintedShape::Type::kDisk) {
-      cv::circle(image, cv::Point(cvRound(c.x()), cvRound(c.y())), cvRound(s.radius * px_per_mm),
-                 colour, cv::FILLED);
-    } else {
-      const Eigen::Vector2d lo = c - s.half_size * px_per_mm, hi = c + s.half_size * px_per_mm;
-      cv::rectangle(image, cv::Point(cvRound(lo.x()), cvRound(lo.y())),
-                    cv::Point(cvRound(hi.x()) - 1, cvRound(hi.y()) - 1), colour, cv::FILLED);
-    }
-  }
-  cv::GaussianBlur(image, image, cv::Size(0, 0), 1.0);
-  return image;
 }
 
 TEST(ChessboardSheet, ThePrintIsFoundByTheCalibrationDetectorAtItsSquareSize) {

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // rigcal target and rigcal field as a new user meets them: the files named
 // are the files written, the planes are listed, large sheets tile, and the
-// chessboard sheets are those rigcal calibrate takes.
+// chessboard sheets are those rigcal calibrate takes; a plane packs onto a
+// few sheets to cut out.
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -107,6 +109,40 @@ TEST_F(TargetCommand, FieldListsThePlanesThatTargetPlanePrintsAndTheirTiles) {
   EXPECT_EQ(Rigcal({"target", "coded", "--tile", "a4", "--svg", "x.svg"}).status, kExitUsage);
   EXPECT_EQ(Rigcal({"target", "plane", "--field", field, "--tile", "a5", "--svg", "x.svg"}).status,
             kExitUsage);
+}
+
+TEST_F(TargetCommand, PlanePackPutsAWallOnAFewSheetsToCutOut) {
+  const std::string field = (dir_ / "room.csv").string();
+  const CliRun layout = Rigcal({"field", "layout", "--plane", "north:12x8:200", "--coded-every",
+                                "3", "--sigma-mm", "3", "--out", field});
+  ASSERT_EQ(layout.status, 0) << layout.err;
+  const CliRun r =
+      Rigcal({"target", "plane", "--field", field, "--plane", "north", "--pack", "--pdf",
+              (dir_ / "north.pdf").string(), "--svg", (dir_ / "north" / "north.svg").string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::regex summary(
+      R"(plane 0 'north' of room.csv: a map and (\d+) sheet\(s\) of 210 x 297 mm to cut out \(tiled at true size: (\d+) pages\))");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, summary)) << r.out;
+  const int sheets = std::stoi(m[1]), tiled = std::stoi(m[2]);
+  // 96 markers of 80 and 64 mm (4 and 6 pieces an A4 page): under a
+  // quarter of the paper that tiling the 2.3 x 1.5 m wall takes.
+  EXPECT_EQ(sheets, 3 + 14) << r.out;
+  EXPECT_LE(4 * (sheets + 1), tiled) << r.out;
+  EXPECT_EQ(OnDisk(dir_ / "north").size(), static_cast<size_t>(sheets + 1));
+  EXPECT_NE(ReadFile(dir_ / "north.pdf")->find("/Count " + std::to_string(sheets + 1)),
+            std::string::npos);
+  const std::string map = *ReadFile(dir_ / "north" / "north-1.svg");
+  EXPECT_NE(map.find("96 markers (12 coded, 84 common)"), std::string::npos);
+  const std::string last = *ReadFile(dir_ / "north" / fmt::format("north-{}.svg", sheets + 1));
+  EXPECT_NE(last.find("stroke-dasharray"), std::string::npos);
+  EXPECT_NE(last.find("north  u "), std::string::npos);
+
+  EXPECT_EQ(Rigcal({"target", "coded", "--pack", "--svg", "x.svg"}).status, kExitUsage);
+  EXPECT_EQ(
+      Rigcal({"target", "plane", "--field", field, "--pack", "--tile", "a4", "--svg", "x.svg"})
+          .status,
+      kExitUsage);
 }
 
 TEST_F(TargetCommand, ChessboardSheetsOfTheCalibrateTargetSpec) {
