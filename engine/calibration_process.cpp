@@ -153,6 +153,14 @@ int WriteCalibrationAnswer(const Expected<CalibrationOutcome>& outcome, int fd) 
     json exports = json::array();
     for (const auto& path : outcome->exports) exports.push_back(path.string());
     answer["exports"] = exports;
+    json precision = json::array();
+    for (const CameraPrecision& p : outcome->precision) {
+      precision.push_back({{"camera", p.camera},
+                           {"median_px", p.median_px},
+                           {"worst_px", p.worst_px},
+                           {"worst_part", p.worst_part}});
+    }
+    answer["precision"] = precision;
   } else {
     answer["error"] = outcome.error();
     answer["code"] = outcome.error_code();
@@ -193,6 +201,24 @@ Expected<CalibrationOutcome> ParseCalibrationAnswer(const std::string& text) {
   if (const auto it = answer.find("exports"); it != answer.end() && it->is_array()) {
     for (const json& e : *it) {
       if (e.is_string()) outcome.exports.emplace_back(e.get<std::string>());
+    }
+  }
+  if (const auto it = answer.find("precision"); it != answer.end() && it->is_array()) {
+    for (const json& p : *it) {
+      if (!p.is_object()) continue;
+      // Read field by field: a malformed entry is dropped, never thrown on.
+      const auto number = [&p](const char* key) {
+        const auto v = p.find(key);
+        return v != p.end() && v->is_number() ? v->get<double>() : -1.0;
+      };
+      const auto part = p.find("worst_part");
+      CameraPrecision c;
+      c.camera =
+          p.contains("camera") && p["camera"].is_number_integer() ? p["camera"].get<int>() : -1;
+      c.median_px = number("median_px");
+      c.worst_px = number("worst_px");
+      if (part != p.end() && part->is_string()) c.worst_part = part->get<std::string>();
+      if (c.camera >= 0 && c.median_px >= 0.0) outcome.precision.push_back(c);
     }
   }
   if (outcome.result.empty()) return MakeError("calibration process: its answer names no result");

@@ -291,6 +291,19 @@ class ConfigParser {
     if (key == "enough_coverage") {
       return Assign(Number(line, key, value, 0.0, 1.0), &c.live.enough_coverage);
     }
+    if (key == "judge_precision") {
+      if (value != "true" && value != "false") {
+        return Fail(line, fmt::format("judge_precision '{}' is not true or false", value));
+      }
+      c.live.judge_precision = value == "true";
+      return OkStatus();
+    }
+    if (key == "max_projection_sigma_px") {
+      return Assign(Number(line, key, value, 0.001, 100.0), &c.live.max_projection_sigma_px);
+    }
+    if (key == "uncertainty_distance_mm") {
+      return Assign(Number(line, key, value, 1.0, 1e6), &c.live.uncertainty_distance_mm);
+    }
     return Fail(line, fmt::format("unknown key '{}' in [daemon]", key));
   }
 

@@ -119,7 +119,9 @@ struct DaemonConfig {
   // field as the self-calibration found it is written there after each
   // calibration (docs/unsurveyed-fields.md); empty: not written.
   std::filesystem::path survey_out;
-  // Previews and verdicts: preview_hz, enough_epochs, enough_coverage.
+  // Previews and verdicts: preview_hz, enough_epochs, enough_coverage,
+  // judge_precision (true | false), max_projection_sigma_px,
+  // uncertainty_distance_mm.
   LiveOptions live;
 };
 

@@ -56,6 +56,10 @@ Status LiveOptions::Validate() const {
   if (enough_epochs < 1) return MakeError("enough_epochs must be at least 1");
   if (!(enough_coverage >= 0.0 && enough_coverage <= 1.0))
     return MakeError("enough_coverage must be 0..1");
+  if (!(max_projection_sigma_px > 0.0) || !std::isfinite(max_projection_sigma_px))
+    return MakeError("max_projection_sigma_px must be > 0");
+  if (!(uncertainty_distance_mm > 0.0) || !std::isfinite(uncertainty_distance_mm))
+    return MakeError("uncertainty_distance_mm must be > 0");
   if (clip_dark < 0 || clip_bright > 255 || clip_dark >= clip_bright) {
     return MakeError("clip_dark < clip_bright, within 0..255");
   }
@@ -135,11 +139,35 @@ void CameraLive::AddStored(const ImageDetections& detections, const Field& field
   for (const MarkerDetection& m : detections.markers) stored_coded_ += m.kind == MarkerKind::kCoded;
 }
 
+bool CameraLive::CountsEnough() const {
+  return usable_epochs_ >= options_.enough_epochs && grid_ &&
+         grid_->Fraction() >= options_.enough_coverage;
+}
+
+bool CameraLive::PreciseEnough() const {
+  if (!options_.judge_precision || judging_ == Judging::kNoFigure) return true;
+  return precision_ && precision_->median_px <= options_.max_projection_sigma_px;
+}
+
+void CameraLive::StartJudging(int epochs) {
+  judging_ = Judging::kJudging;
+  judging_epochs_ = epochs;
+}
+
+void CameraLive::SetJudged(std::optional<CameraPrecision> figure, int epochs) {
+  judging_epochs_ = epochs;
+  judging_ = figure ? Judging::kJudged : Judging::kNoFigure;
+  if (figure) precision_ = std::move(figure);
+  judging_failure_.clear();
+}
+
+void CameraLive::SetJudgingFailed(const std::string& why) {
+  judging_ = Judging::kFailed;
+  judging_failure_ = why;
+}
+
 std::string CameraLive::Verdict() const {
-  if (usable_epochs_ >= options_.enough_epochs && grid_ &&
-      grid_->Fraction() >= options_.enough_coverage) {
-    return "enough";
-  }
+  if (CountsEnough() && PreciseEnough()) return "enough";
   const int in_view = preview_ ? preview_->labelled : stored_labelled_.value_or(0);
   return in_view >= options_.points_needed ? "ok" : "aim";
 }
@@ -161,8 +189,41 @@ std::string CameraLive::Advice() const {
         wants.empty() ? "more epochs with " : "with ", parts.empty() ? "every part" : parts,
         100.0 * covered, kCoverageCols, kCoverageRows, 100.0 * options_.enough_coverage));
   }
-  std::string advice = "take " + (wants.empty() ? std::string("more epochs") : wants[0]);
-  for (size_t k = 1; k < wants.size(); ++k) advice += ", " + wants[k];
+  std::string advice;
+  if (!wants.empty()) {
+    advice = "take " + wants[0];
+    for (size_t k = 1; k < wants.size(); ++k) advice += ", " + wants[k];
+  } else {
+    // The counts are enough; the precision is not (yet).
+    const std::string at = fmt::format("{:g} m", options_.uncertainty_distance_mm / 1000.0);
+    if (precision_ && judging_ != Judging::kFailed) {
+      advice = fmt::format(
+          "its projection σ at {} is {:.2f} px over most of its image ({:g} px wanted), {:.2f} px "
+          "in the {}: take more epochs, with markers there and in every part of its image, from "
+          "nearer and farther and with the rig turned and tilted",
+          at, precision_->median_px, options_.max_projection_sigma_px, precision_->worst_px,
+          precision_->worst_part.empty() ? "worst part" : precision_->worst_part);
+      if (judging_ == Judging::kJudging) {
+        advice += fmt::format(" (judging again over {} epochs)", judging_epochs_);
+      }
+    } else if (judging_ == Judging::kJudging) {
+      advice = fmt::format(
+          "its points and coverage are enough; its precision is being judged by a calibration "
+          "over {} epochs (keep taking epochs meanwhile)",
+          judging_epochs_);
+    } else if (judging_ == Judging::kFailed) {
+      advice = fmt::format(
+          "its points and coverage are enough, but the calibration over {} epochs that judges "
+          "its precision failed ({}): take more epochs, from nearer and farther and with the rig "
+          "turned and tilted",
+          judging_epochs_, judging_failure_);
+    } else {
+      advice = fmt::format(
+          "its points and coverage are enough; its precision (projection σ at {} of {:g} px or "
+          "less) is judged by a calibration once every camera's points and coverage are enough",
+          at, options_.max_projection_sigma_px);
+    }
+  }
   if (verdict == "aim") {
     advice += fmt::format(
         "; it sees fewer than {} labelled points now: aim it at the field, "
@@ -206,6 +267,18 @@ json CameraLive::ToJson() const {
   j["stored_labelled"] = stored_labelled_.value_or(0);
   j["stored_coded"] = stored_coded_;
   j["stored_too_small"] = stored_too_small_;
+  if (options_.judge_precision) {
+    static constexpr const char* kStates[] = {"not judged", "judging", "judged", "no figure",
+                                              "failed"};
+    json precision = {{"state", kStates[static_cast<int>(judging_)]}, {"epochs", judging_epochs_}};
+    if (precision_) {
+      precision["median_px"] = precision_->median_px;
+      precision["worst_px"] = precision_->worst_px;
+      precision["worst_part"] = precision_->worst_part;
+    }
+    if (!judging_failure_.empty()) precision["message"] = judging_failure_;
+    j["precision"] = precision;
+  }
   j["verdict"] = Verdict();
   j["advice"] = Advice();
   return j;
@@ -227,6 +300,9 @@ json ThresholdsJson(const LiveOptions& o) {
           {"epochs", o.enough_epochs},
           {"coverage", o.enough_coverage},
           {"grid", {kCoverageCols, kCoverageRows}},
+          {"judge_precision", o.judge_precision},
+          {"projection_sigma_px", o.max_projection_sigma_px},
+          {"uncertainty_distance_mm", o.uncertainty_distance_mm},
           {"preview_hz", o.preview_hz}};
 }
 

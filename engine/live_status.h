@@ -7,9 +7,16 @@
 // Verdicts, with the defaults of LiveOptions, which are those of
 // calib/quality/coverage.h (the same "enough" as the calibration's verdict):
 //   enough  the camera saw at least `points_needed` (6) labelled points in
-//           at least `enough_epochs` (5) stored epochs, and its stored
-//           labelled points cover at least `enough_coverage` (50 %) of the
-//           coverage grid's 16 x 9 cells;
+//           at least `enough_epochs` (5) stored epochs, its stored labelled
+//           points cover at least `enough_coverage` (50 %) of the coverage
+//           grid's 16 x 9 cells (together: its counts are enough), and, with
+//           `judge_precision`, it is precise: a calibration over the stored
+//           epochs, which the engine runs once every camera's counts are
+//           enough, found the median over the cell centres of its projection
+//           σ at `uncertainty_distance_mm` (2 m) at most
+//           `max_projection_sigma_px` (0.4 px), the calibration's own
+//           precision criterion (a calibration that gives no figure for the
+//           camera leaves the counts to judge);
 //   ok      not enough yet, but what it sees now (the latest preview, or the
 //           last stored epoch before any preview) has >= 6 labelled points:
 //           it is aimed; keep taking epochs, moving the rig or the field;
@@ -41,6 +48,9 @@ struct LiveOptions {
   int points_needed = kPointsPerImage;
   int enough_epochs = kEnoughEpochs;
   double enough_coverage = kEnoughCoverage;
+  bool judge_precision = true;
+  double max_projection_sigma_px = kEnoughProjectionSigmaPx;
+  double uncertainty_distance_mm = kUncertaintyDistanceMm;
   int clip_dark = 5;
   int clip_bright = 250;
   int thumbnail_width = 640;  // px of the preview JPEG
@@ -77,8 +87,20 @@ CameraPreview MakePreview(const capture::LumaImage& luma, const ImageDetections&
 void MeasureClipping(const capture::LumaImage& luma, int dark, int bright, double* over,
                      double* under);
 
-// One camera's live figures: the stored epochs' coverage, and the latest
-// preview. Not thread-safe (the daemon holds its lock).
+// A camera's precision as a calibration found it: the median over the
+// coverage grid's cell centres of the projection σ (px) of a point at the
+// stated distance, its worst and the part of the image that holds it
+// (calib/report/report.h, ProjectionSigmaOverImage).
+struct CameraPrecision {
+  int camera = 0;
+  double median_px = 0.0;
+  double worst_px = 0.0;
+  std::string worst_part;
+};
+
+// One camera's live figures: the stored epochs' coverage, the latest
+// preview and the precision the last calibration found. Not thread-safe
+// (the daemon holds its lock).
 class CameraLive {
  public:
   explicit CameraLive(const LiveOptions& options);
@@ -89,8 +111,20 @@ class CameraLive {
   const std::optional<CameraPreview>& preview() const { return preview_; }
   std::string Verdict() const;
   // What to do before this camera is enough, one sentence ("" when it is):
-  // how many more usable epochs, and where in its image markers are missing.
+  // how many more usable epochs, where in its image markers are missing, or
+  // how far its precision is from the threshold.
   std::string Advice() const;
+  // Its stored epochs and coverage are enough (the verdict's counts).
+  bool CountsEnough() const;
+  // Its precision passes, or is not judged here (no judge_precision, or the
+  // calibration gave no figure for it).
+  bool PreciseEnough() const;
+  // A calibration over `epochs` stored epochs that will judge the precision
+  // has started, has given `figure` (nullopt: none for this camera), or has
+  // failed with `why`.
+  void StartJudging(int epochs);
+  void SetJudged(std::optional<CameraPrecision> figure, int epochs);
+  void SetJudgingFailed(const std::string& why);
   // The stored labelled points per cell; nullopt before the first epoch.
   const std::optional<CoverageGrid>& coverage() const { return grid_; }
   int usable_epochs() const { return usable_epochs_; }
@@ -98,7 +132,9 @@ class CameraLive {
   // unlabelled, rejected, too_small, clipped_over, clipped_under, coverage,
   // coverage_grid {cols, rows, counts}, usable_epochs, stored_labelled,
   // stored_coded, stored_too_small (of the last stored epoch),
-  // verdict, advice, preview {seq, width, height, markers: [[col, row, kind]...]}.
+  // precision {state: "not judged" | "judging" | "judged" | "no figure" |
+  // "failed", epochs, median_px, worst_px, worst_part, message}, verdict,
+  // advice, preview {seq, width, height, markers: [[col, row, kind]...]}.
   nlohmann::json ToJson() const;
 
  private:
@@ -109,6 +145,11 @@ class CameraLive {
   int stored_coded_ = 0;
   int stored_too_small_ = 0;  // markers seen but too small to read, last stored epoch
   std::optional<CameraPreview> preview_;
+  enum class Judging { kNotJudged, kJudging, kJudged, kNoFigure, kFailed };
+  Judging judging_ = Judging::kNotJudged;
+  int judging_epochs_ = 0;                    // of the calibration running or last run
+  std::optional<CameraPrecision> precision_;  // the last figure found
+  std::string judging_failure_;
 };
 
 // "enough" when every camera is, "aim" when any is, else "ok"; "aim" for none.

@@ -15,7 +15,8 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
   const std::vector<ExportFormat> exports = config.exports;
   const std::vector<std::string> lens_models = config.lens_models;
   const std::filesystem::path survey_out = config.survey_out;
-  return [field_path, master, pixel_size_mm, exports, lens_models, survey_out](
+  const LiveOptions live = config.live;
+  return [field_path, master, pixel_size_mm, exports, lens_models, survey_out, live](
              const std::vector<std::filesystem::path>& sessions,
              const std::filesystem::path& result_path) -> Expected<CalibrationOutcome> {
     // Re-read the field: a reload may have changed it, and the calibration
@@ -50,6 +51,9 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
     // report.html beside each new result.json: a reader sees the previous
     // page until the new one is whole.
     chain.report_path = result_path.parent_path() / "report.html";
+    // The report's precision criterion is the live verdict's.
+    chain.report.uncertainty_distance_mm = live.uncertainty_distance_mm;
+    chain.report.thresholds.max_projection_sigma_px = live.max_projection_sigma_px;
     chain.on_write = [](CalibrationChainOptions::WriteStage stage,
                         const std::filesystem::path& path) {
       if (stage == CalibrationChainOptions::WriteStage::kReplacing) {
@@ -71,6 +75,11 @@ Calibrator MakeOnBoardCalibrator(const DaemonConfig& config) {
     outcome.sigma0_px = run->report.adjustment.sigma0_px;
     outcome.summary = std::move(run->summary);
     outcome.exports = std::move(run->exports);
+    for (const Verdict& v : run->verdicts) {
+      if (v.camera < 0 || !v.projection) continue;
+      outcome.precision.push_back(
+          {v.camera, v.projection->median_px, v.projection->worst_px, v.projection->worst_part});
+    }
     return outcome;
   };
 }

@@ -48,12 +48,19 @@ std::string ErrorReply(const std::string& what) {
   return json{{"ok", false}, {"error", what}}.dump();
 }
 
+// Precision is judged by a calibration: without a calibrator the counts
+// alone decide "enough" (the status's thresholds say so).
+DaemonConfig WithoutJudgingIfNoCalibrator(DaemonConfig config, bool has_calibrator) {
+  if (!has_calibrator) config.live.judge_precision = false;
+  return config;
+}
+
 }  // namespace
 
 RigEngine::RigEngine(DaemonConfig config, Field field,
                      std::unique_ptr<capture::MultiCamera> cameras, Calibrator calibrator,
                      RigEngineOptions options)
-    : config_(std::move(config)),
+    : config_(WithoutJudgingIfNoCalibrator(std::move(config), calibrator != nullptr)),
       cameras_(std::move(cameras)),
       calibrator_(std::move(calibrator)),
       options_(std::move(options)),
@@ -212,6 +219,8 @@ int RigEngine::Run(const std::atomic<bool>& stop) {
 
       if (config_.calibrate_after > 0 &&
           store_->stored() - last_calibrated_epochs_ >= config_.calibrate_after) {
+        RequestCalibration();
+      } else if (PrecisionToJudge()) {
         RequestCalibration();
       }
 
@@ -544,6 +553,18 @@ std::string RigEngine::Reload() {
   return reply.dump();
 }
 
+bool RigEngine::PrecisionToJudge() const {
+  if (!config_.live.judge_precision || !calibrator_ || calibrating_ || !store_) return false;
+  std::lock_guard lock(mutex_);
+  if (store_->stored() <= last_calibrated_epochs_) return false;
+  bool every_count = true, all_precise = true;
+  for (const CameraLive& live : live_) {
+    every_count = every_count && live.CountsEnough();
+    all_precise = all_precise && live.PreciseEnough();
+  }
+  return every_count && !all_precise;
+}
+
 bool RigEngine::RequestCalibration() {
   if (!store_ || !pipeline_ || !calibrator_) return false;
   const uint64_t captured = pipeline_->submitted();
@@ -555,6 +576,7 @@ bool RigEngine::RequestCalibration() {
   last_calibrated_epochs_ = store_->stored() + in_flight;
   {
     std::lock_guard lock(mutex_);
+    for (CameraLive& live : live_) live.StartJudging(last_calibrated_epochs_);
     status_.calibration_state = "running";
     status_.calibration_message =
         in_flight > 0 ? fmt::format("waiting for {} epochs still being decoded", in_flight)
@@ -576,9 +598,11 @@ void RigEngine::RunCalibration(std::vector<std::filesystem::path> sessions, uint
   ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
   // Every epoch captured before the request takes part.
   pipeline_->WaitUntilFinished(captured);
+  const int judged = store_->stored();
   {
     std::lock_guard lock(mutex_);
-    status_.calibration_message = fmt::format("over {} epochs", store_->stored());
+    status_.calibration_message = fmt::format("over {} epochs", judged);
+    for (CameraLive& live : live_) live.StartJudging(judged);
   }
   Expected<CalibrationOutcome> outcome = MakeError("calibrator did not run");
   Log()->debug("calibration: starting over {} epochs", store_->stored());
@@ -596,12 +620,20 @@ void RigEngine::RunCalibration(std::vector<std::filesystem::path> sessions, uint
       ++status_.calibrations_done;
       status_.calibration = *outcome;
       status_.calibration_message.clear();
+      for (size_t i = 0; i < live_.size(); ++i) {
+        std::optional<CameraPrecision> figure;
+        for (const CameraPrecision& p : outcome->precision) {
+          if (p.camera == static_cast<int>(i)) figure = p;
+        }
+        live_[i].SetJudged(figure, judged);
+      }
       Log()->info("calibration written to {} (sigma0 {:.3f} px), report {}",
                   outcome->result.string(), outcome->sigma0_px, outcome->report.string());
     } else {
       status_.calibration_state = "failed";
       ++status_.calibrations_failed;
       status_.calibration_message = outcome.error();
+      for (CameraLive& live : live_) live.SetJudgingFailed(outcome.error());
       Log()->warn("calibration failed: {}", outcome.error());
     }
   }

@@ -60,6 +60,9 @@ struct CalibrationOutcome {
   std::string summary;           // the human summary (Tables 3 and 4 layout)
   std::filesystem::path report;  // report.html written beside result.json (rigcal report)
   std::vector<std::filesystem::path> exports;  // [calibration] exports written beside result.json
+  // Per camera where its covariance was there to judge it; the live
+  // verdict's precision (live_status.h).
+  std::vector<CameraPrecision> precision;
   // The peak resident memory of the process that calibrated, MB; 0 where the
   // calibration ran in the daemon's own (tests' calibrators).
   double peak_memory_mb = 0.0;
@@ -186,6 +189,10 @@ class RigEngine {
   // captured so far included (it waits for those still decoding); false when
   // one is running already or nothing is stored or in flight.
   bool RequestCalibration();
+  // With judge_precision: every camera's counts are enough, some camera's
+  // precision is not yet, and epochs were stored since the last calibration
+  // (which the loop then starts, to judge it).
+  bool PrecisionToJudge() const;
   // Blocks until no calibration is running.
   void WaitForCalibration();
   // Re-reads the config file and the field: trigger settings, calibration

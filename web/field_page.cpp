@@ -115,7 +115,8 @@ function card(index) {
     labelled: field("labelled now", "labelled"), coded: field("coded", "coded"),
     tooSmall: field("too small", "too-small"), unlabelled: field("unlabelled", "unlabelled"),
     coverage: field("coverage", "coverage"), clipped: field("clipped", "clipped"),
-    usable: field("usable epochs", "usable"), fps: field("fps / drops", "fps"),
+    usable: field("usable epochs", "usable"), precision: field("precision", "precision"),
+    fps: field("fps / drops", "fps"),
   };
   c.advice = el("p", "advice");
   root.append(title, views, dl, c.advice);
@@ -157,6 +158,18 @@ function drawHeat(canvas, cam) {
 
 function pct(x) { return (100 * (x || 0)).toFixed(0) + "%"; }
 
+// The projection sigma the last calibration found, or where its judging stands.
+function precisionText(p, t) {
+  if (!p) return "not judged";
+  const at = " at " + ((t.uncertainty_distance_mm || 2000) / 1000) + " m";
+  const figure = p.median_px !== undefined ?
+      "\u03c3 " + p.median_px.toFixed(2) + " px" + at + " (\u2264 " + (t.projection_sigma_px || 0.4) + ")" : "";
+  if (p.state === "judging") return (figure ? figure + ", " : "") + "judging " + p.epochs + " epochs";
+  if (p.state === "failed") return "calibration failed";
+  if (p.state === "no figure") return "no figure";
+  return figure || "once the counts are enough";
+}
+
 function update(s) {
   minPoints = (s.thresholds && s.thresholds.points) || minPoints;
   setVerdict(document.getElementById("rig-verdict"), s.verdict);
@@ -179,6 +192,7 @@ function update(s) {
     c.coverage.textContent = pct(cam.coverage);
     c.clipped.textContent = "over " + pct(cam.clipped_over) + " under " + pct(cam.clipped_under);
     c.usable.textContent = cam.usable_epochs || 0;
+    c.precision.textContent = precisionText(cam.precision, s.thresholds || {});
     c.advice.textContent = cam.advice || "";
     c.fps.textContent = (cam.fps || 0).toFixed(1) + " / " + (cam.drops || 0);
     drawHeat(c.heat, cam);

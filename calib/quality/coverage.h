@@ -13,8 +13,12 @@
 //             is empty there);
 //   enough    at least kEnoughEpochs stored epochs with kPointsPerImage
 //             labelled points or more, covering at least kEnoughCoverage
-//             of the grid. The calibration then also asks for precision
-//             (calib/report/report.h, ReportThresholds).
+//             of the grid, and precise: the median over the grid's cell
+//             centres of the projection uncertainty of a point
+//             kUncertaintyDistanceMm away at most kEnoughProjectionSigmaPx
+//             (calib/report/report.h, ReportThresholds). In the field the
+//             precision comes from a calibration over the stored epochs,
+//             run once the counts are enough (engine/live_status.h).
 //
 // Pixels are (col, row) with pixel centres at 0 .. width - 1
 // (docs/camera-model.md); a cell spans [k w / cols - 0.5, (k + 1) w / cols - 0.5).
@@ -31,6 +35,10 @@ inline constexpr int kEnoughEpochs = 5;
 // A camera's pose and focal length (7 unknowns) are resected from 12 image
 // coordinates, with some to spare for checks.
 inline constexpr int kPointsPerImage = 6;
+// Precision: the projection σ (px, worst direction) of a point this far
+// away, median over the cell centres.
+inline constexpr double kEnoughProjectionSigmaPx = 0.4;
+inline constexpr double kUncertaintyDistanceMm = 2000.0;
 
 // The pixel (col, row) at the centre of cell (c, r) of a cols x rows grid
 // over a `width` x `height` image.

@@ -219,6 +219,7 @@ std::optional<ProjectionSigmaOverImage> ProjectionSigmaOverTheImage(
   }
   if (sigmas.empty()) return std::nullopt;
   out.median_px = Percentile(sigmas, 0.5);
+  out.worst_part = PartOfImage(g.width, g.height, out.worst_pixel.x(), out.worst_pixel.y());
   return out;
 }
 
@@ -229,6 +230,7 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
   for (const ResultCamera& c : result.cameras) {
     Verdict v;
     v.subject = "camera " + std::to_string(c.index);
+    v.camera = c.index;
     auto add = [&](bool ok, const std::string& text, const std::string& advice = {}) {
       v.pass = v.pass && ok;
       v.text += (v.text.empty() ? "" : "; ") + text + (ok ? "" : " ✗");
@@ -270,6 +272,7 @@ std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const Residua
     if (covariance) {
       if (const auto sigma =
               ProjectionSigmaOverTheImage(c, *covariance, options.uncertainty_distance_mm)) {
+        v.projection = *sigma;
         const std::string at = SvgNumber(options.uncertainty_distance_mm / 1000.0, 3) + " m";
         add(sigma->median_px <= t.max_projection_sigma_px,
             "projection σ at " + at + " " + Fixed(sigma->median_px, 3) + " px (≤ " +

@@ -15,6 +15,7 @@
 // stability (paper's Fig. 5) and the check points.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -42,21 +43,34 @@ struct ReportThresholds {
   // not the worst: the corners of a wide lens stay less certain than its
   // middle in every calibration, and the coverage criterion asks for points
   // there.
-  double max_projection_sigma_px = 0.4;
+  double max_projection_sigma_px = kEnoughProjectionSigmaPx;
 };
 
 struct ReportOptions {
   ReportThresholds thresholds;
-  double uncertainty_distance_mm = 2000.0;  // where the projection uncertainty is stated
+  double uncertainty_distance_mm = kUncertaintyDistanceMm;  // where the projection σ is stated
   int worst_observations = 20;
   std::string title;          // default: "rigcal calibration report"
   std::string source;         // shown on the page: where the result came from
   std::string stale_sidecar;  // set by WriteReport: a sidecar of another result
 };
 
+// The projection σ (px, worst direction) over the coverage grid's cell
+// centres of a point `distance_mm` away: its median, its largest, the pixel
+// of the largest and the part of the image that holds it (PartOfImage).
+struct ProjectionSigmaOverImage {
+  double median_px = 0;
+  double worst_px = 0;
+  Eigen::Vector2d worst_pixel = Eigen::Vector2d::Zero();
+  std::string worst_part;
+};
+
 // One verdict line.
 struct Verdict {
   std::string subject;  // "camera 3", "rig"
+  int camera = -1;      // the camera's index; -1 for the rig
+  // A camera's precision figure where its covariance was there to judge it.
+  std::optional<ProjectionSigmaOverImage> projection;
   bool pass = true;
   std::string text;  // "σ0 0.101 px ≤ 0.5; ..."
   // For a FAIL: what to do about each criterion it fails, one sentence each.
@@ -69,14 +83,7 @@ std::string FormatVerdicts(const std::vector<Verdict>& verdicts);
 std::vector<Verdict> MakeVerdicts(const CalibrationResult& result, const ResidualsData* residuals,
                                   const ReportOptions& options);
 
-// The projection σ (px, worst direction) over the coverage grid's cell
-// centres of a point `distance_mm` away: its median, its largest and the
-// pixel of the largest; nullopt where no centre projects.
-struct ProjectionSigmaOverImage {
-  double median_px = 0;
-  double worst_px = 0;
-  Eigen::Vector2d worst_pixel = Eigen::Vector2d::Zero();
-};
+// ProjectionSigmaOverTheImage below.
 std::optional<ProjectionSigmaOverImage> ProjectionSigmaOverTheImage(
     const ResultCamera& camera, const ParameterCovariance& covariance, double distance_mm);
 

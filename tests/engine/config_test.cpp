@@ -177,12 +177,38 @@ TEST(DaemonConfig, TheExampleParses) {
   EXPECT_EQ(config->live.preview_hz, defaults.preview_hz);
   EXPECT_EQ(config->live.enough_epochs, defaults.enough_epochs);
   EXPECT_EQ(config->live.enough_coverage, defaults.enough_coverage);
+  EXPECT_EQ(config->live.judge_precision, defaults.judge_precision);
+  EXPECT_EQ(config->live.max_projection_sigma_px, defaults.max_projection_sigma_px);
+  EXPECT_EQ(config->live.uncertainty_distance_mm, defaults.uncertainty_distance_mm);
   std::ifstream example(std::filesystem::path(RIGCAL_SOURCE_DIR) / "systemd/rigcald.conf.example");
   const std::string text((std::istreambuf_iterator<char>(example)), {});
-  for (const char* key : {"preview_hz =", "enough_epochs =", "enough_coverage =",
-                          "sync_tolerance_ms =", "max_pending_epochs ="}) {
+  for (const char* key :
+       {"preview_hz =", "enough_epochs =", "enough_coverage =", "judge_precision =",
+        "max_projection_sigma_px =", "uncertainty_distance_mm =", "sync_tolerance_ms =",
+        "max_pending_epochs ="}) {
     EXPECT_NE(text.find(key), std::string::npos) << key;
   }
+}
+
+TEST(DaemonConfig, PrecisionKeysAreCheckedInOneLine) {
+  const auto off = ParseDaemonConfig(
+      "[daemon]\nfield = f.csv\njudge_precision = false\nmax_projection_sigma_px = 0.25\n"
+      "uncertainty_distance_mm = 3000\n[camera 0]\nid = a\n",
+      "rigcald.conf");
+  ASSERT_TRUE(off.ok()) << off.error();
+  EXPECT_FALSE(off->live.judge_precision);
+  EXPECT_EQ(off->live.max_projection_sigma_px, 0.25);
+  EXPECT_EQ(off->live.uncertainty_distance_mm, 3000.0);
+  const auto bad = ParseDaemonConfig(
+      "[daemon]\nfield = f.csv\njudge_precision = yes\n[camera 0]\nid = a\n", "rigcald.conf");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("rigcald.conf:3: judge_precision 'yes' is not true or false"),
+            std::string::npos)
+      << bad.error();
+  const auto zero = ParseDaemonConfig(
+      "[daemon]\nfield = f.csv\nmax_projection_sigma_px = 0\n[camera 0]\nid = a\n", "rigcald.conf");
+  ASSERT_FALSE(zero.ok());
+  EXPECT_NE(zero.error().find("rigcald.conf:3"), std::string::npos) << zero.error();
 }
 
 // Issue 16, item 8: values were cut at '#' or ';' inside a path, so

@@ -99,8 +99,49 @@ TEST(CameraLiveTest, VerdictGoesFromAimThroughOkToEnough) {
     }
   }
   cam.AddStored(everywhere, TestField(), 800, 600);
+  EXPECT_TRUE(cam.CountsEnough());
+  // The counts are enough; the precision waits for a calibration.
+  EXPECT_EQ(cam.Verdict(), "ok");
+  EXPECT_NE(cam.Advice().find("judged by a calibration once every camera"), std::string::npos)
+      << cam.Advice();
+  cam.StartJudging(6);
+  EXPECT_EQ(cam.Verdict(), "ok");
+  EXPECT_NE(cam.Advice().find("being judged by a calibration over 6 epochs"), std::string::npos)
+      << cam.Advice();
+  EXPECT_EQ(cam.ToJson()["precision"]["state"], "judging");
+  // Too uncertain: what, where, and what to do.
+  cam.SetJudged(CameraPrecision{0, 0.55, 0.91, "bottom left"}, 6);
+  EXPECT_EQ(cam.Verdict(), "ok");
+  EXPECT_NE(cam.Advice().find("its projection σ at 2 m is 0.55 px over most of its image (0.4 px "
+                              "wanted), 0.91 px in the bottom left: take more epochs"),
+            std::string::npos)
+      << cam.Advice();
+  cam.SetJudgingFailed("no consistent solution");
+  EXPECT_EQ(cam.Verdict(), "ok");
+  EXPECT_NE(cam.Advice().find("failed (no consistent solution)"), std::string::npos)
+      << cam.Advice();
+  cam.SetJudged(CameraPrecision{0, 0.31, 0.62, "top right"}, 7);
   EXPECT_EQ(cam.Verdict(), "enough");
+  EXPECT_EQ(cam.Advice(), "");
   const auto j = cam.ToJson();
+  EXPECT_EQ(j["precision"]["state"], "judged");
+  EXPECT_EQ(j["precision"]["epochs"], 7);
+  EXPECT_DOUBLE_EQ(j["precision"]["median_px"].get<double>(), 0.31);
+  // A calibration without a figure for the camera leaves the counts to judge.
+  CameraLive no_figure(options);
+  no_figure.AddStored(everywhere, TestField(), 800, 600);
+  for (int i = 0; i < 4; ++i) no_figure.AddStored(Labelled(8), TestField(), 800, 600);
+  EXPECT_EQ(no_figure.Verdict(), "ok");
+  no_figure.SetJudged(std::nullopt, 5);
+  EXPECT_EQ(no_figure.Verdict(), "enough");
+  // Without judge_precision the counts alone decide.
+  LiveOptions counts_only = options;
+  counts_only.judge_precision = false;
+  CameraLive by_counts(counts_only);
+  by_counts.AddStored(everywhere, TestField(), 800, 600);
+  for (int i = 0; i < 4; ++i) by_counts.AddStored(Labelled(8), TestField(), 800, 600);
+  EXPECT_EQ(by_counts.Verdict(), "enough");
+  EXPECT_FALSE(by_counts.ToJson().contains("precision"));
   EXPECT_EQ(j["usable_epochs"], 6);
   EXPECT_DOUBLE_EQ(j["coverage"].get<double>(), 1.0);
   EXPECT_EQ(j["coverage_grid"]["counts"].size(), 144u);
@@ -113,6 +154,7 @@ TEST(CameraLiveTest, VerdictGoesFromAimThroughOkToEnough) {
 // point, so it neither fills a cell nor makes an epoch usable.
 TEST(CameraLiveTest, OnlyControlPointsCountAsInTheCalibration) {
   LiveOptions options;
+  options.judge_precision = false;  // the counts are under test
   options.enough_epochs = 1;
   options.enough_coverage = 0.0;
   CameraLive cam(options);
@@ -140,6 +182,7 @@ TEST(CameraLiveTest, OnlyControlPointsCountAsInTheCalibration) {
 
 TEST(CameraLiveTest, EpochsWithTooFewPointsDoNotCount) {
   LiveOptions options;
+  options.judge_precision = false;  // the counts are under test
   options.enough_epochs = 2;
   options.enough_coverage = 0.0;
   CameraLive cam(options);

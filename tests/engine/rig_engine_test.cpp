@@ -384,7 +384,8 @@ TEST_F(RigEngineTest, CapturesDecodesStoresAndCalibratesOnBoard) {
 // coverage that the live figures, the control socket's status (what
 // `rigcal status` and the field page show), the calibration's summary and
 // its report give each camera is the same number, and "enough" in the field
-// agrees with the summary's coverage criterion.
+// agrees with the summary's criteria: coverage, and the precision that the
+// calibration found (the field's status after it carries the same figure).
 TEST_F(RigEngineTest, LiveStatusSummaryAndReportAgreeOnEachCamerasCoverage) {
   auto daemon = MakeDaemon(6, TriggerMode::kManual);
   for (int pose = 0; pose < 6; ++pose) {
@@ -398,12 +399,14 @@ TEST_F(RigEngineTest, LiveStatusSummaryAndReportAgreeOnEachCamerasCoverage) {
   daemon->WaitForCalibration();
   const DaemonStatus done = daemon->status();
   ASSERT_EQ(done.calibration_state, "done") << done.calibration_message;
+  const json judged = json::parse(daemon->StatusJson());
   // The verdict lines, unwrapped.
   const std::string summary =
       std::regex_replace(done.calibration->summary, std::regex("\n +"), " ");
   const auto page = ReadFile(done.calibration->report);
   ASSERT_TRUE(page.ok()) << page.error();
   ASSERT_EQ(live["cameras"].size(), 3u);
+  int enough_after = 0;
   for (size_t i = 0; i < 3; ++i) {
     const json& cam = live["cameras"][i];
     const double coverage = cam["coverage"].get<double>();
@@ -417,9 +420,20 @@ TEST_F(RigEngineTest, LiveStatusSummaryAndReportAgreeOnEachCamerasCoverage) {
     ASSERT_TRUE(std::regex_search(summary, m, line)) << summary;
     EXPECT_EQ(std::stoi(m[2]), percent) << "camera " << i << "\n" << summary;
     EXPECT_EQ(m[3].matched, coverage < kEnoughCoverage) << summary;
-    if (cam["usable_epochs"].get<int>() >= kEnoughEpochs) {
-      EXPECT_EQ(cam["verdict"] == "enough", !m[3].matched) << cam.dump();
-    }
+    // Before the calibration the precision is not judged: at most "ok".
+    EXPECT_NE(cam["verdict"], "enough") << cam.dump();
+    // After it, the precision figure of the summary's verdict, and "enough"
+    // exactly where the summary passes coverage and precision.
+    const json& after = judged["cameras"][i];
+    const std::regex precision("(PASS|FAIL) camera " + std::to_string(i) +
+                               ":[^\\n]*?projection σ at 2 m ([0-9.]+) px \\(≤ 0.4;[^)]*\\)( ✗)?");
+    std::smatch p;
+    ASSERT_TRUE(std::regex_search(summary, p, precision)) << summary;
+    ASSERT_EQ(after["precision"]["state"], "judged") << after.dump();
+    EXPECT_NEAR(after["precision"]["median_px"].get<double>(), std::stod(p[2]), 0.0006);
+    const bool counts = cam["usable_epochs"].get<int>() >= kEnoughEpochs && !m[3].matched;
+    EXPECT_EQ(after["verdict"] == "enough", counts && !p[3].matched) << after.dump();
+    enough_after += after["verdict"] == "enough";
     // The report: the coverage figure's caption of that camera.
     const std::string id = "id=\"cam" + std::to_string(i) + "-coverage\"";
     const size_t at = page->find(id);
@@ -430,6 +444,66 @@ TEST_F(RigEngineTest, LiveStatusSummaryAndReportAgreeOnEachCamerasCoverage) {
     ASSERT_TRUE(std::regex_search(rest, c, caption));
     EXPECT_EQ(std::stoi(c[1]), percent) << "camera " << i;
   }
+  EXPECT_GT(enough_after, 0) << judged.dump();
+}
+
+// "enough" in the field judges precision: once every camera's epochs and
+// coverage are enough, the loop calibrates over the stored epochs by itself
+// (no calibrate_after), and a camera is "enough" exactly where that
+// calibration's projection σ passes.
+TEST_F(RigEngineTest, TheLoopJudgesPrecisionOnceTheCountsAreEnough) {
+  DaemonSetup setup;
+  setup.rig = TestRig(12);
+  setup.trigger = TriggerMode::kManual;
+  setup.onboard_calibrator = true;
+  setup.control_socket = false;
+  auto daemon = MakeDaemon(setup);
+  std::atomic<bool> stop{false};
+  std::thread loop([&] { daemon->Run(stop); });
+  // Each of the 12 poses once, triggered as the socket would, each when its
+  // frames are rendered (the loop, not this thread, starts the judging).
+  for (int pose = 0; pose < 12; ++pose) {
+    ASSERT_TRUE(rig_.generator->WaitUntilReady().ok());
+    for (int attempt = 0;; ++attempt) {
+      const json reply = json::parse(daemon->HandleCommand("trigger"));
+      if (reply.value("ok", false)) break;
+      ASSERT_LT(attempt, 100) << reply.dump();  // decoders full: try again
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    ASSERT_TRUE(WaitFor([&] { return daemon->store()->stored() == pose + 1; }));
+    rig_.generator->MoveToNextPose();
+  }
+  json s;
+  // Done when the rig is enough, or when the last judging is over.
+  const bool settled = WaitFor([&] {
+    s = json::parse(daemon->StatusJson());
+    if (s["verdict"] == "enough") return true;
+    return daemon->status().calibration_state != "running" && !daemon->PrecisionToJudge();
+  });
+  stop = true;
+  loop.join();
+  ASSERT_TRUE(settled) << s.dump();
+  daemon->WaitForCalibration();
+  s = json::parse(daemon->StatusJson());
+  const DaemonStatus st = daemon->status();
+  EXPECT_GE(st.calibrations_done, 1) << st.calibration_message;
+  EXPECT_TRUE(fs::exists(config_.calibration / "result.json"));
+  EXPECT_EQ(s["thresholds"]["judge_precision"], true);
+  for (const json& cam : s["cameras"]) {
+    const json& p = cam["precision"];
+    ASSERT_TRUE(p.contains("median_px")) << cam.dump();
+    EXPECT_GE(p["epochs"].get<int>(), kEnoughEpochs);
+    const bool counts =
+        cam["usable_epochs"].get<int>() >= kEnoughEpochs && cam["coverage"].get<double>() >= 0.5;
+    EXPECT_TRUE(counts) << cam.dump();
+    EXPECT_EQ(cam["verdict"] == "enough", counts && p["median_px"].get<double>() <= 0.4)
+        << cam.dump();
+    if (cam["verdict"] != "enough") {
+      EXPECT_NE(cam["advice"].get<std::string>().find("projection σ at 2 m"), std::string::npos)
+          << cam.dump();
+    }
+  }
+  EXPECT_EQ(s["verdict"], "enough") << s.dump();  // this rig gets there in 12 poses
 }
 
 TEST_F(RigEngineTest, ControlSocketTriggersAndReports) {

@@ -100,6 +100,14 @@ struct FieldCaptureFlags {
                    "calibration's coverage)")
         ->capture_default_str()
         ->check(CLI::Range(0.0, 1.0));
+    app.add_flag("!--no-judge-precision", live.judge_precision,
+                 "'enough' by the counts alone, without the calibration that judges each "
+                 "camera's precision once every camera's counts are enough");
+    app.add_option("--max-projection-sigma-px", live.max_projection_sigma_px,
+                   "...and whose projection sigma at 2 m, median over its image, is at most this "
+                   "(the calibration verdict's criterion)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.001, 100.0));
     app.add_option("--web", web_address,
                    "serve the field page on HOST:PORT (e.g. 127.0.0.1:8080; loopback unless "
                    "--web-token; default: no page)");
@@ -234,6 +242,10 @@ void ApplyFieldCaptureFlags(const CLI::App& app, const FieldCaptureFlags& flags,
   if (app.count("--preview-hz")) config->live.preview_hz = flags.live.preview_hz;
   if (app.count("--enough-epochs")) config->live.enough_epochs = flags.live.enough_epochs;
   if (app.count("--enough-coverage")) config->live.enough_coverage = flags.live.enough_coverage;
+  if (app.count("--no-judge-precision")) config->live.judge_precision = false;
+  if (app.count("--max-projection-sigma-px")) {
+    config->live.max_projection_sigma_px = flags.live.max_projection_sigma_px;
+  }
   if (export_formats) config->exports = *export_formats;  // over the config's [calibration]
 }
 
@@ -253,7 +265,16 @@ void WatchEpochs(engine::RigEngine* rig, LiveTerminal* view,
   auto enough = std::make_shared<bool>(false);
   auto check_done = [rig, epochs, enough, stop] {
     if (rig->epochs_in_flight() != 0) return;
-    if (rig->epochs_captured() >= epochs || *enough) *stop = true;
+    if (*enough) {
+      *stop = true;
+      return;
+    }
+    if (rig->epochs_captured() < epochs) return;
+    // After the last epoch, the precision is judged on every epoch taken
+    // before the verdict is given: a judging calibration that runs, or that
+    // the last epochs call for, is waited for.
+    if (rig->PrecisionToJudge() || rig->status().calibration_state == "running") return;
+    *stop = true;
   };
   callbacks->epoch_stored = [=](const std::string& id) {
     const auto status = nlohmann::json::parse(rig->StatusJson());
@@ -310,7 +331,11 @@ std::string EndOfCapture(const nlohmann::json& status, const engine::DaemonConfi
                            4, 98);
   }
   if (short_of.empty()) {
-    out = "every camera is enough (the verdict of rigcal calibrate judges precision too)\n";
+    out = config.live.judge_precision
+              ? "every camera is enough: points, coverage and the precision its calibration "
+                "found\n"
+              : "every camera is enough by its points and coverage (its precision not judged: "
+                "--no-judge-precision)\n";
   } else {
     std::string names;
     for (size_t k = 0; k < short_of.size(); ++k) {

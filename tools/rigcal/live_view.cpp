@@ -78,6 +78,17 @@ std::string CameraLine(const json& cam, int points_needed, size_t width) {
                fmt::format("clip {}/{}", Percent(over), Percent(under)), 2});
   f.push_back({fmt::format("epochs {:>3}", cam.value("usable_epochs", 0)),
                fmt::format("ep {}", cam.value("usable_epochs", 0)), 5});
+  if (const auto p = cam.find("precision"); p != cam.end() && p->is_object()) {
+    // The projection σ the last calibration found, or that it is judging.
+    const std::string judged = p->value("state", std::string());
+    if (const auto m = p->find("median_px"); m != p->end() && m->is_number()) {
+      const std::string judging = judged == "judging" ? "…" : "";
+      f.push_back({fmt::format("σ {:.2f} px{}", m->get<double>(), judging),
+                   fmt::format("σ{:.2f}", m->get<double>()), 6});
+    } else if (judged == "judging") {
+      f.push_back({"σ judging", "σ…", 6});
+    }
+  }
   f.push_back({fmt::format("{:5.1f} fps drops {}", cam.value("fps", 0.0), cam.value("drops", 0)),
                fmt::format("drops {}", cam.value("drops", 0)), 1});
   return Fit(f, width);

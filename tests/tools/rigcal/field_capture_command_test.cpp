@@ -100,11 +100,14 @@ TEST_F(FieldCaptureCommand, VirtualRigGivesASessionOfWholeEpochsAndALiveLinePerC
 }
 
 // --until-enough ends the capture at the first stored epoch after which
-// every camera is "enough"; --epochs stays the most it takes. At the end it
-// says so, and gives the next command with the capture's own paths.
+// every camera is "enough" (its counts, and the precision the capture's own
+// calibration found: about 7 epochs here); --epochs stays the most it takes
+// (40: room for a loaded machine, where the judging lags the capture). At
+// the end it says so, and gives the next command with the capture's own
+// paths.
 TEST_F(FieldCaptureCommand, UntilEnoughStopsWhenEveryCameraIsEnough) {
   const CliRun r = Rigcal({"capture", "--virtual", "--cameras", "3", "--width", "1280", "--height",
-                           "720", "--epochs", "20", "--until-enough", "--enough-epochs", "2",
+                           "720", "--epochs", "40", "--until-enough", "--enough-epochs", "2",
                            "--enough-coverage", "0.2", "--out", dir_.string()});
   ASSERT_EQ(r.status, kExitOk) << r.err << r.out;
   const std::regex stored(R"((\d+) epochs stored in )");
@@ -112,8 +115,12 @@ TEST_F(FieldCaptureCommand, UntilEnoughStopsWhenEveryCameraIsEnough) {
   ASSERT_TRUE(std::regex_search(r.out, m, stored)) << r.out;
   const int epochs = std::stoi(m[1]);
   EXPECT_GE(epochs, 2);
-  EXPECT_LT(epochs, 20) << r.out;
-  EXPECT_NE(r.out.find("every camera is enough"), std::string::npos) << r.out;
+  EXPECT_LT(epochs, 40) << r.out;
+  EXPECT_NE(r.out.find("every camera is enough: points, coverage and the precision"),
+            std::string::npos)
+      << r.out;
+  // The judging calibration left its result where the capture calibrates.
+  EXPECT_TRUE(fs::exists(dir_ / "calibration" / "result.json")) << r.out;
   EXPECT_EQ(r.out.find("not enough yet"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("next: rigcal calibrate --field " + (dir_ / "field.csv").string() +
                        " --sessions " + (dir_ / "sessions").string()),

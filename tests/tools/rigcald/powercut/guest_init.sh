@@ -60,6 +60,9 @@ socket = /tmp/control.sock
 trigger = interval
 interval_s = 0.25
 calibrate_after = $calibrate_after
+# Calibrations only where calibrate_after asks for them (see above), not
+# also to judge the live verdict's precision.
+judge_precision = false
 max_pending_epochs = 2
 workers = 1
 [virtual]
