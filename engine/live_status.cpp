@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calib/decode/detect.h"
+#include "calib/decode/too_small.h"
 #include "calib/observations/observations.h"
 
 namespace rigcal::engine {
@@ -94,6 +95,7 @@ CameraPreview MakePreview(const capture::LumaImage& luma, const ImageDetections&
   p.unlabelled = static_cast<int>(detections.unlabelled.size());
   p.rejected = static_cast<int>(detections.rejected.size());
   p.too_small = static_cast<int>(detections.too_small.size());
+  if (p.labelled < options.points_needed) p.too_small_note = TooSmallWarning(detections);
   MeasureClipping(luma, options.clip_dark, options.clip_bright, &p.clipped_over, &p.clipped_under);
   auto mark = [&](const std::vector<MarkerDetection>& markers, char kind) {
     for (const MarkerDetection& m : markers) {
@@ -135,6 +137,8 @@ void CameraLive::AddStored(const ImageDetections& detections, const Field& field
   usable_epochs_ += labelled >= options_.points_needed;
   stored_labelled_ = labelled;
   stored_too_small_ = static_cast<int>(detections.too_small.size());
+  stored_too_small_note_ =
+      *stored_labelled_ < options_.points_needed ? TooSmallWarning(detections) : std::string();
   stored_coded_ = 0;
   for (const MarkerDetection& m : detections.markers) stored_coded_ += m.kind == MarkerKind::kCoded;
 }
@@ -225,10 +229,19 @@ std::string CameraLive::Advice() const {
     }
   }
   if (verdict == "aim") {
-    advice += fmt::format(
-        "; it sees fewer than {} labelled points now: aim it at the field, "
-        "light it, focus it",
-        options_.points_needed);
+    const std::string& too_small = preview_ ? preview_->too_small_note : stored_too_small_note_;
+    if (!too_small.empty()) {
+      // Markers in view that a nearer rig (or larger prints) would make readable.
+      advice += fmt::format(
+          "; it sees fewer than {} labelled points now, and {}: bring the rig closer or print "
+          "larger markers",
+          options_.points_needed, too_small);
+    } else {
+      advice += fmt::format(
+          "; it sees fewer than {} labelled points now: aim it at the field, "
+          "light it, focus it",
+          options_.points_needed);
+    }
   }
   return advice;
 }

@@ -70,6 +70,9 @@ struct CameraPreview {
   uint64_t seq = 0;  // counts previews, from 1
   int width = 0, height = 0;
   int labelled = 0, coded = 0, unlabelled = 0, rejected = 0, too_small = 0;
+  // With fewer than points_needed labelled and markers too small to read:
+  // how small, against what the decoder reads (calib/decode/too_small.h).
+  std::string too_small_note;
   double clipped_over = 0.0, clipped_under = 0.0;
   std::vector<PreviewMark> marks;
   std::shared_ptr<const std::string> jpeg;  // thumbnail with detections drawn
@@ -143,7 +146,8 @@ class CameraLive {
   int usable_epochs_ = 0;
   std::optional<int> stored_labelled_;  // in the last stored epoch
   int stored_coded_ = 0;
-  int stored_too_small_ = 0;  // markers seen but too small to read, last stored epoch
+  int stored_too_small_ = 0;           // markers seen but too small to read, last stored epoch
+  std::string stored_too_small_note_;  // as CameraPreview::too_small_note, last stored epoch
   std::optional<CameraPreview> preview_;
   enum class Judging { kNotJudged, kJudging, kJudged, kNoFigure, kFailed };
   Judging judging_ = Judging::kNotJudged;

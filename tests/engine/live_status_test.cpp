@@ -272,7 +272,16 @@ TEST(MakePreviewTest, MarkersTooSmallToReadAreCountedAndMarked) {
   EXPECT_EQ(j["stored_too_small"], 5);
   EXPECT_EQ(j["labelled"], 0);
   EXPECT_EQ(j["verdict"], "aim");
+  // Its advice says how small, what the decoder reads, and what to do.
+  const std::string advice = j["advice"].get<std::string>();
+  EXPECT_NE(advice.find("5 markers seen but too small to read: 17 px across (median); coded "
+                        "markers are read from 32 px"),
+            std::string::npos)
+      << advice;
+  EXPECT_NE(advice.find("bring the rig closer or print larger markers"), std::string::npos)
+      << advice;
   cam.SetPreview(p);
+  EXPECT_NE(cam.Advice().find("bring the rig closer"), std::string::npos) << cam.Advice();
   j = cam.ToJson();
   EXPECT_EQ(j["too_small"], 5);
   ASSERT_EQ(j["preview"]["markers"].size(), 5u);
