@@ -554,9 +554,13 @@ std::string RigEngine::Reload() {
 }
 
 bool RigEngine::PrecisionToJudge() const {
-  if (!config_.live.judge_precision || !calibrator_ || calibrating_ || !store_) return false;
+  // Cheap first: the loop asks on every turn, and nothing changes without
+  // a newly stored epoch.
+  if (!config_.live.judge_precision || !calibrator_ || calibrating_ || !store_ ||
+      store_->stored() <= last_calibrated_epochs_) {
+    return false;
+  }
   std::lock_guard lock(mutex_);
-  if (store_->stored() <= last_calibrated_epochs_) return false;
   bool every_count = true, all_precise = true;
   for (const CameraLive& live : live_) {
     every_count = every_count && live.CountsEnough();

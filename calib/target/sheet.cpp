@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <numeric>
 
+#include "calib/report/svg.h"
 #include "util/atomic_file.h"
 
 namespace rigcal {
@@ -109,10 +110,10 @@ constexpr double kFooterMm = 10.0;
 // wide enough for the longest line.
 Eigen::Vector2d PieceSize(const PackedPiece& piece) {
   const double half = piece.print.HalfExtent(), border = PieceBorder(half);
-  size_t longest = 0;
-  for (const std::string& line : piece.lines) longest = std::max(longest, line.size());
-  // Helvetica's digits and capitals average about 0.6 em.
-  const double text_width = 0.6 * kPieceTextMm * static_cast<double>(longest) + 2.0;
+  double text_width = 0.0;
+  for (const std::string& line : piece.lines) {
+    text_width = std::max(text_width, EstimatedTextWidth(line, kPieceTextMm) + 2.0);
+  }
   return {std::max(2.0 * (half + border), text_width),
           2.0 * (half + border) + kPieceLineMm * static_cast<double>(piece.lines.size())};
 }
@@ -307,7 +308,11 @@ std::vector<FieldPlaneLayout> FieldPlanes(const Field& field) {
   return planes;
 }
 
-Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_mm) {
+namespace {
+
+// One plane's markers at true size on one page, `margin_mm` around them and
+// 10 mm below for a scale bar, without the bar.
+Expected<SheetPage> LayOutPlane(const Field& field, size_t plane, double margin_mm) {
   const std::vector<FieldPlaneLayout> planes = FieldPlanes(field);
   if (planes.empty()) {
     return MakeError(
@@ -346,9 +351,17 @@ Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_m
       text += fmt::format(" int {} ({})", m.internal, InternalBits(m.internal));
     page.texts.push_back({centre + Eigen::Vector2d(-half, half + 8.0), 6.0, text});
   }
-  AddScaleBar(&page, std::max(margin_mm, 12.0));
+  return page;
+}
+
+}  // namespace
+
+Expected<Sheet> MakePlaneSheet(const Field& field, size_t plane, double margin_mm) {
+  auto page = LayOutPlane(field, plane, margin_mm);
+  if (!page.ok()) return page.failure();
+  AddScaleBar(&*page, std::max(margin_mm, 12.0));
   Sheet sheet;
-  sheet.pages.push_back(std::move(page));
+  sheet.pages.push_back(std::move(page).value());
   return sheet;
 }
 
@@ -383,9 +396,9 @@ Expected<Sheet> MakePackedPlaneSheet(const Field& field, size_t plane,
   constexpr double kMargin = 8.0;
   // The true-size layout: its shapes make the map, its frame the positions.
   constexpr double kLayoutMargin = 0.0;
-  auto layout_sheet = MakePlaneSheet(field, plane, kLayoutMargin);
-  if (!layout_sheet.ok()) return layout_sheet.failure();
-  const SheetPage& layout_page = layout_sheet->pages[0];
+  const auto laid_out = LayOutPlane(field, plane, kLayoutMargin);
+  if (!laid_out.ok()) return laid_out.failure();
+  const SheetPage& layout_page = *laid_out;
   const FieldPlaneLayout layout = FieldPlanes(field)[plane];
   const double r = *field.coded_radius_mm, s = *field.common_side_mm;
   const double half = std::max(r, 0.5 * s);
@@ -398,9 +411,9 @@ Expected<Sheet> MakePackedPlaneSheet(const Field& field, size_t plane,
   const Eigen::Vector2d origin_uv = plane_rows ? Eigen::Vector2d::Zero() : lo;
   // uv -> layout page: as MakePlaneSheet lays it out.
   const Eigen::Vector2d page_from_uv = Eigen::Vector2d::Constant(half + kLayoutMargin) - lo;
-  const std::string plane_name =
-      plane_rows ? "'" + layout.name + "'" : fmt::format("plane {}", plane);
-  const std::string where = plane_rows ? layout.name : fmt::format("plane {}", plane);
+  // "plane 'north'" or "plane 2" in titles; "north" or "plane 2" on the pieces.
+  const std::string plane_name = plane_rows ? "'" + layout.name + "'" : std::to_string(plane);
+  const std::string where = plane_rows ? layout.name : "plane " + plane_name;
 
   std::vector<PackedPiece> pieces;
   size_t coded = 0;
@@ -422,8 +435,8 @@ Expected<Sheet> MakePackedPlaneSheet(const Field& field, size_t plane,
   pack.page_width_mm = o.page_width_mm;
   pack.page_height_mm = o.page_height_mm;
   pack.margin_mm = kMargin;
-  pack.footer = fmt::format("plane {}{}", plane_rows ? plane_name : std::to_string(plane),
-                            o.field_name.empty() ? "" : " of " + o.field_name);
+  pack.footer =
+      fmt::format("plane {}{}", plane_name, o.field_name.empty() ? "" : " of " + o.field_name);
   pack.sheets_before = 1;  // the map
   auto packed = PackPieces(pieces, pack);
   if (!packed.ok()) return packed.failure();
@@ -458,11 +471,7 @@ Expected<Sheet> MakePackedPlaneSheet(const Field& field, size_t plane,
   const double denominator =
       NiceScaleDenominator(std::max(extent.x() / room.x(), extent.y() / room.y()));
   const double k = 1.0 / denominator;
-  // The layout without its scale bar (MakePlaneSheet's last shape): scaled
-  // down it would measure nothing.
-  SheetPage layout_shapes = layout_page;
-  layout_shapes.shapes.pop_back();
-  map.clipped = ScaledShapes(layout_shapes, map_min, k);
+  map.clipped = ScaledShapes(layout_page, map_min, k);
   // Codes beside the markers, as large as the markers' spacing allows.
   double spacing = INFINITY;
   for (size_t a = 0; a < layout.uv_mm.size(); ++a) {
