@@ -11,7 +11,7 @@
 #include <regex>
 #include <set>
 
-#include "calib/export/frames.h"
+#include "calib/model/frames.h"
 #include "calib/model/lens_models.h"
 #include "calib/model/rig.h"
 #include "calib/quality/coverage.h"

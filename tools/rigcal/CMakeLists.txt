@@ -24,3 +24,6 @@ rigcal_install_program(rigcal)
 # rigcal report.
 target_sources(rigcal_cli PRIVATE report_command.cpp)
 target_link_libraries(rigcal_cli PRIVATE rigcal_report)
+# rigcal project, unproject, undistort.
+target_sources(rigcal_cli PRIVATE apply_commands.cpp)
+target_link_libraries(rigcal_cli PRIVATE rigcal_apply)

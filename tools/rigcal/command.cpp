@@ -43,6 +43,11 @@ constexpr std::array kCommands = {
             &RunReportCommand},
     Command{"compare", "compare a result with a simulation's truth, parameter by parameter",
             &RunCompareCommand},
+    Command{"project", "project points into a calibrated camera, with its own lens model",
+            &RunProjectCommand},
+    Command{"unproject", "unproject pixels of a calibrated camera to rays", &RunUnprojectCommand},
+    Command{"undistort", "resample a calibrated camera's images to a pinhole",
+            &RunUndistortCommand},
 };
 
 void PrintUsage(std::ostream& out) {

@@ -76,6 +76,9 @@ int RunDecodeCommand(const std::vector<std::string>& args, Io io);
 int RunExportCommand(const std::vector<std::string>& args, Io io);
 int RunReportCommand(const std::vector<std::string>& args, Io io);
 int RunCompareCommand(const std::vector<std::string>& args, Io io);
+int RunProjectCommand(const std::vector<std::string>& args, Io io);
+int RunUnprojectCommand(const std::vector<std::string>& args, Io io);
+int RunUndistortCommand(const std::vector<std::string>& args, Io io);
 
 // The table of `rigcal compare RESULT TRUTH` (also printed by `rigcal demo`);
 // *beyond is set when max_z > 0 and an error exceeds max_z sigma.

@@ -25,7 +25,7 @@
 #include "calib/adjust/adjustment.h"
 #include "calib/adjust/initialise.h"
 #include "calib/board/board.h"
-#include "calib/export/frames.h"
+#include "calib/model/frames.h"
 #include "calib/model/lens_models.h"
 #include "calib/sim/board_scene.h"
 #include "tests/calib/adjust/lens_error.h"

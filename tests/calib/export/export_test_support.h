@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "calib/export/frames.h"
+#include "calib/model/frames.h"
 #include "calib/model/rig.h"
 #include "calib/result/result.h"
 #include "calib/sim/rig_generator.h"

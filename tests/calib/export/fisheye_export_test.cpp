@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "calib/export/export.h"
-#include "calib/export/frames.h"
+#include "calib/model/frames.h"
 #include "calib/model/lens_models.h"
 #include "calib/sim/rig_generator.h"
 #include "tests/calib/export/export_test_support.h"

@@ -26,3 +26,5 @@ rigcal_test(tools_rigcal_target_test SOURCES target_command_test.cpp field_layou
 rigcal_test(tools_rigcal_simulate_board_test SOURCES simulate_board_test.cpp
   LINKS rigcal_cli rigcal_result nlohmann_json::nlohmann_json)
 rigcal_test(tools_rigcal_demo_command_test SOURCES demo_command_test.cpp LINKS rigcal_cli)
+rigcal_test(tools_rigcal_apply_test SOURCES apply_commands_test.cpp
+  LINKS rigcal_cli rigcal_apply rigcal_result rigcal_sim opencv_imgcodecs)

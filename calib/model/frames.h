@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// rigcal's frames -> the OpenCV-style camera frame of every export
+// rigcal's frames -> OpenCV's camera frame, that of every export and of
+// calib/apply
 // (docs/formats.md, "Exports").
 //
 // rigcal's image space has x right, y up and z towards the viewer (the camera

@@ -1,0 +1,322 @@
+// SPDX-License-Identifier: Apache-2.0
+// rigcal project, unproject, undistort: a calibration (result.json) used with
+// exactly its own lens models (calib/apply; docs/using-a-calibration.md).
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <charconv>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <ostream>
+#include <set>
+#include <sstream>
+
+#include "calib/apply/projection.h"
+#include "calib/apply/undistort.h"
+#include "calib/model/lens_models.h"
+#include "calib/result/result.h"
+#include "image/image_file.h"
+#include "tools/rigcal/command.h"
+#include "util/atomic_file.h"
+#include "util/checked_file.h"
+
+namespace rigcal::cli {
+namespace {
+
+// A CSV table of `columns` numbers per row (commas or blanks between them):
+// empty lines and lines starting with '#' are skipped, and so is a first row
+// that is not numbers (a header such as "x,y,z").
+Expected<std::vector<double>> ReadNumberTable(const std::string& path, int columns) {
+  const auto text = ReadFile(path, uint64_t{1} << 30);
+  if (!text.ok()) return text.failure();
+  std::vector<double> values;
+  std::istringstream lines(*text);
+  std::string line;
+  int line_number = 0;
+  bool first_row = true;
+  while (std::getline(lines, line)) {
+    ++line_number;
+    for (char& c : line) {
+      if (c == ',' || c == ';' || c == '\t' || c == '\r') c = ' ';
+    }
+    std::istringstream fields(line);
+    std::vector<std::string> row;
+    for (std::string field; fields >> field;) row.push_back(field);
+    if (row.empty() || row.front().front() == '#') continue;
+    std::vector<double> numbers;
+    std::string bad;
+    for (const std::string& field : row) {
+      double v = 0.0;
+      const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
+      if (ec != std::errc() || end != field.data() + field.size()) {
+        bad = field;
+        break;
+      }
+      numbers.push_back(v);
+    }
+    const bool header = first_row && !bad.empty();
+    first_row = false;
+    if (header) continue;
+    if (!bad.empty()) {
+      return MakeError(fmt::format("{}:{}: '{}' is not a number", path, line_number, bad));
+    }
+    if (static_cast<int>(numbers.size()) != columns) {
+      return MakeError(fmt::format("{}:{}: {} numbers, expected {}", path, line_number,
+                                   numbers.size(), columns));
+    }
+    values.insert(values.end(), numbers.begin(), numbers.end());
+  }
+  return values;
+}
+
+// The camera `index` of the result at `path`, or a message for io.err.
+Expected<ResultCamera> ReadResultCamera(const std::string& path, int index) {
+  const auto result = ReadCalibrationResult(path);
+  if (!result.ok()) return result.failure();
+  std::string indices;
+  for (const ResultCamera& c : result->cameras) {
+    if (c.index == index) return c;
+    indices += (indices.empty() ? "" : ", ") + std::to_string(c.index);
+  }
+  return MakeError(
+      fmt::format("{}: no camera {} (the result has cameras {})", path, index, indices),
+      kErrorInvalidOptions);
+}
+
+// Writes `text` to `out` (a file, atomically) or to io.out when `out` is empty.
+int WriteTable(const std::string& command, const std::string& out, const std::string& text, Io io) {
+  if (out.empty()) {
+    io.out << text;
+    return kExitOk;
+  }
+  if (const Status s = WriteFileAtomically(out, text); !s.ok()) {
+    io.err << "rigcal " << command << ": " << s.error() << '\n';
+    return kExitFailed;
+  }
+  return kExitOk;
+}
+
+struct TableCommand {
+  std::string result_path, input, out, frame_name = "opencv";
+  int camera = 0;
+};
+
+// The options project and unproject share; the input's meaning is theirs.
+void AddTableOptions(CLI::App& app, TableCommand* c, const std::string& input_help) {
+  app.add_option("result", c->result_path, "result.json of rigcal calibrate")->required();
+  app.add_option("input", c->input, input_help)->required();
+  app.add_option("--camera", c->camera, "camera index")->required();
+  app.add_option("--frame", c->frame_name,
+                 "opencv (x right, y down, z forward, as the exports) or rigcal (x right, y up, "
+                 "z towards the viewer; docs/camera-model.md)")
+      ->check(CLI::IsMember({"opencv", "rigcal"}))
+      ->capture_default_str();
+  app.add_option("--out", c->out, "CSV file to write (default: stdout)");
+}
+
+// Reads the camera and the input table; kExitOk or the exit code, said.
+int ReadTableInputs(const std::string& command, const TableCommand& c, int columns, Io io,
+                    ResultCamera* camera, std::vector<double>* values) {
+  if (const Status s =
+          RefuseOutputOverInput("--out", c.out, {{"result", c.result_path}, {"input", c.input}});
+      !s.ok()) {
+    io.err << "rigcal " << command << ": " << s.error() << '\n';
+    return kExitUsage;
+  }
+  auto read_camera = ReadResultCamera(c.result_path, c.camera);
+  if (!read_camera.ok()) {
+    io.err << "rigcal " << command << ": " << read_camera.error() << '\n';
+    return read_camera.error_code() == kErrorInvalidOptions ? kExitUsage : kExitFailed;
+  }
+  auto table = ReadNumberTable(c.input, columns);
+  if (!table.ok()) {
+    io.err << "rigcal " << command << ": " << table.error() << '\n';
+    return kExitFailed;
+  }
+  *camera = std::move(*read_camera);
+  *values = std::move(*table);
+  return kExitOk;
+}
+
+void WarnOutside(const std::string& command, size_t done, size_t n, const ResultCamera& camera,
+                 const char* what, Io io) {
+  if (done == n) return;
+  io.err << fmt::format(
+      "rigcal {}: warning: {} of {} {} outside camera {}'s {} model's domain (written as nan)\n",
+      command, n - done, n, what, camera.index, LensModelName(camera.interior.model));
+}
+
+}  // namespace
+
+int RunProjectCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Projects points of the master camera's frame (mm; CSV x,y,z per line) into a camera of a "
+      "calibration, with exactly its lens model: writes col,row per point (pixels, (0,0) the "
+      "centre of the top-left pixel), nan,nan for a point outside the model's domain.",
+      "project");
+  TableCommand c;
+  AddTableOptions(app, &c, "CSV of points x,y,z in mm, in the master camera's frame");
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  ResultCamera camera;
+  std::vector<double> points;
+  if (const int r = ReadTableInputs("project", c, 3, io, &camera, &points); r != kExitOk) return r;
+  const size_t n = points.size() / 3;
+  std::vector<double> pixels(2 * n);
+  const size_t done =
+      ProjectPoints(camera, *ParsePointFrame(c.frame_name), points.data(), n, pixels.data());
+  std::string text = "col,row\n";
+  for (size_t k = 0; k < n; ++k) {
+    text += fmt::format("{:.9f},{:.9f}\n", pixels[2 * k], pixels[2 * k + 1]);
+  }
+  WarnOutside("project", done, n, camera, "points", io);
+  return WriteTable("project", c.out, text, io);
+}
+
+int RunUnprojectCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Unprojects pixels of a camera of a calibration (CSV col,row per line; (0,0) the centre of "
+      "the top-left pixel) to unit rays in the camera's own frame, with exactly its lens model: "
+      "writes x,y,z per pixel, nan,nan,nan outside the model's domain.",
+      "unproject");
+  TableCommand c;
+  AddTableOptions(app, &c, "CSV of pixels col,row");
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  ResultCamera camera;
+  std::vector<double> pixels;
+  if (const int r = ReadTableInputs("unproject", c, 2, io, &camera, &pixels); r != kExitOk) {
+    return r;
+  }
+  const size_t n = pixels.size() / 2;
+  std::vector<double> rays(3 * n);
+  const size_t done =
+      UnprojectPixels(camera, *ParsePointFrame(c.frame_name), pixels.data(), n, rays.data());
+  std::string text = "x,y,z\n";
+  for (size_t k = 0; k < n; ++k) {
+    text += fmt::format("{:.12f},{:.12f},{:.12f}\n", rays[3 * k], rays[3 * k + 1], rays[3 * k + 2]);
+  }
+  WarnOutside("unproject", done, n, camera, "pixels", io);
+  return WriteTable("unproject", c.out, text, io);
+}
+
+int RunUndistortCommand(const std::vector<std::string>& args, Io io) {
+  CLI::App app(
+      "Resamples images of a camera of a calibration to an ideal pinhole with exactly its lens "
+      "model (bilinear; black where the pinhole sees beyond the lens). Writes each image under "
+      "its own name into --out and the pinhole's K into --out/pinhole.json.",
+      "undistort");
+  std::string result_path, out_dir, size;
+  std::vector<std::string> images;
+  int camera_index = 0;
+  UndistortOptions options;
+  app.add_option("result", result_path, "result.json of rigcal calibrate")->required();
+  app.add_option("images", images, "images of the camera (JPEG, PNG, PGM)")->required();
+  app.add_option("--camera", camera_index, "camera index")->required();
+  app.add_option("--out", out_dir, "folder to write the undistorted images to")->required();
+  app.add_option("--fov", options.fov_deg,
+                 "the pinhole's horizontal field of view in degrees, for wide and fisheye lenses "
+                 "(default: the camera's own principal distance)");
+  app.add_option("--size", size, "the pinhole's image size WxH (default: the camera's)");
+  int code = 0;
+  if (!ParseCommandLine(app, args, io, &code)) return code;
+  if (!size.empty() && std::sscanf(size.c_str(), "%dx%d", &options.width, &options.height) != 2) {
+    io.err << "rigcal undistort: --size '" << size << "' is not WxH\n";
+    return kExitUsage;
+  }
+  if (const Status s = options.Validate(); !s.ok()) {
+    io.err << "rigcal undistort: " << s.error() << '\n';
+    return kExitUsage;
+  }
+  const auto camera = ReadResultCamera(result_path, camera_index);
+  if (!camera.ok()) {
+    io.err << "rigcal undistort: " << camera.error() << '\n';
+    return camera.error_code() == kErrorInvalidOptions ? kExitUsage : kExitFailed;
+  }
+  const auto pinhole = UndistortedPinhole(*camera, options);
+  if (!pinhole.ok()) {
+    io.err << "rigcal undistort: " << pinhole.error() << '\n';
+    return kExitFailed;
+  }
+  const std::filesystem::path dir(out_dir);
+  for (const std::string& image : images) {
+    if (std::filesystem::weakly_canonical(std::filesystem::path(image).parent_path()) ==
+        std::filesystem::weakly_canonical(dir)) {
+      io.err << "rigcal undistort: --out " << out_dir << " holds " << image
+             << ", which would be replaced\n";
+      return kExitUsage;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    io.err << "rigcal undistort: --out " << out_dir << ": " << ec.message() << '\n';
+    return kExitFailed;
+  }
+  // Each image under its own name; where names repeat (cam1.png of every
+  // epoch), under its folder's and its own (e0001_cam1.png).
+  std::map<std::string, int> name_count;
+  for (const std::string& image : images) {
+    ++name_count[std::filesystem::path(image).filename().string()];
+  }
+  std::set<std::filesystem::path> written;
+  const PixelMap map = MakePixelMap(*camera, *pinhole);
+  for (const std::string& image : images) {
+    // Read strictly first (a damaged file is refused with its reason), then
+    // in its own colours.
+    const auto grey = ReadGreyImage(image);
+    if (!grey.ok()) {
+      io.err << "rigcal undistort: " << grey.error() << '\n';
+      return kExitFailed;
+    }
+    cv::Mat source = cv::imread(image, cv::IMREAD_UNCHANGED);
+    if (source.empty() || source.depth() != CV_8U) source = *grey;
+    if (source.cols != camera->geometry.width || source.rows != camera->geometry.height) {
+      io.err << fmt::format("rigcal undistort: {}: {}x{}, but camera {} was calibrated at {}x{}\n",
+                            image, source.cols, source.rows, camera->index, camera->geometry.width,
+                            camera->geometry.height);
+      return kExitFailed;
+    }
+    const std::filesystem::path input(image);
+    std::filesystem::path name = input.filename();
+    if (name_count[name.string()] > 1) {
+      name =
+          std::filesystem::absolute(input).parent_path().filename().string() + "_" + name.string();
+    }
+    if (!written.insert(name).second) {
+      io.err << "rigcal undistort: " << image << ": another image is written as " << (dir / name)
+             << " already; undistort them into separate folders\n";
+      return kExitUsage;
+    }
+    if (name.extension() == ".pgm" && source.channels() != 1) name.replace_extension(".png");
+    std::vector<uint8_t> bytes;
+    if (!cv::imencode(name.extension().string(), RemapImage(source, map), bytes,
+                      {cv::IMWRITE_JPEG_QUALITY, 95})) {
+      io.err << "rigcal undistort: " << image << ": cannot encode the undistorted image\n";
+      return kExitFailed;
+    }
+    if (const Status s = WriteFileAtomically(
+            dir / name, std::span(reinterpret_cast<const std::byte*>(bytes.data()), bytes.size()));
+        !s.ok()) {
+      io.err << "rigcal undistort: " << s.error() << '\n';
+      return kExitFailed;
+    }
+  }
+  const std::string k = fmt::format(
+      "{{\n  \"camera\": {},\n  \"width\": {},\n  \"height\": {},\n  \"fx\": {:.9f},\n  \"fy\": "
+      "{:.9f},\n  \"cx\": {:.9f},\n  \"cy\": {:.9f}\n}}\n",
+      camera->index, pinhole->width, pinhole->height, pinhole->fx, pinhole->fy, pinhole->cx,
+      pinhole->cy);
+  if (const Status s = WriteFileAtomically(dir / "pinhole.json", k); !s.ok()) {
+    io.err << "rigcal undistort: " << s.error() << '\n';
+    return kExitFailed;
+  }
+  io.out << fmt::format(
+      "undistorted {} image(s) of camera {} ({}) to a {}x{} pinhole, f {:.3f} px, in {}\n",
+      images.size(), camera->index, LensModelName(camera->interior.model), pinhole->width,
+      pinhole->height, pinhole->fx, out_dir);
+  return kExitOk;
+}
+
+}  // namespace rigcal::cli
