@@ -30,3 +30,12 @@ find_package(OpenCV QUIET COMPONENTS aruco)
 set(RIGCAL_HAVE_ARUCO ${opencv_aruco_FOUND})
 
 message(STATUS "rigcal: libsystemd ${SYSTEMD_FOUND}, libcamera ${LIBCAMERA_FOUND}, OpenCV aruco ${RIGCAL_HAVE_ARUCO}")
+
+# The Python module (python/): pybind11 for Debian's python3, not one that
+# comes earlier on PATH (python3-mrcal and python3-opencv are packaged for it).
+if(RIGCAL_BUILD_PYTHON)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the Python the module is built for")
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+endif()

@@ -10,7 +10,7 @@ include(GNUInstallDirs)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/cmake/package/copyright
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs
-        FILES_MATCHING PATTERN "*.md" PATTERN "*.png")
+        FILES_MATCHING PATTERN "*.md" PATTERN "*.png" PATTERN "*.py")
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME rigcal)
@@ -32,7 +32,14 @@ set(CPACK_DEBIAN_RUNTIME_FILE_NAME DEB-DEFAULT)
 # The runtime dependencies are the Debian packages of the shared libraries
 # the binaries link (dpkg-shlibdeps), plus systemd for the unit's helpers.
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_SHLIBDEPS ON)
+# The Python module: Debian's python3 it was built for, and NumPy.
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS "systemd")
+if(RIGCAL_BUILD_PYTHON)
+  math(EXPR python_next_minor "${Python_VERSION_MINOR} + 1")
+  string(APPEND CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS
+    ", python3 (>= ${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}), "
+    "python3 (<< ${Python_VERSION_MAJOR}.${python_next_minor}), python3-numpy")
+endif()
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/cmake/package/postinst)
 set(CPACK_DEBIAN_RUNTIME_DESCRIPTION "${CPACK_PACKAGE_DESCRIPTION}")
 set(CPACK_DEBIAN_DEBUG_PACKAGE_NAME rigcal-dbgsym)

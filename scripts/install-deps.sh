@@ -20,6 +20,7 @@ packages=(
   chromium
   clang libclang-rt-14-dev
   libinih-dev libpng-dev libgoogle-glog-dev
+  pybind11-dev python3-dev python3-pytest python3-opencv
 )
 
 missing=()

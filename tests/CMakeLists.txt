@@ -8,6 +8,9 @@ add_subdirectory(engine)
 add_subdirectory(web)
 add_subdirectory(tools)
 add_subdirectory(systemd)
+if(RIGCAL_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 add_subdirectory(fuzz)
 
 # One style for the whole tree (.clang-format).

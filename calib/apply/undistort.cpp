@@ -15,7 +15,7 @@
 
 namespace rigcal {
 
-Eigen::Matrix3d PinholeCamera::K() const {
+Eigen::Matrix3d IdealPinhole::K() const {
   Eigen::Matrix3d k;
   k << fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0;
   return k;
@@ -32,10 +32,10 @@ Status UndistortOptions::Validate() const {
   return OkStatus();
 }
 
-Expected<PinholeCamera> UndistortedPinhole(const ResultCamera& camera,
-                                           const UndistortOptions& options) {
+Expected<IdealPinhole> UndistortedPinhole(const ResultCamera& camera,
+                                          const UndistortOptions& options) {
   if (Status s = options.Validate(); !s.ok()) return s.failure();
-  PinholeCamera pinhole;
+  IdealPinhole pinhole;
   pinhole.width = options.width > 0 ? options.width : camera.geometry.width;
   pinhole.height = options.height > 0 ? options.height : camera.geometry.height;
   pinhole.cx = 0.5 * (pinhole.width - 1);
@@ -58,7 +58,7 @@ Expected<PinholeCamera> UndistortedPinhole(const ResultCamera& camera,
   return pinhole;
 }
 
-PixelMap MakePixelMap(const ResultCamera& camera, const PinholeCamera& pinhole,
+PixelMap MakePixelMap(const ResultCamera& camera, const IdealPinhole& pinhole,
                       const Eigen::Matrix3d& pinhole_from_cam) {
   PixelMap map{cv::Mat(pinhole.height, pinhole.width, CV_32FC1),
                cv::Mat(pinhole.height, pinhole.width, CV_32FC1)};
@@ -112,6 +112,10 @@ Expected<StereoRectification> RectifyStereoPair(const ResultCamera& a, const Res
         fmt::format("cameras {} and {} share their projection centre: no stereo pair to rectify",
                     a.index, b.index));
   }
+  // OpenCV's rotations of the two frames onto a common image plane; the
+  // projections are the pinhole's own (stereoRectify's scaling towards
+  // "valid pixels only" degenerates, down to a negative focal length, for
+  // cameras of a ring that turn far from one another).
   cv::Mat k, r, t;
   cv::eigen2cv(pinhole->K(), k);
   cv::eigen2cv(b_from_a.rotation, r);
@@ -119,19 +123,26 @@ Expected<StereoRectification> RectifyStereoPair(const ResultCamera& a, const Res
   cv::Mat r1, r2, p1, p2, q;
   const cv::Mat no_distortion = cv::Mat::zeros(1, 5, CV_64F);
   cv::stereoRectify(k, no_distortion, k, no_distortion, cv::Size(pinhole->width, pinhole->height),
-                    r, t, r1, r2, p1, p2, q, cv::CALIB_ZERO_DISPARITY, 0.0);
+                    r, t, r1, r2, p1, p2, q, cv::CALIB_ZERO_DISPARITY);
   StereoRectification out;
   cv::cv2eigen(r1, out.r_a);
   cv::cv2eigen(r2, out.r_b);
-  cv::cv2eigen(p1, out.p_a);
-  cv::cv2eigen(p2, out.p_b);
-  cv::cv2eigen(q, out.q);
+  // b's rectified frame is a's shifted along the baseline: (B, 0, 0) for a
+  // side-by-side pair, (0, B, 0) for one above the other.
+  const Eigen::Vector3d t_rect = out.r_b * b_from_a.translation;
+  const Eigen::Matrix3d kk = pinhole->K();
+  out.p_a.leftCols<3>() = kk;
+  out.p_a.col(3).setZero();
+  out.p_b.leftCols<3>() = kk;
+  out.p_b.col(3) = kk * t_rect;
+  const bool vertical = std::abs(t_rect.y()) > std::abs(t_rect.x());
+  const double shift = vertical ? t_rect.y() : t_rect.x();
+  // OpenCV's Q: (col, row, disparity, 1) -> homogeneous point of a's
+  // rectified frame.
+  out.q << 1.0, 0.0, 0.0, -pinhole->cx, 0.0, 1.0, 0.0, -pinhole->cy, 0.0, 0.0, 0.0, pinhole->fx,
+      0.0, 0.0, -1.0 / shift, 0.0;
   out.baseline_mm = baseline;
   out.pinhole = *pinhole;
-  out.pinhole.fx = out.p_a(0, 0);
-  out.pinhole.fy = out.p_a(1, 1);
-  out.pinhole.cx = out.p_a(0, 2);
-  out.pinhole.cy = out.p_a(1, 2);
   out.map_a = MakePixelMap(a, out.pinhole, out.r_a);
   out.map_b = MakePixelMap(b, out.pinhole, out.r_b);
   return out;

@@ -17,7 +17,7 @@
 
 namespace rigcal {
 
-struct PinholeCamera {
+struct IdealPinhole {
   int width = 0;
   int height = 0;
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;  // px
@@ -40,8 +40,8 @@ struct UndistortOptions {
 
 // The pinhole an undistortion of `camera` resamples to: square pixels, the
 // principal point at the image centre.
-Expected<PinholeCamera> UndistortedPinhole(const ResultCamera& camera,
-                                           const UndistortOptions& options);
+Expected<IdealPinhole> UndistortedPinhole(const ResultCamera& camera,
+                                          const UndistortOptions& options);
 
 // For every pixel of a target image, the source pixel it is read from
 // (CV_32FC1 each, cv::remap's maps); -1 where the target's ray lies outside
@@ -54,19 +54,21 @@ struct PixelMap {
 // The map from `camera`'s images to `pinhole`, whose frame is turned by
 // `pinhole_from_cam` (OpenCV frames) from the camera's: the identity for an
 // undistortion, a rectifying rotation for a stereo pair.
-PixelMap MakePixelMap(const ResultCamera& camera, const PinholeCamera& pinhole,
+PixelMap MakePixelMap(const ResultCamera& camera, const IdealPinhole& pinhole,
                       const Eigen::Matrix3d& pinhole_from_cam = Eigen::Matrix3d::Identity());
 
 // `image` resampled through `map`, bilinear, black outside the source.
 cv::Mat RemapImage(const cv::Mat& image, const PixelMap& map);
 
-// Two cameras of one result rectified by OpenCV's stereoRectify on their
-// undistorted pinholes (the same K for both, that of camera a): after it,
-// a point's rows agree in the two images. r_a, r_b rotate each camera's
-// OpenCV frame to its rectified frame; p_a, p_b are the rectified
-// projection matrices (3 × 4, px), q the disparity-to-depth matrix (mm).
+// Two cameras of one result rectified: OpenCV's stereoRectify turns their
+// frames onto one image plane (r_a, r_b: each camera's OpenCV frame to its
+// rectified frame), and both rectified images are the undistorted pinhole
+// of camera a (`options`). After it a point's rows agree in the two images
+// (its columns, for a pair one above the other). p_a = K [I | 0] and
+// p_b = K [I | r_b t] project points of a's rectified frame (OpenCV's
+// convention, mm), q is OpenCV's disparity-to-depth matrix.
 struct StereoRectification {
-  PinholeCamera pinhole;  // the rectified images' size and K
+  IdealPinhole pinhole;  // the rectified images' size and K
   Eigen::Matrix3d r_a, r_b;
   Eigen::Matrix<double, 3, 4> p_a, p_b;
   Eigen::Matrix4d q;

@@ -26,7 +26,7 @@ echo "packages: $(basename "$deb") ($(du -k "$deb" | cut -f1) KiB), $(basename "
 
 depends=$(dpkg-deb -f "$deb" Depends)
 echo "Depends: $depends"
-for lib in libopencv-core libturbojpeg libspdlog libc6 systemd; do
+for lib in libopencv-core libturbojpeg libspdlog libc6 systemd python3-numpy; do
   grep -q "$lib" <<<"$depends" || { echo "Depends does not name $lib"; exit 1; }
 done
 
@@ -67,9 +67,20 @@ dpkg-deb -x "$dbgsym" "$dbgroot"
 for program in rigcal rigcald; do check_split "$root/usr/bin/$program" "$dbgroot/usr/lib/debug"; done
 stray=$(cd "$root" && find . -path ./usr/lib/debug -prune -o -name '*.debug' -print)
 [ -z "$stray" ] || { echo "the rigcal package holds debug files: $stray"; exit 1; }
+# The Python module rigcal, split like the programs, and importable from the
+# package's Python path by Debian's python3.
+pydir=$(cd "$root/usr/lib" && ls -d python3*/dist-packages 2>/dev/null | head -1)
+module=$(ls "$root/usr/lib/$pydir"/rigcal/_rigcal*.so 2>/dev/null | head -1)
+[ -n "$module" ] && [ -f "$root/usr/lib/$pydir/rigcal/__init__.py" ] || {
+  echo "the package lacks the Python module rigcal under /usr/lib/python3*/dist-packages"; exit 1; }
+check_split "$module" "$dbgroot/usr/lib/debug"
+imported=$(PYTHONPATH="$root/usr/lib/$pydir" /usr/bin/python3 -c 'import rigcal; print(rigcal.lens_models)' 2>&1) || {
+  echo "python3 -c 'import rigcal' failed on the package's module: $imported"; exit 1; }
+echo "python3: import rigcal from /usr/lib/$pydir: $imported"
 cmake --install "$build" --prefix "$work/installed" >"$work/install.log" 2>&1 || {
   tail -20 "$work/install.log"; echo "cmake --install failed"; exit 1; }
 for program in rigcal rigcald; do check_split "$work/installed/bin/$program" "$work/installed/lib/debug"; done
+check_split "$(ls "$work/installed/lib/$pydir"/rigcal/_rigcal*.so)" "$work/installed/lib/debug"
 echo "cmake --install: the same split"
 # gdb, pointed at the unpacked rigcal-dbgsym, finds the source lines of the
 # stripped program (and none without it).

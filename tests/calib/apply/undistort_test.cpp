@@ -25,17 +25,19 @@ Eigen::Vector2d Project(const ResultCamera& camera, const Eigen::Vector3d& in_ca
   return pixel;
 }
 
-// The map's source pixel at a target pixel, interpolated as cv::remap does.
-Eigen::Vector2d MapAt(const PixelMap& map, const Eigen::Vector2d& target) {
-  cv::Mat sx, sy;
-  const cv::Mat at_x(1, 1, CV_32FC1, cv::Scalar(static_cast<float>(target.x())));
-  const cv::Mat at_y(1, 1, CV_32FC1, cv::Scalar(static_cast<float>(target.y())));
-  cv::Mat x64, y64;
-  map.x.convertTo(x64, CV_64F);
-  map.y.convertTo(y64, CV_64F);
-  cv::remap(x64, sx, at_x, at_y, cv::INTER_LINEAR);
-  cv::remap(y64, sy, at_x, at_y, cv::INTER_LINEAR);
-  return {sx.at<double>(0, 0), sy.at<double>(0, 0)};
+// The map's value at the pixel nearest `target`.
+Eigen::Vector2d MapPixel(const PixelMap& map, const Eigen::Vector2d& target) {
+  const int col = static_cast<int>(std::lround(target.x()));
+  const int row = static_cast<int>(std::lround(target.y()));
+  return {map.x.at<float>(row, col), map.y.at<float>(row, col)};
+}
+
+// A point 2.5 m along the ray of the rectified pixel nearest `target`, in
+// the camera's OpenCV frame (`rect_from_cam` its rectifying rotation).
+Eigen::Vector3d RayPoint(const StereoRectification& rect, const Eigen::Matrix3d& rect_from_cam,
+                         const Eigen::Vector2d& target) {
+  const Eigen::Vector3d pixel(std::lround(target.x()), std::lround(target.y()), 1.0);
+  return 2500.0 * (rect_from_cam.transpose() * (rect.pinhole.K().inverse() * pixel));
 }
 
 TEST(Undistort, ThePinholeTakesTheCamerasPrincipalDistanceOrTheFieldOfViewAsked) {
@@ -124,6 +126,8 @@ TEST(Undistort, ARectifiedPairImagesEveryPointOnOneRow) {
     const Rigid3d b_from_a =
         CamFromMaster(b, PointFrame::kOpenCv) * CamFromMaster(a, PointFrame::kOpenCv).Inverse();
     EXPECT_NEAR(rect->baseline_mm, b_from_a.translation.norm(), 1e-9);
+    // The rectified images are the pinhole asked for.
+    EXPECT_NEAR(rect->p_a(0, 0), 0.5 * 640 / std::tan(M_PI / 3.0), 1e-9);
     int seen_by_both = 0;
     for (int i = 0; i < 40; ++i) {
       // Points between the two cameras' axes.
@@ -146,10 +150,16 @@ TEST(Undistort, ARectifiedPairImagesEveryPointOnOneRow) {
       if (ra.x() < 1 || ra.y() < 1 || ra.x() > rect->pinhole.width - 2 ||
           ra.y() > rect->pinhole.height - 2)
         continue;
-      // And each rectified image reads it from where its camera images it.
-      EXPECT_LT((MapAt(rect->map_a, ra) - Project(a, in_a)).norm(), 0.02) << testing::ModelName(id);
+      // And each rectified image's pixel there reads from where its camera
+      // images the point that pixel's ray sees.
+      EXPECT_LT((MapPixel(rect->map_a, ra) - Project(a, RayPoint(*rect, rect->r_a, ra))).norm(),
+                2e-4)
+          << testing::ModelName(id);
       if (rb_from_a.x() < 1 || rb_from_a.x() > rect->pinhole.width - 2) continue;
-      EXPECT_LT((MapAt(rect->map_b, rb_from_a) - Project(b, in_b)).norm(), 0.02)
+      EXPECT_LT(
+          (MapPixel(rect->map_b, rb_from_a) - Project(b, RayPoint(*rect, rect->r_b, rb_from_a)))
+              .norm(),
+          2e-4)
           << testing::ModelName(id);
       ++seen_by_both;
     }
