@@ -138,32 +138,33 @@ UndistortOptions Options(double fov_deg, const std::optional<std::pair<int, int>
   return options;
 }
 
-DoubleArray Project(const ResultCamera& camera, const DoubleArray& points,
-                    const std::string& frame) {
-  const size_t n = Rows(points, 3, "points");
-  DoubleArray pixels = Shaped(n, 2, points.ndim() == 1);
+// n x `in_columns` -> n x `out_columns` through calib/apply's `apply`,
+// without the GIL.
+template <int in_columns, int out_columns>
+DoubleArray Transform(size_t (*apply)(const ResultCamera&, PointFrame, const double*, size_t,
+                                      double*),
+                      const char* what, const ResultCamera& camera, const DoubleArray& in,
+                      const std::string& frame) {
+  const size_t n = Rows(in, in_columns, what);
+  DoubleArray out = Shaped(n, out_columns, in.ndim() == 1);
   const PointFrame f = Frame(frame);
-  const double* in = points.data();
-  double* out = pixels.mutable_data();
+  const double* from = in.data();
+  double* to = out.mutable_data();
   {
     py::gil_scoped_release released;
-    ProjectPoints(camera, f, in, n, out);
+    apply(camera, f, from, n, to);
   }
-  return pixels;
+  return out;
+}
+
+DoubleArray Project(const ResultCamera& camera, const DoubleArray& points,
+                    const std::string& frame) {
+  return Transform<3, 2>(&ProjectPoints, "points", camera, points, frame);
 }
 
 DoubleArray Unproject(const ResultCamera& camera, const DoubleArray& pixels,
                       const std::string& frame) {
-  const size_t n = Rows(pixels, 2, "pixels");
-  DoubleArray rays = Shaped(n, 3, pixels.ndim() == 1);
-  const PointFrame f = Frame(frame);
-  const double* in = pixels.data();
-  double* out = rays.mutable_data();
-  {
-    py::gil_scoped_release released;
-    UnprojectPixels(camera, f, in, n, out);
-  }
-  return rays;
+  return Transform<2, 3>(&UnprojectPixels, "pixels", camera, pixels, frame);
 }
 
 py::dict PinholeDict(const IdealPinhole& p) {

@@ -20,6 +20,14 @@ from test_project import points_before
 EXACT_PX = 1e-6
 
 
+def on_image(cam, pixels):
+    """Which pixels are projected and fall inside the image (the exports' fits
+    cover the image)."""
+    w, h = cam.image_size
+    return np.isfinite(pixels).all(axis=1) & (pixels[:, 0] >= 0) & (pixels[:, 0] <= w - 1) & (
+        pixels[:, 1] >= 0) & (pixels[:, 1] <= h - 1)
+
+
 def opencv_cameras(path):
     fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
     cameras = {}
@@ -46,18 +54,14 @@ def test_project_agrees_with_opencvs_reading_of_the_export(scene, tmp_path, whic
         cam = cal.camera(i)
         points = points_before(cam, seed=10 + i)
         ours = cam.project(points)
-        inside = np.isfinite(ours).all(axis=1)
         rvec, _ = cv2.Rodrigues(c["R"])
         if c["fisheye"]:
             theirs, _ = cv2.fisheye.projectPoints(points[None], rvec, c["T"], c["K"], c["D"])
         else:
             theirs, _ = cv2.projectPoints(points, rvec, c["T"], c["K"], c["D"])
         theirs = theirs.reshape(-1, 2)
-        # Only where the points fall inside the image: the fit covers the image.
-        w, h = cam.image_size
-        on_image = inside & (ours[:, 0] >= 0) & (ours[:, 0] <= w - 1) & (ours[:, 1] >= 0) & (
-            ours[:, 1] <= h - 1)
-        error = np.linalg.norm(ours[on_image] - theirs[on_image], axis=1).max()
+        seen = on_image(cam, ours)
+        error = np.linalg.norm(ours[seen] - theirs[seen], axis=1).max()
         if cam.model == "opencv":
             assert c["fit_max_px"] == 0.0
             assert error < EXACT_PX, f"camera {i}"
@@ -83,8 +87,6 @@ def test_project_agrees_with_mrcals_reading_of_the_export(scene, tmp_path, which
         lensmodel, intrinsics = model.intrinsics()
         theirs = mrcal.project(mrcal.transform_point_rt(model.extrinsics_rt_fromref(), points),
                                lensmodel, intrinsics)
-        w, h = cam.image_size
-        on_image = np.isfinite(ours).all(axis=1) & (ours[:, 0] >= 0) & (ours[:, 0] <= w - 1) & (
-            ours[:, 1] >= 0) & (ours[:, 1] <= h - 1)
-        error = np.linalg.norm(ours[on_image] - theirs[on_image], axis=1).max()
+        seen = on_image(cam, ours)
+        error = np.linalg.norm(ours[seen] - theirs[seen], axis=1).max()
         assert error <= max(stated * 1.05 + 1e-4, EXACT_PX), f"camera {cam.index}: {error} px"

@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include <atomic>
 #include <cstdio>
 #include <fstream>
@@ -109,6 +111,13 @@ TEST(FieldPageBrowserTest, ThumbnailsCountsTriggerAndVerdictInChromium) {
   const std::string stored_n = "document.getElementById('epochs').textContent.startsWith('epochs ";
   const std::string refused = "document.getElementById('action').dataset.state === 'refused'";
   for (int n = 1; n <= kEpochs; ++n) {
+    // The rig has reached its next pose: until the pose's renders are ready
+    // the virtual cameras go on showing the last one (a loaded machine
+    // renders slowly), and a second epoch of one pose leaves a camera short
+    // of the views it needs to be enough. Frames queued before then are
+    // let go by.
+    ASSERT_TRUE(rig->generator->WaitUntilReady().ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
     for (int attempt = 1;; ++attempt) {
       ASSERT_TRUE(page.WaitFor("!document.getElementById('trigger').disabled", kWaitMs));
       ASSERT_TRUE(page.Evaluate("document.getElementById('trigger').click(), true").ok());

@@ -149,56 +149,66 @@ void WarnOutside(const std::string& command, size_t done, size_t n, const Result
 
 }  // namespace
 
-int RunProjectCommand(const std::vector<std::string>& args, Io io) {
-  CLI::App app(
-      "Projects points of the master camera's frame (mm; CSV x,y,z per line) into a camera of a "
-      "calibration, with exactly its lens model: writes col,row per point (pixels, (0,0) the "
-      "centre of the top-left pixel), nan,nan for a point outside the model's domain.",
-      "project");
+namespace {
+
+// What project and unproject differ in: the input's and the output's
+// columns, and the library function between them.
+struct TableTransform {
+  const char* command;
+  const char* description;
+  const char* input_help;
+  int in_columns;
+  int out_columns;
+  const char* header;  // the output's first line
+  const char* number;  // one output value
+  const char* what;    // the input rows, for the warning
+  size_t (*apply)(const ResultCamera&, PointFrame, const double*, size_t, double*);
+};
+
+int RunTableCommand(const TableTransform& t, const std::vector<std::string>& args, Io io) {
+  CLI::App app(t.description, t.command);
   TableCommand c;
-  AddTableOptions(app, &c, "CSV of points x,y,z in mm, in the master camera's frame");
+  AddTableOptions(app, &c, t.input_help);
   int code = 0;
   if (!ParseCommandLine(app, args, io, &code)) return code;
   ResultCamera camera;
-  std::vector<double> points;
-  if (const int r = ReadTableInputs("project", c, 3, io, &camera, &points); r != kExitOk) return r;
-  const size_t n = points.size() / 3;
-  std::vector<double> pixels(2 * n);
-  const size_t done =
-      ProjectPoints(camera, *ParsePointFrame(c.frame_name), points.data(), n, pixels.data());
-  std::string text = "col,row\n";
-  for (size_t k = 0; k < n; ++k) {
-    text += fmt::format("{:.9f},{:.9f}\n", pixels[2 * k], pixels[2 * k + 1]);
+  std::vector<double> in;
+  if (const int r = ReadTableInputs(t.command, c, t.in_columns, io, &camera, &in); r != kExitOk) {
+    return r;
   }
-  WarnOutside("project", done, n, camera, "points", io);
-  return WriteTable("project", c.out, text, io);
+  const size_t n = in.size() / static_cast<size_t>(t.in_columns);
+  std::vector<double> out(static_cast<size_t>(t.out_columns) * n);
+  const size_t done = t.apply(camera, *ParsePointFrame(c.frame_name), in.data(), n, out.data());
+  std::string text = std::string(t.header) + "\n";
+  for (size_t k = 0; k < out.size(); ++k) {
+    text += fmt::format(fmt::runtime(t.number), out[k]);
+    text += (k + 1) % static_cast<size_t>(t.out_columns) == 0 ? '\n' : ',';
+  }
+  WarnOutside(t.command, done, n, camera, t.what, io);
+  return WriteTable(t.command, c.out, text, io);
+}
+
+}  // namespace
+
+int RunProjectCommand(const std::vector<std::string>& args, Io io) {
+  return RunTableCommand(
+      {"project",
+       "Projects points of the master camera's frame (mm; CSV x,y,z per line) into a camera of "
+       "a calibration, with exactly its lens model: writes col,row per point (pixels, (0,0) the "
+       "centre of the top-left pixel), nan,nan for a point outside the model's domain.",
+       "CSV of points x,y,z in mm, in the master camera's frame", 3, 2, "col,row", "{:.9f}",
+       "points", &ProjectPoints},
+      args, io);
 }
 
 int RunUnprojectCommand(const std::vector<std::string>& args, Io io) {
-  CLI::App app(
-      "Unprojects pixels of a camera of a calibration (CSV col,row per line; (0,0) the centre of "
-      "the top-left pixel) to unit rays in the camera's own frame, with exactly its lens model: "
-      "writes x,y,z per pixel, nan,nan,nan outside the model's domain.",
-      "unproject");
-  TableCommand c;
-  AddTableOptions(app, &c, "CSV of pixels col,row");
-  int code = 0;
-  if (!ParseCommandLine(app, args, io, &code)) return code;
-  ResultCamera camera;
-  std::vector<double> pixels;
-  if (const int r = ReadTableInputs("unproject", c, 2, io, &camera, &pixels); r != kExitOk) {
-    return r;
-  }
-  const size_t n = pixels.size() / 2;
-  std::vector<double> rays(3 * n);
-  const size_t done =
-      UnprojectPixels(camera, *ParsePointFrame(c.frame_name), pixels.data(), n, rays.data());
-  std::string text = "x,y,z\n";
-  for (size_t k = 0; k < n; ++k) {
-    text += fmt::format("{:.12f},{:.12f},{:.12f}\n", rays[3 * k], rays[3 * k + 1], rays[3 * k + 2]);
-  }
-  WarnOutside("unproject", done, n, camera, "pixels", io);
-  return WriteTable("unproject", c.out, text, io);
+  return RunTableCommand(
+      {"unproject",
+       "Unprojects pixels of a camera of a calibration (CSV col,row per line; (0,0) the centre "
+       "of the top-left pixel) to unit rays in the camera's own frame, with exactly its lens "
+       "model: writes x,y,z per pixel, nan,nan,nan outside the model's domain.",
+       "CSV of pixels col,row", 2, 3, "x,y,z", "{:.12f}", "pixels", &UnprojectPixels},
+      args, io);
 }
 
 int RunUndistortCommand(const std::vector<std::string>& args, Io io) {
