@@ -7,5 +7,8 @@ cd "$(dirname "$0")/.."
 
 ./scripts/install-deps.sh
 cmake --preset release
-cmake --build --preset release -j "$(nproc)"
+# Only what the demo runs: the rigcal program (rigcald's engine is a library
+# it links). The tests, fuzz replays, benchmarks and the Python module are
+# built by ./scripts/test.sh, or by a whole build (README, Install).
+cmake --build --preset release -j "$(nproc)" --target rigcal
 exec ./build/release/tools/rigcal/rigcal demo "$@"

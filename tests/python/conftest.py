@@ -46,7 +46,11 @@ def scene(tmp_path_factory):
                "--pixel-size-mm", 0.004, "--batches", 1, "--min-stations", 5,
                "--max-stations", 5, "--headings", 4, "--model", "opencv", "--fov", 90,
                "--threads", 2, "--seed", 3)
+    # One thread: the same solution on a loaded machine as on an idle one
+    # (two threads sum the cost in the order they finish, and a point near
+    # the rejection threshold can go either way).
     rigcal_cli("calibrate", "--field", s.field, "--sessions", s.sim, "--model", "opencv",
-               "--out", s.result)
-    rigcal_cli("calibrate", "--field", s.field, "--sessions", s.sim, "--out", s.fraser_result)
+               "--threads", 1, "--out", s.result)
+    rigcal_cli("calibrate", "--field", s.field, "--sessions", s.sim, "--threads", 1,
+               "--out", s.fraser_result)
     return s

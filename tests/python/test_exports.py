@@ -67,7 +67,8 @@ def test_project_agrees_with_opencvs_reading_of_the_export(scene, tmp_path, whic
             assert error < EXACT_PX, f"camera {i}"
         else:
             assert 0.0 < c["fit_max_px"]
-            assert error <= c["fit_max_px"] * 1.05 + 1e-6, f"camera {i}: {error} px"
+            assert error <= c["fit_max_px"] * 1.05 + 1e-6, (
+                f"camera {i}: {error} px against the stated {c['fit_max_px']} px")
 
 
 @pytest.mark.parametrize("which", ["result", "fraser_result"])
@@ -89,4 +90,7 @@ def test_project_agrees_with_mrcals_reading_of_the_export(scene, tmp_path, which
                                lensmodel, intrinsics)
         seen = on_image(cam, ours)
         error = np.linalg.norm(ours[seen] - theirs[seen], axis=1).max()
-        assert error <= max(stated * 1.05 + 1e-4, EXACT_PX), f"camera {cam.index}: {error} px"
+        worst = np.flatnonzero(seen)[np.argmax(np.linalg.norm(ours[seen] - theirs[seen], axis=1))]
+        assert error <= max(stated * 1.05 + 1e-4, EXACT_PX), (
+            f"camera {cam.index}: {error} px against the stated {stated} px, at point "
+            f"{points[worst]}: rigcal {ours[worst]}, mrcal {theirs[worst]}; {header}")
