@@ -90,9 +90,11 @@ py::array_t<double> VectorToNumpy(const Eigen::Vector3d& v) {
   return a;
 }
 
-py::object JsonToPython(const nlohmann::json& json) {
-  return py::module_::import("json").attr("loads")(json.dump());
+py::object JsonTextToPython(const std::string& text) {
+  return py::module_::import("json").attr("loads")(text);
 }
+
+py::object JsonToPython(const nlohmann::json& json) { return JsonTextToPython(json.dump()); }
 
 // A 2-D (grey) or 3-D (channels last) 8-bit image as a cv::Mat over its data.
 cv::Mat ImageView(const ByteArray& image) {
@@ -185,19 +187,12 @@ py::tuple UndistortMap(const ResultCamera& camera, double fov_deg,
   return py::make_tuple(MapToNumpy(map.x), MapToNumpy(map.y), ToNumpy(pinhole.K()));
 }
 
-void CheckImageSize(const cv::Mat& image, const ResultCamera& camera) {
-  if (image.cols != camera.geometry.width || image.rows != camera.geometry.height) {
-    throw PythonError("the image is " + std::to_string(image.cols) + "x" +
-                      std::to_string(image.rows) + ", but camera " + std::to_string(camera.index) +
-                      " was calibrated at " + std::to_string(camera.geometry.width) + "x" +
-                      std::to_string(camera.geometry.height));
-  }
-}
-
 ByteArray Undistort(const ByteArray& image, const ResultCamera& camera, double fov_deg,
                     const std::optional<std::pair<int, int>>& size) {
   const cv::Mat view = ImageView(image);
-  CheckImageSize(view, camera);
+  if (Status s = CheckCalibratedSize(camera, view.cols, view.rows); !s.ok()) {
+    throw PythonError("the image is " + s.error());
+  }
   const IdealPinhole pinhole = Take(UndistortedPinhole(camera, Options(fov_deg, size)));
   cv::Mat out;
   {
@@ -220,8 +215,7 @@ py::object Decode(const ByteArray& image, const std::optional<std::filesystem::p
   Detections detections;
   detections.images.push_back(Take(std::move(*found)));
   detections.images.back().image = name;
-  py::object parsed = py::module_::import("json").attr("loads")(FormatDetections(detections));
-  return parsed["images"].cast<py::list>()[0];
+  return JsonTextToPython(FormatDetections(detections))["images"].cast<py::list>()[0];
 }
 
 py::tuple RunCommandLine(const std::vector<std::string>& args) {
@@ -333,9 +327,7 @@ PYBIND11_MODULE(_rigcal, m) {
       .def(
           "camera",
           [](const CalibrationResult& r, int index) -> const ResultCamera& {
-            for (const ResultCamera& c : r.cameras) {
-              if (c.index == index) return c;
-            }
+            if (const ResultCamera* c = r.FindCamera(index)) return *c;
             throw PythonError("no camera " + std::to_string(index) + " in the result");
           },
           py::return_value_policy::copy, py::arg("index"))

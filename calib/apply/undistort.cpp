@@ -93,6 +93,12 @@ PixelMap MakePixelMap(const ResultCamera& camera, const IdealPinhole& pinhole,
   return map;
 }
 
+Status CheckCalibratedSize(const ResultCamera& camera, int width, int height) {
+  if (width == camera.geometry.width && height == camera.geometry.height) return OkStatus();
+  return MakeError(fmt::format("{}x{}, but camera {} was calibrated at {}x{}", width, height,
+                               camera.index, camera.geometry.width, camera.geometry.height));
+}
+
 cv::Mat RemapImage(const cv::Mat& image, const PixelMap& map) {
   cv::Mat out;
   cv::remap(image, out, map.x, map.y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
@@ -116,8 +122,9 @@ Expected<StereoRectification> RectifyStereoPair(const ResultCamera& a, const Res
   // projections are the pinhole's own (stereoRectify's scaling towards
   // "valid pixels only" degenerates, down to a negative focal length, for
   // cameras of a ring that turn far from one another).
+  const Eigen::Matrix3d kk = pinhole->K();
   cv::Mat k, r, t;
-  cv::eigen2cv(pinhole->K(), k);
+  cv::eigen2cv(kk, k);
   cv::eigen2cv(b_from_a.rotation, r);
   cv::eigen2cv(Eigen::Vector3d(b_from_a.translation), t);
   cv::Mat r1, r2, p1, p2, q;
@@ -130,7 +137,6 @@ Expected<StereoRectification> RectifyStereoPair(const ResultCamera& a, const Res
   // b's rectified frame is a's shifted along the baseline: (B, 0, 0) for a
   // side-by-side pair, (0, B, 0) for one above the other.
   const Eigen::Vector3d t_rect = out.r_b * b_from_a.translation;
-  const Eigen::Matrix3d kk = pinhole->K();
   out.p_a.leftCols<3>() = kk;
   out.p_a.col(3).setZero();
   out.p_b.leftCols<3>() = kk;

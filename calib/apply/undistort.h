@@ -57,6 +57,10 @@ struct PixelMap {
 PixelMap MakePixelMap(const ResultCamera& camera, const IdealPinhole& pinhole,
                       const Eigen::Matrix3d& pinhole_from_cam = Eigen::Matrix3d::Identity());
 
+// Whether an image of width x height is one of `camera`'s: the message says
+// "WxH, but camera I was calibrated at WxH".
+Status CheckCalibratedSize(const ResultCamera& camera, int width, int height);
+
 // `image` resampled through `map`, bilinear, black outside the source.
 cv::Mat RemapImage(const cv::Mat& image, const PixelMap& map);
 

@@ -390,6 +390,13 @@ Status WriteCalibrationResult(const std::filesystem::path& path, const Calibrati
   return WriteFileAtomically(path, CalibrationResultToJson(result).dump(2) + "\n");
 }
 
+const ResultCamera* CalibrationResult::FindCamera(int index) const {
+  for (const ResultCamera& c : cameras) {
+    if (c.index == index) return &c;
+  }
+  return nullptr;
+}
+
 Expected<CalibrationResult> ReadCalibrationResult(const std::filesystem::path& path) {
   const auto text = ReadFile(path);
   if (!text.ok()) return text.failure();

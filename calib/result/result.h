@@ -73,6 +73,9 @@ struct CalibrationResult {
   ResultAdjustment adjustment;
   ResultCheckPoints check_points;
   nlohmann::json extra = nlohmann::json::object();
+
+  // The camera of index `index`, or null.
+  const ResultCamera* FindCamera(int index) const;
 };
 
 nlohmann::json CalibrationResultToJson(const CalibrationResult& result);

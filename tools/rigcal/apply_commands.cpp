@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <ostream>
 #include <set>
@@ -74,9 +75,9 @@ Expected<std::vector<double>> ReadNumberTable(const std::string& path, int colum
 Expected<ResultCamera> ReadResultCamera(const std::string& path, int index) {
   const auto result = ReadCalibrationResult(path);
   if (!result.ok()) return result.failure();
+  if (const ResultCamera* camera = result->FindCamera(index)) return *camera;
   std::string indices;
   for (const ResultCamera& c : result->cameras) {
-    if (c.index == index) return c;
     indices += (indices.empty() ? "" : ", ") + std::to_string(c.index);
   }
   return MakeError(
@@ -265,60 +266,74 @@ int RunUndistortCommand(const std::vector<std::string>& args, Io io) {
     return kExitFailed;
   }
   // Each image under its own name; where names repeat (cam1.png of every
-  // epoch), under its folder's and its own (e0001_cam1.png).
+  // epoch), under its folder's and its own (e0001_cam1.png). All named
+  // before any is written.
   std::map<std::string, int> name_count;
   for (const std::string& image : images) {
     ++name_count[std::filesystem::path(image).filename().string()];
   }
-  std::set<std::filesystem::path> written;
-  const PixelMap map = MakePixelMap(*camera, *pinhole);
+  std::vector<std::filesystem::path> names;
+  std::set<std::filesystem::path> taken;
   for (const std::string& image : images) {
-    // Read strictly first (a damaged file is refused with its reason), then
-    // in its own colours.
-    const auto grey = ReadGreyImage(image);
-    if (!grey.ok()) {
-      io.err << "rigcal undistort: " << grey.error() << '\n';
-      return kExitFailed;
-    }
-    cv::Mat source = cv::imread(image, cv::IMREAD_UNCHANGED);
-    if (source.empty() || source.depth() != CV_8U) source = *grey;
-    if (source.cols != camera->geometry.width || source.rows != camera->geometry.height) {
-      io.err << fmt::format("rigcal undistort: {}: {}x{}, but camera {} was calibrated at {}x{}\n",
-                            image, source.cols, source.rows, camera->index, camera->geometry.width,
-                            camera->geometry.height);
-      return kExitFailed;
-    }
-    const std::filesystem::path input(image);
-    std::filesystem::path name = input.filename();
+    std::filesystem::path name = std::filesystem::path(image).filename();
     if (name_count[name.string()] > 1) {
       name =
-          std::filesystem::absolute(input).parent_path().filename().string() + "_" + name.string();
+          std::filesystem::absolute(image).parent_path().filename().string() + "_" + name.string();
     }
-    if (!written.insert(name).second) {
+    if (!taken.insert(name).second) {
       io.err << "rigcal undistort: " << image << ": another image is written as " << (dir / name)
              << " already; undistort them into separate folders\n";
       return kExitUsage;
     }
+    names.push_back(name);
+  }
+  const PixelMap map = MakePixelMap(*camera, *pinhole);
+  const ImageLimits limits;
+  for (size_t i = 0; i < images.size(); ++i) {
+    const std::string& image = images[i];
+    // Read once; decoded strictly first (a damaged file is refused with its
+    // reason), then in its own colours.
+    const auto bytes = ReadFile(image, limits.max_file_bytes());
+    if (!bytes.ok()) {
+      io.err << "rigcal undistort: " << bytes.error() << '\n';
+      return kExitFailed;
+    }
+    const std::span<const uint8_t> data(reinterpret_cast<const uint8_t*>(bytes->data()),
+                                        bytes->size());
+    const auto grey = DecodeGreyImage(data, image, limits);
+    if (!grey.ok()) {
+      io.err << "rigcal undistort: " << grey.error() << '\n';
+      return kExitFailed;
+    }
+    cv::Mat source = cv::imdecode(
+        cv::Mat(1, static_cast<int>(data.size()), CV_8UC1, const_cast<uint8_t*>(data.data())),
+        cv::IMREAD_UNCHANGED);
+    if (source.empty() || source.depth() != CV_8U) source = *grey;
+    if (const Status s = CheckCalibratedSize(*camera, source.cols, source.rows); !s.ok()) {
+      io.err << "rigcal undistort: " << image << ": " << s.error() << '\n';
+      return kExitFailed;
+    }
+    std::filesystem::path name = names[i];
     if (name.extension() == ".pgm" && source.channels() != 1) name.replace_extension(".png");
-    std::vector<uint8_t> bytes;
-    if (!cv::imencode(name.extension().string(), RemapImage(source, map), bytes,
+    std::vector<uint8_t> encoded;
+    if (!cv::imencode(name.extension().string(), RemapImage(source, map), encoded,
                       {cv::IMWRITE_JPEG_QUALITY, 95})) {
       io.err << "rigcal undistort: " << image << ": cannot encode the undistorted image\n";
       return kExitFailed;
     }
     if (const Status s = WriteFileAtomically(
-            dir / name, std::span(reinterpret_cast<const std::byte*>(bytes.data()), bytes.size()));
+            dir / name,
+            std::span(reinterpret_cast<const std::byte*>(encoded.data()), encoded.size()));
         !s.ok()) {
       io.err << "rigcal undistort: " << s.error() << '\n';
       return kExitFailed;
     }
   }
-  const std::string k = fmt::format(
-      "{{\n  \"camera\": {},\n  \"width\": {},\n  \"height\": {},\n  \"fx\": {:.9f},\n  \"fy\": "
-      "{:.9f},\n  \"cx\": {:.9f},\n  \"cy\": {:.9f}\n}}\n",
-      camera->index, pinhole->width, pinhole->height, pinhole->fx, pinhole->fy, pinhole->cx,
-      pinhole->cy);
-  if (const Status s = WriteFileAtomically(dir / "pinhole.json", k); !s.ok()) {
+  const nlohmann::json k = {{"camera", camera->index},   {"width", pinhole->width},
+                            {"height", pinhole->height}, {"fx", pinhole->fx},
+                            {"fy", pinhole->fy},         {"cx", pinhole->cx},
+                            {"cy", pinhole->cy}};
+  if (const Status s = WriteFileAtomically(dir / "pinhole.json", k.dump(2) + "\n"); !s.ok()) {
     io.err << "rigcal undistort: " << s.error() << '\n';
     return kExitFailed;
   }
